@@ -1,0 +1,127 @@
+"""One interface for every planner, offline or online, learned or not.
+
+Every planner is called the same way::
+
+    planner = get_planner("greedy")            # from the registry (harvestplan.planners.registry)
+    out = planner.solve(robot, scene, seed=0, time_budget_s=None)
+    out.result.makespan_s, out.result.planning_time_s, out.plan
+
+* An **offline** planner (:class:`OfflinePlanner`) sees only ``scene.public()`` (observed
+  positions, one attempt per fruit, no late detections), returns a :class:`Plan`, and the
+  plan is then executed on the true scene by the simulator: the way the paper evaluates the
+  GA of its ref. [32].
+* An **online** planner (:class:`OnlinePlanner`) makes a decision whenever a group waits
+  (Algorithm 1); it sees the simulator's state as the robot would (statuses, outcomes of
+  finished attempts), but positions only as observed.
+
+Both run through :func:`harvestplan.sim.plan.execute_plan` or :func:`run_online`, i.e. the
+one simulator. ``PlanResult.plan`` is the realised plan (what was actually attempted, in
+order), which the CLI exports for a controller.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.plan import Plan, execute_plan
+from harvestplan.sim.simulator import K_MAX, Simulator
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """What a planner returns.
+
+    Attributes:
+        planner: Registry name of the planner.
+        result: Simulated metrics (with trace) of executing the plan on the true scene;
+            ``result.planning_time_s`` is the planner's calculation time.
+        plan: The realised plan (per group, the (fruit, arm) picks attempted, in order).
+        lower_bound_s: A proven lower bound on the makespan, when the planner computes one.
+        info: Planner-specific extras (iterations, solver status, ...).
+    """
+
+    planner: str
+    result: SimResult
+    plan: Plan
+    lower_bound_s: float | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def realised_plan(result: SimResult, robot: Robot) -> Plan:
+    """The plan that was actually executed, read from a trace (attempts in decision order)."""
+    assert result.trace is not None, "realised_plan needs a recorded trace"
+    queues: list[list[tuple[int, int]]] = [[] for _ in range(robot.num_groups)]
+    for at in sorted(result.trace.attempts, key=lambda a: (a.decided_s, a.start_s)):
+        queues[int(robot.arm_group[at.arm_id])].append((at.fruit_id, at.arm_id))
+    return Plan.from_lists(queues)
+
+
+class Planner(ABC):
+    """Base class: ``solve(robot, scene, seed, time_budget_s) -> PlanResult``."""
+
+    name: str = "planner"
+
+    @abstractmethod
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        """Plan for ``scene`` on ``robot`` and report the simulated outcome."""
+
+
+class OfflinePlanner(Planner):
+    """A planner that computes a whole plan up front from the public scene."""
+
+    @abstractmethod
+    def plan(self, robot: Robot, scene: Scene, rng: np.random.Generator, time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+        """Return a plan for the public ``scene`` and an info dict (may hold ``lower_bound_s``)."""
+
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        rng = np.random.default_rng(seed)
+        t0 = time.perf_counter()
+        plan, info = self.plan(robot, scene.public(), rng, time_budget_s)
+        calc = time.perf_counter() - t0
+        result = execute_plan(robot, scene, plan).with_planning_time(calc)
+        lb = info.pop("lower_bound_s", None)
+        return PlanResult(self.name, result, realised_plan(result, robot), lb, info)
+
+
+class OnlinePlanner(Planner):
+    """A planner that decides whenever a group waits (a policy over the simulator's state)."""
+
+    def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator) -> None:  # noqa: B027
+        """Called once before the run (precompute from the public scene here)."""
+
+    @abstractmethod
+    def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
+        """Return ``(fruit_id, arm_local)`` for ``sim.deciding_group``.
+
+        Use ``public_scene.positions_m`` (what the robot sees), not ``sim.scene``.
+        """
+
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        return run_online(self, robot, scene, seed=seed)
+
+
+def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int = 0, k_max: int = K_MAX,
+               sim: Simulator | None = None) -> PlanResult:
+    """Drive the simulator with an online planner to the end; time only the decisions."""
+    rng = np.random.default_rng(seed)
+    public = scene.public()
+    sim = Simulator(robot, scene, k_max=k_max) if sim is None else sim
+    calc = 0.0
+    t0 = time.perf_counter()
+    planner.begin(robot, public, rng)
+    calc += time.perf_counter() - t0
+    while not sim.done:
+        t0 = time.perf_counter()
+        fruit, arm_local = planner.decide(sim, public, rng)
+        calc += time.perf_counter() - t0
+        sim.decide(int(fruit), int(arm_local))
+    result = sim.result().with_planning_time(calc)
+    return PlanResult(planner.name, result, realised_plan(result, robot))

@@ -1,0 +1,144 @@
+"""Read and write robot descriptions as TOML (the file people edit).
+
+Schema (all lengths in metres, times in seconds, powers in watts)::
+
+    name = "xie2025-4arm"
+    [axes.x]            # also [axes.y], [axes.z]
+    v_max_mps = 0.25
+    a_max_mps2 = 1.0
+    [safety]
+    d_x_m = 0.20
+    d_z_m = 0.30
+    [reach]
+    y_min_m = 0.05
+    y_max_m = 0.30
+    [times]
+    t_grasp_s = 3.0
+    t_place_s = 2.0
+    [energy]
+    base_power_w = 1600.0   # and axis_x_power_w, axis_y_power_w, axis_z_power_w, gripper_power_w
+    [[groups]]          # top beam first
+    name = "U"
+    z_min_m = 0.8
+    z_max_m = 2.0
+    [[groups.arms]]     # left arm first
+    name = "Arm-1"
+    x_min_m = 0.0
+    x_max_m = 1.0
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import asdict, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from harvestplan.errors import RobotDescriptionError
+from harvestplan.robot.description import ArmSpec, Axis, EnergyModel, GroupSpec, Robot
+
+BUILTIN_ROBOTS = ("paper", "apple12")
+
+
+def _take(table: dict[str, Any], cls: type, where: str) -> Any:
+    allowed = {f.name for f in fields(cls)}
+    unknown = set(table) - allowed
+    if unknown:
+        raise RobotDescriptionError(f"unknown key(s) {sorted(unknown)} in {where}; allowed: {sorted(allowed)}")
+    try:
+        return cls(**table)
+    except TypeError as exc:
+        raise RobotDescriptionError(f"{where}: {exc}") from None
+
+
+def robot_from_dict(data: dict[str, Any]) -> Robot:
+    """Build a validated :class:`Robot` from the TOML schema above (already parsed)."""
+    if not isinstance(data, dict):
+        raise RobotDescriptionError("a robot description must be a TOML table")
+    known = {"name", "axes", "safety", "reach", "times", "energy", "groups"}
+    unknown = set(data) - known
+    if unknown:
+        raise RobotDescriptionError(f"unknown top-level key(s) {sorted(unknown)}; allowed: {sorted(known)}")
+    if "groups" not in data or not isinstance(data["groups"], list):
+        raise RobotDescriptionError("robot description needs a [[groups]] array (top beam first)")
+    kwargs: dict[str, Any] = {"name": str(data.get("name", "robot"))}
+    axes = data.get("axes", {})
+    for ax in ("x", "y", "z"):
+        if ax in axes:
+            kwargs[f"axis_{ax}"] = _take(dict(axes[ax]), Axis, f"[axes.{ax}]")
+    for section, keys in (("safety", ("d_x_m", "d_z_m")), ("reach", ("y_min_m", "y_max_m")), ("times", ("t_grasp_s", "t_place_s"))):
+        table = dict(data.get(section, {}))
+        unknown = set(table) - set(keys)
+        if unknown:
+            raise RobotDescriptionError(f"unknown key(s) {sorted(unknown)} in [{section}]; allowed: {list(keys)}")
+        kwargs.update(table)
+    if "energy" in data:
+        kwargs["energy"] = _take(dict(data["energy"]), EnergyModel, "[energy]")
+    groups = []
+    for i, g in enumerate(data["groups"]):
+        g = dict(g)
+        arms_raw = g.pop("arms", None)
+        if not isinstance(arms_raw, list):
+            raise RobotDescriptionError(f"groups[{i}] needs a [[groups.arms]] array (left arm first)")
+        arms = tuple(_take(dict(a), ArmSpec, f"groups[{i}].arms[{j}]") for j, a in enumerate(arms_raw))
+        groups.append(_take({**g, "arms": arms}, GroupSpec, f"groups[{i}]"))
+    kwargs["groups"] = tuple(groups)
+    try:
+        return Robot(**kwargs)
+    except TypeError as exc:
+        raise RobotDescriptionError(f"robot description: {exc}") from None
+
+
+def robot_to_dict(robot: Robot) -> dict[str, Any]:
+    """The TOML schema of ``robot`` (inverse of :func:`robot_from_dict`)."""
+
+    def clean(d: dict[str, Any]) -> dict[str, Any]:
+        return {k: v for k, v in d.items() if v is not None}
+
+    return {
+        "name": robot.name,
+        "axes": {ax: asdict(getattr(robot, f"axis_{ax}")) for ax in ("x", "y", "z")},
+        "safety": {"d_x_m": robot.d_x_m, "d_z_m": robot.d_z_m},
+        "reach": {"y_min_m": robot.y_min_m, "y_max_m": robot.y_max_m},
+        "times": {"t_grasp_s": robot.t_grasp_s, "t_place_s": robot.t_place_s},
+        "energy": asdict(robot.energy),
+        "groups": [
+            {
+                **clean({"name": g.name, "z_min_m": g.z_min_m, "z_max_m": g.z_max_m, "home_z_m": g.home_z_m}),
+                "arms": [clean(asdict(a)) for a in g.arms],
+            }
+            for g in robot.groups
+        ],
+    }
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Load a robot description from a TOML file, or a built-in one by name (``paper``, ``apple12``)."""
+    if str(path) in BUILTIN_ROBOTS:
+        return load_builtin_robot(str(path))
+    p = Path(path)
+    if not p.is_file():
+        raise RobotDescriptionError(f"robot file {p} not found; give a TOML path or one of {list(BUILTIN_ROBOTS)}")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise RobotDescriptionError(f"robot file {p} is not valid TOML: {exc}") from None
+    return robot_from_dict(data)
+
+
+def load_builtin_robot(name: str) -> Robot:
+    """One of the robot descriptions shipped with the package."""
+    if name not in BUILTIN_ROBOTS:
+        raise RobotDescriptionError(f"no built-in robot {name!r}; choose one of {list(BUILTIN_ROBOTS)}")
+    text = resources.files("harvestplan.robot").joinpath("data", f"{name}.toml").read_text(encoding="utf-8")
+    return robot_from_dict(tomllib.loads(text))
+
+
+def save_robot(robot: Robot, path: str | Path) -> None:
+    """Write ``robot`` as TOML (atomically)."""
+    from harvestplan.util.files import atomic_write_text
+
+    atomic_write_text(Path(path), tomli_w.dumps(robot_to_dict(robot)))

@@ -1,0 +1,152 @@
+"""What a run reports (MODEL.md sec. 7, the paper's Tables 2-5 and Fig. 6)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from harvestplan.sim import core
+from harvestplan.sim.trace import STAGES, Trace
+
+if TYPE_CHECKING:
+    from harvestplan.sim.simulator import Simulator
+
+
+def _union_length(intervals: list[tuple[float, float]]) -> float:
+    total, cur_a, cur_b = 0.0, None, None
+    for a, b in sorted(intervals):
+        if cur_b is None or a > cur_b:
+            if cur_b is not None:
+                total += cur_b - cur_a
+            cur_a, cur_b = a, b
+        else:
+            cur_b = max(cur_b, b)
+    if cur_b is not None:
+        total += cur_b - cur_a
+    return total
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Metrics of one run, plus its trace when it was recorded.
+
+    Attributes:
+        makespan_s: End of the last placement (the longer of the groups, Sec. 2.2).
+        num_fruits: Fruits in the scene.
+        picked: Fruits picked.
+        remaining: Fruits still on the tree that some arm could reach (Table 3).
+        invalid: Fruits with status invalid: unreachable plus dropped.
+        unreachable: Fruits no arm can reach.
+        dropped: Fruits dropped by a failed attempt.
+        attempts: Pick attempts made.
+        avg_time_per_attempt_s: makespan / attempts (Table 3's "average time").
+        steps: Decision steps, passes included.
+        truncated: The run hit k_max.
+        group_busy_s / group_idle_s: Per group, time with at least one arm in a stage / the rest.
+        arm_busy_s: Per arm, time in a stage (approach ... place).
+        wait_s: Total waiting time by cause.
+        energy_wh: Energy estimate (Table 5; assumed model, docs/model.md).
+        pick_times_s: Per attempt, (fruit, arm, attempt no, pick time incl. waits, success).
+        planning_time_s: Calculation time of the planner (set by the planner layer).
+    """
+
+    makespan_s: float
+    num_fruits: int
+    picked: int
+    remaining: int
+    invalid: int
+    unreachable: int
+    dropped: int
+    attempts: int
+    avg_time_per_attempt_s: float
+    steps: int
+    truncated: bool
+    group_busy_s: tuple[float, ...] = ()
+    group_idle_s: tuple[float, ...] = ()
+    arm_busy_s: tuple[float, ...] = ()
+    wait_s: dict[str, float] = field(default_factory=dict)
+    energy_wh: float = float("nan")
+    pick_times_s: tuple[tuple[int, int, int, float, bool], ...] = ()
+    planning_time_s: float = 0.0
+    trace: Trace | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def all_picked(self) -> bool:
+        """Every reachable fruit was picked."""
+        return self.remaining == 0
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        lines = [
+            f"makespan {self.makespan_s:.1f} s, picked {self.picked}/{self.num_fruits}, remaining {self.remaining}, "
+            f"invalid {self.invalid} (unreachable {self.unreachable}, dropped {self.dropped})",
+            f"attempts {self.attempts}, {self.avg_time_per_attempt_s:.2f} s per attempt, energy {self.energy_wh:.1f} Wh, "
+            f"planning {self.planning_time_s:.3f} s",
+        ]
+        if self.group_busy_s:
+            lines.append("group busy/idle s: " + ", ".join(f"{b:.1f}/{i:.1f}" for b, i in zip(self.group_busy_s, self.group_idle_s)))
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary (without the trace)."""
+        d = asdict(self)
+        d.pop("trace")
+        return d
+
+    def with_planning_time(self, seconds: float) -> SimResult:
+        """A copy with the planner's calculation time set."""
+        from dataclasses import replace
+
+        return replace(self, planning_time_s=float(seconds))
+
+    @classmethod
+    def from_simulator(cls, sim: Simulator) -> SimResult:
+        """Compute the metrics of ``sim``'s run so far."""
+        status = sim.fruit_i[:, core.FI_STATUS]
+        A = sim.num_arms
+        picked = int(np.sum((status >= 1) & (status <= A)))
+        invalid = int(np.sum(status == 2 * A + 1))
+        unreachable = int(np.sum(sim.unreachable))
+        makespan = sim.makespan_s
+        attempts = int(np.sum(sim.fruit_i[:, core.FI_ATTEMPTS]) + np.sum(sim.fruit_i[:, core.FI_INFLIGHT]))
+        base = dict(
+            makespan_s=makespan, num_fruits=sim.num_fruits, picked=picked,
+            remaining=sim.num_fruits - picked - invalid, invalid=invalid, unreachable=unreachable,
+            dropped=invalid - unreachable, attempts=attempts,
+            avg_time_per_attempt_s=makespan / attempts if attempts else 0.0,
+            steps=sim.steps, truncated=sim.truncated,
+        )
+        tr = sim.trace
+        if tr is None:
+            return cls(**base)
+        arm_busy = []
+        group_iv: list[list[tuple[float, float]]] = [[] for _ in range(sim.num_groups)]
+        for a in range(A):
+            iv = [(s.start_s, s.end_s) for s in tr.segments if s.arm_id == a and s.kind in STAGES]
+            arm_busy.append(_union_length(iv))
+            group_iv[int(sim.arm_group[a])].extend(iv)
+        group_busy = [_union_length(iv) for iv in group_iv]
+        waits: dict[str, float] = {}
+        for s in tr.segments:
+            if s.kind == "wait":
+                waits[s.cause] = waits.get(s.cause, 0.0) + s.duration_s
+        e = sim.robot.energy
+        move_s = {"x": 0.0, "y": 0.0, "z": 0.0}
+        for m in tr.moves:
+            move_s[m.axis] += m.duration_s
+        gripper_s = sum(s.duration_s for s in tr.segments if s.kind in ("grasp", "place"))
+        energy_j = (e.base_power_w * makespan + e.axis_x_power_w * move_s["x"] + e.axis_y_power_w * move_s["y"]
+                    + e.axis_z_power_w * move_s["z"] + e.gripper_power_w * gripper_s)
+        picks = tuple((at.fruit_id, at.arm_id, at.attempt_no, at.pick_time_s, at.success) for at in tr.attempts)
+        return cls(
+            **base,
+            group_busy_s=tuple(group_busy),
+            group_idle_s=tuple(max(0.0, makespan - b) for b in group_busy),
+            arm_busy_s=tuple(arm_busy),
+            wait_s=waits,
+            energy_wh=energy_j / 3600.0,
+            pick_times_s=picks,
+            trace=tr,
+        )

@@ -1,0 +1,160 @@
+"""Fixed plans: one ordered queue of (fruit, arm) per group, executed by the simulator.
+
+A plan is what an offline planner produces and what a controller replays. Execution follows
+one rule (see :func:`harvestplan.sim.core.run_plan_kernel`): whenever a group waits, it
+takes its next queue entry whose fruit is still available; a group whose queue runs out is
+finished. :func:`execute_plan` runs it through the step-by-step :class:`Simulator` and keeps
+the trace; :class:`FastPlanEvaluator` runs the same rule in one compiled call (makespan only),
+for search planners.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from harvestplan.errors import PlanError
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim import core
+from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.simulator import K_MAX, Simulator
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Per group, the ordered (fruit id, global arm id) picks.
+
+    Attributes:
+        queues: ``queues[g]`` is group ``g``'s list of ``(fruit_id, arm_id)`` in order.
+    """
+
+    queues: tuple[tuple[tuple[int, int], ...], ...]
+
+    @classmethod
+    def from_lists(cls, queues: Sequence[Sequence[tuple[int, int]]]) -> Plan:
+        """Build from nested lists."""
+        return cls(tuple(tuple((int(f), int(a)) for f, a in q) for q in queues))
+
+    @classmethod
+    def from_arm_sequences(cls, robot: Robot, sequences: Sequence[Sequence[int]]) -> Plan:
+        """From one fruit sequence per arm: a group alternates between its arms' sequences.
+
+        Alternation is how a group overlaps one arm's retract-place with the other arm's
+        approach (Fig. 2e); an arm whose sequence has run out leaves the rest to its siblings.
+        """
+        if len(sequences) != robot.num_arms:
+            raise PlanError(f"expected {robot.num_arms} arm sequences, got {len(sequences)}")
+        queues = []
+        for g in range(robot.num_groups):
+            arms = list(range(int(robot.group_arm_offsets[g]), int(robot.group_arm_offsets[g + 1])))
+            ptr = {a: 0 for a in arms}
+            q: list[tuple[int, int]] = []
+            turn = 0
+            while any(ptr[a] < len(sequences[a]) for a in arms):
+                a = arms[turn % len(arms)]
+                turn += 1
+                if ptr[a] < len(sequences[a]):
+                    q.append((int(sequences[a][ptr[a]]), a))
+                    ptr[a] += 1
+            queues.append(q)
+        return cls.from_lists(queues)
+
+    @property
+    def num_groups(self) -> int:
+        """Number of queues."""
+        return len(self.queues)
+
+    def arm_sequences(self, num_arms: int) -> list[list[int]]:
+        """The fruit sequence of each arm."""
+        seqs: list[list[int]] = [[] for _ in range(num_arms)]
+        for q in self.queues:
+            for f, a in q:
+                seqs[a].append(f)
+        return seqs
+
+    def validate(self, robot: Robot, num_fruits: int) -> None:
+        """Raise :class:`PlanError` when the plan does not fit the robot or the scene."""
+        if self.num_groups != robot.num_groups:
+            raise PlanError(f"plan has {self.num_groups} group queues but the robot has {robot.num_groups} groups")
+        for g, q in enumerate(self.queues):
+            for f, a in q:
+                if not 0 <= f < num_fruits:
+                    raise PlanError(f"plan names fruit {f}, but the scene has {num_fruits} fruits (0..{num_fruits - 1})")
+                if not 0 <= a < robot.num_arms or int(robot.arm_group[a]) != g:
+                    raise PlanError(f"plan puts arm {a} in group {g}'s queue; that arm is not in group {g}")
+
+    def to_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q_fruit [G, L], q_arm [G, L], q_len [G])`` for the kernel."""
+        length = max([len(q) for q in self.queues] + [1])
+        qf = np.full((self.num_groups, length), -1, dtype=np.int64)
+        qa = np.full((self.num_groups, length), -1, dtype=np.int64)
+        for g, q in enumerate(self.queues):
+            for i, (f, a) in enumerate(q):
+                qf[g, i], qa[g, i] = f, a
+        return qf, qa, np.array([len(q) for q in self.queues], dtype=np.int64)
+
+
+def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool = True,
+                 k_max: int = K_MAX, sim: Simulator | None = None) -> SimResult:
+    """Run ``plan`` through the step-by-step simulator (the reference path) and report."""
+    plan.validate(robot, scene.num_fruits)
+    sim = Simulator(robot, scene, k_max=k_max, record_trace=record_trace) if sim is None else sim
+    ptr = [0] * plan.num_groups
+    while not sim.done:
+        g = sim.deciding_group
+        mask = sim.available_mask(g)
+        lo = int(robot.group_arm_offsets[g])
+        chosen = None
+        q = plan.queues[g]
+        while ptr[g] < len(q):
+            f, a = q[ptr[g]]
+            ptr[g] += 1
+            if mask[f, a - lo]:
+                chosen = (f, a - lo)
+                break
+        if chosen is None:
+            sim.finish_group()
+        else:
+            sim.decide(*chosen)
+    return sim.result()
+
+
+class FastPlanEvaluator:
+    """Makespans of many plans on one robot and scene, each in one compiled call.
+
+    Example:
+        >>> ev = FastPlanEvaluator(robot, scene)
+        >>> ev.makespan(plan)
+    """
+
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX) -> None:
+        self._sim = Simulator(robot, scene, k_max=k_max, record_trace=False)
+        self.robot, self.scene, self.k_max = robot, scene, k_max
+        s = self._sim
+        self._init = s.snapshot()
+
+    def _run(self, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> Simulator:
+        s = self._sim
+        s.restore(self._init)
+        core.run_plan_kernel(qf, qa, ql, s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.pos, s.need, s.drop,
+                             s.appear, s.reach, s.grp_off, s.arm_group, s.misc, self.k_max)
+        return s
+
+    def makespan(self, plan: Plan) -> float:
+        """Makespan of ``plan`` (the same number :func:`execute_plan` reports)."""
+        return float(self._run(*plan.to_arrays()).misc[core.MI_MAKESPAN])
+
+    def makespan_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> float:
+        """Makespan of a plan already in kernel form (see :meth:`Plan.to_arrays`)."""
+        return float(self._run(q_fruit, q_arm, q_len).misc[core.MI_MAKESPAN])
+
+    def evaluate(self, plan: Plan) -> tuple[float, int]:
+        """``(makespan_s, remaining fruits)`` of ``plan``."""
+        s = self._run(*plan.to_arrays())
+        st = s.fruit_i[:, core.FI_STATUS]
+        A = s.num_arms
+        remaining = int(np.sum(~(((st >= 1) & (st <= A)) | (st == 2 * A + 1))))
+        return float(s.misc[core.MI_MAKESPAN]), remaining

@@ -1,0 +1,299 @@
+"""The event-driven harvest simulator, driven decision by decision or by a whole plan.
+
+    sim = Simulator(robot, scene)
+    while not sim.done:
+        g = sim.deciding_group                 # the group that waits (Algorithm 1)
+        mask = sim.available_mask()            # [n, arms of g]
+        fruit, arm_local = some_rule(sim)
+        sim.decide(fruit, arm_local)           # a pass if unavailable
+    result = sim.result()                      # metrics + trace
+
+All timing comes from :mod:`harvestplan.sim.core`; this class holds the state arrays,
+records the trace, and offers snapshots so planners can roll out or replan from the middle
+of a run.
+"""
+
+from __future__ import annotations
+
+import copy as _copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from harvestplan.errors import InvalidDecisionError
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim import core
+from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
+
+K_MAX = 2000  # MODEL.md sec. 5, eq. 7
+
+
+def robot_params(robot: Robot) -> np.ndarray:
+    """The kernel's robot parameter vector ``rp`` (layout ``core.RP_*``)."""
+    return np.array(
+        [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
+         robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
+         robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s],
+        dtype=np.float64,
+    )
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one decision did. ``passed`` is True when the decision was unavailable (a pass)."""
+
+    passed: bool
+    group: int
+    arm_id: int
+    fruit_id: int
+    decided_s: float
+    start_s: float = 0.0
+    grasp_end_s: float = 0.0
+    place_end_s: float = 0.0
+    wait_s: float = 0.0
+    wait_cause: str = ""
+    new_fruit: bool = False
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A frozen copy of a simulator's dynamic state (see :meth:`Simulator.restore`)."""
+
+    arrays: tuple[np.ndarray, ...]
+    deciding: int
+    trace: Trace | None
+
+
+class Simulator:
+    """The one simulator (MODEL.md sec. 3-7).
+
+    Args:
+        robot: Robot description.
+        scene: The true scene (the simulator knows the hidden attempt needs).
+        k_max: Maximum number of decision steps (passes included) before truncation.
+        record_trace: Keep segments, moves and attempts (needed for metrics beyond the
+            makespan, plots and plan export); off for fast training rollouts.
+    """
+
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True) -> None:
+        self.robot = robot
+        self.scene = scene
+        self.k_max = int(k_max)
+        self.record_trace = record_trace
+        self.num_fruits = scene.num_fruits
+        self.num_arms = robot.num_arms
+        self.num_groups = robot.num_groups
+        self.rp = robot_params(robot)
+        self.pos = np.ascontiguousarray(scene.positions_m, dtype=np.float64)
+        self.need = np.ascontiguousarray(scene.attempts_needed, dtype=np.int64)
+        self.drop = np.ascontiguousarray(scene.drop_attempt, dtype=np.int64)
+        self.appear = np.ascontiguousarray(scene.appear_time_s, dtype=np.float64)
+        self.reach = np.ascontiguousarray(robot.reach_matrix(self.pos))
+        self.unreachable = ~self.reach.any(axis=1)
+        self.grp_off = robot.group_arm_offsets
+        self.arm_group = robot.arm_group
+        self._out = np.zeros(core.out_size(self.num_arms, self.num_groups))
+        self.reset()
+
+    # ----- lifecycle ----------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the start: arms at their ready positions, every reachable fruit status 0."""
+        home_x = np.array([a.home_x for a in self.robot.arms])
+        home_z = np.array([g.home_z for g in self.robot.groups])
+        self.arm_f = np.zeros((self.num_arms, 4))
+        self.arm_f[:, core.AF_X] = home_x
+        self.arm_f[:, core.AF_X_PREV] = home_x
+        self.grp_f = np.zeros((self.num_groups, 5))
+        self.grp_f[:, core.GF_Z] = home_z
+        self.grp_f[:, core.GF_Z_PREV] = home_z
+        self.grp_i = np.full((self.num_groups, 3), -1, dtype=np.int64)
+        self.grp_i[:, core.GI_DONE] = 0
+        self.fruit_i = np.zeros((self.num_fruits, 3), dtype=np.int64)
+        self.fruit_i[self.unreachable, core.FI_STATUS] = self.robot.status_invalid
+        self.misc = np.zeros(4)
+        self.trace = Trace.for_robot(self.robot) if self.record_trace else None
+        self._deciding = self._advance()
+
+    def _advance(self) -> int:
+        g = core.next_decision(self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.appear,
+                               self.reach, self.grp_off)
+        if g < 0:
+            core.resolve(np.inf, self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.num_arms)
+        return int(g)
+
+    # ----- what a decision maker sees -------------------------------------------------------
+    @property
+    def deciding_group(self) -> int:
+        """Index of the group that waits for a decision, or -1 when the episode is over."""
+        return -1 if self.done else self._deciding
+
+    @property
+    def now_s(self) -> float:
+        """Time of the pending decision (or the makespan once done)."""
+        if self._deciding < 0:
+            return self.makespan_s
+        return float(self.grp_f[self._deciding, core.GF_FREE])
+
+    @property
+    def steps(self) -> int:
+        """Decision steps so far, passes included."""
+        return int(self.misc[core.MI_STEPS])
+
+    @property
+    def makespan_s(self) -> float:
+        """End of the last placement (or avoidance move) scheduled so far."""
+        return float(self.misc[core.MI_MAKESPAN])
+
+    @property
+    def terminated(self) -> bool:
+        """No group can take another assignment (all fruit picked, invalid or out of reach)."""
+        return self._deciding < 0
+
+    @property
+    def truncated(self) -> bool:
+        """The step limit k_max was reached first."""
+        return not self.terminated and self.steps >= self.k_max
+
+    @property
+    def done(self) -> bool:
+        """Terminated or truncated."""
+        return self.terminated or self.steps >= self.k_max
+
+    @property
+    def status(self) -> np.ndarray:
+        """Target status codes w (MODEL.md sec. 5), shape ``[n]`` (a copy)."""
+        return self.fruit_i[:, core.FI_STATUS].copy()
+
+    @property
+    def in_flight(self) -> np.ndarray:
+        """Fruits being attempted right now (outcome not yet known), shape ``[n]`` bool."""
+        return self.fruit_i[:, core.FI_INFLIGHT] == 1
+
+    def group_arms(self, g: int) -> range:
+        """Global arm ids of group ``g``, left to right."""
+        return range(int(self.grp_off[g]), int(self.grp_off[g + 1]))
+
+    def available_mask(self, g: int | None = None) -> np.ndarray:
+        """Which (fruit, arm of group ``g``) decisions are available now, shape ``[n, arms of g]``."""
+        g = self._deciding if g is None else g
+        if g < 0:
+            return np.zeros((self.num_fruits, 0), dtype=bool)
+        t = self.now_s
+        status = self.fruit_i[:, core.FI_STATUS]
+        terminal = ((status >= 1) & (status <= self.num_arms)) | (status == self.robot.status_invalid)
+        ok = ~terminal & (self.fruit_i[:, core.FI_INFLIGHT] == 0) & (self.appear <= t + core.EPS)
+        arms = self.group_arms(g)
+        return ok[:, None] & self.reach[:, arms.start:arms.stop]
+
+    def arm_positions(self) -> np.ndarray:
+        """Resting end-effector position of every arm after all committed motion, shape ``[A, 3]``."""
+        z = self.grp_f[self.arm_group, core.GF_Z]
+        return np.stack([self.arm_f[:, core.AF_X], np.zeros(self.num_arms), z], axis=1)
+
+    # ----- acting ------------------------------------------------------------------------
+    def decide(self, fruit_id: int, arm_local: int) -> StepOutcome:
+        """Take decision (target, arm of the waiting group); an unavailable one is a pass."""
+        if self.done:
+            raise InvalidDecisionError("the episode is over; call reset() before deciding again")
+        g = self._deciding
+        arms = self.group_arms(g)
+        if not 0 <= arm_local < len(arms):
+            raise InvalidDecisionError(f"group {g} has {len(arms)} arms; arm index {arm_local} does not exist")
+        if not 0 <= fruit_id < self.num_fruits:
+            raise InvalidDecisionError(f"fruit index {fruit_id} out of range [0, {self.num_fruits})")
+        arm = arms.start + int(arm_local)
+        t = self.now_s
+        if not self.available_mask(g)[fruit_id, arm_local]:
+            self.misc[core.MI_STEPS] += 1
+            return StepOutcome(True, g, arm, int(fruit_id), t)
+        new_fruit = self.fruit_i[fruit_id, core.FI_ATTEMPTS] == 0
+        out = self._out
+        core.commit(g, int(fruit_id), arm, t, self.rp, self.arm_f, self.grp_f, self.grp_i, self.fruit_i,
+                    self.pos, self.grp_off, self.misc, out)
+        if self.trace is not None:
+            self._record(g, int(fruit_id), arm, t, out)
+        outcome = StepOutcome(
+            False, g, arm, int(fruit_id), t, float(out[core.OUT_START]), float(out[core.OUT_GRASP_END]),
+            float(out[core.OUT_PLACE_END]), float(out[core.OUT_START] - out[core.OUT_WAIT_FROM]),
+            WAIT_CAUSES[int(out[core.OUT_CAUSE])], bool(new_fruit),
+        )
+        self._deciding = self._advance()
+        return outcome
+
+    def finish_group(self) -> None:
+        """The waiting group takes no further assignment (a plan ran out); not a decision step."""
+        if self.done:
+            raise InvalidDecisionError("the episode is over; call reset() first")
+        self.grp_i[self._deciding, core.GI_DONE] = 1
+        self._deciding = self._advance()
+
+    def _record(self, g: int, f: int, arm: int, t: float, out: np.ndarray) -> None:
+        tr = self.trace
+        assert tr is not None
+        s, wf = float(out[core.OUT_START]), float(out[core.OUT_WAIT_FROM])
+        app, ext, grasp = float(out[core.OUT_APP_END]), float(out[core.OUT_EXT_END]), float(out[core.OUT_GRASP_END])
+        ret, place = float(out[core.OUT_RET_END]), float(out[core.OUT_PLACE_END])
+        cause = WAIT_CAUSES[int(out[core.OUT_CAUSE])]
+        if s > wf + core.EPS:
+            tr.segments.append(Segment(arm, "wait", wf, s, f, cause))
+        for kind, a, b in (("approach", s, app), ("extend", app, ext), ("grasp", ext, grasp),
+                           ("retract", grasp, ret), ("place", ret, place)):
+            tr.segments.append(Segment(arm, kind, a, b, f))
+        fx, fy, fz = (float(v) for v in self.pos[f])
+        x0, z0 = float(out[core.OUT_X0]), float(out[core.OUT_Z0])
+        v = self.rp
+        from harvestplan.robot.kinematics import axis_time
+
+        if abs(fx - x0) > 0:
+            tr.moves.append(Move("x", arm, s, axis_time(fx - x0, v[core.RP_VX], v[core.RP_AX]), x0, fx))
+        if abs(fz - z0) > 0:
+            tr.moves.append(Move("z", g, s, axis_time(fz - z0, v[core.RP_VZ], v[core.RP_AZ]), z0, fz))
+        tr.moves.append(Move("y", arm, app, ext - app, 0.0, fy))
+        tr.moves.append(Move("y", arm, grasp, ret - grasp, fy, 0.0))
+        for i in range(int(out[core.OUT_NPUSH])):
+            k = core.OUT_PUSH0 + core.PUSH_STRIDE * i
+            ent, p0, p1, dur = int(out[k + 1]), float(out[k + 2]), float(out[k + 3]), float(out[k + 4])
+            if out[k] == 0.0:
+                tr.moves.append(Move("x", ent, s, dur, p0, p1))
+                tr.segments.append(Segment(ent, "avoid", s, s + dur, -1, "sibling"))
+            else:
+                tr.moves.append(Move("z", ent, s, dur, p0, p1))
+                for b in self.group_arms(ent):
+                    tr.segments.append(Segment(b, "avoid", s, s + dur, -1, "other_group"))
+        attempt_no = int(self.fruit_i[f, core.FI_ATTEMPTS]) + 1
+        success = attempt_no >= self.need[f]
+        dropped = (not success) and self.drop[f] == attempt_no
+        tr.attempts.append(Attempt(f, arm, attempt_no, t, s, grasp, place, bool(success), bool(dropped), s - wf, cause))
+
+    # ----- snapshots ---------------------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        """Freeze the dynamic state; :meth:`restore` returns to it."""
+        arrays = tuple(a.copy() for a in (self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc))
+        return Snapshot(arrays, self._deciding, None if self.trace is None else self.trace.copy())
+
+    def restore(self, snap: Snapshot) -> None:
+        """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it)."""
+        self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc = (a.copy() for a in snap.arrays)
+        self._deciding = snap.deciding
+        self.trace = None if snap.trace is None else snap.trace.copy()
+
+    def copy(self, *, record_trace: bool | None = None) -> Simulator:
+        """An independent simulator in the same state (optionally with trace recording changed)."""
+        new = _copy.copy(self)
+        new.restore(self.snapshot())
+        new._out = np.zeros_like(self._out)
+        if record_trace is not None:
+            new.record_trace = record_trace
+            if not record_trace:
+                new.trace = None
+            elif new.trace is None:
+                new.trace = Trace.for_robot(self.robot)
+        return new
+
+    # ----- results -----------------------------------------------------------------------
+    def result(self):  # noqa: ANN201 - SimResult, imported lazily to keep modules acyclic
+        """Metrics (and the trace, if recorded) of the run so far."""
+        from harvestplan.sim.metrics import SimResult
+
+        return SimResult.from_simulator(self)
