@@ -33,3 +33,7 @@ class PolicyFileError(HarvestPlanError, ValueError):
 
 class ConfigError(HarvestPlanError, ValueError):
     """A configuration file (training, experiments) is malformed."""
+
+
+class FruitCapacityError(HarvestPlanError, ValueError):
+    """A scene has more fruits than a fixed-size model (the Markov game's ``n_max``) can hold."""

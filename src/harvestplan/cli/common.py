@@ -1,0 +1,90 @@
+"""Helpers shared by the CLI commands: loading inputs, guarding outputs, printing."""
+
+from __future__ import annotations
+
+import json
+import sys
+from datetime import datetime
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rich.console import Console
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.robot.description import Robot
+from harvestplan.robot.io import load_robot
+from harvestplan.scene.generators import make_scene, with_retries
+from harvestplan.scene.io import load_scene
+from harvestplan.scene.scene import Scene
+
+console = Console(stderr=True)
+out_console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 120)
+
+
+class OutputExistsError(HarvestPlanError):
+    """An output file exists and ``--force`` was not given."""
+
+
+def guard_outputs(paths: list[Path], force: bool) -> None:
+    """Refuse to overwrite existing files unless ``force`` (checked before any work starts)."""
+    if force:
+        return
+    for p in paths:
+        if p.exists():
+            raise OutputExistsError(f"{p} already exists; pass --force to overwrite it or choose another --out")
+
+
+def run_dir(base: Path, prefix: str, *parts: object) -> Path:
+    """A fresh folder ``base/prefix__part__..__YYYYmmdd-HHMMSS`` (never an existing one)."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    name = "__".join([prefix, *(str(p) for p in parts), stamp])
+    path = base / name
+    i = 1
+    while path.exists():
+        path = base / f"{name}-{i}"
+        i += 1
+    return path
+
+
+def default_scene_path() -> Path:
+    """The built-in 25-fruit demo scene shipped with the package (a clustered canopy)."""
+    return Path(str(resources.files("harvestplan.scene").joinpath("data", "demo25.csv")))
+
+
+def get_robot(robot: str) -> Robot:
+    """A robot by built-in name (``paper``, ``apple12``) or TOML path."""
+    return load_robot(robot)
+
+
+def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: int, kind: str, dynamic: bool,
+              p_two_attempts: float = 0.2) -> Scene:
+    """Load ``scene``, or generate ``num_fruits`` fruits, or the built-in demo scene; then optionally
+    make it dynamic (each fruit needs 2 attempts with ``p_two_attempts``, Sec. 4.2.2)."""
+    if scene is not None:
+        sc = load_scene(scene)
+    elif num_fruits is not None:
+        sc = make_scene(robot, num_fruits, np.random.default_rng(seed), kind)
+    else:
+        sc = load_scene(default_scene_path())
+    if dynamic:
+        sc = with_retries(sc, np.random.default_rng([seed, 1]), p_two_attempts)
+    return sc
+
+
+def emit_json(data: Any) -> None:
+    """Print JSON for scripts on stdout."""
+    sys.stdout.write(json.dumps(data, indent=1, default=_json_default) + "\n")
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

@@ -1,0 +1,102 @@
+"""``harvestplan demo``: the main job. Every planner on the default scene and robot, a
+comparison table, a Gantt chart of the arms and the end effectors' paths."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import Progress
+from rich.table import Table
+
+from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console, run_dir
+from harvestplan.planners.base import PlanResult
+from harvestplan.planners.registry import available_planners, get_planner
+from harvestplan.util.files import atomic_write_text
+
+# planners the demo skips unless asked for by name (too slow for a first look)
+DEMO_SKIP: tuple[str, ...] = ()
+
+
+def _table(rows: list[dict], lower_bound: float | None) -> Table:
+    t = Table(title="planners on the demo scene" + (f" (lower bound {lower_bound:.1f} s)" if lower_bound else ""))
+    for col in ("planner", "makespan s", "gap to LB", "picked", "remaining", "attempts", "energy Wh", "calc s"):
+        t.add_column(col, justify="right" if col != "planner" else "left")
+    for r in rows:
+        gap = f"{100 * (r['makespan_s'] / lower_bound - 1):.1f} %" if lower_bound else "-"
+        t.add_row(r["planner"], f"{r['makespan_s']:.1f}", gap, str(r["picked"]), str(r["remaining"]),
+                  str(r["attempts"]), f"{r['energy_wh']:.1f}", f"{r['planning_time_s']:.3f}")
+    return t
+
+
+def demo(
+    planner: Annotated[list[str] | None, typer.Option("--planner", "-p", help="Planner(s) to run (repeatable); default: all registered.")] = None,
+    scene: Annotated[Path | None, typer.Option(help="Scene file (.csv/.json); default: the built-in 25-fruit scene.")] = None,
+    robot: Annotated[str, typer.Option(help="Robot: built-in name (paper, apple12) or TOML file.")] = "paper",
+    num_fruits: Annotated[int | None, typer.Option(help="Generate a scene with this many fruits instead.")] = None,
+    kind: Annotated[str, typer.Option(help="Generator for --num-fruits: uniform or clustered.")] = "clustered",
+    dynamic: Annotated[bool, typer.Option(help="Fruits may need two attempts (the paper's dynamic setting).")] = False,
+    seed: Annotated[int, typer.Option(help="Seed for scene generation and planners.")] = 0,
+    time_budget: Annotated[float, typer.Option(help="Time budget (s) for anytime planners.")] = 5.0,
+    out: Annotated[Path, typer.Option(help="Folder under which a new run folder is created.")] = Path("harvestplan-out"),
+    json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON on stdout.")] = False,
+) -> None:
+    """Run every planner on a scene, print a comparison table, and write a Gantt chart and paths plot."""
+    from harvestplan.plotting.gantt import plot_gantt
+    from harvestplan.plotting.paths import plot_paths
+
+    rb = get_robot(robot)
+    sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
+    names = planner or [n for n in available_planners() if n not in DEMO_SKIP]
+    results: list[PlanResult] = []
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("planning", total=len(names))
+        for name in names:
+            progress.update(task, description=f"planning with {name}")
+            results.append(get_planner(name).solve(rb, sc, seed=seed, time_budget_s=time_budget))
+            progress.advance(task)
+    lbs = [r.lower_bound_s for r in results if r.lower_bound_s is not None]
+    lower_bound = max(lbs) if lbs else None
+    rows = [{"planner": r.planner, **{k: v for k, v in r.result.to_dict().items() if not isinstance(v, (tuple, dict, list))}}
+            for r in results]
+    best = min(results, key=lambda r: (r.result.remaining, r.result.makespan_s))
+    folder = run_dir(out, "demo", rb.name, f"{sc.num_fruits}fruits", f"seed{seed}")
+    folder.mkdir(parents=True)
+    files = _write_outputs(folder, rows, best, rb, sc, seed, lower_bound)
+    plot_gantt(best.result, rb, files["gantt"], title=f"{best.planner}: makespan {best.result.makespan_s:.1f} s")
+    plot_paths(best.result, rb, sc, files["paths"], title=f"{best.planner}: end-effector paths")
+    if json_out:
+        emit_json({"scene": sc.name, "robot": rb.name, "lower_bound_s": lower_bound, "results": rows,
+                   "best": best.planner, "files": {k: str(v) for k, v in files.items()}})
+        return
+    out_console.print(f"robot [bold]{rb.name}[/] ({rb.num_arms} arms), scene [bold]{sc.name}[/] ({sc.num_fruits} fruits"
+                      f"{', dynamic' if dynamic else ''})")
+    out_console.print(_table(rows, lower_bound))
+    out_console.print(f"best: [bold]{best.planner}[/]\n{best.result.summary()}")
+    for label, path in files.items():
+        out_console.print(f"{label:>8}: {path}")
+
+
+def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, seed: int, lower_bound) -> dict[str, Path]:  # noqa: ANN001
+    from harvestplan.export.plan_file import write_plan
+
+    files = {"table": folder / "comparison.csv", "plan": folder / f"plan_{best.planner}.json",
+             "gantt": folder / f"gantt_{best.planner}.png", "paths": folder / f"paths_{best.planner}.png",
+             "summary": folder / "summary.json"}
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(files["table"], buf.getvalue())
+    write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed)
+    atomic_write_text(files["summary"], json.dumps({"lower_bound_s": lower_bound, "best": best.planner, "results": rows}, indent=1))
+    return files
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to the app."""
+    app.command()(demo)

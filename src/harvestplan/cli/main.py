@@ -1,0 +1,68 @@
+"""The ``harvestplan`` command line.
+
+Every command has ``--help``. Bad input prints one line (``error: ...``) and exits with code
+2, with no traceback; output files are written atomically and never overwritten without
+``--force``.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+
+import click
+import typer
+
+from harvestplan.errors import HarvestPlanError
+
+app = typer.Typer(
+    name="harvestplan",
+    help="Plan which fruit each arm of a multi-arm harvesting robot picks, and in what order.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _register() -> None:
+    from harvestplan.cli import data_cmds, demo, plan_cmds
+
+    for module in (demo, plan_cmds, data_cmds):
+        module.register(app)
+    for name in ("train_cmd", "reproduce_cmd", "render_cmd", "bench_cmd"):
+        try:
+            module = __import__(f"harvestplan.cli.{name}", fromlist=["register"])
+        except ModuleNotFoundError as exc:
+            if exc.name != f"harvestplan.cli.{name}":
+                raise
+            continue
+        module.register(app)
+
+
+_register()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code (0 ok, 2 bad input, 1 unexpected failure)."""
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        app(args=argv, standalone_mode=False)
+    except HarvestPlanError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code)
+    except click.exceptions.Abort:
+        print("aborted", file=sys.stderr)
+        return 130
+    except click.ClickException as exc:
+        print(f"error: {exc.format_message()}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""The command line, through its entry function."""
+
+from __future__ import annotations
+
+import json
+
+from harvestplan.cli.main import main
+
+
+def test_demo_writes_table_gantt_and_paths(tmp_path, capsys):
+    """`demo` runs planners on the built-in scene and writes the comparison, Gantt and paths."""
+    code = main(["demo", "--planner", "random", "--planner", "nearest", "--out", str(tmp_path), "--json"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {r["planner"] for r in data["results"]} == {"random", "nearest"}
+    assert data["results"][0]["num_fruits"] == 25
+    for key in ("gantt", "paths", "table", "plan"):
+        path = tmp_path / data["files"][key].split(str(tmp_path) + "/")[1]
+        assert path.is_file() and path.stat().st_size > 0
+
+
+def test_plan_then_simulate_round_trip(tmp_path, capsys):
+    """`plan` writes a plan file; `simulate` executes it to the same makespan."""
+    plan = tmp_path / "plan.json"
+    assert main(["plan", "--planner", "nearest", "--out", str(plan), "--json"]) == 0
+    planned = json.loads(capsys.readouterr().out)
+    assert main(["simulate", "--plan", str(plan), "--json"]) == 0
+    simulated = json.loads(capsys.readouterr().out)
+    assert simulated["makespan_s"] == planned["makespan_s"]
+
+
+def test_no_overwrite_without_force(tmp_path, capsys):
+    """An existing output is not overwritten without --force: exit 2, one line, file untouched."""
+    plan = tmp_path / "plan.json"
+    plan.write_text("keep me")
+    assert main(["plan", "--planner", "nearest", "--out", str(plan)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--force" in err[0]
+    assert plan.read_text() == "keep me"
+    assert main(["plan", "--planner", "nearest", "--out", str(plan), "--force"]) == 0
+    assert plan.read_text() != "keep me"
+
+
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
+    """Bad scene, robot or planner: exit code 2 and a one-line error, no traceback."""
+    nan = tmp_path / "nan.csv"
+    nan.write_text("x,y,z\n0.1,0.1,nan\n")
+    bad_robot = tmp_path / "robot.toml"
+    bad_robot.write_text("name = 'x'\n[[groups]]\nname='U'\nz_min_m=1.0\nz_max_m=0.5\n[[groups.arms]]\nname='a'\nx_min_m=0\nx_max_m=1\n")
+    cases = [
+        ["plan", "--scene", str(nan), "--out", str(tmp_path / "p.json")],
+        ["plan", "--robot", str(bad_robot), "--out", str(tmp_path / "p.json")],
+        ["plan", "--planner", "nope", "--out", str(tmp_path / "p.json")],
+        ["simulate", "--plan", str(tmp_path / "missing.json")],
+    ]
+    for argv in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error:"), err
+        assert "Traceback" not in err[0]
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_robot_and_scene_commands(tmp_path, capsys):
+    """`robot --out` writes an editable TOML that loads back; `scene` writes a scene file."""
+    toml = tmp_path / "r.toml"
+    assert main(["robot", "paper", "--out", str(toml)]) == 0
+    assert main(["robot", str(toml)]) == 0
+    sc = tmp_path / "s.csv"
+    assert main(["scene", "--out", str(sc), "--num-fruits", "10"]) == 0
+    assert len(sc.read_text().strip().splitlines()) == 11
+    assert main(["plan", "--scene", str(sc), "--robot", str(toml), "--planner", "nearest", "--out", str(tmp_path / "p.json")]) == 0

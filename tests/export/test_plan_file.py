@@ -1,0 +1,67 @@
+"""Plan export for a controller: format, round trip, and bad files."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from harvestplan.errors import PlanError
+from harvestplan.export.plan_file import PLAN_FORMAT, check_fits, plan_to_dict, read_plan, write_plan
+from harvestplan.planners.registry import get_planner
+from harvestplan.scene.generators import uniform_scene
+from harvestplan.sim.plan import execute_plan
+
+
+def test_round_trip_reproduces_trace(tmp_path, paper, dyn_scene25):
+    """Simulating an exported plan reproduces the same trace and metrics."""
+    res = get_planner("nearest").solve(paper, dyn_scene25, seed=0)
+    path = tmp_path / "plan.json"
+    write_plan(path, res.plan, res.result, paper, dyn_scene25, planner="nearest")
+    plan, content = read_plan(path)
+    again = execute_plan(paper, dyn_scene25, plan)
+    assert again.trace.segments == res.result.trace.segments
+    assert again.trace.moves == res.result.trace.moves
+    assert again.makespan_s == res.result.makespan_s
+    assert plan_to_dict(plan, again, paper, dyn_scene25, planner="nearest")["arms"] == content["arms"]
+
+
+def test_file_has_timed_joint_targets(tmp_path, paper, scene25):
+    """Each arm lists picks with stage boundaries, exact moves and timed (x, y, z) waypoints."""
+    res = get_planner("nearest").solve(paper, scene25, seed=0)
+    d = plan_to_dict(res.plan, res.result, paper, scene25)
+    assert d["format"] == PLAN_FORMAT
+    assert len(d["arms"]) == paper.num_arms
+    picks = sum(len(a["picks"]) for a in d["arms"])
+    assert picks == res.result.attempts
+    for arm in d["arms"]:
+        ts = [w["t_s"] for w in arm["waypoints"]]
+        assert ts == sorted(ts)
+        for pick in arm["picks"]:
+            kinds = [s["stage"] for s in pick["stages"] if s["stage"] != "wait"]
+            assert kinds == ["approach", "extend", "grasp", "retract", "place"]
+            grasp = next(s for s in pick["stages"] if s["stage"] == "grasp")
+            # at the grasp the end effector is at the fruit
+            wp = {round(w["t_s"], 9): w for w in arm["waypoints"]}
+            at = wp[round(grasp["start_s"], 9)]
+            assert np.allclose([at["x_m"], at["y_m"], at["z_m"]], pick["fruit_m"], atol=1e-9)
+
+
+def test_bad_plan_files(tmp_path, paper, scene25):
+    """Malformed or mismatched plan files raise PlanError with a clear message."""
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(PlanError, match="not valid JSON"):
+        read_plan(bad)
+    bad.write_text(json.dumps({"format": "other"}))
+    with pytest.raises(PlanError, match="harvestplan-plan/1"):
+        read_plan(bad)
+    res = get_planner("nearest").solve(paper, scene25, seed=0)
+    good = tmp_path / "good.json"
+    write_plan(good, res.plan, res.result, paper, scene25)
+    _, content = read_plan(good)
+    other = uniform_scene(paper, 24, np.random.default_rng(1))
+    with pytest.raises(PlanError, match="24"):
+        check_fits(content, paper, other)
+    assert check_fits(content, paper, scene25) == []
