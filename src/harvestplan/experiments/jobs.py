@@ -1,0 +1,175 @@
+"""Experiment jobs (scene x planner x seed): run them in parallel, resumably, reproducibly.
+
+A :class:`Job` names everything that determines its outcome: the robot, how the scene is
+made (size, generator, layout seed, dynamic setting) and the planner with its seed and time
+budget. :func:`run_job` builds the scene and runs the planner in the one simulator.
+:func:`run_jobs` runs many jobs over all cores (or on a Ray cluster), appends each finished
+job to a JSON-lines cache so an interrupted sweep resumes where it stopped, and returns the
+results in job order, so identical seeds give identical tables whatever the scheduling.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One planner run on one generated scene.
+
+    Attributes:
+        robot: Built-in robot name or TOML path.
+        num_fruits: Scene size.
+        layout_seed: Seed of the fruit layout.
+        planner: Registry name.
+        planner_seed: Seed of the planner.
+        kind: Scene generator (uniform, clustered).
+        setting: ``static``; ``retries:P`` (each fruit needs 2 attempts w.p. P, the paper's
+            dynamic scene); ``fail:P`` (each attempt fails w.p. P); ``noise:S`` (planners see
+            positions with Gaussian noise S metres).
+        time_budget_s: Budget for anytime planners (None: the planner's default).
+    """
+
+    robot: str
+    num_fruits: int
+    layout_seed: int
+    planner: str
+    planner_seed: int = 0
+    kind: str = "uniform"
+    setting: str = "static"
+    time_budget_s: float | None = None
+
+    @property
+    def key(self) -> str:
+        """A stable identifier (used by the resume cache)."""
+        return json.dumps(asdict(self), sort_keys=True)
+
+
+def make_job_scene(job: Job):  # noqa: ANN201 - Scene
+    """The scene of ``job``: the same layout for every planner and setting with the same seed."""
+    from harvestplan.robot.io import load_robot
+    from harvestplan.scene import generators as gen
+
+    robot = load_robot(job.robot)
+    scene = gen.make_scene(robot, job.num_fruits, np.random.default_rng([job.layout_seed, job.num_fruits]), job.kind)
+    rng = np.random.default_rng([job.layout_seed, job.num_fruits, 99])
+    name, _, arg = job.setting.partition(":")
+    if name == "retries":
+        scene = gen.with_retries(scene, rng, float(arg))
+    elif name == "fail":
+        scene = gen.with_success_probability(scene, rng, 1.0 - float(arg)) if float(arg) > 0 else scene
+    elif name == "noise":
+        scene = gen.with_position_noise(scene, rng, float(arg))
+    elif name != "static":
+        raise HarvestPlanError(f"unknown job setting {job.setting!r}; use static, retries:P, fail:P or noise:S")
+    return robot, scene.with_(name=f"{job.kind}-{job.num_fruits}-layout{job.layout_seed}-{job.setting}")
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Run one job; returns its metrics (no trace), plan queues and lower bound."""
+    from harvestplan.planners.registry import get_planner
+
+    robot, scene = make_job_scene(job)
+    out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, time_budget_s=job.time_budget_s)
+    metrics = out.result.to_dict()
+    return {"job": asdict(job), "key": job.key, "metrics": metrics, "lower_bound_s": out.lower_bound_s,
+            "queues": [list(map(list, q)) for q in out.plan.queues]}
+
+
+def _init_worker() -> None:
+    try:
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover
+        pass
+
+
+def _read_cache(path: Path | None) -> dict[str, dict[str, Any]]:
+    done: dict[str, dict[str, Any]] = {}
+    if path is None or not path.exists():
+        return done
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # a line cut short by an interruption: that job runs again
+        done[rec["key"]] = rec
+    return done
+
+
+def _append(path: Path | None, rec: dict[str, Any]) -> None:
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("a", encoding="utf-8") as fh:
+        fh.write(json.dumps(rec) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def run_jobs(jobs: Iterable[Job], *, workers: int | None = None, cache: Path | None = None,
+             ray_address: str | None = None, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+    """Run ``jobs`` (skipping those already in ``cache``) and return results in job order.
+
+    Args:
+        jobs: The jobs; duplicates run once.
+        workers: Processes (default: all cores); 1 runs in this process.
+        cache: JSON-lines file of finished jobs, appended as they finish (resume support).
+        ray_address: Run on an existing Ray cluster instead (``pip install 'harvestplan[ray]'``).
+        progress: Called with (finished, total) after each job.
+    """
+    jobs = list(dict.fromkeys(jobs))
+    done = _read_cache(cache)
+    todo = [j for j in jobs if j.key not in done]
+    total, finished = len(jobs), len(jobs) - len(todo)
+    if progress:
+        progress(finished, total)
+
+    def record(rec: dict[str, Any]) -> None:
+        nonlocal finished
+        done[rec["key"]] = rec
+        _append(cache, rec)
+        finished += 1
+        if progress:
+            progress(finished, total)
+
+    if ray_address is not None:
+        _run_on_ray(todo, ray_address, record)
+    elif (workers or os.cpu_count() or 1) <= 1 or len(todo) <= 1:
+        for j in todo:
+            record(run_job(j))
+    else:
+        with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=get_context("spawn"),
+                                 initializer=_init_worker) as pool:
+            futures = [pool.submit(run_job, j) for j in todo]
+            for fut in as_completed(futures):
+                record(fut.result())
+    return [done[j.key] for j in jobs]
+
+
+def _run_on_ray(jobs: list[Job], address: str, record: Callable[[dict[str, Any]], None]) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise HarvestPlanError("--ray needs Ray: pip install 'harvestplan[ray]'") from None
+    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(run_job)
+    pending = [remote.remote(j) for j in jobs]
+    while pending:
+        ready, pending = ray.wait(pending, num_returns=1)
+        record(ray.get(ready[0]))

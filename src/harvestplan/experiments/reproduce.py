@@ -1,0 +1,62 @@
+"""``reproduce``: run the suite and write the report folder (Markdown + CSV + PNG).
+
+    from harvestplan.experiments.reproduce import reproduce
+    reproduce(Path("docs/results"), SuiteConfig.full())
+
+Jobs are cached in ``jobs.jsonl`` inside the folder: run the same command again after an
+interruption and it continues where it stopped.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from collections.abc import Callable
+from datetime import datetime, timezone
+from pathlib import Path
+
+from harvestplan.experiments import beyond, report
+from harvestplan.experiments.jobs import run_jobs
+from harvestplan.experiments.suite import SuiteConfig, missing_planners, suite_jobs
+
+
+def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray_address: str | None = None,
+              progress: Callable[[int, int], None] | None = None, command: str = "") -> Path:
+    """Run every job of ``cfg`` (resuming from the folder's cache) and write ``report.md``."""
+    from harvestplan.planners.registry import available_planners
+
+    folder.mkdir(parents=True, exist_ok=True)
+    registered = set(available_planners())
+    sections = suite_jobs(cfg, registered)
+    all_jobs = [j for js in sections.values() for j in js]
+    t0 = time.perf_counter()
+    results = run_jobs(all_jobs, workers=workers, cache=folder / "jobs.jsonl", ray_address=ray_address, progress=progress)
+    wall = time.perf_counter() - t0
+    by_key = {r["key"]: r for r in results}
+    recs = {name: [by_key[j.key] for j in js] for name, js in sections.items()}
+    rep = report.Report(folder)
+    missing = missing_planners(cfg, registered)
+    if missing:
+        rep.text(f"Not run (planner not registered on this installation): {', '.join(missing)}.")
+    report.table2(rep, recs["table2"], cfg)
+    report.table3(rep, recs["table3"], cfg)
+    report.table4(rep, recs["table3"], cfg)
+    report.figures(rep, [r for r in recs["table2"]])
+    beyond.scale(rep, recs["scale"])
+    beyond.many_arm(rep, recs["many_arm"])
+    beyond.failure(rep, recs["failure"])
+    beyond.noise(rep, recs["noise"])
+    header = (
+        "# harvestplan: the paper's experiments reproduced\n\n"
+        "Xie et al., Horticulturae 2025 (Tables 2-5, Fig. 6) on harvestplan's simulator, with the paper's numbers "
+        "beside ours. Our robot geometry, accelerations and fruit layouts are assumptions (docs/model.md), so absolute "
+        "seconds differ from the paper's; the order of the methods, their ratios and the per-pick magnitudes are what "
+        "compare.\n\n"
+        f"- command: `{command or 'harvestplan reproduce'}`\n"
+        f"- date: {datetime.now(timezone.utc).isoformat(timespec='seconds')}\n"
+        f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
+        f"python {platform.python_version()}\n"
+        f"- jobs: {len(results)} ({len(all_jobs)} requested), wall time of this invocation {wall:.0f} s; "
+        "calc times were measured with jobs running in parallel on all cores.\n"
+    )
+    return rep.write(header)
