@@ -70,3 +70,18 @@ def test_robot_and_scene_commands(tmp_path, capsys):
     assert main(["scene", "--out", str(sc), "--num-fruits", "10"]) == 0
     assert len(sc.read_text().strip().splitlines()) == 11
     assert main(["plan", "--scene", str(sc), "--robot", str(toml), "--planner", "nearest", "--out", str(tmp_path / "p.json")]) == 0
+
+
+def test_render_and_bench(tmp_path, capsys):
+    """`render` writes an animated GIF of a plan; `bench --json` reports episode rates."""
+    from PIL import Image
+
+    plan = tmp_path / "plan.json"
+    assert main(["plan", "--planner", "nearest", "--out", str(plan)]) == 0
+    gif = tmp_path / "plan.gif"
+    assert main(["render", "--plan", str(plan), "--out", str(gif), "--speedup", "60", "--fps", "2"]) == 0
+    assert Image.open(gif).n_frames >= 2
+    capsys.readouterr()
+    assert main(["bench", "--size", "10", "--seconds", "0.05", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["simulator"][0]["fast_eps"] > 0

@@ -116,8 +116,13 @@ def _append(path: Path | None, rec: dict[str, Any]) -> None:
     if path is None:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("a", encoding="utf-8") as fh:
-        fh.write(json.dumps(rec) + "\n")
+    with path.open("ab") as fh:
+        if fh.tell() > 0:
+            with path.open("rb") as tail:
+                tail.seek(-1, os.SEEK_END)
+                if tail.read(1) != b"\n":
+                    fh.write(b"\n")  # a line cut short by an interruption stays on its own
+        fh.write((json.dumps(rec) + "\n").encode("utf-8"))
         fh.flush()
         os.fsync(fh.fileno())
 

@@ -1,0 +1,51 @@
+"""The experiment runner: determinism, parallel = serial, resume, and the report."""
+
+from __future__ import annotations
+
+import json
+
+from harvestplan.experiments.jobs import Job, run_jobs
+from harvestplan.experiments.reproduce import reproduce
+from harvestplan.experiments.suite import SuiteConfig
+
+JOBS = [Job("paper", 12, seed, planner, seed) for seed in (0, 1) for planner in ("random", "nearest")]
+
+
+def _strip(recs):
+    return [{k: v for k, v in r.items() if k != "metrics"} | {"makespan": r["metrics"]["makespan_s"]} for r in recs]
+
+
+def test_parallel_equals_serial(tmp_path):
+    """Identical seeds give identical results in one process and in a process pool."""
+    serial = run_jobs(JOBS, workers=1)
+    parallel = run_jobs(JOBS, workers=2)
+    assert _strip(serial) == _strip(parallel)
+
+
+def test_resume_skips_finished_jobs(tmp_path):
+    """Jobs in the cache are not run again; a line cut by an interruption is run again."""
+    cache = tmp_path / "jobs.jsonl"
+    first = run_jobs(JOBS[:2], workers=1, cache=cache)
+    with cache.open("a") as fh:
+        fh.write('{"key": "cut sho')  # an interrupted write
+    seen = []
+    again = run_jobs(JOBS, workers=1, cache=cache, progress=lambda d, t: seen.append((d, t)))
+    assert seen[0] == (2, 4)  # two jobs already done when the run starts
+    assert _strip(again[:2]) == _strip(first)
+    lines = [json.loads(x) for x in cache.read_text().splitlines() if x.startswith('{"job"')]
+    assert len(lines) == 4
+
+
+def test_tiny_suite_writes_report(tmp_path):
+    """A tiny suite writes report.md with the paper's numbers beside ours, CSVs and figures."""
+    cfg = SuiteConfig(paper_sizes=(25,), runs=2, rounds=2, paper_planners=("random", "nearest"), extra_planners=(),
+                      scale_sizes=(10,), scale_layouts=1, scale_planners=("nearest",), many_arm_sizes=(12,),
+                      many_arm_planners=("nearest",), fail_rates=(0.0, 0.3), fail_size=10, fail_planners=("nearest",),
+                      noise_sigmas_m=(0.0, 0.02), noise_size=10, noise_planners=("nearest",))
+    path = reproduce(tmp_path, cfg, workers=1)
+    text = path.read_text()
+    assert "Table 2" in text and "265.20" in text  # the paper's random mean beside ours
+    assert "Table 3" in text and "Table 5" in text
+    for name in ("table2_static.csv", "table3_dynamic.csv", "beyond_scale.png", "beyond_failure_makespan.png",
+                 "beyond_noise.csv", "beyond_many_arm.csv"):
+        assert (tmp_path / name).is_file(), name
