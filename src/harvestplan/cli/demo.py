@@ -14,12 +14,14 @@ from rich.progress import Progress
 from rich.table import Table
 
 from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console, run_dir
+from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import PlanResult
 from harvestplan.planners.registry import available_planners, get_planner
 from harvestplan.util.files import atomic_write_text
 
-# planners the demo skips unless asked for by name (too slow for a first look)
-DEMO_SKIP: tuple[str, ...] = ()
+# the planners a first look compares (others: `harvestplan planners`, run with --planner NAME)
+DEMO_PLANNERS: tuple[str, ...] = ("random", "nearest", "greedy", "tao-ga", "sim-ga", "lns", "best", "cpsat",
+                                  "ppo", "ppo-best-of-k")
 
 
 def _table(rows: list[dict], lower_bound: float | None) -> Table:
@@ -41,7 +43,7 @@ def demo(
     kind: Annotated[str, typer.Option(help="Generator for --num-fruits: uniform or clustered.")] = "clustered",
     dynamic: Annotated[bool, typer.Option(help="Fruits may need two attempts (the paper's dynamic setting).")] = False,
     seed: Annotated[int, typer.Option(help="Seed for scene generation and planners.")] = 0,
-    time_budget: Annotated[float, typer.Option(help="Time budget (s) for anytime planners.")] = 5.0,
+    time_budget: Annotated[float, typer.Option(help="Time budget (s) for anytime planners.")] = 3.0,
     out: Annotated[Path, typer.Option(help="Folder under which a new run folder is created.")] = Path("harvestplan-out"),
     json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON on stdout.")] = False,
 ) -> None:
@@ -51,13 +53,19 @@ def demo(
 
     rb = get_robot(robot)
     sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
-    names = planner or [n for n in available_planners() if n not in DEMO_SKIP]
+    registered = available_planners()
+    names = planner or [n for n in DEMO_PLANNERS if n in registered]
     results: list[PlanResult] = []
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("planning", total=len(names))
         for name in names:
             progress.update(task, description=f"planning with {name}")
-            results.append(get_planner(name).solve(rb, sc, seed=seed, time_budget_s=time_budget))
+            try:
+                results.append(get_planner(name).solve(rb, sc, seed=seed, time_budget_s=time_budget))
+            except HarvestPlanError as exc:
+                if planner:  # asked for by name: a real error
+                    raise
+                console.print(f"skipped {name}: {exc}")
             progress.advance(task)
     lbs = [r.lower_bound_s for r in results if r.lower_bound_s is not None]
     lower_bound = max(lbs) if lbs else None

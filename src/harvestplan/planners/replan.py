@@ -1,0 +1,89 @@
+"""Replanning for dynamic scenes: follow a plan, and plan again when the world changes.
+
+:class:`ReplanPlanner` wraps any :class:`harvestplan.planners.state.StatePlanner`. It plans
+once on the public scene, then drives the simulator with that plan (the same rule as
+:func:`harvestplan.sim.plan.execute_plan`: a waiting group takes its next queue entry whose
+fruit is available, and finishes when its queue runs out). With ``replan=True``, whenever a
+group waits and some available fruit is not in the rest of the plan (an attempt has failed,
+MODEL.md sec. 6, or a new fruit was detected), it replans **all** available fruits from the
+simulator's current state (:meth:`PlanningState.from_simulator`: current arm and beam poses
+and busy times; hidden facts replaced by the planner's assumptions) within
+``replan_budget_s``.
+
+``replan=False`` reproduces the paper's GA behaviour (Table 3): the fixed plan does not react
+to failures, so failed fruits stay on the tree. Its result equals the wrapped planner's
+:meth:`solve` (a test pins this).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from harvestplan.planners.base import Planner, PlanResult, realised_plan
+from harvestplan.planners.state import PlanningState, StatePlanner
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim.plan import Plan
+from harvestplan.sim.simulator import K_MAX, Simulator
+
+
+class ReplanPlanner(Planner):
+    """Follow an offline planner's plan; replan the remaining fruits on failures and new fruits.
+
+    Args:
+        base: The offline planner that makes (and remakes) the plan.
+        replan: Replan on events (False: the fixed plan of the paper's GA).
+        replan_budget_s: Time budget of each replanning call (None: the planner's default).
+        name: Registry name of the wrapper.
+    """
+
+    def __init__(self, base: StatePlanner, *, replan: bool = True, replan_budget_s: float | None = None,
+                 name: str | None = None) -> None:
+        self.base = base
+        self.replan = bool(replan)
+        self.replan_budget_s = replan_budget_s
+        self.name = name or (f"{base.name}-replan" if replan else base.name)
+
+    def _needs_replan(self, sim: Simulator, plan: Plan, ptr: list[int]) -> bool:
+        pending = {f for g, q in enumerate(plan.queues) for f, _ in q[ptr[g]:]}
+        open_now = PlanningState.from_simulator(sim, self._public).open_fruits()
+        return any(int(f) not in pending for f in open_now)
+
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None,
+              k_max: int = K_MAX) -> PlanResult:
+        rng = np.random.default_rng(seed)
+        self._public = scene.public()
+        sim = Simulator(robot, scene, k_max=k_max)
+        t0 = time.perf_counter()
+        plan, info = self.base.plan(robot, self._public, rng, time_budget_s)
+        calc = time.perf_counter() - t0
+        lb = info.get("lower_bound_s")
+        ptr = [0] * robot.num_groups
+        replans = 0
+        while not sim.done:
+            if self.replan:
+                t0 = time.perf_counter()
+                if self._needs_replan(sim, plan, ptr):
+                    state = PlanningState.from_simulator(sim, self._public)
+                    plan, _ = self.base.plan_state(state, rng, self.replan_budget_s)
+                    ptr = [0] * robot.num_groups
+                    replans += 1
+                calc += time.perf_counter() - t0
+            g = sim.deciding_group
+            mask = sim.available_mask(g)
+            lo = int(robot.group_arm_offsets[g])
+            chosen = None
+            q = plan.queues[g]
+            while ptr[g] < len(q) and chosen is None:
+                f, a = q[ptr[g]]
+                ptr[g] += 1
+                if mask[f, a - lo]:
+                    chosen = (f, a - lo)
+            if chosen is None:
+                sim.finish_group()
+            else:
+                sim.decide(*chosen)
+        result = sim.result().with_planning_time(calc)
+        return PlanResult(self.name, result, realised_plan(result, robot), lb, {"replans": replans})

@@ -1,0 +1,67 @@
+"""sim-ga: the double-chromosome GA of ref. [32] with the simulator as its fitness.
+
+Chromosomes, decoding and operators are those of :mod:`harvestplan.planners.genetic`
+(and :mod:`harvestplan.planners.tao_ga`); only the fitness differs: each individual's plan
+is run by :func:`harvestplan.sim.core.run_plan_kernel` from the planning state (what
+:class:`harvestplan.sim.plan.FastPlanEvaluator` does), so waits, sibling avoidance and
+the other beam's blocking are all counted. One individual of the first generation is the
+greedy plan (:mod:`harvestplan.planners.greedy`), so the GA never ends worse than greedy
+on the planner's own (public) view of the scene.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from harvestplan.planners.genetic import GAParams, decode
+from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.state import PlanningState, StatePlanner, run_from
+from harvestplan.planners.tao_ga import ga_plan
+from harvestplan.sim.plan import Plan
+
+
+@njit(cache=True)
+def sim_fitness(order: np.ndarray, assign: np.ndarray, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
+                grp_i: np.ndarray, fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, need: np.ndarray,
+                drop: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray,
+                arm_group: np.ndarray, k_max: int) -> np.ndarray:
+    """Simulated makespans of a population ``order [P, m]``, ``assign [P, n]`` -> ``[P]``."""
+    p, m = order.shape
+    num_groups = grp_off.shape[0] - 1
+    qf = np.empty((num_groups, max(m, 1)), dtype=np.int64)
+    qa = np.empty((num_groups, max(m, 1)), dtype=np.int64)
+    ql = np.zeros(num_groups, dtype=np.int64)
+    fit = np.empty(p)
+    for i in range(p):
+        decode(order[i], assign[i], arm_group, grp_off, qf, qa, ql)
+        fit[i] = run_from(qf, qa, ql, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
+                          grp_off, arm_group, k_max)
+    return fit
+
+
+class SimGAPlanner(StatePlanner):
+    """The GA of ref. [32] with simulator fitness, seeded with the greedy plan.
+
+    Args:
+        population, iterations, p_crossover, p_mutation, num_elite: GA parameters
+            (defaults: the paper's, Sec. 4.2).
+    """
+
+    name = "sim-ga"
+
+    def __init__(self, population: int = 50, iterations: int = 500, p_crossover: float = 0.8,
+                 p_mutation: float = 0.3, num_elite: int = 2) -> None:
+        self.params = GAParams(population, iterations, p_crossover, p_mutation, num_elite)
+
+    def plan_state(self, state: PlanningState, rng: np.random.Generator,
+                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+        args = state.kernel_args()
+
+        def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
+            return sim_fitness(order, assign, *args, state.k_max)
+
+        seed = greedy_plan(state)[:3]
+        return ga_plan(state, fitness, self.params, rng, time_budget_s, seed_queues=seed)

@@ -1,0 +1,13 @@
+"""Fixtures for the planner tests."""
+
+from __future__ import annotations
+
+import pytest
+
+from harvestplan.robot.description import Robot, paper_robot
+
+
+@pytest.fixture(scope="session")
+def robot() -> Robot:
+    """The paper's 4-arm robot."""
+    return paper_robot()

@@ -1,0 +1,30 @@
+"""Helpers for the planner tests: fast options and seeded scenes."""
+
+from __future__ import annotations
+
+import numpy as np
+from harvestplan.robot.description import Robot
+from harvestplan.scene.generators import make_scene, with_retries
+from harvestplan.scene.scene import Scene
+
+# cheap options per planner so the whole suite stays fast
+FAST_OPTIONS: dict[str, dict] = {
+    "tao-ga": {"population": 20, "iterations": 60},
+    "tao-ga-replan": {"population": 20, "iterations": 60},
+    "sim-ga": {"population": 16, "iterations": 20},
+    "sim-ga-replan": {"population": 10, "iterations": 10},
+    "lns": {"budget_s": 0.1},
+    "best": {"budget_s": 0.2},
+    "best-replan": {"budget_s": 0.2},
+    "cpsat": {"time_limit_s": 0.3},
+}
+
+
+def static_scene(robot: Robot, n: int, seed: int) -> Scene:
+    """A seeded uniform static scene."""
+    return make_scene(robot, n, np.random.default_rng(seed))
+
+
+def dynamic_scene(robot: Robot, n: int, seed: int, p: float = 0.2) -> Scene:
+    """The same layout with the paper's retries (each fruit needs 2 attempts with probability p)."""
+    return with_retries(static_scene(robot, n, seed), np.random.default_rng(seed + 1000), p)
