@@ -13,10 +13,13 @@ State is a handful of arrays (shapes use ``A`` arms, ``G`` groups, ``n`` fruits)
   from which the arm is retracted and at rest, so it may be pushed along x), ``avail``
   (time from which it may start a new approach: its placement or push has ended), x at the
   start of its last motion.
-* ``grp_f [G, 5]``: z (resting height), ``held`` (end of the grasp of the group's current
+* ``grp_f [G, 8]``: z (resting height), ``held`` (end of the grasp of the group's current
   AEG: the beam is held from the decision until then), ``motion_end`` (end of the beam's
   last committed motion), ``free`` (time the group next becomes free to decide), z at the
-  start of its last motion.
+  start of its last motion; then the lowest and highest z swept by the beam's *earlier*
+  motions that were still pending when the last one was committed, and the end of those
+  (a beam can hold several future motions: its own approach that waits, and a push that a
+  later decision scheduled after it).
 * ``grp_i [G, 3]``: fruit in flight (-1 if none), arm of that attempt, finished flag.
 * ``fruit_i [n, 3]``: status code, attempts made, in-flight flag.
 * ``misc [4]``: makespan (end of the last placement or motion), decision steps, commits.
@@ -49,7 +52,7 @@ RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = r
 # arm_f columns
 AF_X, AF_MOVE_OK, AF_AVAIL, AF_X_PREV = range(4)
 # grp_f columns
-GF_Z, GF_HELD, GF_MOTION_END, GF_FREE, GF_Z_PREV = range(5)
+GF_Z, GF_HELD, GF_MOTION_END, GF_FREE, GF_Z_PREV, GF_Z_LO, GF_Z_HI, GF_OLD_END = range(8)
 # grp_i columns
 GI_FRUIT, GI_ARM, GI_DONE = range(3)
 # fruit_i columns
@@ -188,6 +191,40 @@ def _note(cause_time: float, cause: int, best_time: float, best_cause: int) -> t
 
 
 @njit(cache=True)
+def _move_beam(grp_f: np.ndarray, h: int, t: float, z0: float, z1: float, end: float) -> None:
+    """Commit a z motion of beam ``h`` from ``z0`` to ``z1`` ending at ``end``, decided at ``t``.
+
+    Motions of one beam follow each other in time. The previous last motion, if it is still
+    pending at ``t``, joins the hull ``[GF_Z_LO, GF_Z_HI]`` of earlier pending motions (ending
+    at ``GF_OLD_END``): a later decision (start >= its own decision time >= ``t``) may overlap
+    them in time, so :func:`_swept_range` must still see them.
+    """
+    if grp_f[h, GF_MOTION_END] > t + EPS:
+        lo = min(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
+        hi = max(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
+        if grp_f[h, GF_OLD_END] > t + EPS:
+            lo = min(lo, grp_f[h, GF_Z_LO])
+            hi = max(hi, grp_f[h, GF_Z_HI])
+        grp_f[h, GF_Z_LO] = lo
+        grp_f[h, GF_Z_HI] = hi
+        grp_f[h, GF_OLD_END] = grp_f[h, GF_MOTION_END]
+    grp_f[h, GF_Z_PREV] = z0
+    grp_f[h, GF_Z] = z1
+    grp_f[h, GF_MOTION_END] = end
+
+
+@njit(cache=True)
+def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]:
+    """Lowest and highest z of beam ``h`` from ``start`` on, over its pending committed motions."""
+    lo = min(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
+    hi = max(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
+    if grp_f[h, GF_OLD_END] > start + EPS:
+        lo = min(lo, grp_f[h, GF_Z_LO])
+        hi = max(hi, grp_f[h, GF_Z_HI])
+    return lo, hi
+
+
+@njit(cache=True)
 def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
            grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, misc: np.ndarray,
            out: np.ndarray) -> None:
@@ -269,12 +306,12 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
     if top > 0:
         h = top - 1
         if grp_f[h, GF_MOTION_END] > start + EPS:
-            if min(grp_f[h, GF_Z], grp_f[h, GF_Z_PREV]) - max(top_old, top_new) < dz - EPS:
+            if _swept_range(grp_f, h, start)[0] - max(top_old, top_new) < dz - EPS:
                 start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
     if bottom < num_groups - 1:
         h = bottom + 1
         if grp_f[h, GF_MOTION_END] > start + EPS:
-            if min(bot_old, bot_new) - max(grp_f[h, GF_Z], grp_f[h, GF_Z_PREV]) < dz - EPS:
+            if min(bot_old, bot_new) - _swept_range(grp_f, h, start)[1] < dz - EPS:
                 start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
 
     # --- timing of the pick (eq. 3-5) ----------------------------------------------------
@@ -304,9 +341,7 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
             arm_f[ent, AF_AVAIL] = max(arm_f[ent, AF_AVAIL], start + dur)
         else:
             dur = axis_time(p1 - p0, vz, az)
-            grp_f[ent, GF_Z_PREV] = p0
-            grp_f[ent, GF_Z] = p1
-            grp_f[ent, GF_MOTION_END] = start + dur
+            _move_beam(grp_f, ent, t, p0, p1, start + dur)
         out[k + 4] = dur
         makespan = max(makespan, start + dur)
 
@@ -315,9 +350,7 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
     arm_f[arm, AF_X] = fx
     arm_f[arm, AF_MOVE_OK] = ret_end
     arm_f[arm, AF_AVAIL] = place_end
-    grp_f[g, GF_Z_PREV] = z0
-    grp_f[g, GF_Z] = fz
-    grp_f[g, GF_MOTION_END] = start + t_z
+    _move_beam(grp_f, g, t, z0, fz, start + t_z)
     grp_f[g, GF_HELD] = grasp_end
     grp_f[g, GF_FREE] = grasp_end
     grp_i[g, GI_FRUIT] = f

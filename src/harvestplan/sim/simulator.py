@@ -104,9 +104,9 @@ class Simulator:
         self.arm_f = np.zeros((self.num_arms, 4))
         self.arm_f[:, core.AF_X] = home_x
         self.arm_f[:, core.AF_X_PREV] = home_x
-        self.grp_f = np.zeros((self.num_groups, 5))
-        self.grp_f[:, core.GF_Z] = home_z
-        self.grp_f[:, core.GF_Z_PREV] = home_z
+        self.grp_f = np.zeros((self.num_groups, 8))
+        for col in (core.GF_Z, core.GF_Z_PREV, core.GF_Z_LO, core.GF_Z_HI):
+            self.grp_f[:, col] = home_z
         self.grp_i = np.full((self.num_groups, 3), -1, dtype=np.int64)
         self.grp_i[:, core.GI_DONE] = 0
         self.fruit_i = np.zeros((self.num_fruits, 3), dtype=np.int64)
