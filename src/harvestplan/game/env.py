@@ -233,7 +233,7 @@ class MultiArmHarvestEnv(gym.Env):
         """Apply a decision through the simulator; ``None`` for a pass on a padding row or missing arm."""
         sim = self._sim
         if not (0 <= fruit < sim.num_fruits and 0 <= arm_local < self._group_sizes[g]):
-            sim.misc[core.MI_STEPS] += 1  # the pass of Simulator.decide, for indices it does not know
+            sim.pass_turn()  # a padding row or a missing arm slot: the paper's pass
             return None
         out = sim.decide(fruit, arm_local)
         if not out.passed:

@@ -204,9 +204,9 @@ class Simulator:
             raise InvalidDecisionError(f"fruit index {fruit_id} out of range [0, {self.num_fruits})")
         arm = arms.start + int(arm_local)
         t = self.now_s
-        if not self.available_mask(g)[fruit_id, arm_local]:
-            self.misc[core.MI_STEPS] += 1
-            return StepOutcome(True, g, arm, int(fruit_id), t)
+        if not (self.reach[fruit_id, arm]
+                and core.is_available(int(fruit_id), t, self.fruit_i, self.appear, self.num_arms)):
+            return self.pass_turn(int(fruit_id), arm)
         new_fruit = self.fruit_i[fruit_id, core.FI_ATTEMPTS] == 0
         out = self._out
         core.commit(g, int(fruit_id), arm, t, self.rp, self.arm_f, self.grp_f, self.grp_i, self.fruit_i,
@@ -220,6 +220,17 @@ class Simulator:
         )
         self._deciding = self._advance()
         return outcome
+
+    def pass_turn(self, fruit_id: int = -1, arm_id: int = -1) -> StepOutcome:
+        """The paper's pass (Algorithm 1): an unavailable decision; only the step count changes.
+
+        Callers with decisions the simulator cannot name (a padding row of the Markov game)
+        pass through here directly.
+        """
+        if self.done:
+            raise InvalidDecisionError("the episode is over; call reset() before deciding again")
+        self.misc[core.MI_STEPS] += 1
+        return StepOutcome(True, self._deciding, arm_id, fruit_id, self.now_s)
 
     def finish_group(self) -> None:
         """The waiting group takes no further assignment (a plan ran out); not a decision step."""
