@@ -88,3 +88,16 @@ def _json_default(o: Any) -> Any:
     if isinstance(o, Path):
         return str(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def run_plan_file(plan_file: Path, robot: str, scene: Path | None):  # noqa: ANN201 - (Robot, Scene, content, SimResult)
+    """Load robot, scene and plan file, warn when the plan was made for others, and simulate it."""
+    from harvestplan.export.plan_file import check_fits, read_plan
+    from harvestplan.sim.plan import execute_plan
+
+    rb = get_robot(robot)
+    sc = get_scene(scene, rb, None, 0, "uniform", False)
+    pl, content = read_plan(plan_file)
+    for w in check_fits(content, rb, sc):
+        console.print(f"warning: {w}")
+    return rb, sc, pl, content, execute_plan(rb, sc, pl)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from harvestplan.cli.common import console, emit_json, get_robot, get_scene, guard_outputs, out_console
+from harvestplan.cli.common import console, emit_json, get_robot, get_scene, guard_outputs, out_console, run_plan_file
 
 
 def plan(
@@ -53,16 +53,10 @@ def simulate(
     json_out: Annotated[bool, typer.Option("--json", help="Print metrics as JSON on stdout.")] = False,
 ) -> None:
     """Execute a plan file in the simulator and report its metrics."""
-    from harvestplan.export.plan_file import check_fits, read_plan, write_plan
-    from harvestplan.sim.plan import execute_plan
+    from harvestplan.export.plan_file import write_plan
 
     guard_outputs([p for p in (out, gantt) if p], force)
-    rb = get_robot(robot)
-    sc = get_scene(scene, rb, None, 0, "uniform", False)
-    pl, content = read_plan(plan_file)
-    for w in check_fits(content, rb, sc):
-        console.print(f"warning: {w}")
-    res = execute_plan(rb, sc, pl)
+    rb, sc, pl, content, res = run_plan_file(plan_file, robot, scene)
     if out:
         write_plan(out, pl, res, rb, sc, planner=str(content.get("planner", "")), seed=int(content.get("seed", 0)))
     if gantt:

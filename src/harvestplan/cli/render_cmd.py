@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from harvestplan.cli.common import console, get_robot, get_scene, guard_outputs, out_console
+from harvestplan.cli.common import console, guard_outputs, out_console, run_plan_file
 
 
 def render(
@@ -20,19 +20,12 @@ def render(
     force: Annotated[bool, typer.Option(help="Overwrite an existing file.")] = False,
 ) -> None:
     """Animate a plan: beams, end effectors and fruits over time."""
-    from harvestplan.export.plan_file import check_fits, read_plan
     from harvestplan.plotting.animation import render_gif
-    from harvestplan.sim.plan import execute_plan
 
     guard_outputs([out], force)
     if fps < 1 or speedup <= 0:
         raise typer.BadParameter("--fps must be >= 1 and --speedup > 0")
-    rb = get_robot(robot)
-    sc = get_scene(scene, rb, None, 0, "uniform", False)
-    pl, content = read_plan(plan_file)
-    for w in check_fits(content, rb, sc):
-        console.print(f"warning: {w}")
-    res = execute_plan(rb, sc, pl)
+    rb, sc, _, _, res = run_plan_file(plan_file, robot, scene)
     with console.status("rendering frames"):
         n = render_gif(res, rb, sc, out, fps=fps, speedup=speedup)
     out_console.print(f"wrote {n} frames to {out}")
