@@ -49,13 +49,16 @@ def calc_times(robot, sizes=(25, 50, 100)) -> list[str]:  # noqa: ANN001
 def quality(robot, seeds: int, sizes=(25, 50)) -> list[str]:  # noqa: ANN001
     """Markdown rows: mean makespan, remaining, gap to the lower bound, static and dynamic."""
     rows = ["| fruits | planner | static makespan s | static gap to LB | dynamic makespan s | dynamic remaining |"
-            " dynamic attempts | dynamic gap to LB (complete runs) |", "|---|---|---|---|---|---|---|---|"]
+            " dynamic attempts | dynamic gap to retry-valid LB (complete runs) |", "|---|---|---|---|---|---|---|---|"]
     for n in sizes:
         lbs, stats = [], {k: {"s": [], "d": [], "r": [], "a": [], "gs": [], "gd": []} for k in QUALITY}
         for seed in range(seeds):
             static = make_scene(robot, n, np.random.default_rng(10_000 + seed))
             dynamic = with_retries(static, np.random.default_rng(20_000 + seed), 0.2)
             lb = lower_bound(robot, static, time_limit_s=5.0).lower_bound_s
+            # the default (arms) relaxation is proven for runs that attempt each fruit once;
+            # runs with retries are held against the beam relaxation, which stays valid for them
+            lb_retry = lower_bound(robot, static, time_limit_s=5.0, model="beam").lower_bound_s
             lbs.append(lb)
             for name, opts in QUALITY.items():
                 st = stats[name]
@@ -67,7 +70,7 @@ def quality(robot, seeds: int, sizes=(25, 50)) -> list[str]:  # noqa: ANN001
                 st["r"].append(d.remaining)
                 st["a"].append(d.attempts)
                 if d.remaining == 0:
-                    st["gd"].append(d.makespan_s / lb - 1)
+                    st["gd"].append(d.makespan_s / lb_retry - 1)
         rows.append(f"| {n} | *lower bound* | {np.mean(lbs):.1f} | | | | | |")
         for name, st in stats.items():
             gd = f"{100 * np.mean(st['gd']):.1f} % ({len(st['gd'])} runs)" if st["gd"] else "-"

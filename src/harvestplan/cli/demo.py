@@ -67,7 +67,8 @@ def demo(
                     raise
                 console.print(f"skipped {name}: {exc}")
             progress.advance(task)
-    lbs = [r.lower_bound_s for r in results if r.lower_bound_s is not None]
+    # the CP-SAT bound is proven for runs that attempt each fruit once (docs/lower_bound.md)
+    lbs = [r.lower_bound_s for r in results if r.lower_bound_s is not None and not sc.is_dynamic]
     lower_bound = max(lbs) if lbs else None
     rows = [{"planner": r.planner, **{k: v for k, v in r.result.to_dict().items() if not isinstance(v, (tuple, dict, list))}}
             for r in results]
