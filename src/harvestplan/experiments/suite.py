@@ -10,6 +10,7 @@ How the paper's protocol maps to jobs (docs/results/README.md repeats this):
   planner once per layout with planner seed = run index; max/min/mean/variance over runs.
 * Table 3 (dynamic): the first ``rounds`` of those layouts with the paper's failures (each
   fruit needs two attempts with probability 0.2); total time, time per attempt, remaining.
+  Our stronger rows here are the replanning ones (a fixed plan cannot retry a failed pick).
 * Table 4: the per-pick breakdown of round II at 25 fruits; Table 5: energy per round.
 * Fig. 6: end-effector paths of run 1 at 25 and 50 fruits, for [32] and PPO; Gantt charts.
 """
@@ -33,6 +34,7 @@ class SuiteConfig:
     p_two_attempts: float = 0.2
     paper_planners: tuple[str, ...] = ("random", "tao-ga", "ppo")
     extra_planners: tuple[str, ...] = ("greedy", "ppo-best-of-k", "tao-ga-replan", "best", "cpsat")
+    dynamic_planners: tuple[str, ...] = ("tao-ga", "ppo", "greedy", "ppo-best-of-k", "tao-ga-replan", "best-replan")
     scale_sizes: tuple[int, ...] = (25, 50, 100, 200)
     scale_layouts: int = 3
     scale_planners: tuple[str, ...] = ("random", "greedy", "tao-ga", "ppo", "best")
@@ -55,7 +57,8 @@ class SuiteConfig:
     @classmethod
     def quick(cls) -> SuiteConfig:
         """A few minutes on 2 cores: fewer runs, sizes and budgets."""
-        return cls(runs=2, rounds=2, extra_planners=("greedy", "tao-ga-replan", "cpsat"), scale_sizes=(25, 50, 100),
+        return cls(runs=2, rounds=2, extra_planners=("greedy", "tao-ga-replan", "cpsat"),
+                   dynamic_planners=("tao-ga", "ppo", "greedy", "tao-ga-replan"), scale_sizes=(25, 50, 100),
                    scale_layouts=1, scale_planners=("random", "greedy", "tao-ga", "ppo"), many_arm_sizes=(50,),
                    many_arm_planners=("greedy", "tao-ga"), fail_rates=(0.0, 0.2, 0.4), fail_size=25,
                    noise_sigmas_m=(0.0, 0.02), noise_size=25, time_budget_s=1.0)
@@ -73,7 +76,7 @@ def suite_jobs(cfg: SuiteConfig, registered: set[str]) -> dict[str, list[Job]]:
     paper = [p for p in cfg.paper_planners + cfg.extra_planners if p in registered]
     sections = {
         "table2": _jobs(cfg, paper, cfg.robot, cfg.paper_sizes, cfg.runs, "static", registered),
-        "table3": _jobs(cfg, [p for p in paper if p != "random"], cfg.robot, cfg.paper_sizes, cfg.rounds,
+        "table3": _jobs(cfg, cfg.dynamic_planners, cfg.robot, cfg.paper_sizes, cfg.rounds,
                         f"retries:{cfg.p_two_attempts}", registered),
         "scale": _jobs(cfg, cfg.scale_planners, cfg.robot, cfg.scale_sizes, cfg.scale_layouts, "static", registered),
         "many_arm": _jobs(cfg, cfg.many_arm_planners, cfg.many_arm_robot, cfg.many_arm_sizes, cfg.scale_layouts,
@@ -88,6 +91,6 @@ def suite_jobs(cfg: SuiteConfig, registered: set[str]) -> dict[str, list[Job]]:
 
 def missing_planners(cfg: SuiteConfig, registered: set[str]) -> list[str]:
     """Planners the suite asks for that are not registered."""
-    wanted = set(cfg.paper_planners + cfg.extra_planners + cfg.scale_planners + cfg.many_arm_planners
+    wanted = set(cfg.paper_planners + cfg.extra_planners + cfg.dynamic_planners + cfg.scale_planners + cfg.many_arm_planners
                  + cfg.fail_planners + cfg.noise_planners)
     return sorted(wanted - registered)
