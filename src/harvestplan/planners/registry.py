@@ -69,7 +69,7 @@ def _load_builtins() -> None:
 
 
 def _load_learned() -> None:
-    """The learned planners (``ppo``, ``ppo-best-of-k``); their policy file loads only when one is used."""
+    """The learned planners (``ppo``, ``ppo-best-of-k``); a missing policy file fails only when one runs."""
     try:
         from harvestplan.learning.policy_planner import register
     except ImportError as exc:  # a partial install without the learning stack

@@ -1,0 +1,45 @@
+"""``harvestplan train``: PPO with self-attention and the paper's curriculum (docs/learning.md)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from harvestplan.cli.common import out_console
+
+
+def train(
+    out: Annotated[Path, typer.Option(help="Run folder: checkpoints/, TensorBoard logs (tb/), eval.csv, config.toml.")],
+    config: Annotated[Path | None, typer.Option(help="Training TOML (see docs/learning.md); default: --preset.")] = None,
+    preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores) or paper (1e8, 1e6, 1e8 steps).")] = "cpu",
+    resume: Annotated[bool, typer.Option(help="Continue from OUT/checkpoints/last (the step count continues).")] = False,
+    network: Annotated[str | None, typer.Option(help="Override the network: fruit_attention or paper.")] = None,
+    no_bc: Annotated[bool, typer.Option("--no-bc", help="Pure PPO: no behaviour-cloning warm start.")] = False,
+    threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
+    max_wall_s: Annotated[float | None, typer.Option(help="Stop PPO after this many seconds (resume later).")] = None,
+) -> None:
+    """Train a policy; Ctrl-C or --max-wall-s stops it with a checkpoint you can --resume."""
+    from harvestplan.learning.config import load_config
+    from harvestplan.learning.config import preset as make_preset
+    from harvestplan.learning.train import train as run
+
+    if out.exists() and any(out.iterdir()) and not resume and (out / "checkpoints").exists():
+        from harvestplan.cli.common import OutputExistsError
+
+        raise OutputExistsError(f"{out} already holds a training run; pass --resume to continue it or choose another --out")
+    cfg = load_config(config) if config else make_preset(preset)
+    if network:
+        cfg = cfg.with_(network=network)
+    if no_bc:
+        cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
+    res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s)
+    out_console.print(f"done: {res.steps} steps; last eval score {res.last_score:.1f}, best {res.best_score:.1f}")
+    out_console.print(f"best policy: {res.best}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to the app."""
+    app.command()(train)

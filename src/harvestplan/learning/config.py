@@ -1,0 +1,331 @@
+"""Training configuration: frozen dataclasses loaded from TOML, and the two presets.
+
+A config file looks like this (every key optional; the preset named by ``preset`` fills the
+rest)::
+
+    preset = "cpu"                  # "cpu" or "paper"
+    [train]
+    network = "fruit_attention"     # or "paper" (Fig. 4)
+    n_max = 50
+    [ppo]
+    learning_rate = 5e-4            # Table 1
+    gamma = 0.95                    # Table 1
+    [bc]
+    teacher = "greedy"              # "" for pure PPO
+    [[stages]]                      # the curriculum of Sec. 4.1.2, in order
+    name = "fixed-50"
+    mode = "fixed"                  # one layout for the whole stage
+    steps = 20000
+    min_fruits = 50
+    max_fruits = 50
+
+Curriculum modes (Sec. 4.1.2): ``fixed`` (stage 1: one 50-fruit layout at every reset),
+``counts`` (stage 2: the same layout's fruits, a random subset of a random count at every
+reset), ``random`` (stage 3: a new random layout and count at every reset). A list of
+stages replaces the preset's list as a whole.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from harvestplan.errors import ConfigError
+
+STAGE_MODES = ("fixed", "counts", "random")
+PRESETS = ("cpu", "paper")
+
+
+def _take(cls: type, data: dict[str, Any], where: str) -> Any:
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(f"unknown keys {unknown} in [{where}]; known keys are {sorted(known)}")
+    return cls(**data)
+
+
+def _positive(where: str, **values: float) -> None:
+    for k, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ConfigError(f"{where}.{k} must be a positive number, got {v!r}")
+
+
+@dataclass(frozen=True)
+class StageConfig:
+    """One curriculum stage.
+
+    Attributes:
+        name: Label (TensorBoard and logs).
+        mode: ``fixed``, ``counts`` or ``random`` (module docstring).
+        steps: Environment steps of PPO in this stage.
+        min_fruits, max_fruits: Fruit count range of the scenes (inclusive).
+        scene_kind: Scene generator, ``uniform`` or ``clustered``; ``mixed`` alternates.
+        p_two_attempts: Probability that a fruit needs two attempts (dynamic scenes, Sec. 4.2.2).
+    """
+
+    name: str
+    mode: str
+    steps: int
+    min_fruits: int = 20
+    max_fruits: int = 50
+    scene_kind: str = "uniform"
+    p_two_attempts: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in STAGE_MODES:
+            raise ConfigError(f"stage {self.name!r}: mode {self.mode!r} unknown; choose one of {list(STAGE_MODES)}")
+        object.__setattr__(self, "steps", int(self.steps))
+        if self.steps < 0:
+            raise ConfigError(f"stage {self.name!r}: steps must be >= 0")
+        if not 1 <= self.min_fruits <= self.max_fruits:
+            raise ConfigError(f"stage {self.name!r}: need 1 <= min_fruits <= max_fruits, got {self.min_fruits}, {self.max_fruits}")
+        if self.scene_kind not in ("uniform", "clustered", "mixed"):
+            raise ConfigError(f"stage {self.name!r}: scene_kind must be uniform, clustered or mixed")
+        if not 0.0 <= self.p_two_attempts <= 1.0:
+            raise ConfigError(f"stage {self.name!r}: p_two_attempts must be in [0, 1]")
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """MaskablePPO hyper-parameters (gamma and learning rate from Table 1).
+
+    ``reward_scale`` multiplies the env's reward before PPO sees it (the +100 harvest bonus
+    would otherwise give value losses in the thousands, which swamp the shared extractor);
+    it changes no optimum. TensorBoard's ``charts/`` show the unscaled terms.
+    """
+
+    learning_rate: float = 5e-4
+    gamma: float = 0.95
+    n_envs: int = 8
+    n_steps: int = 256
+    batch_size: int = 512
+    n_epochs: int = 4
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    target_kl: float = 0.0
+    reward_scale: float = 0.05
+
+    def __post_init__(self) -> None:
+        _positive("ppo", learning_rate=self.learning_rate, n_envs=self.n_envs, n_steps=self.n_steps,
+                  batch_size=self.batch_size, n_epochs=self.n_epochs, clip_range=self.clip_range)
+        if not 0.0 < self.gamma <= 1.0 or not 0.0 < self.gae_lambda <= 1.0:
+            raise ConfigError("ppo.gamma and ppo.gae_lambda must be in (0, 1]")
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Network sizes. ``fruit_attention``: d_model, num_layers, num_heads; ``paper``: T, d, width."""
+
+    d_model: int = 64
+    num_layers: int = 2
+    num_heads: int = 4
+    num_tokens: int = 16
+    token_dim: int = 16
+    features_dim: int = 256
+
+    def __post_init__(self) -> None:
+        _positive("net", **asdict(self))
+        if self.d_model % self.num_heads:
+            raise ConfigError(f"net.d_model ({self.d_model}) must be divisible by net.num_heads ({self.num_heads})")
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Behaviour-cloning warm start from a registered planner's decisions (off when teacher is "").
+
+    Attributes:
+        teacher: Registry name of the teacher, or "" for pure PPO. An online planner
+            (``greedy``) labels every state it visits; an offline one (``lns``) plans each
+            scene once on the public scene and its plan is replayed (greedy decides where
+            the plan has nothing available, e.g. retries in dynamic scenes).
+        episodes: Teacher episodes recorded (scenes drawn like the last stage's).
+        teacher_budget_s: Planning time per scene of an offline teacher.
+        demos_cache: Optional ``.npz`` path: loaded instead of recording when it exists,
+            written after recording otherwise (recording the LNS teacher is the slow part).
+        epochs: Passes over the recorded decisions.
+        learning_rate: Adam learning rate of the cloning phase.
+        batch_size: Decisions per gradient step.
+        value_coef: Weight of the value regression on the teacher's discounted returns.
+        dagger_rounds: DAgger rounds after the first fit (online teachers only): the student
+            drives, the teacher labels the states it visits, the policy is refit on all samples.
+        dagger_episodes: Episodes recorded per DAgger round.
+        dagger_epochs: Passes over the aggregated samples per DAgger round.
+    """
+
+    teacher: str = ""
+    episodes: int = 200
+    teacher_budget_s: float = 1.0
+    demos_cache: str = ""
+    epochs: int = 8
+    learning_rate: float = 1e-3
+    batch_size: int = 256
+    value_coef: float = 0.5
+    dagger_rounds: int = 0
+    dagger_episodes: int = 100
+    dagger_epochs: int = 4
+
+    def __post_init__(self) -> None:
+        _positive("bc", episodes=self.episodes, epochs=self.epochs, learning_rate=self.learning_rate,
+                  batch_size=self.batch_size, teacher_budget_s=self.teacher_budget_s)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything a training run needs; ``run_name`` is ``preset__network__seed``.
+
+    Attributes:
+        preset: The preset this config started from.
+        network: ``fruit_attention`` (default) or ``paper``.
+        robot: Built-in robot name or a robot TOML path.
+        n_max: Fruit capacity of the observation and action spaces.
+        seed: Master seed (training scenes; evaluation scenes use their own seed range).
+        eval_every_steps: Evaluate on held-out scenes every this many env steps.
+        eval_scenes: Held-out scenes per evaluation (fruit counts 25 and 50, alternating).
+        eval_seed: First seed of the held-out evaluation scenes.
+        checkpoint_every_steps: Write a checkpoint every this many env steps.
+        ppo, net, bc: Sub-configs.
+        stages: The curriculum, in order.
+    """
+
+    preset: str = "cpu"
+    network: str = "fruit_attention"
+    robot: str = "paper"
+    n_max: int = 50
+    seed: int = 0
+    eval_every_steps: int = 20_000
+    eval_scenes: int = 8
+    eval_seed: int = 900_000
+    checkpoint_every_steps: int = 20_000
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    net: NetConfig = field(default_factory=NetConfig)
+    bc: BCConfig = field(default_factory=BCConfig)
+    stages: tuple[StageConfig, ...] = ()
+
+    def __post_init__(self) -> None:
+        from harvestplan.learning.extractors import NETWORKS
+
+        if self.network not in NETWORKS:
+            raise ConfigError(f"train.network {self.network!r} unknown; choose one of {list(NETWORKS)}")
+        object.__setattr__(self, "stages", tuple(self.stages))
+        if not self.stages:
+            raise ConfigError("a training config needs at least one [[stages]] entry")
+        _positive("train", n_max=self.n_max, eval_every_steps=self.eval_every_steps,
+                  checkpoint_every_steps=self.checkpoint_every_steps)
+        for s in self.stages:
+            if s.max_fruits > self.n_max:
+                raise ConfigError(f"stage {s.name!r}: max_fruits {s.max_fruits} exceeds n_max {self.n_max}")
+
+    @property
+    def total_steps(self) -> int:
+        """PPO env steps over all stages."""
+        return sum(s.steps for s in self.stages)
+
+    @property
+    def run_name(self) -> str:
+        """``preset__network__seed`` (CleanRL-style run names)."""
+        return f"{self.preset}__{self.network}__{self.seed}"
+
+    def stage_at(self, step: int) -> tuple[int, StageConfig]:
+        """Index and stage that env step ``step`` falls into (the last stage past the end)."""
+        acc = 0
+        for i, s in enumerate(self.stages):
+            acc += s.steps
+            if step < acc:
+                return i, s
+        return len(self.stages) - 1, self.stages[-1]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (JSON/TOML-ready), the inverse of :func:`config_from_dict`."""
+        d = asdict(self)
+        d["stages"] = [asdict(s) for s in self.stages]
+        return d
+
+    def with_(self, **changes: Any) -> TrainConfig:
+        """A copy with some top-level fields replaced."""
+        return replace(self, **changes)
+
+
+def _preset_dict(name: str) -> dict[str, Any]:
+    if name == "paper":
+        # Sec. 4.1.2: 1e8 steps on a fixed 50-fruit layout, 1e6 with varying counts, 1e8 random.
+        return {"preset": "paper", "eval_every_steps": 1_000_000, "checkpoint_every_steps": 1_000_000,
+                "eval_scenes": 20, "ppo": {"n_envs": 16, "n_steps": 1024, "batch_size": 2048, "n_epochs": 10},
+                "stages": [
+                    {"name": "fixed-50", "mode": "fixed", "steps": 100_000_000, "min_fruits": 50, "max_fruits": 50},
+                    {"name": "varying-counts", "mode": "counts", "steps": 1_000_000, "min_fruits": 20, "max_fruits": 50},
+                    {"name": "random", "mode": "random", "steps": 100_000_000, "min_fruits": 20, "max_fruits": 50},
+                ]}
+    if name == "cpu":
+        # <= 90 min on 2 cores: behaviour cloning of the LNS search's plans (about 15 min to record
+        # 900 plans at 1 s each, 5 min to fit), then PPO fine-tuning through a short curriculum.
+        return {"preset": "cpu", "eval_every_steps": 20_000, "checkpoint_every_steps": 20_000, "eval_scenes": 16,
+                # gamma 1: the undiscounted return is -0.1 * makespan (+ bonuses), the objective itself; with
+                # Table 1's 0.95 the fine-tuning drifted from the cloned plans toward myopic (greedy-like) choices
+                "ppo": {"n_envs": 8, "n_steps": 128, "batch_size": 256, "n_epochs": 4, "learning_rate": 5e-5,
+                        "gamma": 1.0, "clip_range": 0.1, "ent_coef": 0.0, "target_kl": 0.02},
+                "bc": {"teacher": "lns", "episodes": 900, "teacher_budget_s": 1.0, "epochs": 8},
+                "stages": [
+                    {"name": "fixed-50", "mode": "fixed", "steps": 10_000, "min_fruits": 50, "max_fruits": 50},
+                    {"name": "varying-counts", "mode": "counts", "steps": 10_000, "min_fruits": 20, "max_fruits": 50},
+                    {"name": "random", "mode": "random", "steps": 600_000, "min_fruits": 20, "max_fruits": 50,
+                     "scene_kind": "mixed", "p_two_attempts": 0.1},
+                ]}
+    raise ConfigError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
+
+
+def config_from_dict(data: dict[str, Any]) -> TrainConfig:
+    """Build a config: the preset named by ``data["preset"]`` (default ``cpu``), overridden by ``data``.
+
+    Accepts both the flat form of :meth:`TrainConfig.to_dict` and TOML files with a
+    ``[train]`` table.
+    """
+    data = dict(data)
+    train = dict(data.pop("train", {}))
+    preset = str(data.get("preset", train.get("preset", "cpu")))
+    base = _preset_dict(preset)
+    merged: dict[str, Any] = {k: v for k, v in base.items() if k not in ("ppo", "net", "bc", "stages")}
+    merged.update({k: v for k, v in data.items() if k not in ("ppo", "net", "bc", "stages")})
+    merged.update(train)
+    top = {f.name for f in fields(TrainConfig)} - {"ppo", "net", "bc", "stages"}
+    unknown = sorted(set(merged) - top)
+    if unknown:
+        raise ConfigError(f"unknown training keys {unknown}; known keys are {sorted(top)}")
+    try:
+        ppo = _take(PPOConfig, {**base.get("ppo", {}), **data.get("ppo", {})}, "ppo")
+        net = _take(NetConfig, {**base.get("net", {}), **data.get("net", {})}, "net")
+        bc = _take(BCConfig, {**base.get("bc", {}), **data.get("bc", {})}, "bc")
+        stages = tuple(_take(StageConfig, dict(s), "stages") for s in data.get("stages", base["stages"]))
+        return TrainConfig(**merged, ppo=ppo, net=net, bc=bc, stages=stages)
+    except TypeError as exc:
+        raise ConfigError(f"bad training config: {exc}") from exc
+
+
+def preset(name: str, **overrides: Any) -> TrainConfig:
+    """A preset (``cpu`` or ``paper``) with optional top-level overrides."""
+    return config_from_dict({"preset": name, **overrides})
+
+
+def load_config(path: str | Path) -> TrainConfig:
+    """Load a training config from a TOML file (see the module docstring)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise ConfigError(f"training config {p} does not exist") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"training config {p} is not valid TOML: {exc}") from exc
+    return config_from_dict(data)
+
+
+def config_to_toml(cfg: TrainConfig) -> str:
+    """TOML text that :func:`load_config` reads back to ``cfg``."""
+    import tomli_w
+
+    d = cfg.to_dict()
+    return tomli_w.dumps(d)

@@ -1,0 +1,289 @@
+"""The learned planners ``ppo`` (greedy decoding) and ``ppo-best-of-k`` (sampling, simulator keeps the best).
+
+    from harvestplan.planners.registry import get_planner
+    get_planner("ppo").solve(robot, scene, seed=0)                 # the shipped policy
+    get_planner("ppo-best-of-k", k=16).solve(robot, scene, seed=0)
+    get_planner("ppo", policy="runs/x/best.json")                  # any policy file
+
+* ``ppo``: whenever a group waits, the policy scores every available (fruit, arm) and the
+  best one is taken (argmax of the masked logits).
+* ``ppo-best-of-k``: from the current state, ``k`` rollouts (one greedy, ``k - 1`` sampled
+  from the policy) run in a batch on a simulator of the **public** scene (what the robot
+  knows: one attempt per fruit); the decisions of the shortest rollout are followed for as
+  long as the real run matches its prediction. When it does not (a picking attempt failed,
+  a fruit appeared), it replans from the real state the same way.
+
+The network runs with one thread, under ``inference_mode``; the per-fruit network is fed only
+the fruits still to pick (picked, invalid and undetected fruits are masked in training, so
+dropping them changes nothing).
+"""
+
+from __future__ import annotations
+
+import logging
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from harvestplan.errors import PolicyFileError
+from harvestplan.learning.features import ObservationEncoder
+from harvestplan.planners.base import OnlinePlanner
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim.simulator import Simulator
+
+if TYPE_CHECKING:  # torch loads only when a learned planner is made (keeps the registry fast)
+    import torch as th
+
+    from harvestplan.learning.policy_io import PolicyFile
+
+log = logging.getLogger(__name__)
+
+SHIPPED_POLICY = "fruit_attention_cpu"
+
+
+def shipped_policy_path() -> Path:
+    """Stem of the policy shipped inside the package (``learning/policies/``)."""
+    return Path(str(resources.files("harvestplan.learning").joinpath("policies", SHIPPED_POLICY)))
+
+
+def build_policy(meta: dict[str, Any]) -> th.nn.Module:
+    """An untrained SB3 policy of the network, layout and sizes recorded in ``meta``."""
+    from gymnasium import spaces
+
+    from harvestplan.learning.extractors import policy_spec
+
+    lay = meta["layout"]
+    obs_dim = int(lay["n_max"]) * int(lay["fruit_feat"]) + int(lay["global_feat"])
+    cls, kw = policy_spec(meta["network"], lay, meta.get("net", {}))
+    return cls(spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32), spaces.Discrete(int(lay["n_max"]) * int(lay["max_arms"])),
+               lambda _: 0.0, **kw)
+
+
+class PolicyRunner:
+    """Scores decisions with a policy for any simulator state of one robot.
+
+    Args:
+        policy: An SB3 MaskableActorCriticPolicy built by :func:`build_policy` (or in training).
+        meta: Its metadata (``network``, ``layout``, ``robot_hash``).
+        robot: The robot it runs on.
+    """
+
+    def __init__(self, policy: th.nn.Module, meta: dict[str, Any], robot: Robot) -> None:
+        self.policy, self.meta, self.robot = policy, meta, robot
+        self.network = meta["network"]
+        self.n_max = int(meta["layout"]["n_max"])
+        self.M = robot.max_arms_per_group
+        self._enc: dict[int, ObservationEncoder] = {}
+
+    @classmethod
+    def from_file(cls, path: str | Path, robot: Robot) -> PolicyRunner:
+        """Load a policy file for ``robot`` (PolicyFileError when it is missing, corrupt or foreign)."""
+        from harvestplan.learning.policy_io import load_policy_file
+
+        pf = load_policy_file(path, robot=robot)
+        return cls.from_policy_file(pf, robot)
+
+    @classmethod
+    def from_policy_file(cls, pf: PolicyFile, robot: Robot) -> PolicyRunner:
+        """Build from an already loaded file."""
+        from harvestplan.learning.policy_io import load_state_into
+
+        try:
+            policy = build_policy(pf.meta)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise PolicyFileError(f"policy metadata is incomplete or inconsistent: {exc}") from None
+        load_state_into(policy, pf)
+        policy.set_training_mode(False)
+        return cls(policy, pf.meta, robot)
+
+    def encoder(self, num_fruits: int) -> ObservationEncoder:
+        """Encoder for a scene of ``num_fruits`` (exact size for the per-fruit net, ``n_max`` for the paper net)."""
+        if self.network == "paper":
+            if num_fruits > self.n_max:
+                raise PolicyFileError(f"the paper network was trained for at most n_max={self.n_max} fruits; "
+                                      f"this scene has {num_fruits}")
+            num_fruits = self.n_max
+        enc = self._enc.get(num_fruits)
+        if enc is None:
+            enc = self._enc[num_fruits] = ObservationEncoder(self.robot, max(num_fruits, 1))
+        return enc
+
+    def logits(self, sims: list[Simulator], observed_m: np.ndarray) -> np.ndarray:
+        """Masked logits ``[len(sims), n * M]`` (``-inf`` where unavailable) for sims of one scene."""
+        import torch as th
+
+        n = sims[0].num_fruits
+        enc = self.encoder(n)
+        lay = enc.layout
+        toks, globs, masks = [], [], []
+        for s in sims:
+            tok, glob = enc.encode_parts(s, observed_m)
+            toks.append(tok.copy())
+            globs.append(glob.copy())
+            masks.append(enc.action_mask(s))
+        mask = np.stack(masks)
+        with th.inference_mode():
+            if self.network == "fruit_attention":
+                tok = np.stack(toks)
+                keep = np.flatnonzero(((tok[..., 0] > 0.5) & (tok[..., 1] < 0.5)).any(axis=0))
+                tk = th.as_tensor(tok[:, keep], dtype=th.float32)
+                net = self.policy.fruit_net
+                x, _, _ = net.encode(tk, th.as_tensor(np.stack(globs), dtype=th.float32))
+                out = np.full((len(sims), lay.n_max, self.M), -np.inf)
+                out[:, keep] = net.pair_logits(x, tk).numpy().reshape(len(sims), len(keep), self.M)
+                out = out.reshape(len(sims), -1)
+            else:
+                obs = np.concatenate([np.stack(toks).reshape(len(sims), -1), np.stack(globs)], axis=1)
+                feats = self.policy.extract_features(th.as_tensor(obs, dtype=th.float32))
+                out = self.policy.action_net(self.policy.mlp_extractor.forward_actor(feats)).numpy().astype(np.float64)
+        out[~mask] = -np.inf
+        return out[:, : n * self.M] if self.network == "fruit_attention" else out
+
+    def choose(self, sims: list[Simulator], observed_m: np.ndarray, sample: np.ndarray,
+               rng: np.random.Generator) -> list[tuple[int, int]]:
+        """One decision per sim: argmax where ``sample`` is False, a policy sample where True."""
+        lg = self.logits(sims, observed_m)
+        out = []
+        for i in range(len(sims)):
+            if sample[i]:
+                p = np.exp(lg[i] - lg[i].max())
+                a = int(rng.choice(len(p), p=p / p.sum()))
+            else:
+                a = int(np.argmax(lg[i]))
+            out.append(divmod(a, self.M))
+        return out
+
+
+_LOADED: dict[str, tuple[th.nn.Module, dict[str, Any]]] = {}
+
+
+def load_policy(policy: str | Path | None) -> tuple[th.nn.Module, dict[str, Any]]:
+    """The SB3 policy and metadata of a policy file (default: the shipped one), cached per path."""
+    from harvestplan.learning.policy_io import load_policy_file, load_state_into
+
+    from harvestplan.learning.policy_io import stem_of
+
+    path = shipped_policy_path() if policy is None else Path(policy)
+    js = stem_of(path).with_suffix(".json")
+    key = f"{js.resolve()}:{js.stat().st_mtime_ns if js.exists() else 0}"  # a rewritten file is reloaded
+    if key not in _LOADED:
+        pf = load_policy_file(path)
+        try:
+            module = build_policy(pf.meta)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise PolicyFileError(f"policy metadata of {path} is incomplete or inconsistent: {exc}") from None
+        load_state_into(module, pf)
+        module.set_training_mode(False)
+        _LOADED.clear()
+        _LOADED[key] = (module, pf.meta)
+    return _LOADED[key]
+
+
+class PPOPlanner(OnlinePlanner):
+    """Greedy decoding of a learned policy (registry name ``ppo``).
+
+    The policy file is loaded when the planner is made (so loading is not counted as
+    planning time); a missing or broken file raises :class:`PolicyFileError` when the
+    planner is first run.
+
+    Args:
+        policy: Policy file (stem, .json or .safetensors); default: the shipped policy.
+        runner: An already built :class:`PolicyRunner` (training evaluations pass one).
+    """
+
+    name = "ppo"
+
+    def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None) -> None:
+        self.policy_path, self._given = policy, runner
+        self._runner: PolicyRunner | None = runner
+        self._loaded: tuple[th.nn.Module, dict[str, Any]] | None = None
+        self._error: PolicyFileError | None = None
+        if runner is None:
+            try:
+                self._loaded = load_policy(policy)
+            except PolicyFileError as exc:
+                self._error = exc
+
+    def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator) -> None:
+        import torch as th
+
+        from harvestplan.learning.policy_io import check_compatible
+
+        if self._error is not None:
+            raise self._error
+        if self._given is not None:
+            check_compatible(self._given.meta, robot=robot, n_max=None, where="the given policy")
+            return
+        th.set_num_threads(1)  # planning runs on one core (the 50 ms target of issue 5)
+        module, meta = self._loaded
+        check_compatible(meta, robot=robot, n_max=None, where=str(self.policy_path or shipped_policy_path()))
+        if self._runner is None or self._runner.robot is not robot:
+            self._runner = PolicyRunner(module, meta, robot)
+
+    def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
+        assert self._runner is not None, "begin() was not called"
+        return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
+
+
+class PPOBestOfKPlanner(PPOPlanner):
+    """Best of ``k`` policy rollouts on the public scene, replanned when reality departs (``ppo-best-of-k``)."""
+
+    name = "ppo-best-of-k"
+
+    def __init__(self, k: int = 8, policy: str | Path | None = None, runner: PolicyRunner | None = None) -> None:
+        super().__init__(policy, runner)
+        if int(k) < 1:
+            raise ValueError(f"k must be >= 1, got {k}")
+        self.k = int(k)
+        self._plan: list[tuple[int, int, float, np.ndarray, tuple[int, int]]] = []
+        self._ptr = 0
+        self._public_sim: Simulator | None = None
+
+    def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator) -> None:
+        super().begin(robot, public_scene, rng)
+        self._public_sim = Simulator(robot, public_scene, record_trace=False)
+        self._plan, self._ptr = [], 0
+
+    def _matches(self, sim: Simulator) -> bool:
+        if self._ptr >= len(self._plan):
+            return False
+        g, _, now, status, (f, a) = self._plan[self._ptr]
+        return (g == sim.deciding_group and abs(now - sim.now_s) < 1e-9 and np.array_equal(status, sim.fruit_i[:, 0])
+                and bool(sim.available_mask()[f, a]))
+
+    def _replan(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> None:
+        base = self._public_sim
+        base.restore(sim.snapshot())
+        base.trace = None
+        sims = [base.copy(record_trace=False) for _ in range(self.k)]
+        logs: list[list[tuple[int, int, float, np.ndarray, tuple[int, int]]]] = [[] for _ in range(self.k)]
+        sample = np.arange(self.k) > 0
+        live = list(range(self.k))
+        while live:
+            choices = self._runner.choose([sims[i] for i in live], public_scene.observed_m, sample[live], rng)
+            for i, (f, a) in zip(live, choices):
+                s = sims[i]
+                logs[i].append((s.deciding_group, 0, s.now_s, s.fruit_i[:, 0].copy(), (f, a)))
+                s.decide(f, a)
+            live = [i for i in live if not sims[i].done]
+        best = min(range(self.k), key=lambda i: (sims[i].result().remaining, sims[i].makespan_s, i))
+        self._plan, self._ptr = logs[best], 0
+
+    def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
+        if not self._matches(sim):
+            self._replan(sim, public_scene, rng)
+        step = self._plan[self._ptr]
+        self._ptr += 1
+        return step[4]
+
+
+def register() -> None:
+    """Add ``ppo`` and ``ppo-best-of-k`` to the planner registry (the policy loads on first use)."""
+    from harvestplan.planners.registry import register_planner
+
+    register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding")
+    register_planner("ppo-best-of-k", PPOBestOfKPlanner,
+                     "learned policy, best of k sampled rollouts on the public scene (option k, default 8)")

@@ -1,0 +1,338 @@
+"""Training: optional behaviour cloning, then MaskablePPO through the curriculum, with resume.
+
+    python -m harvestplan.learning.train --preset cpu --out runs/cpu          # or --config my.toml
+    python -m harvestplan.learning.train --preset cpu --out runs/cpu --resume # after an interruption
+
+Reads top to bottom: build the env copies and the model, restore ``checkpoints/last`` when
+resuming (the step count continues) or clone the teacher when asked, then learn. A callback
+switches curriculum stages, logs to TensorBoard (``charts/``: every reward term per episode,
+makespan, remaining fruits, episode length, return, held-out evaluations, steps/s;
+``losses/``: PPO's losses, KL, clip fraction, entropy; ``bc/``: the cloning phase), shows a
+progress bar, evaluates on held-out seeded scenes (``eval.csv`` too), and writes checkpoints
+atomically: ``last`` (with the optimizer, for resuming) and ``best`` (best evaluation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from sb3_contrib import MaskablePPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import CSVOutputFormat, KVWriter, Logger, TensorBoardOutputFormat
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from harvestplan.errors import PolicyFileError
+from harvestplan.game.reward import TERM_NAMES
+from harvestplan.learning.config import TrainConfig, config_to_toml, load_config, preset
+from harvestplan.learning.curriculum import LearningEnv, held_out_scenes
+from harvestplan.learning.extractors import policy_spec
+from harvestplan.learning.features import ObsLayout
+from harvestplan.learning.policy_io import load_optimizer_state, load_policy_file, load_state_into, robot_hash, save_policy
+from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
+from harvestplan.planners.base import run_online
+from harvestplan.robot.description import Robot
+from harvestplan.robot.io import load_robot
+from harvestplan.util.files import atomic_write_text
+
+log = logging.getLogger(__name__)
+REMAINING_PENALTY_S = 30.0  # evaluation score = mean makespan + this * mean remaining fruits
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What a run produced: checkpoint stems, final step count, last and best evaluation scores."""
+
+    last: Path
+    best: Path
+    steps: int
+    last_score: float
+    best_score: float
+
+
+class _RenameTags(KVWriter):
+    """TensorBoard writer that files SB3's ``train/`` keys under ``losses/`` and the rest under ``charts/``."""
+
+    def __init__(self, folder: str) -> None:
+        self.inner = TensorBoardOutputFormat(folder)
+
+    @staticmethod
+    def _tag(key: str) -> str:
+        head, _, tail = key.partition("/")
+        if head == "train":
+            return f"losses/{tail}"
+        if head in ("time", "rollout"):
+            return f"charts/{tail}"
+        return key
+
+    def write(self, key_values: dict[str, Any], key_excluded: dict[str, Any], step: int = 0) -> None:
+        self.inner.write({self._tag(k): v for k, v in key_values.items()},
+                         {self._tag(k): v for k, v in key_excluded.items()}, step)
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+def base_meta(cfg: TrainConfig, robot: Robot) -> dict[str, Any]:
+    """The JSON metadata every checkpoint of this run carries."""
+    lay = ObsLayout.for_robot(robot, cfg.n_max)
+    net = {k: v for k, v in cfg.net.__dict__.items()}
+    return {"network": cfg.network, "net": net, "layout": lay.to_dict(), "n_max": cfg.n_max, "robot_name": robot.name,
+            "robot_hash": robot_hash(robot), "config": cfg.to_dict(), "gamma": cfg.ppo.gamma}
+
+
+def evaluate(runner: PolicyRunner, robot: Robot, cfg: TrainConfig) -> dict[str, float]:
+    """Greedy decoding on the held-out scenes (half 25, half 50 fruits; static and dynamic)."""
+    k = max(cfg.eval_scenes // 2, 1)
+    out: dict[str, float] = {}
+    for dyn in (False, True):
+        spans, rem = [], []
+        for n in (25, min(50, cfg.n_max)):
+            for sc in held_out_scenes(robot, n, k, first_seed=cfg.eval_seed, dynamic=dyn):
+                res = run_online(PPOPlanner(runner=runner), robot, sc, seed=0).result
+                spans.append(res.makespan_s)
+                rem.append(res.remaining)
+        tag = "dynamic" if dyn else "static"
+        out[f"eval_{tag}_makespan_s"] = float(np.mean(spans))
+        out[f"eval_{tag}_remaining"] = float(np.mean(rem))
+    out["eval_score"] = out["eval_static_makespan_s"] + REMAINING_PENALTY_S * out["eval_dynamic_remaining"]
+    return out
+
+
+class HarvestCallback(BaseCallback):
+    """Stages, episode metrics, evaluations, checkpoints, progress bar and a wall-clock limit."""
+
+    def __init__(self, cfg: TrainConfig, robot: Robot, out_dir: Path, meta: dict[str, Any], *, start_step: int,
+                 best_score: float, progress: bool, max_wall_s: float | None) -> None:
+        super().__init__()
+        self.cfg, self.robot, self.out_dir, self.meta = cfg, robot, out_dir, meta
+        self.start_step, self.best_score, self.last_score = start_step, best_score, float("inf")
+        self.progress, self.max_wall_s = progress, max_wall_s
+        self.stage_idx = cfg.stage_at(start_step)[0]
+        self.next_eval = (start_step // cfg.eval_every_steps + 1) * cfg.eval_every_steps
+        self.next_ckpt = (start_step // cfg.checkpoint_every_steps + 1) * cfg.checkpoint_every_steps
+        self._bar: Any = None
+        self._t0 = time.perf_counter()
+
+    def _on_training_start(self) -> None:
+        n = self.training_env.num_envs
+        self._ret = np.zeros(n)
+        self._terms = np.zeros((n, len(TERM_NAMES)))
+        self._t0 = time.perf_counter()
+        if self.progress:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=self.cfg.total_steps, initial=self.start_step, unit="step", dynamic_ncols=True)
+
+    def _on_step(self) -> bool:
+        infos, dones = self.locals["infos"], self.locals["dones"]
+        for i, info in enumerate(infos):
+            self._terms[i] += [info.get(k, 0.0) for k in TERM_NAMES]
+            self._ret[i] += sum(info.get(k, 0.0) for k in TERM_NAMES)  # unscaled env reward
+            if dones[i]:
+                m = info.get("metrics", {})
+                self.logger.record_mean("charts/makespan_s", m.get("makespan_s", np.nan))
+                self.logger.record_mean("charts/remaining", m.get("remaining", np.nan))
+                self.logger.record_mean("charts/episode_length", m.get("steps", np.nan))
+                self.logger.record_mean("charts/episode_return", self._ret[i])
+                for k, name in enumerate(TERM_NAMES):
+                    self.logger.record_mean(f"charts/{name}", self._terms[i, k])
+                self._ret[i], self._terms[i] = 0.0, 0.0
+        if self._bar is not None:
+            self._bar.update(self.training_env.num_envs)
+        step = self.num_timesteps
+        idx, stage = self.cfg.stage_at(step)
+        if idx != self.stage_idx:
+            self.stage_idx = idx
+            self.training_env.env_method("set_stage", stage)
+            log.info("step %d: curriculum stage %d (%s)", step, idx + 1, stage.name)
+        self.logger.record("charts/stage", idx + 1)
+        if step >= self.next_eval:
+            self.next_eval += self.cfg.eval_every_steps
+            self.run_eval()
+        if step >= self.next_ckpt:
+            self.next_ckpt += self.cfg.checkpoint_every_steps
+            self.save("last", with_optimizer=True)
+        elapsed = time.perf_counter() - self._t0
+        self.logger.record("charts/steps_per_s", (step - self.start_step) / max(elapsed, 1e-9))
+        return self.max_wall_s is None or elapsed < self.max_wall_s
+
+    def run_eval(self) -> dict[str, float]:
+        """Evaluate the current policy; keep it as ``best`` when it scores best."""
+        res = evaluate(PolicyRunner(self.model.policy, self.meta, self.robot), self.robot, self.cfg)
+        step = self.num_timesteps
+        for k, v in res.items():
+            self.logger.record(f"charts/{k}", v)
+        self.last_score = res["eval_score"]
+        improved = res["eval_score"] < self.best_score
+        if improved:
+            self.best_score = res["eval_score"]
+            self.save("best", with_optimizer=False)
+        write_eval_row(self.out_dir / "eval.csv", step, res)
+        log.info("step %d: eval %s%s", step, {k: round(v, 2) for k, v in res.items()}, " (best)" if improved else "")
+        return res
+
+    def save(self, name: str, *, with_optimizer: bool) -> Path:
+        """Write checkpoint ``name`` (atomically)."""
+        meta = {**self.meta, "step": int(self.num_timesteps), "stage": self.stage_idx, "best_score": self.best_score,
+                "last_score": self.last_score}
+        opt = self.model.policy.optimizer if with_optimizer else None
+        return save_policy(self.out_dir / "checkpoints" / name, self.model.policy, meta, opt)
+
+    def _on_training_end(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def write_eval_row(path: Path, step: int, res: dict[str, float]) -> None:
+    """Append one evaluation to ``eval.csv`` (header on first write)."""
+    new = not path.exists()
+    with path.open("a", newline="") as fh:
+        w = csv.writer(fh)
+        if new:
+            w.writerow(["step", *res])
+        w.writerow([step, *(f"{v:.4f}" for v in res.values())])
+
+
+def make_model(cfg: TrainConfig, robot: Robot, stage_idx: int, env_seed: int, log_dir: Path | None) -> MaskablePPO:
+    """MaskablePPO over ``cfg.ppo.n_envs`` copies of :class:`LearningEnv`."""
+    stage = cfg.stages[stage_idx]
+    venv = DummyVecEnv([lambda i=i: LearningEnv(robot, cfg.n_max, stage, seed=env_seed * 1000 + i, layout_seed=cfg.seed,
+                                                reward_scale=cfg.ppo.reward_scale)
+                        for i in range(cfg.ppo.n_envs)])
+    cls, kw = policy_spec(cfg.network, ObsLayout.for_robot(robot, cfg.n_max).to_dict(), cfg.net.__dict__)
+    p = cfg.ppo
+    model = MaskablePPO(cls, venv, policy_kwargs=kw, learning_rate=p.learning_rate, gamma=p.gamma, n_steps=p.n_steps,
+                        batch_size=p.batch_size, n_epochs=p.n_epochs, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
+                        ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
+                        target_kl=p.target_kl or None, seed=cfg.seed + env_seed, device="cpu", verbose=0)
+    if log_dir is not None:
+        model.set_logger(Logger(str(log_dir), [_RenameTags(str(log_dir)), CSVOutputFormat(str(log_dir / "progress.csv"))]))
+    return model
+
+
+def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, threads: int = 1, progress: bool = True,
+          max_wall_s: float | None = None) -> TrainResult:
+    """Run (or resume) a training; see the module docstring. Checkpoints go to ``out_dir/checkpoints``."""
+    out = Path(out_dir)
+    th.set_num_threads(int(threads))
+    robot = load_robot(cfg.robot)
+    meta = base_meta(cfg, robot)
+    last = out / "checkpoints" / "last"
+    start, best_score, pf = 0, float("inf"), None
+    if resume and last.with_suffix(".json").exists():
+        pf = load_policy_file(last, robot=robot, n_max=cfg.n_max)
+        if pf.meta.get("network") != cfg.network:
+            raise PolicyFileError(f"checkpoint {last} is a {pf.meta.get('network')!r} network, the config asks for {cfg.network!r}")
+        start, best_score = pf.step, float(pf.meta.get("best_score", float("inf")))
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "config.toml", config_to_toml(cfg))
+    model = make_model(cfg, robot, cfg.stage_at(start)[0], start, out / "tb" / f"{cfg.run_name}")
+    cb = HarvestCallback(cfg, robot, out, meta, start_step=start, best_score=best_score, progress=progress,
+                         max_wall_s=max_wall_s)
+    cb.init_callback(model)
+    if pf is not None:
+        load_state_into(model.policy, pf)
+        load_optimizer_state(model.policy.optimizer, pf)
+        model.num_timesteps = start
+        log.info("resumed %s at step %d", last, start)
+    elif cfg.bc.teacher:
+        warm_start(model, cfg, robot, cb)
+    remaining = cfg.total_steps - start
+    if remaining > 0:
+        try:
+            model.learn(total_timesteps=remaining, reset_num_timesteps=pf is None, callback=cb, progress_bar=False)
+        except KeyboardInterrupt:
+            cb.save("last", with_optimizer=True)
+            log.info("interrupted at step %d; checkpoint %s written, continue with --resume", cb.num_timesteps, last)
+            raise
+    cb.save("last", with_optimizer=True)
+    res = cb.run_eval()
+    if not (out / "checkpoints" / "best.json").exists():
+        cb.save("best", with_optimizer=False)
+    return TrainResult(last, out / "checkpoints" / "best", int(model.num_timesteps), res["eval_score"], cb.best_score)
+
+
+def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback) -> None:
+    """Behaviour cloning from ``cfg.bc.teacher`` (scenes like the last curriculum stage), DAgger rounds, evaluations."""
+    from dataclasses import replace
+
+    from harvestplan.learning.bc import clone, load_demos, merge, record_teacher, save_demos
+
+    t0 = time.perf_counter()
+    bc, stage = cfg.bc, cfg.stages[-1]
+    kw = {"reward_scale": cfg.ppo.reward_scale}
+    cache = Path(bc.demos_cache) if bc.demos_cache else None
+    if cache is not None and cache.exists():
+        parts = [load_demos(cache)]
+        log.info("behaviour cloning: %d cached decisions from %s", len(parts[0]), cache)
+    else:
+        from harvestplan.planners.base import OfflinePlanner
+        from harvestplan.planners.registry import get_planner
+
+        # an offline teacher's plan cannot foresee retries: its demonstrations use static scenes
+        rec_stage = replace(stage, p_two_attempts=0.0) if isinstance(get_planner(bc.teacher), OfflinePlanner) else stage
+        parts = [record_teacher(robot, cfg.n_max, rec_stage, bc.teacher, bc.episodes, seed=cfg.seed + 77,
+                                teacher_budget_s=bc.teacher_budget_s, **kw)]
+        if cache is not None:
+            save_demos(cache, parts[0])
+    demos = parts[0]
+    stats = clone(model.policy, demos, bc, seed=cfg.seed, gamma=cfg.ppo.gamma)
+    _log_bc(model, cb, stats, demos, t0, 0)
+    runner = PolicyRunner(model.policy, cb.meta, robot)
+    rng = np.random.default_rng([cfg.seed, 99])
+    for r in range(1, bc.dagger_rounds + 1 if not parts[0].offline else 1):
+        def drive(sim, public):  # noqa: ANN001, ANN202 - the student's greedy decision
+            return runner.choose([sim], public.observed_m, np.zeros(1, bool), rng)[0]
+
+        parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, bc.dagger_episodes, seed=cfg.seed + 100 + r,
+                                    driver=drive, **kw))
+        demos = merge(parts)
+        stats = clone(model.policy, demos, replace(bc, epochs=bc.dagger_epochs), seed=cfg.seed + r, gamma=cfg.ppo.gamma)
+        _log_bc(model, cb, stats, demos, t0, r)
+    cb.save("bc", with_optimizer=False)
+
+
+def _log_bc(model: MaskablePPO, cb: HarvestCallback, stats: dict[str, float], demos: object, t0: float, rnd: int) -> None:
+    stats = {**stats, "bc/samples": len(demos), "bc/teacher_makespan_s": demos.teacher_makespan_s,
+             "bc/seconds": time.perf_counter() - t0, "bc/round": rnd}
+    for k, v in stats.items():
+        model.logger.record(k, v)
+    res = cb.run_eval()
+    model.logger.dump(rnd)
+    log.info("behaviour cloning round %d: %s; eval %s", rnd, stats, res)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry (``python -m harvestplan.learning.train``)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--config", help="training TOML (see harvestplan.learning.config)")
+    ap.add_argument("--preset", default="cpu", help="preset when no --config is given: cpu or paper")
+    ap.add_argument("--out", required=True, help="run folder (checkpoints, TensorBoard logs, eval.csv)")
+    ap.add_argument("--resume", action="store_true", help="continue from <out>/checkpoints/last")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads")
+    ap.add_argument("--max-wall-s", type=float, default=None, help="stop PPO after this many seconds")
+    ap.add_argument("--network", default=None, help="override train.network (fruit_attention or paper)")
+    ap.add_argument("--no-bc", action="store_true", help="pure PPO (no behaviour-cloning warm start)")
+    a = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    cfg = load_config(a.config) if a.config else preset(a.preset)
+    if a.network:
+        cfg = cfg.with_(network=a.network)
+    if a.no_bc:
+        from dataclasses import replace
+
+        cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
+    res = train(cfg, a.out, resume=a.resume, threads=a.threads, max_wall_s=a.max_wall_s)
+    print(f"done: {res.steps} steps; last score {res.last_score:.1f}, best {res.best_score:.1f}; best policy {res.best}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+"""Tiny real trainings: both networks, checkpoints, resume with a continuing step count, TensorBoard tags."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from harvestplan.errors import PolicyFileError
+from harvestplan.learning.policy_io import load_policy_file
+from harvestplan.learning.train import train
+
+
+def test_tiny_run_writes_checkpoints_and_logs(tiny_run):
+    """A tiny BC + PPO run leaves last/best/bc checkpoints, eval.csv, config.toml and TensorBoard events."""
+    cfg, out, res = tiny_run
+    assert res.steps >= cfg.total_steps
+    for name in ("last", "best", "bc"):
+        assert (out / "checkpoints" / f"{name}.safetensors").exists() and (out / "checkpoints" / f"{name}.json").exists()
+    assert (out / "eval.csv").read_text().startswith("step,")
+    assert (out / "config.toml").exists()
+    assert list((out / "tb").rglob("events.out.tfevents.*"))
+    meta = json.loads((out / "checkpoints" / "last.json").read_text())
+    assert meta["step"] == res.steps and meta["n_max"] == cfg.n_max and "optimizer" in meta
+
+
+def test_tensorboard_tags(tiny_run):
+    """TensorBoard has charts/ (reward terms, makespan, remaining, episode length) and losses/ tags."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    _, out, _ = tiny_run
+    tags: set[str] = set()
+    for ev in (out / "tb").rglob("events.out.tfevents.*"):
+        acc = EventAccumulator(str(ev))
+        acc.Reload()
+        tags |= set(acc.Tags()["scalars"])
+    for t in ("charts/makespan_s", "charts/remaining", "charts/episode_length", "charts/r_time_aeg",
+              "charts/r_exploration", "charts/eval_static_makespan_s", "losses/value_loss", "losses/entropy_loss",
+              "bc/accuracy"):
+        assert t in tags, (t, sorted(tags))
+
+
+def test_paper_network_trains(tmp_path, make_config):
+    """The paper's network (Fig. 4) trains with pure PPO for a few hundred steps."""
+    res = train(make_config("paper", teacher=""), tmp_path, progress=False)
+    assert res.steps >= 128
+    assert load_policy_file(res.last).meta["network"] == "paper"
+
+
+def test_interrupted_run_resumes_and_the_step_count_continues(tmp_path, make_config):
+    """A run stopped early resumes from its last checkpoint and ends at the planned total."""
+    cfg = make_config(teacher="", steps=192)
+    first = train(cfg, tmp_path, progress=False, max_wall_s=0.0)
+    stopped_at = load_policy_file(first.last).step
+    assert 0 < stopped_at < cfg.total_steps
+    second = train(cfg, tmp_path, resume=True, progress=False)
+    assert second.steps >= cfg.total_steps
+    assert load_policy_file(second.last).step == second.steps > stopped_at
+
+
+def test_resume_refuses_another_capacity(tmp_path, tiny_run, make_config):
+    """Resuming with a checkpoint of another n_max raises PolicyFileError."""
+    import shutil
+
+    _, out, _ = tiny_run
+    shutil.copytree(out / "checkpoints", tmp_path / "checkpoints")
+    with pytest.raises(PolicyFileError, match="n_max"):
+        train(make_config(n_max=20), tmp_path, resume=True, progress=False)
