@@ -20,6 +20,12 @@ from harvestplan.experiments.jobs import run_jobs
 from harvestplan.experiments.suite import SuiteConfig, missing_planners, suite_jobs
 
 
+def _cached_keys(path: Path) -> set[str]:
+    from harvestplan.experiments.jobs import _read_cache
+
+    return set(_read_cache(path))
+
+
 def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray_address: str | None = None,
               progress: Callable[[int, int], None] | None = None, command: str = "") -> Path:
     """Run every job of ``cfg`` (resuming from the folder's cache) and write ``report.md``."""
@@ -29,6 +35,8 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
     registered = set(available_planners())
     sections = suite_jobs(cfg, registered)
     all_jobs = [j for js in sections.values() for j in js]
+    cached = _cached_keys(folder / "jobs.jsonl")
+    ran = len({j.key for j in all_jobs} - cached)
     t0 = time.perf_counter()
     results = run_jobs(all_jobs, workers=workers, cache=folder / "jobs.jsonl", ray_address=ray_address, progress=progress)
     wall = time.perf_counter() - t0
@@ -56,7 +64,8 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
         f"- date: {datetime.now(timezone.utc).isoformat(timespec='seconds')}\n"
         f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
         f"python {platform.python_version()}\n"
-        f"- jobs: {len(results)} ({len(all_jobs)} requested), wall time of this invocation {wall:.0f} s; "
-        "calc times were measured with jobs running in parallel on all cores.\n"
+        f"- jobs: {len(results)} unique ({len(all_jobs)} across sections, which share some), of which "
+        f"{ran} ran in this invocation ({wall:.0f} s wall); the rest came from the folder's jobs.jsonl cache. "
+        "Calc times were measured with jobs running in parallel on all cores.\n"
     )
     return rep.write(header)
