@@ -85,3 +85,15 @@ def test_render_and_bench(tmp_path, capsys):
     assert main(["bench", "--size", "10", "--seconds", "0.05", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["simulator"][0]["fast_eps"] > 0
+
+
+def test_usage_errors_exit_2(capsys):
+    """An unknown option or a bad value is a one-line error with exit code 2; --help exits 0."""
+    assert main(["plan", "--no-such-option"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:")
+    assert main(["plan", "--seed", "abc"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert main(["render", "--plan", "x.json", "--fps", "0"]) == 2
+    assert main(["--help"]) == 0
+    assert "demo" in capsys.readouterr().out
