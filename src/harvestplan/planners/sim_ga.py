@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from harvestplan.planners.genetic import GAParams, decode
+from harvestplan.planners.genetic import decode
 from harvestplan.planners.greedy import greedy_plan
-from harvestplan.planners.state import PlanningState, StatePlanner, run_from
-from harvestplan.planners.tao_ga import ga_plan
+from harvestplan.planners.state import PlanningState, run_from
+from harvestplan.planners.tao_ga import GAPlanner, ga_plan
 from harvestplan.sim.plan import Plan
 
 
@@ -42,19 +42,10 @@ def sim_fitness(order: np.ndarray, assign: np.ndarray, rp: np.ndarray, arm_f: np
     return fit
 
 
-class SimGAPlanner(StatePlanner):
-    """The GA of ref. [32] with simulator fitness, seeded with the greedy plan.
-
-    Args:
-        population, iterations, p_crossover, p_mutation, num_elite: GA parameters
-            (defaults: the paper's, Sec. 4.2).
-    """
+class SimGAPlanner(GAPlanner):
+    """The GA of ref. [32] with simulator fitness, seeded with the greedy plan (parameters: :class:`GAPlanner`)."""
 
     name = "sim-ga"
-
-    def __init__(self, population: int = 50, iterations: int = 500, p_crossover: float = 0.8,
-                 p_mutation: float = 0.3, num_elite: int = 2) -> None:
-        self.params = GAParams(population, iterations, p_crossover, p_mutation, num_elite)
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:

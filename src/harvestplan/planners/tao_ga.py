@@ -133,19 +133,23 @@ def queues_to_chromosomes(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, n: int
     return np.array(order, dtype=np.int64), assign
 
 
-class TaoGAPlanner(StatePlanner):
-    """The double-chromosome GA of ref. [32] with the MTSP fitness (module docstring).
+class GAPlanner(StatePlanner):
+    """Common constructor of the two GA planners (tao-ga, sim-ga).
 
     Args:
         population, iterations, p_crossover, p_mutation, num_elite: GA parameters
             (defaults: the paper's, Sec. 4.2).
     """
 
-    name = "tao-ga"
-
     def __init__(self, population: int = 50, iterations: int = 500, p_crossover: float = 0.8,
                  p_mutation: float = 0.3, num_elite: int = 2) -> None:
         self.params = GAParams(population, iterations, p_crossover, p_mutation, num_elite)
+
+
+class TaoGAPlanner(GAPlanner):
+    """The double-chromosome GA of ref. [32] with the MTSP fitness (module docstring)."""
+
+    name = "tao-ga"
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
