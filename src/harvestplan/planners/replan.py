@@ -3,7 +3,8 @@
 :class:`ReplanPlanner` wraps any :class:`harvestplan.planners.state.StatePlanner`. It plans
 once on the public scene, then drives the simulator with that plan (the same rule as
 :func:`harvestplan.sim.plan.execute_plan`: a waiting group takes its next queue entry whose
-fruit is available, and finishes when its queue runs out). With ``replan=True``, whenever a
+fruit is available, and finishes when its queue runs out; when replanning, a group whose
+queue has run out waits for the next event instead, :meth:`Simulator.yield_turn`). With ``replan=True``, whenever a
 group waits and some available fruit is not in the rest of the plan (an attempt has failed,
 MODEL.md sec. 6, or a new fruit was detected), it replans **all** available fruits from the
 simulator's current state (:meth:`PlanningState.from_simulator`: current arm and beam poses
@@ -82,7 +83,9 @@ class ReplanPlanner(Planner):
                 if mask[f, a - lo]:
                     chosen = (f, a - lo)
             if chosen is None:
-                sim.finish_group()
+                # a fixed plan is over for this group; a replanning one may still get work
+                # (a failed attempt, a late detection), so the group waits for the next event
+                sim.yield_turn() if self.replan else sim.finish_group()
             else:
                 sim.decide(*chosen)
         result = sim.result().with_planning_time(calc)

@@ -232,6 +232,33 @@ class Simulator:
         self.misc[core.MI_STEPS] += 1
         return StepOutcome(True, self._deciding, arm_id, fruit_id, self.now_s)
 
+    def yield_turn(self) -> None:
+        """The waiting group takes nothing now, but may later: it waits for the next event.
+
+        The group sleeps until another group next becomes free (an attempt outcome, after
+        which a replanner may hand it work) or until a fruit it can reach is detected; it is
+        finished when no such event is left. A group that yields while another group decides
+        at the same instant wakes just after that decision. Not a decision step.
+        """
+        if self.done:
+            raise InvalidDecisionError("the episode is over; call reset() first")
+        g, t = self._deciding, self.now_s
+        eps = core.EPS
+        others = [float(self.grp_f[h, core.GF_FREE]) for h in range(self.num_groups)
+                  if h != g and self.grp_i[h, core.GI_DONE] == 0]
+        arms = self.group_arms(g)
+        status = self.fruit_i[:, core.FI_STATUS]
+        open_ = ~(((status >= 1) & (status <= self.num_arms)) | (status == self.robot.status_invalid))
+        late = self.appear[(self.appear > t + eps) & open_ & self.reach[:, arms.start:arms.stop].any(axis=1)]
+        later = [x for x in others if x > t + eps] + [float(x) for x in late if np.isfinite(x)]
+        if any(x <= t + eps for x in others):
+            self.grp_f[g, core.GF_FREE] = t + 1e-6
+        elif later:
+            self.grp_f[g, core.GF_FREE] = min(later)
+        else:
+            self.grp_i[g, core.GI_DONE] = 1
+        self._deciding = self._advance()
+
     def finish_group(self) -> None:
         """The waiting group takes no further assignment (a plan ran out); not a decision step."""
         if self.done:
