@@ -49,6 +49,19 @@ def shipped_policy_path() -> Path:
     return Path(str(resources.files("harvestplan.learning").joinpath("policies", SHIPPED_POLICY)))
 
 
+def _module_from_file(pf: PolicyFile, where: str) -> th.nn.Module:
+    """The network of a loaded policy file, weights in, in inference mode."""
+    from harvestplan.learning.policy_io import load_state_into
+
+    try:
+        module = build_policy(pf.meta)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise PolicyFileError(f"{where}: metadata is incomplete or inconsistent: {exc}") from None
+    load_state_into(module, pf)
+    module.set_training_mode(False)
+    return module
+
+
 def build_policy(meta: dict[str, Any]) -> th.nn.Module:
     """An untrained SB3 policy of the network, layout and sizes recorded in ``meta``."""
     from gymnasium import spaces
@@ -89,15 +102,7 @@ class PolicyRunner:
     @classmethod
     def from_policy_file(cls, pf: PolicyFile, robot: Robot) -> PolicyRunner:
         """Build from an already loaded file."""
-        from harvestplan.learning.policy_io import load_state_into
-
-        try:
-            policy = build_policy(pf.meta)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise PolicyFileError(f"policy metadata is incomplete or inconsistent: {exc}") from None
-        load_state_into(policy, pf)
-        policy.set_training_mode(False)
-        return cls(policy, pf.meta, robot)
+        return cls(_module_from_file(pf, "policy"), pf.meta, robot)
 
     def encoder(self, num_fruits: int) -> ObservationEncoder:
         """Encoder for a scene of ``num_fruits`` (exact size for the per-fruit net, ``n_max`` for the paper net)."""
@@ -162,7 +167,7 @@ _LOADED: dict[str, tuple[th.nn.Module, dict[str, Any]]] = {}
 
 def load_policy(policy: str | Path | None) -> tuple[th.nn.Module, dict[str, Any]]:
     """The SB3 policy and metadata of a policy file (default: the shipped one), cached per path."""
-    from harvestplan.learning.policy_io import load_policy_file, load_state_into
+    from harvestplan.learning.policy_io import load_policy_file
 
     from harvestplan.learning.policy_io import stem_of
 
@@ -171,12 +176,7 @@ def load_policy(policy: str | Path | None) -> tuple[th.nn.Module, dict[str, Any]
     key = f"{js.resolve()}:{js.stat().st_mtime_ns if js.exists() else 0}"  # a rewritten file is reloaded
     if key not in _LOADED:
         pf = load_policy_file(path)
-        try:
-            module = build_policy(pf.meta)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise PolicyFileError(f"policy metadata of {path} is incomplete or inconsistent: {exc}") from None
-        load_state_into(module, pf)
-        module.set_training_mode(False)
+        module = _module_from_file(pf, f"policy {path}")
         _LOADED.clear()
         _LOADED[key] = (module, pf.meta)
     return _LOADED[key]
