@@ -167,9 +167,7 @@ _LOADED: dict[str, tuple[th.nn.Module, dict[str, Any]]] = {}
 
 def load_policy(policy: str | Path | None) -> tuple[th.nn.Module, dict[str, Any]]:
     """The SB3 policy and metadata of a policy file (default: the shipped one), cached per path."""
-    from harvestplan.learning.policy_io import load_policy_file
-
-    from harvestplan.learning.policy_io import stem_of
+    from harvestplan.learning.policy_io import load_policy_file, stem_of
 
     path = shipped_policy_path() if policy is None else Path(policy)
     js = stem_of(path).with_suffix(".json")
