@@ -9,7 +9,7 @@ from harvestplan.game import MultiArmHarvestEnv, ObsLayout
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.generators import uniform_scene
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
+from harvestplan.sim import state as ks
 
 
 def test_layout_sizes_for_paper_robot(paper):
@@ -71,9 +71,9 @@ def test_eta_feature_uses_axis_time(paper, scene25):
     sim, lay = env.simulator, env.obs_layout
     t_ref = __import__("harvestplan.game.observation", fromlist=["x"]).reference_time_s(paper)
     a, f = 1, 7
-    x0, z0 = sim.arm_f[a, core.AF_X], sim.grp_f[sim.arm_group[a], core.GF_Z]
+    x0, z0 = ks.arm_xs(sim.state)[a], ks.beam_zs(sim.state)[sim.arm_group[a]]
     p = scene25.positions_m[f]
-    eta = max(sim.arm_f[a, core.AF_AVAIL] - sim.now_s, 0.0) + max(
+    eta = max(ks.arm_avails_s(sim.state)[a] - sim.now_s, 0.0) + max(
         axis_time(p[0] - x0, paper.axis_x.v_max_mps, paper.axis_x.a_max_mps2),
         axis_time(p[2] - z0, paper.axis_z.v_max_mps, paper.axis_z.a_max_mps2))
     fr = lay.fruits(obs)

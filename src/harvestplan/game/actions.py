@@ -21,8 +21,8 @@ import numpy as np
 from gymnasium import spaces
 
 from harvestplan.errors import ConfigError
-from harvestplan.game import _kernels as _k
 from harvestplan.robot.description import Robot
+from harvestplan.sim import state as ks
 from harvestplan.sim.simulator import Simulator
 
 ACTION_FORMS = ("flat", "multi")
@@ -79,7 +79,7 @@ class ActionCodec:
         if g < 0:
             self._joint[:] = False
         else:
-            _k.joint_mask(self._joint2d, g, sim.now_s, sim.fruit_i, sim.appear, sim.reach, self._grp_off)
+            ks.call(ks.fill_available, sim.state, self._joint2d, g, sim.now_s)
         return self._joint
 
     @property

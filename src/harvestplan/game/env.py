@@ -15,7 +15,7 @@ from harvestplan.game.reward import RewardConfig, step_reward
 from harvestplan.game.scene_source import SceneSource
 from harvestplan.robot.description import Robot, paper_robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import K_MAX, Simulator, StepOutcome
 
@@ -244,9 +244,7 @@ class MultiArmHarvestEnv(gym.Env):
 
     def _all_harvested(self) -> bool:
         """No target left on the tree: every fruit picked or invalid (Table 3's remaining = 0)."""
-        st = self._sim.fruit_i[:, core.FI_STATUS]
-        A = self.robot.num_arms
-        return bool(np.all(((st >= 1) & (st <= A)) | (st == self.robot.status_invalid)))
+        return bool(np.all(ks.is_finished(ks.statuses(self._sim.state), self.robot.num_arms)))
 
     def _info(self, g: int, fruit: int, arm_local: int, out: StepOutcome | None, terms: dict[str, float],
               mask: np.ndarray) -> dict[str, Any]:

@@ -50,6 +50,7 @@ from harvestplan.errors import FruitCapacityError
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.game import _kernels as _k
+from harvestplan.sim import state as ks
 from harvestplan.sim.simulator import Simulator
 
 
@@ -206,10 +207,9 @@ class ObservationBuilder:
         n = scene.num_fruits
         self._n = n
         self._buf[:] = 0.0
-        self._pos = np.ascontiguousarray(scene.observed_m, dtype=np.float64)
+        self._pos = np.array(scene.observed_m, dtype=np.float64, order="C")  # writeable: numba's fast path
         self._coords = np.clip((self._pos - self._bounds[:, 0]) / self._span, 0.0, 1.0).astype(np.float32)
-        self._appear = sim.appear
-        self._has_late = bool(np.any(self._appear > 0))
+        self._has_late = bool(np.any(sim.appear > 0))
         self._fruit[:, :3] = 0.0
         self._fruit[:n, :3] = self._coords
         self._fruit[n:, 3] = 1.0
@@ -230,15 +230,14 @@ class ObservationBuilder:
         """
         lay, now, n = self.layout, sim.now_s, self._n
         fr = self._fruit[:n]
-        _k.fill_fruits(fr, self._coords, sim.fruit_i, self._appear, now, self._invalid, self._has_late)
+        ks.call(_k.fill_fruits, sim.state, fr, self._coords, now, self._invalid, self._has_late)
         M = lay.max_arms_per_group
         _k.fill_group_rows(self._group, M, self._dec, sim.deciding_group, prev_fruit, prev_arm, op_time_s,
                            1.0 / lay.n_max, 1.0 / self._horizon, TIME_CAP)
         if lay.extra_features:
             inv_t = 1.0 / self._t_ref
-            _k.fill_fruit_extras(fr, self._x0, self._pos, sim.fruit_i, sim.arm_f, sim.grp_f, sim.arm_group, now,
-                                 sim.rp, inv_t, TIME_CAP)
+            ks.call(_k.fill_fruit_extras, sim.state, fr, self._x0, self._pos, now, inv_t, TIME_CAP)
             b, sp = self._bounds, self._span
-            _k.fill_group_extras(self._group, M, sim.arm_f, sim.grp_f, self._grp_off, now, b[0, 0], 1.0 / sp[0],
-                                 b[2, 0], 1.0 / sp[2], inv_t, TIME_CAP)
+            ks.call(_k.fill_group_extras, sim.state, self._group, M, now, b[0, 0], 1.0 / sp[0], b[2, 0], 1.0 / sp[2],
+                    inv_t, TIME_CAP)
         return self._buf.copy()

@@ -47,6 +47,8 @@ from numba import njit
 from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
+from harvestplan.sim.state import KernelState
 from harvestplan.sim.simulator import Simulator
 
 FRUIT_BASE = 8
@@ -114,35 +116,34 @@ class ObsLayout:
 
 
 @njit(cache=True)
-def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
-            grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, obs_pos: np.ndarray, reach: np.ndarray,
-            appear: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, misc: np.ndarray, lo_b: np.ndarray,
+def _encode(s: KernelState, g: int, t: float, n_rows: int, obs_pos: np.ndarray, lo_b: np.ndarray,
             span_b: np.ndarray, max_arms: int, out: np.ndarray, glob: np.ndarray) -> None:
-    n = fruit_i.shape[0]
-    G = grp_f.shape[0]
-    A = arm_f.shape[0]
-    F = out.shape[1]
+    """Fill ``out [n_max, F]`` and ``glob [U]`` for group ``g`` deciding at ``t`` (``obs_pos [n, 3]`` seen)."""
+    n = ks.num_fruits(s)
+    G = ks.num_groups(s)
+    A = ks.num_arms(s)
     pair0 = 8 + 2 * G
-    vx, vz, ax, az = rp[core.RP_VX], rp[core.RP_VZ], rp[core.RP_AX], rp[core.RP_AZ]
+    vx, _, vz = ks.speeds_mps(s.rp)
+    ax, _, az = ks.accels_mps2(s.rp)
+    grp_off, reach, fruit_i, appear = s.grp_off, s.reach, s.fruit_i, s.appear
+    status, flying = ks.statuses(s), ks.in_flight_flags(s)
+    arm_x, arm_avail, beam_z = ks.arm_xs(s), ks.arm_avails_s(s), ks.beam_zs(s)
     out[:, :] = 0.0
-    # scratch state for the probes
-    a_f = arm_f.copy()
-    g_f = grp_f.copy()
-    g_i = grp_i.copy()
-    m = misc.copy()
-    buf = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (A + G))
+    # scratch state for the probes (shares fruit_i; probed positions are the observed ones)
+    probe = ks.scratch_at(s, obs_pos)
+    buf = np.zeros(core.out_size(A, G))
     lo, hi = grp_off[g], grp_off[g + 1]
     remaining = 0
     for f in range(min(n, n_rows)):
-        if appear[f] > t + core.EPS:
+        if not ks.is_detected(appear[f], t):
             continue  # not detected yet: shown as padding
-        st = fruit_i[f, core.FI_STATUS]
-        done = core.is_terminal_status(st, A)
-        avail = core.is_available(f, t, fruit_i, appear, A)
+        st = status[f]
+        done = ks.is_finished(st, A)
+        avail = ks.fruit_available(fruit_i, appear, A, f, t)
         out[f, 0] = 1.0
         out[f, 1] = 1.0 if done else 0.0
-        out[f, 2] = 1.0 if fruit_i[f, core.FI_INFLIGHT] == 1 else 0.0
-        out[f, 3] = 1.0 if (A + 1 <= st <= 2 * A) else 0.0
+        out[f, 2] = 1.0 if flying[f] == 1 else 0.0
+        out[f, 3] = 1.0 if ks.is_retry(st, A) else 0.0
         if not done:
             remaining += 1
         for k in range(3):
@@ -152,8 +153,8 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
             best = np.inf
             for b in range(grp_off[h], grp_off[h + 1]):
                 if reach[f, b]:
-                    tt = max(axis_time(obs_pos[f, 0] - arm_f[b, core.AF_X], vx, ax),
-                             axis_time(obs_pos[f, 2] - grp_f[h, core.GF_Z], vz, az))
+                    tt = max(axis_time(obs_pos[f, 0] - arm_x[b], vx, ax),
+                             axis_time(obs_pos[f, 2] - beam_z[h], vz, az))
                     best = min(best, tt)
             if best < np.inf and not done:
                 out[f, 8 + h] = 1.0
@@ -163,30 +164,28 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
                 if not reach[f, b]:
                     continue
                 any_arm = True
-                a_f[:, :] = arm_f
-                g_f[:, :] = grp_f
-                g_i[:, :] = grp_i
-                m[:] = misc
-                core.commit(g, f, b, t, rp, a_f, g_f, g_i, fruit_i, obs_pos, grp_off, m, buf)
-                fruit_i[f, core.FI_INFLIGHT] = 0  # commit marks it in flight; undo on the shared array
+                ks.load_into(probe, s)
+                core.commit(probe, g, f, b, t, buf)
+                ks.set_fruit_in_flight(s, f, 0)  # commit marks it in flight; undo on the shared array
                 c = pair0 + (b - lo) * 5
                 out[f, c] = 1.0
-                out[f, c + 1] = (buf[core.OUT_START] - t) / 10.0
-                out[f, c + 2] = (buf[core.OUT_GRASP_END] - t) / 10.0
-                out[f, c + 3] = (buf[core.OUT_PLACE_END] - t) / 10.0
-                out[f, c + 4] = (buf[core.OUT_START] - max(t, arm_f[b, core.AF_AVAIL])) / 10.0
+                out[f, c + 1] = (core.out_start_s(buf) - t) / 10.0
+                out[f, c + 2] = (core.out_grasp_end_s(buf) - t) / 10.0
+                out[f, c + 3] = (core.out_place_end_s(buf) - t) / 10.0
+                out[f, c + 4] = (core.out_start_s(buf) - max(t, arm_avail[b])) / 10.0
         out[f, 4] = 1.0 if any_arm else 0.0
     glob[:] = 0.0
     if g >= 0:
         glob[g] = 1.0
     for h in range(G):
-        glob[G + 4 * h] = (grp_f[h, core.GF_Z] - lo_b[2]) / span_b[2]
-        glob[G + 4 * h + 1] = max(grp_f[h, core.GF_FREE] - t, 0.0) / 10.0 if grp_i[h, core.GI_DONE] == 0 else 0.0
-        glob[G + 4 * h + 2] = max(grp_f[h, core.GF_HELD] - t, 0.0) / 10.0
-        glob[G + 4 * h + 3] = 1.0 if grp_i[h, core.GI_DONE] == 1 else 0.0
+        finished = ks.group_finished(s, h)
+        glob[G + 4 * h] = (ks.beam_z(s, h) - lo_b[2]) / span_b[2]
+        glob[G + 4 * h + 1] = max(ks.group_free_s(s, h) - t, 0.0) / 10.0 if not finished else 0.0
+        glob[G + 4 * h + 2] = max(ks.group_held_s(s, h) - t, 0.0) / 10.0
+        glob[G + 4 * h + 3] = 1.0 if finished else 0.0
     for b in range(A):
-        glob[5 * G + 2 * b] = (arm_f[b, core.AF_X] - lo_b[0]) / span_b[0]
-        glob[5 * G + 2 * b + 1] = max(arm_f[b, core.AF_AVAIL] - t, 0.0) / 10.0
+        glob[5 * G + 2 * b] = (ks.arm_x(s, b) - lo_b[0]) / span_b[0]
+        glob[5 * G + 2 * b + 1] = max(ks.arm_avail_s(s, b) - t, 0.0) / 10.0
     k = 5 * G + 2 * A
     glob[k] = t / 300.0
     glob[k + 1] = remaining / max(n, 1)
@@ -224,11 +223,10 @@ class ObservationEncoder:
         n = sim.num_fruits
         if n > self.layout.n_max:
             raise ValueError(f"scene has {n} fruits but the encoder has n_max={self.layout.n_max} slots")
-        pos = sim.pos if observed_m is None else np.ascontiguousarray(observed_m, dtype=np.float64)
+        pos = sim.pos if observed_m is None else np.array(observed_m, dtype=np.float64, order="C")
         g = sim.deciding_group
-        _encode(g, sim.now_s, self.layout.n_max, sim.rp, sim.arm_f, sim.grp_f, sim.grp_i, sim.fruit_i, sim.pos,
-                pos, sim.reach, sim.appear, sim.grp_off, sim.arm_group, sim.misc, self._lo, self._span,
-                self.layout.max_arms, self._tokens, self._glob)
+        ks.call(_encode, sim.state, g, sim.now_s, self.layout.n_max, pos, self._lo, self._span, self.layout.max_arms,
+                self._tokens, self._glob)
         return self._tokens, self._glob
 
     def encode(self, sim: Simulator, observed_m: np.ndarray | None = None) -> np.ndarray:

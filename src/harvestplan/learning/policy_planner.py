@@ -249,7 +249,7 @@ class PPOBestOfKPlanner(PPOPlanner):
         if self._ptr >= len(self._plan):
             return False
         g, _, now, status, (f, a) = self._plan[self._ptr]
-        return (g == sim.deciding_group and abs(now - sim.now_s) < 1e-9 and np.array_equal(status, sim.fruit_i[:, 0])
+        return (g == sim.deciding_group and abs(now - sim.now_s) < 1e-9 and np.array_equal(status, sim.status)
                 and bool(sim.available_mask()[f, a]))
 
     def _replan(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> None:
@@ -264,7 +264,7 @@ class PPOBestOfKPlanner(PPOPlanner):
             choices = self._runner.choose([sims[i] for i in live], public_scene.observed_m, sample[live], rng)
             for i, (f, a) in zip(live, choices):
                 s = sims[i]
-                logs[i].append((s.deciding_group, 0, s.now_s, s.fruit_i[:, 0].copy(), (f, a)))
+                logs[i].append((s.deciding_group, 0, s.now_s, s.status, (f, a)))
                 s.decide(f, a)
             live = [i for i in live if not sims[i].done]
         best = min(range(self.k), key=lambda i: (sims[i].result().remaining, sims[i].makespan_s, i))

@@ -38,7 +38,6 @@ from harvestplan.planners.cpsat_model import (UNIT_S, Relaxation, analytic_bound
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
 from harvestplan.sim.plan import Plan
 
 __all__ = ["CPSATOutcome", "CPSATPlanner", "Relaxation", "analytic_bound", "lower_bound", "orders_to_plan",
@@ -215,6 +214,6 @@ class CPSATPlanner(StatePlanner):
         info: dict[str, Any] = {"status": out.status, "cp_bound_s": out.cp_bound_s, "analytic_bound_s": out.analytic_s,
                                 "relaxed_makespan_s": out.relaxed_s, "decoded_makespan_s": decoded_ms,
                                 "solve_time_s": time.perf_counter() - t0}
-        if state.misc[core.MI_STEPS] == 0 and state.now_s == 0.0:
+        if state.steps == 0 and state.now_s == 0.0:
             info["lower_bound_s"] = out.lower_bound_s
         return plan_from_arrays(qf, qa, ql), info

@@ -25,7 +25,7 @@ import numpy as np
 
 from harvestplan.planners.state import PlanningState
 from harvestplan.robot.kinematics import axis_time
-from harvestplan.sim import core
+from harvestplan.sim import state as ks
 
 UNIT_S = 1e-3
 Z_EPS_M = 1e-6  # pairs closer than d_z by less than this are left out (float safety)
@@ -91,7 +91,7 @@ def relaxation(state: PlanningState) -> Relaxation:
     ext = np.array([axis_time(y, r.axis_y.v_max_mps, r.axis_y.a_max_mps2) for y in p[:, 1]])
     setup = np.array([[axis_time(p[i, 2] - p[j, 2], vz, az) for j in range(m)] for i in range(m)]).reshape(m, m)
     xtime = np.array([[axis_time(p[i, 0] - p[j, 0], vx, ax) for j in range(m)] for i in range(m)]).reshape(m, m)
-    arm_x0 = state.arm_f[:, core.AF_X].copy()
+    arm_x0 = ks.arm_xs(state.kernel).copy()
     x0time = np.array([[axis_time(p[i, 0] - x, vx, ax) for i in range(m)] for x in arm_x0]).reshape(len(arm_x0), m)
     reach = state.reach[fruits].reshape(m, state.reach.shape[1])
     first, any_ = np.zeros((num_groups, m)), np.zeros((num_groups, m))
@@ -100,14 +100,14 @@ def relaxation(state: PlanningState) -> Relaxation:
         lo, hi = int(r.group_arm_offsets[g]), int(r.group_arm_offsets[g + 1])
         idx = [i for i in range(m) if reach[i, lo:hi].any()]
         groups.append(np.array(idx, dtype=np.int64))
-        z0 = state.grp_f[g, core.GF_Z]
+        z0 = ks.beam_zs(state.kernel)[g]
         for i in idx:
             tz = axis_time(p[i, 2] - z0, vz, az)
             first[g, i], any_[g, i] = max(tz, min(x0time[a, i] for a in range(lo, hi) if reach[i, a])), tz
-    release = np.maximum(state.grp_f[:, core.GF_HELD], state.now_s)
-    arm_release = np.maximum(state.arm_f[:, core.AF_AVAIL], state.now_s)
+    release = np.maximum(ks.group_helds_s(state.kernel), state.now_s)
+    arm_release = np.maximum(ks.arm_avails_s(state.kernel), state.now_s)
     return Relaxation(fruits, tuple(groups), ext + r.t_grasp_s, ext + r.t_place_s, first, any_, setup, release,
-                      p.copy(), reach.copy(), arm_x0, arm_release, state.grp_f[:, core.GF_Z].copy(),
+                      p.copy(), reach.copy(), arm_x0, arm_release, ks.beam_zs(state.kernel).copy(),
                       np.asarray(r.group_arm_offsets, dtype=np.int64), ext, float(r.t_place_s), xtime, x0time,
                       float(r.d_z_m))
 

@@ -27,83 +27,78 @@ from harvestplan.planners.base import OnlinePlanner
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import KernelState
 
 TIE_S = 1e-3
 
 
 @njit(cache=True)
-def _try(g: int, f: int, a: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
-         grp_i: np.ndarray, fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, grp_off: np.ndarray,
-         s_arm: np.ndarray, s_grp: np.ndarray, s_gi: np.ndarray, s_misc: np.ndarray, out: np.ndarray) -> None:
-    """Commit (f, a) on the scratch arrays ``s_*`` (copied from the state first); ``fruit_i`` is left as it was."""
-    s_arm[:] = arm_f
-    s_grp[:] = grp_f
-    s_gi[:] = grp_i
-    s_misc[:] = misc
-    old = fruit_i[f, core.FI_INFLIGHT]
-    core.commit(g, f, a, t, rp, s_arm, s_grp, s_gi, fruit_i, pos, grp_off, s_misc, out)
-    fruit_i[f, core.FI_INFLIGHT] = old
+def _try(s: KernelState, scratch: KernelState, g: int, f: int, a: int, t: float, out: np.ndarray) -> None:
+    """Commit (f, a) on ``scratch`` (loaded from ``s`` first; it shares ``fruit_i``, which is left as it was)."""
+    ks.load_into(scratch, s)
+    old = ks.fruit_in_flight(s, f)
+    core.commit(scratch, g, f, a, t, out)
+    ks.set_fruit_in_flight(s, f, 1 if old else 0)
 
 
 @njit(cache=True)
-def _first_level(g: int, t: float, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach, grp_off,
-                 out) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:  # noqa: ANN001
+def _first_level(s: KernelState, g: int, t: float,
+                 out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every available (fruit, arm) of group ``g`` with its grasp end and placement end."""
-    num_arms = reach.shape[1]
-    n = fruit_i.shape[0]
+    num_arms = ks.num_arms(s)
+    n = ks.num_fruits(s)
     cf = np.empty(n * num_arms, dtype=np.int64)
     ca = np.empty(n * num_arms, dtype=np.int64)
     cg = np.empty(n * num_arms)
     cp = np.empty(n * num_arms)
-    s_arm, s_grp, s_gi, s_misc = arm_f.copy(), grp_f.copy(), grp_i.copy(), misc.copy()
+    scratch = ks.scratch_of(s)
+    fruit_i, appear = s.fruit_i, s.appear
     k = 0
     for f in range(n):
-        if not core.is_available(f, t, fruit_i, appear, num_arms):
+        if not ks.fruit_available(fruit_i, appear, num_arms, f, t):
             continue
-        for a in range(grp_off[g], grp_off[g + 1]):
-            if reach[f, a]:
-                _try(g, f, a, t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, s_arm, s_grp, s_gi, s_misc, out)
-                cf[k], ca[k], cg[k], cp[k] = f, a, out[core.OUT_GRASP_END], out[core.OUT_PLACE_END]
+        for a in range(s.grp_off[g], s.grp_off[g + 1]):
+            if s.reach[f, a]:
+                _try(s, scratch, g, f, a, t, out)
+                cf[k], ca[k], cg[k], cp[k] = f, a, core.out_grasp_end_s(out), core.out_place_end_s(out)
                 k += 1
     return cf[:k], ca[:k], cg[:k], cp[:k]
 
 
 @njit(cache=True)
-def _follow_up(g: int, f0: int, a0: int, t: float, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach,
-               grp_off, out) -> float:  # noqa: ANN001
+def _follow_up(s: KernelState, g: int, f0: int, a0: int, t: float, out: np.ndarray) -> float:
     """Grasp end of the best next pick of group ``g`` after committing (f0, a0); inf when none."""
-    s_arm, s_grp, s_gi, s_misc = arm_f.copy(), grp_f.copy(), grp_i.copy(), misc.copy()
-    _try(g, f0, a0, t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, s_arm, s_grp, s_gi, s_misc, out)
-    t1 = out[core.OUT_GRASP_END]
-    s_gi[g, core.GI_FRUIT] = -1  # the first pick's outcome is known at its grasp end
-    old = fruit_i[f0, core.FI_INFLIGHT]
-    fruit_i[f0, core.FI_INFLIGHT] = 1  # not a candidate for the follow-up
-    b_arm, b_grp, b_gi, b_misc = s_arm.copy(), s_grp.copy(), s_gi.copy(), s_misc.copy()
+    first = ks.scratch_of(s)
+    _try(s, first, g, f0, a0, t, out)
+    t1 = core.out_grasp_end_s(out)
+    ks.forget_attempt(first, g)  # the first pick's outcome is known at its grasp end
+    old = ks.fruit_in_flight(s, f0)
+    ks.set_fruit_in_flight(s, f0, 1)  # not a candidate for the follow-up
+    second = ks.scratch_of(first)
     best = np.inf
-    num_arms = reach.shape[1]
-    for f in range(fruit_i.shape[0]):
-        if not core.is_available(f, t1, fruit_i, appear, num_arms):
+    fruit_i, appear, num_arms = s.fruit_i, s.appear, ks.num_arms(s)
+    for f in range(ks.num_fruits(s)):
+        if not ks.fruit_available(fruit_i, appear, num_arms, f, t1):
             continue
-        for a in range(grp_off[g], grp_off[g + 1]):
-            if reach[f, a]:
-                _try(g, f, a, t1, rp, s_arm, s_grp, s_gi, fruit_i, s_misc, pos, grp_off, b_arm, b_grp, b_gi, b_misc, out)
-                best = min(best, out[core.OUT_GRASP_END])
-    fruit_i[f0, core.FI_INFLIGHT] = old
+        for a in range(s.grp_off[g], s.grp_off[g + 1]):
+            if s.reach[f, a]:
+                _try(first, second, g, f, a, t1, out)
+                best = min(best, core.out_grasp_end_s(out))
+    ks.set_fruit_in_flight(s, f0, 1 if old else 0)
     return best
 
 
 @njit(cache=True)
-def choose(g: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray,
-           fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, appear: np.ndarray, reach: np.ndarray,
-           grp_off: np.ndarray, lookahead: int) -> tuple[int, int]:
+def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
     """The greedy decision ``(fruit, global arm)`` for group ``g`` waiting at ``t``; (-1, -1) if none.
 
-    The state arrays are left unchanged (all trials run on scratch copies).
+    The state is left unchanged (all trials run on scratch copies).
     """
-    out = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (reach.shape[1] + grp_f.shape[0]))
-    cf, ca, cg, cp = _first_level(g, t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach, grp_off, out)
+    out = np.zeros(core.out_size(ks.num_arms(s), ks.num_groups(s)))
+    cf, ca, cg, cp = _first_level(s, g, t, out)
     if cf.shape[0] == 0:
         return -1, -1
     order = np.argsort(cg, kind="mergesort")
@@ -111,51 +106,45 @@ def choose(g: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarra
     best_i, best_s, best_p = -1, np.inf, np.inf
     for r in range(m):
         i = order[r]
-        s = cg[i]
+        sc = cg[i]
         if lookahead > 0:
-            s2 = _follow_up(g, cf[i], ca[i], t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach,
-                            grp_off, out)
+            s2 = _follow_up(s, g, cf[i], ca[i], t, out)
             if s2 < np.inf:
-                s = s2
-        if s < best_s - TIE_S or (abs(s - best_s) <= TIE_S and cp[i] < best_p - TIE_S):
-            best_i, best_s, best_p = i, s, cp[i]
+                sc = s2
+        if sc < best_s - TIE_S or (abs(sc - best_s) <= TIE_S and cp[i] < best_p - TIE_S):
+            best_i, best_s, best_p = i, sc, cp[i]
     return cf[best_i], ca[best_i]
 
 
 @njit(cache=True)
-def greedy_queues(rp: np.ndarray, arm_f0: np.ndarray, grp_f0: np.ndarray, grp_i0: np.ndarray,
-                  fruit_i0: np.ndarray, misc0: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray,
-                  appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, k_max: int,
-                  lookahead: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def greedy_queues(s0: KernelState, k_max: int, lookahead: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Run the greedy rule to the end from a state; returns ``(q_fruit, q_arm, q_len, makespan_s)``."""
-    arm_f, grp_f, grp_i, fruit_i, misc = arm_f0.copy(), grp_f0.copy(), grp_i0.copy(), fruit_i0.copy(), misc0.copy()
-    num_groups = grp_f.shape[0]
-    cap = fruit_i.shape[0] * 4 + 1
+    s = ks.copy_state(s0)
+    num_groups = ks.num_groups(s)
+    cap = ks.num_fruits(s) * 4 + 1
     qf = np.full((num_groups, cap), -1, dtype=np.int64)
     qa = np.full((num_groups, cap), -1, dtype=np.int64)
     ql = np.zeros(num_groups, dtype=np.int64)
-    out = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (reach.shape[1] + num_groups))
-    while misc[core.MI_STEPS] < k_max:
-        g = core.next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off)
+    out = np.zeros(core.out_size(ks.num_arms(s), num_groups))
+    while ks.steps(s) < k_max:
+        g = core.next_decision(s)
         if g < 0:
             break
-        t = grp_f[g, core.GF_FREE]
-        f, a = choose(g, t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach, grp_off, lookahead)
+        t = ks.group_free_s(s, g)
+        f, a = choose(s, g, t, lookahead)
         if f < 0 or ql[g] >= cap:
-            grp_i[g, core.GI_DONE] = 1
+            ks.finish_group(s, g)
             continue
-        core.commit(g, f, a, t, rp, arm_f, grp_f, grp_i, fruit_i, pos, grp_off, misc, out)
+        core.commit(s, g, f, a, t, out)
         qf[g, ql[g]], qa[g, ql[g]] = f, a
         ql[g] += 1
     length = max(1, ql.max())
-    return qf[:, :length].copy(), qa[:, :length].copy(), ql, misc[core.MI_MAKESPAN]
+    return qf[:, :length].copy(), qa[:, :length].copy(), ql, ks.makespan_s(s)
 
 
 def greedy_plan(state: PlanningState, lookahead: int = 6) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """The greedy plan from ``state`` in kernel form, with its simulated makespan."""
-    s = state
-    return greedy_queues(s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.misc, s.pos, s.need, s.drop, s.appear,
-                         s.reach, s.grp_off, s.k_max, int(lookahead))
+    return ks.call(greedy_queues, state.kernel, state.k_max, int(lookahead))
 
 
 class GreedyPlanner(OnlinePlanner):
@@ -172,10 +161,9 @@ class GreedyPlanner(OnlinePlanner):
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         g = sim.deciding_group
-        pos = np.ascontiguousarray(public_scene.positions_m, dtype=np.float64)
-        appear = np.where(sim.appear <= sim.now_s + core.EPS, 0.0, np.inf)
-        f, a = choose(g, sim.now_s, sim.rp, sim.arm_f, sim.grp_f, sim.grp_i, sim.fruit_i, sim.misc, pos, appear,
-                      sim.reach, sim.grp_off, self.lookahead)
+        pos = ks.kernel_array(public_scene.positions_m, np.float64)
+        view = ks.replace_fields(sim.state, pos=pos, appear=ks.public_appear(sim.appear, sim.now_s))
+        f, a = ks.call(choose, view, g, sim.now_s, self.lookahead)
         if f < 0:  # cannot happen while the group waits (it has work); fall back to any available choice
             f, a_local = np.argwhere(sim.available_mask())[0]
             return int(f), int(a_local)

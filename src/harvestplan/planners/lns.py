@@ -1,7 +1,7 @@
 """Simulator-in-the-loop local search: improve any plan within a time budget.
 
 The search works on plans in kernel form (one queue of (fruit, arm) per group) and scores
-every candidate with the simulator kernel (:func:`harvestplan.planners.state.run_from`,
+every candidate with the simulator kernel (:func:`harvestplan.sim.core.run_plan_from`,
 the same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`). Moves:
 
 * **relocate** (remove and reinsert): one pick moves to a random position of any queue,
@@ -33,8 +33,10 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.greedy import greedy_plan
-from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays, run_from
+from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
+from harvestplan.sim.state import KernelState
 
 NUM_MOVES = 6
 
@@ -129,9 +131,9 @@ def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
 
 
 @njit(cache=True)
-def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, kargs) -> None:  # noqa: ANN001
+def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s: KernelState,  # noqa: ANN001
+            k_max: int) -> None:
     """Reinsert removed fruits one by one, each at the best of ``samples`` random (arm, position)."""
-    rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, _ag, k_max = kargs
     for r in range(num_removed):
         f = removed[r]
         best, bg, bi, ba = np.inf, -1, -1, -1
@@ -140,8 +142,7 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, k
             g = arm_group[a]
             i = np.random.randint(ql[g] + 1)
             _insert(qf, qa, ql, g, i, f, a)
-            ms = run_from(qf, qa, ql, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
-                          grp_off, arm_group, k_max)
+            ms = run_plan_from(s, qf, qa, ql, k_max)
             _remove(qf, qa, ql, g, i)
             if ms < best:
                 best, bg, bi, ba = ms, g, i, a
@@ -149,8 +150,8 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, k
 
 
 @njit(cache=True)
-def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa: ANN001
-    pos = kargs[6]
+def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int) -> bool:  # noqa: ANN001
+    pos = s.pos
     total = ql.sum()
     k = min(2 + np.random.randint(3), total)
     g0, i0 = _entry(ql, np.random.randint(total))
@@ -171,14 +172,14 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa:
                 if qf[g, i] == removed[r]:
                     _remove(qf, qa, ql, g, i)
                     break
-    _repair(qf, qa, ql, removed, k, arms, count, arm_group, 6, kargs)
+    _repair(qf, qa, ql, removed, k, arms, count, arm_group, 6, s, k_max)
     return True
 
 
 @njit(cache=True)
-def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa: ANN001
+def _move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int) -> bool:  # noqa: ANN001
     """Apply one random move of ``kind`` in place; False when it did nothing."""
-    reach = kargs[10]
+    reach = s.reach
     total = ql.sum()
     if total == 0:
         return False
@@ -200,21 +201,19 @@ def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa
         return _swap(qf, qa, ql, arms, count, arm_group, reach)
     if kind == 2 or kind == 4:
         return _two_opt(qf, qa, ql, kind == 4)
-    return _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs)
+    return _destroy_repair(qf, qa, ql, arms, count, arm_group, s, k_max)
 
 
 @njit(cache=True)
 def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
-              kargs) -> tuple[float, float]:
+              s: KernelState, k_max: int) -> tuple[float, float]:
     """``num_moves`` annealing steps on the current plan (in place); updates the best plan in place."""
     np.random.seed(seed)
-    rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, _ag, k_max = kargs
     for _ in range(num_moves):
         cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
-        if not _move(np.random.randint(6), cf, ca, cl, arms, count, arm_group, kargs):
+        if not _move(np.random.randint(6), cf, ca, cl, arms, count, arm_group, s, k_max):
             continue
-        ms = run_from(cf, ca, cl, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
-                      grp_off, arm_group, k_max)
+        ms = run_plan_from(s, cf, ca, cl, k_max)
         if ms <= cur or (temp > 0 and np.random.random() < math.exp(-(ms - cur) / temp)):
             qf[:], qa[:], ql[:] = cf, ca, cl
             cur = ms
@@ -237,7 +236,6 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
         cq_f[h, : ql[h]], cq_a[h, : ql[h]] = qf[h, : ql[h]], qa[h, : ql[h]]
     cq_l = np.array(ql, dtype=np.int64)
     arms, count = reach_table(state.reach, state.open_fruits())
-    kargs = (*state.kernel_args(), int(state.k_max))
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
     t0, moves, temp0 = time.perf_counter(), 0, t0_frac * cur
@@ -247,7 +245,7 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
             break
         seed = int(rng.integers(2**31 - 1))
         cur, best = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, batch, temp0 * (1 - frac), seed,
-                              arms, count, state.arm_group, kargs)
+                              arms, count, state.arm_group, state.kernel, int(state.k_max))
         moves += batch
     return bqf, bqa, bql, float(best), moves
 

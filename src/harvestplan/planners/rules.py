@@ -6,6 +6,7 @@ import numpy as np
 
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.scene.scene import Scene
+from harvestplan.sim import state as ks
 from harvestplan.sim.simulator import Simulator
 
 
@@ -43,7 +44,7 @@ class NearestPlanner(OnlinePlanner):
             q = pose[arms.start + a]
             t = max(axis_time(p[0] - q[0], r.axis_x.v_max_mps, r.axis_x.a_max_mps2),
                     axis_time(p[2] - q[2], r.axis_z.v_max_mps, r.axis_z.a_max_mps2))
-            t = max(t, float(sim.arm_f[arms.start + a, 2]) - sim.now_s)  # arm still placing
+            t = max(t, float(ks.arm_avails_s(sim.state)[arms.start + a]) - sim.now_s)  # arm still placing
             if t < best - 1e-12:
                 best, choice = t, (int(f), int(a))
         return choice

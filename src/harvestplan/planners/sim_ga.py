@@ -2,7 +2,7 @@
 
 Chromosomes, decoding and operators are those of :mod:`harvestplan.planners.genetic`
 (and :mod:`harvestplan.planners.tao_ga`); only the fitness differs: each individual's plan
-is run by :func:`harvestplan.sim.core.run_plan_kernel` from the planning state (what
+is run by :func:`harvestplan.sim.core.run_plan_from` from the planning state (what
 :class:`harvestplan.sim.plan.FastPlanEvaluator` does), so waits, sibling avoidance and
 the other beam's blocking are all counted. One individual of the first generation is the
 greedy plan (:mod:`harvestplan.planners.greedy`), so the GA never ends worse than greedy
@@ -18,18 +18,18 @@ from numba import njit
 
 from harvestplan.planners.genetic import decode
 from harvestplan.planners.greedy import greedy_plan
-from harvestplan.planners.state import PlanningState, run_from
+from harvestplan.planners.state import PlanningState
 from harvestplan.planners.tao_ga import GAPlanner, ga_plan
+from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
+from harvestplan.sim.state import KernelState
 
 
 @njit(cache=True)
-def sim_fitness(order: np.ndarray, assign: np.ndarray, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
-                grp_i: np.ndarray, fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, need: np.ndarray,
-                drop: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray,
-                arm_group: np.ndarray, k_max: int) -> np.ndarray:
+def sim_fitness(order: np.ndarray, assign: np.ndarray, s: KernelState, k_max: int) -> np.ndarray:
     """Simulated makespans of a population ``order [P, m]``, ``assign [P, n]`` -> ``[P]``."""
     p, m = order.shape
+    grp_off, arm_group = s.grp_off, s.arm_group
     num_groups = grp_off.shape[0] - 1
     qf = np.empty((num_groups, max(m, 1)), dtype=np.int64)
     qa = np.empty((num_groups, max(m, 1)), dtype=np.int64)
@@ -37,8 +37,7 @@ def sim_fitness(order: np.ndarray, assign: np.ndarray, rp: np.ndarray, arm_f: np
     fit = np.empty(p)
     for i in range(p):
         decode(order[i], assign[i], arm_group, grp_off, qf, qa, ql)
-        fit[i] = run_from(qf, qa, ql, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
-                          grp_off, arm_group, k_max)
+        fit[i] = run_plan_from(s, qf, qa, ql, k_max)
     return fit
 
 
@@ -49,10 +48,8 @@ class SimGAPlanner(GAPlanner):
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        args = state.kernel_args()
-
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
-            return sim_fitness(order, assign, *args, state.k_max)
+            return sim_fitness(order, assign, state.kernel, state.k_max)
 
         seed = greedy_plan(state)[:3]
         return ga_plan(state, fitness, self.params, rng, time_budget_s, seed_queues=seed)

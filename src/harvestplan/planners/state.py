@@ -8,10 +8,10 @@ attempt that has not failed yet assumed to succeed. Every offline planner plans 
 * at the start of a run (:meth:`PlanningState.from_scene`): the robot at its ready pose,
 * in the middle of a run (:meth:`PlanningState.from_simulator`): what replanning needs.
 
-Plans are evaluated with :func:`run_from`, which restores copies of the arrays and calls
-:func:`harvestplan.sim.core.run_plan_kernel`, i.e. the one simulator kernel: no planner
-holds a second copy of the time model. Plans in kernel form are ``q_fruit [G, L]``,
-``q_arm [G, L]`` (global arm ids) and ``q_len [G]`` (see :meth:`harvestplan.sim.plan.Plan.to_arrays`).
+Plans are evaluated with :func:`harvestplan.sim.core.run_plan_from` on the state's
+:class:`harvestplan.sim.state.KernelState`, i.e. the one simulator kernel: no planner holds a
+second copy of the time model. Plans in kernel form are ``q_fruit [G, L]``, ``q_arm [G, L]``
+(global arm ids) and ``q_len [G]`` (see :meth:`harvestplan.sim.plan.Plan.to_arrays`).
 """
 
 from __future__ import annotations
@@ -21,59 +21,32 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from harvestplan.planners.base import OfflinePlanner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import K_MAX, Simulator
-
-
-@njit(cache=True)
-def run_from(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, rp: np.ndarray, arm_f0: np.ndarray,
-             grp_f0: np.ndarray, grp_i0: np.ndarray, fruit_i0: np.ndarray, misc0: np.ndarray, pos: np.ndarray,
-             need: np.ndarray, drop: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray,
-             arm_group: np.ndarray, k_max: int) -> float:
-    """Makespan of a plan run by the kernel from copies of a state (the state is not changed)."""
-    arm_f = arm_f0.copy()
-    grp_f = grp_f0.copy()
-    grp_i = grp_i0.copy()
-    fruit_i = fruit_i0.copy()
-    misc = misc0.copy()
-    return core.run_plan_kernel(qf, qa, ql, rp, arm_f, grp_f, grp_i, fruit_i, pos, need, drop, appear, reach,
-                                grp_off, arm_group, misc, k_max)
+from harvestplan.sim.state import KernelState
 
 
 @dataclass(frozen=True, eq=False)
 class PlanningState:
-    """A simulator state as a planner may see it (arrays in kernel layout, see :mod:`harvestplan.sim.core`).
+    """A simulator state as a planner may see it.
 
     Attributes:
         robot: Robot description.
-        rp: Kernel robot parameters.
-        arm_f, grp_f, grp_i, fruit_i, misc: Dynamic state (copies; never mutated).
-        pos: Public fruit positions ``[n, 3]``.
-        need, drop, appear: Public view: every pending attempt succeeds, nothing drops,
-            undetected fruits have ``appear = inf``.
-        reach: ``[n, A]`` reachability of the public positions.
+        kernel: The kernel state of the planner's public view (copies; never mutated): every
+            pending attempt succeeds, nothing drops, undetected fruits have ``appear = inf``,
+            positions are the observed ones and ``reach`` is theirs.
         now_s: Time of the pending decision.
         k_max: Decision-step limit of the run.
     """
 
     robot: Robot
-    rp: np.ndarray
-    arm_f: np.ndarray
-    grp_f: np.ndarray
-    grp_i: np.ndarray
-    fruit_i: np.ndarray
-    misc: np.ndarray
-    pos: np.ndarray
-    need: np.ndarray
-    drop: np.ndarray
-    appear: np.ndarray
-    reach: np.ndarray
+    kernel: KernelState
     now_s: float
     k_max: int
 
@@ -91,19 +64,20 @@ class PlanningState:
         are unknown.
         """
         now = sim.now_s
-        fruit_i = sim.fruit_i.copy()
-        pos = np.ascontiguousarray(public_scene.positions_m, dtype=np.float64)
-        need = fruit_i[:, core.FI_ATTEMPTS].astype(np.int64) + 1
-        appear = np.where(sim.appear <= now + core.EPS, 0.0, np.inf)
-        return cls(sim.robot, sim.rp.copy(), sim.arm_f.copy(), sim.grp_f.copy(), sim.grp_i.copy(), fruit_i,
-                   sim.misc.copy(), pos, need, np.zeros(sim.num_fruits, dtype=np.int64), appear,
-                   np.ascontiguousarray(sim.reach & sim.robot.reach_matrix(pos)), float(now), sim.k_max)
+        live = ks.with_dynamic_copies(sim.state)
+        pos = ks.kernel_array(public_scene.positions_m, np.float64)
+        need = ks.attempts_made(live).astype(np.int64) + 1
+        kernel = ks.replace_fields(live, rp=sim.rp.copy(), pos=pos, need=need,
+                                   drop=np.zeros(sim.num_fruits, dtype=np.int64),
+                                   appear=ks.public_appear(sim.appear, now),
+                                   reach=ks.kernel_array(sim.reach & sim.robot.reach_matrix(pos), np.bool_))
+        return cls(sim.robot, kernel, float(now), sim.k_max)
 
     # ----- views ---------------------------------------------------------------------------
     @property
     def num_fruits(self) -> int:
         """Fruits in the scene (all of them, whatever their status)."""
-        return int(self.pos.shape[0])
+        return int(self.kernel.pos.shape[0])
 
     @property
     def num_arms(self) -> int:
@@ -116,6 +90,21 @@ class PlanningState:
         return self.robot.num_groups
 
     @property
+    def pos(self) -> np.ndarray:
+        """Public fruit positions ``[n, 3]``."""
+        return self.kernel.pos
+
+    @property
+    def reach(self) -> np.ndarray:
+        """``[n, A]`` reachability of the public positions."""
+        return self.kernel.reach
+
+    @property
+    def rp(self) -> np.ndarray:
+        """Kernel robot parameters (layout ``harvestplan.sim.state.RP_*``)."""
+        return self.kernel.rp
+
+    @property
     def grp_off(self) -> np.ndarray:
         """Group arm offsets ``[G + 1]``."""
         return self.robot.group_arm_offsets
@@ -125,28 +114,18 @@ class PlanningState:
         """Group of every arm ``[A]``."""
         return self.robot.arm_group
 
+    @property
+    def steps(self) -> int:
+        """Decision steps taken before this state."""
+        return int(ks.steps(self.kernel))
+
     def open_fruits(self) -> np.ndarray:
         """Fruits a plan from this state must cover: available now and reachable, ids ``[m]``."""
-        st = self.fruit_i[:, core.FI_STATUS]
-        A = self.num_arms
-        terminal = ((st >= 1) & (st <= A)) | (st == 2 * A + 1)
-        ok = ~terminal & (self.fruit_i[:, core.FI_INFLIGHT] == 0) & (self.appear <= self.now_s + core.EPS)
-        return np.flatnonzero(ok & self.reach.any(axis=1)).astype(np.int64)
+        return ks.open_fruits(self.kernel, self.now_s)
 
     def makespan(self, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> float:
         """Simulated makespan of a plan in kernel form, run from this state."""
-        return float(run_from(qf, qa, ql, self.rp, self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc,
-                              self.pos, self.need, self.drop, self.appear, self.reach, self.grp_off,
-                              self.arm_group, self.k_max))
-
-    def plan_makespan(self, plan: Plan) -> float:
-        """Simulated makespan of ``plan`` run from this state."""
-        return self.makespan(*plan.to_arrays())
-
-    def kernel_args(self) -> tuple[np.ndarray, ...]:
-        """``(rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, arm_group)``."""
-        return (self.rp, self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc, self.pos, self.need,
-                self.drop, self.appear, self.reach, self.grp_off, self.arm_group)
+        return float(ks.call(core.run_plan_from, self.kernel, qf, qa, ql, self.k_max))
 
 
 def plan_from_arrays(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> Plan:

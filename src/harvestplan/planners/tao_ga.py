@@ -43,7 +43,7 @@ from numba import njit
 from harvestplan.planners.genetic import GAParams, decode, random_population, reach_table, run_ga
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.robot.kinematics import axis_time
-from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 
 
@@ -51,9 +51,9 @@ from harvestplan.sim.plan import Plan
 def mtsp_makespan(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, pos: np.ndarray, rp: np.ndarray,
                   arm_x0: np.ndarray, arm_free0: np.ndarray, beam_z0: np.ndarray, beam_free0: np.ndarray) -> float:
     """The MTSP-model makespan of a plan in kernel form (see the module docstring)."""
-    vx, vy, vz = rp[core.RP_VX], rp[core.RP_VY], rp[core.RP_VZ]
-    ax, ay, az = rp[core.RP_AX], rp[core.RP_AY], rp[core.RP_AZ]
-    t_grasp, t_place = rp[core.RP_TGRASP], rp[core.RP_TPLACE]
+    vx, vy, vz = ks.speeds_mps(rp)
+    ax, ay, az = ks.accels_mps2(rp)
+    t_grasp, t_place = ks.grasp_place_s(rp)
     x = arm_x0.copy()
     arm_free = arm_free0.copy()
     end = 0.0
@@ -92,9 +92,9 @@ def mtsp_fitness(order: np.ndarray, assign: np.ndarray, arm_group: np.ndarray, g
 
 def mtsp_start(state: PlanningState) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(arm_x0 [A], arm_free0 [A], beam_z0 [G], beam_free0 [G])`` of the MTSP model from a state."""
-    now = state.now_s
-    return (state.arm_f[:, core.AF_X].copy(), np.maximum(state.arm_f[:, core.AF_AVAIL], now),
-            state.grp_f[:, core.GF_Z].copy(), np.maximum(state.grp_f[:, core.GF_HELD], now))
+    now, k = state.now_s, state.kernel
+    return (ks.arm_xs(k).copy(), np.maximum(ks.arm_avails_s(k), now),
+            ks.beam_zs(k).copy(), np.maximum(ks.group_helds_s(k), now))
 
 
 def ga_plan(state: PlanningState, fitness, params: GAParams, rng: np.random.Generator,  # noqa: ANN001

@@ -7,22 +7,8 @@ planners, tens of thousands of times) both call :func:`commit` and :func:`resolv
 so they cannot disagree. Numba compiles it; with ``NUMBA_DISABLE_JIT=1`` the same source runs
 as plain Python (the readable reference path that tests compare against).
 
-State is a handful of arrays (shapes use ``A`` arms, ``G`` groups, ``n`` fruits):
-
-* ``arm_f [A, 4]``: x (resting position after all committed motion), ``move_ok`` (time
-  from which the arm is retracted and at rest, so it may be pushed along x), ``avail``
-  (time from which it may start a new approach: its placement or push has ended), x at the
-  start of its last motion.
-* ``grp_f [G, 8]``: z (resting height), ``held`` (end of the grasp of the group's current
-  AEG: the beam is held from the decision until then), ``motion_end`` (end of the beam's
-  last committed motion), ``free`` (time the group next becomes free to decide), z at the
-  start of its last motion; then the lowest and highest z swept by the beam's *earlier*
-  motions that were still pending when the last one was committed, and the end of those
-  (a beam can hold several future motions: its own approach that waits, and a push that a
-  later decision scheduled after it).
-* ``grp_i [G, 3]``: fruit in flight (-1 if none), arm of that attempt, finished flag.
-* ``fruit_i [n, 3]``: status code, attempts made, in-flight flag.
-* ``misc [4]``: makespan (end of the last placement or motion), decision steps, commits.
+State is one :class:`harvestplan.sim.state.KernelState` (its fields and status codes are
+documented there); every function here takes it as its first argument.
 
 Rules, in the words of MODEL.md:
 
@@ -46,19 +32,12 @@ import numpy as np
 from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
-
-# robot parameter vector rp
-RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)
-# arm_f columns
-AF_X, AF_MOVE_OK, AF_AVAIL, AF_X_PREV = range(4)
-# grp_f columns
-GF_Z, GF_HELD, GF_MOTION_END, GF_FREE, GF_Z_PREV, GF_Z_LO, GF_Z_HI, GF_OLD_END = range(8)
-# grp_i columns
-GI_FRUIT, GI_ARM, GI_DONE = range(3)
-# fruit_i columns
-FI_STATUS, FI_ATTEMPTS, FI_INFLIGHT = range(3)
-# misc entries
-MI_MAKESPAN, MI_STEPS, MI_COMMITS = range(3)
+from harvestplan.sim.state import (
+    AF_AVAIL, AF_MOVE_OK, AF_X, AF_X_PREV, EPS, FI_ATTEMPTS, FI_INFLIGHT, FI_STATUS, GF_FREE, GF_HELD,
+    GF_MOTION_END, GF_OLD_END, GF_Z, GF_Z_HI, GF_Z_LO, GF_Z_PREV, GI_ARM, GI_DONE, GI_FRUIT, MI_COMMITS,
+    MI_MAKESPAN, MI_STEPS, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE, RP_VX, RP_VY, RP_VZ,
+    KernelState, fruit_available, is_available, is_finished,
+)
 
 # wait causes (see harvestplan.sim.trace.WAIT_CAUSES)
 CAUSE_NONE = 0
@@ -73,51 +52,62 @@ OUT_START, OUT_WAIT_FROM, OUT_CAUSE, OUT_APP_END, OUT_EXT_END, OUT_GRASP_END = r
 OUT_RET_END, OUT_PLACE_END, OUT_X0, OUT_Z0, OUT_NPUSH = range(6, 11)
 OUT_PUSH0 = 11
 PUSH_STRIDE = 5  # kind (0 arm x, 1 beam z), id, p0, p1, duration
+PUSH_ARM_X, PUSH_BEAM_Z = 0, 1
 
-EPS = 1e-9
 
-
+@njit(cache=True)
 def out_size(num_arms: int, num_groups: int) -> int:
     """Length of the commit output vector for a robot of this size."""
     return OUT_PUSH0 + PUSH_STRIDE * (num_arms + num_groups)
 
 
-@njit(cache=True)
-def is_terminal_status(status: int, num_arms: int) -> bool:
-    """Picked (1..A) or invalid (2A+1): nothing more to do for this fruit."""
-    return (1 <= status <= num_arms) or status == 2 * num_arms + 1
+@njit(cache=True, inline="always")
+def out_start_s(out: np.ndarray) -> float:
+    """Start of the committed pick's approach (after every wait)."""
+    return out[OUT_START]
+
+
+@njit(cache=True, inline="always")
+def out_wait_from_s(out: np.ndarray) -> float:
+    """Time from which the committed pick waited (its decision, or its arm's availability)."""
+    return out[OUT_WAIT_FROM]
+
+
+@njit(cache=True, inline="always")
+def out_grasp_end_s(out: np.ndarray) -> float:
+    """End of the committed pick's grasp (its group's next decision)."""
+    return out[OUT_GRASP_END]
+
+
+@njit(cache=True, inline="always")
+def out_place_end_s(out: np.ndarray) -> float:
+    """End of the committed pick's placement."""
+    return out[OUT_PLACE_END]
 
 
 @njit(cache=True)
-def is_available(f: int, t: float, fruit_i: np.ndarray, appear: np.ndarray, num_arms: int) -> bool:
-    """A fruit may be assigned: not picked, not invalid, not being attempted, already detected."""
-    return (
-        not is_terminal_status(fruit_i[f, FI_STATUS], num_arms)
-        and fruit_i[f, FI_INFLIGHT] == 0
-        and appear[f] <= t + EPS
-    )
-
-
-@njit(cache=True)
-def group_has_work(g: int, t: float, fruit_i: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> bool:
+def group_has_work(s: KernelState, g: int, t: float) -> bool:
     """Some available fruit is reachable by an arm of group ``g`` at time ``t``."""
+    fruit_i, appear, reach = s.fruit_i, s.appear, s.reach
     num_arms = reach.shape[1]
+    lo, hi = s.grp_off[g], s.grp_off[g + 1]
     for f in range(fruit_i.shape[0]):
-        if is_available(f, t, fruit_i, appear, num_arms):
-            for a in range(grp_off[g], grp_off[g + 1]):
+        if fruit_available(fruit_i, appear, num_arms, f, t):
+            for a in range(lo, hi):
                 if reach[f, a]:
                     return True
     return False
 
 
 @njit(cache=True)
-def resolve(t: float, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray,
-            drop: np.ndarray, num_arms: int) -> None:
+def resolve(s: KernelState, t: float) -> None:
     """Apply the outcome of every attempt whose grasp ended by ``t`` (MODEL.md sec. 6).
 
-    Status codes (the paper's w, generalised to ``A`` arms): ``1 + arm`` picked,
-    ``1 + A + arm`` failed (still on the tree), ``2A + 1`` invalid (here: dropped).
+    Status codes (see :mod:`harvestplan.sim.state`): ``1 + arm`` picked, ``1 + A + arm``
+    failed (still on the tree), ``2A + 1`` invalid (here: dropped).
     """
+    grp_f, grp_i, fruit_i = s.grp_f, s.grp_i, s.fruit_i
+    num_arms = s.reach.shape[1]
     for g in range(grp_f.shape[0]):
         f = grp_i[g, GI_FRUIT]
         if f >= 0 and grp_f[g, GF_HELD] <= t + EPS:
@@ -127,35 +117,34 @@ def resolve(t: float, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
             grp_i[g, GI_FRUIT] = -1
             grp_i[g, GI_ARM] = -1
             att = fruit_i[f, FI_ATTEMPTS]
-            if att >= need[f]:
+            if att >= s.need[f]:
                 fruit_i[f, FI_STATUS] = 1 + arm
-            elif drop[f] == att:
+            elif s.drop[f] == att:
                 fruit_i[f, FI_STATUS] = 2 * num_arms + 1
             else:
                 fruit_i[f, FI_STATUS] = 1 + num_arms + arm
 
 
 @njit(cache=True)
-def _pending_wake(g: int, t: float, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
-                  appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> float:
+def _pending_wake(s: KernelState, g: int, t: float) -> float:
     """Earliest later time at which group ``g`` could get work: an outcome or a new detection."""
+    grp_f, grp_i, appear = s.grp_f, s.grp_i, s.appear
     wake = np.inf
     for h in range(grp_f.shape[0]):
         if grp_i[h, GI_FRUIT] >= 0 and grp_f[h, GF_HELD] > t + EPS:
             wake = min(wake, grp_f[h, GF_HELD])
-    num_arms = reach.shape[1]
-    for f in range(fruit_i.shape[0]):
-        if appear[f] > t + EPS and appear[f] < wake and not is_terminal_status(fruit_i[f, FI_STATUS], num_arms):
-            for a in range(grp_off[g], grp_off[g + 1]):
-                if reach[f, a]:
+    num_arms = s.reach.shape[1]
+    for f in range(s.fruit_i.shape[0]):
+        if appear[f] > t + EPS and appear[f] < wake and not is_finished(s.fruit_i[f, FI_STATUS], num_arms):
+            for a in range(s.grp_off[g], s.grp_off[g + 1]):
+                if s.reach[f, a]:
                     wake = appear[f]
                     break
     return wake
 
 
 @njit(cache=True)
-def next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray, drop: np.ndarray,
-                  appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> int:
+def next_decision(s: KernelState) -> int:
     """Advance to the next group that waits for a decision (Algorithm 1); -1 when none is left.
 
     The deciding group is the unfinished one that becomes free first; on a tie the upper
@@ -163,7 +152,7 @@ def next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, nee
     the next attempt outcome or detection that could give it work, and is finished when no
     such event is pending.
     """
-    num_arms = reach.shape[1]
+    grp_f, grp_i = s.grp_f, s.grp_i
     while True:
         g = -1
         best = np.inf
@@ -173,14 +162,23 @@ def next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, nee
                 g = h
         if g < 0:
             return -1
-        resolve(best, grp_f, grp_i, fruit_i, need, drop, num_arms)
-        if group_has_work(g, best, fruit_i, appear, reach, grp_off):
+        resolve(s, best)
+        if group_has_work(s, g, best):
             return g
-        wake = _pending_wake(g, best, grp_f, grp_i, fruit_i, appear, reach, grp_off)
+        wake = _pending_wake(s, g, best)
         if wake == np.inf:
             grp_i[g, GI_DONE] = 1
         else:
             grp_f[g, GF_FREE] = wake
+
+
+@njit(cache=True)
+def advance(s: KernelState) -> int:
+    """:func:`next_decision`; when no group is left, every pending outcome is applied."""
+    g = next_decision(s)
+    if g < 0:
+        resolve(s, np.inf)
+    return g
 
 
 @njit(cache=True)
@@ -225,127 +223,142 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
 
 
 @njit(cache=True)
-def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
-           grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, misc: np.ndarray,
-           out: np.ndarray) -> None:
-    """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
+def _push_chain(s: KernelState, kind: int, first: int, stop: int, step: int, p: float, sign: float, gap: float,
+                start: float, cause: int, out: np.ndarray, npush: int) -> tuple[float, int, int, int, float, float]:
+    """Collect the chain of entities pushed aside by a move to ``p`` (MODEL.md sec. 4).
 
-    The caller has checked that the fruit is available and reachable by ``arm``. Writes the
-    pick's timing and every avoidance move into ``out`` (layout ``OUT_*``) and updates the
-    state (``misc``: makespan, step and commit counters). The pick follows eq. 5: approach (x and beam z together, eq. 4), extension,
-    grasp, retraction, placement at the retracted pose.
+    Entities ``first, first + step, ...`` (before ``stop``) are arms along x (``kind`` 0) or
+    beams along z (``kind`` 1). Each must end at least ``gap`` beyond its predecessor in the
+    direction ``sign`` (+1: higher x or z); the chain stops at the first that already is.
+    A pushed arm is waited for until it is retracted; a pushed beam until it is released
+    and at rest. Pushes are appended to ``out`` from slot ``npush``.
+
+    Returns:
+        ``(start, cause, npush, last, last_old, last_new)``: the start and its binding cause
+        with the chain's waits noted, the push count, and the last pushed entity with its
+        old and new position (``last`` is -1 when nothing is pushed).
     """
-    vx, vy, vz = rp[RP_VX], rp[RP_VY], rp[RP_VZ]
-    ax, ay, az = rp[RP_AX], rp[RP_AY], rp[RP_AZ]
-    dx, dz = rp[RP_DX], rp[RP_DZ]
-    fx, fy, fz = pos[f, 0], pos[f, 1], pos[f, 2]
-    lo, hi = grp_off[g], grp_off[g + 1]
-    num_groups = grp_f.shape[0]
+    last, last_old, last_new = -1, 0.0, 0.0
+    prev = p
+    for e in range(first, stop, step):
+        need = prev + sign * gap
+        if kind == PUSH_ARM_X:
+            cur = s.arm_f[e, AF_X]
+            ready = s.arm_f[e, AF_MOVE_OK]
+            why = CAUSE_SIBLING_EXTENDED
+        else:
+            cur = s.grp_f[e, GF_Z]
+            ready = max(s.grp_f[e, GF_HELD], s.grp_f[e, GF_MOTION_END])
+            why = CAUSE_OTHER_GROUP_AEG
+        in_way = cur < need - EPS if sign > 0 else cur > need + EPS
+        if not in_way:
+            break
+        start, cause = _note(ready, why, start, cause)
+        k = OUT_PUSH0 + PUSH_STRIDE * npush
+        out[k], out[k + 1], out[k + 2], out[k + 3] = float(kind), e, cur, need
+        npush += 1
+        prev = need
+        last, last_old, last_new = e, cur, need
+    return start, cause, npush, last, last_old, last_new
 
-    # --- earliest start and its binding cause -------------------------------------------
+
+@njit(cache=True)
+def _wait_for_moving_neighbour(grp_f: np.ndarray, h: int, above: bool, z_lo: float, z_hi: float, dz: float,
+                               start: float, cause: int) -> tuple[float, int]:
+    """Wait for beam ``h`` next to the moving block ``[z_lo, z_hi]`` while its own motion could break ``d_z``."""
+    if grp_f[h, GF_MOTION_END] > start + EPS:
+        lo, hi = _swept_range(grp_f, h, start)
+        gap = lo - z_hi if above else z_lo - hi
+        if gap < dz - EPS:
+            start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
+    return start, cause
+
+
+@njit(cache=True)
+def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> tuple[float, int, int]:
+    """Earliest start of the pick, its binding wait cause and the avoidance pushes (into ``out``).
+
+    Returns ``(start, cause, npush)``.
+    """
+    arm_f, grp_f = s.arm_f, s.grp_f
+    dx, dz = s.rp[RP_DX], s.rp[RP_DZ]
+    fx, fz = s.pos[f, 0], s.pos[f, 2]
+    lo, hi = s.grp_off[g], s.grp_off[g + 1]
+    num_groups = grp_f.shape[0]
     start, cause = t, CAUSE_NONE
-    wait_from = max(t, arm_f[arm, AF_AVAIL])
     start, cause = _note(arm_f[arm, AF_AVAIL], CAUSE_ARM_BUSY, start, cause)
     start, cause = _note(grp_f[g, GF_MOTION_END], CAUSE_BEAM_MOVING, start, cause)
-
-    # siblings pushed aside along x (chain), MODEL.md sec. 4
-    npush = 0
-    prev = fx
-    for b in range(arm + 1, hi):
-        need_x = prev + dx
-        if arm_f[b, AF_X] < need_x - EPS:
-            start, cause = _note(arm_f[b, AF_MOVE_OK], CAUSE_SIBLING_EXTENDED, start, cause)
-            k = OUT_PUSH0 + PUSH_STRIDE * npush
-            out[k], out[k + 1], out[k + 2], out[k + 3] = 0.0, b, arm_f[b, AF_X], need_x
-            npush += 1
-            prev = need_x
-        else:
-            break
-    prev = fx
-    for b in range(arm - 1, lo - 1, -1):
-        need_x = prev - dx
-        if arm_f[b, AF_X] > need_x + EPS:
-            start, cause = _note(arm_f[b, AF_MOVE_OK], CAUSE_SIBLING_EXTENDED, start, cause)
-            k = OUT_PUSH0 + PUSH_STRIDE * npush
-            out[k], out[k + 1], out[k + 2], out[k + 3] = 0.0, b, arm_f[b, AF_X], need_x
-            npush += 1
-            prev = need_x
-        else:
-            break
-
-    # other beams pushed along z (chain): groups above stay >= d_z higher, groups below lower
-    top, top_old, top_new = g, grp_f[g, GF_Z], fz
-    prev = fz
-    for h in range(g - 1, -1, -1):
-        need_z = prev + dz
-        if grp_f[h, GF_Z] < need_z - EPS:
-            start, cause = _note(max(grp_f[h, GF_HELD], grp_f[h, GF_MOTION_END]), CAUSE_OTHER_GROUP_AEG, start, cause)
-            k = OUT_PUSH0 + PUSH_STRIDE * npush
-            out[k], out[k + 1], out[k + 2], out[k + 3] = 1.0, h, grp_f[h, GF_Z], need_z
-            npush += 1
-            prev = need_z
-            top, top_old, top_new = h, grp_f[h, GF_Z], need_z
-        else:
-            break
-    bottom, bot_old, bot_new = g, grp_f[g, GF_Z], fz
-    prev = fz
-    for h in range(g + 1, num_groups):
-        need_z = prev - dz
-        if grp_f[h, GF_Z] > need_z + EPS:
-            start, cause = _note(max(grp_f[h, GF_HELD], grp_f[h, GF_MOTION_END]), CAUSE_OTHER_GROUP_AEG, start, cause)
-            k = OUT_PUSH0 + PUSH_STRIDE * npush
-            out[k], out[k + 1], out[k + 2], out[k + 3] = 1.0, h, grp_f[h, GF_Z], need_z
-            npush += 1
-            prev = need_z
-            bottom, bot_old, bot_new = h, grp_f[h, GF_Z], need_z
-        else:
-            break
-
-    # a beam just outside the moving block whose own committed motion is not over yet: wait
-    # for it when the two swept height ranges could come closer than d_z
+    # siblings pushed aside along x, then other beams along z (groups above stay >= d_z higher)
+    start, cause, npush, _, _, _ = _push_chain(s, PUSH_ARM_X, arm + 1, hi, 1, fx, 1.0, dx, start, cause, out, 0)
+    start, cause, npush, _, _, _ = _push_chain(s, PUSH_ARM_X, arm - 1, lo - 1, -1, fx, -1.0, dx, start, cause, out,
+                                               npush)
+    start, cause, npush, top, top_old, top_new = _push_chain(s, PUSH_BEAM_Z, g - 1, -1, -1, fz, 1.0, dz, start,
+                                                             cause, out, npush)
+    start, cause, npush, bottom, bot_old, bot_new = _push_chain(s, PUSH_BEAM_Z, g + 1, num_groups, 1, fz, -1.0, dz,
+                                                                start, cause, out, npush)
+    if top < 0:
+        top, top_old, top_new = g, grp_f[g, GF_Z], fz
+    if bottom < 0:
+        bottom, bot_old, bot_new = g, grp_f[g, GF_Z], fz
+    # a beam just outside the moving block whose own committed motion is not over yet
     if top > 0:
-        h = top - 1
-        if grp_f[h, GF_MOTION_END] > start + EPS:
-            if _swept_range(grp_f, h, start)[0] - max(top_old, top_new) < dz - EPS:
-                start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
+        start, cause = _wait_for_moving_neighbour(grp_f, top - 1, True, 0.0, max(top_old, top_new), dz, start, cause)
     if bottom < num_groups - 1:
-        h = bottom + 1
-        if grp_f[h, GF_MOTION_END] > start + EPS:
-            if min(bot_old, bot_new) - _swept_range(grp_f, h, start)[1] < dz - EPS:
-                start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
+        start, cause = _wait_for_moving_neighbour(grp_f, bottom + 1, False, min(bot_old, bot_new), 0.0, dz, start,
+                                                  cause)
+    return start, cause, npush
 
-    # --- timing of the pick (eq. 3-5) ----------------------------------------------------
-    x0 = arm_f[arm, AF_X]
-    z0 = grp_f[g, GF_Z]
-    t_x = axis_time(fx - x0, vx, ax)
-    t_z = axis_time(fz - z0, vz, az)
-    t_app = max(t_x, t_z)
-    t_ext = axis_time(fy, vy, ay)
-    app_end = start + t_app
-    ext_end = app_end + t_ext
-    grasp_end = ext_end + rp[RP_TGRASP]
-    ret_end = grasp_end + t_ext
-    place_end = ret_end + rp[RP_TPLACE]
 
-    # --- apply avoidance moves (all start with the approach) ----------------------------
-    makespan = max(misc[MI_MAKESPAN], place_end)
+@njit(cache=True)
+def _apply_pushes(s: KernelState, t: float, start: float, npush: int, out: np.ndarray, makespan: float) -> float:
+    """Commit the avoidance moves in ``out`` (all start with the approach); returns the makespan."""
+    rp, arm_f = s.rp, s.arm_f
     for i in range(npush):
         k = OUT_PUSH0 + PUSH_STRIDE * i
         ent = int(out[k + 1])
         p0, p1 = out[k + 2], out[k + 3]
-        if out[k] == 0.0:
-            dur = axis_time(p1 - p0, vx, ax)
+        if out[k] == PUSH_ARM_X:
+            dur = axis_time(p1 - p0, rp[RP_VX], rp[RP_AX])
             arm_f[ent, AF_X_PREV] = p0
             arm_f[ent, AF_X] = p1
             arm_f[ent, AF_MOVE_OK] = max(arm_f[ent, AF_MOVE_OK], start + dur)
             arm_f[ent, AF_AVAIL] = max(arm_f[ent, AF_AVAIL], start + dur)
         else:
-            dur = axis_time(p1 - p0, vz, az)
-            _move_beam(grp_f, ent, t, p0, p1, start + dur)
+            dur = axis_time(p1 - p0, rp[RP_VZ], rp[RP_AZ])
+            _move_beam(s.grp_f, ent, t, p0, p1, start + dur)
         out[k + 4] = dur
         makespan = max(makespan, start + dur)
+    return makespan
 
-    # --- the picking arm and its beam ---------------------------------------------------
+
+@njit(cache=True)
+def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> None:
+    """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
+
+    The caller has checked that the fruit is available and reachable by ``arm``. Writes the
+    pick's timing and every avoidance move into ``out`` (layout ``OUT_*``) and updates the
+    state (``misc``: makespan, step and commit counters). The pick follows eq. 5: approach
+    (x and beam z together, eq. 4), extension, grasp, retraction, placement at the retracted
+    pose. Steps: the earliest start with its waits and pushes, the pick's timing (eq. 3-5),
+    the pushes, then the picking arm and its beam.
+    """
+    rp, arm_f, grp_f = s.rp, s.arm_f, s.grp_f
+    fx, fy, fz = s.pos[f, 0], s.pos[f, 1], s.pos[f, 2]
+    wait_from = max(t, arm_f[arm, AF_AVAIL])
+    start, cause, npush = _earliest_start(s, g, f, arm, t, out)
+    # timing of the pick (eq. 3-5)
+    x0 = arm_f[arm, AF_X]
+    z0 = grp_f[g, GF_Z]
+    t_z = axis_time(fz - z0, rp[RP_VZ], rp[RP_AZ])
+    t_app = max(axis_time(fx - x0, rp[RP_VX], rp[RP_AX]), t_z)
+    t_ext = axis_time(fy, rp[RP_VY], rp[RP_AY])
+    app_end = start + t_app
+    ext_end = app_end + t_ext
+    grasp_end = ext_end + rp[RP_TGRASP]
+    ret_end = grasp_end + t_ext
+    place_end = ret_end + rp[RP_TPLACE]
+    makespan = _apply_pushes(s, t, start, npush, out, max(s.misc[MI_MAKESPAN], place_end))
+    # the picking arm and its beam
     arm_f[arm, AF_X_PREV] = x0
     arm_f[arm, AF_X] = fx
     arm_f[arm, AF_MOVE_OK] = ret_end
@@ -353,60 +366,69 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
     _move_beam(grp_f, g, t, z0, fz, start + t_z)
     grp_f[g, GF_HELD] = grasp_end
     grp_f[g, GF_FREE] = grasp_end
-    grp_i[g, GI_FRUIT] = f
-    grp_i[g, GI_ARM] = arm
-    fruit_i[f, FI_INFLIGHT] = 1
-
-    out[OUT_START] = start
-    out[OUT_WAIT_FROM] = wait_from
-    out[OUT_CAUSE] = cause
-    out[OUT_APP_END] = app_end
-    out[OUT_EXT_END] = ext_end
-    out[OUT_GRASP_END] = grasp_end
-    out[OUT_RET_END] = ret_end
-    out[OUT_PLACE_END] = place_end
-    out[OUT_X0] = x0
-    out[OUT_Z0] = z0
-    out[OUT_NPUSH] = npush
-    misc[MI_MAKESPAN] = makespan
-    misc[MI_STEPS] += 1
-    misc[MI_COMMITS] += 1
+    s.grp_i[g, GI_FRUIT] = f
+    s.grp_i[g, GI_ARM] = arm
+    s.fruit_i[f, FI_INFLIGHT] = 1
+    out[OUT_START], out[OUT_WAIT_FROM], out[OUT_CAUSE] = start, wait_from, cause
+    out[OUT_APP_END], out[OUT_EXT_END], out[OUT_GRASP_END] = app_end, ext_end, grasp_end
+    out[OUT_RET_END], out[OUT_PLACE_END] = ret_end, place_end
+    out[OUT_X0], out[OUT_Z0], out[OUT_NPUSH] = x0, z0, npush
+    s.misc[MI_MAKESPAN] = makespan
+    s.misc[MI_STEPS] += 1
+    s.misc[MI_COMMITS] += 1
 
 
 @njit(cache=True)
-def run_plan_kernel(q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, rp: np.ndarray,
-                    arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
-                    pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
-                    reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, misc: np.ndarray,
-                    k_max: int) -> float:
+def decide(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> int:
+    """One decision of the simulator: commit ``(f, arm)`` and advance to the next deciding group.
+
+    Returns the next deciding group (-1 when none is left), or -2 when the decision was not
+    available (a pass: nothing changes; the caller counts the step).
+    """
+    if not (s.reach[f, arm] and is_available(s, f, t)):
+        return -2
+    commit(s, g, f, arm, t, out)
+    return advance(s)
+
+
+@njit(cache=True)
+def run_plan_kernel(s: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
     """Execute a fixed plan (one queue of (fruit, arm) per group) to the end; returns the makespan.
 
     Whenever group ``g`` waits for a decision (:func:`next_decision`), it takes the next
     entry of its queue whose fruit is available and reachable by the entry's arm; entries
     that are not are dropped (a fixed plan does not react to failures). A group whose queue
-    runs out is finished. ``q_fruit``
-    and ``q_arm`` have shape ``[G, L]``; ``q_len [G]`` gives each queue's length.
+    runs out is finished. ``q_fruit`` and ``q_arm`` have shape ``[G, L]``; ``q_len [G]``
+    gives each queue's length.
     """
-    num_groups = grp_f.shape[0]
-    num_arms = reach.shape[1]
+    num_groups = s.grp_f.shape[0]
+    num_arms = s.reach.shape[1]
     ptr = np.zeros(num_groups, dtype=np.int64)
     out = np.zeros(OUT_PUSH0 + PUSH_STRIDE * (num_arms + num_groups))
-    while misc[MI_STEPS] < k_max:
-        g = next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off)
+    while s.misc[MI_STEPS] < k_max:
+        g = next_decision(s)
         if g < 0:
             break
-        t = grp_f[g, GF_FREE]
+        t = s.grp_f[g, GF_FREE]
         chosen = False
         while ptr[g] < q_len[g]:
             f = q_fruit[g, ptr[g]]
             a = q_arm[g, ptr[g]]
             ptr[g] += 1
-            if 0 <= f < pos.shape[0] and 0 <= a < num_arms and arm_group[a] == g and reach[f, a] \
-                    and is_available(f, t, fruit_i, appear, num_arms):
-                commit(g, f, a, t, rp, arm_f, grp_f, grp_i, fruit_i, pos, grp_off, misc, out)
+            if 0 <= f < s.pos.shape[0] and 0 <= a < num_arms and s.arm_group[a] == g and s.reach[f, a] \
+                    and fruit_available(s.fruit_i, s.appear, num_arms, f, t):
+                commit(s, g, f, a, t, out)
                 chosen = True
                 break
         if not chosen:
-            grp_i[g, GI_DONE] = 1
-    resolve(np.inf, grp_f, grp_i, fruit_i, need, drop, num_arms)
-    return misc[MI_MAKESPAN]
+            s.grp_i[g, GI_DONE] = 1
+    resolve(s, np.inf)
+    return s.misc[MI_MAKESPAN]
+
+
+@njit(cache=True)
+def run_plan_from(s0: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
+    """Makespan of a plan run by :func:`run_plan_kernel` from a copy of ``s0`` (``s0`` is not changed)."""
+    s = KernelState(s0.rp, s0.pos, s0.need, s0.drop, s0.appear, s0.reach, s0.grp_off, s0.arm_group, s0.arm_f.copy(),
+                    s0.grp_f.copy(), s0.grp_i.copy(), s0.fruit_i.copy(), s0.misc.copy())
+    return run_plan_kernel(s, q_fruit, q_arm, q_len, k_max)

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from harvestplan.sim import core
+from harvestplan.robot.description import Robot
+from harvestplan.sim import state as ks
+from harvestplan.sim.state import KernelState
 from harvestplan.sim.trace import STAGES, Trace
-
-if TYPE_CHECKING:
-    from harvestplan.sim.simulator import Simulator
 
 
 def _union_length(intervals: list[tuple[float, float]]) -> float:
@@ -72,11 +71,6 @@ class SimResult:
     planning_time_s: float = 0.0
     trace: Trace | None = field(default=None, repr=False, compare=False)
 
-    @property
-    def all_picked(self) -> bool:
-        """Every reachable fruit was picked."""
-        return self.remaining == 0
-
     def summary(self) -> str:
         """A few human-readable lines."""
         lines = [
@@ -102,37 +96,38 @@ class SimResult:
         return replace(self, planning_time_s=float(seconds))
 
     @classmethod
-    def from_simulator(cls, sim: Simulator) -> SimResult:
-        """Compute the metrics of ``sim``'s run so far."""
-        status = sim.fruit_i[:, core.FI_STATUS]
-        A = sim.num_arms
-        picked = int(np.sum((status >= 1) & (status <= A)))
-        invalid = int(np.sum(status == 2 * A + 1))
-        unreachable = int(np.sum(sim.unreachable))
-        makespan = sim.makespan_s
-        attempts = int(np.sum(sim.fruit_i[:, core.FI_ATTEMPTS]) + np.sum(sim.fruit_i[:, core.FI_INFLIGHT]))
+    def from_state(cls, robot: Robot, state: KernelState, trace: Trace | None, *, truncated: bool) -> SimResult:
+        """Compute the metrics of a run so far from its kernel state (and trace, when recorded)."""
+        status = ks.statuses(state)
+        A = robot.num_arms
+        num_fruits = int(status.shape[0])
+        picked = int(np.sum(ks.is_picked(status, A)))
+        invalid = int(np.sum(status == ks.invalid_status(A)))
+        unreachable = int(np.sum(~state.reach.any(axis=1)))
+        makespan = float(state.misc[ks.MI_MAKESPAN])
+        attempts = int(np.sum(ks.attempts_made(state)) + np.sum(ks.in_flight(state)))
         base = dict(
-            makespan_s=makespan, num_fruits=sim.num_fruits, picked=picked,
-            remaining=sim.num_fruits - picked - invalid, invalid=invalid, unreachable=unreachable,
+            makespan_s=makespan, num_fruits=num_fruits, picked=picked,
+            remaining=num_fruits - picked - invalid, invalid=invalid, unreachable=unreachable,
             dropped=invalid - unreachable, attempts=attempts,
             avg_time_per_attempt_s=makespan / attempts if attempts else 0.0,
-            steps=sim.steps, truncated=sim.truncated,
+            steps=int(state.misc[ks.MI_STEPS]), truncated=bool(truncated),
         )
-        tr = sim.trace
+        tr = trace
         if tr is None:
             return cls(**base)
         arm_busy = []
-        group_iv: list[list[tuple[float, float]]] = [[] for _ in range(sim.num_groups)]
+        group_iv: list[list[tuple[float, float]]] = [[] for _ in range(robot.num_groups)]
         for a in range(A):
             iv = [(s.start_s, s.end_s) for s in tr.segments if s.arm_id == a and s.kind in STAGES]
             arm_busy.append(_union_length(iv))
-            group_iv[int(sim.arm_group[a])].extend(iv)
+            group_iv[int(robot.arm_group[a])].extend(iv)
         group_busy = [_union_length(iv) for iv in group_iv]
         waits: dict[str, float] = {}
         for s in tr.segments:
             if s.kind == "wait":
                 waits[s.cause] = waits.get(s.cause, 0.0) + s.duration_s
-        e = sim.robot.energy
+        e = robot.energy
         move_s = {"x": 0.0, "y": 0.0, "z": 0.0}
         for m in tr.moves:
             move_s[m.axis] += m.duration_s

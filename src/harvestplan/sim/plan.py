@@ -19,6 +19,7 @@ from harvestplan.errors import PlanError
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import K_MAX, Simulator
 
@@ -66,14 +67,6 @@ class Plan:
     def num_groups(self) -> int:
         """Number of queues."""
         return len(self.queues)
-
-    def arm_sequences(self, num_arms: int) -> list[list[int]]:
-        """The fruit sequence of each arm."""
-        seqs: list[list[int]] = [[] for _ in range(num_arms)]
-        for q in self.queues:
-            for f, a in q:
-                seqs[a].append(f)
-        return seqs
 
     def validate(self, robot: Robot, num_fruits: int) -> None:
         """Raise :class:`PlanError` when the plan does not fit the robot or the scene."""
@@ -135,26 +128,24 @@ class FastPlanEvaluator:
         self.robot, self.scene, self.k_max = robot, scene, k_max
         s = self._sim
         self._init = s.snapshot()
+        self._init_state = ks.with_dynamic_copies(s.state)
 
     def _run(self, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> Simulator:
         s = self._sim
         s.restore(self._init)
-        core.run_plan_kernel(qf, qa, ql, s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.pos, s.need, s.drop,
-                             s.appear, s.reach, s.grp_off, s.arm_group, s.misc, self.k_max)
+        ks.call(core.run_plan_kernel, s.state, qf, qa, ql, self.k_max)
         return s
 
     def makespan(self, plan: Plan) -> float:
         """Makespan of ``plan`` (the same number :func:`execute_plan` reports)."""
-        return float(self._run(*plan.to_arrays()).misc[core.MI_MAKESPAN])
+        return self.makespan_arrays(*plan.to_arrays())
 
     def makespan_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> float:
         """Makespan of a plan already in kernel form (see :meth:`Plan.to_arrays`)."""
-        return float(self._run(q_fruit, q_arm, q_len).misc[core.MI_MAKESPAN])
+        return float(ks.call(core.run_plan_from, self._init_state, q_fruit, q_arm, q_len, self.k_max))
 
     def evaluate(self, plan: Plan) -> tuple[float, int]:
         """``(makespan_s, remaining fruits)`` of ``plan``."""
         s = self._run(*plan.to_arrays())
-        st = s.fruit_i[:, core.FI_STATUS]
-        A = s.num_arms
-        remaining = int(np.sum(~(((st >= 1) & (st <= A)) | (st == 2 * A + 1))))
-        return float(s.misc[core.MI_MAKESPAN]), remaining
+        remaining = int(np.sum(~ks.is_finished(ks.statuses(s.state), s.num_arms)))
+        return s.makespan_s, remaining

@@ -8,8 +8,8 @@
         sim.decide(fruit, arm_local)           # a pass if unavailable
     result = sim.result()                      # metrics + trace
 
-All timing comes from :mod:`harvestplan.sim.core`; this class holds the state arrays,
-records the trace, and offers snapshots so planners can roll out or replan from the middle
+All timing comes from :mod:`harvestplan.sim.core`; this class holds the kernel state
+(:class:`harvestplan.sim.state.KernelState`), records the trace, and offers snapshots so planners can roll out or replan from the middle
 of a run.
 """
 
@@ -23,14 +23,18 @@ import numpy as np
 from harvestplan.errors import InvalidDecisionError
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
+from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
+from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.state import EPS, KernelState
 from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
 
 K_MAX = 2000  # MODEL.md sec. 5, eq. 7
 
 
 def robot_params(robot: Robot) -> np.ndarray:
-    """The kernel's robot parameter vector ``rp`` (layout ``core.RP_*``)."""
+    """The kernel's robot parameter vector ``rp`` (layout ``state.RP_*``)."""
     return np.array(
         [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
          robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
@@ -85,42 +89,26 @@ class Simulator:
         self.num_arms = robot.num_arms
         self.num_groups = robot.num_groups
         self.rp = robot_params(robot)
-        self.pos = np.ascontiguousarray(scene.positions_m, dtype=np.float64)
-        self.need = np.ascontiguousarray(scene.attempts_needed, dtype=np.int64)
-        self.drop = np.ascontiguousarray(scene.drop_attempt, dtype=np.int64)
-        self.appear = np.ascontiguousarray(scene.appear_time_s, dtype=np.float64)
-        self.reach = np.ascontiguousarray(robot.reach_matrix(self.pos))
+        self.pos = ks.kernel_array(scene.positions_m, np.float64)
+        self.need = ks.kernel_array(scene.attempts_needed, np.int64)
+        self.drop = ks.kernel_array(scene.drop_attempt, np.int64)
+        self.appear = ks.kernel_array(scene.appear_time_s, np.float64)
+        self.reach = ks.kernel_array(robot.reach_matrix(self.pos), np.bool_)
         self.unreachable = ~self.reach.any(axis=1)
-        self.grp_off = robot.group_arm_offsets
-        self.arm_group = robot.arm_group
+        self.grp_off = ks.kernel_array(robot.group_arm_offsets, np.int64)
+        self.arm_group = ks.kernel_array(robot.arm_group, np.int64)
+        self._home_x = np.array([a.home_x for a in robot.arms])
+        self._home_z = np.array([g.home_z for g in robot.groups])
         self._out = np.zeros(core.out_size(self.num_arms, self.num_groups))
         self.reset()
 
     # ----- lifecycle ----------------------------------------------------------------------
     def reset(self) -> None:
         """Back to the start: arms at their ready positions, every reachable fruit status 0."""
-        home_x = np.array([a.home_x for a in self.robot.arms])
-        home_z = np.array([g.home_z for g in self.robot.groups])
-        self.arm_f = np.zeros((self.num_arms, 4))
-        self.arm_f[:, core.AF_X] = home_x
-        self.arm_f[:, core.AF_X_PREV] = home_x
-        self.grp_f = np.zeros((self.num_groups, 8))
-        for col in (core.GF_Z, core.GF_Z_PREV, core.GF_Z_LO, core.GF_Z_HI):
-            self.grp_f[:, col] = home_z
-        self.grp_i = np.full((self.num_groups, 3), -1, dtype=np.int64)
-        self.grp_i[:, core.GI_DONE] = 0
-        self.fruit_i = np.zeros((self.num_fruits, 3), dtype=np.int64)
-        self.fruit_i[self.unreachable, core.FI_STATUS] = self.robot.status_invalid
-        self.misc = np.zeros(4)
+        self.state: KernelState = ks.initial_state(self.rp, self.pos, self.need, self.drop, self.appear, self.reach,
+                                                   self.grp_off, self.arm_group, self._home_x, self._home_z)
         self.trace = Trace.for_robot(self.robot) if self.record_trace else None
-        self._deciding = self._advance()
-
-    def _advance(self) -> int:
-        g = core.next_decision(self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.appear,
-                               self.reach, self.grp_off)
-        if g < 0:
-            core.resolve(np.inf, self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.num_arms)
-        return int(g)
+        self._deciding = int(ks.call(core.advance, self.state))
 
     # ----- what a decision maker sees -------------------------------------------------------
     @property
@@ -133,17 +121,17 @@ class Simulator:
         """Time of the pending decision (or the makespan once done)."""
         if self._deciding < 0:
             return self.makespan_s
-        return float(self.grp_f[self._deciding, core.GF_FREE])
+        return float(self.state.grp_f[self._deciding, ks.GF_FREE])
 
     @property
     def steps(self) -> int:
         """Decision steps so far, passes included."""
-        return int(self.misc[core.MI_STEPS])
+        return int(self.state.misc[ks.MI_STEPS])
 
     @property
     def makespan_s(self) -> float:
         """End of the last placement (or avoidance move) scheduled so far."""
-        return float(self.misc[core.MI_MAKESPAN])
+        return float(self.state.misc[ks.MI_MAKESPAN])
 
     @property
     def terminated(self) -> bool:
@@ -163,12 +151,12 @@ class Simulator:
     @property
     def status(self) -> np.ndarray:
         """Target status codes w (MODEL.md sec. 5), shape ``[n]`` (a copy)."""
-        return self.fruit_i[:, core.FI_STATUS].copy()
+        return ks.statuses(self.state).copy()
 
     @property
     def in_flight(self) -> np.ndarray:
         """Fruits being attempted right now (outcome not yet known), shape ``[n]`` bool."""
-        return self.fruit_i[:, core.FI_INFLIGHT] == 1
+        return ks.in_flight(self.state)
 
     def group_arms(self, g: int) -> range:
         """Global arm ids of group ``g``, left to right."""
@@ -179,17 +167,12 @@ class Simulator:
         g = self._deciding if g is None else g
         if g < 0:
             return np.zeros((self.num_fruits, 0), dtype=bool)
-        t = self.now_s
-        status = self.fruit_i[:, core.FI_STATUS]
-        terminal = ((status >= 1) & (status <= self.num_arms)) | (status == self.robot.status_invalid)
-        ok = ~terminal & (self.fruit_i[:, core.FI_INFLIGHT] == 0) & (self.appear <= t + core.EPS)
-        arms = self.group_arms(g)
-        return ok[:, None] & self.reach[:, arms.start:arms.stop]
+        return ks.call(ks.available_mask, self.state, g, self.now_s)
 
     def arm_positions(self) -> np.ndarray:
         """Resting end-effector position of every arm after all committed motion, shape ``[A, 3]``."""
-        z = self.grp_f[self.arm_group, core.GF_Z]
-        return np.stack([self.arm_f[:, core.AF_X], np.zeros(self.num_arms), z], axis=1)
+        z = ks.beam_zs(self.state)[self.arm_group]
+        return np.stack([ks.arm_xs(self.state), np.zeros(self.num_arms), z], axis=1)
 
     # ----- acting ------------------------------------------------------------------------
     def decide(self, fruit_id: int, arm_local: int) -> StepOutcome:
@@ -203,23 +186,21 @@ class Simulator:
         if not 0 <= fruit_id < self.num_fruits:
             raise InvalidDecisionError(f"fruit index {fruit_id} out of range [0, {self.num_fruits})")
         arm = arms.start + int(arm_local)
+        f = int(fruit_id)
         t = self.now_s
-        if not (self.reach[fruit_id, arm]
-                and core.is_available(int(fruit_id), t, self.fruit_i, self.appear, self.num_arms)):
-            return self.pass_turn(int(fruit_id), arm)
-        new_fruit = self.fruit_i[fruit_id, core.FI_ATTEMPTS] == 0
+        attempts_before = int(ks.attempts_made(self.state)[f])
         out = self._out
-        core.commit(g, int(fruit_id), arm, t, self.rp, self.arm_f, self.grp_f, self.grp_i, self.fruit_i,
-                    self.pos, self.grp_off, self.misc, out)
+        nxt = ks.call(core.decide, self.state, g, f, arm, t, out)
+        if nxt == -2:
+            return self.pass_turn(f, arm)
         if self.trace is not None:
-            self._record(g, int(fruit_id), arm, t, out)
-        outcome = StepOutcome(
-            False, g, arm, int(fruit_id), t, float(out[core.OUT_START]), float(out[core.OUT_GRASP_END]),
+            self._record(g, f, arm, t, out, attempts_before + 1)
+        self._deciding = int(nxt)
+        return StepOutcome(
+            False, g, arm, f, t, float(out[core.OUT_START]), float(out[core.OUT_GRASP_END]),
             float(out[core.OUT_PLACE_END]), float(out[core.OUT_START] - out[core.OUT_WAIT_FROM]),
-            WAIT_CAUSES[int(out[core.OUT_CAUSE])], bool(new_fruit),
+            WAIT_CAUSES[int(out[core.OUT_CAUSE])], attempts_before == 0,
         )
-        self._deciding = self._advance()
-        return outcome
 
     def pass_turn(self, fruit_id: int = -1, arm_id: int = -1) -> StepOutcome:
         """The paper's pass (Algorithm 1): an unavailable decision; only the step count changes.
@@ -229,7 +210,7 @@ class Simulator:
         """
         if self.done:
             raise InvalidDecisionError("the episode is over; call reset() before deciding again")
-        self.misc[core.MI_STEPS] += 1
+        self.state.misc[ks.MI_STEPS] += 1
         return StepOutcome(True, self._deciding, arm_id, fruit_id, self.now_s)
 
     def yield_turn(self) -> None:
@@ -243,37 +224,35 @@ class Simulator:
         if self.done:
             raise InvalidDecisionError("the episode is over; call reset() first")
         g, t = self._deciding, self.now_s
-        eps = core.EPS
-        others = [float(self.grp_f[h, core.GF_FREE]) for h in range(self.num_groups)
-                  if h != g and self.grp_i[h, core.GI_DONE] == 0]
+        grp_f, grp_i = self.state.grp_f, self.state.grp_i
+        others = [float(grp_f[h, ks.GF_FREE]) for h in range(self.num_groups) if h != g and grp_i[h, ks.GI_DONE] == 0]
         arms = self.group_arms(g)
-        status = self.fruit_i[:, core.FI_STATUS]
-        open_ = ~(((status >= 1) & (status <= self.num_arms)) | (status == self.robot.status_invalid))
-        late = self.appear[(self.appear > t + eps) & open_ & self.reach[:, arms.start:arms.stop].any(axis=1)]
-        later = [x for x in others if x > t + eps] + [float(x) for x in late if np.isfinite(x)]
-        if any(x <= t + eps for x in others):
-            self.grp_f[g, core.GF_FREE] = t + 1e-6
+        open_ = ~ks.is_finished(ks.statuses(self.state), self.num_arms)
+        late = self.appear[(self.appear > t + EPS) & open_ & self.reach[:, arms.start:arms.stop].any(axis=1)]
+        later = [x for x in others if x > t + EPS] + [float(x) for x in late if np.isfinite(x)]
+        if any(x <= t + EPS for x in others):
+            grp_f[g, ks.GF_FREE] = t + 1e-6
         elif later:
-            self.grp_f[g, core.GF_FREE] = min(later)
+            grp_f[g, ks.GF_FREE] = min(later)
         else:
-            self.grp_i[g, core.GI_DONE] = 1
-        self._deciding = self._advance()
+            grp_i[g, ks.GI_DONE] = 1
+        self._deciding = int(ks.call(core.advance, self.state))
 
     def finish_group(self) -> None:
         """The waiting group takes no further assignment (a plan ran out); not a decision step."""
         if self.done:
             raise InvalidDecisionError("the episode is over; call reset() first")
-        self.grp_i[self._deciding, core.GI_DONE] = 1
-        self._deciding = self._advance()
+        self.state.grp_i[self._deciding, ks.GI_DONE] = 1
+        self._deciding = int(ks.call(core.advance, self.state))
 
-    def _record(self, g: int, f: int, arm: int, t: float, out: np.ndarray) -> None:
+    def _record(self, g: int, f: int, arm: int, t: float, out: np.ndarray, attempt_no: int) -> None:
         tr = self.trace
         assert tr is not None
         s, wf = float(out[core.OUT_START]), float(out[core.OUT_WAIT_FROM])
         app, ext, grasp = float(out[core.OUT_APP_END]), float(out[core.OUT_EXT_END]), float(out[core.OUT_GRASP_END])
         ret, place = float(out[core.OUT_RET_END]), float(out[core.OUT_PLACE_END])
         cause = WAIT_CAUSES[int(out[core.OUT_CAUSE])]
-        if s > wf + core.EPS:
+        if s > wf + EPS:
             tr.segments.append(Segment(arm, "wait", wf, s, f, cause))
         for kind, a, b in (("approach", s, app), ("extend", app, ext), ("grasp", ext, grasp),
                            ("retract", grasp, ret), ("place", ret, place)):
@@ -281,25 +260,22 @@ class Simulator:
         fx, fy, fz = (float(v) for v in self.pos[f])
         x0, z0 = float(out[core.OUT_X0]), float(out[core.OUT_Z0])
         v = self.rp
-        from harvestplan.robot.kinematics import axis_time
-
         if abs(fx - x0) > 0:
-            tr.moves.append(Move("x", arm, s, axis_time(fx - x0, v[core.RP_VX], v[core.RP_AX]), x0, fx))
+            tr.moves.append(Move("x", arm, s, axis_time(fx - x0, v[ks.RP_VX], v[ks.RP_AX]), x0, fx))
         if abs(fz - z0) > 0:
-            tr.moves.append(Move("z", g, s, axis_time(fz - z0, v[core.RP_VZ], v[core.RP_AZ]), z0, fz))
+            tr.moves.append(Move("z", g, s, axis_time(fz - z0, v[ks.RP_VZ], v[ks.RP_AZ]), z0, fz))
         tr.moves.append(Move("y", arm, app, ext - app, 0.0, fy))
         tr.moves.append(Move("y", arm, grasp, ret - grasp, fy, 0.0))
         for i in range(int(out[core.OUT_NPUSH])):
             k = core.OUT_PUSH0 + core.PUSH_STRIDE * i
             ent, p0, p1, dur = int(out[k + 1]), float(out[k + 2]), float(out[k + 3]), float(out[k + 4])
-            if out[k] == 0.0:
+            if out[k] == core.PUSH_ARM_X:
                 tr.moves.append(Move("x", ent, s, dur, p0, p1))
                 tr.segments.append(Segment(ent, "avoid", s, s + dur, -1, "sibling"))
             else:
                 tr.moves.append(Move("z", ent, s, dur, p0, p1))
                 for b in self.group_arms(ent):
                     tr.segments.append(Segment(b, "avoid", s, s + dur, -1, "other_group"))
-        attempt_no = int(self.fruit_i[f, core.FI_ATTEMPTS]) + 1
         success = attempt_no >= self.need[f]
         dropped = (not success) and self.drop[f] == attempt_no
         tr.attempts.append(Attempt(f, arm, attempt_no, t, s, grasp, place, bool(success), bool(dropped), s - wf, cause))
@@ -307,12 +283,12 @@ class Simulator:
     # ----- snapshots ---------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
         """Freeze the dynamic state; :meth:`restore` returns to it."""
-        arrays = tuple(a.copy() for a in (self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc))
+        arrays = tuple(a.copy() for a in ks.dynamic_arrays(self.state))
         return Snapshot(arrays, self._deciding, None if self.trace is None else self.trace.copy())
 
     def restore(self, snap: Snapshot) -> None:
         """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it)."""
-        self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc = (a.copy() for a in snap.arrays)
+        self.state = ks.with_dynamic_copies(self.state, snap.arrays)
         self._deciding = snap.deciding
         self.trace = None if snap.trace is None else snap.trace.copy()
 
@@ -330,8 +306,6 @@ class Simulator:
         return new
 
     # ----- results -----------------------------------------------------------------------
-    def result(self):  # noqa: ANN201 - SimResult, imported lazily to keep modules acyclic
+    def result(self) -> SimResult:
         """Metrics (and the trace, if recorded) of the run so far."""
-        from harvestplan.sim.metrics import SimResult
-
-        return SimResult.from_simulator(self)
+        return SimResult.from_state(self.robot, self.state, self.trace, truncated=self.truncated)
