@@ -20,7 +20,7 @@ import numpy as np
 import harvestplan.scene as scene_pkg
 from harvestplan.planners.cpsat import lower_bound
 from harvestplan.planners.registry import get_planner
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.io import load_scene
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from harvestplan.planners.cpsat import lower_bound
 from harvestplan.planners.registry import get_planner
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene, with_retries
 
 CALC_PLANNERS = ["random", "nearest", "greedy", "greedy-plan", "tao-ga", "sim-ga", "lns", "best", "cpsat"]

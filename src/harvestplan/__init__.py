@@ -16,7 +16,8 @@ from harvestplan.errors import (
     RobotDescriptionError,
     SceneError,
 )
-from harvestplan.robot.description import Robot, paper_robot
+from harvestplan.robot.description import Robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.scene import Scene
 
 __all__ = [

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from harvestplan.robot.description import Robot, paper_robot
+from harvestplan.robot.description import Robot
+from harvestplan.robot.io import paper_robot
 
 
 @pytest.fixture(scope="session")

@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from harvestplan.errors import HarvestPlanError, RobotDescriptionError
-from harvestplan.robot.description import ArmSpec, Axis, GroupSpec, Robot, paper_robot
+from harvestplan.robot.description import ArmSpec, Axis, GroupSpec, Robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.robot.io import load_robot, robot_from_dict, robot_to_dict, save_robot
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sim"))

@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.robot.kinematics import axis_progress, axis_time, transition_time
 
 speeds = st.floats(0.01, 5.0)

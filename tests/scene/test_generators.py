@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import SceneError
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import (
     clustered_scene,

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import HarvestPlanError, SceneError
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import uniform_scene, with_drops, with_new_detections, with_position_noise, with_retries
 from harvestplan.scene.io import load_scene, read_csv, save_scene, scene_from_dict
 from harvestplan.scene.scene import Scene

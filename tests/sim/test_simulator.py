@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 from sim_invariants import check_accounting, check_trace, drive_random, random_robot, random_scene
 
 from harvestplan.errors import InvalidDecisionError, PlanError
-from harvestplan.robot.description import ArmSpec, GroupSpec, Robot, paper_robot
+from harvestplan.robot.description import ArmSpec, GroupSpec, Robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
 from harvestplan.scene.scene import Scene

@@ -13,7 +13,8 @@ from harvestplan.game.actions import ActionCodec
 from harvestplan.game.observation import ObservationBuilder, ObsLayout
 from harvestplan.game.reward import RewardConfig, step_reward
 from harvestplan.game.scene_source import SceneSource
-from harvestplan.robot.description import Robot, paper_robot
+from harvestplan.robot.description import Robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult

@@ -21,6 +21,7 @@ dropping them changes nothing).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -278,10 +279,11 @@ class PPOBestOfKPlanner(PPOPlanner):
         return step[4]
 
 
-def register() -> None:
-    """Add ``ppo`` and ``ppo-best-of-k`` to the planner registry (the policy loads on first use)."""
-    from harvestplan.planners.registry import register_planner
+def register(register_planner: Callable[[str, Callable[..., Any], str], None]) -> None:
+    """Add ``ppo`` and ``ppo-best-of-k`` through ``register_planner`` (the planner plugin entry point ``learned``).
 
+    The policy file loads when a planner is made, not here.
+    """
     register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding")
     register_planner("ppo-best-of-k", PPOBestOfKPlanner,
                      "learned policy, best of k sampled rollouts on the public scene (option k, default 8)")

@@ -4,7 +4,12 @@
     get_planner("greedy").solve(robot, scene, seed=0)
 
 Register a new planner with :func:`register_planner` (a zero-argument factory, or one that
-takes keyword options).
+takes keyword options). Planners are plugins found through the entry-point group
+``harvestplan.planners`` (see :func:`_load_builtins`); a third-party package adds its own
+the same way, in its ``pyproject.toml``::
+
+    [project.entry-points."harvestplan.planners"]
+    my_planners = "my_package.planners:register"
 """
 
 from __future__ import annotations
@@ -12,8 +17,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import logging
+
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import Planner
+
+log = logging.getLogger(__name__)
 
 _REGISTRY: dict[str, tuple[Callable[..., Planner], str]] = {}
 
@@ -37,44 +46,33 @@ def get_planner(name: str, **options: Any) -> Planner:
     return _REGISTRY[name][0](**options)
 
 
+ENTRY_POINT_GROUP = "harvestplan.planners"
 _LOADED = False
 
 
 def _load_builtins() -> None:
+    """Run every planner plugin once: each entry point of group ``harvestplan.planners`` is a
+    function that takes :func:`register_planner` and calls it for each of its planners (the
+    plugin imports nothing of the registry, so no import runs back).
+
+    The package declares two in ``pyproject.toml``: ``harvestplan.planners.catalog:register``
+    (the search and rule planners) and ``harvestplan.learning.policy_planner:register`` (the
+    learned ones), so this floor never imports a higher one. A plugin that fails to import
+    (a partial install without the learning stack) is skipped with a log line.
+    """
     global _LOADED
     if _LOADED:
         return
     _LOADED = True
-    from harvestplan.planners import cpsat, greedy, lns, replan, rules, sim_ga, tao_ga
+    from importlib.metadata import entry_points
 
-    register_planner("random", rules.RandomPlanner, "uniformly random valid decisions (the paper's random row)")
-    register_planner("nearest", rules.NearestPlanner, "nearest available fruit for the arm that can start soonest")
-    register_planner("greedy", greedy.GreedyPlanner,
-                     "earliest grasp end with one-step lookahead, each candidate timed by the simulator (online)")
-    register_planner("greedy-plan", greedy.GreedyOfflinePlanner, "the greedy rule run once; its plan executed as fixed")
-    register_planner("tao-ga", tao_ga.TaoGAPlanner,
-                     "double-chromosome GA of ref. [32] with MTSP fitness, paper parameters, no replanning")
-    register_planner("tao-ga-replan", lambda **kw: replan.ReplanPlanner(tao_ga.TaoGAPlanner(**kw)),
-                     "tao-ga, replanning the remaining fruits after failures and new detections")
-    register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
-    register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
-                     "sim-ga, replanning after failures and new detections (0.5 s per replan)")
-    register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (2 s)")
-    register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (4 s)")
-    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_budget_s=0.5),
-                     "best, replanning after failures and new detections (0.5 s per replan)")
-    register_planner("cpsat", cpsat.CPSATPlanner,
-                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (5 s)")
-    _load_learned()
-
-
-def _load_learned() -> None:
-    """The learned planners (``ppo``, ``ppo-best-of-k``); a missing policy file fails only when one runs."""
-    try:
-        from harvestplan.learning.policy_planner import register
-    except ImportError as exc:  # a partial install without the learning stack
-        import logging
-
-        logging.getLogger(__name__).info("learned planners unavailable: %s", exc)
-        return
-    register()
+    eps = sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda ep: ep.name)
+    if not eps:
+        log.warning("no %s entry points found: is harvestplan installed (`pip install -e .`)?", ENTRY_POINT_GROUP)
+    for ep in eps:
+        try:
+            plugin = ep.load()
+        except ImportError as exc:
+            log.info("planner plugin %s unavailable: %s", ep.name, exc)
+            continue
+        plugin(register_planner)

@@ -274,9 +274,3 @@ class Robot:
         t_ext = axis_time(fy, self.axis_y.v_max_mps, self.axis_y.a_max_mps2)
         return t_app + t_ext + self.t_grasp_s + t_ext + self.t_place_s
 
-
-def paper_robot() -> Robot:
-    """The paper's 4-arm robot (Sec. 2.1, Table 1; reach and safety distances from MODEL.md sec. 3)."""
-    from harvestplan.robot.io import load_builtin_robot
-
-    return load_builtin_robot("paper")

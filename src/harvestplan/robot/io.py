@@ -137,6 +137,11 @@ def load_builtin_robot(name: str) -> Robot:
     return robot_from_dict(tomllib.loads(text))
 
 
+def paper_robot() -> Robot:
+    """The paper's 4-arm robot (Sec. 2.1, Table 1; reach and safety distances from MODEL.md sec. 3)."""
+    return load_builtin_robot("paper")
+
+
 def save_robot(robot: Robot, path: str | Path) -> None:
     """Write ``robot`` as TOML (atomically)."""
     from harvestplan.util.files import atomic_write_text

@@ -1,0 +1,30 @@
+"""The search and rule planners of this package, registered as one plugin (entry point ``builtin``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+
+def register(register_planner: Callable[[str, Callable[..., Any], str], None]) -> None:
+    """Add the rule, greedy, GA, LNS and CP-SAT planners through ``register_planner(name, factory, description)``."""
+    from harvestplan.planners import cpsat, greedy, lns, replan, rules, sim_ga, tao_ga
+
+    register_planner("random", rules.RandomPlanner, "uniformly random valid decisions (the paper's random row)")
+    register_planner("nearest", rules.NearestPlanner, "nearest available fruit for the arm that can start soonest")
+    register_planner("greedy", greedy.GreedyPlanner,
+                     "earliest grasp end with one-step lookahead, each candidate timed by the simulator (online)")
+    register_planner("greedy-plan", greedy.GreedyOfflinePlanner, "the greedy rule run once; its plan executed as fixed")
+    register_planner("tao-ga", tao_ga.TaoGAPlanner,
+                     "double-chromosome GA of ref. [32] with MTSP fitness, paper parameters, no replanning")
+    register_planner("tao-ga-replan", lambda **kw: replan.ReplanPlanner(tao_ga.TaoGAPlanner(**kw)),
+                     "tao-ga, replanning the remaining fruits after failures and new detections")
+    register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
+    register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
+                     "sim-ga, replanning after failures and new detections (0.5 s per replan)")
+    register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (2 s)")
+    register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (4 s)")
+    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_budget_s=0.5),
+                     "best, replanning after failures and new detections (0.5 s per replan)")
+    register_planner("cpsat", cpsat.CPSATPlanner,
+                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (5 s)")

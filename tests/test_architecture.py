@@ -1,0 +1,111 @@
+"""The floors of the package (docs/architecture.md): imports run only downward, without cycles."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import harvestplan
+
+PACKAGE = Path(harvestplan.__file__).parent
+
+# floor of each top-level part of the package; a module may import its own part and lower floors
+FLOORS = {
+    "errors": 0, "util": 0, "seeds": 0,
+    "robot": 1,
+    "scene": 2,
+    "sim": 3,
+    "planners": 4, "game": 4, "plotting": 4, "export": 4,
+    "learning": 5,
+    "experiments": 6,
+    "cli": 7, "": 7,  # "" is harvestplan/__init__.py, the flat public API
+}
+PACKED_COLUMN = re.compile(r"^(AF|GF|GI|FI|MI|RP|OUT)_[A-Z0-9_]+$")
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = path
+    return out
+
+
+def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+    """Package modules imported anywhere in the file (function-level and TYPE_CHECKING imports included)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("harvestplan"):
+            for alias in node.names:
+                sub = f"{node.module}.{alias.name}"
+                found.add(sub if sub in modules else node.module)
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith("harvestplan."))
+    return {m for m in found if m in modules}
+
+
+def _part(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else ""
+
+
+def _graph() -> dict[str, set[str]]:
+    modules = _modules()
+    return {name: _imports(path, modules) - {name} for name, path in modules.items()}
+
+
+def test_every_part_has_a_floor() -> None:
+    """Each top-level module or sub-package is placed on a floor."""
+    assert {_part(m) for m in _modules()} <= set(FLOORS)
+
+
+def test_no_import_runs_up_or_sideways() -> None:
+    """A module imports only its own part or parts on lower floors."""
+    bad = [(a, b) for a, targets in _graph().items() for b in targets
+           if _part(a) != _part(b) and FLOORS[_part(b)] >= FLOORS[_part(a)]]
+    assert bad == []
+
+
+def test_no_import_cycles() -> None:
+    """The module import graph has no cycle (Tarjan's strongly connected components)."""
+    graph = _graph()
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = [stack.pop()]
+            while comp[-1] != v:
+                comp.append(stack.pop())
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    assert cycles == []
+
+
+def test_packed_columns_stay_in_sim() -> None:
+    """No file outside sim/ names a packed kernel column (AF_*, GF_*, FI_*, OUT_* ...)."""
+    bad = []
+    for name, path in _modules().items():
+        if _part(name) == "sim":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            ident = node.attr if isinstance(node, ast.Attribute) else node.id if isinstance(node, ast.Name) else None
+            if ident is not None and PACKED_COLUMN.match(ident):
+                bad.append((name, ident))
+    assert bad == []
