@@ -32,8 +32,7 @@ import numpy as np  # noqa: E402
 
 from harvestplan.learning.curriculum import held_out_scenes  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
-from harvestplan.robot.description import paper_robot  # noqa: E402
-from harvestplan.robot.io import paper_robot
+from harvestplan.robot.io import paper_robot  # noqa: E402
 
 FIRST_SEED = 2_000_000
 BASELINES = ("tao-ga", "greedy", "best")

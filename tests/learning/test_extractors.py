@@ -8,10 +8,10 @@ import torch
 from gymnasium import spaces
 
 from harvestplan.learning.extractors import FruitAttentionNet, PaperAttentionExtractor, policy_spec
-from harvestplan.learning.features import ObsLayout
+from harvestplan.learning.features import FeatureLayout
 
 
-def _tokens(lay: ObsLayout, n: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+def _tokens(lay: FeatureLayout, n: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
     g = torch.Generator().manual_seed(seed)
     tok = torch.rand(1, n, lay.fruit_feat, generator=g)
     tok[..., 0], tok[..., 1] = 1.0, 0.0
@@ -20,7 +20,7 @@ def _tokens(lay: ObsLayout, n: int, seed: int = 0) -> tuple[torch.Tensor, torch.
 
 def test_fruit_net_is_permutation_equivariant(paper):
     """Permuting fruits permutes the pair logits and leaves the value latent unchanged."""
-    lay = ObsLayout.for_robot(paper, 20)
+    lay = FeatureLayout.for_robot(paper, 20)
     net = FruitAttentionNet(lay.fruit_feat, lay.pair_offset, 5, lay.max_arms, lay.global_feat, 16, 2, 2).eval()
     tok, glob = _tokens(lay, 20)
     perm = torch.randperm(20, generator=torch.Generator().manual_seed(1))
@@ -32,7 +32,7 @@ def test_fruit_net_is_permutation_equivariant(paper):
 
 def test_fruit_net_serves_any_number_of_fruits_and_ignores_done_ones(paper):
     """The same weights take 7 or 40 tokens, and done or padding tokens do not change the others' logits."""
-    lay = ObsLayout.for_robot(paper, 40)
+    lay = FeatureLayout.for_robot(paper, 40)
     net = FruitAttentionNet(lay.fruit_feat, lay.pair_offset, 5, lay.max_arms, lay.global_feat, 16, 1, 2).eval()
     tok, glob = _tokens(lay, 40)
     assert net(tok[:, :7], glob)[0].shape == (1, 7 * lay.max_arms)
@@ -54,7 +54,7 @@ def test_paper_extractor_cuts_the_hidden_vector_into_tokens():
 @pytest.mark.parametrize("network", ["fruit_attention", "paper"])
 def test_policies_respect_masks(paper, network):
     """Both SB3 policies only ever sample unmasked actions."""
-    lay = ObsLayout.for_robot(paper, 10)
+    lay = FeatureLayout.for_robot(paper, 10)
     cls, kw = policy_spec(network, lay.to_dict(), {"d_model": 16, "num_heads": 2, "num_tokens": 4, "token_dim": 4})
     pol = cls(spaces.Box(-np.inf, np.inf, (lay.obs_dim,), np.float32), spaces.Discrete(lay.num_actions), lambda _: 1e-3, **kw)
     mask = np.zeros((16, lay.num_actions), bool)

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from harvestplan.learning.features import ObservationEncoder, ObsLayout
+from harvestplan.learning.features import ObservationEncoder, FeatureLayout
 from harvestplan.planners.rules import NearestPlanner
 from harvestplan.sim.simulator import Simulator
 
 
 def test_layout_sizes(paper):
     """The flat vector is n_max tokens of F plus U global features."""
-    lay = ObsLayout.for_robot(paper, 30)
+    lay = FeatureLayout.for_robot(paper, 30)
     assert lay.obs_dim == 30 * lay.fruit_feat + lay.global_feat
     assert lay.num_actions == 30 * paper.max_arms_per_group
 

@@ -13,8 +13,7 @@ from hypothesis import strategies as st
 
 from harvestplan.errors import HarvestPlanError, RobotDescriptionError
 from harvestplan.robot.description import ArmSpec, Axis, GroupSpec, Robot
-from harvestplan.robot.io import paper_robot
-from harvestplan.robot.io import load_robot, robot_from_dict, robot_to_dict, save_robot
+from harvestplan.robot.io import load_robot, paper_robot, robot_from_dict, robot_to_dict, save_robot
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sim"))
 from sim_invariants import random_robot  # noqa: E402

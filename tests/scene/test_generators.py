@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import SceneError
-from harvestplan.robot.io import paper_robot
-from harvestplan.robot.io import load_robot
+from harvestplan.robot.io import load_robot, paper_robot
 from harvestplan.scene.generators import (
     clustered_scene,
     make_scene,

@@ -10,8 +10,7 @@ from sim_invariants import check_accounting, check_trace, drive_random, random_r
 
 from harvestplan.errors import InvalidDecisionError, PlanError
 from harvestplan.robot.description import ArmSpec, GroupSpec, Robot
-from harvestplan.robot.io import paper_robot
-from harvestplan.robot.io import load_robot
+from harvestplan.robot.io import load_robot, paper_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan, execute_plan

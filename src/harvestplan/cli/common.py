@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from rich.console import Console
 
+from harvestplan import seeds
 from harvestplan.errors import HarvestPlanError
 from harvestplan.robot.description import Robot
 from harvestplan.robot.io import load_robot
@@ -65,11 +66,11 @@ def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: in
     if scene is not None:
         sc = load_scene(scene)
     elif num_fruits is not None:
-        sc = make_scene(robot, num_fruits, np.random.default_rng(seed), kind)
+        sc = make_scene(robot, num_fruits, seeds.layout_rng(seed), kind)
     else:
         sc = load_scene(default_scene_path())
     if dynamic:
-        sc = with_retries(sc, np.random.default_rng([seed, 1]), p_two_attempts)
+        sc = with_retries(sc, seeds.retries_rng(seed), p_two_attempts)
     return sc
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
+from harvestplan import seeds
 from harvestplan.cli.common import emit_json, get_robot, guard_outputs, out_console
 
 
@@ -58,9 +58,9 @@ def scene(
 
     guard_outputs([out], force)
     rb = get_robot(robot)
-    sc = make_scene(rb, num_fruits, np.random.default_rng(seed), kind)
+    sc = make_scene(rb, num_fruits, seeds.layout_rng(seed), kind)
     if dynamic:
-        sc = with_retries(sc, np.random.default_rng([seed, 1]))
+        sc = with_retries(sc, seeds.retries_rng(seed))
     save_scene(sc, out)
     out_console.print(f"wrote {sc.num_fruits} fruits to {out}")
 

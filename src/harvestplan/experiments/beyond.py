@@ -6,7 +6,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from harvestplan.experiments.report import Rec, Report, _by, _gap, _lower_bounds, _mk
+from harvestplan.experiments.report import Rec, Report, _gap, _lower_bounds, _mk
 
 
 def _mean_table(recs: list[Rec], key: str) -> dict[tuple[object, str], tuple[float, float, float]]:
@@ -88,8 +88,3 @@ def noise(rep: Report, recs: list[Rec]) -> None:
              "still planned by the planners' view).")
     rep.table("beyond_noise", ["sigma m", "planner", "mean makespan s", "mean remaining", "mean calc s"], _rows(table), 3)
     _plot(rep, "beyond_noise", table, "position noise sigma (m)", "Makespan against position noise")
-
-
-def by_section(recs: list[Rec]) -> dict[tuple, list[Rec]]:
-    """Group records by (robot, setting kind) for quick lookups."""
-    return _by(recs, "robot", "setting")

@@ -20,8 +20,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
+from harvestplan import seeds
 from harvestplan.errors import HarvestPlanError
 
 log = logging.getLogger(__name__)
@@ -65,8 +65,8 @@ def make_job_scene(job: Job):  # noqa: ANN201 - Scene
     from harvestplan.scene import generators as gen
 
     robot = load_robot(job.robot)
-    scene = gen.make_scene(robot, job.num_fruits, np.random.default_rng([job.layout_seed, job.num_fruits]), job.kind)
-    rng = np.random.default_rng([job.layout_seed, job.num_fruits, 99])
+    scene = gen.make_scene(robot, job.num_fruits, seeds.job_layout_rng(job.layout_seed, job.num_fruits), job.kind)
+    rng = seeds.job_dynamics_rng(job.layout_seed, job.num_fruits)
     name, _, arg = job.setting.partition(":")
     if name == "retries":
         scene = gen.with_retries(scene, rng, float(arg))

@@ -15,13 +15,11 @@ from harvestplan.game.reward import RewardConfig, step_reward
 from harvestplan.game.scene_source import SceneSource
 from harvestplan.robot.description import Robot
 from harvestplan.robot.io import paper_robot
+from harvestplan.scene.generators import draw_reachable
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import K_MAX, Simulator, StepOutcome
-
-_MAX_DRAWS = 100  # scene redraws when a generated scene has nothing any arm can reach
-
 
 def _metrics_dict(result: SimResult) -> dict[str, Any]:
     """``result.to_dict()`` without its deep copy (the fields are fresh, immutable or owned here)."""
@@ -183,27 +181,23 @@ class MultiArmHarvestEnv(gym.Env):
 
     def _start(self, given: Scene | None) -> None:
         """A new episode: the given, fixed or a freshly drawn scene, and its simulator."""
-        for _ in range(_MAX_DRAWS):
-            if given is not None:
-                scene = given
-            elif self.source.is_fixed and self._scene is not None:
-                scene = self._scene
-            else:
-                scene = self.source.draw(self.robot, self.np_random)
-            self._obs.check_fits(scene)
-            if self._sim is not None and scene is self._scene:
-                self._sim.reset()
-            else:
-                self._sim = Simulator(self.robot, scene, k_max=self.k_max, record_trace=self.record_trace)
-            self._scene = scene
-            if not self._sim.done:
-                break
-            if given is not None or self.source.scene is not None:
-                raise HarvestPlanError("no arm can reach any fruit of the scene; the episode would be empty. "
-                                       "Check the scene against the robot's reach, or use another robot description")
+        if given is not None:
+            scene = given
+        elif self.source.is_fixed and self._scene is not None:
+            scene = self._scene
+        elif self.source.scene is not None:
+            scene = self.source.draw(self.robot, self.np_random)
         else:
-            raise HarvestPlanError(f"{_MAX_DRAWS} generated scenes in a row had no fruit any arm can reach; "
-                                   "check the generator against the robot's reach")
+            scene = draw_reachable(self.robot, lambda: self.source.draw(self.robot, self.np_random))
+        self._obs.check_fits(scene)
+        if self._sim is not None and scene is self._scene:
+            self._sim.reset()
+        else:
+            self._sim = Simulator(self.robot, scene, k_max=self.k_max, record_trace=self.record_trace)
+        self._scene = scene
+        if self._sim.done:
+            raise HarvestPlanError("no arm can reach any fruit of the scene; the episode would be empty. "
+                                   "Check the scene against the robot's reach, or use another robot description")
         self._obs.begin(scene, self._sim)
         self._prev_fruit[:] = -1
         self._prev_arm[:] = -1

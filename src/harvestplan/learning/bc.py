@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch as th
 
+from harvestplan import seeds
 from harvestplan.learning.config import BCConfig, StageConfig
 from harvestplan.learning.curriculum import LearningEnv
 from harvestplan.robot.description import Robot
@@ -83,7 +84,7 @@ def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, e
     fallback = get_planner("greedy") if offline else planner
     env = LearningEnv(robot, n_max, stage, seed=seed, layout_seed=seed, reward_scale=reward_scale)
     M = robot.max_arms_per_group
-    rng = np.random.default_rng([seed, 23])
+    rng = seeds.teacher_rng(seed)
     obs_l, mask_l, act_l, rew_l, ep_l, spans = [], [], [], [], [], []
     for ep in range(episodes):
         obs, _ = env.reset()

@@ -23,17 +23,18 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from harvestplan import seeds
 from harvestplan.game.env import MultiArmHarvestEnv
 from harvestplan.learning.config import StageConfig
 from harvestplan.learning.features import ObservationEncoder
 from harvestplan.robot.description import Robot
-from harvestplan.scene.generators import make_scene, with_retries
+from harvestplan.scene.generators import draw_reachable, make_scene, with_retries
 from harvestplan.scene.scene import Scene
 
 
 def fixed_layout(robot: Robot, num_fruits: int, seed: int) -> Scene:
     """The curriculum's fixed layout (stages ``fixed`` and ``counts``): uniform, from ``seed``."""
-    return make_scene(robot, num_fruits, np.random.default_rng([seed, 7]), "uniform")
+    return make_scene(robot, num_fruits, seeds.fixed_layout_rng(seed), "uniform")
 
 
 def held_out_scenes(robot: Robot, num_fruits: int, count: int, *, first_seed: int, dynamic: bool = False,
@@ -46,10 +47,10 @@ def held_out_scenes(robot: Robot, num_fruits: int, count: int, *, first_seed: in
     """
     out = []
     for i in range(count):
-        rng = np.random.default_rng(first_seed + i)
+        rng = seeds.held_out_rng(first_seed, i)
         sc = make_scene(robot, num_fruits, rng, kind)
         if dynamic:
-            sc = with_retries(sc, np.random.default_rng([first_seed + i, 1]), p_two_attempts)
+            sc = with_retries(sc, seeds.retries_rng(first_seed + i), p_two_attempts)
         out.append(sc.with_(name=f"{kind}-{num_fruits}-seed{first_seed + i}{'-dyn' if dynamic else ''}"))
     return out
 
@@ -85,7 +86,7 @@ class StageSampler:
         return scene
 
 
-class LearningEnv(gym.Wrapper):
+class LearningEnv(gym.ObservationWrapper):
     """MultiArmHarvestEnv with curriculum scenes and the learned planners' observation.
 
     Args:
@@ -96,7 +97,8 @@ class LearningEnv(gym.Wrapper):
         layout_seed: Seed of the curriculum's fixed layout (shared by all copies).
         reward_scale: Factor on the env's reward (see ``PPOConfig.reward_scale``).
 
-    The observation is ``ObservationEncoder(robot, n_max).encode``; actions, ``info`` and
+    A Gymnasium observation wrapper: :meth:`observation` replaces the game's observation by
+    ``ObservationEncoder(robot, n_max).encode`` of the same state; actions, ``info`` and
     :meth:`action_masks` are the wrapped env's, the reward is the env's times ``reward_scale``.
     """
 
@@ -107,7 +109,7 @@ class LearningEnv(gym.Wrapper):
         self.encoder = ObservationEncoder(robot, n_max)
         lay = self.encoder.layout
         self.observation_space = spaces.Box(-np.inf, np.inf, (lay.obs_dim,), np.float32)
-        self._rng = np.random.default_rng([layout_seed, seed, 11])
+        self._rng = seeds.curriculum_rng(layout_seed, seed)
         self.set_stage(stage)
 
     def set_stage(self, stage: StageConfig) -> None:
@@ -116,30 +118,27 @@ class LearningEnv(gym.Wrapper):
 
     def reseed(self, seed: int) -> None:
         """Restart this env's scene stream (used when a run resumes, so scenes are not replayed)."""
-        self._rng = np.random.default_rng([self.layout_seed, seed, 11])
+        self._rng = seeds.curriculum_rng(self.layout_seed, seed)
 
-    def _observe(self) -> np.ndarray:
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        """The learned planners' observation of the wrapped env's current state (``observation`` is the game's)."""
         env: MultiArmHarvestEnv = self.env.unwrapped
         return self.encoder.encode(env.simulator, env.scene.observed_m)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        """A new episode on the next curriculum scene (``seed`` restarts this env's scene stream)."""
         if seed is not None:
             self.reseed(seed)
         opts = dict(options or {})
         opts.setdefault("scene", self._draw())
-        _, info = self.env.reset(options=opts)
-        return self._observe(), info
+        return super().reset(options=opts)
 
     def _draw(self) -> Scene:
-        for _ in range(100):
-            sc = self.sampler.draw(self._rng)
-            if self.robot.reach_matrix(sc.positions_m).any():
-                return sc
-        raise RuntimeError("the curriculum drew 100 scenes no arm can reach; check the robot's reach")
+        return draw_reachable(self.robot, lambda: self.sampler.draw(self._rng))
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        _, r, term, trunc, info = self.env.step(action)
-        return self._observe(), float(r) * self.reward_scale, term, trunc, info
+        obs, r, term, trunc, info = super().step(action)
+        return obs, float(r) * self.reward_scale, term, trunc, info
 
     def action_masks(self) -> np.ndarray:
         """The wrapped env's joint action mask ``[n_max * max_arms]``."""

@@ -83,7 +83,7 @@ class FruitAttentionNet(nn.Module):
     """The per-fruit network; any number of fruits ``n``.
 
     Args:
-        fruit_feat: ``F``, columns per token (see ``ObsLayout.fruit_feat``).
+        fruit_feat: ``F``, columns per token (see ``FeatureLayout.fruit_feat``).
         pair_offset: First pair column in a token.
         pair_feat: Columns per (fruit, arm) pair.
         max_arms: Arm slots per group.

@@ -59,8 +59,8 @@ NOW_SCALE_S = 300.0
 
 
 @dataclass(frozen=True)
-class ObsLayout:
-    """Shape of the flat observation (see the module docstring).
+class FeatureLayout:
+    """Shape of the learned planners' feature vector (see the module docstring; the game's is :class:`harvestplan.game.ObsLayout`).
 
     Attributes:
         n_max: Fruit slots (scenes with fewer fruits are zero-padded).
@@ -76,10 +76,10 @@ class ObsLayout:
 
     def __post_init__(self) -> None:
         if self.n_max < 1 or self.num_groups < 1 or self.max_arms < 1:
-            raise ValueError(f"ObsLayout needs n_max, num_groups, max_arms >= 1, got {self}")
+            raise ValueError(f"FeatureLayout needs n_max, num_groups, max_arms >= 1, got {self}")
 
     @classmethod
-    def for_robot(cls, robot: Robot, n_max: int) -> ObsLayout:
+    def for_robot(cls, robot: Robot, n_max: int) -> FeatureLayout:
         """Layout for ``robot`` with ``n_max`` fruit slots."""
         return cls(int(n_max), robot.num_groups, robot.num_arms, robot.max_arms_per_group)
 
@@ -193,7 +193,7 @@ def _encode(s: KernelState, g: int, t: float, n_rows: int, obs_pos: np.ndarray, 
 
 
 class ObservationEncoder:
-    """Turns a :class:`Simulator` state into the flat observation of :class:`ObsLayout`.
+    """Turns a :class:`Simulator` state into the flat observation of :class:`FeatureLayout`.
 
     Args:
         robot: The robot (fixes groups and arm slots).
@@ -206,7 +206,7 @@ class ObservationEncoder:
 
     def __init__(self, robot: Robot, n_max: int) -> None:
         self.robot = robot
-        self.layout = ObsLayout.for_robot(robot, n_max)
+        self.layout = FeatureLayout.for_robot(robot, n_max)
         b = robot.workspace_bounds()
         self._lo = np.ascontiguousarray(b[:, 0], dtype=np.float64)
         self._span = np.ascontiguousarray(np.maximum(b[:, 1] - b[:, 0], 1e-6), dtype=np.float64)

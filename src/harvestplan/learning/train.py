@@ -1,7 +1,7 @@
 """Training: optional behaviour cloning, then MaskablePPO through the curriculum, with resume.
 
-    python -m harvestplan.learning.train --preset cpu --out runs/cpu          # or --config my.toml
-    python -m harvestplan.learning.train --preset cpu --out runs/cpu --resume # after an interruption
+    harvestplan train --preset cpu --out runs/cpu            # or --config my.toml (the one entry point)
+    harvestplan train --preset cpu --out runs/cpu --resume   # after an interruption
 
 Reads top to bottom: build the env copies and the model, restore ``checkpoints/last`` when
 resuming (the step count continues) or clone the teacher when asked, then learn. A callback
@@ -14,7 +14,6 @@ atomically: ``last`` (with the optimizer, for resuming) and ``best`` (best evalu
 
 from __future__ import annotations
 
-import argparse
 import csv
 import logging
 import time
@@ -29,12 +28,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import CSVOutputFormat, KVWriter, Logger, TensorBoardOutputFormat
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from harvestplan import seeds
 from harvestplan.errors import PolicyFileError
 from harvestplan.game.reward import TERM_NAMES
-from harvestplan.learning.config import TrainConfig, config_to_toml, load_config, preset
+from harvestplan.learning.config import TrainConfig, config_to_toml
 from harvestplan.learning.curriculum import LearningEnv, held_out_scenes
 from harvestplan.learning.extractors import policy_spec
-from harvestplan.learning.features import ObsLayout
+from harvestplan.learning.features import FeatureLayout
 from harvestplan.learning.policy_io import load_optimizer_state, load_policy_file, load_state_into, robot_hash, save_policy
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
 from harvestplan.planners.base import run_online
@@ -82,7 +82,7 @@ class _RenameTags(KVWriter):
 
 def base_meta(cfg: TrainConfig, robot: Robot) -> dict[str, Any]:
     """The JSON metadata every checkpoint of this run carries."""
-    lay = ObsLayout.for_robot(robot, cfg.n_max)
+    lay = FeatureLayout.for_robot(robot, cfg.n_max)
     net = {k: v for k, v in cfg.net.__dict__.items()}
     return {"network": cfg.network, "net": net, "layout": lay.to_dict(), "n_max": cfg.n_max, "robot_name": robot.name,
             "robot_hash": robot_hash(robot), "config": cfg.to_dict(), "gamma": cfg.ppo.gamma}
@@ -204,15 +204,15 @@ def write_eval_row(path: Path, step: int, res: dict[str, float]) -> None:
 def make_model(cfg: TrainConfig, robot: Robot, stage_idx: int, env_seed: int, log_dir: Path | None) -> MaskablePPO:
     """MaskablePPO over ``cfg.ppo.n_envs`` copies of :class:`LearningEnv`."""
     stage = cfg.stages[stage_idx]
-    venv = DummyVecEnv([lambda i=i: LearningEnv(robot, cfg.n_max, stage, seed=env_seed * 1000 + i, layout_seed=cfg.seed,
+    venv = DummyVecEnv([lambda i=i: LearningEnv(robot, cfg.n_max, stage, seed=seeds.env_copy_seed(env_seed, i), layout_seed=cfg.seed,
                                                 reward_scale=cfg.ppo.reward_scale)
                         for i in range(cfg.ppo.n_envs)])
-    cls, kw = policy_spec(cfg.network, ObsLayout.for_robot(robot, cfg.n_max).to_dict(), cfg.net.__dict__)
+    cls, kw = policy_spec(cfg.network, FeatureLayout.for_robot(robot, cfg.n_max).to_dict(), cfg.net.__dict__)
     p = cfg.ppo
     model = MaskablePPO(cls, venv, policy_kwargs=kw, learning_rate=p.learning_rate, gamma=p.gamma, n_steps=p.n_steps,
                         batch_size=p.batch_size, n_epochs=p.n_epochs, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
                         ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
-                        target_kl=p.target_kl or None, seed=cfg.seed + env_seed, device="cpu", verbose=0)
+                        target_kl=p.target_kl or None, seed=seeds.ppo_seed(cfg.seed, env_seed), device="cpu", verbose=0)
     if log_dir is not None:
         model.set_logger(Logger(str(log_dir), [_RenameTags(str(log_dir)), CSVOutputFormat(str(log_dir / "progress.csv"))]))
     return model
@@ -279,7 +279,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
 
         # an offline teacher's plan cannot foresee retries: its demonstrations use static scenes
         rec_stage = replace(stage, p_two_attempts=0.0) if isinstance(get_planner(bc.teacher), OfflinePlanner) else stage
-        parts = [record_teacher(robot, cfg.n_max, rec_stage, bc.teacher, bc.episodes, seed=cfg.seed + 77,
+        parts = [record_teacher(robot, cfg.n_max, rec_stage, bc.teacher, bc.episodes, seed=seeds.demo_seed(cfg.seed),
                                 teacher_budget_s=bc.teacher_budget_s, **kw)]
         if cache is not None:
             save_demos(cache, parts[0])
@@ -287,12 +287,12 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
     stats = clone(model.policy, demos, bc, seed=cfg.seed, gamma=cfg.ppo.gamma)
     _log_bc(model, cb, stats, demos, t0, 0)
     runner = PolicyRunner(model.policy, cb.meta, robot)
-    rng = np.random.default_rng([cfg.seed, 99])
+    rng = seeds.student_rng(cfg.seed)
     for r in range(1, bc.dagger_rounds + 1 if not parts[0].offline else 1):
         def drive(sim, public):  # noqa: ANN001, ANN202 - the student's greedy decision
             return runner.choose([sim], public.observed_m, np.zeros(1, bool), rng)[0]
 
-        parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, bc.dagger_episodes, seed=cfg.seed + 100 + r,
+        parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, bc.dagger_episodes, seed=seeds.dagger_demo_seed(cfg.seed, r),
                                     driver=drive, **kw))
         demos = merge(parts)
         stats = clone(model.policy, demos, replace(bc, epochs=bc.dagger_epochs), seed=cfg.seed + r, gamma=cfg.ppo.gamma)
@@ -309,30 +309,3 @@ def _log_bc(model: MaskablePPO, cb: HarvestCallback, stats: dict[str, float], de
     model.logger.dump(rnd)
     log.info("behaviour cloning round %d: %s; eval %s", rnd, stats, res)
 
-
-def main(argv: list[str] | None = None) -> None:
-    """Command-line entry (``python -m harvestplan.learning.train``)."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--config", help="training TOML (see harvestplan.learning.config)")
-    ap.add_argument("--preset", default="cpu", help="preset when no --config is given: cpu or paper")
-    ap.add_argument("--out", required=True, help="run folder (checkpoints, TensorBoard logs, eval.csv)")
-    ap.add_argument("--resume", action="store_true", help="continue from <out>/checkpoints/last")
-    ap.add_argument("--threads", type=int, default=1, help="torch threads")
-    ap.add_argument("--max-wall-s", type=float, default=None, help="stop PPO after this many seconds")
-    ap.add_argument("--network", default=None, help="override train.network (fruit_attention or paper)")
-    ap.add_argument("--no-bc", action="store_true", help="pure PPO (no behaviour-cloning warm start)")
-    a = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    cfg = load_config(a.config) if a.config else preset(a.preset)
-    if a.network:
-        cfg = cfg.with_(network=a.network)
-    if a.no_bc:
-        from dataclasses import replace
-
-        cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
-    res = train(cfg, a.out, resume=a.resume, threads=a.threads, max_wall_s=a.max_wall_s)
-    print(f"done: {res.steps} steps; last score {res.last_score:.1f}, best {res.best_score:.1f}; best policy {res.best}")
-
-
-if __name__ == "__main__":
-    main()

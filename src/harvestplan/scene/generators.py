@@ -9,6 +9,8 @@ attempts").
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from harvestplan.errors import SceneError
@@ -127,3 +129,20 @@ def with_position_noise(scene: Scene, rng: np.random.Generator, sigma_m: float) 
         raise SceneError("sigma_m must be >= 0")
     obs = scene.positions_m + rng.normal(0.0, sigma_m, scene.positions_m.shape)
     return scene.with_(observed_m=obs)
+
+
+MAX_DRAWS = 100  # scenes drawn in a row before a generator is declared unable to feed the robot
+
+
+def draw_reachable(robot: Robot, draw: Callable[[], Scene], *, max_draws: int = MAX_DRAWS) -> Scene:
+    """The first scene from ``draw()`` with a fruit some arm of ``robot`` reaches (the one redraw rule).
+
+    Raises:
+        SceneError: ``max_draws`` scenes in a row had no reachable fruit.
+    """
+    for _ in range(max_draws):
+        scene = draw()
+        if robot.reach_matrix(scene.positions_m).any():
+            return scene
+    raise SceneError(f"{max_draws} generated scenes in a row had no fruit any arm can reach; "
+                     "check the generator against the robot's reach")
