@@ -9,6 +9,7 @@ from conftest import masked_random_action, run_random_episode
 from harvestplan.errors import FruitCapacityError, HarvestPlanError
 from harvestplan.game import MultiArmHarvestEnv
 from harvestplan.scene.generators import uniform_scene
+from harvestplan.sim import state as ks
 
 
 @pytest.mark.parametrize("kwargs", [
@@ -91,7 +92,7 @@ def test_padding_20_fruits_in_50():
     obs, _ = env.reset(seed=0)
     lay = env.obs_layout
     fr = lay.fruits(obs)
-    inv = lay.fruit_index(f"status_is_{env.robot.status_invalid}")
+    inv = lay.fruit_index(f"status_is_{ks.invalid_status(env.robot.num_arms)}")
     assert np.all(fr[20:, inv] == 1.0) and np.all(fr[20:, :3] == 0.0) and np.all(fr[20:, 3] == 1.0)
     assert np.all(fr[:20, inv] == 0.0)
     mask = env.joint_action_masks().reshape(50, -1)

@@ -54,7 +54,7 @@ def test_status_and_group_features_follow_decisions(scene25):
         a = int(rng.choice(np.flatnonzero(env.action_masks())))
         obs, _, term, _, info = env.step(a)
         status = env.simulator.status
-        onehot = lay.fruits(obs)[:, 4:4 + env.robot.status_invalid + 1]
+        onehot = lay.fruits(obs)[:, 4:4 + ks.invalid_status(env.robot.num_arms) + 1]
         assert np.array_equal(onehot.argmax(axis=1), status)
         gr = lay.groups(obs)[info["group"]]
         assert gr[0] == pytest.approx((info["fruit_id"] + 1) / 25)
@@ -89,5 +89,5 @@ def test_undetected_fruit_is_hidden(paper):
     env = MultiArmHarvestEnv(scene=scene, n_max=4)
     obs, _ = env.reset(seed=0)
     fr = env.obs_layout.fruits(obs)
-    assert fr[3, 4 + paper.status_invalid] == 1.0 and np.all(fr[3, :3] == 0.0)
+    assert fr[3, 4 + ks.invalid_status(paper.num_arms)] == 1.0 and np.all(fr[3, :3] == 0.0)
     assert not env.joint_action_masks().reshape(4, -1)[3].any()

@@ -30,7 +30,7 @@ def test_paper_robot_matches_table1_and_model() -> None:
     assert (r.axis_x.v_max_mps, r.axis_y.v_max_mps, r.axis_z.v_max_mps) == (0.25, 0.10, 0.30)
     assert (r.axis_x.a_max_mps2, r.axis_y.a_max_mps2, r.axis_z.a_max_mps2) == (1.0, 1.0, 1.0)
     assert (r.t_grasp_s, r.t_place_s, r.d_x_m, r.d_z_m) == (3.0, 2.0, 0.20, 0.30)
-    assert (r.num_groups, r.num_arms, r.status_invalid) == (2, 4, 9)
+    assert (r.num_groups, r.num_arms) == (2, 4)
     assert [a.name for a in r.arms] == ["Arm-1", "Arm-2", "Arm-3", "Arm-4"]
     assert r.arm_group.tolist() == [0, 0, 1, 1]
     assert r.group_arm_offsets.tolist() == [0, 2, 4]
@@ -49,7 +49,7 @@ def test_middle_band_reachable_by_both_groups() -> None:
 def test_apple12_has_twelve_arms() -> None:
     """The shipped 12-arm description loads: 6 beams of 2 arms, invalid status 25."""
     r = load_robot("apple12")
-    assert (r.num_groups, r.num_arms, r.max_arms_per_group, r.status_invalid) == (6, 12, 2, 25)
+    assert (r.num_groups, r.num_arms, r.max_arms_per_group) == (6, 12, 2)
     assert r.arm_group.tolist() == [g for g in range(6) for _ in range(2)]
 
 

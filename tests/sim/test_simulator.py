@@ -209,3 +209,12 @@ def test_snapshot_restore_and_copy_replay_identically() -> None:
         assert res == full and res.trace.segments == full.trace.segments and res.trace.moves == full.trace.moves
     fast = sim.copy(record_trace=False)
     assert fast.trace is None and sim.trace is not None
+
+
+def test_status_codes_of_the_paper_robot() -> None:
+    """The invalid status is 2A + 1 (9 on the paper's 4 arms), and is_finished covers picked and invalid only."""
+    from harvestplan.sim import state as ks
+
+    assert ks.invalid_status(paper_robot().num_arms) == 9
+    codes = np.arange(10)
+    assert ks.is_finished(codes, 4).tolist() == [False, True, True, True, True, False, False, False, False, True]

@@ -173,7 +173,7 @@ class ObservationBuilder:
         self._span = np.maximum(self._bounds[:, 1] - self._bounds[:, 0], 1e-12)
         self._t_ref = reference_time_s(robot)
         self._horizon = self._t_ref * lay.n_max / lay.num_groups
-        self._invalid = robot.status_invalid
+        self._invalid = ks.invalid_status(robot.num_arms)
         self._c0 = 4  # first status one-hot column
         self._x0 = 4 + 2 * robot.num_arms + 2  # first extra fruit column
         self._grp_off = robot.group_arm_offsets

@@ -227,11 +227,6 @@ class Robot:
         """The largest number of arms on one beam."""
         return max(len(g.arms) for g in self.groups)
 
-    @property
-    def status_invalid(self) -> int:
-        """Status code of an invalid target: ``2 * num_arms + 1`` (9 on the paper's robot)."""
-        return 2 * self.num_arms + 1
-
     def workspace_bounds(self) -> np.ndarray:
         """Axis-aligned box of all reachable fruit positions, shape ``[3, 2]`` (min, max per axis)."""
         return np.array(

@@ -36,7 +36,7 @@ from harvestplan.sim.state import (
     AF_AVAIL, AF_MOVE_OK, AF_X, AF_X_PREV, EPS, FI_ATTEMPTS, FI_INFLIGHT, FI_STATUS, GF_FREE, GF_HELD,
     GF_MOTION_END, GF_OLD_END, GF_Z, GF_Z_HI, GF_Z_LO, GF_Z_PREV, GI_ARM, GI_DONE, GI_FRUIT, MI_COMMITS,
     MI_MAKESPAN, MI_STEPS, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE, RP_VX, RP_VY, RP_VZ,
-    KernelState, fruit_available, is_available, is_finished,
+    KernelState, fruit_available, is_finished,
 )
 
 # wait causes (see harvestplan.sim.trace.WAIT_CAUSES)
@@ -86,11 +86,8 @@ def out_place_end_s(out: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def group_has_work(s: KernelState, g: int, t: float) -> bool:
-    """Some available fruit is reachable by an arm of group ``g`` at time ``t``."""
-    fruit_i, appear, reach = s.fruit_i, s.appear, s.reach
+def _group_has_work(fruit_i: np.ndarray, appear: np.ndarray, reach: np.ndarray, lo: int, hi: int, t: float) -> bool:
     num_arms = reach.shape[1]
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
     for f in range(fruit_i.shape[0]):
         if fruit_available(fruit_i, appear, num_arms, f, t):
             for a in range(lo, hi):
@@ -100,14 +97,14 @@ def group_has_work(s: KernelState, g: int, t: float) -> bool:
 
 
 @njit(cache=True)
-def resolve(s: KernelState, t: float) -> None:
-    """Apply the outcome of every attempt whose grasp ended by ``t`` (MODEL.md sec. 6).
+def group_has_work(s: KernelState, g: int, t: float) -> bool:
+    """Some available fruit is reachable by an arm of group ``g`` at time ``t``."""
+    return _group_has_work(s.fruit_i, s.appear, s.reach, s.grp_off[g], s.grp_off[g + 1], t)
 
-    Status codes (see :mod:`harvestplan.sim.state`): ``1 + arm`` picked, ``1 + A + arm``
-    failed (still on the tree), ``2A + 1`` invalid (here: dropped).
-    """
-    grp_f, grp_i, fruit_i = s.grp_f, s.grp_i, s.fruit_i
-    num_arms = s.reach.shape[1]
+
+@njit(cache=True)
+def _resolve(t: float, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray,
+             drop: np.ndarray, num_arms: int) -> None:
     for g in range(grp_f.shape[0]):
         f = grp_i[g, GI_FRUIT]
         if f >= 0 and grp_f[g, GF_HELD] <= t + EPS:
@@ -117,30 +114,63 @@ def resolve(s: KernelState, t: float) -> None:
             grp_i[g, GI_FRUIT] = -1
             grp_i[g, GI_ARM] = -1
             att = fruit_i[f, FI_ATTEMPTS]
-            if att >= s.need[f]:
+            if att >= need[f]:
                 fruit_i[f, FI_STATUS] = 1 + arm
-            elif s.drop[f] == att:
+            elif drop[f] == att:
                 fruit_i[f, FI_STATUS] = 2 * num_arms + 1
             else:
                 fruit_i[f, FI_STATUS] = 1 + num_arms + arm
 
 
 @njit(cache=True)
-def _pending_wake(s: KernelState, g: int, t: float) -> float:
+def resolve(s: KernelState, t: float) -> None:
+    """Apply the outcome of every attempt whose grasp ended by ``t`` (MODEL.md sec. 6).
+
+    Status codes (see :mod:`harvestplan.sim.state`): ``1 + arm`` picked, ``1 + A + arm``
+    failed (still on the tree), ``2A + 1`` invalid (here: dropped).
+    """
+    _resolve(t, s.grp_f, s.grp_i, s.fruit_i, s.need, s.drop, s.reach.shape[1])
+
+
+@njit(cache=True)
+def _pending_wake(g: int, t: float, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
+                  appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> float:
     """Earliest later time at which group ``g`` could get work: an outcome or a new detection."""
-    grp_f, grp_i, appear = s.grp_f, s.grp_i, s.appear
     wake = np.inf
     for h in range(grp_f.shape[0]):
         if grp_i[h, GI_FRUIT] >= 0 and grp_f[h, GF_HELD] > t + EPS:
             wake = min(wake, grp_f[h, GF_HELD])
-    num_arms = s.reach.shape[1]
-    for f in range(s.fruit_i.shape[0]):
-        if appear[f] > t + EPS and appear[f] < wake and not is_finished(s.fruit_i[f, FI_STATUS], num_arms):
-            for a in range(s.grp_off[g], s.grp_off[g + 1]):
-                if s.reach[f, a]:
+    num_arms = reach.shape[1]
+    for f in range(fruit_i.shape[0]):
+        if appear[f] > t + EPS and appear[f] < wake and not is_finished(fruit_i[f, FI_STATUS], num_arms):
+            for a in range(grp_off[g], grp_off[g + 1]):
+                if reach[f, a]:
                     wake = appear[f]
                     break
     return wake
+
+
+@njit(cache=True)
+def _next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray, drop: np.ndarray,
+                   appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> int:
+    num_arms = reach.shape[1]
+    while True:
+        g = -1
+        best = np.inf
+        for h in range(grp_f.shape[0]):
+            if grp_i[h, GI_DONE] == 0 and grp_f[h, GF_FREE] < best - EPS:
+                best = grp_f[h, GF_FREE]
+                g = h
+        if g < 0:
+            return -1
+        _resolve(best, grp_f, grp_i, fruit_i, need, drop, num_arms)
+        if _group_has_work(fruit_i, appear, reach, grp_off[g], grp_off[g + 1], best):
+            return g
+        wake = _pending_wake(g, best, grp_f, grp_i, fruit_i, appear, reach, grp_off)
+        if wake == np.inf:
+            grp_i[g, GI_DONE] = 1
+        else:
+            grp_f[g, GF_FREE] = wake
 
 
 @njit(cache=True)
@@ -152,24 +182,7 @@ def next_decision(s: KernelState) -> int:
     the next attempt outcome or detection that could give it work, and is finished when no
     such event is pending.
     """
-    grp_f, grp_i = s.grp_f, s.grp_i
-    while True:
-        g = -1
-        best = np.inf
-        for h in range(grp_f.shape[0]):
-            if grp_i[h, GI_DONE] == 0 and grp_f[h, GF_FREE] < best - EPS:
-                best = grp_f[h, GF_FREE]
-                g = h
-        if g < 0:
-            return -1
-        resolve(s, best)
-        if group_has_work(s, g, best):
-            return g
-        wake = _pending_wake(s, g, best)
-        if wake == np.inf:
-            grp_i[g, GI_DONE] = 1
-        else:
-            grp_f[g, GF_FREE] = wake
+    return _next_decision(s.grp_f, s.grp_i, s.fruit_i, s.need, s.drop, s.appear, s.reach, s.grp_off)
 
 
 @njit(cache=True)
@@ -223,8 +236,9 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
 
 
 @njit(cache=True)
-def _push_chain(s: KernelState, kind: int, first: int, stop: int, step: int, p: float, sign: float, gap: float,
-                start: float, cause: int, out: np.ndarray, npush: int) -> tuple[float, int, int, int, float, float]:
+def _push_chain(arm_f: np.ndarray, grp_f: np.ndarray, kind: int, first: int, stop: int, step: int, p: float,
+                sign: float, gap: float, start: float, cause: int, out: np.ndarray,
+                npush: int) -> tuple[float, int, int, int, float, float]:
     """Collect the chain of entities pushed aside by a move to ``p`` (MODEL.md sec. 4).
 
     Entities ``first, first + step, ...`` (before ``stop``) are arms along x (``kind`` 0) or
@@ -243,12 +257,12 @@ def _push_chain(s: KernelState, kind: int, first: int, stop: int, step: int, p: 
     for e in range(first, stop, step):
         need = prev + sign * gap
         if kind == PUSH_ARM_X:
-            cur = s.arm_f[e, AF_X]
-            ready = s.arm_f[e, AF_MOVE_OK]
+            cur = arm_f[e, AF_X]
+            ready = arm_f[e, AF_MOVE_OK]
             why = CAUSE_SIBLING_EXTENDED
         else:
-            cur = s.grp_f[e, GF_Z]
-            ready = max(s.grp_f[e, GF_HELD], s.grp_f[e, GF_MOTION_END])
+            cur = grp_f[e, GF_Z]
+            ready = max(grp_f[e, GF_HELD], grp_f[e, GF_MOTION_END])
             why = CAUSE_OTHER_GROUP_AEG
         in_way = cur < need - EPS if sign > 0 else cur > need + EPS
         if not in_way:
@@ -275,27 +289,26 @@ def _wait_for_moving_neighbour(grp_f: np.ndarray, h: int, above: bool, z_lo: flo
 
 
 @njit(cache=True)
-def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> tuple[float, int, int]:
+def _earliest_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, lo: int, hi: int, g: int, arm: int,
+                    fx: float, fz: float, t: float, out: np.ndarray) -> tuple[float, int, int]:
     """Earliest start of the pick, its binding wait cause and the avoidance pushes (into ``out``).
 
     Returns ``(start, cause, npush)``.
     """
-    arm_f, grp_f = s.arm_f, s.grp_f
-    dx, dz = s.rp[RP_DX], s.rp[RP_DZ]
-    fx, fz = s.pos[f, 0], s.pos[f, 2]
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
+    dx, dz = rp[RP_DX], rp[RP_DZ]
     num_groups = grp_f.shape[0]
     start, cause = t, CAUSE_NONE
     start, cause = _note(arm_f[arm, AF_AVAIL], CAUSE_ARM_BUSY, start, cause)
     start, cause = _note(grp_f[g, GF_MOTION_END], CAUSE_BEAM_MOVING, start, cause)
     # siblings pushed aside along x, then other beams along z (groups above stay >= d_z higher)
-    start, cause, npush, _, _, _ = _push_chain(s, PUSH_ARM_X, arm + 1, hi, 1, fx, 1.0, dx, start, cause, out, 0)
-    start, cause, npush, _, _, _ = _push_chain(s, PUSH_ARM_X, arm - 1, lo - 1, -1, fx, -1.0, dx, start, cause, out,
-                                               npush)
-    start, cause, npush, top, top_old, top_new = _push_chain(s, PUSH_BEAM_Z, g - 1, -1, -1, fz, 1.0, dz, start,
-                                                             cause, out, npush)
-    start, cause, npush, bottom, bot_old, bot_new = _push_chain(s, PUSH_BEAM_Z, g + 1, num_groups, 1, fz, -1.0, dz,
-                                                                start, cause, out, npush)
+    start, cause, npush, _, _, _ = _push_chain(arm_f, grp_f, PUSH_ARM_X, arm + 1, hi, 1, fx, 1.0, dx, start, cause,
+                                               out, 0)
+    start, cause, npush, _, _, _ = _push_chain(arm_f, grp_f, PUSH_ARM_X, arm - 1, lo - 1, -1, fx, -1.0, dx, start,
+                                               cause, out, npush)
+    start, cause, npush, top, top_old, top_new = _push_chain(arm_f, grp_f, PUSH_BEAM_Z, g - 1, -1, -1, fz, 1.0, dz,
+                                                             start, cause, out, npush)
+    start, cause, npush, bottom, bot_old, bot_new = _push_chain(arm_f, grp_f, PUSH_BEAM_Z, g + 1, num_groups, 1, fz,
+                                                                -1.0, dz, start, cause, out, npush)
     if top < 0:
         top, top_old, top_new = g, grp_f[g, GF_Z], fz
     if bottom < 0:
@@ -310,9 +323,9 @@ def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.
 
 
 @njit(cache=True)
-def _apply_pushes(s: KernelState, t: float, start: float, npush: int, out: np.ndarray, makespan: float) -> float:
+def _apply_pushes(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, t: float, start: float, npush: int,
+                  out: np.ndarray, makespan: float) -> float:
     """Commit the avoidance moves in ``out`` (all start with the approach); returns the makespan."""
-    rp, arm_f = s.rp, s.arm_f
     for i in range(npush):
         k = OUT_PUSH0 + PUSH_STRIDE * i
         ent = int(out[k + 1])
@@ -325,27 +338,19 @@ def _apply_pushes(s: KernelState, t: float, start: float, npush: int, out: np.nd
             arm_f[ent, AF_AVAIL] = max(arm_f[ent, AF_AVAIL], start + dur)
         else:
             dur = axis_time(p1 - p0, rp[RP_VZ], rp[RP_AZ])
-            _move_beam(s.grp_f, ent, t, p0, p1, start + dur)
+            _move_beam(grp_f, ent, t, p0, p1, start + dur)
         out[k + 4] = dur
         makespan = max(makespan, start + dur)
     return makespan
 
 
 @njit(cache=True)
-def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> None:
-    """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
-
-    The caller has checked that the fruit is available and reachable by ``arm``. Writes the
-    pick's timing and every avoidance move into ``out`` (layout ``OUT_*``) and updates the
-    state (``misc``: makespan, step and commit counters). The pick follows eq. 5: approach
-    (x and beam z together, eq. 4), extension, grasp, retraction, placement at the retracted
-    pose. Steps: the earliest start with its waits and pushes, the pick's timing (eq. 3-5),
-    the pushes, then the picking arm and its beam.
-    """
-    rp, arm_f, grp_f = s.rp, s.arm_f, s.grp_f
-    fx, fy, fz = s.pos[f, 0], s.pos[f, 1], s.pos[f, 2]
+def _commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
+            grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, misc: np.ndarray,
+            out: np.ndarray) -> None:
+    fx, fy, fz = pos[f, 0], pos[f, 1], pos[f, 2]
     wait_from = max(t, arm_f[arm, AF_AVAIL])
-    start, cause, npush = _earliest_start(s, g, f, arm, t, out)
+    start, cause, npush = _earliest_start(rp, arm_f, grp_f, grp_off[g], grp_off[g + 1], g, arm, fx, fz, t, out)
     # timing of the pick (eq. 3-5)
     x0 = arm_f[arm, AF_X]
     z0 = grp_f[g, GF_Z]
@@ -357,7 +362,7 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     grasp_end = ext_end + rp[RP_TGRASP]
     ret_end = grasp_end + t_ext
     place_end = ret_end + rp[RP_TPLACE]
-    makespan = _apply_pushes(s, t, start, npush, out, max(s.misc[MI_MAKESPAN], place_end))
+    makespan = _apply_pushes(rp, arm_f, grp_f, t, start, npush, out, max(misc[MI_MAKESPAN], place_end))
     # the picking arm and its beam
     arm_f[arm, AF_X_PREV] = x0
     arm_f[arm, AF_X] = fx
@@ -366,16 +371,32 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     _move_beam(grp_f, g, t, z0, fz, start + t_z)
     grp_f[g, GF_HELD] = grasp_end
     grp_f[g, GF_FREE] = grasp_end
-    s.grp_i[g, GI_FRUIT] = f
-    s.grp_i[g, GI_ARM] = arm
-    s.fruit_i[f, FI_INFLIGHT] = 1
+    grp_i[g, GI_FRUIT] = f
+    grp_i[g, GI_ARM] = arm
+    fruit_i[f, FI_INFLIGHT] = 1
     out[OUT_START], out[OUT_WAIT_FROM], out[OUT_CAUSE] = start, wait_from, cause
     out[OUT_APP_END], out[OUT_EXT_END], out[OUT_GRASP_END] = app_end, ext_end, grasp_end
     out[OUT_RET_END], out[OUT_PLACE_END] = ret_end, place_end
     out[OUT_X0], out[OUT_Z0], out[OUT_NPUSH] = x0, z0, npush
-    s.misc[MI_MAKESPAN] = makespan
-    s.misc[MI_STEPS] += 1
-    s.misc[MI_COMMITS] += 1
+    misc[MI_MAKESPAN] = makespan
+    misc[MI_STEPS] += 1
+    misc[MI_COMMITS] += 1
+
+
+@njit(cache=True)
+def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> None:
+    """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
+
+    The caller has checked that the fruit is available and reachable by ``arm``. Writes the
+    pick's timing and every avoidance move into ``out`` (layout ``OUT_*``) and updates the
+    state (``misc``: makespan, step and commit counters). The pick follows eq. 5: approach
+    (x and beam z together, eq. 4), extension, grasp, retraction, placement at the retracted
+    pose. Steps: the earliest start with its waits and pushes (:func:`_earliest_start`,
+    :func:`_push_chain`), the pick's timing (eq. 3-5), the pushes (:func:`_apply_pushes`),
+    then the picking arm and its beam. (The steps take the state's arrays: a state passed
+    down every call costs more than the work.)
+    """
+    _commit(g, f, arm, t, s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.pos, s.grp_off, s.misc, out)
 
 
 @njit(cache=True)
@@ -385,7 +406,7 @@ def decide(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     Returns the next deciding group (-1 when none is left), or -2 when the decision was not
     available (a pass: nothing changes; the caller counts the step).
     """
-    if not (s.reach[f, arm] and is_available(s, f, t)):
+    if not (s.reach[f, arm] and fruit_available(s.fruit_i, s.appear, s.reach.shape[1], f, t)):
         return -2
     commit(s, g, f, arm, t, out)
     return advance(s)
@@ -401,29 +422,31 @@ def run_plan_kernel(s: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_le
     runs out is finished. ``q_fruit`` and ``q_arm`` have shape ``[G, L]``; ``q_len [G]``
     gives each queue's length.
     """
-    num_groups = s.grp_f.shape[0]
-    num_arms = s.reach.shape[1]
+    rp, arm_f, grp_f, grp_i, fruit_i, misc = s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.misc
+    pos, need, drop, appear, reach, grp_off, arm_group = s.pos, s.need, s.drop, s.appear, s.reach, s.grp_off, s.arm_group
+    num_groups = grp_f.shape[0]
+    num_arms = reach.shape[1]
     ptr = np.zeros(num_groups, dtype=np.int64)
     out = np.zeros(OUT_PUSH0 + PUSH_STRIDE * (num_arms + num_groups))
-    while s.misc[MI_STEPS] < k_max:
-        g = next_decision(s)
+    while misc[MI_STEPS] < k_max:
+        g = _next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off)
         if g < 0:
             break
-        t = s.grp_f[g, GF_FREE]
+        t = grp_f[g, GF_FREE]
         chosen = False
         while ptr[g] < q_len[g]:
             f = q_fruit[g, ptr[g]]
             a = q_arm[g, ptr[g]]
             ptr[g] += 1
-            if 0 <= f < s.pos.shape[0] and 0 <= a < num_arms and s.arm_group[a] == g and s.reach[f, a] \
-                    and fruit_available(s.fruit_i, s.appear, num_arms, f, t):
-                commit(s, g, f, a, t, out)
+            if 0 <= f < pos.shape[0] and 0 <= a < num_arms and arm_group[a] == g and reach[f, a] \
+                    and fruit_available(fruit_i, appear, num_arms, f, t):
+                _commit(g, f, a, t, rp, arm_f, grp_f, grp_i, fruit_i, pos, grp_off, misc, out)
                 chosen = True
                 break
         if not chosen:
-            s.grp_i[g, GI_DONE] = 1
-    resolve(s, np.inf)
-    return s.misc[MI_MAKESPAN]
+            grp_i[g, GI_DONE] = 1
+    _resolve(np.inf, grp_f, grp_i, fruit_i, need, drop, num_arms)
+    return misc[MI_MAKESPAN]
 
 
 @njit(cache=True)
