@@ -1,9 +1,13 @@
-"""Compiled helpers of the Markov game's hot path (observation fill and joint mask).
+"""Compiled helpers of the Markov game's hot path (the observation fill).
 
-They only copy and rescale what the simulator holds; availability is the simulator's own
-predicate (:func:`harvestplan.sim.state.available_mask`) and times come from
-:func:`harvestplan.robot.kinematics.axis_time`. Shapes: ``n`` fruits, ``A`` arms, ``G``
+They only copy and rescale what the simulator holds; times come from
+:func:`harvestplan.robot.kinematics.axis_time`, the joint mask is the simulator's own
+:func:`harvestplan.sim.state.fill_available`. Shapes: ``n`` fruits, ``A`` arms, ``G``
 groups, ``M`` arm slots per group, ``F``/``U`` features per fruit/group row.
+
+:func:`fill_observation` is the one call per step that crosses from Python with the
+kernel state; it reads the state's views once and hands arrays to the fill steps (a state
+passed down every call costs more than the work).
 """
 
 from __future__ import annotations
@@ -15,16 +19,19 @@ from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
 from harvestplan.sim.state import KernelState
 
+# layout of the ``ints`` and ``scales`` vectors of fill_observation
+I_INVALID, I_X0, I_M = range(3)
+S_INV_N, S_INV_H, S_INV_T, S_CAP, S_X_LO, S_INV_XSPAN, S_Z_LO, S_INV_ZSPAN = range(8)
+
 
 @njit(cache=True)
-def fill_fruits(s: KernelState, fr: np.ndarray, coords: np.ndarray, now: float, invalid: int,
-                has_late: bool) -> None:
+def fill_fruits(fr: np.ndarray, coords: np.ndarray, status: np.ndarray, appear: np.ndarray, now: float,
+                invalid: int, has_late: bool) -> None:
     """Status columns (3 and the one-hot from 4) of the first ``n`` rows of ``fr [n_max, F]``.
 
     A fruit not yet detected at ``now`` is shown as invalid with zero coordinates.
     """
     inv_scale = 1.0 / invalid
-    status, appear = ks.statuses(s), s.appear
     for f in range(status.shape[0]):
         w = status[f]
         if has_late:
@@ -40,20 +47,20 @@ def fill_fruits(s: KernelState, fr: np.ndarray, coords: np.ndarray, now: float, 
 
 
 @njit(cache=True)
-def fill_fruit_extras(s: KernelState, fr: np.ndarray, x0: int, pos: np.ndarray, now: float, inv_t: float,
-                      cap: float) -> None:
+def fill_fruit_extras(fr: np.ndarray, x0: int, pos: np.ndarray, arm_x: np.ndarray, arm_avail: np.ndarray,
+                      beam_z: np.ndarray, arm_group: np.ndarray, flying: np.ndarray, rp: np.ndarray, now: float,
+                      inv_t: float, cap: float) -> None:
     """Per arm a: ``fr[f, x0 + A + a]`` = (max(avail_a - now, 0) + approach time) / t_ref; in-flight flag.
 
     ``pos [n, 3]`` are the positions the planner sees (the observed ones).
     """
-    A = ks.num_arms(s)
-    vx, _, vz = ks.speeds_mps(s.rp)
-    ax, _, az = ks.accels_mps2(s.rp)
-    arm_x, arm_avail, beam_z, flying = ks.arm_xs(s), ks.arm_avails_s(s), ks.beam_zs(s), ks.in_flight_flags(s)
+    A = arm_x.shape[0]
+    vx, _, vz = ks.speeds_mps(rp)
+    ax, _, az = ks.accels_mps2(rp)
     for a in range(A):
         wait = max(arm_avail[a] - now, 0.0)
         xa = arm_x[a]
-        za = beam_z[s.arm_group[a]]
+        za = beam_z[arm_group[a]]
         for f in range(pos.shape[0]):
             tx = axis_time(pos[f, 0] - xa, vx, ax)
             tz = axis_time(pos[f, 2] - za, vz, az)
@@ -77,14 +84,14 @@ def fill_group_rows(gr: np.ndarray, M: int, dec: np.ndarray, deciding: int, prev
 
 
 @njit(cache=True)
-def fill_group_extras(s: KernelState, gr: np.ndarray, M: int, now: float, x_lo: float, inv_xspan: float,
-                      z_lo: float, inv_zspan: float, inv_t: float, cap: float) -> None:
+def fill_group_extras(gr: np.ndarray, M: int, arm_x: np.ndarray, arm_avail: np.ndarray, beam_z: np.ndarray,
+                      free: np.ndarray, grp_off: np.ndarray, now: float, x_lo: float, inv_xspan: float, z_lo: float,
+                      inv_zspan: float, inv_t: float, cap: float) -> None:
     """Extra group columns: beam z, time to free, each arm slot's x and time to available."""
-    arm_x, arm_avail, beam_z, free = ks.arm_xs(s), ks.arm_avails_s(s), ks.beam_zs(s), ks.group_frees_s(s)
     for g in range(gr.shape[0]):
         gr[g, 2 + M] = (beam_z[g] - z_lo) * inv_zspan
         gr[g, 3 + M] = min(max(free[g] - now, 0.0) * inv_t, cap)
-        lo, hi = s.grp_off[g], s.grp_off[g + 1]
+        lo, hi = grp_off[g], grp_off[g + 1]
         for m in range(M):
             a = lo + m
             if a < hi:
@@ -94,3 +101,20 @@ def fill_group_extras(s: KernelState, gr: np.ndarray, M: int, now: float, x_lo: 
                 gr[g, 4 + M + m] = 0.0
                 gr[g, 4 + 2 * M + m] = 0.0
 
+
+@njit(cache=True)
+def fill_observation(s: KernelState, fr: np.ndarray, gr: np.ndarray, dec: np.ndarray, coords: np.ndarray,
+                     pos: np.ndarray, deciding: int, prev_fruit: np.ndarray, prev_arm: np.ndarray,
+                     op_time: np.ndarray, now: float, ints: np.ndarray, scales: np.ndarray, has_late: bool,
+                     extra: bool) -> None:
+    """Every per-step part of the observation (``ints``: ``I_*``, ``scales``: ``S_*`` layout)."""
+    M = ints[I_M]
+    fill_fruits(fr, coords, ks.statuses(s), s.appear, now, ints[I_INVALID], has_late)
+    fill_group_rows(gr, M, dec, deciding, prev_fruit, prev_arm, op_time, scales[S_INV_N], scales[S_INV_H],
+                    scales[S_CAP])
+    if extra:
+        arm_x, arm_avail, beam_z = ks.arm_xs(s), ks.arm_avails_s(s), ks.beam_zs(s)
+        fill_fruit_extras(fr, ints[I_X0], pos, arm_x, arm_avail, beam_z, s.arm_group, ks.in_flight_flags(s), s.rp,
+                          now, scales[S_INV_T], scales[S_CAP])
+        fill_group_extras(gr, M, arm_x, arm_avail, beam_z, ks.group_frees_s(s), s.grp_off, now, scales[S_X_LO],
+                          scales[S_INV_XSPAN], scales[S_Z_LO], scales[S_INV_ZSPAN], scales[S_INV_T], scales[S_CAP])

@@ -178,6 +178,10 @@ class ObservationBuilder:
         self._x0 = 4 + 2 * robot.num_arms + 2  # first extra fruit column
         self._grp_off = robot.group_arm_offsets
         self.observation_space = self._make_space()
+        b, sp = self._bounds, self._span
+        self._ints = np.array([self._invalid, self._x0, lay.max_arms_per_group], dtype=np.int64)  # _k.I_* layout
+        self._scales = np.array([1.0 / lay.n_max, 1.0 / self._horizon, 1.0 / self._t_ref, TIME_CAP, b[0, 0],
+                                 1.0 / sp[0], b[2, 0], 1.0 / sp[2]])  # _k.S_* layout
 
     def _make_space(self) -> spaces.Box:
         lay = self.layout
@@ -228,16 +232,8 @@ class ObservationBuilder:
             prev_arm: Per group, the local arm index used for it (-1 for none), shape ``[G]``.
             op_time_s: Per group, end of its last scheduled placement, shape ``[G]``.
         """
-        lay, now, n = self.layout, sim.now_s, self._n
-        fr = self._fruit[:n]
-        ks.call(_k.fill_fruits, sim.state, fr, self._coords, now, self._invalid, self._has_late)
-        M = lay.max_arms_per_group
-        _k.fill_group_rows(self._group, M, self._dec, sim.deciding_group, prev_fruit, prev_arm, op_time_s,
-                           1.0 / lay.n_max, 1.0 / self._horizon, TIME_CAP)
-        if lay.extra_features:
-            inv_t = 1.0 / self._t_ref
-            ks.call(_k.fill_fruit_extras, sim.state, fr, self._x0, self._pos, now, inv_t, TIME_CAP)
-            b, sp = self._bounds, self._span
-            ks.call(_k.fill_group_extras, sim.state, self._group, M, now, b[0, 0], 1.0 / sp[0], b[2, 0], 1.0 / sp[2],
-                    inv_t, TIME_CAP)
+        lay = self.layout
+        ks.call(_k.fill_observation, sim.state, self._fruit[: self._n], self._group, self._dec, self._coords,
+                self._pos, sim.deciding_group, prev_fruit, prev_arm, op_time_s, sim.now_s, self._ints, self._scales,
+                self._has_late, lay.extra_features)
         return self._buf.copy()
