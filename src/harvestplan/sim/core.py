@@ -194,14 +194,14 @@ def advance(s: KernelState) -> int:
     return g
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _note(cause_time: float, cause: int, best_time: float, best_cause: int) -> tuple[float, int]:
     if cause_time > best_time + EPS:
         return cause_time, cause
     return best_time, best_cause
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _move_beam(grp_f: np.ndarray, h: int, t: float, z0: float, z1: float, end: float) -> None:
     """Commit a z motion of beam ``h`` from ``z0`` to ``z1`` ending at ``end``, decided at ``t``.
 
@@ -224,7 +224,7 @@ def _move_beam(grp_f: np.ndarray, h: int, t: float, z0: float, z1: float, end: f
     grp_f[h, GF_MOTION_END] = end
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]:
     """Lowest and highest z of beam ``h`` from ``start`` on, over its pending committed motions."""
     lo = min(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
@@ -235,7 +235,7 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _push_chain(arm_f: np.ndarray, grp_f: np.ndarray, kind: int, first: int, stop: int, step: int, p: float,
                 sign: float, gap: float, start: float, cause: int, out: np.ndarray,
                 npush: int) -> tuple[float, int, int, int, float, float]:
@@ -276,7 +276,7 @@ def _push_chain(arm_f: np.ndarray, grp_f: np.ndarray, kind: int, first: int, sto
     return start, cause, npush, last, last_old, last_new
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wait_for_moving_neighbour(grp_f: np.ndarray, h: int, above: bool, z_lo: float, z_hi: float, dz: float,
                                start: float, cause: int) -> tuple[float, int]:
     """Wait for beam ``h`` next to the moving block ``[z_lo, z_hi]`` while its own motion could break ``d_z``."""
@@ -288,7 +288,7 @@ def _wait_for_moving_neighbour(grp_f: np.ndarray, h: int, above: bool, z_lo: flo
     return start, cause
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _earliest_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, lo: int, hi: int, g: int, arm: int,
                     fx: float, fz: float, t: float, out: np.ndarray) -> tuple[float, int, int]:
     """Earliest start of the pick, its binding wait cause and the avoidance pushes (into ``out``).
@@ -322,7 +322,7 @@ def _earliest_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, lo: in
     return start, cause, npush
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _apply_pushes(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, t: float, start: float, npush: int,
                   out: np.ndarray, makespan: float) -> float:
     """Commit the avoidance moves in ``out`` (all start with the approach); returns the makespan."""

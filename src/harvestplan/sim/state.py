@@ -359,37 +359,37 @@ def in_flight_flags(s: KernelState) -> np.ndarray:
 
 
 # ----- the status rules ----------------------------------------------------------------------------
-@register_jitable
+@njit(cache=True, inline="always")
 def invalid_status(num_arms: int) -> int:
     """Status code of an invalid target: ``2 * num_arms + 1`` (9 on the paper's robot)."""
     return 2 * num_arms + 1
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def is_picked(status, num_arms: int):  # noqa: ANN001, ANN201 - int or int array -> bool or bool array
     """Picked by some arm: status ``1 .. A`` (a scalar or element-wise on an array)."""
     return (status >= 1) & (status <= num_arms)
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def is_finished(status, num_arms: int):  # noqa: ANN001, ANN201 - int or int array -> bool or bool array
     """Nothing more to do for the fruit: picked (``1 .. A``) or invalid (``2A + 1``); scalar or array."""
     return ((status >= 1) & (status <= num_arms)) | (status == 2 * num_arms + 1)
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def is_retry(status, num_arms: int):  # noqa: ANN001, ANN201
     """Attempted and failed, still on the tree: status ``A + 1 .. 2A`` (scalar or array)."""
     return (status >= num_arms + 1) & (status <= 2 * num_arms)
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def is_detected(appear_s: float, t: float) -> bool:
     """A fruit appearing at ``appear_s`` is known at time ``t``."""
     return appear_s <= t + EPS
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def fruit_available(fruit_i: np.ndarray, appear: np.ndarray, num_arms: int, f: int, t: float) -> bool:
     """Fruit ``f`` may be assigned at ``t``: not finished, not being attempted, already detected.
 
