@@ -37,3 +37,7 @@ class ConfigError(HarvestPlanError, ValueError):
 
 class FruitCapacityError(HarvestPlanError, ValueError):
     """A scene has more fruits than a fixed-size model (the Markov game's ``n_max``) can hold."""
+
+
+class SessionError(HarvestPlanError, ValueError):
+    """An online session got an event it cannot apply (unknown fruit, unreported attempt, bad time)."""

@@ -47,41 +47,55 @@ class ReplanPlanner(Planner):
         self.replan_budget_s = replan_budget_s
         self.name = name or (f"{base.name}-replan" if replan else base.name)
 
-    def _needs_replan(self, sim: Simulator, plan: Plan, ptr: list[int]) -> bool:
-        pending = {f for g, q in enumerate(plan.queues) for f, _ in q[ptr[g]:]}
-        open_now = PlanningState.from_simulator(sim, self._public).open_fruits()
+    def _needs_replan(self, sim: Simulator, public_scene: Scene) -> bool:
+        pending = {f for g, q in enumerate(self._plan.queues) for f, _ in q[self._ptr[g]:]}
+        open_now = PlanningState.from_simulator(sim, public_scene).open_fruits()
         return any(int(f) not in pending for f in open_now)
+
+    def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator,
+              time_budget_s: float | None = None) -> dict:
+        """Plan once on the public scene; returns the base planner's info."""
+        self._plan, info = self.base.plan(robot, public_scene, rng, time_budget_s)
+        self._ptr = [0] * robot.num_groups
+        self.replans = 0
+        return info
+
+    def reset_plan(self) -> None:
+        """Forget the plan: the next :meth:`decide` plans from the simulator's state (online sessions)."""
+        self._plan: Plan | None = None
+        self.replans = 0
+
+    def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int] | None:
+        """The next ``(fruit_id, arm_local)`` of ``sim.deciding_group``, or None when its plan has none."""
+        if self._plan is None or (self.replan and self._needs_replan(sim, public_scene)):
+            state = PlanningState.from_simulator(sim, public_scene)
+            self._plan, _ = self.base.plan_state(state, rng, self.replan_budget_s)
+            self._ptr = [0] * sim.num_groups
+            self.replans += 1
+        g = sim.deciding_group
+        mask = sim.available_mask(g)
+        lo = int(sim.grp_off[g])
+        q = self._plan.queues[g]
+        while self._ptr[g] < len(q):
+            f, a = q[self._ptr[g]]
+            self._ptr[g] += 1
+            if mask[f, a - lo]:
+                return f, a - lo
+        return None
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None,
               k_max: int = K_MAX) -> PlanResult:
         rng = np.random.default_rng(seed)
-        self._public = scene.public()
+        public = scene.public()
         sim = Simulator(robot, scene, k_max=k_max)
         t0 = time.perf_counter()
-        plan, info = self.base.plan(robot, self._public, rng, time_budget_s)
+        info = self.begin(robot, public, rng, time_budget_s)
         calc = time.perf_counter() - t0
         lb = info.get("lower_bound_s")
-        ptr = [0] * robot.num_groups
-        replans = 0
         while not sim.done:
-            if self.replan:
-                t0 = time.perf_counter()
-                if self._needs_replan(sim, plan, ptr):
-                    state = PlanningState.from_simulator(sim, self._public)
-                    plan, _ = self.base.plan_state(state, rng, self.replan_budget_s)
-                    ptr = [0] * robot.num_groups
-                    replans += 1
-                calc += time.perf_counter() - t0
-            g = sim.deciding_group
-            mask = sim.available_mask(g)
-            lo = int(robot.group_arm_offsets[g])
-            chosen = None
-            q = plan.queues[g]
-            while ptr[g] < len(q) and chosen is None:
-                f, a = q[ptr[g]]
-                ptr[g] += 1
-                if mask[f, a - lo]:
-                    chosen = (f, a - lo)
+            t0 = time.perf_counter()
+            chosen = self.decide(sim, public, rng)
+            calc += time.perf_counter() - t0
             if chosen is None:
                 # a fixed plan is over for this group; a replanning one may still get work
                 # (a failed attempt, a late detection), so the group waits for the next event
@@ -89,4 +103,4 @@ class ReplanPlanner(Planner):
             else:
                 sim.decide(*chosen)
         result = sim.result().with_planning_time(calc)
-        return PlanResult(self.name, result, realised_plan(result, robot), lb, {"replans": replans})
+        return PlanResult(self.name, result, realised_plan(result, robot), lb, {"replans": self.replans})

@@ -122,6 +122,31 @@ class Simulator:
             core.resolve(np.inf, self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.num_arms)
         return int(g)
 
+    def add_fruit(self, position_m: np.ndarray, *, appear_s: float = 0.0, attempts_needed: int = 1,
+                  drop_attempt: int = 0) -> int:
+        """A fruit detected during the run (an online session): append it; returns its fruit id.
+
+        The fruit can be assigned from ``appear_s`` on; one that no arm reaches is invalid
+        (status 9). The fruit arrays grow by one row (new arrays, so copies and snapshots
+        made before keep theirs; a snapshot restores only into a simulator of its size).
+        """
+        p = np.asarray(position_m, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(p)) or not np.isfinite(appear_s) or appear_s < 0 or attempts_needed < 1:
+            raise InvalidDecisionError(f"fruit {p.tolist()} (appear {appear_s} s): needs a finite position, a "
+                                       "finite time >= 0 and attempts_needed >= 1")
+        reach = self.robot.reach_matrix(p[None, :])
+        self.pos = np.concatenate([self.pos, p[None, :]])
+        self.need = np.append(self.need, np.int64(attempts_needed))
+        self.drop = np.append(self.drop, np.int64(drop_attempt))
+        self.appear = np.append(self.appear, float(appear_s))
+        self.reach = np.ascontiguousarray(np.concatenate([self.reach, reach]))
+        self.unreachable = np.append(self.unreachable, not reach.any())
+        row = np.zeros((1, 3), dtype=np.int64)
+        row[0, core.FI_STATUS] = self.robot.status_invalid if self.unreachable[-1] else 0
+        self.fruit_i = np.concatenate([self.fruit_i, row])
+        self.num_fruits += 1
+        return self.num_fruits - 1
+
     # ----- what a decision maker sees -------------------------------------------------------
     @property
     def deciding_group(self) -> int:

@@ -1,0 +1,162 @@
+"""A robot that plays a scene against a planning session (``harvestplan robot-sim``).
+
+:func:`play` is the robot's side of the loop. A :class:`~harvestplan.sim.simulator.Simulator`
+of the **true** scene (true positions, hidden attempt needs and drops) is the robot; the
+session only hears what a robot would tell it:
+
+* a detection when a fruit appears (``appear_time_s``), at its observed (noisy) position;
+* a report at the end of each grasp: outcome, real start and grasp-end times;
+* a request for work whenever a group waits (Algorithm 1: when its beam is free).
+
+The robot executes each assignment in its simulator (a decision the true robot cannot take,
+a fruit out of its real reach, say, is reported as ``dropped``); a ``wait`` makes the group
+sleep until the next event (:meth:`Simulator.yield_turn`). ``speed`` > 0 paces the loop
+against the wall clock (1 = real time, 10 = ten times faster); 0 runs as fast as possible.
+The same scene, seed and planner give the same run in process and through the service.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from harvestplan.online.targets import Assignment
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim import core
+from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.simulator import Simulator
+
+
+class SessionClient(Protocol):
+    """What the robot needs from a session (in process: :class:`LocalClient`; remote: the gRPC client)."""
+
+    def detect(self, positions_m: np.ndarray, time_s: float) -> list[int]: ...
+
+    def report(self, fruit_id: int, arm_id: int, outcome: str, start_s: float, end_s: float) -> None: ...
+
+    def next(self, group: int, time_s: float) -> Assignment: ...
+
+
+class LocalClient:
+    """A :class:`~harvestplan.online.session.OnlineSession` called directly (no network)."""
+
+    def __init__(self, session: Any) -> None:
+        self.session = session
+
+    def detect(self, positions_m: np.ndarray, time_s: float) -> list[int]:
+        return self.session.detect(positions_m, time_s=time_s)
+
+    def report(self, fruit_id: int, arm_id: int, outcome: str, start_s: float, end_s: float) -> None:
+        self.session.report(fruit_id, arm_id, outcome, start_s=start_s, end_s=end_s)
+
+    def next(self, group: int, time_s: float) -> Assignment:
+        return self.session.next(group, time_s=time_s)
+
+
+@dataclass
+class PlayResult:
+    """What the robot saw: its true run and the assignments it got.
+
+    Attributes:
+        result: Metrics and trace of the true run (the robot's simulator).
+        picks: ``(true fruit id, arm id, attempt no, success)`` of every attempt, in order.
+        assignments: Every answer the session gave, in order.
+        latencies_s: Wall time of every ``next`` call (as the robot measured it).
+    """
+
+    result: SimResult
+    picks: list[tuple[int, int, int, bool]]
+    assignments: list[Assignment] = field(default_factory=list)
+    latencies_s: list[float] = field(default_factory=list)
+
+
+@dataclass(order=True)
+class _Report:
+    end_s: float
+    seq: int
+    fruit_id: int = field(compare=False)
+    arm_id: int = field(compare=False)
+    outcome: str = field(compare=False)
+    start_s: float = field(compare=False)
+
+
+class _Robot:
+    """The robot's state during :func:`play`."""
+
+    def __init__(self, client: SessionClient, robot: Robot, scene: Scene, speed: float) -> None:
+        self.client, self.robot, self.scene, self.speed = client, robot, scene, float(speed)
+        self.sim = Simulator(robot, scene)
+        order = np.lexsort((np.arange(scene.num_fruits), scene.appear_time_s))
+        self.to_detect = [int(i) for i in order if np.isfinite(scene.appear_time_s[i])]
+        self.session_id: dict[int, int] = {}  # true fruit -> session fruit
+        self.true_id: dict[int, int] = {}
+        self.pending: list[_Report] = []
+        self.wall0 = time.perf_counter()
+
+    def pace(self, t_s: float) -> None:
+        if self.speed > 0:
+            wait = self.wall0 + t_s / self.speed - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
+
+    def events_until(self, t_s: float) -> None:
+        """Send every detection and report due by ``t_s``, in time order (reports first on a tie)."""
+        eps = core.EPS
+        while True:
+            det_t = self.scene.appear_time_s[self.to_detect[0]] if self.to_detect else np.inf
+            rep_t = self.pending[0].end_s if self.pending else np.inf
+            if min(det_t, rep_t) > t_s + eps or (not self.pending and not self.to_detect):
+                return
+            if rep_t <= det_t:
+                r = self.pending.pop(0)
+                self.pace(r.end_s)
+                self.client.report(r.fruit_id, r.arm_id, r.outcome, r.start_s, r.end_s)
+            else:
+                batch = [i for i in self.to_detect if self.scene.appear_time_s[i] <= det_t + eps]
+                self.to_detect = self.to_detect[len(batch):]
+                self.pace(float(det_t))
+                ids = self.client.detect(self.scene.observed_m[batch], float(det_t))
+                for i, sid in zip(batch, ids):
+                    self.session_id[i], self.true_id[sid] = sid, i
+
+    def execute(self, g: int, a: Assignment) -> None:
+        sim = self.sim
+        f = self.true_id[a.fruit_id]
+        arm_local = a.arm_id - int(self.robot.group_arm_offsets[g])
+        out = sim.decide(f, arm_local)
+        if out.passed:  # the real robot cannot do it (out of its true reach): give the fruit up
+            self.client.report(a.fruit_id, a.arm_id, "dropped", sim.now_s, sim.now_s)
+            return
+        at = sim.trace.attempts[-1]
+        outcome = "picked" if at.success else ("dropped" if at.dropped else "failed")
+        self.pending.append(_Report(out.grasp_end_s, len(sim.trace.attempts), a.fruit_id, a.arm_id, outcome,
+                                    out.start_s))
+        self.pending.sort()
+
+
+def play(client: SessionClient, robot: Robot, scene: Scene, *, speed: float = 0.0) -> PlayResult:
+    """Play ``scene`` (true) against a session; see the module docstring."""
+    rb = _Robot(client, robot, scene, speed)
+    sim = rb.sim
+    assignments, latencies = [], []
+    while not sim.done:
+        g, t = sim.deciding_group, sim.now_s
+        rb.events_until(t)
+        rb.pace(t)
+        t0 = time.perf_counter()
+        a = client.next(g, t)
+        latencies.append(time.perf_counter() - t0)
+        assignments.append(a)
+        if a.kind == "wait":
+            sim.yield_turn()
+        else:
+            rb.execute(g, a)
+    rb.to_detect = []  # fruits that appear after the run are never seen
+    rb.events_until(np.inf)  # the last outcomes
+    res = sim.result()
+    picks = [(at.fruit_id, at.arm_id, at.attempt_no, at.success) for at in res.trace.attempts]
+    return PlayResult(res, picks, assignments, latencies)
