@@ -31,6 +31,18 @@ from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import Simulator
 
 
+def robot_scene(scene: Scene, seed: int, late_fraction: float = 0.0, late_horizon_s: float = 100.0,
+                noise_m: float = 0.0) -> Scene:
+    """A scene with late detections and position noise (each from its own seeded stream)."""
+    from harvestplan.scene.generators import with_new_detections, with_position_noise
+
+    if late_fraction > 0:
+        scene = with_new_detections(scene, np.random.default_rng([seed, 2]), late_fraction, late_horizon_s)
+    if noise_m > 0:
+        scene = with_position_noise(scene, np.random.default_rng([seed, 3]), noise_m)
+    return scene
+
+
 class SessionClient(Protocol):
     """What the robot needs from a session (in process: :class:`LocalClient`; remote: the gRPC client)."""
 
@@ -95,6 +107,8 @@ class _Robot:
         self.session_id: dict[int, int] = {}  # true fruit -> session fruit
         self.true_id: dict[int, int] = {}
         self.pending: list[_Report] = []
+        self.idle: set[int] = set()  # groups told to wait since the last event, or finished
+        self.finished: set[int] = set()
         self.wall0 = time.perf_counter()
 
     def pace(self, t_s: float) -> None:
@@ -111,6 +125,7 @@ class _Robot:
             rep_t = self.pending[0].end_s if self.pending else np.inf
             if min(det_t, rep_t) > t_s + eps or (not self.pending and not self.to_detect):
                 return
+            self.idle = {g for g in self.idle if g in self.finished}
             if rep_t <= det_t:
                 r = self.pending.pop(0)
                 self.pace(r.end_s)
@@ -123,8 +138,18 @@ class _Robot:
                 for i, sid in zip(batch, ids):
                     self.session_id[i], self.true_id[sid] = sid, i
 
+    def wait(self, g: int) -> None:
+        """The session has nothing for ``g``: sleep until the next event, or finish when none can come."""
+        self.idle.add(g)
+        if not self.pending and not self.to_detect and len(self.idle) == self.robot.num_groups:
+            self.finished.add(g)  # every group waits and nothing is pending: the session has no more work
+            self.sim.finish_group()
+        else:
+            self.sim.yield_turn()
+
     def execute(self, g: int, a: Assignment) -> None:
         sim = self.sim
+        self.idle -= {g}
         f = self.true_id[a.fruit_id]
         arm_local = a.arm_id - int(self.robot.group_arm_offsets[g])
         out = sim.decide(f, arm_local)
@@ -152,7 +177,7 @@ def play(client: SessionClient, robot: Robot, scene: Scene, *, speed: float = 0.
         latencies.append(time.perf_counter() - t0)
         assignments.append(a)
         if a.kind == "wait":
-            sim.yield_turn()
+            rb.wait(g)
         else:
             rb.execute(g, a)
     rb.to_detect = []  # fruits that appear after the run are never seen

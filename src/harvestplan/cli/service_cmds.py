@@ -1,0 +1,144 @@
+"""``harvestplan serve`` (the planning service) and ``harvestplan robot-sim`` (a robot that plays against it)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console
+from harvestplan.errors import HarvestPlanError
+from harvestplan.util.files import atomic_write_text
+
+
+def _need_grpc() -> None:
+    try:
+        import grpc  # noqa: F401
+        import google.protobuf  # noqa: F401
+    except ImportError:
+        raise HarvestPlanError('the service needs grpcio and protobuf: pip install "harvestplan[service]"') from None
+
+
+def _read(path: Path | None, what: str) -> bytes | None:
+    if path is None:
+        return None
+    if not path.is_file():
+        raise HarvestPlanError(f"{what} file {path} not found")
+    return path.read_bytes()
+
+
+def serve(
+    address: Annotated[str, typer.Option(help="gRPC host:port (port 0: any free one).")] = "127.0.0.1:50051",
+    journal: Annotated[Path, typer.Option(help="SQLite journal; open sessions in it are resumed.")] = Path("sessions.sqlite"),
+    token: Annotated[str | None, typer.Option(help="Bearer token clients must send (default: $HARVESTPLAN_TOKEN).")] = None,
+    tls_cert: Annotated[Path | None, typer.Option(help="TLS certificate chain (PEM); with --tls-key.")] = None,
+    tls_key: Annotated[Path | None, typer.Option(help="TLS private key (PEM).")] = None,
+    http_port: Annotated[int, typer.Option(help="Port of the live web view on the gRPC host (0: any free, -1: off).")] = 8080,
+    max_sessions: Annotated[int, typer.Option(help="Open sessions at most.")] = 64,
+    max_fruits: Annotated[int, typer.Option(help="Fruits per session at most.")] = 1000,
+    max_events: Annotated[int, typer.Option(help="Events per session at most.")] = 200_000,
+    rate: Annotated[float, typer.Option(help="Events per second per session (sustained).")] = 2000.0,
+    ready_file: Annotated[Path | None, typer.Option(help="Write {grpc_port, http_port} JSON here once serving.")] = None,
+) -> None:
+    """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
+    _need_grpc()
+    from harvestplan.service.journal import Journal
+    from harvestplan.service.server import Limits, build_server
+    from harvestplan.service.web import start_view
+
+    token = token or os.environ.get("HARVESTPLAN_TOKEN") or None
+    if (tls_cert is None) != (tls_key is None):
+        raise HarvestPlanError("TLS needs both --tls-cert and --tls-key")
+    tls = None if tls_cert is None else (_read(tls_cert, "certificate"), _read(tls_key, "key"))
+    host = address.rsplit(":", 1)[0]
+    if host not in ("127.0.0.1", "localhost", "[::1]") and token is None:
+        console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
+    limits = Limits(max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events, rate_per_s=rate,
+                    burst=int(max(rate * 2, 1)))
+    jr = Journal(journal)
+    server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits)
+    server.start()
+    view_port = -1
+    if http_port >= 0:
+        view = start_view(service, host.strip("[]"), http_port, token)
+        view_port = int(view.server_address[1])
+    console.print(f"serving gRPC on {host}:{port} ({len(service.hosted)} sessions resumed from {journal})"
+                  + (f", live view on http://{host}:{view_port}/" if view_port >= 0 else ""))
+    if ready_file is not None:
+        atomic_write_text(ready_file, json.dumps({"grpc_port": port, "http_port": view_port}))
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    stop.wait()
+    server.stop(grace=2).wait()
+    jr.close()
+    console.print("stopped")
+
+
+def robot_sim(
+    server: Annotated[str | None, typer.Option(help="host:port of `harvestplan serve` (omit with --in-process).")] = None,
+    in_process: Annotated[bool, typer.Option(help="Play against a session in this process (no service).")] = False,
+    session_id: Annotated[str | None, typer.Option(help="Session id (default: robot-sim-<planner>-<seed>).")] = None,
+    token: Annotated[str | None, typer.Option(help="Bearer token (default: $HARVESTPLAN_TOKEN).")] = None,
+    tls_ca: Annotated[Path | None, typer.Option(help="CA certificate (PEM) to trust for TLS.")] = None,
+    robot: Annotated[str, typer.Option(help="Robot: built-in name (the service takes built-in names only).")] = "paper",
+    scene: Annotated[Path | None, typer.Option(help="Scene file; default: generated (--num-fruits) or the demo scene.")] = None,
+    num_fruits: Annotated[int | None, typer.Option(help="Generate a scene with this many fruits.")] = None,
+    kind: Annotated[str, typer.Option(help="Generated scene: uniform or clustered.")] = "uniform",
+    dynamic: Annotated[bool, typer.Option(help="Fruits may need two attempts (p = 0.2, Sec. 4.2.2).")] = False,
+    late: Annotated[float, typer.Option(help="Fraction of fruits detected during the run.")] = 0.0,
+    late_horizon: Annotated[float, typer.Option(help="Late detections come within this many seconds.")] = 100.0,
+    noise: Annotated[float, typer.Option(help="Position noise of detections (m, per axis).")] = 0.0,
+    planner: Annotated[str, typer.Option(help="Planner of the session (online or *-replan).")] = "greedy",
+    seed: Annotated[int, typer.Option(help="Seed of the scene and of the planner.")] = 0,
+    speed: Annotated[float, typer.Option(help="1: real time, 10: ten times faster, 0: as fast as possible.")] = 0.0,
+    max_fruits: Annotated[int, typer.Option(help="Fruit capacity of the session (0: the server's default).")] = 0,
+    out: Annotated[Path | None, typer.Option(help="Write the run (metrics, picks, latencies) as JSON here.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the run as JSON on stdout.")] = False,
+) -> None:
+    """Play a robot from a scene against a planning session: detections, assignments, reports."""
+    from harvestplan.online.robot import LocalClient, play, robot_scene
+    from harvestplan.online.session import OnlineSession
+
+    if (server is None) == (not in_process):
+        raise HarvestPlanError("give --server host:port, or --in-process")
+    rb = get_robot(robot)
+    sc = robot_scene(get_scene(scene, rb, num_fruits, seed, kind, dynamic), seed, late, late_horizon, noise)
+    sid = session_id or f"robot-sim-{planner}-{seed}"
+    if in_process:
+        client = LocalClient(OnlineSession(rb, planner, seed=seed, max_fruits=max_fruits or max(sc.num_fruits, 1)))
+    else:
+        _need_grpc()
+        from harvestplan.service.client import ServiceClient
+
+        client = ServiceClient(server, sid, token=token or os.environ.get("HARVESTPLAN_TOKEN"),
+                               tls_ca=_read(tls_ca, "CA certificate"))
+        client.create(robot=robot, planner=planner, seed=seed, max_fruits=max_fruits)
+    with console.status(f"playing {sc.num_fruits} fruits against {planner}"):
+        run = play(client, rb, sc, speed=speed)
+    if not in_process:
+        client.close()
+    lat = np.array(run.latencies_s) * 1e3
+    summary = {**run.result.to_dict(), "session_id": sid, "planner": planner, "seed": seed,
+               "picks": [list(p) for p in run.picks], "decisions": len(run.assignments),
+               "latency_ms_p50": float(np.percentile(lat, 50)) if lat.size else 0.0,
+               "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else 0.0}
+    if out is not None:
+        atomic_write_text(out, json.dumps(summary, indent=1))
+    if json_out:
+        emit_json(summary)
+    else:
+        out_console.print(run.result.summary())
+        out_console.print(f"decision latency p50 {summary['latency_ms_p50']:.2f} ms, p99 {summary['latency_ms_p99']:.2f} ms")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the commands to the app."""
+    app.command()(serve)
+    app.command("robot-sim")(robot_sim)

@@ -1,0 +1,110 @@
+"""The robot's side of the service: a gRPC client of one session, with sequence numbers and retries.
+
+:class:`ServiceClient` numbers every event and resends it, with the same number, when the
+server is unreachable (restarting after a crash, say) until ``retry_s`` runs out: the server
+answers a repeat with the reply it journalled, so nothing is lost or applied twice. It has
+the same methods as :class:`harvestplan.online.robot.LocalClient`, so
+:func:`harvestplan.online.robot.play` runs the same robot against either.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import grpc
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.online.targets import Assignment
+from harvestplan.service.convert import OUTCOME_CODES, assignment_from_pb
+from harvestplan.service.proto import harvestplan_pb2 as pb
+from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
+
+_RETRY = (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED)
+
+
+class ServiceError(HarvestPlanError):
+    """The service refused a call (its status and message), or stayed unreachable."""
+
+
+class ServiceClient:
+    """One session on a planning server.
+
+    Args:
+        address: ``host:port`` of ``harvestplan serve``.
+        session_id: The session's id (creating an existing one resumes it).
+        token: Bearer token the server requires.
+        tls_ca: PEM of the certificate authority to trust (TLS); None: plain loopback.
+        retry_s: How long to keep resending while the server is unreachable.
+        call_timeout_s: Deadline of one call.
+    """
+
+    def __init__(self, address: str, session_id: str, *, token: str | None = None, tls_ca: bytes | None = None,
+                 retry_s: float = 60.0, call_timeout_s: float = 10.0) -> None:
+        self.address, self.session_id = address, session_id
+        self.channel = (grpc.insecure_channel(address) if tls_ca is None
+                        else grpc.secure_channel(address, grpc.ssl_channel_credentials(tls_ca)))
+        self.stub = pb_grpc.PlannerStub(self.channel)
+        self.metadata = (("authorization", f"Bearer {token}"),) if token else ()
+        self.retry_s, self.call_timeout_s = float(retry_s), float(call_timeout_s)
+        self.seq = 0
+        self.retries = 0
+
+    def close_channel(self) -> None:
+        """Close the connection (the session stays on the server)."""
+        self.channel.close()
+
+    def call(self, method: str, request: Any) -> Any:
+        """One call, resent while the server is unreachable or asks to slow down."""
+        deadline = time.monotonic() + self.retry_s
+        pause = 0.05
+        while True:
+            try:
+                return getattr(self.stub, method)(request, timeout=self.call_timeout_s, metadata=self.metadata,
+                                                  wait_for_ready=True)
+            except grpc.RpcError as exc:
+                code = exc.code()
+                slow_down = code == grpc.StatusCode.RESOURCE_EXHAUSTED and "events/s" in (exc.details() or "")
+                if (code not in _RETRY and not slow_down) or time.monotonic() > deadline:
+                    raise ServiceError(f"{method}: {code.name}: {exc.details()}") from None
+                self.retries += 1
+                time.sleep(pause)
+                pause = min(1.0, pause * 2)
+
+    def create(self, *, robot: str = "paper", planner: str = "greedy", seed: int = 0, max_fruits: int = 0,
+               planner_options: dict[str, str] | None = None) -> pb.SessionInfo:
+        """Create (or resume) the session; later events continue after its ``last_seq``."""
+        info = self.call("CreateSession", pb.CreateSessionRequest(
+            session_id=self.session_id, robot=robot, planner=planner, seed=seed, max_fruits=max_fruits,
+            planner_options=planner_options or {}))
+        self.seq = int(info.last_seq)
+        return info
+
+    def _next_seq(self) -> int:
+        self.seq += 1
+        return self.seq
+
+    def detect(self, positions_m: np.ndarray, time_s: float) -> list[int]:
+        pts = [pb.Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in np.asarray(positions_m).reshape(-1, 3)]
+        rep = self.call("Detect", pb.DetectRequest(session_id=self.session_id, seq=self._next_seq(), time_s=time_s,
+                                                   positions=pts))
+        return list(rep.fruit_ids)
+
+    def report(self, fruit_id: int, arm_id: int, outcome: str, start_s: float, end_s: float) -> None:
+        self.call("Report", pb.ReportRequest(session_id=self.session_id, seq=self._next_seq(), fruit_id=fruit_id,
+                                             arm_id=arm_id, outcome=OUTCOME_CODES[outcome], start_s=start_s,
+                                             end_s=end_s))
+
+    def next(self, group: int, time_s: float) -> Assignment:
+        rep = self.call("Next", pb.NextRequest(session_id=self.session_id, seq=self._next_seq(), group=group,
+                                               time_s=time_s))
+        return assignment_from_pb(rep)
+
+    def close(self) -> None:
+        """End the session on the server."""
+        self.call("CloseSession", pb.CloseRequest(session_id=self.session_id, seq=self._next_seq()))
+
+    def state(self) -> pb.SessionState:
+        """The session's last seq and counts."""
+        return self.call("GetState", pb.StateRequest(session_id=self.session_id))

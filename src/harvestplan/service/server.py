@@ -1,0 +1,286 @@
+"""The gRPC servicer: sessions, sequence numbers, limits, the journal, the token.
+
+Every event (Detect, Report, Next, CloseSession) of a session runs under that session's lock:
+
+1. ``seq <= last_seq``: a repeat; the reply journalled the first time is returned.
+2. ``seq != last_seq + 1``: refused (FAILED_PRECONDITION, "expected seq N"); nothing changes.
+3. limits: events per session, events per second (a token bucket); RESOURCE_EXHAUSTED.
+4. applied to the :class:`~harvestplan.online.session.OnlineSession`; a bad event raises
+   :class:`~harvestplan.errors.HarvestPlanError` before it changes anything and is answered
+   INVALID_ARGUMENT;
+5. journalled (committed), then answered.
+
+On start, :meth:`PlannerService.resume` replays the journal: every open session is back.
+"""
+
+from __future__ import annotations
+
+import hmac
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import grpc
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.online.session import OnlineSession
+from harvestplan.robot.io import load_robot
+from harvestplan.service.convert import OUTCOME_NAMES, assignment_from_pb, assignment_to_pb, camera_of, session_config
+from harvestplan.service.journal import Journal
+from harvestplan.service.proto import harvestplan_pb2 as pb
+from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What one server and each of its sessions may hold and do.
+
+    Attributes:
+        max_sessions: Open sessions per server.
+        default_max_fruits: Fruits per session when the client asks for none.
+        max_fruits: The most fruits a client may ask for.
+        max_events: Events per session.
+        rate_per_s: Sustained events per second per session.
+        burst: Events a session may send at once above the rate.
+    """
+
+    max_sessions: int = 64
+    default_max_fruits: int = 256
+    max_fruits: int = 1000
+    max_events: int = 200_000
+    rate_per_s: float = 2000.0
+    burst: int = 4000
+
+
+@dataclass
+class Hosted:
+    """One session on the server."""
+
+    session_id: str
+    config: dict[str, Any]
+    session: OnlineSession
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    last_seq: int = 0
+    closed: bool = False
+    tokens: float = 0.0
+    refill_t: float = field(default_factory=time.monotonic)
+    latencies_s: list[float] = field(default_factory=list)
+
+
+def _new_session(config: dict[str, Any]) -> OnlineSession:
+    robot = load_robot(config["robot"])
+    return OnlineSession(robot, config["planner"], seed=config["seed"], max_fruits=config["max_fruits"],
+                         camera=camera_of(config), planner_options=config["planner_options"])
+
+
+class PlannerService(pb_grpc.PlannerServicer):
+    """Sessions behind gRPC (see the module docstring).
+
+    Args:
+        journal: Where sessions are journalled.
+        limits: Bounds on sessions, fruits, events and rate.
+    """
+
+    def __init__(self, journal: Journal, limits: Limits | None = None) -> None:
+        self.journal = journal
+        self.limits = limits or Limits()
+        self.hosted: dict[str, Hosted] = {}
+        self._lock = threading.Lock()
+
+    # ----- restart ---------------------------------------------------------------------------
+    def resume(self) -> int:
+        """Rebuild every open session from the journal; returns how many."""
+        for sid, config, _ in self.journal.sessions(open_only=True):
+            h = Hosted(sid, config, _new_session(config), tokens=float(self.limits.burst))
+            for seq, kind, req, rep, extra in self.journal.events(sid):
+                _replay(h, kind, req, rep, extra)
+                h.last_seq = seq
+            self.hosted[sid] = h
+            log.info("resumed session %s at seq %d", sid, h.last_seq)
+        return len(self.hosted)
+
+    # ----- RPCs ------------------------------------------------------------------------------
+    def CreateSession(self, request: pb.CreateSessionRequest, context: grpc.ServicerContext) -> pb.SessionInfo:  # noqa: N802
+        """Create a session, or resume one with the same id and parameters."""
+        try:
+            config = session_config(request, self.limits.default_max_fruits, self.limits.max_fruits)
+        except HarvestPlanError as exc:
+            context.abort(grpc.StatusCode.INVALID_ARGUMENT, str(exc))
+        with self._lock:
+            h = self.hosted.get(request.session_id)
+            resumed = h is not None
+            if h is not None and h.config != config:
+                context.abort(grpc.StatusCode.ALREADY_EXISTS,
+                              f"session {request.session_id} exists with other parameters; choose another id")
+            if h is None:
+                if sum(not x.closed for x in self.hosted.values()) >= self.limits.max_sessions:
+                    context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
+                                  f"this server holds at most {self.limits.max_sessions} open sessions")
+                try:
+                    h = Hosted(request.session_id, config, _new_session(config), tokens=float(self.limits.burst))
+                except (HarvestPlanError, TypeError) as exc:
+                    context.abort(grpc.StatusCode.INVALID_ARGUMENT, f"cannot create the session: {exc}")
+                self.journal.create(request.session_id, config)
+                self.hosted[request.session_id] = h
+        rb = h.session.robot
+        return pb.SessionInfo(session_id=h.session_id, planner=config["planner"], last_seq=h.last_seq, resumed=resumed,
+                              arms_per_group=[len(g.arms) for g in rb.groups])
+
+    def Detect(self, request: pb.DetectRequest, context: grpc.ServicerContext) -> pb.DetectReply:  # noqa: N802
+        """Add detected fruits."""
+        def apply(h: Hosted) -> tuple[pb.DetectReply, None]:
+            pts = np.array([[p.x, p.y, p.z] for p in request.positions], dtype=np.float64).reshape(-1, 3)
+            frame = "camera" if request.frame == pb.CAMERA else "base"
+            ids = h.session.detect(pts, time_s=request.time_s, frame=frame)
+            return pb.DetectReply(fruit_ids=ids), None
+        return self._event(request, context, "detect", apply, pb.DetectReply)
+
+    def Report(self, request: pb.ReportRequest, context: grpc.ServicerContext) -> pb.ReportReply:  # noqa: N802
+        """An attempt's outcome and real times."""
+        def apply(h: Hosted) -> tuple[pb.ReportReply, None]:
+            outcome = OUTCOME_NAMES.get(request.outcome)
+            if outcome is None:
+                raise HarvestPlanError("outcome must be PICKED, FAILED or DROPPED")
+            shift = h.session.report(request.fruit_id, request.arm_id, outcome, start_s=request.start_s,
+                                     end_s=request.end_s)
+            return pb.ReportReply(shift_s=shift), None
+        return self._event(request, context, "report", apply, pb.ReportReply)
+
+    def Next(self, request: pb.NextRequest, context: grpc.ServicerContext) -> pb.Assignment:  # noqa: N802
+        """The next assignment of a waiting group."""
+        def apply(h: Hosted) -> tuple[pb.Assignment, dict[str, Any]]:
+            t0 = time.perf_counter()
+            a = h.session.next(request.group, time_s=request.time_s)
+            h.latencies_s.append(time.perf_counter() - t0)
+            del h.latencies_s[:-10000]
+            return assignment_to_pb(a), {"rng": h.session.rng.bit_generator.state}
+        return self._event(request, context, "next", apply, pb.Assignment)
+
+    def CloseSession(self, request: pb.CloseRequest, context: grpc.ServicerContext) -> pb.CloseReply:  # noqa: N802
+        """End a session (it is kept in the journal, not resumed)."""
+        def apply(h: Hosted) -> tuple[pb.CloseReply, None]:
+            h.closed = True
+            return pb.CloseReply(), None
+        reply = self._event(request, context, "close", apply, pb.CloseReply)
+        self.journal.mark_closed(request.session_id)
+        return reply
+
+    def GetState(self, request: pb.StateRequest, context: grpc.ServicerContext) -> pb.SessionState:  # noqa: N802
+        """Where a session stands (its last seq, counts)."""
+        h = self._get(request.session_id, context)
+        with h.lock:
+            c = h.session.counts()
+            return pb.SessionState(session_id=h.session_id, last_seq=h.last_seq, fruits=c["fruits"],
+                                   picked=c["picked"], remaining=c["remaining"], closed=h.closed)
+
+    # ----- the event pipeline ------------------------------------------------------------
+    def _get(self, session_id: str, context: grpc.ServicerContext) -> Hosted:
+        h = self.hosted.get(session_id)
+        if h is None:
+            context.abort(grpc.StatusCode.NOT_FOUND, f"no session {session_id!r}; create it first")
+        return h
+
+    def _event(self, request: Any, context: grpc.ServicerContext, kind: str,
+               apply: Callable[[Hosted], tuple[Any, dict[str, Any] | None]], reply_type: type) -> Any:
+        h = self._get(request.session_id, context)
+        with h.lock:
+            seq = int(request.seq)
+            if 1 <= seq <= h.last_seq:
+                stored = self.journal.reply(h.session_id, seq)
+                if stored is None or stored[0] != kind:
+                    context.abort(grpc.StatusCode.INVALID_ARGUMENT, f"seq {seq} was a {stored and stored[0]} event, not {kind}")
+                return reply_type.FromString(stored[1])
+            if seq != h.last_seq + 1:
+                context.abort(grpc.StatusCode.FAILED_PRECONDITION, f"expected seq {h.last_seq + 1}, got {seq}")
+            if h.closed:
+                context.abort(grpc.StatusCode.FAILED_PRECONDITION, f"session {h.session_id} is closed")
+            self._check_limits(h, context)
+            try:
+                reply, extra = apply(h)
+            except HarvestPlanError as exc:
+                context.abort(grpc.StatusCode.INVALID_ARGUMENT, str(exc))
+            reply.seq = seq
+            self.journal.append(h.session_id, seq, kind, request.SerializeToString(), reply.SerializeToString(), extra)
+            h.last_seq = seq
+            return reply
+
+    def _check_limits(self, h: Hosted, context: grpc.ServicerContext) -> None:
+        lim = self.limits
+        if h.last_seq >= lim.max_events:
+            context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED, f"session {h.session_id} reached {lim.max_events} events")
+        now = time.monotonic()
+        h.tokens = min(float(lim.burst), h.tokens + (now - h.refill_t) * lim.rate_per_s)
+        h.refill_t = now
+        if h.tokens < 1.0:
+            context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
+                          f"more than {lim.rate_per_s:g} events/s on session {h.session_id}; slow down and resend")
+        h.tokens -= 1.0
+
+
+def _replay(h: Hosted, kind: str, req: bytes, rep: bytes, extra: dict[str, Any] | None) -> None:
+    s = h.session
+    if kind == "detect":
+        r = pb.DetectRequest.FromString(req)
+        s.detect(np.array([[p.x, p.y, p.z] for p in r.positions]).reshape(-1, 3), time_s=r.time_s,
+                 frame="camera" if r.frame == pb.CAMERA else "base")
+    elif kind == "report":
+        r = pb.ReportRequest.FromString(req)
+        s.report(r.fruit_id, r.arm_id, OUTCOME_NAMES[r.outcome], start_s=r.start_s, end_s=r.end_s)
+    elif kind == "next":
+        r, a = pb.NextRequest.FromString(req), assignment_from_pb(pb.Assignment.FromString(rep))
+        s.replay_next(r.group, r.time_s, a.fruit_id, a.arm_id, (extra or {}).get("rng"))
+    elif kind == "close":
+        h.closed = True
+
+
+class TokenInterceptor(grpc.ServerInterceptor):
+    """Refuse calls without ``authorization: Bearer <token>`` metadata (UNAUTHENTICATED)."""
+
+    def __init__(self, token: str) -> None:
+        self._expected = f"Bearer {token}".encode()
+
+        def deny(request: Any, context: grpc.ServicerContext) -> None:
+            context.abort(grpc.StatusCode.UNAUTHENTICATED, "missing or wrong token (metadata authorization: Bearer ...)")
+
+        self._deny = grpc.unary_unary_rpc_method_handler(deny)
+
+    def intercept_service(self, continuation: Callable, handler_call_details: grpc.HandlerCallDetails) -> Any:
+        got = dict(handler_call_details.invocation_metadata or ()).get("authorization", "")
+        if hmac.compare_digest(str(got).encode(), self._expected):
+            return continuation(handler_call_details)
+        return self._deny
+
+
+def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
+                 limits: Limits | None = None, max_workers: int = 16) -> tuple[grpc.Server, PlannerService, int]:
+    """A started-ready gRPC server (call ``.start()``); returns it, its servicer and the bound port.
+
+    Args:
+        address: ``host:port`` (port 0 picks a free one).
+        journal: The session journal (its open sessions are resumed here).
+        token: Required bearer token (None: no token, for loopback only).
+        tls: ``(certificate chain PEM, private key PEM)`` to serve TLS.
+        limits: Session limits.
+        max_workers: Threads serving calls.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    service = PlannerService(journal, limits)
+    service.resume()
+    interceptors = [TokenInterceptor(token)] if token else []
+    server = grpc.server(ThreadPoolExecutor(max_workers=max_workers), interceptors=interceptors,
+                         options=[("grpc.max_receive_message_length", 4 << 20)])
+    pb_grpc.add_PlannerServicer_to_server(service, server)
+    if tls is None:
+        port = server.add_insecure_port(address)
+    else:
+        port = server.add_secure_port(address, grpc.ssl_server_credentials([(tls[1], tls[0])]))
+    if port == 0:
+        raise HarvestPlanError(f"cannot listen on {address}; is the port free and the host this machine's?")
+    return server, service, port

@@ -1,0 +1,160 @@
+"""The live view: a small HTTP server (stdlib ``http.server``) next to the gRPC one.
+
+``GET /`` is a page with every session: its arms, beams and fruits in the x-z view (fruits
+coloured by status), the Gantt chart of the stages so far, and picked/remaining counts. The
+page refreshes its SVG every second from ``GET /fragment``; ``GET /api/sessions`` gives the
+same as JSON. With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
+so the page needs no script library and shows the same in any browser.
+"""
+
+from __future__ import annotations
+
+import hmac
+import html
+import json
+import threading
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from typing import Any
+from urllib.parse import parse_qs, urlparse
+
+import numpy as np
+
+from harvestplan.service.server import Hosted, PlannerService
+
+STAGE_COLOURS = {"approach": "#4e79a7", "extend": "#76b7b2", "grasp": "#e15759", "retract": "#f28e2b",
+                 "place": "#59a14f", "wait": "#bab0ac", "avoid": "#edc948"}
+FRUIT_COLOURS = {"open": "#f28e2b", "in_flight": "#e15759", "picked": "#59a14f", "failed": "#b07aa1",
+                 "invalid": "#9c9c9c"}
+_PAGE = """<!doctype html><html><head><meta charset="utf-8"><title>harvestplan live view</title>
+<style>body{{font-family:sans-serif;margin:1em}} .session{{border:1px solid #ccc;padding:.5em;margin:.5em 0}}
+svg{{background:#fafafa;margin-right:1em;vertical-align:top}}</style></head><body><h1>harvestplan: live sessions</h1>
+<div id="sessions">{body}</div>
+<script>setInterval(async()=>{{try{{const r=await fetch('/fragment'+location.search);
+if(r.ok)document.getElementById('sessions').innerHTML=await r.text();}}catch(e){{}}}},1000);</script>
+</body></html>"""
+
+
+def session_view(h: Hosted) -> dict[str, Any]:
+    """A session's state for the view: fruits, arm positions now, Gantt segments so far, counts."""
+    s = h.session
+    sim = s.sim
+    now = s.clock_s
+    A = s.robot.num_arms
+    st = sim.status
+    fl = sim.in_flight
+    fruits = []
+    for i in range(sim.num_fruits):
+        kind = ("in_flight" if fl[i] else "picked" if 1 <= st[i] <= A else "failed" if A < st[i] <= 2 * A
+                else "invalid" if st[i] == s.robot.status_invalid else "open")
+        fruits.append({"id": i, "x_m": float(sim.pos[i, 0]), "z_m": float(sim.pos[i, 2]), "status": kind})
+    tr = sim.trace
+    arms = []
+    for a in range(A):
+        p = tr.ee_position(a, np.array([now]))[0]
+        arms.append({"arm_id": a, "x_m": float(p[0]), "y_m": float(p[1]), "z_m": float(p[2])})
+    segs = [{"arm_id": g.arm_id, "kind": g.kind, "start_s": g.start_s, "end_s": min(g.end_s, max(now, g.start_s)),
+             "fruit_id": g.fruit_id} for g in tr.segments if g.start_s <= now]
+    return {"session_id": h.session_id, "planner": h.config["planner"], "last_seq": h.last_seq, "closed": h.closed,
+            "now_s": now, "counts": s.counts(), "fruits": fruits, "arms": arms, "segments": segs}
+
+
+def _xz_svg(v: dict[str, Any], bounds: np.ndarray, num_groups: int, arm_group: list[int]) -> str:
+    (x0, x1), (z0, z1) = (bounds[0, 0] - 0.1, bounds[0, 1] + 0.1), (bounds[2, 0] - 0.1, bounds[2, 1] + 0.1)
+    W, H = 300, 420
+
+    def px(x: float) -> float:
+        return (x - x0) / (x1 - x0) * W
+
+    def pz(z: float) -> float:
+        return H - (z - z0) / (z1 - z0) * H
+
+    out = [f'<svg class="xz" width="{W}" height="{H}" viewBox="0 0 {W} {H}"><title>x-z view</title>']
+    for f in v["fruits"]:
+        out.append(f'<circle class="fruit {f["status"]}" data-fruit="{f["id"]}" cx="{px(f["x_m"]):.1f}" '
+                   f'cy="{pz(f["z_m"]):.1f}" r="5" fill="{FRUIT_COLOURS[f["status"]]}"/>')
+    for g in range(num_groups):
+        zs = [a["z_m"] for a in v["arms"] if arm_group[a["arm_id"]] == g]
+        out.append(f'<line class="beam" x1="0" x2="{W}" y1="{pz(zs[0]):.1f}" y2="{pz(zs[0]):.1f}" stroke="#555"/>')
+    for a in v["arms"]:
+        out.append(f'<rect class="arm" data-arm="{a["arm_id"]}" x="{px(a["x_m"]) - 7:.1f}" y="{pz(a["z_m"]) - 7:.1f}" '
+                   f'width="14" height="14" fill="none" stroke="#000" stroke-width="2"/>'
+                   f'<text x="{px(a["x_m"]) + 9:.1f}" y="{pz(a["z_m"]) - 9:.1f}" font-size="10">Arm-{a["arm_id"] + 1}</text>')
+    out.append("</svg>")
+    return "".join(out)
+
+
+def _gantt_svg(v: dict[str, Any], num_arms: int) -> str:
+    W, row = 520, 28
+    span = max(1.0, v["now_s"], max((s["end_s"] for s in v["segments"]), default=0.0))
+    out = [f'<svg class="gantt" width="{W + 60}" height="{row * num_arms + 20}"><title>Gantt chart</title>']
+    for a in range(num_arms):
+        out.append(f'<text x="0" y="{a * row + 18}" font-size="11">Arm-{a + 1}</text>')
+    for s in v["segments"]:
+        x = 60 + s["start_s"] / span * W
+        w = max(0.5, (s["end_s"] - s["start_s"]) / span * W)
+        out.append(f'<rect class="seg {s["kind"]}" x="{x:.1f}" y="{s["arm_id"] * row + 4}" width="{w:.1f}" '
+                   f'height="{row - 8}" fill="{STAGE_COLOURS.get(s["kind"], "#999")}"/>')
+    out.append(f'<text x="60" y="{row * num_arms + 16}" font-size="10">0 s .. {span:.1f} s</text></svg>')
+    return "".join(out)
+
+
+def render_sessions(service: PlannerService) -> str:
+    """The HTML fragment of every session."""
+    parts = []
+    for h in list(service.hosted.values()):
+        with h.lock:
+            v = session_view(h)
+            rb = h.session.robot
+            bounds = rb.workspace_bounds()
+        c = v["counts"]
+        parts.append(
+            f'<div class="session" id="session-{html.escape(v["session_id"])}" data-picked="{c["picked"]}" '
+            f'data-remaining="{c["remaining"]}" data-fruits="{c["fruits"]}"><h2>{html.escape(v["session_id"])} '
+            f'({html.escape(v["planner"])}{", closed" if v["closed"] else ""})</h2>'
+            f'<p class="counts">t = {v["now_s"]:.1f} s: picked {c["picked"]} / {c["fruits"]}, remaining '
+            f'{c["remaining"]}, failed attempts {c["failed_attempts"]}, events {v["last_seq"]}</p>'
+            + _xz_svg(v, bounds, rb.num_groups, [int(g) for g in rb.arm_group]) + _gantt_svg(v, rb.num_arms) + "</div>")
+    return "".join(parts) or "<p>no sessions yet</p>"
+
+
+def make_handler(service: PlannerService, token: str | None) -> type[BaseHTTPRequestHandler]:
+    """The request handler class bound to a service."""
+
+    class Handler(BaseHTTPRequestHandler):
+        def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - the stdlib's name
+            return
+
+        def do_GET(self) -> None:  # noqa: N802 - the stdlib's name
+            url = urlparse(self.path)
+            given = parse_qs(url.query).get("token", [""])[0]
+            if token and not hmac.compare_digest(given.encode(), token.encode()):
+                return self._send(403, "text/plain", "forbidden: add ?token=...")
+            if url.path == "/":
+                return self._send(200, "text/html", _PAGE.format(body=render_sessions(service)))
+            if url.path == "/fragment":
+                return self._send(200, "text/html", render_sessions(service))
+            if url.path == "/api/sessions":
+                views = []
+                for h in list(service.hosted.values()):
+                    with h.lock:
+                        views.append(session_view(h))
+                return self._send(200, "application/json", json.dumps(views))
+            return self._send(404, "text/plain", "not found")
+
+        def _send(self, code: int, ctype: str, body: str) -> None:
+            data = body.encode()
+            self.send_response(code)
+            self.send_header("Content-Type", f"{ctype}; charset=utf-8")
+            self.send_header("Content-Length", str(len(data)))
+            self.end_headers()
+            self.wfile.write(data)
+
+    return Handler
+
+
+def start_view(service: PlannerService, host: str, port: int, token: str | None) -> ThreadingHTTPServer:
+    """Serve the live view in a daemon thread; returns the server (``server_address`` has the port)."""
+    httpd = ThreadingHTTPServer((host, port), make_handler(service, token))
+    httpd.daemon_threads = True
+    threading.Thread(target=httpd.serve_forever, name="harvestplan-view", daemon=True).start()
+    return httpd
