@@ -24,7 +24,7 @@ def session_config(req: pb.CreateSessionRequest, default_max_fruits: int, cap_ma
     robot = req.robot or "paper"
     if not _ROBOT.match(robot):
         raise SessionError("robot must be a built-in robot name (paper, apple12)")
-    max_fruits = int(req.max_fruits) or default_max_fruits
+    max_fruits = int(req.max_fruits) or min(default_max_fruits, cap_max_fruits)
     if max_fruits > cap_max_fruits:
         raise SessionError(f"max_fruits {max_fruits} is above this server's limit {cap_max_fruits}")
     opts = {}

@@ -1,0 +1,61 @@
+"""The live view, loaded in a real headless browser (Debian's chromium)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import urllib.request
+
+import numpy as np
+import pytest
+
+from harvestplan.online.robot import _Robot
+from harvestplan.scene.generators import uniform_scene
+from harvestplan.service.client import ServiceClient
+from harvestplan.service.web import start_view
+
+from .conftest import TOKEN
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def _dom(url: str) -> str:
+    if CHROMIUM is None:
+        pytest.skip("chromium not found (apt-get install -y chromium); .ci/run installs it")
+    out = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=2500",
+                          "--dump-dom", url], capture_output=True, text=True, timeout=90)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout
+
+
+def test_live_view_shows_each_session(served, paper):
+    """The page shows every session's fruits, arms, Gantt bars and counts, as the sessions hold them."""
+    view = start_view(served.service, "127.0.0.1", 0, TOKEN)
+    try:
+        scene = uniform_scene(paper, 12, np.random.default_rng(9))
+        c = ServiceClient(served.address, "viewed", token=TOKEN)
+        c.create()
+        rb = _Robot(c, paper, scene, 0.0)
+        for _ in range(10):  # part of a run: some picked, some remaining
+            g, t = rb.sim.deciding_group, rb.sim.now_s
+            rb.events_until(t)
+            rb.execute(g, c.next(g, t))
+        rb.events_until(rb.sim.now_s)
+        port = view.server_address[1]
+        with pytest.raises(urllib.error.HTTPError):
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/")  # no token: forbidden
+        html = _dom(f"http://127.0.0.1:{port}/?token={TOKEN}")
+    finally:
+        view.shutdown()
+    counts = served.service.hosted["viewed"].session.counts()
+    m = re.search(r'<div class="session" id="session-viewed" data-picked="(\d+)" data-remaining="(\d+)" '
+                  r'data-fruits="(\d+)">(.*?)</div>', html, re.S)
+    assert m, html[:2000]
+    picked, remaining, fruits, body = int(m[1]), int(m[2]), int(m[3]), m[4]
+    assert (picked, remaining, fruits) == (counts["picked"], counts["remaining"], 12) and 0 < picked < 12
+    assert f"picked {picked} / 12, remaining {remaining}" in body
+    assert len(re.findall(r'<circle class="fruit picked"', body)) == picked
+    assert len(re.findall(r'<circle class="fruit ', body)) == 12
+    assert len(re.findall(r'<rect class="arm"', body)) == paper.num_arms
+    assert len(re.findall(r'<rect class="seg grasp"', body)) >= picked
