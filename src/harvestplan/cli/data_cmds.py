@@ -9,6 +9,9 @@ import numpy as np
 import typer
 
 from harvestplan.cli.common import emit_json, get_robot, guard_outputs, out_console
+from harvestplan.scene.families import FAMILY_NAMES, family
+
+_KIND_HELP = "Scene family: " + "; ".join(f"{k} ({family(k)[1]})" for k in FAMILY_NAMES) + "."
 
 
 def planners(json_out: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False) -> None:
@@ -46,13 +49,13 @@ def robot(
 def scene(
     out: Annotated[Path, typer.Option(help="Scene file to write (.csv or .json).")],
     num_fruits: Annotated[int, typer.Option(help="Number of fruits.")] = 25,
-    kind: Annotated[str, typer.Option(help="uniform or clustered.")] = "clustered",
+    kind: Annotated[str, typer.Option(help=_KIND_HELP)] = "clustered",
     robot: Annotated[str, typer.Option(help="Robot whose workspace the fruits fill.")] = "paper",
     dynamic: Annotated[bool, typer.Option(help="Store attempts needed (p=0.2 of needing two).")] = False,
     seed: Annotated[int, typer.Option(help="Seed.")] = 0,
     force: Annotated[bool, typer.Option(help="Overwrite an existing file.")] = False,
 ) -> None:
-    """Generate a fruit scene file (uniform or an uneven clustered canopy)."""
+    """Generate a fruit scene file from a named, seeded family (see --kind)."""
     from harvestplan.scene.generators import make_scene, with_retries
     from harvestplan.scene.io import save_scene
 

@@ -1,5 +1,7 @@
 """Scene generators (kept apart from the dynamics, as in rl4co): uniform and clustered canopies.
 
+The other named families (clumps, overlap, one-side, ...) are in :mod:`harvestplan.scene.families`.
+
 Every generator takes an explicit :class:`numpy.random.Generator`; the same seed gives the
 same scene. Dynamic properties (retries, drops, new detections, position noise) are added by
 the ``with_*`` functions, so a static and a dynamic scene can share one layout, as the
@@ -13,9 +15,10 @@ import numpy as np
 
 from harvestplan.errors import SceneError
 from harvestplan.robot.description import Robot
+from harvestplan.scene.families import FAMILY_NAMES, family
 from harvestplan.scene.scene import Scene
 
-GENERATORS = ("uniform", "clustered")
+GENERATORS = FAMILY_NAMES  # every named family (harvestplan.scene.families)
 
 
 def _check_count(num_fruits: int) -> None:
@@ -68,12 +71,11 @@ def clustered_scene(
 
 
 def make_scene(robot: Robot, num_fruits: int, rng: np.random.Generator, kind: str = "uniform") -> Scene:
-    """Dispatch to a generator by name (``uniform`` or ``clustered``)."""
-    if kind == "uniform":
-        return uniform_scene(robot, num_fruits, rng)
-    if kind == "clustered":
-        return clustered_scene(robot, num_fruits, rng)
-    raise SceneError(f"unknown scene generator {kind!r}; choose one of {list(GENERATORS)}")
+    """Dispatch to a scene family by name (:data:`GENERATORS`, see :mod:`harvestplan.scene.families`)."""
+    if kind not in GENERATORS:
+        raise SceneError(f"unknown scene generator {kind!r}; choose one of {list(GENERATORS)}")
+    _check_count(num_fruits)
+    return family(kind)[0](robot, int(num_fruits), rng)
 
 
 def with_retries(scene: Scene, rng: np.random.Generator, p_two_attempts: float = 0.2) -> Scene:
