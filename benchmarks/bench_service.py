@@ -1,0 +1,203 @@
+"""Planning-service benchmarks: decision latency in process and over loopback, repair time, load.
+
+Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy ppo] [--load 20]
+
+(a) decision latency p50/p99 of ``next`` at 50, 100, 200 fruits (dynamic scenes: retries
+    p = 0.2, 20 % late detections), for each planner, in process (an ``OnlineSession`` called
+    directly) and over loopback (``harvestplan serve`` in a child process, the robot here;
+    the latency is the robot's wall time of the call: serialisation, the network stack, the
+    decision and the journal commit);
+(b) repair after a failure, in process with greedy: the wall time of the failure ``report``
+    plus the ``next`` of that group that follows it (the new assignment);
+(c) load: ``--load`` robots at once against one server, each paced at ``--speed`` times real
+    time, p99 latency against the same robot alone.
+Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
+caches, the policy file) so the first call's loading is not counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from datetime import date
+from pathlib import Path
+
+import numpy as np
+
+from harvestplan.online.robot import LocalClient, play, robot_scene
+from harvestplan.online.session import OnlineSession
+from harvestplan.robot.description import paper_robot
+from harvestplan.scene.generators import uniform_scene, with_retries
+
+TOKEN = "bench"
+
+
+def scene_for(robot, n: int, seed: int):  # noqa: ANN001, ANN201
+    """A seeded dynamic scene: retries (p = 0.2), 20 % late detections within 2 s per fruit."""
+    base = with_retries(uniform_scene(robot, n, np.random.default_rng(seed)), np.random.default_rng([seed, 1]), 0.2)
+    return robot_scene(base, seed, late_fraction=0.2, late_horizon_s=2.0 * n)
+
+
+def pct(xs: list[float]) -> tuple[float, float]:
+    """p50 and p99 in milliseconds."""
+    a = np.array(xs) * 1e3
+    return float(np.percentile(a, 50)), float(np.percentile(a, 99))
+
+
+class TimingClient(LocalClient):
+    """A local client that also measures the CPU time of each ``next`` (this thread only), and the
+    repair after a failure: the failure ``report`` plus the next ``next`` of its group (wall and CPU)."""
+
+    def __init__(self, session: OnlineSession) -> None:
+        super().__init__(session)
+        self.cpu_s: list[float] = []
+        self.pending: dict[int, tuple[float, float]] = {}
+        self.repairs_s: list[float] = []
+        self.repairs_cpu_s: list[float] = []
+
+    def report(self, fruit_id: int, arm_id: int, outcome: str, start_s: float, end_s: float) -> None:
+        t0, c0 = time.perf_counter(), time.thread_time()
+        super().report(fruit_id, arm_id, outcome, start_s, end_s)
+        if outcome == "failed":
+            g = int(self.session.robot.arm_group[arm_id])
+            self.pending[g] = (time.perf_counter() - t0, time.thread_time() - c0)
+
+    def next(self, group: int, time_s: float):  # noqa: ANN201
+        t0, c0 = time.perf_counter(), time.thread_time()
+        a = super().next(group, time_s)
+        wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+        self.cpu_s.append(cpu)
+        if group in self.pending:
+            w, c = self.pending.pop(group)
+            self.repairs_s.append(w + wall)
+            self.repairs_cpu_s.append(c + cpu)
+        return a
+
+
+def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
+    """``harvestplan serve`` on a free loopback port in a child process."""
+    ready = folder / "ready.json"
+    proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
+                             "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "-1",
+                             "--ready-file", str(ready), "--rate", "100000"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    while not ready.exists():
+        if proc.poll() is not None:
+            raise RuntimeError("server failed to start")
+        time.sleep(0.05)
+    return proc, f"127.0.0.1:{json.loads(ready.read_text())['grpc_port']}"
+
+
+def remote_run(address: str, sid: str, planner: str, robot, scene, seed: int, speed: float = 0.0):  # noqa: ANN001, ANN201
+    """One robot over loopback; returns its PlayResult."""
+    from harvestplan.service.client import ServiceClient
+
+    c = ServiceClient(address, sid, token=TOKEN, retry_s=60)
+    c.create(planner=planner, seed=seed)
+    run = play(c, robot, scene, speed=speed)
+    c.close()
+    c.close_channel()
+    return run
+
+
+def latency_table(robot, sizes: list[int], planners: list[str], address: str, runs: int) -> list[str]:  # noqa: ANN001
+    """Rows: planner, fruits, in-process p50/p99, loopback p50/p99 (ms), decisions."""
+    rows = ["| planner | fruits | in process p50 / p99 (ms) | in process CPU p50 / p99 (ms) | "
+            "loopback p50 / p99 (ms) | decisions |", "|---|---|---|---|---|---|"]
+    print("\n".join(rows), flush=True)
+    for planner in planners:
+        warm = scene_for(robot, 15, 999)
+        play(LocalClient(OnlineSession(robot, planner, seed=0)), robot, warm)
+        remote_run(address, f"warm-{planner}", planner, robot, warm, 0)
+        for n in sizes:
+            timer = TimingClient(OnlineSession(robot, planner))
+            local_s, remote_s, same = [], [], True
+            for r in range(runs):  # several seeded scenes per size, so p99 is not just the maximum
+                sc = scene_for(robot, n, 10 * n + r)
+                timer.session = OnlineSession(robot, planner, seed=r, max_fruits=n)
+                local = play(timer, robot, sc)
+                remote = remote_run(address, f"lat-{planner}-{n}-{r}", planner, robot, sc, r)
+                local_s += local.latencies_s
+                remote_s += remote.latencies_s
+                same &= remote.picks == local.picks
+            (l50, l99), (r50, r99), (c50, c99) = pct(local_s), pct(remote_s), pct(timer.cpu_s)
+            rows.append(f"| {planner} | {n} | {l50:.2f} / {l99:.2f} | {c50:.2f} / {c99:.2f} | {r50:.2f} / {r99:.2f} | "
+                        f"{len(local_s)}{'' if same else ' (runs differ!)'} |")
+            print(rows[-1], flush=True)
+    return rows
+
+
+def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
+    """Rows: fruits, failures, repair p50/p99/max (ms), in process with greedy."""
+    rows = ["| fruits | failures repaired | repair p50 / p99 (ms) | repair CPU p50 / p99 (ms) |", "|---|---|---|---|"]
+    print("\n".join(rows), flush=True)
+    play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 15, 999))
+    for n in sizes:
+        timer = TimingClient(OnlineSession(robot, "greedy", seed=0, max_fruits=n))
+        for seed in range(3):  # three scenes per size: enough failures for a p99
+            timer.session = OnlineSession(robot, "greedy", seed=0, max_fruits=n)
+            play(timer, robot, scene_for(robot, n, n + seed))
+        (p50, p99), (c50, c99) = pct(timer.repairs_s), pct(timer.repairs_cpu_s)
+        rows.append(f"| {n} | {len(timer.repairs_s)} | {p50:.3f} / {p99:.3f} | {c50:.3f} / {c99:.3f} |")
+        print(rows[-1], flush=True)
+    return rows
+
+
+def load_table(robot, address: str, robots: int, n: int, speed: float) -> list[str]:  # noqa: ANN001
+    """Rows: one robot alone vs ``robots`` at once (greedy, paced at ``speed`` x real time)."""
+    scenes = [scene_for(robot, n, 500 + i) for i in range(robots)]
+    alone = remote_run(address, "alone", "greedy", robot, scenes[0], 0, speed)
+    runs: dict[int, object] = {}
+
+    def one(i: int) -> None:
+        runs[i] = remote_run(address, f"load-{i}", "greedy", robot, scenes[i], i, speed)
+
+    threads = [threading.Thread(target=one, args=(i,)) for i in range(robots)]
+    t0 = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    wall = time.perf_counter() - t0
+    lat = [x for r in runs.values() for x in r.latencies_s]
+    (a50, a99), (c50, c99) = pct(alone.latencies_s), pct(lat)
+    return ["| robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|",
+            f"| 1 | 1 | {a50:.2f} | {a99:.2f} | 1.00 |",
+            f"| {robots} | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
+            f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall"]
+
+
+def main() -> None:
+    """Run (a)-(c) and print markdown."""
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[50, 100, 200])
+    ap.add_argument("--planners", nargs="+", default=["greedy", "ppo"])
+    ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
+    ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
+    ap.add_argument("--load-fruits", type=int, default=25)
+    ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
+    args = ap.parse_args()
+    robot = paper_robot()
+    print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
+          f"python {platform.python_version()}\n")
+    with tempfile.TemporaryDirectory() as tmp:
+        proc, address = start_server(Path(tmp))
+        try:
+            latency_table(robot, args.sizes, args.planners, address, args.runs)
+            print()
+            repair_table(robot, args.sizes)
+            if args.load:
+                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed)))
+        finally:
+            proc.terminate()
+            proc.wait(10)
+
+
+if __name__ == "__main__":
+    main()
