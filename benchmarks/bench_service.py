@@ -152,7 +152,10 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
 def load_table(robot, address: str, robots: int, n: int, speed: float) -> list[str]:  # noqa: ANN001
     """Rows: one robot alone vs ``robots`` at once (greedy, paced at ``speed`` x real time)."""
     scenes = [scene_for(robot, n, 500 + i) for i in range(robots)]
-    alone = remote_run(address, "alone", "greedy", robot, scenes[0], 0, speed)
+    remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
+    alone_s: list[float] = []
+    for i in range(min(5, robots)):  # the baseline: the same robots one at a time (5 of them, pooled)
+        alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scenes[i], i, speed).latencies_s
     runs: dict[int, object] = {}
 
     def one(i: int) -> None:
@@ -166,9 +169,9 @@ def load_table(robot, address: str, robots: int, n: int, speed: float) -> list[s
         th.join()
     wall = time.perf_counter() - t0
     lat = [x for r in runs.values() for x in r.latencies_s]
-    (a50, a99), (c50, c99) = pct(alone.latencies_s), pct(lat)
+    (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
     return ["| robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|",
-            f"| 1 | 1 | {a50:.2f} | {a99:.2f} | 1.00 |",
+            f"| 1 (x{min(5, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
             f"| {robots} | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
             f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall"]
 
@@ -178,6 +181,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[50, 100, 200])
     ap.add_argument("--planners", nargs="+", default=["greedy", "ppo"])
+    ap.add_argument("--parts", nargs="+", default=["latency", "repair", "load"], choices=["latency", "repair", "load"])
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
     ap.add_argument("--load-fruits", type=int, default=25)
@@ -189,10 +193,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         proc, address = start_server(Path(tmp))
         try:
-            latency_table(robot, args.sizes, args.planners, address, args.runs)
-            print()
-            repair_table(robot, args.sizes)
-            if args.load:
+            if "latency" in args.parts:
+                latency_table(robot, args.sizes, args.planners, address, args.runs)
+                print()
+            if "repair" in args.parts:
+                repair_table(robot, args.sizes)
+            if args.load and "load" in args.parts:
                 print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed)))
         finally:
             proc.terminate()

@@ -29,6 +29,8 @@ def session_config(req: pb.CreateSessionRequest, default_max_fruits: int, cap_ma
         raise SessionError(f"max_fruits {max_fruits} is above this server's limit {cap_max_fruits}")
     opts = {}
     for k, v in req.planner_options.items():
+        if k in ("policy", "runner"):
+            raise SessionError(f"planner option {k!r} is not for clients: the server's policy files are its operator's")
         try:
             opts[k] = json.loads(v)
         except json.JSONDecodeError:

@@ -169,6 +169,10 @@ class PlannerService(pb_grpc.PlannerServicer):
             return pb.CloseReply(), None
         reply = self._event(request, context, "close", apply, pb.CloseReply)
         self.journal.mark_closed(request.session_id)
+        with self._lock:  # closed sessions stay viewable, the oldest beyond max_sessions are let go
+            closed = [sid for sid, h in self.hosted.items() if h.closed]
+            for sid in closed[: max(0, len(closed) - self.limits.max_sessions)]:
+                del self.hosted[sid]
         return reply
 
     def GetState(self, request: pb.StateRequest, context: grpc.ServicerContext) -> pb.SessionState:  # noqa: N802
