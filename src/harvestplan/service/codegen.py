@@ -8,6 +8,8 @@ needs only grpcio and protobuf); this module rebuilds them with grpcio-tools and
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -18,16 +20,20 @@ GENERATED = ("harvestplan_pb2.py", "harvestplan_pb2_grpc.py")
 
 
 def generate(out_dir: Path) -> list[Path]:
-    """Run protoc (grpcio-tools) on the .proto into ``out_dir``; returns the written files."""
-    from grpc_tools import protoc  # the [dev] extra; not needed to serve
+    """Run protoc (grpcio-tools) on the .proto into ``out_dir``; returns the written files.
 
-    import grpc_tools
-
-    include = Path(grpc_tools.__file__).parent / "_proto"
-    rc = protoc.main(["protoc", f"-I{PROTO_DIR}", f"-I{include}", f"--python_out={out_dir}",
-                      f"--grpc_python_out={out_dir}", str(PROTO_DIR / PROTO)])
-    if rc != 0:
-        raise RuntimeError(f"protoc failed with exit code {rc}")
+    protoc runs in a child process: its bundled C++ protobuf must not meet OR-Tools' in one
+    process (they crash each other).
+    """
+    spec = importlib.util.find_spec("grpc_tools")  # the [dev] extra; not needed to serve
+    if spec is None or not spec.submodule_search_locations:
+        raise ModuleNotFoundError("regenerating the gRPC code needs grpcio-tools: pip install -e '.[dev]'")
+    include = Path(list(spec.submodule_search_locations)[0]) / "_proto"
+    cmd = [sys.executable, "-m", "grpc_tools.protoc", f"-I{PROTO_DIR}", f"-I{include}", f"--python_out={out_dir}",
+           f"--grpc_python_out={out_dir}", str(PROTO_DIR / PROTO)]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"protoc failed ({done.returncode}): {done.stderr.strip()}")
     files = [out_dir / name for name in GENERATED]
     grpc_file = files[1]  # protoc writes an absolute import; the package needs a relative one
     grpc_file.write_text(grpc_file.read_text().replace("import harvestplan_pb2 as", "from . import harvestplan_pb2 as"))
