@@ -145,7 +145,7 @@ class OnlineSession:
             frame: ``"base"`` or ``"camera"`` (needs the session's camera extrinsics).
         """
         p = np.asarray(positions_m, dtype=np.float64)
-        p = p.reshape(-1, 3) if p.size % 3 == 0 else p
+        p = p.reshape(1, -1) if p.ndim == 1 else p
         if p.ndim != 2 or p.shape[1] != 3 or not np.all(np.isfinite(p)):
             raise SessionError("detections must be finite (x, y, z) triples in metres")
         self._check_time(time_s)
