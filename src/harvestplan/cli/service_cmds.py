@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import sqlite3
 import threading
 from pathlib import Path
 from typing import Annotated
@@ -61,13 +62,23 @@ def serve(
         console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
     limits = Limits(max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events, rate_per_s=rate,
                     burst=int(max(rate * 2, 1)))
-    jr = Journal(journal)
-    server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits)
-    server.start()
+    try:
+        jr = Journal(journal)
+    except sqlite3.Error as exc:
+        raise HarvestPlanError(f"cannot open the journal {journal}: {exc}; check the path and its folder") from None
+    try:
+        server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits)
+    except RuntimeError as exc:
+        raise HarvestPlanError(f"cannot listen on {address}: {exc}; choose another --address") from None
     view_port = -1
     if http_port >= 0:
-        view = start_view(service, host.strip("[]"), http_port, token)
+        try:
+            view = start_view(service, host.strip("[]"), http_port, token)
+        except OSError as exc:
+            raise HarvestPlanError(f"cannot serve the live view on port {http_port}: {exc}; choose another "
+                                   "--http-port (or -1 for none)") from None
         view_port = int(view.server_address[1])
+    server.start()
     console.print(f"serving gRPC on {host}:{port} ({len(service.hosted)} sessions resumed from {journal})"
                   + (f", live view on http://{host}:{view_port}/" if view_port >= 0 else ""))
     if ready_file is not None:
