@@ -54,8 +54,10 @@ def session_view(h: Hosted) -> dict[str, Any]:
         arms.append({"arm_id": a, "x_m": float(p[0]), "y_m": float(p[1]), "z_m": float(p[2])})
     segs = [{"arm_id": g.arm_id, "kind": g.kind, "start_s": g.start_s, "end_s": min(g.end_s, max(now, g.start_s)),
              "fruit_id": g.fruit_id} for g in tr.segments if g.start_s <= now]
+    lat = np.array(h.latencies_s[-1000:]) * 1e3
+    p50, p99 = (float(np.percentile(lat, 50)), float(np.percentile(lat, 99))) if lat.size else (0.0, 0.0)
     return {"session_id": h.session_id, "planner": h.config["planner"], "last_seq": h.last_seq, "closed": h.closed,
-            "now_s": now, "counts": s.counts(), "fruits": fruits, "arms": arms, "segments": segs}
+            "now_s": now, "decision_ms_p50": p50, "decision_ms_p99": p99, "counts": s.counts(), "fruits": fruits, "arms": arms, "segments": segs}
 
 
 def _xz_svg(v: dict[str, Any], bounds: np.ndarray, num_groups: int, arm_group: list[int]) -> str:
@@ -112,7 +114,8 @@ def render_sessions(service: PlannerService) -> str:
             f'data-remaining="{c["remaining"]}" data-fruits="{c["fruits"]}"><h2>{html.escape(v["session_id"])} '
             f'({html.escape(v["planner"])}{", closed" if v["closed"] else ""})</h2>'
             f'<p class="counts">t = {v["now_s"]:.1f} s: picked {c["picked"]} / {c["fruits"]}, remaining '
-            f'{c["remaining"]}, failed attempts {c["failed_attempts"]}, events {v["last_seq"]}</p>'
+            f'{c["remaining"]}, failed attempts {c["failed_attempts"]}, events {v["last_seq"]}, decision '
+            f'p50 {v["decision_ms_p50"]:.2f} ms / p99 {v["decision_ms_p99"]:.2f} ms</p>'
             + _xz_svg(v, bounds, rb.num_groups, [int(g) for g in rb.arm_group]) + _gantt_svg(v, rb.num_arms) + "</div>")
     return "".join(parts) or "<p>no sessions yet</p>"
 
