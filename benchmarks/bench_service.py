@@ -149,12 +149,12 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
     return rows
 
 
-def load_table(robot, address: str, robots: int, n: int, speed: float) -> list[str]:  # noqa: ANN001
+def load_table(robot, address: str, robots: int, n: int, speed: float, alone: int) -> list[str]:  # noqa: ANN001
     """Rows: one robot alone vs ``robots`` at once (greedy, paced at ``speed`` x real time)."""
     scenes = [scene_for(robot, n, 500 + i) for i in range(robots)]
     remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
     alone_s: list[float] = []
-    for i in range(min(5, robots)):  # the baseline: the same robots one at a time (5 of them, pooled)
+    for i in range(min(alone, robots)):  # the baseline: the same robots one at a time (pooled)
         alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scenes[i], i, speed).latencies_s
     runs: dict[int, object] = {}
 
@@ -171,7 +171,7 @@ def load_table(robot, address: str, robots: int, n: int, speed: float) -> list[s
     lat = [x for r in runs.values() for x in r.latencies_s]
     (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
     return ["| robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|",
-            f"| 1 (x{min(5, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
+            f"| 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
             f"| {robots} | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
             f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall"]
 
@@ -185,6 +185,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
     ap.add_argument("--load-fruits", type=int, default=25)
+    ap.add_argument("--alone", type=int, default=5, help="robots run one at a time for the baseline")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
     args = ap.parse_args()
     robot = paper_robot()
@@ -199,7 +200,7 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed)))
+                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed, args.alone)))
         finally:
             proc.terminate()
             proc.wait(10)
