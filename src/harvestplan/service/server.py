@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hmac
 import logging
+import sqlite3
 import threading
 import time
 from collections.abc import Callable
@@ -112,22 +113,29 @@ class PlannerService(pb_grpc.PlannerServicer):
             config = session_config(request, self.limits.default_max_fruits, self.limits.max_fruits)
         except HarvestPlanError as exc:
             context.abort(grpc.StatusCode.INVALID_ARGUMENT, str(exc))
-        with self._lock:
-            h = self.hosted.get(request.session_id)
-            resumed = h is not None
-            if h is not None and h.config != config:
-                context.abort(grpc.StatusCode.ALREADY_EXISTS,
-                              f"session {request.session_id} exists with other parameters; choose another id")
-            if h is None:
-                if sum(not x.closed for x in self.hosted.values()) >= self.limits.max_sessions:
-                    context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
-                                  f"this server holds at most {self.limits.max_sessions} open sessions")
-                try:
-                    h = Hosted(request.session_id, config, _new_session(config), tokens=float(self.limits.burst))
-                except (HarvestPlanError, TypeError) as exc:
-                    context.abort(grpc.StatusCode.INVALID_ARGUMENT, f"cannot create the session: {exc}")
-                self.journal.create(request.session_id, config)
-                self.hosted[request.session_id] = h
+        h = self.hosted.get(request.session_id)
+        resumed = h is not None
+        if h is None:  # built outside the lock: loading a policy must not hold up other sessions
+            try:
+                fresh = Hosted(request.session_id, config, _new_session(config), tokens=float(self.limits.burst))
+            except (HarvestPlanError, TypeError) as exc:
+                context.abort(grpc.StatusCode.INVALID_ARGUMENT, f"cannot create the session: {exc}")
+            with self._lock:
+                h = self.hosted.get(request.session_id)
+                resumed = h is not None
+                if h is None:
+                    if sum(not x.closed for x in self.hosted.values()) >= self.limits.max_sessions:
+                        context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
+                                      f"this server holds at most {self.limits.max_sessions} open sessions")
+                    try:
+                        self.journal.create(request.session_id, config)
+                    except sqlite3.IntegrityError:
+                        context.abort(grpc.StatusCode.ALREADY_EXISTS,
+                                      f"session id {request.session_id} was used before; choose another id")
+                    self.hosted[request.session_id] = h = fresh
+        if h.config != config:
+            context.abort(grpc.StatusCode.ALREADY_EXISTS,
+                          f"session {request.session_id} exists with other parameters; choose another id")
         rb = h.session.robot
         return pb.SessionInfo(session_id=h.session_id, planner=config["planner"], last_seq=h.last_seq, resumed=resumed,
                               arms_per_group=[len(g.arms) for g in rb.groups])
