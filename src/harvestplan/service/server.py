@@ -89,10 +89,13 @@ class PlannerService(pb_grpc.PlannerServicer):
     """
 
     def __init__(self, journal: Journal, limits: Limits | None = None) -> None:
+        from harvestplan.planners.registry import available_planners
+
         self.journal = journal
         self.limits = limits or Limits()
         self.hosted: dict[str, Hosted] = {}
         self._lock = threading.Lock()
+        available_planners()  # load the registry once here: it is not safe to load from many threads at once
 
     # ----- restart ---------------------------------------------------------------------------
     def resume(self) -> int:

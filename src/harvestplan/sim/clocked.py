@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from harvestplan.errors import InvalidDecisionError
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.simulator import Simulator
 
 OUTCOMES = ("picked", "failed", "dropped")
@@ -22,8 +23,13 @@ OUTCOMES = ("picked", "failed", "dropped")
 class ClockedSimulator(Simulator):
     """A simulator driven by an outside clock (see the module docstring); same arguments as Simulator."""
 
-    def _advance(self) -> int:
-        return -1  # nobody decides until the robot asks (set_turn)
+    _decide_kernel = staticmethod(core.decide_held)  # commit; nobody decides until set_turn
+
+    def reset(self) -> None:
+        """Back to the start; nobody decides until the robot asks (:meth:`set_turn`)."""
+        super().reset()
+        self._deciding = -1
+
 
     def copy(self, *, record_trace: bool | None = None) -> Simulator:
         """A plain :class:`Simulator` in the same state (for rollouts that advance by themselves)."""
@@ -34,8 +40,9 @@ class ClockedSimulator(Simulator):
 
     def in_flight_attempt(self, group: int) -> tuple[int, int] | None:
         """``(fruit_id, arm_id)`` of the group's unreported attempt, or None."""
-        f = int(self.grp_i[group, core.GI_FRUIT])
-        return None if f < 0 else (f, int(self.grp_i[group, core.GI_ARM]))
+        gi = self.state.grp_i
+        f = int(gi[group, ks.GI_FRUIT])
+        return None if f < 0 else (f, int(gi[group, ks.GI_ARM]))
 
     def set_turn(self, group: int, time_s: float) -> None:
         """Group ``group`` waits for a decision at ``time_s`` (the robot asks for work).
@@ -52,11 +59,12 @@ class ClockedSimulator(Simulator):
         if busy is not None:
             raise InvalidDecisionError(f"group {group} has an attempt on fruit {busy[0]} in flight; "
                                        "report its outcome before asking for the next assignment")
+        gf, gi = self.state.grp_f, self.state.grp_i
         for h in range(self.num_groups):
-            if self.grp_i[h, core.GI_FRUIT] >= 0 and self.grp_f[h, core.GF_HELD] < time_s:
-                self.grp_f[h, core.GF_HELD] = self.grp_f[h, core.GF_FREE] = time_s
-        self.grp_i[:, core.GI_DONE] = 0
-        self.grp_f[group, core.GF_FREE] = time_s
+            if gi[h, ks.GI_FRUIT] >= 0 and gf[h, ks.GF_HELD] < time_s:
+                gf[h, ks.GF_HELD] = gf[h, ks.GF_FREE] = time_s
+        gi[:, ks.GI_DONE] = 0
+        gf[group, ks.GF_FREE] = time_s
         self._deciding = group
 
     def end_turn(self) -> None:
@@ -83,25 +91,26 @@ class ClockedSimulator(Simulator):
         g = int(self.arm_group[arm_id])
         if self.in_flight_attempt(g) != (fruit_id, arm_id):
             raise InvalidDecisionError(f"no attempt of arm {arm_id} on fruit {fruit_id} is in flight")
-        held = float(self.grp_f[g, core.GF_HELD])
+        st = self.state
+        held = float(st.grp_f[g, ks.GF_HELD])
         delta = float(grasp_end_s) - held
         if delta != 0.0:
             self._shift(g, arm_id, held, delta)
         A = self.num_arms
-        self.fruit_i[fruit_id, core.FI_ATTEMPTS] += 1
-        self.fruit_i[fruit_id, core.FI_INFLIGHT] = 0
-        self.fruit_i[fruit_id, core.FI_STATUS] = {"picked": 1 + arm_id, "failed": 1 + A + arm_id,
-                                                  "dropped": self.robot.status_invalid}[outcome]
-        self.grp_i[g, core.GI_FRUIT] = self.grp_i[g, core.GI_ARM] = -1
+        st.fruit_i[fruit_id, ks.FI_ATTEMPTS] += 1
+        st.fruit_i[fruit_id, ks.FI_INFLIGHT] = 0
+        st.fruit_i[fruit_id, ks.FI_STATUS] = {"picked": 1 + arm_id, "failed": 1 + A + arm_id,
+                                              "dropped": ks.invalid_status(A)}[outcome]
+        st.grp_i[g, ks.GI_FRUIT] = st.grp_i[g, ks.GI_ARM] = -1
         return delta
 
     def _shift(self, g: int, arm: int, held_s: float, delta_s: float) -> None:
-        af, gf = self.arm_f, self.grp_f
-        af[arm, core.AF_MOVE_OK] += delta_s
-        af[arm, core.AF_AVAIL] += delta_s
-        gf[g, core.GF_HELD] += delta_s
-        gf[g, core.GF_FREE] = gf[g, core.GF_HELD]
-        own_motion = gf[g, core.GF_MOTION_END] <= held_s + core.EPS  # else a later push was scheduled
+        af, gf, misc = self.state.arm_f, self.state.grp_f, self.state.misc
+        af[arm, ks.AF_MOVE_OK] += delta_s
+        af[arm, ks.AF_AVAIL] += delta_s
+        gf[g, ks.GF_HELD] += delta_s
+        gf[g, ks.GF_FREE] = gf[g, ks.GF_HELD]
+        own_motion = gf[g, ks.GF_MOTION_END] <= held_s + ks.EPS  # else a later push was scheduled
         if own_motion or delta_s > 0:
-            gf[g, core.GF_MOTION_END] += delta_s
-        self.misc[core.MI_MAKESPAN] = max(float(self.misc[core.MI_MAKESPAN]), float(af[arm, core.AF_AVAIL]))
+            gf[g, ks.GF_MOTION_END] += delta_s
+        misc[ks.MI_MAKESPAN] = max(float(misc[ks.MI_MAKESPAN]), float(af[arm, ks.AF_AVAIL]))

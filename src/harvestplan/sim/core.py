@@ -392,6 +392,15 @@ def decide(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
 
 
 @njit(cache=True)
+def decide_held(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> int:
+    """:func:`decide` without advancing (an outside clock says who decides next): -1, or -2 for a pass."""
+    if not (s.reach[f, arm] and is_available(s, f, t)):
+        return -2
+    commit(s, g, f, arm, t, out)
+    return -1
+
+
+@njit(cache=True)
 def run_plan_kernel(s: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
     """Execute a fixed plan (one queue of (fruit, arm) per group) to the end; returns the makespan.
 

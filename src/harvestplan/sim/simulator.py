@@ -80,6 +80,8 @@ class Simulator:
             makespan, plots and plan export); off for fast training rollouts.
     """
 
+    _decide_kernel = staticmethod(core.decide)  # commit and advance (see ClockedSimulator for the other)
+
     def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True) -> None:
         self.robot = robot
         self.scene = scene
@@ -122,16 +124,10 @@ class Simulator:
         if not np.all(np.isfinite(p)) or not np.isfinite(appear_s) or appear_s < 0 or attempts_needed < 1:
             raise InvalidDecisionError(f"fruit {p.tolist()} (appear {appear_s} s): needs a finite position, a "
                                        "finite time >= 0 and attempts_needed >= 1")
-        reach = self.robot.reach_matrix(p[None, :])
-        self.pos = np.concatenate([self.pos, p[None, :]])
-        self.need = np.append(self.need, np.int64(attempts_needed))
-        self.drop = np.append(self.drop, np.int64(drop_attempt))
-        self.appear = np.append(self.appear, float(appear_s))
-        self.reach = np.ascontiguousarray(np.concatenate([self.reach, reach]))
+        reach = self.robot.reach_matrix(p[None, :])[0]
+        st = self.state = ks.with_fruit(self.state, p, attempts_needed, drop_attempt, appear_s, reach)
+        self.pos, self.need, self.drop, self.appear, self.reach = st.pos, st.need, st.drop, st.appear, st.reach
         self.unreachable = np.append(self.unreachable, not reach.any())
-        row = np.zeros((1, 3), dtype=np.int64)
-        row[0, core.FI_STATUS] = self.robot.status_invalid if self.unreachable[-1] else 0
-        self.fruit_i = np.concatenate([self.fruit_i, row])
         self.num_fruits += 1
         return self.num_fruits - 1
 
@@ -215,7 +211,7 @@ class Simulator:
         t = self.now_s
         attempts_before = int(ks.attempts_made(self.state)[f])
         out = self._out
-        nxt = ks.call(core.decide, self.state, g, f, arm, t, out)
+        nxt = ks.call(self._decide_kernel, self.state, g, f, arm, t, out)
         if nxt == -2:
             return self.pass_turn(f, arm)
         if self.trace is not None:

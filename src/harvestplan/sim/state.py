@@ -133,6 +133,22 @@ def initial_state(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.nd
                        np.zeros(4))
 
 
+def with_fruit(s: KernelState, pos_m: np.ndarray, need: int, drop: int, appear_s: float,
+               reach: np.ndarray) -> KernelState:
+    """The state with one more fruit at ``pos_m [3]`` reachable by ``reach [A]`` (new arrays, ``s`` unchanged).
+
+    The fruit is unvisited, or invalid when no arm reaches it.
+    """
+    row = np.zeros((1, 3), dtype=np.int64)
+    row[0, FI_STATUS] = 0 if reach.any() else invalid_status(len(reach))
+    return s._replace(
+        pos=np.ascontiguousarray(np.concatenate([s.pos, np.asarray(pos_m, np.float64).reshape(1, 3)])),
+        need=np.append(s.need, np.int64(need)), drop=np.append(s.drop, np.int64(drop)),
+        appear=np.append(s.appear, float(appear_s)),
+        reach=np.ascontiguousarray(np.concatenate([s.reach, np.asarray(reach, np.bool_).reshape(1, -1)])),
+        fruit_i=np.concatenate([s.fruit_i, row]))
+
+
 def replace_fields(s: KernelState, **fields: np.ndarray) -> KernelState:
     """The state with some fields replaced (the others shared)."""
     return s._replace(**fields)
