@@ -37,3 +37,7 @@ class ConfigError(HarvestPlanError, ValueError):
 
 class FruitCapacityError(HarvestPlanError, ValueError):
     """A scene has more fruits than a fixed-size model (the Markov game's ``n_max``) can hold."""
+
+
+class MissingExtraError(HarvestPlanError, ImportError):
+    """An optional feature's dependencies are not installed; the message names the extra to install."""

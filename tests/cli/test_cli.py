@@ -13,7 +13,7 @@ def test_demo_writes_table_gantt_and_paths(tmp_path, capsys):
     assert code == 0
     data = json.loads(capsys.readouterr().out)
     assert {r["planner"] for r in data["results"]} == {"random", "nearest"}
-    assert data["results"][0]["num_fruits"] == 25
+    assert data["results"][0]["num_fruits"] == 25 and data["schema"] == "harvestplan.comparison/1"
     for key in ("gantt", "paths", "table", "plan"):
         path = tmp_path / data["files"][key].split(str(tmp_path) + "/")[1]
         assert path.is_file() and path.stat().st_size > 0
@@ -26,7 +26,8 @@ def test_plan_then_simulate_round_trip(tmp_path, capsys):
     planned = json.loads(capsys.readouterr().out)
     assert main(["simulate", "--plan", str(plan), "--json"]) == 0
     simulated = json.loads(capsys.readouterr().out)
-    assert simulated["makespan_s"] == planned["makespan_s"]
+    assert planned["schema"] == "harvestplan.plan-result/1" and simulated["schema"] == "harvestplan.sim-result/1"
+    assert simulated["metrics"]["makespan_s"] == planned["metrics"]["makespan_s"]
 
 
 def test_no_overwrite_without_force(tmp_path, capsys):
@@ -84,7 +85,7 @@ def test_render_and_bench(tmp_path, capsys):
     capsys.readouterr()
     assert main(["bench", "--size", "10", "--seconds", "0.05", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["simulator"][0]["fast_eps"] > 0
+    assert data["simulator"][0]["fast_eps"] > 0 and data["schema"] == "harvestplan.bench/1"
 
 
 def test_usage_errors_exit_2(capsys):

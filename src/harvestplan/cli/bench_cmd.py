@@ -7,25 +7,36 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from harvestplan.cli.common import emit_json, get_robot, out_console
+from harvestplan.cli.common import JsonOption, RobotOption, emit_json, get_robot, out_console, progress_bar
 
 
 def bench(
-    robot: Annotated[str, typer.Option(help="Robot: built-in name or TOML file.")] = "paper",
+    robot: RobotOption = "paper",
     sizes: Annotated[list[int] | None, typer.Option("--size", help="Fruit counts (repeatable).")] = None,
     planner: Annotated[list[str] | None, typer.Option("--planner", help="Also time these planners (repeatable).")] = None,
     seconds: Annotated[float, typer.Option(help="Measuring time per simulator figure.")] = 1.0,
-    json_out: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Measure simulator episode rates (compiled vs reference path) and planner calculation times."""
     from harvestplan.experiments.speed import machine_line, planner_calc_s, sim_rates
 
     rb = get_robot(robot)
     sizes = sizes or [25, 50, 100, 200]
-    sim = [sim_rates(rb, n, seconds) for n in sizes]
-    plans = [planner_calc_s(rb, p, n) for p in (planner or []) for n in sizes]
+    todo = [(p, n) for p in (planner or []) for n in sizes]
+    with progress_bar() as progress:
+        task = progress.add_task("measuring", total=len(sizes) + len(todo))
+        sim = []
+        for n in sizes:
+            progress.update(task, description=f"simulator, {n} fruits")
+            sim.append(sim_rates(rb, n, seconds))
+            progress.advance(task)
+        plans = []
+        for p, n in todo:
+            progress.update(task, description=f"{p}, {n} fruits")
+            plans.append(planner_calc_s(rb, p, n))
+            progress.advance(task)
     if json_out:
-        emit_json({"machine": machine_line(), "simulator": sim, "planners": plans})
+        emit_json("bench", {"machine": machine_line(), "simulator": sim, "planners": plans})
         return
     out_console.print(machine_line())
     t = Table(title="simulator: one fixed random plan, whole episode, one core")

@@ -1,4 +1,10 @@
-"""Helpers shared by the CLI commands: loading inputs, guarding outputs, printing."""
+"""Helpers shared by the CLI commands: the common options, loading inputs, guarding outputs, printing.
+
+Every command takes its shared options from the aliases here (``RobotOption``, ``JsonOption``,
+``PlannerOptions``), so they are spelled and documented the same everywhere. ``--json``
+output goes through :func:`emit_json`, which stamps one ``schema`` per kind of output
+(``harvestplan.<kind>/1``, listed in docs/formats.md).
+"""
 
 from __future__ import annotations
 
@@ -7,10 +13,12 @@ import sys
 from datetime import datetime
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.robot.description import Robot
@@ -21,6 +29,30 @@ from harvestplan.scene.scene import Scene
 
 console = Console(stderr=True)
 out_console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 120)
+
+# the options every command spells the same way
+RobotOption = Annotated[str, typer.Option("--robot", help="Robot: built-in name (paper, apple12) or a TOML file.")]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON on stdout (with a 'schema' field).")]
+PlannerOptions = Annotated[list[str] | None, typer.Option(
+    "--option", "-o", help="Planner option key=value (repeatable), e.g. -o population=80; "
+                           "`harvestplan planners --json` lists each planner's options.")]
+
+# one schema per kind of --json output (docs/formats.md)
+JSON_KINDS = ("plan-result", "sim-result", "comparison", "planners", "robot", "files", "bench", "train-result")
+
+
+def progress_bar() -> Progress:
+    """The progress bar of long commands (on stderr, gone when done)."""
+    return Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    console=console, transient=True)
+
+
+def planner_options(planner: str, items: list[str] | None) -> dict[str, Any]:
+    """``--option key=value`` items, typed and checked against ``planner``'s parameters."""
+    from harvestplan.planners.options import parse_option_strings
+    from harvestplan.planners.registry import planner_info
+
+    return parse_option_strings(planner, planner_info(planner).options(), items or [])
 
 
 class OutputExistsError(HarvestPlanError):
@@ -73,9 +105,21 @@ def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: in
     return sc
 
 
-def emit_json(data: Any) -> None:
-    """Print JSON for scripts on stdout."""
-    sys.stdout.write(json.dumps(data, indent=1, default=_json_default) + "\n")
+def json_record(kind: str, data: dict[str, Any]) -> dict[str, Any]:
+    """``data`` stamped with the schema of its kind (``{"schema": "harvestplan.<kind>/1", ...}``)."""
+    if kind not in JSON_KINDS:
+        raise ValueError(f"unknown JSON output kind {kind!r}")
+    return {"schema": f"harvestplan.{kind}/1", **data}
+
+
+def emit_json(kind: str, data: dict[str, Any]) -> None:
+    """Print one ``--json`` record of ``kind`` on stdout (see :data:`JSON_KINDS`)."""
+    sys.stdout.write(json.dumps(json_record(kind, data), indent=1, default=_json_default) + "\n")
+
+
+def files_record(files: dict[str, Path]) -> dict[str, str]:
+    """The ``files`` field of a JSON record: label -> path written."""
+    return {k: str(v) for k, v in files.items()}
 
 
 def _json_default(o: Any) -> Any:

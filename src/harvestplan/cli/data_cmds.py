@@ -2,39 +2,64 @@
 
 from __future__ import annotations
 
+import inspect
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
-import numpy as np
 import typer
 
-from harvestplan.cli.common import emit_json, get_robot, guard_outputs, out_console
+from harvestplan.cli.common import JsonOption, RobotOption, emit_json, files_record, get_robot, guard_outputs, out_console
 
 
-def planners(json_out: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False) -> None:
-    """List the registered planners."""
-    from harvestplan.planners.registry import available_planners
+def _planner_rows() -> list[dict[str, Any]]:
+    from harvestplan.planners.registry import available_planners, planner_info
 
-    names = available_planners()
+    rows = []
+    for name, desc in available_planners().items():
+        info = planner_info(name)
+        opts = {k: (None if v is inspect.Parameter.empty else v) for k, v in info.options().items() if k != "**"}
+        rows.append({"name": name, "description": desc, "extra": info.extra, "available": info.available, "options": opts})
+    return rows
+
+
+def planners(json_out: JsonOption = False) -> None:
+    """List the registered planners, their options and the extra each needs."""
+    from harvestplan.util.extras import install_hint
+
+    rows = _planner_rows()
     if json_out:
-        emit_json(names)
+        emit_json("planners", {"planners": rows})
         return
-    for name, desc in names.items():
-        out_console.print(f"[bold]{name:>14}[/]  {desc}")
+    for r in rows:
+        note = "" if r["available"] else f"  [yellow](needs {install_hint(r['extra'])})[/]"
+        opts = ", ".join(f"{k}={v}" for k, v in r["options"].items() if k not in ("runner",))
+        out_console.print(f"[bold]{r['name']:>14}[/]  {r['description']}{note}")
+        if opts:
+            out_console.print(f"{'':>16}options: {opts}")
 
 
 def robot(
-    name: Annotated[str, typer.Argument(help="Built-in robot (paper, apple12) or a TOML file to check.")] = "paper",
+    name: Annotated[str | None, typer.Argument(help="Same as --robot (kept for scripts written before --robot).",
+                                               show_default=False)] = None,
+    robot: RobotOption = "paper",
     out: Annotated[Path | None, typer.Option(help="Write the description as TOML here (a starting point to edit).")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite an existing file.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Show (and validate) a robot description, or write it as an editable TOML file."""
-    from harvestplan.robot.io import save_robot
+    from harvestplan.robot.io import robot_to_dict, save_robot
 
-    rb = get_robot(name)
+    rb = get_robot(name if name is not None else robot)
+    files: dict[str, Path] = {}
     if out:
         guard_outputs([out], force)
         save_robot(rb, out)
+        files["robot"] = out
+    if json_out:
+        emit_json("robot", {"robot": robot_to_dict(rb), "num_groups": rb.num_groups, "num_arms": rb.num_arms,
+                            "files": files_record(files)})
+        return
+    if out:
         out_console.print(f"wrote {out}")
         return
     out_console.print(f"[bold]{rb.name}[/]: {rb.num_groups} groups, {rb.num_arms} arms, d_x {rb.d_x_m} m, d_z {rb.d_z_m} m")
@@ -47,22 +72,23 @@ def scene(
     out: Annotated[Path, typer.Option(help="Scene file to write (.csv or .json).")],
     num_fruits: Annotated[int, typer.Option(help="Number of fruits.")] = 25,
     kind: Annotated[str, typer.Option(help="uniform or clustered.")] = "clustered",
-    robot: Annotated[str, typer.Option(help="Robot whose workspace the fruits fill.")] = "paper",
+    robot: RobotOption = "paper",
     dynamic: Annotated[bool, typer.Option(help="Store attempts needed (p=0.2 of needing two).")] = False,
     seed: Annotated[int, typer.Option(help="Seed.")] = 0,
     force: Annotated[bool, typer.Option(help="Overwrite an existing file.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
-    """Generate a fruit scene file (uniform or an uneven clustered canopy)."""
-    from harvestplan.scene.generators import make_scene, with_retries
+    """Generate a fruit scene file (uniform or an uneven clustered canopy) in the robot's workspace."""
     from harvestplan.scene.io import save_scene
+    from harvestplan.solve import make_scene
 
     guard_outputs([out], force)
-    rb = get_robot(robot)
-    sc = make_scene(rb, num_fruits, np.random.default_rng(seed), kind)
-    if dynamic:
-        sc = with_retries(sc, np.random.default_rng([seed, 1]))
+    sc = make_scene(get_robot(robot), num_fruits, seed=seed, kind=kind, p_two_attempts=0.2 if dynamic else 0.0)
     save_scene(sc, out)
-    out_console.print(f"wrote {sc.num_fruits} fruits to {out}")
+    if json_out:
+        emit_json("files", {"files": files_record({"scene": out}), "num_fruits": sc.num_fruits})
+    else:
+        out_console.print(f"wrote {sc.num_fruits} fruits to {out}")
 
 
 def register(app: typer.Typer) -> None:

@@ -13,10 +13,21 @@ import typer
 from rich.progress import Progress
 from rich.table import Table
 
-from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console, run_dir
+from harvestplan.cli.common import (
+    JsonOption,
+    RobotOption,
+    console,
+    emit_json,
+    files_record,
+    get_robot,
+    get_scene,
+    json_record,
+    out_console,
+    run_dir,
+)
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import PlanResult
-from harvestplan.planners.registry import available_planners, get_planner
+from harvestplan.planners.registry import get_planner, usable_planners
 from harvestplan.util.files import atomic_write_text
 
 # the planners a first look compares (others: `harvestplan planners`, run with --planner NAME)
@@ -38,14 +49,14 @@ def _table(rows: list[dict], lower_bound: float | None) -> Table:
 def demo(
     planner: Annotated[list[str] | None, typer.Option("--planner", "-p", help="Planner(s) to run (repeatable); default: all registered.")] = None,
     scene: Annotated[Path | None, typer.Option(help="Scene file (.csv/.json); default: the built-in 25-fruit scene.")] = None,
-    robot: Annotated[str, typer.Option(help="Robot: built-in name (paper, apple12) or TOML file.")] = "paper",
+    robot: RobotOption = "paper",
     num_fruits: Annotated[int | None, typer.Option(help="Generate a scene with this many fruits instead.")] = None,
     kind: Annotated[str, typer.Option(help="Generator for --num-fruits: uniform or clustered.")] = "clustered",
     dynamic: Annotated[bool, typer.Option(help="Fruits may need two attempts (the paper's dynamic setting).")] = False,
     seed: Annotated[int, typer.Option(help="Seed for scene generation and planners.")] = 0,
     time_budget: Annotated[float, typer.Option(help="Time budget (s) for anytime planners.")] = 3.0,
     out: Annotated[Path, typer.Option(help="Folder under which a new run folder is created.")] = Path("harvestplan-out"),
-    json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON on stdout.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Run every planner on a scene, print a comparison table, and write a Gantt chart and paths plot."""
     from harvestplan.plotting.gantt import plot_gantt
@@ -53,8 +64,8 @@ def demo(
 
     rb = get_robot(robot)
     sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
-    registered = available_planners()
-    names = planner or [n for n in DEMO_PLANNERS if n in registered]
+    usable = usable_planners()
+    names = planner or [n for n in DEMO_PLANNERS if n in usable]
     results: list[PlanResult] = []
     with Progress(console=console, transient=True) as progress:
         task = progress.add_task("planning", total=len(names))
@@ -79,8 +90,7 @@ def demo(
     plot_gantt(best.result, rb, files["gantt"], title=f"{best.planner}: makespan {best.result.makespan_s:.1f} s")
     plot_paths(best.result, rb, sc, files["paths"], title=f"{best.planner}: end-effector paths")
     if json_out:
-        emit_json({"scene": sc.name, "robot": rb.name, "lower_bound_s": lower_bound, "results": rows,
-                   "best": best.planner, "files": {k: str(v) for k, v in files.items()}})
+        emit_json("comparison", {**_comparison(rb, sc, rows, best, lower_bound), "files": files_record(files)})
         return
     out_console.print(f"robot [bold]{rb.name}[/] ({rb.num_arms} arms), scene [bold]{sc.name}[/] ({sc.num_fruits} fruits"
                       f"{', dynamic' if dynamic else ''})")
@@ -88,6 +98,12 @@ def demo(
     out_console.print(f"best: [bold]{best.planner}[/]\n{best.result.summary()}")
     for label, path in files.items():
         out_console.print(f"{label:>8}: {path}")
+
+
+def _comparison(rb, sc, rows: list[dict], best: PlanResult, lower_bound: float | None) -> dict:  # noqa: ANN001
+    """The comparison record (``harvestplan.comparison/1``, also the run folder's summary.json)."""
+    return {"robot": rb.name, "scene": sc.name, "num_fruits": sc.num_fruits, "lower_bound_s": lower_bound,
+            "best": best.planner, "results": rows}
 
 
 def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, seed: int, lower_bound) -> dict[str, Path]:  # noqa: ANN001
@@ -102,7 +118,8 @@ def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, see
     w.writerows(rows)
     atomic_write_text(files["table"], buf.getvalue())
     write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed)
-    atomic_write_text(files["summary"], json.dumps({"lower_bound_s": lower_bound, "best": best.planner, "results": rows}, indent=1))
+    summary = json_record("comparison", _comparison(rb, sc, rows, best, lower_bound))
+    atomic_write_text(files["summary"], json.dumps(summary, indent=1))
     return files
 
 

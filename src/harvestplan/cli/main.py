@@ -1,14 +1,15 @@
 """The ``harvestplan`` command line.
 
-Every command has ``--help``. Bad input prints one line (``error: ...``) and exits with code
-2, with no traceback; output files are written atomically and never overwritten without
-``--force``.
+Every command has ``--help`` and ``--json``. Bad input prints one line (``error: ...``) and
+exits with code 2, with no traceback; output files are written atomically, with the umask's
+permissions, and never overwritten without ``--force``.
 """
 
 from __future__ import annotations
 
 import logging
 import sys
+from typing import Annotated
 
 import typer
 
@@ -21,6 +22,22 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        from harvestplan import __version__
+
+        print(f"harvestplan {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_show_version, is_eager=True,
+                                          help="Print the version and exit.")] = False,
+) -> None:
+    """Plan which fruit each arm of a multi-arm harvesting robot picks, and in what order."""
 
 
 def _register() -> None:

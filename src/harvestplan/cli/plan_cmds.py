@@ -7,64 +7,80 @@ from typing import Annotated
 
 import typer
 
-from harvestplan.cli.common import console, emit_json, get_robot, get_scene, guard_outputs, out_console, run_plan_file
+from harvestplan.cli.common import (
+    JsonOption,
+    PlannerOptions,
+    RobotOption,
+    console,
+    emit_json,
+    files_record,
+    get_robot,
+    get_scene,
+    guard_outputs,
+    out_console,
+    planner_options,
+    run_plan_file,
+)
 
 
 def plan(
     scene: Annotated[Path | None, typer.Option(help="Scene file (.csv/.json); default: the built-in 25-fruit scene.")] = None,
-    robot: Annotated[str, typer.Option(help="Robot: built-in name (paper, apple12) or TOML file.")] = "paper",
+    robot: RobotOption = "paper",
     planner: Annotated[str, typer.Option(help="Planner name (see `harvestplan planners`).")] = "greedy",
+    option: PlannerOptions = None,
     seed: Annotated[int, typer.Option(help="Seed of the planner.")] = 0,
     time_budget: Annotated[float | None, typer.Option(help="Time budget (s) for anytime planners.")] = None,
     out: Annotated[Path, typer.Option(help="Plan file to write (JSON, harvestplan-plan/1).")] = Path("plan.json"),
     gantt: Annotated[Path | None, typer.Option(help="Also write a Gantt chart PNG here.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing output files.")] = False,
-    json_out: Annotated[bool, typer.Option("--json", help="Print metrics as JSON on stdout.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Plan a scene for a robot and write the plan file a controller can replay."""
-    from harvestplan.export.plan_file import write_plan
-    from harvestplan.planners.registry import get_planner
+    from harvestplan.solve import solve
 
     guard_outputs([out] + ([gantt] if gantt else []), force)
     rb = get_robot(robot)
     sc = get_scene(scene, rb, None, seed, "uniform", False)
-    pl = get_planner(planner)
+    options = planner_options(planner, option)
     with console.status(f"planning {sc.num_fruits} fruits with {planner}"):
-        res = pl.solve(rb, sc, seed=seed, time_budget_s=time_budget)
-    write_plan(out, res.plan, res.result, rb, sc, planner=planner, seed=seed)
+        sol = solve(rb, sc, planner, seed=seed, time_budget_s=time_budget, **options)
+    files = {"plan": sol.save(out)}
     if gantt:
-        from harvestplan.plotting.gantt import plot_gantt
-
-        plot_gantt(res.result, rb, gantt)
+        sol.plot_gantt(gantt)
+        files["gantt"] = gantt
     if json_out:
-        emit_json({"plan": str(out), "lower_bound_s": res.lower_bound_s, **res.result.to_dict()})
+        emit_json("plan-result", {**sol.to_dict(), "files": files_record(files)})
     else:
-        out_console.print(res.result.summary())
+        out_console.print(sol.summary())
         out_console.print(f"plan written to {out}")
 
 
 def simulate(
     plan_file: Annotated[Path, typer.Option("--plan", help="Plan file written by `harvestplan plan`.")],
     scene: Annotated[Path | None, typer.Option(help="Scene file the plan runs on; default: the built-in scene.")] = None,
-    robot: Annotated[str, typer.Option(help="Robot: built-in name or TOML file.")] = "paper",
+    robot: RobotOption = "paper",
     out: Annotated[Path | None, typer.Option(help="Write the simulated plan file (with trace) here.")] = None,
     gantt: Annotated[Path | None, typer.Option(help="Also write a Gantt chart PNG here.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing output files.")] = False,
-    json_out: Annotated[bool, typer.Option("--json", help="Print metrics as JSON on stdout.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Execute a plan file in the simulator and report its metrics."""
     from harvestplan.export.plan_file import write_plan
 
     guard_outputs([p for p in (out, gantt) if p], force)
     rb, sc, pl, content, res = run_plan_file(plan_file, robot, scene)
+    files: dict[str, Path] = {}
     if out:
         write_plan(out, pl, res, rb, sc, planner=str(content.get("planner", "")), seed=int(content.get("seed", 0)))
+        files["plan"] = out
     if gantt:
         from harvestplan.plotting.gantt import plot_gantt
 
         plot_gantt(res, rb, gantt)
+        files["gantt"] = gantt
     if json_out:
-        emit_json(res.to_dict())
+        emit_json("sim-result", {"plan": str(plan_file), "robot": rb.name, "scene": sc.name, "num_fruits": sc.num_fruits,
+                                 "metrics": res.to_dict(), "files": files_record(files)})
     else:
         out_console.print(res.summary())
 

@@ -7,17 +7,27 @@ from typing import Annotated
 
 import typer
 
-from harvestplan.cli.common import console, guard_outputs, out_console, run_plan_file
+from harvestplan.cli.common import (
+    JsonOption,
+    RobotOption,
+    emit_json,
+    files_record,
+    guard_outputs,
+    out_console,
+    progress_bar,
+    run_plan_file,
+)
 
 
 def render(
     plan_file: Annotated[Path, typer.Option("--plan", help="Plan file written by `harvestplan plan`.")],
     out: Annotated[Path, typer.Option(help="GIF to write.")] = Path("plan.gif"),
     scene: Annotated[Path | None, typer.Option(help="Scene the plan runs on; default: the built-in scene.")] = None,
-    robot: Annotated[str, typer.Option(help="Robot: built-in name or TOML file.")] = "paper",
+    robot: RobotOption = "paper",
     fps: Annotated[int, typer.Option(help="Frames per second of the GIF.")] = 10,
     speedup: Annotated[float, typer.Option(help="Simulated seconds per second of animation.")] = 10.0,
     force: Annotated[bool, typer.Option(help="Overwrite an existing file.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Animate a plan: beams, end effectors and fruits over time."""
     from harvestplan.plotting.animation import render_gif
@@ -26,9 +36,14 @@ def render(
     if fps < 1 or speedup <= 0:
         raise typer.BadParameter("--fps must be >= 1 and --speedup > 0")
     rb, sc, _, _, res = run_plan_file(plan_file, robot, scene)
-    with console.status("rendering frames"):
-        n = render_gif(res, rb, sc, out, fps=fps, speedup=speedup)
-    out_console.print(f"wrote {n} frames to {out}")
+    with progress_bar() as progress:
+        task = progress.add_task("rendering frames", total=None)
+        n = render_gif(res, rb, sc, out, fps=fps, speedup=speedup,
+                       progress=lambda done, total: progress.update(task, completed=done, total=total))
+    if json_out:
+        emit_json("files", {"files": files_record({"gif": out}), "frames": n})
+    else:
+        out_console.print(f"wrote {n} frames to {out}")
 
 
 def register(app: typer.Typer) -> None:

@@ -7,9 +7,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-from harvestplan.cli.common import console, guard_outputs, out_console
+from harvestplan.cli.common import JsonOption, emit_json, files_record, guard_outputs, out_console, progress_bar
 
 
 def reproduce(
@@ -18,6 +16,7 @@ def reproduce(
     workers: Annotated[int | None, typer.Option(help="Parallel processes (default: all cores).")] = None,
     ray: Annotated[str | None, typer.Option("--ray", help="Run jobs on an existing Ray cluster at this address.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite an existing report.md in the folder.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Run the reproduction suite and write a Markdown report with the paper's numbers beside ours.
 
@@ -28,13 +27,15 @@ def reproduce(
 
     guard_outputs([out / "report.md"], force)
     cfg = SuiteConfig.quick() if quick else SuiteConfig.full()
-    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=console, transient=True) as progress:
+    with progress_bar() as progress:
         task = progress.add_task("experiment jobs", total=None)
         path = run(out, cfg, workers=workers, ray_address=ray,
                    progress=lambda done, total: progress.update(task, completed=done, total=total),
                    command="harvestplan " + " ".join(sys.argv[1:]) if sys.argv[1:] else "harvestplan reproduce")
-    out_console.print(f"report written to {path}")
+    if json_out:
+        emit_json("files", {"files": files_record({"report": path})})
+    else:
+        out_console.print(f"report written to {path}")
 
 
 def register(app: typer.Typer) -> None:

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from harvestplan.cli.common import out_console
+from harvestplan.cli.common import JsonOption, emit_json, files_record, out_console
 
 
 def train(
@@ -20,8 +20,12 @@ def train(
     no_bc: Annotated[bool, typer.Option("--no-bc", help="Pure PPO: no behaviour-cloning warm start.")] = False,
     threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
     max_wall_s: Annotated[float | None, typer.Option(help="Stop PPO after this many seconds (resume later).")] = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Train a policy; Ctrl-C or --max-wall-s stops it with a checkpoint you can --resume."""
+    from harvestplan.util.extras import require_extra
+
+    require_extra("rl", "harvestplan train")
     from harvestplan.learning.config import load_config
     from harvestplan.learning.config import preset as make_preset
     from harvestplan.learning.train import train as run
@@ -36,6 +40,10 @@ def train(
     if no_bc:
         cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
     res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s)
+    if json_out:
+        emit_json("train-result", {"steps": res.steps, "last_score": res.last_score, "best_score": res.best_score,
+                                   "files": files_record({"best_policy": res.best, "run": out})})
+        return
     out_console.print(f"done: {res.steps} steps; last eval score {res.last_score:.1f}, best {res.best_score:.1f}")
     out_console.print(f"best policy: {res.best}")
 

@@ -29,10 +29,10 @@ def _cached_keys(path: Path) -> set[str]:
 def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray_address: str | None = None,
               progress: Callable[[int, int], None] | None = None, command: str = "") -> Path:
     """Run every job of ``cfg`` (resuming from the folder's cache) and write ``report.md``."""
-    from harvestplan.planners.registry import available_planners
+    from harvestplan.planners.registry import usable_planners
 
     folder.mkdir(parents=True, exist_ok=True)
-    registered = set(available_planners())
+    registered = set(usable_planners())
     sections = suite_jobs(cfg, registered)
     all_jobs = [j for js in sections.values() for j in js]
     cached = _cached_keys(folder / "jobs.jsonl")
@@ -45,7 +45,8 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
     rep = report.Report(folder)
     missing = missing_planners(cfg, registered)
     if missing:
-        rep.text(f"Not run (planner not registered on this installation): {', '.join(missing)}.")
+        rep.text(f"Not run (planner not registered, or its extra not installed, on this installation): "
+                 f"{', '.join(missing)}.")
     report.table2(rep, recs["table2"], cfg)
     report.table3(rep, recs["table3"], cfg)
     report.table4(rep, recs["table3"], cfg)

@@ -3,26 +3,23 @@
 * :class:`MultiArmHarvestEnv` (Gymnasium, id ``harvestplan/MultiArmHarvest-v0``): one
   centralized decision per step for the waiting group (CTCE), ``action_masks()`` for
   sb3-contrib's MaskablePPO.
-* :class:`HarvestAECEnv` (PettingZoo AEC, in :mod:`harvestplan.game.pettingzoo_env`): one
-  agent per group of arms.
+* PettingZoo, one agent per group of arms, in the conventional layout
+  :mod:`harvestplan.game.multiarm_harvest_v0` (``env()``, ``raw_env()``, ``parallel_env()``):
+  :class:`HarvestAECEnv` (AEC) and :class:`HarvestParallelEnv` (parallel API, turn-based).
 
-Importing this package registers the Gymnasium id.
+``import harvestplan`` registers the Gymnasium id (:mod:`harvestplan.envs`).
 """
 
 from __future__ import annotations
 
-import gymnasium
-
+from harvestplan.envs import ENV_ID, register_envs
 from harvestplan.game.actions import ACTION_FORMS, ActionCodec
 from harvestplan.game.env import MultiArmHarvestEnv
 from harvestplan.game.observation import ObservationBuilder, ObsLayout, reference_time_s
 from harvestplan.game.reward import RewardConfig, step_reward
 from harvestplan.game.scene_source import SceneSource
 
-ENV_ID = "harvestplan/MultiArmHarvest-v0"
-
-if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="harvestplan.game.env:MultiArmHarvestEnv")
+register_envs()  # also done by ``import harvestplan`` (harvestplan.envs)
 
 __all__ = [
     "ACTION_FORMS",

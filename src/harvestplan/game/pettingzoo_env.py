@@ -13,6 +13,21 @@ from harvestplan.game.env import MultiArmHarvestEnv
 _TERMINAL_TERMS = ("r_harvested", "r_truncation")
 
 
+def agent_spaces(game: MultiArmHarvestEnv, agents: list[str]) -> tuple[dict[str, spaces.Space], dict[str, spaces.Space]]:
+    """Per-agent observation spaces (one object, shared) and action spaces (one per agent, seeded apart)."""
+    size = game.action_codec.joint_size
+    obs_space = spaces.Dict({
+        "observation": game.observation_space,
+        "action_mask": spaces.Box(0, 1, (size,), dtype=np.int8),
+    })
+    return dict.fromkeys(agents, obs_space), {a: spaces.Discrete(size) for a in agents}
+
+
+def terminal_reward(info: dict[str, Any]) -> float:
+    """The part of a step's reward that goes to every agent (+100 all harvested, -50 at ``k_max``)."""
+    return float(sum(info[t] for t in _TERMINAL_TERMS))
+
+
 class HarvestAECEnv(AECEnv):
     """Multi-arm fruit picking as an agent-environment-cycle game (Sec. 3.2, Algorithm 1).
 
@@ -66,14 +81,8 @@ class HarvestAECEnv(AECEnv):
         self.render_mode = None
         self.possible_agents = [g.name for g in self.game.robot.groups]
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
-        size = self.game.action_codec.joint_size
-        obs_space = spaces.Dict({
-            "observation": self.game.observation_space,
-            "action_mask": spaces.Box(0, 1, (size,), dtype=np.int8),
-        })
-        self.observation_spaces = {a: obs_space for a in self.possible_agents}
-        self.action_spaces = {a: spaces.Discrete(size) for a in self.possible_agents}
-        self._zero_mask = np.zeros(size, dtype=np.int8)
+        self.observation_spaces, self.action_spaces = agent_spaces(self.game, self.possible_agents)
+        self._zero_mask = np.zeros(self.game.action_codec.joint_size, dtype=np.int8)
 
     def observation_space(self, agent: str) -> spaces.Space:
         return self.observation_spaces[agent]
@@ -107,8 +116,7 @@ class HarvestAECEnv(AECEnv):
         self._cumulative_rewards[agent] = 0.0
         self._state, reward, terminated, truncated, info = self.game.step(int(action))
         self._mask = info["action_mask"]
-        terminal = sum(info[t] for t in _TERMINAL_TERMS)
-        self.rewards = dict.fromkeys(self.agents, terminal)
+        self.rewards = dict.fromkeys(self.agents, terminal_reward(info))
         self.rewards[agent] = reward
         self.infos = {a: {} for a in self.agents}
         self.infos[agent] = {k: v for k, v in info.items() if k != "action_mask"}

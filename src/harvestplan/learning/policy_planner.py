@@ -282,6 +282,7 @@ def register() -> None:
     """Add ``ppo`` and ``ppo-best-of-k`` to the planner registry (the policy loads on first use)."""
     from harvestplan.planners.registry import register_planner
 
-    register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding")
+    register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding",
+                     extra="rl")
     register_planner("ppo-best-of-k", PPOBestOfKPlanner,
-                     "learned policy, best of k sampled rollouts on the public scene (option k, default 8)")
+                     "learned policy, best of k sampled rollouts on the public scene (option k, default 8)", extra="rl")
