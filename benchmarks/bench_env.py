@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import platform
+import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import masked_random_action
 
 from harvestplan.game import MultiArmHarvestEnv, RewardConfig
 from harvestplan.scene.generators import uniform_scene, with_retries
 from harvestplan.sim.plan import Plan, execute_plan
 from harvestplan.sim.simulator import Simulator
+
+from conftest import masked_random_action
 
 
 def _play(env: MultiArmHarvestEnv, scene, seed: int) -> tuple[list[tuple[int, int, int, int]], float, dict]:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import masked_random_action, run_random_episode
 
 from harvestplan.errors import FruitCapacityError, HarvestPlanError
 from harvestplan.game import MultiArmHarvestEnv
 from harvestplan.scene.generators import uniform_scene
+
+from conftest import masked_random_action, run_random_episode
 
 
 @pytest.mark.parametrize("kwargs", [

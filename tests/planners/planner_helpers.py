@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from harvestplan.robot.description import Robot
 from harvestplan.scene.generators import make_scene, with_retries
 from harvestplan.scene.scene import Scene

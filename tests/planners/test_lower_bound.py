@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from harvestplan.planners.cpsat import lower_bound, relaxation, analytic_bound
+from harvestplan.planners.cpsat import analytic_bound, lower_bound, relaxation
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
 from harvestplan.scene.generators import make_scene

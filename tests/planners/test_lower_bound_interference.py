@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_lower_bound import _optimum
 
 from harvestplan.planners.cpsat import lower_bound, relaxation
 from harvestplan.planners.cpsat_arms import _unshortened
 from harvestplan.planners.cpsat_model import height_windows, jackson_window_bound
 from harvestplan.planners.state import PlanningState
 from harvestplan.scene.scene import Scene
-
-from test_lower_bound import _optimum
 
 # two fruits at the same height in the band both groups reach (z in [0.8, 1.2]), far apart in x
 SAME_HEIGHT = [[0.1, 0.25, 1.0], [1.1, 0.25, 1.0]]

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from harvestplan.planners.genetic import random_population, reach_table
 from harvestplan.planners.registry import available_planners, get_planner
 from harvestplan.planners.replan import ReplanPlanner
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.tao_ga import TaoGAPlanner, decode_one, mtsp_fitness, mtsp_start
-from harvestplan.planners.genetic import random_population, reach_table
 from harvestplan.sim.plan import FastPlanEvaluator
 
 from planner_helpers import FAST_OPTIONS, dynamic_scene, static_scene

@@ -10,11 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sim_invariants import random_plan, random_scene, robot_for
 
 from harvestplan.robot.description import paper_robot
 from harvestplan.scene.generators import clustered_scene, uniform_scene, with_retries
 from harvestplan.sim.plan import FastPlanEvaluator, execute_plan
+
+from sim_invariants import random_plan, random_scene, robot_for
 
 
 @pytest.mark.parametrize("dynamic", [False, True])

@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sim_invariants import check_accounting, check_trace, drive_random, random_plan, random_scene, robot_for
 
 from harvestplan.sim.plan import execute_plan
 from harvestplan.sim.simulator import Simulator
+
+from sim_invariants import check_accounting, check_trace, drive_random, random_plan, random_scene, robot_for
 
 seeds = st.integers(0, 2**32 - 1)
 

@@ -6,15 +6,16 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sim_invariants import check_accounting, check_trace, drive_random, random_robot, random_scene
 
 from harvestplan.errors import InvalidDecisionError, PlanError
-from harvestplan.robot.description import ArmSpec, GroupSpec, Robot, paper_robot
+from harvestplan.robot.description import GroupSpec, Robot, paper_robot
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan, execute_plan
 from harvestplan.sim.simulator import Simulator
+
+from sim_invariants import check_accounting, check_trace, drive_random, random_robot, random_scene
 
 
 def _one_arm_robot(rng: np.random.Generator) -> Robot:

@@ -50,7 +50,7 @@ def bench(
         for c in ("planner", "fruits", "calc s", "makespan s"):
             t.add_column(c, justify="right")
         for r in plans:
-            t.add_row(r["planner"], str(r["num_fruits"]), f"{r['calc_s']:.3f}", f"{r['makespan_s']:.1f}")
+            t.add_row(str(r["planner"]), str(r["num_fruits"]), f"{r['calc_s']:.3f}", f"{r['makespan_s']:.1f}")
         out_console.print(t)
 
 

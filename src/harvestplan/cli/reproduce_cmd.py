@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+
 from harvestplan.cli.common import JsonOption, emit_json, files_record, guard_outputs, out_console, progress_bar
 
 

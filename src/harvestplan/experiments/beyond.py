@@ -19,18 +19,35 @@ def _mean_table(recs: list[Rec], key: str) -> dict[tuple[object, str], tuple[flo
                 float(np.mean([r["metrics"]["planning_time_s"] for r in v]))) for k, v in acc.items()}
 
 
-def _plot(rep: Report, name: str, table: dict, xlabel: str, caption: str, col: int = 0, ylabel: str = "mean makespan (s)") -> None:
+def _spread(recs: list[Rec], key: str, col: int) -> dict[tuple[object, str], tuple[float, int]]:
+    """(x, planner) -> (standard deviation over scenes of makespan (col 0) or remaining (col 1), scenes)."""
+    acc: dict[tuple[object, str], list[float]] = defaultdict(list)
+    for r in recs:
+        x = r["job"][key] if key != "setting" else float(r["job"]["setting"].partition(":")[2] or 0)
+        acc[(x, r["job"]["planner"])].append(_mk(r) if col == 0 else float(r["metrics"]["remaining"]))
+    return {k: (float(np.std(v, ddof=1)) if len(v) > 1 else 0.0, len(v)) for k, v in acc.items()}
+
+
+def _plot(rep: Report, name: str, recs: list[Rec], key: str, xlabel: str, caption: str, col: int = 0,
+          ylabel: str = "mean makespan (s)") -> None:
+    """One line per planner: the mean over scenes with error bars of one standard deviation."""
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    table = _mean_table(recs, key)
+    spread = _spread(recs, key, col)
+    counts = sorted({n for _, n in spread.values()})
+    fig, ax = plt.subplots(figsize=(6.5, 4.6))
     planners = list(dict.fromkeys(p for _, p in table))
     for p in planners:
         xs = sorted(x for x, q in table if q == p)
-        ax.plot(xs, [table[(x, p)][col] for x in xs], marker="o", label=p)
+        ax.errorbar(xs, [table[(x, p)][col] for x in xs], yerr=[spread[(x, p)][0] for x in xs], marker="o",
+                    markersize=4, capsize=3, linewidth=1.2, label=p)
+    scenes = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+    ax.set_title(f"{caption}\n{scenes} scenes per point; mean, error bars one standard deviation", fontsize=10)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=min(len(planners), 5), frameon=False)
     fig.tight_layout()
     rep.figure(name, fig, caption)
 
@@ -46,7 +63,7 @@ def scale(rep: Report, recs: list[Rec]) -> None:
     table = _mean_table(recs, "num_fruits")
     rep.text("## Beyond the paper: larger scenes\n\nStatic uniform scenes; mean over layouts.")
     rep.table("beyond_scale", ["fruits", "planner", "mean makespan s", "mean remaining", "mean calc s"], _rows(table), 2)
-    _plot(rep, "beyond_scale", table, "fruits", "Makespan against the number of fruits")
+    _plot(rep, "beyond_scale", recs, "num_fruits", "fruits", "Makespan against the number of fruits")
 
 
 def many_arm(rep: Report, recs: list[Rec]) -> None:
@@ -73,9 +90,9 @@ def failure(rep: Report, recs: list[Rec]) -> None:
     rep.text("## Beyond the paper: per-attempt failure probability\n\nEach attempt fails independently with "
              "probability p (capped at 10 attempts per fruit); planners do not know which fruit will fail.")
     rep.table("beyond_failure", ["p fail", "planner", "mean makespan s", "mean remaining", "mean calc s"], _rows(table), 2)
-    _plot(rep, "beyond_failure_makespan", table, "per-attempt failure probability", "Makespan against failure rate")
-    _plot(rep, "beyond_failure_remaining", table, "per-attempt failure probability", "Remaining fruits against failure rate",
-          col=1, ylabel="mean remaining fruits")
+    _plot(rep, "beyond_failure_makespan", recs, "setting", "per-attempt failure probability", "Makespan against failure rate")
+    _plot(rep, "beyond_failure_remaining", recs, "setting", "per-attempt failure probability",
+          "Remaining fruits against failure rate", col=1, ylabel="mean remaining fruits")
 
 
 def noise(rep: Report, recs: list[Rec]) -> None:
@@ -87,7 +104,7 @@ def noise(rep: Report, recs: list[Rec]) -> None:
              "the robot meets the true fruit (fruits whose noisy position falls outside an arm's reach are "
              "still planned by the planners' view).")
     rep.table("beyond_noise", ["sigma m", "planner", "mean makespan s", "mean remaining", "mean calc s"], _rows(table), 3)
-    _plot(rep, "beyond_noise", table, "position noise sigma (m)", "Makespan against position noise")
+    _plot(rep, "beyond_noise", recs, "setting", "position noise sigma (m)", "Makespan against position noise")
 
 
 def by_section(recs: list[Rec]) -> dict[tuple, list[Rec]]:

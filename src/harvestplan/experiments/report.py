@@ -206,6 +206,7 @@ def figures(rep: Report, recs: list[Rec]) -> None:
         robot, scene = make_job_scene(Job(**j))
         res = execute_plan(robot, scene, Plan.from_lists(r["queues"]))
         tag = f"{j['planner']}_{j['num_fruits']}"
-        rep.figure(f"fig6_paths_{tag}", plot_paths(res, robot, scene, title=f"{j['planner']}, {j['num_fruits']} fruits: "
-                                                    f"makespan {res.makespan_s:.1f} s"), f"Paths, {j['planner']}, {j['num_fruits']} fruits")
-        rep.figure(f"gantt_{tag}", plot_gantt(res, robot), f"Gantt chart, {j['planner']}, {j['num_fruits']} fruits")
+        title = f"{j['planner']}, {j['num_fruits']} fruits, layout 0 (one scene): makespan {res.makespan_s:.1f} s"
+        rep.figure(f"fig6_paths_{tag}", plot_paths(res, robot, scene, title=title),
+                   f"Paths, {j['planner']}, {j['num_fruits']} fruits")
+        rep.figure(f"gantt_{tag}", plot_gantt(res, robot, title=title), f"Gantt chart, {j['planner']}, {j['num_fruits']} fruits")

@@ -63,7 +63,7 @@ def _arm_section(result: SimResult, robot: Robot, scene: Scene, arm_id: int) -> 
             "fruit_id": at.fruit_id, "attempt": at.attempt_no, "success": at.success, "dropped": at.dropped,
             "fruit_m": [float(v) for v in scene.positions_m[at.fruit_id]], "stages": stages,
         })
-    moves = [
+    moves: list[dict[str, Any]] = [
         {"axis": m.axis, "start_s": m.start_s, "duration_s": m.duration_s, "from_m": m.from_m, "to_m": m.to_m}
         for m in sorted(tr.moves, key=lambda m: m.start_s)
         if (m.axis in "xy" and m.entity == arm_id) or (m.axis == "z" and m.entity == g)
@@ -117,7 +117,12 @@ def read_plan(path: str | Path) -> tuple[Plan, dict[str, Any]]:
         d = json.loads(p.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise PlanError(f"plan file {p} is not valid JSON: {exc}") from None
-    return plan_from_dict(d, p.name), d
+    from harvestplan.schemas import check_format, validate
+
+    check_format(d, PLAN_FORMAT, f"plan file {p.name}", PlanError)
+    plan = plan_from_dict(d, p.name)  # the specific messages first, then the whole file against its schema
+    validate(d, "plan", f"plan file {p.name}", PlanError)
+    return plan, d
 
 
 def check_fits(content: dict[str, Any], robot: Robot, scene: Scene) -> list[str]:

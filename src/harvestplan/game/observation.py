@@ -47,11 +47,10 @@ import numpy as np
 from gymnasium import spaces
 
 from harvestplan.errors import FruitCapacityError
+from harvestplan.game import _kernels as _k
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.game import _kernels as _k
 from harvestplan.sim.simulator import Simulator
-
 
 TIME_CAP = 10.0  # time features are clipped to [0, TIME_CAP] (ten reference picks / horizons)
 

@@ -8,6 +8,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import AECEnv
 
+from harvestplan.errors import InvalidDecisionError
 from harvestplan.game.env import MultiArmHarvestEnv
 
 _TERMINAL_TERMS = ("r_harvested", "r_truncation")
@@ -98,7 +99,7 @@ class HarvestAECEnv(AECEnv):
         self._cumulative_rewards = dict.fromkeys(self.agents, 0.0)
         self.terminations = dict.fromkeys(self.agents, False)
         self.truncations = dict.fromkeys(self.agents, False)
-        self.infos = {a: {} for a in self.agents}
+        self.infos: dict[str, dict[str, Any]] = {a: {} for a in self.agents}
         self.agent_selection = self.possible_agents[self.game.simulator.deciding_group]
 
     def observe(self, agent: str) -> dict[str, np.ndarray]:
@@ -113,6 +114,8 @@ class HarvestAECEnv(AECEnv):
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
             return
+        if action is None:
+            raise InvalidDecisionError(f"{agent!r} is live: step it with an action, not None")
         self._cumulative_rewards[agent] = 0.0
         self._state, reward, terminated, truncated, info = self.game.step(int(action))
         self._mask = info["action_mask"]

@@ -2,15 +2,32 @@
 
     python -m harvestplan.learning.curves runs/cpu docs/img/training_cpu.png
 
-Panels: held-out evaluation (static makespan, dynamic remaining fruits) per step; training
-episode makespan and return; PPO losses (value, policy gradient, entropy).
+One quantity per axis, each on its own scale: held-out static and dynamic makespan (s),
+held-out remaining fruits (dynamic), training episode makespan (s) and return, and the PPO
+losses (value, policy gradient, entropy) each in its own panel, since their scales differ by
+orders of magnitude. Legends sit under their axes, clear of the data.
 """
 
 from __future__ import annotations
 
 import csv
+import math
 import sys
 from pathlib import Path
+from typing import Any
+
+# (source, column, panel title, y label); source "eval" = eval.csv, "train" = progress.csv
+PANELS: tuple[tuple[str, tuple[tuple[str, str], ...], str, str], ...] = (
+    ("eval", (("eval_static_makespan_s", "static"), ("eval_dynamic_makespan_s", "dynamic")),
+     "held-out makespan (greedy decoding)", "makespan (s)"),
+    ("eval", (("eval_dynamic_remaining", "dynamic"),), "held-out remaining fruits", "fruits"),
+    ("train", (("charts/makespan_s", "episode"),), "training episode makespan", "makespan (s)"),
+    ("train", (("charts/episode_return", "episode"),), "training episode return", "return"),
+    ("train", (("train/value_loss", "value"),), "value loss", "loss"),
+    ("train", (("train/policy_gradient_loss", "policy gradient"),), "policy-gradient loss", "loss"),
+    ("train", (("train/entropy_loss", "entropy"),), "entropy loss", "loss"),
+    ("train", (("train/approx_kl", "approx. KL"),), "approximate KL divergence", "KL"),
+)
 
 
 def _read(path: Path) -> dict[str, list[float]]:
@@ -27,42 +44,51 @@ def _read(path: Path) -> dict[str, list[float]]:
     return cols
 
 
+def _series(data: dict[str, list[float]], step_key: str, key: str) -> tuple[list[float], list[float]]:
+    """Steps and values of ``key`` where both are finite."""
+    pairs = [(s, v) for s, v in zip(data.get(step_key, []), data.get(key, [])) if math.isfinite(s) and math.isfinite(v)]
+    return [p[0] for p in pairs], [p[1] for p in pairs]
+
+
+def _panel(ax: Any, data: dict[str, list[float]], step_key: str, columns: tuple[tuple[str, str], ...],
+           title: str, ylabel: str) -> bool:
+    """Draw one panel; False when the run logged none of its columns."""
+    drawn = False
+    for (key, label), marker in zip(columns, ("o", "s")):
+        xs, ys = _series(data, step_key, key)
+        if xs:
+            ax.plot(xs, ys, marker=marker if len(xs) < 60 else None, markersize=3, linewidth=1.0, label=label)
+            drawn = True
+    ax.set(title=title, xlabel="env steps", ylabel=ylabel)
+    ax.grid(alpha=0.3)
+    if drawn and len(columns) > 1:
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=len(columns), fontsize=8, frameon=False)
+    return drawn
+
+
 def plot_run(run_dir: str | Path, out_png: str | Path) -> Path:
-    """Write the curves of ``run_dir`` to ``out_png``; returns the path."""
+    """Write the curves of ``run_dir`` to ``out_png`` (atomically); returns the path."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from harvestplan.plotting.gantt import save_figure
+
     run = Path(run_dir)
     ev = _read(run / "eval.csv")
     tb_dirs = sorted((run / "tb").glob("*"))
     prog = _read(tb_dirs[-1] / "progress.csv") if tb_dirs else {}
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4))
-    if ev:
-        ax[0].plot(ev["step"], ev["eval_static_makespan_s"], "o-", label="static makespan (s)")
-        ax[0].plot(ev["step"], ev["eval_dynamic_makespan_s"], "s-", label="dynamic makespan (s)")
-        a2 = ax[0].twinx()
-        a2.plot(ev["step"], ev["eval_dynamic_remaining"], "r:", label="dynamic remaining")
-        a2.set_ylabel("remaining fruits")
-        ax[0].legend(loc="upper right", fontsize=8)
-    ax[0].set(title="held-out evaluation (greedy decoding)", xlabel="env steps")
-    steps = prog.get("time/total_timesteps", [])
-    for key, label in (("charts/makespan_s", "episode makespan (s)"), ("charts/episode_return", "episode return")):
-        if key in prog:
-            ax[1].plot(steps, prog[key], label=label)
-    ax[1].set(title="training episodes", xlabel="env steps")
-    ax[1].legend(fontsize=8)
-    for key in ("train/value_loss", "train/policy_gradient_loss", "train/entropy_loss"):
-        if key in prog:
-            ax[2].plot(steps, prog[key], label=key.split("/")[1])
-    ax[2].set(title="PPO losses", xlabel="env steps")
-    ax[2].legend(fontsize=8)
+    sources = {"eval": (ev, "step"), "train": (prog, "time/total_timesteps")}
+    fig, axes = plt.subplots(2, 4, figsize=(17, 7.5))
+    for ax, (source, columns, title, ylabel) in zip(axes.flat, PANELS):
+        data, step_key = sources[source]
+        if not _panel(ax, data, step_key, columns, title, ylabel):
+            ax.set_visible(False)
+    fig.suptitle(f"training run {run.name}")
     fig.tight_layout()
     out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=90)
-    plt.close(fig)
+    save_figure(fig, out, dpi=90)
     return out
 
 

@@ -33,8 +33,15 @@ from typing import Any
 import numpy as np
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners.cpsat_model import (UNIT_S, Relaxation, analytic_bound, build_model_beam,
-                                              jackson_window_bound, relaxation, setup_load_bound)
+from harvestplan.planners.cpsat_model import (
+    UNIT_S,
+    Relaxation,
+    analytic_bound,
+    build_model_beam,
+    jackson_window_bound,
+    relaxation,
+    setup_load_bound,
+)
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene

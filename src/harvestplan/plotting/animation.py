@@ -98,7 +98,7 @@ def render_gif(result: SimResult, robot: Robot, scene: Scene, path: str | Path, 
         buf = io.BytesIO()
         fig.savefig(buf, format="png")
         buf.seek(0)
-        frames.append(Image.open(buf).convert("P", palette=Image.ADAPTIVE))
+        frames.append(Image.open(buf).convert("P", palette=Image.Palette.ADAPTIVE))
         if progress is not None:
             progress(k + 1, n_frames)
     plt.close(fig)

@@ -17,7 +17,7 @@ STAGE_COLOURS = {
 }
 
 
-def arm_colour(arm_id: int) -> str:
+def arm_colour(arm_id: int) -> tuple[float, float, float, float]:
     """A distinct colour per arm (tab10 cycle)."""
     import matplotlib.pyplot as plt
 

@@ -124,7 +124,11 @@ def read_json(path: str | Path) -> Scene:
         raise SceneError(f"cannot read scene file {p}: {exc}") from None
     except json.JSONDecodeError as exc:
         raise SceneError(f"{p.name} is not valid JSON: {exc}") from None
-    scene = scene_from_dict(d, p.name)
+    from harvestplan.schemas import check_format, validate
+
+    check_format(d, SCENE_FORMAT, f"scene file {p.name}", SceneError)
+    scene = scene_from_dict(d, p.name)  # the specific messages first, then the whole file against its schema
+    validate(d, "scene", f"scene file {p.name}", SceneError)
     return scene if scene.name else scene.with_(name=p.stem)
 
 
