@@ -45,16 +45,16 @@ if TYPE_CHECKING:
     from harvestplan.sim.metrics import SimResult
     from harvestplan.sim.plan import Plan
     from harvestplan.sim.simulator import Simulator
-    from harvestplan.solve import Solution, make_scene, simulate, solve
+    from harvestplan.solver import Solution, make_scene, simulate, solve
 
 __version__ = "0.1.0"
 
 # name -> module it lives in, imported on first access (PEP 562) so `import harvestplan` stays light
 _LAZY = {
-    "solve": "harvestplan.solve", "simulate": "harvestplan.solve", "Solution": "harvestplan.solve",
+    "solve": "harvestplan.solver", "simulate": "harvestplan.solver", "Solution": "harvestplan.solver",
     "load_robot": "harvestplan.robot.io", "save_robot": "harvestplan.robot.io",
     "load_scene": "harvestplan.scene.io", "save_scene": "harvestplan.scene.io",
-    "make_scene": "harvestplan.solve",
+    "make_scene": "harvestplan.solver",
     "read_plan": "harvestplan.export.plan_file",
     "available_planners": "harvestplan.planners.registry", "get_planner": "harvestplan.planners.registry",
     "planner_info": "harvestplan.planners.registry", "register_planner": "harvestplan.planners.registry",

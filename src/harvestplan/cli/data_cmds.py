@@ -80,7 +80,7 @@ def scene(
 ) -> None:
     """Generate a fruit scene file (uniform or an uneven clustered canopy) in the robot's workspace."""
     from harvestplan.scene.io import save_scene
-    from harvestplan.solve import make_scene
+    from harvestplan.solver import make_scene
 
     guard_outputs([out], force)
     sc = make_scene(get_robot(robot), num_fruits, seed=seed, kind=kind, p_two_attempts=0.2 if dynamic else 0.0)

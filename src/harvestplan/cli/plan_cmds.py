@@ -36,7 +36,7 @@ def plan(
     json_out: JsonOption = False,
 ) -> None:
     """Plan a scene for a robot and write the plan file a controller can replay."""
-    from harvestplan.solve import solve
+    from harvestplan.solver import solve
 
     guard_outputs([out] + ([gantt] if gantt else []), force)
     rb = get_robot(robot)

@@ -1,4 +1,4 @@
-"""Planners by name, for the CLI, the experiments and :func:`harvestplan.solve`.
+"""Planners by name, for the CLI, the experiments and :func:`harvestplan.solver`.
 
     from harvestplan.planners.registry import get_planner, available_planners
     get_planner("greedy").solve(robot, scene, seed=0)
