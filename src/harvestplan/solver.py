@@ -165,7 +165,7 @@ def simulate(robot: Robot | str | Path, scene: Scene | str | Path, plan: Plan | 
 
 def make_scene(robot: Robot | str | Path, num_fruits: int, *, seed: int = 0, kind: str = "uniform",
                p_two_attempts: float = 0.0) -> Scene:
-    """A generated scene: ``kind`` ``"uniform"`` or ``"clustered"`` fruits in ``robot``'s workspace.
+    """A generated scene of family ``kind`` (``"uniform"``, ``"clustered"``, ...; harvestplan.scene.families).
 
     With ``p_two_attempts > 0`` each fruit needs two attempts with that probability (the paper's
     dynamic scene, Sec. 4.2.2; hidden from planners). Same seed, same scene (the CLI's

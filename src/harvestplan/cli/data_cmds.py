@@ -9,6 +9,9 @@ from typing import Annotated, Any
 import typer
 
 from harvestplan.cli.common import JsonOption, RobotOption, emit_json, files_record, get_robot, guard_outputs, out_console
+from harvestplan.scene.families import FAMILY_NAMES, family
+
+_KIND_HELP = "Scene family: " + "; ".join(f"{k} ({family(k)[1]})" for k in FAMILY_NAMES) + "."
 
 
 def _planner_rows() -> list[dict[str, Any]]:
@@ -71,14 +74,14 @@ def robot(
 def scene(
     out: Annotated[Path, typer.Option(help="Scene file to write (.csv or .json).")],
     num_fruits: Annotated[int, typer.Option(help="Number of fruits.")] = 25,
-    kind: Annotated[str, typer.Option(help="uniform or clustered.")] = "clustered",
+    kind: Annotated[str, typer.Option(help=_KIND_HELP)] = "clustered",
     robot: RobotOption = "paper",
     dynamic: Annotated[bool, typer.Option(help="Store attempts needed (p=0.2 of needing two).")] = False,
     seed: Annotated[int, typer.Option(help="Seed.")] = 0,
     force: Annotated[bool, typer.Option(help="Overwrite an existing file.")] = False,
     json_out: JsonOption = False,
 ) -> None:
-    """Generate a fruit scene file (uniform or an uneven clustered canopy) in the robot's workspace."""
+    """Generate a fruit scene file from a named, seeded family (see --kind) in the robot's workspace."""
     from harvestplan.scene.io import save_scene
     from harvestplan.solver import make_scene
 
