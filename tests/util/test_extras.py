@@ -58,6 +58,13 @@ def test_demo_skips_planners_whose_extra_is_missing(no_ortools, no_torch, tmp_pa
     assert "greedy" in ran and not ran & {"cpsat", "ppo", "ppo-best-of-k"}
 
 
+def test_planners_listing_says_what_to_install(no_ortools, capsys):
+    """`planners` marks a planner whose extra is missing with the pip command, brackets intact."""
+    assert main(["planners"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.strip().startswith("cpsat"))
+    assert "pip install 'harvestplan[cpsat]'" in line
+
+
 def test_require_and_import_extra(no_ortools):
     """require_extra/import_extra raise MissingExtraError (an ImportError too) for a missing module."""
     with pytest.raises(MissingExtraError):

@@ -27,6 +27,8 @@ def _planner_rows() -> list[dict[str, Any]]:
 
 def planners(json_out: JsonOption = False) -> None:
     """List the registered planners, their options and the extra each needs."""
+    from rich.markup import escape
+
     from harvestplan.util.extras import install_hint
 
     rows = _planner_rows()
@@ -34,11 +36,11 @@ def planners(json_out: JsonOption = False) -> None:
         emit_json("planners", {"planners": rows})
         return
     for r in rows:
-        note = "" if r["available"] else f"  [yellow](needs {install_hint(r['extra'])})[/]"
+        note = "" if r["available"] else f"  [yellow](needs {escape(install_hint(r['extra']))})[/]"
         opts = ", ".join(f"{k}={v}" for k, v in r["options"].items() if k not in ("runner",))
-        out_console.print(f"[bold]{r['name']:>14}[/]  {r['description']}{note}")
+        out_console.print(f"[bold]{r['name']:>14}[/]  {escape(r['description'])}{note}")
         if opts:
-            out_console.print(f"{'':>16}options: {opts}")
+            out_console.print(f"{'':>16}options: {escape(opts)}")
 
 
 def robot(
