@@ -41,3 +41,5 @@ class FruitCapacityError(HarvestPlanError, ValueError):
 
 class SessionError(HarvestPlanError, ValueError):
     """An online session got an event it cannot apply (unknown fruit, unreported attempt, bad time)."""
+class MissingExtraError(HarvestPlanError, ImportError):
+    """An optional feature's dependencies are not installed; the message names the extra to install."""

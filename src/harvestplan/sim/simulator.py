@@ -22,8 +22,8 @@ import numpy as np
 
 from harvestplan.errors import InvalidDecisionError
 from harvestplan.robot.description import Robot
-from harvestplan.scene.scene import Scene
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
