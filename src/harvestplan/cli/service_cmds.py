@@ -8,7 +8,7 @@ import signal
 import sqlite3
 import threading
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 import typer
@@ -17,21 +17,26 @@ from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out
 from harvestplan.errors import HarvestPlanError
 from harvestplan.util.files import atomic_write_text
 
+if TYPE_CHECKING:
+    from harvestplan.service.client import ServiceClient
+
 
 def _need_grpc() -> None:
     try:
-        import grpc  # noqa: F401
         import google.protobuf  # noqa: F401
+        import grpc  # noqa: F401
     except ImportError:
         raise HarvestPlanError('the service needs grpcio and protobuf: pip install "harvestplan[service]"') from None
 
 
-def _read(path: Path | None, what: str) -> bytes | None:
-    if path is None:
-        return None
+def _read_bytes(path: Path, what: str) -> bytes:
     if not path.is_file():
         raise HarvestPlanError(f"{what} file {path} not found")
     return path.read_bytes()
+
+
+def _read(path: Path | None, what: str) -> bytes | None:
+    return None if path is None else _read_bytes(path, what)
 
 
 def serve(
@@ -56,7 +61,7 @@ def serve(
     token = token or os.environ.get("HARVESTPLAN_TOKEN") or None
     if (tls_cert is None) != (tls_key is None):
         raise HarvestPlanError("TLS needs both --tls-cert and --tls-key")
-    tls = None if tls_cert is None else (_read(tls_cert, "certificate"), _read(tls_key, "key"))
+    tls = None if tls_cert is None or tls_key is None else (_read_bytes(tls_cert, "certificate"), _read_bytes(tls_key, "key"))
     host = address.rsplit(":", 1)[0]
     if host not in ("127.0.0.1", "localhost", "[::1]") and token is None:
         console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
@@ -122,19 +127,22 @@ def robot_sim(
     rb = get_robot(robot)
     sc = robot_scene(get_scene(scene, rb, num_fruits, seed, kind, dynamic), seed, late, late_horizon, noise)
     sid = session_id or f"robot-sim-{planner}-{seed}"
+    client: LocalClient | ServiceClient
     if in_process:
         client = LocalClient(OnlineSession(rb, planner, seed=seed, max_fruits=max_fruits or max(sc.num_fruits, 1)))
     else:
         _need_grpc()
         from harvestplan.service.client import ServiceClient
 
+        assert server is not None  # checked above: --server or --in-process
         client = ServiceClient(server, sid, token=token or os.environ.get("HARVESTPLAN_TOKEN"),
                                tls_ca=_read(tls_ca, "CA certificate"))
         client.create(robot=robot, planner=planner, seed=seed, max_fruits=max_fruits)
+        remote = client
     with console.status(f"playing {sc.num_fruits} fruits against {planner}"):
         run = play(client, rb, sc, speed=speed)
     if not in_process:
-        client.close()
+        remote.close()
     lat = np.array(run.latencies_s) * 1e3
     summary = {**run.result.to_dict(), "session_id": sid, "planner": planner, "seed": seed,
                "picks": [list(p) for p in run.picks], "decisions": len(run.assignments),
@@ -143,7 +151,7 @@ def robot_sim(
     if out is not None:
         atomic_write_text(out, json.dumps(summary, indent=1))
     if json_out:
-        emit_json(summary)
+        emit_json("robot-sim-run", summary)
     else:
         out_console.print(run.result.summary())
         out_console.print(f"decision latency p50 {summary['latency_ms_p50']:.2f} ms, p99 {summary['latency_ms_p99']:.2f} ms")
