@@ -6,6 +6,7 @@ import json
 import os
 import signal
 import sqlite3
+import sys
 import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -51,6 +52,7 @@ def serve(
     max_events: Annotated[int, typer.Option(help="Events per session at most.")] = 200_000,
     rate: Annotated[float, typer.Option(help="Events per second per session (sustained).")] = 2000.0,
     ready_file: Annotated[Path | None, typer.Option(help="Write {grpc_port, http_port} JSON here once serving.")] = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the bound ports as one JSON record once serving.")] = False,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
     _need_grpc()
@@ -84,6 +86,9 @@ def serve(
                                    "--http-port (or -1 for none)") from None
         view_port = int(view.server_address[1])
     server.start()
+    if json_out:
+        emit_json("serve-ready", {"grpc_port": port, "http_port": view_port, "sessions_resumed": len(service.hosted)})
+        sys.stdout.flush()
     console.print(f"serving gRPC on {host}:{port} ({len(service.hosted)} sessions resumed from {journal})"
                   + (f", live view on http://{host}:{view_port}/" if view_port >= 0 else ""))
     if ready_file is not None:
