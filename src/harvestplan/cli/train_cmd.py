@@ -14,7 +14,10 @@ from harvestplan.cli.common import out_console
 def train(
     out: Annotated[Path, typer.Option(help="Run folder: checkpoints/, TensorBoard logs (tb/), eval.csv, config.toml.")],
     config: Annotated[Path | None, typer.Option(help="Training TOML (see docs/learning.md); default: --preset.")] = None,
-    preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores) or paper (1e8, 1e6, 1e8 steps).")] = "cpu",
+    preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores), paper (1e8, 1e6, "
+                                             "1e8 steps) or cpu-expert (expert iteration from a policy, on the scene "
+                                             "families).")] = "cpu",
+    init_policy: Annotated[str | None, typer.Option(help="Start from this policy file ('shipped': the package's).")] = None,
     resume: Annotated[bool, typer.Option(help="Continue from OUT/checkpoints/last (the step count continues).")] = False,
     network: Annotated[str | None, typer.Option(help="Override the network: fruit_attention or paper.")] = None,
     no_bc: Annotated[bool, typer.Option("--no-bc", help="Pure PPO: no behaviour-cloning warm start.")] = False,
@@ -35,6 +38,8 @@ def train(
         cfg = cfg.with_(network=network)
     if no_bc:
         cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
+    if init_policy is not None:
+        cfg = cfg.with_(init_policy=init_policy)
     res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s)
     out_console.print(f"done: {res.steps} steps; last eval score {res.last_score:.1f}, best {res.best_score:.1f}")
     out_console.print(f"best policy: {res.best}")

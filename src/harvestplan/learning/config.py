@@ -36,7 +36,10 @@ from typing import Any
 from harvestplan.errors import ConfigError
 
 STAGE_MODES = ("fixed", "counts", "random")
-PRESETS = ("cpu", "paper")
+PRESETS = ("cpu", "paper", "cpu-expert")
+TRAIN_FAMILIES = ("uniform", "clustered", "clumps", "top-heavy", "branches", "sparse")
+"""Families the ``cpu-expert`` preset trains on; the others (overlap, one-side, bottom-heavy, dense)
+are held out for ``benchmarks/bench_quality.py``."""
 
 
 def _take(cls: type, data: dict[str, Any], where: str) -> Any:
@@ -62,8 +65,12 @@ class StageConfig:
         mode: ``fixed``, ``counts`` or ``random`` (module docstring).
         steps: Environment steps of PPO in this stage.
         min_fruits, max_fruits: Fruit count range of the scenes (inclusive).
-        scene_kind: Scene generator, ``uniform`` or ``clustered``; ``mixed`` alternates.
+        scene_kind: Scene family (:data:`harvestplan.scene.families.FAMILY_NAMES`); ``mixed``
+            alternates uniform and clustered.
         p_two_attempts: Probability that a fruit needs two attempts (dynamic scenes, Sec. 4.2.2).
+        families: When not empty, each scene's family is drawn uniformly from these (instead
+            of ``scene_kind``); the families a policy trained on are recorded in its file, so
+            benchmarks can hold others out.
     """
 
     name: str
@@ -73,8 +80,12 @@ class StageConfig:
     max_fruits: int = 50
     scene_kind: str = "uniform"
     p_two_attempts: float = 0.0
+    families: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        from harvestplan.scene.families import FAMILY_NAMES
+
+        object.__setattr__(self, "families", tuple(self.families))
         if self.mode not in STAGE_MODES:
             raise ConfigError(f"stage {self.name!r}: mode {self.mode!r} unknown; choose one of {list(STAGE_MODES)}")
         object.__setattr__(self, "steps", int(self.steps))
@@ -82,8 +93,10 @@ class StageConfig:
             raise ConfigError(f"stage {self.name!r}: steps must be >= 0")
         if not 1 <= self.min_fruits <= self.max_fruits:
             raise ConfigError(f"stage {self.name!r}: need 1 <= min_fruits <= max_fruits, got {self.min_fruits}, {self.max_fruits}")
-        if self.scene_kind not in ("uniform", "clustered", "mixed"):
-            raise ConfigError(f"stage {self.name!r}: scene_kind must be uniform, clustered or mixed")
+        for kind in (self.scene_kind, *self.families):
+            if kind not in (*FAMILY_NAMES, "mixed"):
+                raise ConfigError(f"stage {self.name!r}: scene family {kind!r} unknown; choose one of "
+                                  f"{[*FAMILY_NAMES, 'mixed']}")
         if not 0.0 <= self.p_two_attempts <= 1.0:
             raise ConfigError(f"stage {self.name!r}: p_two_attempts must be in [0, 1]")
 
@@ -189,6 +202,8 @@ class TrainConfig:
         eval_scenes: Held-out scenes per evaluation (fruit counts 25 and 50, alternating).
         eval_seed: First seed of the held-out evaluation scenes.
         checkpoint_every_steps: Write a checkpoint every this many env steps.
+        init_policy: Start from this policy file's weights ("shipped": the package's policy)
+            instead of a fresh network; cloning and PPO then fine-tune it.
         ppo, net, bc: Sub-configs.
         stages: The curriculum, in order.
     """
@@ -202,6 +217,7 @@ class TrainConfig:
     eval_scenes: int = 8
     eval_seed: int = 900_000
     checkpoint_every_steps: int = 20_000
+    init_policy: str = ""
     ppo: PPOConfig = field(default_factory=PPOConfig)
     net: NetConfig = field(default_factory=NetConfig)
     bc: BCConfig = field(default_factory=BCConfig)
@@ -275,6 +291,20 @@ def _preset_dict(name: str) -> dict[str, Any]:
                     {"name": "varying-counts", "mode": "counts", "steps": 10_000, "min_fruits": 20, "max_fruits": 50},
                     {"name": "random", "mode": "random", "steps": 600_000, "min_fruits": 20, "max_fruits": 50,
                      "scene_kind": "mixed", "p_two_attempts": 0.1},
+                ]}
+    if name == "cpu-expert":
+        # issue 11, one round of expert iteration (about 25 min on 2 cores): the shipped policy's own plans,
+        # improved by ppo-search (policy sampling + local search, 1 s each), on the training families and
+        # 10-50 fruits become the cloning targets of the same network; then PPO (gamma 1) on those families.
+        return {"preset": "cpu-expert", "init_policy": "shipped", "eval_every_steps": 20_000,
+                "checkpoint_every_steps": 20_000, "eval_scenes": 16,
+                "ppo": {"n_envs": 8, "n_steps": 128, "batch_size": 256, "n_epochs": 4, "learning_rate": 3e-5,
+                        "gamma": 1.0, "clip_range": 0.1, "ent_coef": 0.0, "target_kl": 0.02},
+                "bc": {"teacher": "ppo-search", "episodes": 360, "teacher_budget_s": 1.0, "epochs": 4,
+                       "learning_rate": 1e-4},
+                "stages": [
+                    {"name": "families", "mode": "random", "steps": 60_000, "min_fruits": 10, "max_fruits": 50,
+                     "families": list(TRAIN_FAMILIES), "p_two_attempts": 0.1},
                 ]}
     raise ConfigError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
 

@@ -78,7 +78,8 @@ class StageSampler:
                 idx = rng.choice(self.base.num_fruits, size=n, replace=False)
                 scene = Scene(self.base.positions_m[idx], name=f"fixed-subset-{n}")
             else:
-                kind = st.scene_kind if st.scene_kind != "mixed" else ("uniform", "clustered")[int(rng.integers(2))]
+                kinds = st.families or (("uniform", "clustered") if st.scene_kind == "mixed" else (st.scene_kind,))
+                kind = kinds[int(rng.integers(len(kinds)))] if len(kinds) > 1 else kinds[0]
                 scene = make_scene(self.robot, n, rng, kind)
         if st.p_two_attempts > 0:
             scene = with_retries(scene, rng, st.p_two_attempts)

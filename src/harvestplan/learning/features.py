@@ -116,13 +116,19 @@ class ObsLayout:
 @njit(cache=True)
 def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
             grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, obs_pos: np.ndarray, reach: np.ndarray,
-            appear: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, misc: np.ndarray, lo_b: np.ndarray,
-            span_b: np.ndarray, max_arms: int, out: np.ndarray, glob: np.ndarray) -> None:
+            appear: np.ndarray, grp_off: np.ndarray, misc: np.ndarray, lo_b: np.ndarray,
+            span_b: np.ndarray, view: np.ndarray, identity: bool, max_arms: int, out: np.ndarray,
+            glob: np.ndarray) -> None:
+    """Fill ``out [n_max, F]`` and ``glob [U]``; group slot ``h`` shows robot group ``view[h]`` (-1: none).
+
+    On the robot a layout was made for, ``view`` is the identity. On another robot it holds the
+    deciding group and its neighbour beam (:meth:`ObservationEncoder.view_for`); fruits that no
+    group of the view reaches are shown as padding.
+    """
     n = fruit_i.shape[0]
-    G = grp_f.shape[0]
+    Gv = view.shape[0]
     A = arm_f.shape[0]
-    F = out.shape[1]
-    pair0 = 8 + 2 * G
+    pair0 = 8 + 2 * Gv
     vx, vz, ax, az = rp[core.RP_VX], rp[core.RP_VZ], rp[core.RP_AX], rp[core.RP_AZ]
     out[:, :] = 0.0
     # scratch state for the probes
@@ -130,14 +136,23 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
     g_f = grp_f.copy()
     g_i = grp_i.copy()
     m = misc.copy()
-    buf = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (A + G))
+    buf = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (A + grp_f.shape[0]))
     lo, hi = grp_off[g], grp_off[g + 1]
     remaining = 0
+    visible = 0
     for f in range(min(n, n_rows)):
         if appear[f] > t + core.EPS:
             continue  # not detected yet: shown as padding
         st = fruit_i[f, core.FI_STATUS]
         done = core.is_terminal_status(st, A)
+        seen = False
+        for h in range(Gv):
+            if view[h] >= 0:
+                for b in range(grp_off[view[h]], grp_off[view[h] + 1]):
+                    seen = seen or reach[f, b]
+        if not done and not seen:
+            continue  # only groups outside the view reach it: padding for this view
+        visible += 1
         avail = core.is_available(f, t, fruit_i, appear, A)
         out[f, 0] = 1.0
         out[f, 1] = 1.0 if done else 0.0
@@ -148,16 +163,19 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
         for k in range(3):
             out[f, 5 + k] = (obs_pos[f, k] - lo_b[k]) / span_b[k]
         any_arm = False
-        for h in range(G):
+        for h in range(Gv):
+            gh = view[h]
+            if gh < 0:
+                continue
             best = np.inf
-            for b in range(grp_off[h], grp_off[h + 1]):
+            for b in range(grp_off[gh], grp_off[gh + 1]):
                 if reach[f, b]:
                     tt = max(axis_time(obs_pos[f, 0] - arm_f[b, core.AF_X], vx, ax),
-                             axis_time(obs_pos[f, 2] - grp_f[h, core.GF_Z], vz, az))
+                             axis_time(obs_pos[f, 2] - grp_f[gh, core.GF_Z], vz, az))
                     best = min(best, tt)
             if best < np.inf and not done:
                 out[f, 8 + h] = 1.0
-                out[f, 8 + G + h] = best / 10.0
+                out[f, 8 + Gv + h] = best / 10.0
         if avail and g >= 0:
             for b in range(lo, hi):
                 if not reach[f, b]:
@@ -177,37 +195,72 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
                 out[f, c + 4] = (buf[core.OUT_START] - max(t, arm_f[b, core.AF_AVAIL])) / 10.0
         out[f, 4] = 1.0 if any_arm else 0.0
     glob[:] = 0.0
-    if g >= 0:
-        glob[g] = 1.0
-    for h in range(G):
-        glob[G + 4 * h] = (grp_f[h, core.GF_Z] - lo_b[2]) / span_b[2]
-        glob[G + 4 * h + 1] = max(grp_f[h, core.GF_FREE] - t, 0.0) / 10.0 if grp_i[h, core.GI_DONE] == 0 else 0.0
-        glob[G + 4 * h + 2] = max(grp_f[h, core.GF_HELD] - t, 0.0) / 10.0
-        glob[G + 4 * h + 3] = 1.0 if grp_i[h, core.GI_DONE] == 1 else 0.0
-    for b in range(A):
-        glob[5 * G + 2 * b] = (arm_f[b, core.AF_X] - lo_b[0]) / span_b[0]
-        glob[5 * G + 2 * b + 1] = max(arm_f[b, core.AF_AVAIL] - t, 0.0) / 10.0
-    k = 5 * G + 2 * A
+    for h in range(Gv):
+        gh = view[h]
+        if gh < 0:
+            continue
+        if gh == g:
+            glob[h] = 1.0
+        glob[Gv + 4 * h] = (grp_f[gh, core.GF_Z] - lo_b[2]) / span_b[2]
+        glob[Gv + 4 * h + 1] = max(grp_f[gh, core.GF_FREE] - t, 0.0) / 10.0 if grp_i[gh, core.GI_DONE] == 0 else 0.0
+        glob[Gv + 4 * h + 2] = max(grp_f[gh, core.GF_HELD] - t, 0.0) / 10.0
+        glob[Gv + 4 * h + 3] = 1.0 if grp_i[gh, core.GI_DONE] == 1 else 0.0
+        for b in range(grp_off[gh], grp_off[gh + 1]):
+            slot = b if identity else h * max_arms + (b - grp_off[gh])
+            glob[5 * Gv + 2 * slot] = (arm_f[b, core.AF_X] - lo_b[0]) / span_b[0]
+            glob[5 * Gv + 2 * slot + 1] = max(arm_f[b, core.AF_AVAIL] - t, 0.0) / 10.0
+    k = glob.shape[0] - 3
     glob[k] = t / 300.0
-    glob[k + 1] = remaining / max(n, 1)
+    glob[k + 1] = remaining / max(n, 1) if identity else remaining / max(visible, 1)
     glob[k + 2] = remaining / 50.0
+
+
+def transfer_problem(layout: ObsLayout, robot: Robot) -> str | None:
+    """Why a policy of ``layout`` cannot run on ``robot`` through group views, or None when it can.
+
+    A policy sees ``layout.num_groups`` beams with up to ``layout.max_arms`` arms each; on a
+    robot with more beams, each decision shows the deciding beam and its neighbours
+    (:meth:`ObservationEncoder.view_for`). A beam with more arms than the layout's slots has no
+    view.
+    """
+    if (layout.num_groups, layout.num_arms, layout.max_arms) == (robot.num_groups, robot.num_arms,
+                                                                  robot.max_arms_per_group):
+        return None
+    if layout.num_arms != layout.num_groups * layout.max_arms:
+        return f"it was trained for a robot with unequal beams ({layout.num_arms} arms on {layout.num_groups} beams)"
+    if robot.max_arms_per_group > layout.max_arms:
+        return (f"it has {layout.max_arms} arm slots per beam and robot {robot.name!r} has a beam with "
+                f"{robot.max_arms_per_group} arms")
+    return None
 
 
 class ObservationEncoder:
     """Turns a :class:`Simulator` state into the flat observation of :class:`ObsLayout`.
 
     Args:
-        robot: The robot (fixes groups and arm slots).
+        robot: The robot the simulator runs.
         n_max: Fruit slots; a scene with more fruits raises ``ValueError``.
+        layout: The layout a policy was trained with, when it differs from ``robot``'s
+            (another number of beams, fewer arms on a beam): each observation then shows the
+            deciding beam and its neighbours (:meth:`view_for`). Default: ``robot``'s own.
 
     Example:
         >>> enc = ObservationEncoder(robot, n_max=50)
         >>> obs = enc.encode(sim, public_scene.observed_m)   # float32 [enc.layout.obs_dim]
     """
 
-    def __init__(self, robot: Robot, n_max: int) -> None:
+    def __init__(self, robot: Robot, n_max: int, layout: ObsLayout | None = None) -> None:
         self.robot = robot
-        self.layout = ObsLayout.for_robot(robot, n_max)
+        own = ObsLayout.for_robot(robot, n_max)
+        self.layout = own if layout is None else ObsLayout(int(n_max), layout.num_groups, layout.num_arms,
+                                                           layout.max_arms)
+        self.identity = (self.layout.num_groups, self.layout.num_arms, self.layout.max_arms) == (
+            own.num_groups, own.num_arms, own.max_arms)
+        if not self.identity:
+            why = transfer_problem(self.layout, robot)
+            if why is not None:
+                raise ValueError(f"this observation layout cannot show robot {robot.name!r}: {why}")
+        self._views = [self._make_view(g) for g in range(robot.num_groups)]
         b = robot.workspace_bounds()
         self._lo = np.ascontiguousarray(b[:, 0], dtype=np.float64)
         self._span = np.ascontiguousarray(np.maximum(b[:, 1] - b[:, 0], 1e-6), dtype=np.float64)
@@ -227,9 +280,25 @@ class ObservationEncoder:
         pos = sim.pos if observed_m is None else np.ascontiguousarray(observed_m, dtype=np.float64)
         g = sim.deciding_group
         _encode(g, sim.now_s, self.layout.n_max, sim.rp, sim.arm_f, sim.grp_f, sim.grp_i, sim.fruit_i, sim.pos,
-                pos, sim.reach, sim.appear, sim.grp_off, sim.arm_group, sim.misc, self._lo, self._span,
-                self.layout.max_arms, self._tokens, self._glob)
+                pos, sim.reach, sim.appear, sim.grp_off, sim.misc, self._lo, self._span, self.view_for(g),
+                self.identity, self.layout.max_arms, self._tokens, self._glob)
         return self._tokens, self._glob
+
+    def _make_view(self, g: int) -> np.ndarray:
+        G, Gv = self.robot.num_groups, self.layout.num_groups
+        if self.identity:
+            return np.arange(G, dtype=np.int64)
+        start = max(0, min(g, G - Gv))
+        return np.array([h if h < G else -1 for h in range(start, start + Gv)], dtype=np.int64)
+
+    def view_for(self, g: int) -> np.ndarray:
+        """Robot groups shown in the layout's group slots when group ``g`` decides, ``[layout.num_groups]``.
+
+        The identity on the layout's own robot. Otherwise a window of neighbouring beams that
+        holds ``g``, ``g`` as high in it as the robot allows (the upper slot when ``g`` has a
+        beam below); -1 marks an empty slot (a robot with fewer beams than the layout).
+        """
+        return self._views[g] if g >= 0 else self._views[0]
 
     def encode(self, sim: Simulator, observed_m: np.ndarray | None = None) -> np.ndarray:
         """The flat ``float32`` observation, shape ``[layout.obs_dim]`` (a new array)."""

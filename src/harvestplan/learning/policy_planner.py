@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from harvestplan.errors import PolicyFileError
-from harvestplan.learning.features import ObservationEncoder
+from harvestplan.learning.features import ObservationEncoder, ObsLayout, transfer_problem
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
@@ -87,8 +87,10 @@ class PolicyRunner:
     def __init__(self, policy: th.nn.Module, meta: dict[str, Any], robot: Robot) -> None:
         self.policy, self.meta, self.robot = policy, meta, robot
         self.network = meta["network"]
-        self.n_max = int(meta["layout"]["n_max"])
-        self.M = robot.max_arms_per_group
+        lay = meta["layout"]
+        self.n_max = int(lay["n_max"])
+        self.M = int(lay["max_arms"])  # arm slots of the policy's layout (a robot may have fewer)
+        self._layout = ObsLayout(self.n_max, int(lay["num_groups"]), int(lay["num_arms"]), self.M)
         self._enc: dict[int, ObservationEncoder] = {}
 
     @classmethod
@@ -113,7 +115,7 @@ class PolicyRunner:
             num_fruits = self.n_max
         enc = self._enc.get(num_fruits)
         if enc is None:
-            enc = self._enc[num_fruits] = ObservationEncoder(self.robot, max(num_fruits, 1))
+            enc = self._enc[num_fruits] = ObservationEncoder(self.robot, max(num_fruits, 1), self._layout)
         return enc
 
     def logits(self, sims: list[Simulator], observed_m: np.ndarray) -> np.ndarray:
@@ -162,6 +164,30 @@ class PolicyRunner:
         return out
 
 
+def check_robot(meta: dict[str, Any], robot: Robot, where: str) -> None:
+    """Raise :class:`PolicyFileError` when a policy cannot plan for ``robot``, naming what to use instead.
+
+    A per-fruit policy runs on its own robot, and without retraining on any robot whose beams
+    carry at most its arm slots (any number of beams: each decision sees the deciding beam and
+    its neighbour, :meth:`ObservationEncoder.view_for`). The paper's flat network is tied to
+    its robot.
+    """
+    from harvestplan.learning.policy_io import robot_hash
+
+    if meta.get("robot_hash") == robot_hash(robot):
+        return
+    lay = meta["layout"]
+    why = ("the paper's flat network (Fig. 4) is tied to the robot it was trained for"
+           if meta.get("network") != "fruit_attention"
+           else transfer_problem(ObsLayout(int(lay["n_max"]), int(lay["num_groups"]), int(lay["num_arms"]),
+                                           int(lay["max_arms"])), robot))
+    if why is not None:
+        raise PolicyFileError(f"policy {where} cannot plan for robot {robot.name!r}: {why}; use planner 'greedy' "
+                              "(fast) or 'best' (search) for this robot, or train a policy for it")
+    log.info("policy %s (trained for %s) runs on robot %s through beam views", where, meta.get("robot_name"),
+             robot.name)
+
+
 _LOADED: dict[str, tuple[th.nn.Module, dict[str, Any]]] = {}
 
 
@@ -208,16 +234,16 @@ class PPOPlanner(OnlinePlanner):
     def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator) -> None:
         import torch as th
 
-        from harvestplan.learning.policy_io import check_compatible
-
         if self._error is not None:
             raise self._error
         if self._given is not None:
-            check_compatible(self._given.meta, robot=robot, n_max=None, where="the given policy")
+            check_robot(self._given.meta, robot, "the given policy")
+            if self._given.robot is not robot:
+                self._runner = PolicyRunner(self._given.policy, self._given.meta, robot)
             return
         th.set_num_threads(1)  # planning runs on one core (the 50 ms target of issue 5)
         module, meta = self._loaded
-        check_compatible(meta, robot=robot, n_max=None, where=str(self.policy_path or shipped_policy_path()))
+        check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
         if self._runner is None or self._runner.robot is not robot:
             self._runner = PolicyRunner(module, meta, robot)
 
@@ -279,9 +305,17 @@ class PPOBestOfKPlanner(PPOPlanner):
 
 
 def register() -> None:
-    """Add ``ppo`` and ``ppo-best-of-k`` to the planner registry (the policy loads on first use)."""
+    """Add ``ppo``, ``ppo-best-of-k`` and ``ppo-search(-replan)`` to the planner registry."""
     from harvestplan.planners.registry import register_planner
 
     register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding")
     register_planner("ppo-best-of-k", PPOBestOfKPlanner,
                      "learned policy, best of k sampled rollouts on the public scene (option k, default 8)")
+    from harvestplan.learning.search_planner import PPOSearchPlanner
+    from harvestplan.planners.replan import ReplanPlanner
+
+    register_planner("ppo-search", PPOSearchPlanner,
+                     "anytime search guided by the policy: sampled and mirrored rollouts, then local search (1 s)")
+    register_planner("ppo-search-replan", lambda **kw: ReplanPlanner(PPOSearchPlanner(**kw), replan_budget_s=0.3,
+                                                                      name="ppo-search-replan"),
+                     "ppo-search, replanning after failures and new detections (0.3 s per replan)")

@@ -243,8 +243,11 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         load_optimizer_state(model.policy.optimizer, pf)
         model.num_timesteps = start
         log.info("resumed %s at step %d", last, start)
-    elif cfg.bc.teacher:
-        warm_start(model, cfg, robot, cb)
+    else:
+        if cfg.init_policy:
+            init_from(model, cfg.init_policy, robot)
+        if cfg.bc.teacher:
+            warm_start(model, cfg, robot, cb)
     remaining = cfg.total_steps - start
     if remaining > 0:
         try:
@@ -258,6 +261,38 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
     if not (out / "checkpoints" / "best.json").exists():
         cb.save("best", with_optimizer=False)
     return TrainResult(last, out / "checkpoints" / "best", int(model.num_timesteps), res["eval_score"], cb.best_score)
+
+
+def init_from(model: MaskablePPO, policy: str, robot: Robot) -> None:
+    """Load the weights of a policy file (``shipped``: the package's policy) into a new model."""
+    from harvestplan.learning.policy_planner import shipped_policy_path
+
+    stem = shipped_policy_path() if policy == "shipped" else Path(policy)
+    load_state_into(model.policy, load_policy_file(stem, robot=robot))
+    log.info("initialised from %s", stem)
+
+
+DEMO_CHUNK = 60
+
+
+def _record_chunked(robot: Robot, cfg: TrainConfig, stage: Any, folder: Path, kw: dict[str, Any]) -> Any:
+    """Record the teacher in chunks of ``DEMO_CHUNK`` episodes saved under ``folder`` (a rerun reuses them)."""
+    from harvestplan.learning.bc import load_demos, merge, record_teacher, save_demos
+
+    bc = cfg.bc
+    folder.mkdir(parents=True, exist_ok=True)
+    parts = []
+    for k, start in enumerate(range(0, bc.episodes, DEMO_CHUNK)):
+        path = folder / f"part{k:03d}.npz"
+        if path.exists():
+            parts.append(load_demos(path))
+            continue
+        n = min(DEMO_CHUNK, bc.episodes - start)
+        parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, n, seed=cfg.seed + 77 + k,
+                                    teacher_budget_s=bc.teacher_budget_s, **kw))
+        save_demos(path, parts[-1])
+        log.info("behaviour cloning: recorded %d/%d teacher episodes (%s)", start + n, bc.episodes, path)
+    return merge(parts)
 
 
 def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback) -> None:
@@ -279,8 +314,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
 
         # an offline teacher's plan cannot foresee retries: its demonstrations use static scenes
         rec_stage = replace(stage, p_two_attempts=0.0) if isinstance(get_planner(bc.teacher), OfflinePlanner) else stage
-        parts = [record_teacher(robot, cfg.n_max, rec_stage, bc.teacher, bc.episodes, seed=cfg.seed + 77,
-                                teacher_budget_s=bc.teacher_budget_s, **kw)]
+        parts = [_record_chunked(robot, cfg, rec_stage, cb.out_dir / "demos", kw)]
         if cache is not None:
             save_demos(cache, parts[0])
     demos = parts[0]

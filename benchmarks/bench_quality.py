@@ -1,0 +1,240 @@
+"""Plan quality on scene families the policy never saw in training (issue 11).
+
+    python benchmarks/bench_quality.py --quick                  # a few minutes
+    python benchmarks/bench_quality.py --cache runs/q.json --write-docs    # the recorded run (resumable)
+
+Every number comes from scenes of **held-out families**: the families the policy file was
+trained on (read from its JSON: the curriculum's ``scene_kind`` and ``families``) are refused
+as test families. Rows: 25, 50, 100, 200 fruits, static and dynamic (the paper's retries,
+``with_retries`` p = 0.2 on the same layouts). Each row is the **mixed** row over all held-out
+families (``--scenes`` scenes of each, seeds 3,000,000 + i), followed by a per-family table of
+the ratios. Columns: ``ppo`` (one greedy rollout), ``ppo-search`` (1 s), ``greedy``, ``best``
+(its default 4 s), a long-budget best-known reference (``best`` with ``--long-s``, at least the
+best plan seen in the row's scene), and CP-SAT's proven lower bound (``--lb-s``). Dynamic
+rows run the replanning versions (``ppo-search-replan``, ``best-replan``); their long-budget
+and bound columns are left empty (no static plan or bound applies to hidden retries).
+
+Also: ``ppo`` planning time (wall, one thread, mean per scene; and the CPU time of the whole
+run, simulator included, which does not count waiting for a shared core) at every size; and ``ppo``
+against ``greedy`` on ``apple12`` (50, 100 fruits) and on random robots of 2-6 beams with
+1-2 arms (``harvestplan.robot.generators.random_robot``), on the same held-out families.
+
+Results are cached per (row, family, scene, planner) in ``--cache`` (JSON), so an
+interrupted run resumes; ``--write-docs`` replaces the ``## Plan quality on held-out
+families`` section of docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from harvestplan.planners.registry import get_planner  # noqa: E402
+from harvestplan.robot.description import Robot, paper_robot  # noqa: E402
+from harvestplan.robot.generators import random_robot  # noqa: E402
+from harvestplan.robot.io import load_robot  # noqa: E402
+from harvestplan.scene.families import FAMILY_NAMES  # noqa: E402
+from harvestplan.scene.generators import make_scene, with_retries  # noqa: E402
+
+SECTION = "## Plan quality on held-out families"
+FIRST_SEED = 3_000_000
+HELD_OUT = ("overlap", "one-side", "bottom-heavy", "dense")
+STATIC = ("ppo", "ppo-search", "greedy", "best", "long", "lb")
+DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", "best": "best-replan"}
+
+
+def trained_families(meta: dict) -> set[str]:
+    """Scene families a policy file's training drew from (its curriculum stages and demonstrations)."""
+    fams: set[str] = set()
+    for st in meta.get("config", {}).get("stages", []):
+        kind = st.get("scene_kind", "uniform")
+        fams |= {"uniform", "clustered"} if kind == "mixed" else {kind}
+        fams |= set(st.get("families", []) or [])
+    return fams
+
+
+def scenes_for(robot: Robot, family: str, n: int, count: int, dynamic: bool) -> list:
+    """``count`` seeded scenes of a family (dynamic ones share the static layouts)."""
+    out = []
+    for i in range(count):
+        sc = make_scene(robot, n, np.random.default_rng([FIRST_SEED + i, n]), family)
+        if dynamic:
+            sc = with_retries(sc, np.random.default_rng([FIRST_SEED + i, n, 1]))
+        out.append(sc)
+    return out
+
+
+class Runner:
+    """Runs planners on scenes, caching each result in a JSON file (resumable)."""
+
+    def __init__(self, cache: Path | None, policy: str | None) -> None:
+        self.path = cache
+        self.data = json.loads(cache.read_text()) if cache and cache.exists() else {}
+        self.pol = {"policy": policy} if policy else {}
+
+    def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None) -> dict:  # noqa: ANN001
+        if key in self.data:
+            return self.data[key]
+        learned = planner.startswith("ppo")
+        if planner == "lb":
+            from harvestplan.planners.cpsat import lower_bound
+
+            out = {"makespan_s": float(lower_bound(robot, scene.public(), time_limit_s=opts["lb_s"]).lower_bound_s)}
+        else:
+            p = get_planner(planner, **({**self.pol, **(opts or {})} if learned else (opts or {})))
+            c0 = time.process_time()
+            res = p.solve(robot, scene, seed=0).result
+            out = {"makespan_s": res.makespan_s, "remaining": res.remaining, "calc_s": res.planning_time_s,
+                   "cpu_s": time.process_time() - c0}
+        self.data[key] = out
+        if self.path:
+            tmp = self.path.with_suffix(".tmp")
+            tmp.write_text(json.dumps(self.data, indent=0))
+            tmp.replace(self.path)
+        print(key, {k: round(v, 3) for k, v in out.items()}, flush=True)
+        return out
+
+
+def quality_rows(run: Runner, args: argparse.Namespace) -> dict:
+    """``rows[(setting, n)][family][column]`` = per-scene lists of makespans / remaining / calc."""
+    robot = paper_robot()
+    rows: dict = {}
+    for dyn in (False, True):
+        for n in args.sizes:
+            key = f"{'dynamic' if dyn else 'static'}-{n}"
+            rows[key] = {}
+            for fam in HELD_OUT:
+                cols: dict[str, list] = {}
+                for i, sc in enumerate(scenes_for(robot, fam, n, args.scenes, dyn)):
+                    base = f"{key}/{fam}/{i}"
+                    names = list(DYNAMIC.items()) if dyn else [(c, c) for c in STATIC]
+                    for col, planner in names:
+                        opts = None
+                        if col == "long":
+                            planner, opts = "best", {"budget_s": args.long_s}
+                        if col == "lb":
+                            opts = {"lb_s": args.lb_s}
+                        cols.setdefault(col, []).append(run.run(f"{base}/{col}", robot, sc, planner, opts))
+                    if not dyn:  # the best-known reference is at least the best plan seen
+                        seen = min(cols[c][-1]["makespan_s"] for c in STATIC if c != "lb")
+                        cols["long"][-1] = {**cols["long"][-1], "makespan_s": seen}
+                rows[key][fam] = cols
+    return rows
+
+
+def robot_rows(run: Runner, args: argparse.Namespace) -> dict:
+    """``ppo`` and ``greedy`` on apple12 and random robots (static, held-out families)."""
+    robots = [("apple12", load_robot("apple12"), n) for n in (50, 100)]
+    robots += [(f"random #{s}", random_robot(np.random.default_rng(s), max_arms=2), 50) for s in range(args.random_robots)]
+    out = {}
+    for label, robot, n in robots:
+        cols: dict[str, list] = {}
+        for fam in HELD_OUT:
+            for i, sc in enumerate(scenes_for(robot, fam, n, args.robot_scenes, False)):
+                for planner in ("ppo", "greedy"):
+                    cols.setdefault(planner, []).append(run.run(f"robot/{label}/{n}/{fam}/{i}/{planner}", robot, sc, planner))
+        out[f"{label} ({robot.name}, {n} fruits)"] = cols
+    return out
+
+
+def _mean(xs: list[dict], k: str = "makespan_s") -> float:
+    return float(np.mean([x[k] for x in xs]))
+
+
+def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) -> str:
+    """The docs section."""
+    now = dt.datetime.now(dt.timezone.utc)
+    lines = [SECTION, "", f"Measured {now:%Y-%m-%d %H:%M} UTC on {platform.node()} ({platform.machine()}, "
+             f"{os.cpu_count()} CPUs, **shared: measured under load by other jobs**, so wall-clock budgets buy "
+             "fewer moves and planning times are inflated), Python {platform.python_version()}.",
+             "Command: `python " + " ".join(sys.argv) + "`.",
+             f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
+             f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. long = `best` with {args.long_s:g} s "
+             f"(at least the best plan seen); LB = CP-SAT's proven bound ({args.lb_s:g} s). Means over scenes.", "",
+             "| row (mixed over held-out families) | ppo | ppo-search 1 s | greedy | best 4 s | long | LB | "
+             "ppo/greedy | ppo/long | ppo-search/best | ppo calc wall / CPU (ms) | remaining ppo / greedy |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for key, fams in rows.items():
+        allc = {c: [x for f in fams.values() for x in f[c]] for c in next(iter(fams.values()))}
+        m = {c: _mean(v) for c, v in allc.items()}
+        long_, lb = (f"{m['long']:.1f}", f"{m['lb']:.1f}") if "long" in m else ("-", "-")
+        r_long = f"{m['ppo'] / m['long']:.3f}" if "long" in m else "-"
+        lines.append(f"| {key} | {m['ppo']:.1f} | {m['ppo-search']:.1f} | {m['greedy']:.1f} | {m['best']:.1f} | "
+                     f"{long_} | {lb} | {m['ppo'] / m['greedy']:.3f} | {r_long} | {m['ppo-search'] / m['best']:.3f} | "
+                     f"{1e3 * _mean(allc['ppo'], 'calc_s'):.0f} / {1e3 * _mean(allc['ppo'], 'cpu_s'):.0f} | "
+                     f"{_mean(allc['ppo'], 'remaining'):.2f} / "
+                     f"{_mean(allc['greedy'], 'remaining'):.2f} |")
+    lines += ["", "Per family, ppo / greedy (ppo / long for static rows):", "",
+              "| row | " + " | ".join(HELD_OUT) + " |", "|---|" + "---|" * len(HELD_OUT)]
+    for key, fams in rows.items():
+        cells = []
+        for f in HELD_OUT:
+            c = fams[f]
+            cell = f"{_mean(c['ppo']) / _mean(c['greedy']):.3f}"
+            if "long" in c:
+                cell += f" ({_mean(c['ppo']) / _mean(c['long']):.3f})"
+            cells.append(cell)
+        lines.append(f"| {key} | " + " | ".join(cells) + " |")
+    lines += ["", "Other robots, without retraining (static, the same held-out families, "
+              f"{args.robot_scenes} scene(s) each):", "", "| robot | ppo | greedy | ppo/greedy |", "|---|---|---|---|"]
+    for label, c in robots.items():
+        lines.append(f"| {label} | {_mean(c['ppo']):.1f} | {_mean(c['greedy']):.1f} | "
+                     f"{_mean(c['ppo']) / _mean(c['greedy']):.3f} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_section(path: Path, text: str) -> None:
+    """Replace (or append) this benchmark's section of docs/benchmarks.md, keeping the others."""
+    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n"
+    if SECTION in old:
+        head, _, rest = old.partition(SECTION)
+        nxt = rest.find("\n## ")
+        old = head.rstrip("\n") + "\n\n" + (rest[nxt + 1:] if nxt >= 0 else "")
+    path.write_text(old.rstrip("\n") + "\n\n" + text, encoding="utf-8")
+
+
+def main() -> None:
+    """Command-line entry."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="25 and 50 fruits, 1 scene per family, short budgets")
+    ap.add_argument("--sizes", default="25,50,100,200")
+    ap.add_argument("--scenes", type=int, default=2, help="scenes per held-out family and row")
+    ap.add_argument("--long-s", type=float, default=30.0)
+    ap.add_argument("--lb-s", type=float, default=5.0)
+    ap.add_argument("--random-robots", type=int, default=4)
+    ap.add_argument("--robot-scenes", type=int, default=1)
+    ap.add_argument("--policy", default=None, help="policy stem (default: the shipped policy)")
+    ap.add_argument("--cache", default=None, help="JSON cache of every result (resume from it)")
+    ap.add_argument("--write-docs", action="store_true")
+    a = ap.parse_args()
+    if a.quick:
+        a.sizes, a.scenes, a.long_s, a.lb_s, a.random_robots = "25,50", 1, 6.0, 2.0, 1
+    a.sizes = [int(s) for s in str(a.sizes).split(",")]
+    from harvestplan.learning.policy_io import load_policy_file
+    from harvestplan.learning.policy_planner import shipped_policy_path
+
+    stem = Path(a.policy) if a.policy else shipped_policy_path()
+    seen = trained_families(load_policy_file(stem).meta)
+    if seen & set(HELD_OUT) or not set(HELD_OUT) <= set(FAMILY_NAMES):
+        sys.exit(f"error: policy {stem.name} was trained on {sorted(seen & set(HELD_OUT))}: not held out")
+    run = Runner(Path(a.cache) if a.cache else None, a.policy)
+    rows = quality_rows(run, a)
+    robots = robot_rows(run, a)
+    text = markdown(rows, robots, a, stem.name)
+    print(text)
+    if a.write_docs:
+        write_section(Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md", text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,178 @@
+"""``ppo-search``: an anytime search guided by the learned policy (issue 11).
+
+From any planning state (the start of a run, or the middle of one when it replans):
+
+1. **Policy sampling** (POMO-style multiple starts): rollouts of the policy in batches on
+   a simulator of the public scene: the first is greedy decoding, the others sample the
+   policy's softmax at temperatures cycling through ``temperatures``. When the state is the
+   robot's ready pose and the robot is mirror-symmetric along x, every other batch runs on
+   the **mirrored** scene (``x -> x_min + x_max - x``, arms of a beam swapped), a symmetry
+   augmentation that shows the policy a different but equivalent problem; its plan is mapped
+   back and scored on the real one.
+2. **Local search** (:func:`harvestplan.planners.lns.improve`) from the best rollout for the
+   rest of the budget.
+
+Every candidate is timed by the one simulator kernel. Stopping: the time budget
+(``budget_s``, or the caller's ``time_budget_s``: ``sample_share`` of it for sampling, at
+least the greedy rollouts) or, for runs that repeat exactly across machines, work:
+``sample_batches`` sampled batches and ``max_evaluations`` local-search moves.
+
+The planner is a :class:`harvestplan.planners.state.StatePlanner`, so ``ppo-search-replan``
+(:class:`harvestplan.planners.replan.ReplanPlanner`) replans with it after failures.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harvestplan.errors import ConfigError
+from harvestplan.learning.policy_planner import PolicyRunner, check_robot, load_policy, shipped_policy_path
+from harvestplan.planners.lns import improve
+from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
+from harvestplan.sim import core
+from harvestplan.sim.plan import Plan
+from harvestplan.sim.simulator import Simulator, Snapshot
+
+
+def simulator_at(state: PlanningState) -> Simulator:
+    """A trace-free simulator of the planner's view in the state ``state`` (what rollouts run on)."""
+    scene = Scene(state.pos, attempts_needed=state.need, appear_time_s=state.appear)
+    sim = Simulator(state.robot, scene, k_max=state.k_max, record_trace=False)
+    sim.restore(Snapshot((state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc), -1, None))
+    sim.reach = np.ascontiguousarray(state.reach)
+    sim._deciding = sim._advance()  # the state was taken at a decision point: find whose it is
+    return sim
+
+
+def mirror_symmetric(robot: Robot) -> bool:
+    """True when mirroring x (and the arm order of each beam) maps the robot onto itself."""
+    b = robot.workspace_bounds()
+    s = b[0, 0] + b[0, 1]
+    for g in robot.groups:
+        for a, m in zip(g.arms, reversed(g.arms)):
+            if abs(a.x_min_m - (s - m.x_max_m)) > 1e-9 or abs(a.home_x - (s - m.home_x)) > 1e-9:
+                return False
+    return True
+
+
+def _at_start(state: PlanningState) -> bool:
+    st = state.fruit_i[:, core.FI_STATUS]
+    return state.now_s == 0.0 and not np.any((st >= 1) & (st < state.robot.status_invalid))
+
+
+class PPOSearchPlanner(StatePlanner):
+    """Policy sampling (multiple starts, temperatures, mirror augmentation), then local search.
+
+    Args:
+        budget_s: Planning time when the caller gives none.
+        max_evaluations: Stop on work instead of time: ``sample_batches`` sampled batches, then
+            this many local-search moves (each one simulator evaluation); None: the time budget.
+        batch: Rollouts per sampled batch.
+        sample_share: Share of the time budget for policy sampling (at least the greedy rollouts run).
+        sample_batches: Sampled batches when ``max_evaluations`` is set.
+        temperatures: Softmax temperatures of the sampled rollouts, cycled.
+        mirror: Use the x-mirror augmentation when it applies.
+        policy: Policy file (default: the shipped policy).
+        runner: An already built :class:`PolicyRunner`.
+    """
+
+    name = "ppo-search"
+
+    def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
+                 sample_share: float = 0.3, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
+                 mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None) -> None:
+        if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
+            raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
+        if max_evaluations is not None and int(max_evaluations) < 0 or int(sample_batches) < 0:
+            raise ConfigError(f"max_evaluations and sample_batches must be >= 0, got {max_evaluations}, {sample_batches}")
+        self.sample_batches = int(sample_batches)
+        self.budget_s, self.batch, self.sample_share = float(budget_s), int(batch), float(sample_share)
+        self.max_evaluations = None if max_evaluations is None else int(max_evaluations)
+        self.temperatures, self.mirror = tuple(float(t) for t in temperatures), bool(mirror)
+        self.policy_path, self._runner = policy, runner
+        self._loaded = None if runner is not None else load_policy(policy)
+
+    def _runner_for(self, robot: Robot) -> PolicyRunner:
+        import torch as th
+
+        th.set_num_threads(1)
+        if self._runner is None or self._runner.robot is not robot:
+            module, meta = self._loaded if self._loaded is not None else (self._runner.policy, self._runner.meta)
+            check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
+            self._runner = PolicyRunner(module, meta, robot)
+        return self._runner
+
+    def _rollouts(self, runner: PolicyRunner, base: Simulator, pos: np.ndarray, temps: np.ndarray,
+                  rng: np.random.Generator, flip: bool) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Roll out ``len(temps)`` policies (temperature 0 = greedy); plans in kernel form (global arm ids)."""
+        sims = [base.copy(record_trace=False) for _ in temps]
+        queues: list[list[list[tuple[int, int]]]] = [[[] for _ in range(base.num_groups)] for _ in temps]
+        off = base.grp_off
+        live = list(range(len(temps)))
+        while live:
+            lg = runner.logits([sims[i] for i in live], pos)
+            for row, i in enumerate(live):
+                s, t = sims[i], temps[i]
+                if t <= 0:
+                    a = int(np.argmax(lg[row]))
+                else:
+                    z = lg[row] / t
+                    p = np.exp(z - z.max())
+                    a = int(rng.choice(len(p), p=p / p.sum()))
+                f, arm = divmod(a, runner.M)
+                g = s.deciding_group
+                n_arms = int(off[g + 1] - off[g])
+                queues[i][g].append((f, int(off[g]) + (n_arms - 1 - arm if flip else arm)))
+                s.decide(f, arm)
+            live = [i for i in live if not sims[i].done]
+        return [Plan.from_lists(q).to_arrays() for q in queues]
+
+    def plan_state(self, state: PlanningState, rng: np.random.Generator,
+                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+        budget = self.budget_s if time_budget_s is None else float(time_budget_s)
+        t0 = time.perf_counter()
+        runner = self._runner_for(state.robot)
+        if len(state.open_fruits()) == 0:
+            return Plan.from_lists([[] for _ in range(state.num_groups)]), {"rollouts": 0, "moves": 0}
+        base = simulator_at(state)
+        pos = state.pos
+        mirrored = None
+        if self.mirror and _at_start(state) and mirror_symmetric(state.robot):
+            b = state.robot.workspace_bounds()
+            mpos = pos.copy()
+            mpos[:, 0] = b[0, 0] + b[0, 1] - mpos[:, 0]
+            mirrored = (simulator_at(PlanningState.from_scene(state.robot, Scene(mpos, appear_time_s=state.appear),
+                                                              k_max=state.k_max)), mpos)
+        sims = [(base, pos, False)] + ([] if mirrored is None else [(*mirrored, True)])
+        best, best_ms, rollouts, k = None, np.inf, 0, 0
+        while True:
+            # batch 0 (and 1 when mirrored): greedy decoding; then sampled batches at cycling temperatures
+            sim0, p0, flip = sims[k % len(sims)]
+            greedy = k < len(sims)
+            temps = np.zeros(1) if greedy else np.array(
+                [self.temperatures[(j + k) % len(self.temperatures)] for j in range(self.batch)])
+            for q in self._rollouts(runner, sim0, p0, temps, rng, flip):
+                ms = state.makespan(*q)
+                rollouts += 1
+                if ms < best_ms - 1e-9:
+                    best, best_ms = q, ms
+            k += 1
+            if self.max_evaluations is not None:  # an evaluation budget: the same work on every machine
+                if k >= len(sims) + self.sample_batches:
+                    break
+            elif time.perf_counter() - t0 >= self.sample_share * budget:
+                break
+        rollout_ms = best_ms
+        left = budget - (time.perf_counter() - t0) if self.max_evaluations is None else np.inf
+        moves = 0
+        if left > 0 and self.max_evaluations != 0:
+            qf, qa, ql, best_ms, moves = improve(state, *best, rng, left, max_moves=self.max_evaluations, batch=100)
+            best = (qf, qa, ql)
+        return plan_from_arrays(*best), {"rollout_makespan_s": rollout_ms, "predicted_makespan_s": best_ms,
+                                          "rollouts": rollouts, "moves": moves}
