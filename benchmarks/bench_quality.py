@@ -156,7 +156,7 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     now = dt.datetime.now(dt.timezone.utc)
     lines = [SECTION, "", f"Measured {now:%Y-%m-%d %H:%M} UTC on {platform.node()} ({platform.machine()}, "
              f"{os.cpu_count()} CPUs, **shared: measured under load by other jobs**, so wall-clock budgets buy "
-             "fewer moves and planning times are inflated), Python {platform.python_version()}.",
+             f"fewer moves and planning times are inflated), Python {platform.python_version()}.",
              "Command: `python " + " ".join(sys.argv) + "`.",
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
              f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. long = `best` with {args.long_s:g} s "

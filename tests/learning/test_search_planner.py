@@ -101,3 +101,12 @@ def test_beams_with_more_arms_than_the_policy_name_another_planner() -> None:
         get_planner("ppo").solve(r, scene, seed=0)
     with pytest.raises(PolicyFileError, match="3 arms"):
         get_planner("ppo-search").solve(r, scene, seed=0)
+
+
+def test_token_limit_keeps_small_scenes_and_plans_large_ones(paper) -> None:
+    """Up to n_max fruits the default token limit changes nothing; above it the plan is still complete."""
+    small = make_scene(paper, 20, np.random.default_rng(2), "one-side")
+    assert get_planner("ppo").solve(paper, small).plan == get_planner("ppo", max_tokens=0).solve(paper, small).plan
+    big = make_scene(paper, 60, np.random.default_rng(2), "bottom-heavy")
+    res = get_planner("ppo", max_tokens=16).solve(paper, big).result
+    assert res.remaining == 0 and res.picked + res.invalid == 60

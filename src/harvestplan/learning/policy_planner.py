@@ -82,10 +82,15 @@ class PolicyRunner:
         policy: An SB3 MaskableActorCriticPolicy built by :func:`build_policy` (or in training).
         meta: Its metadata (``network``, ``layout``, ``robot_hash``).
         robot: The robot it runs on.
+        max_tokens: When a state has more fruits left than this, the per-fruit network sees only
+            the most urgent ``max_tokens`` (:meth:`_pruned_logits`): planning time then grows
+            about linearly with the scene, and large scenes look like the ones it trained on.
     """
 
-    def __init__(self, policy: th.nn.Module, meta: dict[str, Any], robot: Robot) -> None:
+    def __init__(self, policy: th.nn.Module, meta: dict[str, Any], robot: Robot,
+                 max_tokens: int | None = None) -> None:
         self.policy, self.meta, self.robot = policy, meta, robot
+        self.max_tokens = None if max_tokens is None else int(max_tokens)
         self.network = meta["network"]
         lay = meta["layout"]
         self.n_max = int(lay["n_max"])
@@ -135,19 +140,50 @@ class PolicyRunner:
         with th.inference_mode():
             if self.network == "fruit_attention":
                 tok = np.stack(toks)
-                keep = np.flatnonzero(((tok[..., 0] > 0.5) & (tok[..., 1] < 0.5)).any(axis=0))
-                tk = th.as_tensor(tok[:, keep], dtype=th.float32)
-                net = self.policy.fruit_net
-                x, _, _ = net.encode(tk, th.as_tensor(np.stack(globs), dtype=th.float32))
-                out = np.full((len(sims), lay.n_max, self.M), -np.inf)
-                out[:, keep] = net.pair_logits(x, tk).numpy().reshape(len(sims), len(keep), self.M)
-                out = out.reshape(len(sims), -1)
+                active = (tok[..., 0] > 0.5) & (tok[..., 1] < 0.5)
+                if self.max_tokens is not None and int(active.sum(axis=1).max()) > self.max_tokens:
+                    out = self._pruned_logits(tok, active, np.stack(globs), lay)
+                else:
+                    keep = np.flatnonzero(active.any(axis=0))
+                    tk = th.as_tensor(tok[:, keep], dtype=th.float32)
+                    net = self.policy.fruit_net
+                    x, _, _ = net.encode(tk, th.as_tensor(np.stack(globs), dtype=th.float32))
+                    out = np.full((len(sims), lay.n_max, self.M), -np.inf)
+                    out[:, keep] = net.pair_logits(x, tk).numpy().reshape(len(sims), len(keep), self.M)
+                    out = out.reshape(len(sims), -1)
             else:
                 obs = np.concatenate([np.stack(toks).reshape(len(sims), -1), np.stack(globs)], axis=1)
                 feats = self.policy.extract_features(th.as_tensor(obs, dtype=th.float32))
                 out = self.policy.action_net(self.policy.mlp_extractor.forward_actor(feats)).numpy().astype(np.float64)
         out[~mask] = -np.inf
         return out[:, : n * self.M] if self.network == "fruit_attention" else out
+
+    def _pruned_logits(self, tok: np.ndarray, active: np.ndarray, glob: np.ndarray, lay: ObsLayout) -> np.ndarray:
+        """Logits from the ``max_tokens`` most urgent fruits of each state; the others get ``-inf``.
+
+        Urgency: the earliest grasp end over the deciding group's arms for fruits it can take
+        now, then (after all of those) the approach time of the nearest group for the rest.
+        """
+        import torch as th
+
+        B, K = tok.shape[0], int(self.max_tokens)
+        p0, P = lay.pair_offset, 5
+        pair = tok[..., p0:p0 + self.M * P].reshape(B, tok.shape[1], self.M, P)
+        grasp_end = np.where(pair[..., 0] > 0.5, pair[..., 2], np.inf).min(axis=2)
+        G = lay.num_groups
+        appr = np.where(tok[..., 8:8 + G] > 0.5, tok[..., 8 + G:8 + 2 * G], np.inf).min(axis=2)
+        score = np.where(np.isfinite(grasp_end), grasp_end, 1e6 + appr)
+        score = np.where(active, score, np.inf)
+        sel = np.argsort(score, axis=1, kind="stable")[:, :K]  # [B, K]
+        tk_np = np.take_along_axis(tok, sel[..., None], axis=1)
+        tk_np[~np.isfinite(np.take_along_axis(score, sel, axis=1))] = 0.0  # fewer than K active: padding
+        tk = th.as_tensor(tk_np, dtype=th.float32)
+        net = self.policy.fruit_net
+        x, _, _ = net.encode(tk, th.as_tensor(glob, dtype=th.float32))
+        lg = net.pair_logits(x, tk).numpy().reshape(B, K, self.M)
+        out = np.full((B, lay.n_max, self.M), -np.inf)
+        np.put_along_axis(out, sel[..., None], lg, axis=1)
+        return out.reshape(B, -1)
 
     def choose(self, sims: list[Simulator], observed_m: np.ndarray, sample: np.ndarray,
                rng: np.random.Generator) -> list[tuple[int, int]]:
@@ -162,6 +198,15 @@ class PolicyRunner:
                 a = int(np.argmax(lg[i]))
             out.append(divmod(a, self.M))
         return out
+
+
+def token_limit(meta: dict[str, Any], max_tokens: int | None) -> int | None:
+    """The planners' ``max_tokens`` option resolved: None -> the policy's ``n_max``, 0 -> no limit."""
+    if max_tokens is None:
+        return int(meta["layout"]["n_max"])
+    if int(max_tokens) < 0:
+        raise ValueError(f"max_tokens must be >= 0, got {max_tokens}")
+    return int(max_tokens) or None
 
 
 def check_robot(meta: dict[str, Any], robot: Robot, where: str) -> None:
@@ -216,12 +261,16 @@ class PPOPlanner(OnlinePlanner):
     Args:
         policy: Policy file (stem, .json or .safetensors); default: the shipped policy.
         runner: An already built :class:`PolicyRunner` (training evaluations pass one).
+        max_tokens: Fruits the network sees at most per decision (the most urgent ones); None:
+            the policy's training capacity ``n_max``; 0: all.
     """
 
     name = "ppo"
 
-    def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None) -> None:
+    def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
+                 max_tokens: int | None = None) -> None:
         self.policy_path, self._given = policy, runner
+        self.max_tokens = max_tokens
         self._runner: PolicyRunner | None = runner
         self._loaded: tuple[th.nn.Module, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
@@ -245,7 +294,7 @@ class PPOPlanner(OnlinePlanner):
         module, meta = self._loaded
         check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
         if self._runner is None or self._runner.robot is not robot:
-            self._runner = PolicyRunner(module, meta, robot)
+            self._runner = PolicyRunner(module, meta, robot, max_tokens=token_limit(meta, self.max_tokens))
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         assert self._runner is not None, "begin() was not called"
@@ -257,8 +306,9 @@ class PPOBestOfKPlanner(PPOPlanner):
 
     name = "ppo-best-of-k"
 
-    def __init__(self, k: int = 8, policy: str | Path | None = None, runner: PolicyRunner | None = None) -> None:
-        super().__init__(policy, runner)
+    def __init__(self, k: int = 8, policy: str | Path | None = None, runner: PolicyRunner | None = None,
+                 max_tokens: int | None = None) -> None:
+        super().__init__(policy, runner, max_tokens)
         if int(k) < 1:
             raise ValueError(f"k must be >= 1, got {k}")
         self.k = int(k)

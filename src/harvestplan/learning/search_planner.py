@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 
 from harvestplan.errors import ConfigError
-from harvestplan.learning.policy_planner import PolicyRunner, check_robot, load_policy, shipped_policy_path
+from harvestplan.learning.policy_planner import (PolicyRunner, check_robot, load_policy, shipped_policy_path,
+                                                 token_limit)
 from harvestplan.planners.lns import improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.robot.description import Robot
@@ -80,13 +81,15 @@ class PPOSearchPlanner(StatePlanner):
         mirror: Use the x-mirror augmentation when it applies.
         policy: Policy file (default: the shipped policy).
         runner: An already built :class:`PolicyRunner`.
+        max_tokens: As for ``ppo`` (None: the policy's ``n_max``; 0: all fruits).
     """
 
     name = "ppo-search"
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
                  sample_share: float = 0.3, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
-                 mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None) -> None:
+                 mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
+                 max_tokens: int | None = None) -> None:
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
         if max_evaluations is not None and int(max_evaluations) < 0 or int(sample_batches) < 0:
@@ -95,7 +98,7 @@ class PPOSearchPlanner(StatePlanner):
         self.budget_s, self.batch, self.sample_share = float(budget_s), int(batch), float(sample_share)
         self.max_evaluations = None if max_evaluations is None else int(max_evaluations)
         self.temperatures, self.mirror = tuple(float(t) for t in temperatures), bool(mirror)
-        self.policy_path, self._runner = policy, runner
+        self.policy_path, self._runner, self.max_tokens = policy, runner, max_tokens
         self._loaded = None if runner is not None else load_policy(policy)
 
     def _runner_for(self, robot: Robot) -> PolicyRunner:
@@ -105,7 +108,7 @@ class PPOSearchPlanner(StatePlanner):
         if self._runner is None or self._runner.robot is not robot:
             module, meta = self._loaded if self._loaded is not None else (self._runner.policy, self._runner.meta)
             check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
-            self._runner = PolicyRunner(module, meta, robot)
+            self._runner = PolicyRunner(module, meta, robot, max_tokens=token_limit(meta, self.max_tokens))
         return self._runner
 
     def _rollouts(self, runner: PolicyRunner, base: Simulator, pos: np.ndarray, temps: np.ndarray,
