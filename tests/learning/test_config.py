@@ -51,3 +51,24 @@ def test_bad_toml_file(tmp_path):
     p.write_text("preset = = 3")
     with pytest.raises(ConfigError):
         load_config(p)
+
+
+def test_stage_families_are_checked_and_drawn() -> None:
+    """A stage's families must be known; a random stage then draws its scenes from them only."""
+    import numpy as np
+
+    from harvestplan.errors import ConfigError
+    from harvestplan.learning.config import StageConfig, preset
+    from harvestplan.learning.curriculum import StageSampler
+    from harvestplan.robot.description import paper_robot
+
+    with pytest.raises(ConfigError, match="spiral"):
+        StageConfig("s", "random", 10, families=("uniform", "spiral"))
+    st = StageConfig("s", "random", 10, min_fruits=10, max_fruits=12, families=("dense", "top-heavy"))
+    sampler = StageSampler(paper_robot(), st, 0)
+    rng = np.random.default_rng(0)
+    names = {sampler.draw(rng).name.rsplit("-", 1)[0] for _ in range(12)}
+    assert names == {"dense", "top-heavy"}
+    cfg = preset("cpu-expert")
+    assert cfg.init_policy == "shipped" and cfg.bc.teacher == "ppo-search"
+    assert not {"overlap", "one-side", "bottom-heavy", "dense"} & set(cfg.stages[-1].families)

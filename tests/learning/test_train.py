@@ -66,3 +66,25 @@ def test_resume_refuses_another_capacity(tmp_path, tiny_run, make_config):
     shutil.copytree(out / "checkpoints", tmp_path / "checkpoints")
     with pytest.raises(PolicyFileError, match="n_max"):
         train(make_config(n_max=20), tmp_path, resume=True, progress=False)
+
+
+def test_demonstrations_are_recorded_in_chunks_and_reused(tmp_path, monkeypatch, make_config):
+    """Teacher episodes are saved chunk by chunk; a rerun loads the chunks instead of recording again."""
+    from dataclasses import replace
+
+    import harvestplan.learning.bc as bc_mod
+    import harvestplan.learning.train as train_mod
+    from harvestplan.robot.description import paper_robot
+
+    cfg = make_config(teacher="greedy")
+    cfg = cfg.with_(bc=replace(cfg.bc, episodes=3))
+    monkeypatch.setattr(train_mod, "DEMO_CHUNK", 2)
+    first = train_mod._record_chunked(paper_robot(), cfg, cfg.stages[-1], tmp_path, {"reward_scale": 0.05})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["part000.npz", "part001.npz"]
+
+    def no_recording(*args, **kwargs):
+        raise AssertionError("recorded again")
+
+    monkeypatch.setattr(bc_mod, "record_teacher", no_recording)
+    again = train_mod._record_chunked(paper_robot(), cfg, cfg.stages[-1], tmp_path, {"reward_scale": 0.05})
+    assert len(again) == len(first) and (again.actions == first.actions).all()
