@@ -12,6 +12,9 @@ From any planning state (the start of a run, or the middle of one when it replan
 2. **Local search** (:func:`harvestplan.planners.lns.improve`) from the best rollout for the
    rest of the budget.
 
+When the budget cannot hold even one greedy rollout (measured on the planner's previous
+call: a short replan of a large scene), the local search starts from the greedy rule's plan.
+
 Every candidate is timed by the one simulator kernel. Stopping: the time budget
 (``budget_s``, or the caller's ``time_budget_s``: ``sample_share`` of it for sampling, at
 least the greedy rollouts) or, for runs that repeat exactly across machines, work:
@@ -32,6 +35,7 @@ import numpy as np
 from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_planner import (PolicyRunner, check_robot, load_policy, shipped_policy_path,
                                                  token_limit)
+from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.robot.description import Robot
@@ -99,6 +103,7 @@ class PPOSearchPlanner(StatePlanner):
         self.max_evaluations = None if max_evaluations is None else int(max_evaluations)
         self.temperatures, self.mirror = tuple(float(t) for t in temperatures), bool(mirror)
         self.policy_path, self._runner, self.max_tokens = policy, runner, max_tokens
+        self._s_per_pick: float | None = None  # measured wall time of a greedy rollout per open fruit
         self._loaded = None if runner is not None else load_policy(policy)
 
     def _runner_for(self, robot: Robot) -> PolicyRunner:
@@ -154,13 +159,22 @@ class PPOSearchPlanner(StatePlanner):
                                                               k_max=state.k_max)), mpos)
         sims = [(base, pos, False)] + ([] if mirrored is None else [(*mirrored, True)])
         best, best_ms, rollouts, k = None, np.inf, 0, 0
-        while True:
+        num_open = len(state.open_fruits())
+        if self.max_evaluations is None and self._s_per_pick is not None and num_open * self._s_per_pick > budget:
+            # not even one policy rollout fits the budget (a short replan of a large scene): the search starts
+            # from the greedy rule's plan instead
+            best = greedy_plan(state)[:3]
+            best_ms, k = state.makespan(*best), -1
+        while k >= 0:
             # batch 0 (and 1 when mirrored): greedy decoding; then sampled batches at cycling temperatures
             sim0, p0, flip = sims[k % len(sims)]
             greedy = k < len(sims)
             temps = np.zeros(1) if greedy else np.array(
                 [self.temperatures[(j + k) % len(self.temperatures)] for j in range(self.batch)])
+            t_batch = time.perf_counter()
             for q in self._rollouts(runner, sim0, p0, temps, rng, flip):
+                if k == 0:
+                    self._s_per_pick = (time.perf_counter() - t_batch) / max(num_open, 1)
                 ms = state.makespan(*q)
                 rollouts += 1
                 if ms < best_ms - 1e-9:
@@ -177,5 +191,5 @@ class PPOSearchPlanner(StatePlanner):
         if left > 0 and self.max_evaluations != 0:
             qf, qa, ql, best_ms, moves = improve(state, *best, rng, left, max_moves=self.max_evaluations, batch=100)
             best = (qf, qa, ql)
-        return plan_from_arrays(*best), {"rollout_makespan_s": rollout_ms, "predicted_makespan_s": best_ms,
+        return plan_from_arrays(*best), {"start_makespan_s": rollout_ms, "predicted_makespan_s": best_ms,
                                           "rollouts": rollouts, "moves": moves}
