@@ -47,6 +47,8 @@ from numba import njit
 from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
+from harvestplan.sim.state import KernelState
 from harvestplan.sim.simulator import Simulator
 
 FRUIT_BASE = 8
@@ -114,37 +116,37 @@ class ObsLayout:
 
 
 @njit(cache=True)
-def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
-            grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, obs_pos: np.ndarray, reach: np.ndarray,
-            appear: np.ndarray, grp_off: np.ndarray, misc: np.ndarray, lo_b: np.ndarray,
+def _encode(s: KernelState, g: int, t: float, n_rows: int, obs_pos: np.ndarray, lo_b: np.ndarray,
             span_b: np.ndarray, view: np.ndarray, identity: bool, max_arms: int, out: np.ndarray,
             glob: np.ndarray) -> None:
-    """Fill ``out [n_max, F]`` and ``glob [U]``; group slot ``h`` shows robot group ``view[h]`` (-1: none).
+    """Fill ``out [n_max, F]`` and ``glob [U]`` for group ``g`` deciding at ``t`` (``obs_pos [n, 3]`` seen).
 
-    On the robot a layout was made for, ``view`` is the identity. On another robot it holds the
-    deciding group and its neighbour beam (:meth:`ObservationEncoder.view_for`); fruits that no
-    group of the view reaches are shown as padding.
+    Group slot ``h`` shows robot group ``view[h]`` (-1: none). On the robot a layout was made
+    for, ``view`` is the identity; on another robot it holds the deciding group and its
+    neighbour beam (:meth:`ObservationEncoder.view_for`), and fruits that no group of the view
+    reaches are shown as padding.
     """
-    n = fruit_i.shape[0]
+    n = ks.num_fruits(s)
     Gv = view.shape[0]
-    A = arm_f.shape[0]
+    A = ks.num_arms(s)
     pair0 = 8 + 2 * Gv
-    vx, vz, ax, az = rp[core.RP_VX], rp[core.RP_VZ], rp[core.RP_AX], rp[core.RP_AZ]
+    vx, _, vz = ks.speeds_mps(s.rp)
+    ax, _, az = ks.accels_mps2(s.rp)
+    grp_off, reach, fruit_i, appear = s.grp_off, s.reach, s.fruit_i, s.appear
+    status, flying = ks.statuses(s), ks.in_flight_flags(s)
+    arm_x, arm_avail, beam_z = ks.arm_xs(s), ks.arm_avails_s(s), ks.beam_zs(s)
     out[:, :] = 0.0
-    # scratch state for the probes
-    a_f = arm_f.copy()
-    g_f = grp_f.copy()
-    g_i = grp_i.copy()
-    m = misc.copy()
-    buf = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (A + grp_f.shape[0]))
+    # scratch state for the probes (shares fruit_i; probed positions are the observed ones)
+    probe = ks.scratch_at(s, obs_pos)
+    buf = np.zeros(core.out_size(A, ks.num_groups(s)))
     lo, hi = grp_off[g], grp_off[g + 1]
     remaining = 0
     visible = 0
     for f in range(min(n, n_rows)):
-        if appear[f] > t + core.EPS:
+        if not ks.is_detected(appear[f], t):
             continue  # not detected yet: shown as padding
-        st = fruit_i[f, core.FI_STATUS]
-        done = core.is_terminal_status(st, A)
+        st = status[f]
+        done = ks.is_finished(st, A)
         seen = False
         for h in range(Gv):
             if view[h] >= 0:
@@ -153,11 +155,11 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
         if not done and not seen:
             continue  # only groups outside the view reach it: padding for this view
         visible += 1
-        avail = core.is_available(f, t, fruit_i, appear, A)
+        avail = ks.fruit_available(fruit_i, appear, A, f, t)
         out[f, 0] = 1.0
         out[f, 1] = 1.0 if done else 0.0
-        out[f, 2] = 1.0 if fruit_i[f, core.FI_INFLIGHT] == 1 else 0.0
-        out[f, 3] = 1.0 if (A + 1 <= st <= 2 * A) else 0.0
+        out[f, 2] = 1.0 if flying[f] == 1 else 0.0
+        out[f, 3] = 1.0 if ks.is_retry(st, A) else 0.0
         if not done:
             remaining += 1
         for k in range(3):
@@ -170,8 +172,8 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
             best = np.inf
             for b in range(grp_off[gh], grp_off[gh + 1]):
                 if reach[f, b]:
-                    tt = max(axis_time(obs_pos[f, 0] - arm_f[b, core.AF_X], vx, ax),
-                             axis_time(obs_pos[f, 2] - grp_f[gh, core.GF_Z], vz, az))
+                    tt = max(axis_time(obs_pos[f, 0] - arm_x[b], vx, ax),
+                             axis_time(obs_pos[f, 2] - beam_z[gh], vz, az))
                     best = min(best, tt)
             if best < np.inf and not done:
                 out[f, 8 + h] = 1.0
@@ -181,18 +183,15 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
                 if not reach[f, b]:
                     continue
                 any_arm = True
-                a_f[:, :] = arm_f
-                g_f[:, :] = grp_f
-                g_i[:, :] = grp_i
-                m[:] = misc
-                core.commit(g, f, b, t, rp, a_f, g_f, g_i, fruit_i, obs_pos, grp_off, m, buf)
-                fruit_i[f, core.FI_INFLIGHT] = 0  # commit marks it in flight; undo on the shared array
+                ks.load_into(probe, s)
+                core.commit(probe, g, f, b, t, buf)
+                ks.set_fruit_in_flight(s, f, 0)  # commit marks it in flight; undo on the shared array
                 c = pair0 + (b - lo) * 5
                 out[f, c] = 1.0
-                out[f, c + 1] = (buf[core.OUT_START] - t) / 10.0
-                out[f, c + 2] = (buf[core.OUT_GRASP_END] - t) / 10.0
-                out[f, c + 3] = (buf[core.OUT_PLACE_END] - t) / 10.0
-                out[f, c + 4] = (buf[core.OUT_START] - max(t, arm_f[b, core.AF_AVAIL])) / 10.0
+                out[f, c + 1] = (core.out_start_s(buf) - t) / 10.0
+                out[f, c + 2] = (core.out_grasp_end_s(buf) - t) / 10.0
+                out[f, c + 3] = (core.out_place_end_s(buf) - t) / 10.0
+                out[f, c + 4] = (core.out_start_s(buf) - max(t, arm_avail[b])) / 10.0
         out[f, 4] = 1.0 if any_arm else 0.0
     glob[:] = 0.0
     for h in range(Gv):
@@ -201,14 +200,15 @@ def _encode(g: int, t: float, n_rows: int, rp: np.ndarray, arm_f: np.ndarray, gr
             continue
         if gh == g:
             glob[h] = 1.0
-        glob[Gv + 4 * h] = (grp_f[gh, core.GF_Z] - lo_b[2]) / span_b[2]
-        glob[Gv + 4 * h + 1] = max(grp_f[gh, core.GF_FREE] - t, 0.0) / 10.0 if grp_i[gh, core.GI_DONE] == 0 else 0.0
-        glob[Gv + 4 * h + 2] = max(grp_f[gh, core.GF_HELD] - t, 0.0) / 10.0
-        glob[Gv + 4 * h + 3] = 1.0 if grp_i[gh, core.GI_DONE] == 1 else 0.0
+        finished = ks.group_finished(s, gh)
+        glob[Gv + 4 * h] = (ks.beam_z(s, gh) - lo_b[2]) / span_b[2]
+        glob[Gv + 4 * h + 1] = max(ks.group_free_s(s, gh) - t, 0.0) / 10.0 if not finished else 0.0
+        glob[Gv + 4 * h + 2] = max(ks.group_held_s(s, gh) - t, 0.0) / 10.0
+        glob[Gv + 4 * h + 3] = 1.0 if finished else 0.0
         for b in range(grp_off[gh], grp_off[gh + 1]):
             slot = b if identity else h * max_arms + (b - grp_off[gh])
-            glob[5 * Gv + 2 * slot] = (arm_f[b, core.AF_X] - lo_b[0]) / span_b[0]
-            glob[5 * Gv + 2 * slot + 1] = max(arm_f[b, core.AF_AVAIL] - t, 0.0) / 10.0
+            glob[5 * Gv + 2 * slot] = (ks.arm_x(s, b) - lo_b[0]) / span_b[0]
+            glob[5 * Gv + 2 * slot + 1] = max(ks.arm_avail_s(s, b) - t, 0.0) / 10.0
     k = glob.shape[0] - 3
     glob[k] = t / 300.0
     glob[k + 1] = remaining / max(n, 1) if identity else remaining / max(visible, 1)
@@ -277,10 +277,9 @@ class ObservationEncoder:
         n = sim.num_fruits
         if n > self.layout.n_max:
             raise ValueError(f"scene has {n} fruits but the encoder has n_max={self.layout.n_max} slots")
-        pos = sim.pos if observed_m is None else np.ascontiguousarray(observed_m, dtype=np.float64)
+        pos = sim.pos if observed_m is None else np.array(observed_m, dtype=np.float64, order="C")
         g = sim.deciding_group
-        _encode(g, sim.now_s, self.layout.n_max, sim.rp, sim.arm_f, sim.grp_f, sim.grp_i, sim.fruit_i, sim.pos,
-                pos, sim.reach, sim.appear, sim.grp_off, sim.misc, self._lo, self._span, self.view_for(g),
+        ks.call(_encode, sim.state, g, sim.now_s, self.layout.n_max, pos, self._lo, self._span, self.view_for(g),
                 self.identity, self.layout.max_arms, self._tokens, self._glob)
         return self._tokens, self._glob
 

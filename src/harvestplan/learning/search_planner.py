@@ -41,17 +41,19 @@ from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_ar
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.simulator import Simulator, Snapshot
+from harvestplan.sim.simulator import Simulator
 
 
 def simulator_at(state: PlanningState) -> Simulator:
     """A trace-free simulator of the planner's view in the state ``state`` (what rollouts run on)."""
-    scene = Scene(state.pos, attempts_needed=state.need, appear_time_s=state.appear)
+    k = state.kernel
+    scene = Scene(state.pos, attempts_needed=k.need, appear_time_s=k.appear)
     sim = Simulator(state.robot, scene, k_max=state.k_max, record_trace=False)
-    sim.restore(Snapshot((state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc), -1, None))
-    sim.reach = np.ascontiguousarray(state.reach)
-    sim._deciding = sim._advance()  # the state was taken at a decision point: find whose it is
+    sim.reach = k.reach
+    sim.state = ks.with_dynamic_copies(k)
+    sim._deciding = int(ks.call(core.advance, sim.state))  # the state was taken at a decision point: whose?
     return sim
 
 
@@ -67,7 +69,7 @@ def mirror_symmetric(robot: Robot) -> bool:
 
 
 def _at_start(state: PlanningState) -> bool:
-    st = state.fruit_i[:, core.FI_STATUS]
+    st = ks.statuses(state.kernel)
     return state.now_s == 0.0 and not np.any((st >= 1) & (st < state.robot.status_invalid))
 
 
@@ -155,7 +157,7 @@ class PPOSearchPlanner(StatePlanner):
             b = state.robot.workspace_bounds()
             mpos = pos.copy()
             mpos[:, 0] = b[0, 0] + b[0, 1] - mpos[:, 0]
-            mirrored = (simulator_at(PlanningState.from_scene(state.robot, Scene(mpos, appear_time_s=state.appear),
+            mirrored = (simulator_at(PlanningState.from_scene(state.robot, Scene(mpos, appear_time_s=state.kernel.appear),
                                                               k_max=state.k_max)), mpos)
         sims = [(base, pos, False)] + ([] if mirrored is None else [(*mirrored, True)])
         best, best_ms, rollouts, k = None, np.inf, 0, 0
