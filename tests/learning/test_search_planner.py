@@ -110,3 +110,16 @@ def test_token_limit_keeps_small_scenes_and_plans_large_ones(paper) -> None:
     big = make_scene(paper, 60, np.random.default_rng(2), "bottom-heavy")
     res = get_planner("ppo", max_tokens=16).solve(paper, big).result
     assert res.remaining == 0 and res.picked + res.invalid == 60
+
+
+def test_paper_robot_view_is_the_identity(paper) -> None:
+    """On the robot a layout was made for, every group is shown in its own slot and nothing is hidden."""
+    from harvestplan.learning.features import ObsLayout
+
+    enc = ObservationEncoder(paper, 20)
+    same = ObservationEncoder(paper, 20, ObsLayout.for_robot(paper, 20))
+    assert enc.identity and same.identity and list(enc.view_for(1)) == [0, 1]
+    sim = Simulator(paper, make_scene(paper, 20, np.random.default_rng(1), "overlap"), record_trace=False)
+    a = np.concatenate([x.ravel() for x in enc.encode_parts(sim)]).copy()
+    b = np.concatenate([x.ravel() for x in same.encode_parts(sim)])
+    assert np.array_equal(a, b) and enc.encode_parts(sim)[0][:20, 0].sum() == 20
