@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 
-def register(register_planner: Callable[[str, Callable[..., Any], str], None]) -> None:
+def register(register_planner: Callable[..., None]) -> None:
     """Add the rule, greedy, GA, LNS and CP-SAT planners through ``register_planner(name, factory, description)``."""
     from harvestplan.planners import cpsat, greedy, lns, replan, rules, sim_ga, tao_ga
 
@@ -18,13 +17,17 @@ def register(register_planner: Callable[[str, Callable[..., Any], str], None]) -
     register_planner("tao-ga", tao_ga.TaoGAPlanner,
                      "double-chromosome GA of ref. [32] with MTSP fitness, paper parameters, no replanning")
     register_planner("tao-ga-replan", lambda **kw: replan.ReplanPlanner(tao_ga.TaoGAPlanner(**kw)),
-                     "tao-ga, replanning the remaining fruits after failures and new detections")
+                     "tao-ga, replanning the remaining fruits after failures and new detections",
+                     options_of=tao_ga.TaoGAPlanner)
     register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
     register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
-                     "sim-ga, replanning after failures and new detections (0.5 s per replan)")
+                     "sim-ga, replanning after failures and new detections (0.5 s per replan)",
+                     options_of=sim_ga.SimGAPlanner)
     register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (2 s)")
     register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (4 s)")
     register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_budget_s=0.5),
-                     "best, replanning after failures and new detections (0.5 s per replan)")
+                     "best, replanning after failures and new detections (0.5 s per replan)",
+                     options_of=lns.BestPlanner)
     register_planner("cpsat", cpsat.CPSATPlanner,
-                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (5 s)")
+                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (5 s)",
+                     extra="cpsat")
