@@ -47,6 +47,8 @@ def test_every_command_has_json_with_a_schema(tmp_path, capsys):
     commands = typer.main.get_command(app).commands
     assert {"plan", "simulate", "demo", "render", "bench", "robot", "scene", "planners", "reproduce", "train"} <= set(commands)
     for name, cmd in commands.items():
+        if name == "serve":  # a long-running server: its machine-readable output is --ready-file
+            continue
         assert any(p.name == "json_out" for p in cmd.params), f"{name} has no --json"
 
 

@@ -20,8 +20,8 @@ from harvestplan.util.files import atomic_write_text
 
 def _need_grpc() -> None:
     try:
-        import grpc  # noqa: F401
         import google.protobuf  # noqa: F401
+        import grpc  # noqa: F401
     except ImportError:
         raise HarvestPlanError('the service needs grpcio and protobuf: pip install "harvestplan[service]"') from None
 
@@ -143,7 +143,7 @@ def robot_sim(
     if out is not None:
         atomic_write_text(out, json.dumps(summary, indent=1))
     if json_out:
-        emit_json(summary)
+        emit_json("robot-sim-result", summary)
     else:
         out_console.print(run.result.summary())
         out_console.print(f"decision latency p50 {summary['latency_ms_p50']:.2f} ms, p99 {summary['latency_ms_p99']:.2f} ms")
