@@ -14,12 +14,14 @@ from harvestplan.cli.common import out_console
 def train(
     out: Annotated[Path, typer.Option(help="Run folder: checkpoints/, TensorBoard logs (tb/), eval.csv, config.toml.")],
     config: Annotated[Path | None, typer.Option(help="Training TOML (see docs/learning.md); default: --preset.")] = None,
-    preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores) or paper (1e8, 1e6, 1e8 steps).")] = "cpu",
+    preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores), paper (1e8, 1e6, 1e8 steps) "
+                                              "or paper-method (the paper's method as written, 2e7 steps; docs/learning.md).")] = "cpu",
     resume: Annotated[bool, typer.Option(help="Continue from OUT/checkpoints/last (the step count continues).")] = False,
     network: Annotated[str | None, typer.Option(help="Override the network: fruit_attention or paper.")] = None,
     no_bc: Annotated[bool, typer.Option("--no-bc", help="Pure PPO: no behaviour-cloning warm start.")] = False,
     threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
     max_wall_s: Annotated[float | None, typer.Option(help="Stop PPO after this many seconds (resume later).")] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar (off for runs logged to a file).")] = True,
 ) -> None:
     """Train a policy; Ctrl-C or --max-wall-s stops it with a checkpoint you can --resume."""
     from harvestplan.learning.config import load_config
@@ -35,7 +37,7 @@ def train(
         cfg = cfg.with_(network=network)
     if no_bc:
         cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
-    res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s)
+    res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s, progress=progress)
     out_console.print(f"done: {res.steps} steps; last eval score {res.last_score:.1f}, best {res.best_score:.1f}")
     out_console.print(f"best policy: {res.best}")
 

@@ -36,7 +36,9 @@ from typing import Any
 from harvestplan.errors import ConfigError
 
 STAGE_MODES = ("fixed", "counts", "random")
-PRESETS = ("cpu", "paper")
+PRESETS = ("cpu", "paper", "paper-method")
+OBSERVATIONS = ("features", "game")  # learning/features.py's encoder, or the game env's S_k (Sec. 3.2.1)
+VEC_ENVS = ("dummy", "subproc")
 
 
 def _take(cls: type, data: dict[str, Any], where: str) -> Any:
@@ -110,6 +112,7 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     target_kl: float = 0.0
     reward_scale: float = 0.05
+    clip_range_vf: float = 0.0  # eq. 12's value clipping when > 0 (in units of the scaled return)
 
     def __post_init__(self) -> None:
         _positive("ppo", learning_rate=self.learning_rate, n_envs=self.n_envs, n_steps=self.n_steps,
@@ -182,6 +185,11 @@ class TrainConfig:
     Attributes:
         preset: The preset this config started from.
         network: ``fruit_attention`` (default) or ``paper``.
+        observation: ``features`` (learning/features.py, exact simulator timings) or ``game``
+            (the game env's own faithful S_k, the paper's state; needs ``network = "paper"``).
+        vec_env: ``dummy`` (env copies in this process) or ``subproc`` (one process per copy).
+        device: Torch device for PPO, ``cpu`` or ``auto`` (the GPU when present).
+        snapshot_every_steps: Also keep a weights-only checkpoint ``step_<N>`` this often (0: never).
         robot: Built-in robot name or a robot TOML path.
         n_max: Fruit capacity of the observation and action spaces.
         seed: Master seed (training scenes; evaluation scenes use their own seed range).
@@ -195,6 +203,10 @@ class TrainConfig:
 
     preset: str = "cpu"
     network: str = "fruit_attention"
+    observation: str = "features"
+    vec_env: str = "dummy"
+    device: str = "cpu"
+    snapshot_every_steps: int = 0
     robot: str = "paper"
     n_max: int = 50
     seed: int = 0
@@ -212,6 +224,14 @@ class TrainConfig:
 
         if self.network not in NETWORKS:
             raise ConfigError(f"train.network {self.network!r} unknown; choose one of {list(NETWORKS)}")
+        if self.observation not in OBSERVATIONS:
+            raise ConfigError(f"train.observation {self.observation!r} unknown; choose one of {list(OBSERVATIONS)}")
+        if self.observation == "game" and self.network != "paper":
+            raise ConfigError("train.observation = 'game' needs train.network = 'paper' (the flat Fig. 4 network)")
+        if self.vec_env not in VEC_ENVS:
+            raise ConfigError(f"train.vec_env {self.vec_env!r} unknown; choose one of {list(VEC_ENVS)}")
+        if self.device not in ("cpu", "auto", "cuda"):
+            raise ConfigError(f"train.device {self.device!r} unknown; choose cpu, auto or cuda")
         object.__setattr__(self, "stages", tuple(self.stages))
         if not self.stages:
             raise ConfigError("a training config needs at least one [[stages]] entry")
@@ -252,6 +272,8 @@ class TrainConfig:
 
 
 def _preset_dict(name: str) -> dict[str, Any]:
+    if name == "paper-method":
+        return _paper_method_dict()
     if name == "paper":
         # Sec. 4.1.2: 1e8 steps on a fixed 50-fruit layout, 1e6 with varying counts, 1e8 random.
         return {"preset": "paper", "eval_every_steps": 1_000_000, "checkpoint_every_steps": 1_000_000,
@@ -277,6 +299,27 @@ def _preset_dict(name: str) -> dict[str, Any]:
                      "scene_kind": "mixed", "p_two_attempts": 0.1},
                 ]}
     raise ConfigError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
+
+
+def _paper_method_dict() -> dict[str, Any]:
+    """The paper's method as written (issue 12), at a budget one machine reaches across sessions.
+
+    Fig. 4 network on the game env's S_k, pure PPO, Table 1's gamma 0.95 and lr 5e-4, eq. 12's
+    value clipping with the policy's epsilon, the three stages of Sec. 4.1.2 in the paper's
+    order (fixed 50-fruit layout, varying counts, random layouts of 20-50 fruits). The paper's
+    1e8 / 1e6 / 1e8 steps are cut to 5e6 / 1e5 / 1.49e7 (2e7 in all); rollout sizes, batch,
+    epochs and entropy are not in the paper (SB3-style values). Two env processes.
+    """
+    return {"preset": "paper-method", "network": "paper", "observation": "game", "vec_env": "subproc",
+            "device": "auto", "eval_every_steps": 100_000, "checkpoint_every_steps": 100_000,
+            "snapshot_every_steps": 500_000, "eval_scenes": 16,
+            "ppo": {"n_envs": 2, "n_steps": 1024, "batch_size": 512, "n_epochs": 5, "learning_rate": 5e-4,
+                    "gamma": 0.95, "clip_range": 0.2, "clip_range_vf": 0.2},
+            "stages": [
+                {"name": "fixed-50", "mode": "fixed", "steps": 5_000_000, "min_fruits": 50, "max_fruits": 50},
+                {"name": "varying-counts", "mode": "counts", "steps": 100_000, "min_fruits": 20, "max_fruits": 50},
+                {"name": "random", "mode": "random", "steps": 14_900_000, "min_fruits": 20, "max_fruits": 50},
+            ]}
 
 
 def config_from_dict(data: dict[str, Any]) -> TrainConfig:
@@ -307,7 +350,7 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
 
 
 def preset(name: str, **overrides: Any) -> TrainConfig:
-    """A preset (``cpu`` or ``paper``) with optional top-level overrides."""
+    """A preset (``cpu``, ``paper`` or ``paper-method``) with optional top-level overrides."""
     return config_from_dict({"preset": name, **overrides})
 
 

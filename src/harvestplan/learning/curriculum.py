@@ -95,18 +95,21 @@ class LearningEnv(gym.Wrapper):
         seed: Seed of this env's scene stream (each vectorised copy gets its own).
         layout_seed: Seed of the curriculum's fixed layout (shared by all copies).
         reward_scale: Factor on the env's reward (see ``PPOConfig.reward_scale``).
+        observation: ``features`` (the default) or ``game``: the wrapped env's own faithful
+            S_k (the paper's state, Sec. 3.2.1) passes through unchanged.
 
-    The observation is ``ObservationEncoder(robot, n_max).encode``; actions, ``info`` and
-    :meth:`action_masks` are the wrapped env's, the reward is the env's times ``reward_scale``.
+    The observation is ``ObservationEncoder(robot, n_max).encode`` (or the env's own); actions,
+    ``info`` and :meth:`action_masks` are the wrapped env's, the reward is the env's times
+    ``reward_scale``.
     """
 
     def __init__(self, robot: Robot, n_max: int, stage: StageConfig, *, seed: int, layout_seed: int,
-                 reward_scale: float = 1.0) -> None:
+                 reward_scale: float = 1.0, observation: str = "features") -> None:
         super().__init__(MultiArmHarvestEnv(robot=robot, n_max=n_max, num_fruits=(1, n_max)))
         self.robot, self.layout_seed, self.reward_scale = robot, layout_seed, float(reward_scale)
-        self.encoder = ObservationEncoder(robot, n_max)
-        lay = self.encoder.layout
-        self.observation_space = spaces.Box(-np.inf, np.inf, (lay.obs_dim,), np.float32)
+        self.encoder = ObservationEncoder(robot, n_max) if observation == "features" else None
+        if self.encoder is not None:
+            self.observation_space = spaces.Box(-np.inf, np.inf, (self.encoder.layout.obs_dim,), np.float32)
         self._rng = np.random.default_rng([layout_seed, seed, 11])
         self.set_stage(stage)
 
@@ -118,7 +121,9 @@ class LearningEnv(gym.Wrapper):
         """Restart this env's scene stream (used when a run resumes, so scenes are not replayed)."""
         self._rng = np.random.default_rng([self.layout_seed, seed, 11])
 
-    def _observe(self) -> np.ndarray:
+    def _observe(self, env_obs: np.ndarray) -> np.ndarray:
+        if self.encoder is None:
+            return env_obs
         env: MultiArmHarvestEnv = self.env.unwrapped
         return self.encoder.encode(env.simulator, env.scene.observed_m)
 
@@ -127,8 +132,8 @@ class LearningEnv(gym.Wrapper):
             self.reseed(seed)
         opts = dict(options or {})
         opts.setdefault("scene", self._draw())
-        _, info = self.env.reset(options=opts)
-        return self._observe(), info
+        obs, info = self.env.reset(options=opts)
+        return self._observe(obs), info
 
     def _draw(self) -> Scene:
         for _ in range(100):
@@ -138,8 +143,8 @@ class LearningEnv(gym.Wrapper):
         raise RuntimeError("the curriculum drew 100 scenes no arm can reach; check the robot's reach")
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        _, r, term, trunc, info = self.env.step(action)
-        return self._observe(), float(r) * self.reward_scale, term, trunc, info
+        obs, r, term, trunc, info = self.env.step(action)
+        return self._observe(obs), float(r) * self.reward_scale, term, trunc, info
 
     def action_masks(self) -> np.ndarray:
         """The wrapped env's joint action mask ``[n_max * max_arms]``."""

@@ -27,7 +27,7 @@ import torch as th
 from sb3_contrib import MaskablePPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import CSVOutputFormat, KVWriter, Logger, TensorBoardOutputFormat
-from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from harvestplan.errors import PolicyFileError
 from harvestplan.game.reward import TERM_NAMES
@@ -82,9 +82,15 @@ class _RenameTags(KVWriter):
 
 def base_meta(cfg: TrainConfig, robot: Robot) -> dict[str, Any]:
     """The JSON metadata every checkpoint of this run carries."""
-    lay = ObsLayout.for_robot(robot, cfg.n_max)
+    if cfg.observation == "game":
+        from harvestplan.learning.game_obs import game_layout_dict
+
+        lay = game_layout_dict(robot, cfg.n_max)
+    else:
+        lay = ObsLayout.for_robot(robot, cfg.n_max).to_dict()
     net = {k: v for k, v in cfg.net.__dict__.items()}
-    return {"network": cfg.network, "net": net, "layout": lay.to_dict(), "n_max": cfg.n_max, "robot_name": robot.name,
+    return {"network": cfg.network, "observation": cfg.observation, "net": net, "layout": lay, "n_max": cfg.n_max,
+            "robot_name": robot.name,
             "robot_hash": robot_hash(robot), "config": cfg.to_dict(), "gamma": cfg.ppo.gamma}
 
 
@@ -92,6 +98,16 @@ def evaluate(runner: PolicyRunner, robot: Robot, cfg: TrainConfig) -> dict[str, 
     """Greedy decoding on the held-out scenes (half 25, half 50 fruits; static and dynamic)."""
     k = max(cfg.eval_scenes // 2, 1)
     out: dict[str, float] = {}
+    if cfg.observation == "game":
+        from harvestplan.learning.game_obs import evaluate_game
+
+        sets = {("dynamic" if dyn else "static"): [sc for n in (25, min(50, cfg.n_max))
+                                                    for sc in held_out_scenes(robot, n, k, first_seed=cfg.eval_seed,
+                                                                              dynamic=dyn)]
+                for dyn in (False, True)}
+        out = evaluate_game(runner.policy, robot, sets, cfg.n_max)
+        out["eval_score"] = out["eval_static_makespan_s"] + REMAINING_PENALTY_S * out["eval_dynamic_remaining"]
+        return out
     for dyn in (False, True):
         spans, rem = [], []
         for n in (25, min(50, cfg.n_max)):
@@ -160,6 +176,9 @@ class HarvestCallback(BaseCallback):
         if step >= self.next_ckpt:
             self.next_ckpt += self.cfg.checkpoint_every_steps
             self.save("last", with_optimizer=True)
+            snap = self.cfg.snapshot_every_steps
+            if snap and step // snap > (step - self.training_env.num_envs) // snap:
+                self.save(f"step_{step:010d}", with_optimizer=False)
         elapsed = time.perf_counter() - self._t0
         self.logger.record("charts/steps_per_s", (step - self.start_step) / max(elapsed, 1e-9))
         return self.max_wall_s is None or elapsed < self.max_wall_s
@@ -204,15 +223,17 @@ def write_eval_row(path: Path, step: int, res: dict[str, float]) -> None:
 def make_model(cfg: TrainConfig, robot: Robot, stage_idx: int, env_seed: int, log_dir: Path | None) -> MaskablePPO:
     """MaskablePPO over ``cfg.ppo.n_envs`` copies of :class:`LearningEnv`."""
     stage = cfg.stages[stage_idx]
-    venv = DummyVecEnv([lambda i=i: LearningEnv(robot, cfg.n_max, stage, seed=env_seed * 1000 + i, layout_seed=cfg.seed,
-                                                reward_scale=cfg.ppo.reward_scale)
-                        for i in range(cfg.ppo.n_envs)])
-    cls, kw = policy_spec(cfg.network, ObsLayout.for_robot(robot, cfg.n_max).to_dict(), cfg.net.__dict__)
+    fns = [lambda i=i: LearningEnv(robot, cfg.n_max, stage, seed=env_seed * 1000 + i, layout_seed=cfg.seed,
+                                   reward_scale=cfg.ppo.reward_scale, observation=cfg.observation)
+           for i in range(cfg.ppo.n_envs)]
+    venv = SubprocVecEnv(fns) if cfg.vec_env == "subproc" else DummyVecEnv(fns)
+    cls, kw = policy_spec(cfg.network, base_meta(cfg, robot)["layout"], cfg.net.__dict__)
     p = cfg.ppo
     model = MaskablePPO(cls, venv, policy_kwargs=kw, learning_rate=p.learning_rate, gamma=p.gamma, n_steps=p.n_steps,
                         batch_size=p.batch_size, n_epochs=p.n_epochs, gae_lambda=p.gae_lambda, clip_range=p.clip_range,
                         ent_coef=p.ent_coef, vf_coef=p.vf_coef, max_grad_norm=p.max_grad_norm,
-                        target_kl=p.target_kl or None, seed=cfg.seed + env_seed, device="cpu", verbose=0)
+                        target_kl=p.target_kl or None, clip_range_vf=p.clip_range_vf or None, seed=cfg.seed + env_seed,
+                        device=cfg.device, verbose=0)
     if log_dir is not None:
         model.set_logger(Logger(str(log_dir), [_RenameTags(str(log_dir)), CSVOutputFormat(str(log_dir / "progress.csv"))]))
     return model
