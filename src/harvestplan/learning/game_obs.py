@@ -9,13 +9,18 @@ its operational time), and the simulator behind it is the one every planner is t
 
 from __future__ import annotations
 
+import time
+from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
 
+from harvestplan.errors import PolicyFileError
 from harvestplan.game.env import MultiArmHarvestEnv
 from harvestplan.game.observation import ObsLayout as GameLayout
+from harvestplan.planners.base import Planner, PlanResult, realised_plan
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 
@@ -64,3 +69,76 @@ def evaluate_game(policy: th.nn.Module, robot: Robot, scenes: dict[str, list[Sce
         out[f"eval_{tag}_makespan_s"] = float(np.mean([r["makespan_s"] for r in res]))
         out[f"eval_{tag}_remaining"] = float(np.mean([r["remaining"] for r in res]))
     return out
+
+
+PAPER_METHOD_POLICY = "paper_method"  # learning/policies/paper_method.{safetensors,json}
+
+
+def paper_method_policy_path() -> Path:
+    """Stem of the shipped paper's-method policy (the newest checkpoint of /work/runs/paper-method)."""
+    return Path(str(resources.files("harvestplan.learning").joinpath("policies", PAPER_METHOD_POLICY)))
+
+
+class PaperMethodPlanner(Planner):
+    """The paper's method as written: the Fig. 4 network on the game env's S_k (``ppo-paper``).
+
+    ``solve`` runs :class:`MultiArmHarvestEnv` on the true scene (the env shows observed
+    positions and keeps the previous-target and operational-time state of S_k); the
+    policy decides whenever a group waits; only its decisions are timed as calculation.
+
+    Args:
+        policy: Policy file stem (default: the shipped paper's-method policy).
+        sample: Sample actions from the policy (seeded by ``solve``'s seed) instead of argmax.
+    """
+
+    name = "ppo-paper"
+
+    def __init__(self, policy: str | Path | None = None, sample: bool = False) -> None:
+        from harvestplan.learning.policy_planner import load_policy
+
+        self.policy_path, self.sample = policy, bool(sample)
+        self._loaded: tuple[th.nn.Module, dict[str, Any]] | None = None
+        self._error: PolicyFileError | None = None
+        try:
+            self._loaded = load_policy(paper_method_policy_path() if policy is None else policy)
+        except PolicyFileError as exc:
+            self._error = exc
+
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        from harvestplan.learning.policy_io import check_compatible
+
+        if self._error is not None:
+            raise self._error
+        module, meta = self._loaded
+        if meta.get("observation") != "game":
+            raise PolicyFileError(f"policy {self.policy_path} reads observation {meta.get('observation')!r}, "
+                                  "not the game env's S_k; use the ppo planner for it")
+        check_compatible(meta, robot=robot, n_max=None, where=str(self.policy_path or paper_method_policy_path()))
+        th.set_num_threads(1)
+        n_max = int(meta["n_max"])
+        if scene.num_fruits > n_max:
+            raise PolicyFileError(f"the paper's network was trained for at most n_max={n_max} fruits; "
+                                  f"this scene has {scene.num_fruits}")
+        env = MultiArmHarvestEnv(robot=robot, n_max=n_max, num_fruits=(1, n_max), record_trace=True)
+        th.manual_seed(seed)
+        obs, _ = env.reset(options={"scene": scene})
+        calc, done = 0.0, False
+        while not done:
+            t0 = time.perf_counter()
+            with th.inference_mode():
+                act, _ = module.predict(obs, deterministic=not self.sample, action_masks=env.action_masks())
+            calc += time.perf_counter() - t0
+            obs, _, term, trunc, _ = env.step(int(act))
+            done = term or trunc
+        result = env.simulator.result().with_planning_time(calc)
+        return PlanResult(self.name, result, realised_plan(result, robot))
+
+
+def register() -> None:
+    """Add ``ppo-paper`` and ``ppo-paper-sampled`` to the planner registry."""
+    from harvestplan.planners.registry import register_planner
+
+    register_planner("ppo-paper", PaperMethodPlanner,
+                     "the paper's method as written: Fig. 4 network on the game's S_k, pure PPO, curriculum; argmax")
+    register_planner("ppo-paper-sampled", lambda **kw: PaperMethodPlanner(sample=True, **kw),
+                     "ppo-paper sampling its actions (seeded), as a stochastic policy runs")

@@ -78,3 +78,6 @@ def _load_learned() -> None:
         logging.getLogger(__name__).info("learned planners unavailable: %s", exc)
         return
     register()
+    from harvestplan.learning.game_obs import register as register_paper_method
+
+    register_paper_method()
