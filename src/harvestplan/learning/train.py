@@ -255,7 +255,10 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         start, best_score = pf.step, float(pf.meta.get("best_score", float("inf")))
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "config.toml", config_to_toml(cfg))
-    model = make_model(cfg, robot, cfg.stage_at(start)[0], start, out / "tb" / f"{cfg.run_name}")
+    log_dir = out / "tb" / f"{cfg.run_name}"
+    if (log_dir / "progress.csv").exists():  # SB3's CSV writer truncates: keep the earlier part of the curve
+        (log_dir / "progress.csv").rename(log_dir / f"progress_until_{start:010d}_{time.time_ns()}.csv")
+    model = make_model(cfg, robot, cfg.stage_at(start)[0], start, log_dir)
     cb = HarvestCallback(cfg, robot, out, meta, start_step=start, best_score=best_score, progress=progress,
                          max_wall_s=max_wall_s)
     cb.init_callback(model)
