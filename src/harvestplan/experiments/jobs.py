@@ -68,6 +68,9 @@ def make_job_scene(job: Job):  # noqa: ANN201 - Scene
     scene = gen.make_scene(robot, job.num_fruits, np.random.default_rng([job.layout_seed, job.num_fruits]), job.kind)
     rng = np.random.default_rng([job.layout_seed, job.num_fruits, 99])
     name, _, arg = job.setting.partition(":")
+    arg, _, draw = arg.partition("#")  # "retries:0.2#1": the same layout, failure draw 1 (Table 3's rounds)
+    if draw:
+        rng = np.random.default_rng([job.layout_seed, job.num_fruits, 99, int(draw)])
     if name == "retries":
         scene = gen.with_retries(scene, rng, float(arg))
     elif name == "fail":
@@ -85,9 +88,15 @@ def run_job(job: Job) -> dict[str, Any]:
 
     robot, scene = make_job_scene(job)
     out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, time_budget_s=job.time_budget_s)
+    from harvestplan.sim.breakdown import pick_breakdown
+    from harvestplan.sim.energy import motion_energy
+
     metrics = out.result.to_dict()
+    tr = out.result.trace
     return {"job": asdict(job), "key": job.key, "metrics": metrics, "lower_bound_s": out.lower_bound_s,
-            "queues": [list(map(list, q)) for q in out.plan.queues]}
+            "queues": [list(map(list, q)) for q in out.plan.queues],
+            "pick_breakdown": pick_breakdown(tr) if tr is not None else [],
+            "energy_motion_wh": motion_energy(tr, out.result.makespan_s) if tr is not None else {}}
 
 
 def _init_worker() -> None:

@@ -56,6 +56,8 @@ def _load_builtins() -> None:
                      "double-chromosome GA of ref. [32] with MTSP fitness, paper parameters, no replanning")
     register_planner("tao-ga-replan", lambda **kw: replan.ReplanPlanner(tao_ga.TaoGAPlanner(**kw)),
                      "tao-ga, replanning the remaining fruits after failures and new detections")
+    register_planner("tao-ga-coop", sim_ga.TaoGACoopPlanner,
+                     "GA of ref. [32], fitness by its cooperation rules (waits, avoidance) via the simulator kernel")
     register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
     register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
                      "sim-ga, replanning after failures and new detections (0.5 s per replan)")

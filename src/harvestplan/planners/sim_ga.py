@@ -56,3 +56,26 @@ class SimGAPlanner(GAPlanner):
 
         seed = greedy_plan(state)[:3]
         return ga_plan(state, fitness, self.params, rng, time_budget_s, seed_queues=seed)
+
+
+class TaoGACoopPlanner(GAPlanner):
+    """tao-ga with a fitness that follows ref. [32]'s cooperation rules, evaluated by the simulator kernel.
+
+    [32] plans asynchronous picking in overlapping zones: a group waits while the other
+    group's beam holds the shared space, and a sibling in the way moves aside. The
+    closest defensible reading is to score each individual by running its plan through
+    the simulator kernel (:func:`sim_fitness`), which applies exactly those rules (and no
+    others). Unlike ``sim-ga`` nothing is seeded: the first generation is random, as in
+    [32]; population, iterations and rates are the paper's (Sec. 4.2).
+    """
+
+    name = "tao-ga-coop"
+
+    def plan_state(self, state: PlanningState, rng: np.random.Generator,
+                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+        args = state.kernel_args()
+
+        def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
+            return sim_fitness(order, assign, *args, state.k_max)
+
+        return ga_plan(state, fitness, self.params, rng, time_budget_s)

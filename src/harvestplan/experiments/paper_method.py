@@ -1,0 +1,155 @@
+"""The paper's method's training run: its learning curve (Fig. 5), speed and extrapolation.
+
+    python -m harvestplan.experiments.paper_method /work/runs/paper-method docs/results
+
+reads a run folder of ``harvestplan train --preset paper-method`` (``tb/*/progress*.csv``:
+training episodes, one row per PPO rollout; ``eval.csv``: greedy decoding on held-out
+layouts at every checkpoint) and writes ``paper_method_curve.png`` (episode return and
+episode makespan and length against env steps, as Fig. 5; held-out makespan against steps
+with the fitted extrapolation), ``paper_method_eval.csv`` and ``paper_method_curve.json``
+(steps trained, steps/s, fits and their predictions at the paper's 2e8 steps).
+
+Two fits of the held-out static makespan ``M`` against env steps ``s`` (stage-1 points,
+trained on one fixed layout, are included: the paper's curriculum starts there):
+
+* saturating power law ``M = a + b * s**-c`` (``scipy.optimize.curve_fit``);
+* log-linear ``M = p + q * log10(s)`` (the optimistic one: it never saturates).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harvestplan.util.files import atomic_write_text
+
+PAPER_STEPS = 2.01e8  # Sec. 4.1.2: 1e8 + 1e6 + 1e8
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _num(v: str | None) -> float:
+    try:
+        return float(v) if v not in (None, "") else math.nan
+    except ValueError:
+        return math.nan
+
+
+def load_progress(run_dir: Path) -> dict[str, np.ndarray]:
+    """Training rows of every run segment (resumes included), sorted by env step, one per step."""
+    rows: dict[int, dict[str, str]] = {}
+    segments = []
+    for p in sorted(run_dir.glob("tb/*/progress*.csv")):
+        seg = _rows(p)
+        segments.append(seg)
+        for r in seg:
+            rows[int(_num(r.get("time/total_timesteps")))] = r
+    steps = np.array(sorted(rows), dtype=float)
+    keys = ("charts/episode_return", "charts/makespan_s", "charts/episode_length", "charts/steps_per_s", "charts/stage")
+    out = {"steps": steps}
+    for k in keys:
+        out[k.split("/")[1]] = np.array([_num(rows[int(s)].get(k)) for s in steps])
+    # wall time: each segment's elapsed seconds, added up
+    out["wall_s"] = np.array([sum(max(_num(r.get("time/time_elapsed")) for r in seg if r.get("time/time_elapsed"))
+                                  for seg in segments if seg)])
+    return out
+
+
+def load_evals(run_dir: Path) -> dict[str, np.ndarray]:
+    """``eval.csv`` as arrays (the last row per step wins)."""
+    by = {int(_num(r["step"])): r for r in _rows(run_dir / "eval.csv")}
+    steps = np.array(sorted(by), dtype=float)
+    return {"steps": steps, **{k: np.array([_num(by[int(s)][k]) for s in steps])
+                               for k in ("eval_static_makespan_s", "eval_dynamic_makespan_s", "eval_dynamic_remaining")}}
+
+
+def fit_curves(steps: np.ndarray, makespan: np.ndarray, at: tuple[float, ...] = (1e7, PAPER_STEPS)) -> dict[str, Any]:
+    """The two fits (module docstring) and their predictions at ``at`` steps."""
+    from scipy.optimize import curve_fit
+
+    ok = (steps > 0) & np.isfinite(makespan)
+    s, m = steps[ok], makespan[ok]
+    out: dict[str, Any] = {"points": int(ok.sum())}
+    if ok.sum() < 3:
+        return out
+    q, p = np.polyfit(np.log10(s), m, 1)
+    out["loglinear"] = {"p": float(p), "q_per_decade": float(q), **{f"at_{a:.3g}": float(p + q * np.log10(a)) for a in at}}
+    try:
+        (a, b, c), _ = curve_fit(lambda x, a, b, c: a + b * (x / 1e6) ** -c, s, m, p0=(m.min() * 0.9, m.max() - m.min() + 1, 0.5),
+                                 bounds=([0, 0, 0], [np.inf, np.inf, 3]), maxfev=20_000)
+        out["power"] = {"a_s": float(a), "b_s": float(b), "c": float(c),
+                        **{f"at_{x:.3g}": float(a + b * (x / 1e6) ** -c) for x in at}}
+    except (RuntimeError, ValueError) as exc:
+        out["power"] = {"error": str(exc)}
+    return out
+
+
+def plot_curve(prog: dict[str, np.ndarray], ev: dict[str, np.ndarray], fits: dict[str, Any], out_png: Path) -> Path:
+    """Fig. 5's two curves and the held-out makespan with the fits."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
+    s = prog["steps"]
+    ax[0].plot(s, prog["episode_return"], lw=0.8)
+    ax[0].set(title="training episodes: return (Fig. 5 rewards)", xlabel="env steps", ylabel="episode return")
+    ax[1].plot(s, prog["makespan_s"], lw=0.8, label="makespan s")
+    ax[1].plot(s, prog["episode_length"], lw=0.8, label="steps per episode")
+    ax[1].set(title="training episodes: makespan, length (Fig. 5 steps)", xlabel="env steps")
+    ax[1].legend(fontsize=8)
+    for stage_end in np.flatnonzero(np.diff(prog["stage"]) > 0):
+        for a in ax[:2]:
+            a.axvline(s[stage_end], color="grey", ls=":", lw=0.8)
+    es = ev["steps"]
+    ax[2].semilogx(es, ev["eval_static_makespan_s"], "o", ms=3, label="held-out static makespan")
+    grid = np.logspace(np.log10(max(es.min(), 1e4)), np.log10(PAPER_STEPS), 100)
+    if "loglinear" in fits:
+        f = fits["loglinear"]
+        ax[2].semilogx(grid, f["p"] + f["q_per_decade"] * np.log10(grid), "--", label="log-linear fit")
+    if "power" in fits and "a_s" in fits["power"]:
+        f = fits["power"]
+        ax[2].semilogx(grid, f["a_s"] + f["b_s"] * (grid / 1e6) ** -f["c"], "-.", label="power-law fit")
+    ax[2].axvline(PAPER_STEPS, color="k", lw=0.8)
+    ax[2].set(title="held-out makespan vs steps, extrapolated to 2e8", xlabel="env steps (log)", ylabel="s")
+    ax[2].legend(fontsize=8)
+    fig.tight_layout()
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, dpi=90)
+    plt.close(fig)
+    return out_png
+
+
+def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
+    """Write the curve PNG, the evaluations CSV and the summary JSON; return the summary."""
+    run, out = Path(run_dir), Path(out_dir)
+    prog, ev = load_progress(run), load_evals(run)
+    fits = fit_curves(ev["steps"], ev["eval_static_makespan_s"])
+    wall = float(prog["wall_s"].sum())
+    summary = {"run_dir": str(run), "steps": int(prog["steps"].max()) if len(prog["steps"]) else 0,
+               "wall_s": wall, "steps_per_s": float(prog["steps"].max() / wall) if wall > 0 else None,
+               "last_eval": {k: float(v[-1]) for k, v in ev.items()} if len(ev["steps"]) else {},
+               "best_eval_static_makespan_s": float(np.nanmin(ev["eval_static_makespan_s"])) if len(ev["steps"]) else None,
+               "fits": fits}
+    out.mkdir(parents=True, exist_ok=True)
+    plot_curve(prog, ev, fits, out / "paper_method_curve.png")
+    lines = ["step,eval_static_makespan_s,eval_dynamic_makespan_s,eval_dynamic_remaining"]
+    lines += [f"{int(s)},{a:.2f},{b:.2f},{c:.3f}" for s, a, b, c in zip(ev["steps"], ev["eval_static_makespan_s"],
+                                                                         ev["eval_dynamic_makespan_s"], ev["eval_dynamic_remaining"])]
+    atomic_write_text(out / "paper_method_eval.csv", "\n".join(lines) + "\n")
+    atomic_write_text(out / "paper_method_curve.json", json.dumps(summary, indent=1) + "\n")
+    return summary
+
+
+if __name__ == "__main__":
+    print(json.dumps(summarise(sys.argv[1], sys.argv[2]), indent=1))
