@@ -88,7 +88,7 @@ def run_job(job: Job) -> dict[str, Any]:
 
     robot, scene = make_job_scene(job)
     out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, time_budget_s=job.time_budget_s)
-    from harvestplan.sim.breakdown import pick_breakdown
+    from harvestplan.sim.breakdown import concurrent_rp_s, pick_breakdown
     from harvestplan.sim.energy import motion_energy
 
     metrics = out.result.to_dict()
@@ -96,7 +96,8 @@ def run_job(job: Job) -> dict[str, Any]:
     return {"job": asdict(job), "key": job.key, "metrics": metrics, "lower_bound_s": out.lower_bound_s,
             "queues": [list(map(list, q)) for q in out.plan.queues],
             "pick_breakdown": pick_breakdown(tr) if tr is not None else [],
-            "energy_motion_wh": motion_energy(tr, out.result.makespan_s) if tr is not None else {}}
+            "energy_motion_wh": motion_energy(tr, out.result.makespan_s) if tr is not None else {},
+            "rp_rp_s": concurrent_rp_s(tr) if tr is not None else None, "fitness_s": out.info.get("fitness_s")}
 
 
 def _init_worker() -> None:

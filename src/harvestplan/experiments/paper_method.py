@@ -151,5 +151,21 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
     return summary
 
 
+def ship_checkpoint(run_dir: str | Path, dst_stem: str | Path | None = None) -> Path:
+    """Copy the run's newest checkpoint (``last``), weights only, to the shipped paper's-method policy."""
+    from harvestplan.learning.game_obs import paper_method_policy_path
+    from harvestplan.learning.policy_io import load_policy_file, save_policy
+    from harvestplan.learning.policy_planner import build_policy
+    from harvestplan.learning.policy_io import load_state_into
+
+    pf = load_policy_file(Path(run_dir) / "checkpoints" / "last")
+    module = build_policy(pf.meta)
+    load_state_into(module, pf)
+    return save_policy(paper_method_policy_path() if dst_stem is None else dst_stem, module, pf.meta, None)
+
+
 if __name__ == "__main__":
-    print(json.dumps(summarise(sys.argv[1], sys.argv[2]), indent=1))
+    if "--ship" in sys.argv:
+        print(ship_checkpoint(sys.argv[1]))
+    else:
+        print(json.dumps(summarise(sys.argv[1], sys.argv[2]), indent=1))

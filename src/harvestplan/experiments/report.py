@@ -22,6 +22,42 @@ from harvestplan.util.files import atomic_write_text
 
 Rec = dict[str, Any]
 
+# The paper's row each of our planners is compared against (Tables 2, 3, 5).
+PAPER_ROW = {"random": "random", "tao-ga": "tao-ga", "tao-ga-coop": "tao-ga", "ppo-paper": "ppo",
+             "ppo-paper-sampled": "ppo", "ppo": "ppo"}
+METHODS = {
+    "random": "uniformly random valid decisions",
+    "tao-ga": "GA of [32], MTSP fitness (no sibling avoidance, no beam pushing); paper's GA parameters",
+    "tao-ga-coop": "GA of [32], fitness = [32]'s cooperation rules run by the simulator kernel; paper's GA parameters",
+    "ppo-paper": "PPO, paper's method ({steps} steps): Fig. 4 net on the game's S_k, pure PPO, Table 1, eq. 12, "
+                 "curriculum; argmax",
+    "ppo-paper-sampled": "PPO, paper's method ({steps} steps), actions sampled (seed = run)",
+    "ppo": "PPO, harvestplan's policy (per-fruit attention on exact simulator timings, LNS cloning, gamma 1, "
+           "lr 5e-5, 620 k PPO steps): not the paper's method",
+    "ppo-best-of-k": "harvestplan's policy, best of 8 rollouts",
+    "greedy": "earliest grasp end, simulator-timed (ours)",
+    "tao-ga-replan": "tao-ga replanning after failures (ours)",
+    "best": "best-known plan: greedy/GA/LNS search, 4 s (ours)",
+    "best-replan": "best, replanning after failures (ours)",
+    "cpsat": "CP-SAT on a relaxation, 5 s (ours)",
+}
+
+
+def paper_method_steps() -> int | None:
+    """Env steps of the shipped paper's-method policy (``None`` when none ships)."""
+    import json
+
+    from harvestplan.learning.game_obs import paper_method_policy_path
+
+    js = paper_method_policy_path().with_suffix(".json")
+    return int(json.loads(js.read_text(encoding="utf-8")).get("step", 0)) if js.exists() else None
+
+
+def method_label(planner: str) -> str:
+    """What made a row: the planner's method, with the paper's-method step count filled in."""
+    steps = paper_method_steps() if planner.startswith("ppo-paper") else None
+    return METHODS.get(planner, planner).format(steps=f"{steps:,}" if steps is not None else "?")
+
 
 def _fmt(v: Any, nd: int = 1) -> str:
     if v is None or (isinstance(v, float) and not np.isfinite(v)):
@@ -98,7 +134,7 @@ def _gap(r: Rec, lb: dict[tuple, float]) -> float | None:
 
 
 def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
-    """Table 2: static makespans, ours beside the paper's."""
+    """Table 2: static makespans over runs on one layout (the paper's protocol), ours beside the paper's."""
     lb = _lower_bounds(recs)
     groups = _by(recs, "num_fruits", "planner")
     rows = []
@@ -111,27 +147,59 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
                 continue
             m = np.array([_mk(r) for r in rs])
             calc = float(np.mean([r["metrics"]["planning_time_s"] for r in rs]))
-            pp = paper.TABLE2.get(n, {}).get(p, {})
+            prow = PAPER_ROW.get(p)
+            pp = paper.TABLE2.get(n, {}).get(prow, {}) if prow else {}
             p_ga = paper.TABLE2.get(n, {}).get("tao-ga", {}).get("mean")
             gaps = [g for g in (_gap(r, lb) for r in rs) if g is not None]
-            rows.append([n, p, m.max(), m.min(), m.mean(), m.var(ddof=1) if len(m) > 1 else 0.0, calc,
-                         float(np.mean(gaps)) if gaps else None,
-                         m.mean() / ga_mean if ga_mean else None,
+            rows.append([n, p, method_label(p), m.max(), m.min(), m.mean(), m.var(ddof=1) if len(m) > 1 else 0.0,
+                         m.var(), calc, float(np.mean(gaps)) if gaps else None,
+                         m.mean() / ga_mean if ga_mean else None, prow or "-",
                          pp.get("mean"), pp.get("var"), pp.get("calc"),
                          pp["mean"] / p_ga if pp.get("mean") and p_ga else None])
-        lbs = [v for k, v in lb.items() if k[1] == n and k[3] == "static"]
-        if lbs:
-            rows.append([n, "lower bound (cpsat)", max(lbs), min(lbs), float(np.mean(lbs)), None, None, None,
-                         float(np.mean(lbs)) / ga_mean if ga_mean else None, None, None, None, None])
-    rep.text("## Table 2: static environment\n\nMakespan (s) over the runs; calc = planning time (s); "
-             "gap = mean % above the CP-SAT lower bound of the same layout; ratio = mean makespan / tao-ga's mean.")
-    rep.table("table2_static", ["fruits", "planner", "max", "min", "mean", "var", "calc s", "gap to LB %",
-                                "ratio to tao-ga", "paper mean", "paper var", "paper calc s", "paper ratio"], rows, 2)
+    rep.text(f"## Table 2: static environment, the paper's protocol\n\nAs the paper states it: each layout run "
+             f"{cfg.runs} times ({cfg.table2_layouts} layout per size, layout seed 0). What varies between the runs is "
+             "only the planner's seed (the GA's population and operators, the random planner's choices, the sampled "
+             "policy's actions); deterministic planners (argmax policies, greedy, cpsat) repeat the same makespan, "
+             "so their variance is 0. Makespan (s); var (n-1) is the sample variance, var (n) the population "
+             "variance (the paper does not say which it used; both fit its tao-ga and ppo rows, neither fits its "
+             "random rows, see the departures below); calc = planning time (s); gap = % above the CP-SAT lower "
+             "bound of the layout; ratio = mean / tao-ga's mean; paper row = the paper's row compared against.")
+    rep.table("table2_static", ["fruits", "planner", "method", "max", "min", "mean", "var (n-1)", "var (n)", "calc s",
+                                "gap to LB %", "ratio to tao-ga", "paper row", "paper mean", "paper var",
+                                "paper calc s", "paper ratio"], rows, 2)
+
+
+def table2_layouts(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
+    """Table 2b: each planner once on each of several layouts (generalisation over layouts)."""
+    groups = _by(recs, "num_fruits", "planner")
+    rows = []
+    for n in cfg.paper_sizes:
+        ga = [_mk(r) for r in groups.get((n, "tao-ga"), [])]
+        for p in dict.fromkeys(r["job"]["planner"] for r in recs):
+            rs = groups.get((n, p))
+            if not rs:
+                continue
+            m = np.array([_mk(r) for r in rs])
+            rows.append([n, p, len(m), m.max(), m.min(), m.mean(), m.var(ddof=1) if len(m) > 1 else 0.0,
+                         float(np.mean([r["metrics"]["planning_time_s"] for r in rs])),
+                         m.mean() / np.mean(ga) if ga else None])
+    rep.text(f"## Table 2b: static environment, {cfg.runs} different layouts once each\n\nLayout seed = run "
+             "index, planner seed = run index; the spread here is mostly the layouts'.")
+    rep.table("table2b_layouts", ["fruits", "planner", "layouts", "max", "min", "mean", "var (n-1)", "calc s",
+                                  "ratio to tao-ga"], rows, 2)
+
+
+def _round(r: Rec) -> int:
+    """Table 3's round of a job: its failure draw (``retries:P#r``; no ``#`` is round 0)."""
+    _, _, draw = r["job"]["setting"].partition("#")
+    return int(draw) if draw else 0
 
 
 def table3(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
     """Table 3 (dynamic), Table 5 (energy) per round."""
-    groups = _by(recs, "num_fruits", "planner", "layout_seed")
+    groups: dict[tuple, list[Rec]] = defaultdict(list)
+    for r in recs:
+        groups[(r["job"]["num_fruits"], r["job"]["planner"], _round(r))].append(r)
     planners = list(dict.fromkeys(r["job"]["planner"] for r in recs))
     rows, erows = [], []
     for n in cfg.paper_sizes:
@@ -140,56 +208,81 @@ def table3(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
                 rs = groups.get((n, p, rnd))
                 if not rs:
                     continue
-                m = rs[0]["metrics"]
-                pv = paper.TABLE3.get(n, {}).get(p)
+                m, em = rs[0]["metrics"], rs[0].get("energy_motion_wh", {})
+                prow = PAPER_ROW.get(p)
+                pv = paper.TABLE3.get(n, {}).get(prow) if prow else None
                 pv = pv[rnd] if pv and rnd < len(pv) else (None, None, None)
-                rows.append([n, "I II III IV V".split()[rnd], p, m["makespan_s"], pv[0], m["avg_time_per_attempt_s"], pv[1],
+                name = "I II III IV V".split()[rnd]
+                rows.append([n, name, p, m["makespan_s"], pv[0], m["avg_time_per_attempt_s"], pv[1],
                              m["remaining"], pv[2], m["attempts"]])
-                pe = paper.TABLE5.get(n, {}).get(p)
-                erows.append([n, "I II III IV V".split()[rnd], p, m["energy_wh"], pe[rnd] if pe and rnd < len(pe) else None])
-    rep.text(f"## Table 3: dynamic environment\n\nEach fruit needs two attempts with probability {cfg.p_two_attempts} "
-             "(hidden from planners). tao-ga plans once and does not react to failures, as in the paper; "
-             "tao-ga-replan and the online planners do.")
+                pe = paper.TABLE5.get(n, {}).get(prow) if prow else None
+                erows.append([n, name, p, m["energy_wh"], em.get("total"), em.get("motion"), em.get("x"), em.get("y"),
+                              em.get("z"), 100.0 * em["motion"] / em["total"] if em.get("total") else None,
+                              pe[rnd] if pe and rnd < len(pe) else None])
+    rep.text(f"## Table 3: dynamic environment, the paper's protocol\n\nAs the paper states it: three tests on "
+             f"each layout (layout seed 0 per size). Each fruit needs two attempts with probability "
+             f"{cfg.p_two_attempts} (hidden from planners); what varies between rounds is which fruits need a second "
+             "attempt (failure draw = round) and the planner's seed. tao-ga and tao-ga-coop plan once and do not "
+             "react to failures, as in the paper; tao-ga-replan and the online planners do.")
     rep.table("table3_dynamic", ["fruits", "round", "planner", "total s", "paper total s", "s per attempt",
                                  "paper s per attempt", "remaining", "paper remaining", "attempts"], rows)
-    rep.text("## Table 5: energy per round (Wh)\n\nOur energy is the simulator's assumed model "
-             "(docs/model.md); the paper measured its real robot.")
-    rep.table("table5_energy", ["fruits", "round", "planner", "energy Wh", "paper energy Wh"], erows)
+    rep.text("## Table 5: energy per round (Wh)\n\nTwo assumed models (docs/model.md, \"Energy\"); the paper "
+             "measured its real robot. *base model*: 1600 W base power over the makespan plus axis and gripper "
+             "power while they work (about 86 % of it follows the makespan). *motion-visible model* "
+             "(`sim/energy.py`): per-axis work of every trapezoidal move (acceleration and braking, friction, "
+             "lifting the beams) plus a small standby and holding power; *motion* is its motion part, split by axis, "
+             "the part where the paper's mechanism (less mutual avoidance, less wasted motion) would show.")
+    rep.table("table5_energy", ["fruits", "round", "planner", "base model Wh", "motion-visible Wh", "motion Wh",
+                                "x Wh", "y Wh", "z Wh", "motion %", "paper energy Wh"], erows, 2)
 
 
 def table4(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
-    """Table 4: per-pick breakdown of round II at 25 fruits (dynamic)."""
+    """Table 4: per-pick breakdown of round II at 25 fruits (dynamic), with the split into motion and waits."""
     rnd = 1 if cfg.rounds > 1 else 0
-    picks = {}
-    for r in recs:
-        j = r["job"]
-        if j["num_fruits"] == 25 and j["layout_seed"] == rnd and j["planner"] in ("tao-ga", "ppo"):
-            picks[j["planner"]] = r["metrics"]["pick_times_s"]
+    recs25 = [r for r in recs if r["job"]["num_fruits"] == 25 and _round(r) == rnd]
+    picks = {r["job"]["planner"]: r["metrics"]["pick_times_s"] for r in recs25}
     if not picks:
         return
+    split = []
+    for r in recs25:
+        b = r.get("pick_breakdown") or []
+        if not b:
+            continue
+        long = [x for x in b if x["pick_s"] > 10.0]
+        waits = {k: sum(x[k] for x in b) for k in b[0] if k.startswith("wait_")}
+        split.append([r["job"]["planner"], len(b), float(np.mean([x["pick_s"] for x in b])), len(long),
+                      sum(x["pick_s"] for x in b), sum(x["motion_s"] for x in b), sum(x["gripper_s"] for x in b),
+                      sum(x["avoid_s"] for x in b), *waits.values(),
+                      float(np.mean([sum(x[k] for k in waits) + x["avoid_s"] for x in long])) if long else None])
+    wait_cols = [k[5:-2] for k in (recs25[0].get("pick_breakdown") or [{}])[0] if k.startswith("wait_")]
+    for p in ("tao-ga", "ppo"):
+        pp = [t[1] for t in paper.TABLE4[p]]
+        split.append([f"paper: {p}", len(pp), float(np.mean(pp)), sum(t > 10 for t in pp), sum(pp)]
+                     + [None] * (4 + len(wait_cols)))
+    rep.text(f"## Table 4: per-pick breakdown, round {'I II'.split()[rnd]}, 25 fruits, dynamic\n\n"
+             "Picking time = from the moment the arm is ready for the pick to the end of its placement, waits "
+             "included. The split (sums over the round's picks, s; from the simulator's trace, `sim/breakdown.py`): "
+             "motion = approach + extend + retract, gripper = grasp + place (fixed 5 s a pick), avoid = pushed aside "
+             "by another arm or beam, then each wait cause; the last column is the mean interference time (waits "
+             "+ avoid) of the picks over 10 s. The paper's text says 13 (tao-ga) and 6 (ours) picks over 10 s; its "
+             "table lists 12 and 7.")
+    rep.table("table4_split", ["planner", "attempts", "mean pick s", "picks > 10 s", "sum pick s", "motion s",
+                               "gripper s", "avoid s", *[f"wait {c} s" for c in wait_cols],
+                               "interference s per pick > 10 s"], split, 1)
     n_rows = max(max(len(v) for v in picks.values()), max(len(v) for v in paper.TABLE4.values()))
+    shown = [p for p in ("tao-ga", "ppo-paper", "ppo") if p in picks]
     rows = []
     for i in range(n_rows):
         row: list[Any] = [i + 1]
-        for p in ("tao-ga", "ppo"):
+        for p in shown:
             ours = picks.get(p, [])
+            row += [ours[i][1] + 1 if i < len(ours) else None, ours[i][3] if i < len(ours) else None]
+        for p in ("tao-ga", "ppo"):
             pp = paper.TABLE4[p]
-            row += [ours[i][1] + 1 if i < len(ours) else None, ours[i][3] if i < len(ours) else None,
-                    pp[i][0] if i < len(pp) else None, pp[i][1] if i < len(pp) else None]
+            row += [pp[i][0] if i < len(pp) else None, pp[i][1] if i < len(pp) else None]
         rows.append(row)
-    summ = []
-    for p in ("tao-ga", "ppo"):
-        ours = [t[3] for t in picks.get(p, [])]
-        pp = [t[1] for t in paper.TABLE4[p]]
-        if ours:
-            summ.append([p, len(ours), min(ours), float(np.median(ours)), max(ours), sum(t > 10 for t in ours),
-                         len(pp), min(pp), float(np.median(pp)), max(pp), sum(t > 10 for t in pp)])
-    rep.text(f"## Table 4: per-pick breakdown, round {'I II'.split()[rnd]}, 25 fruits, dynamic\n\n"
-             "Picking time = from the moment the arm is ready for the pick to the end of its placement, waits included.")
-    rep.table("table4_summary", ["planner", "attempts", "min s", "median s", "max s", "picks > 10 s",
-                                 "paper attempts", "paper min", "paper median", "paper max", "paper > 10 s"], summ)
-    rep.table("table4_picks", ["#", "tao-ga arm", "tao-ga s", "paper tao-ga arm", "paper tao-ga s",
-                               "ppo arm", "ppo s", "paper ppo arm", "paper ppo s"], rows)
+    rep.table("table4_picks", ["#", *[f"{p} {c}" for p in shown for c in ("arm", "s")],
+                               "paper tao-ga arm", "paper tao-ga s", "paper ppo arm", "paper ppo s"], rows)
 
 
 def figures(rep: Report, recs: list[Rec]) -> None:
@@ -201,7 +294,7 @@ def figures(rep: Report, recs: list[Rec]) -> None:
     rep.text("## Fig. 6: end-effector paths, and Gantt charts (static, layout 0)")
     for r in recs:
         j = r["job"]
-        if j["layout_seed"] != 0 or j["planner"] not in ("tao-ga", "ppo"):
+        if j["layout_seed"] != 0 or j["planner_seed"] != 0 or j["planner"] not in ("tao-ga", "ppo-paper", "ppo"):
             continue
         robot, scene = make_job_scene(Job(**j))
         res = execute_plan(robot, scene, Plan.from_lists(r["queues"]))

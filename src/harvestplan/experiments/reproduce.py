@@ -15,7 +15,7 @@ from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
 
-from harvestplan.experiments import beyond, report
+from harvestplan.experiments import beyond, report, report_paper
 from harvestplan.experiments.jobs import run_jobs
 from harvestplan.experiments.suite import SuiteConfig, missing_planners, suite_jobs
 
@@ -47,8 +47,11 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
     if missing:
         rep.text(f"Not run (planner not registered on this installation): {', '.join(missing)}.")
     report.table2(rep, recs["table2"], cfg)
+    report.table2_layouts(rep, recs["table2_layouts"], cfg)
     report.table3(rep, recs["table3"], cfg)
     report.table4(rep, recs["table3"], cfg)
+    report_paper.paper_method_section(rep, folder)
+    report_paper.departures(rep, recs)
     report.figures(rep, [r for r in recs["table2"]])
     beyond.scale(rep, recs["scale"])
     beyond.many_arm(rep, recs["many_arm"])

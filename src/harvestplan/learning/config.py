@@ -21,7 +21,9 @@ rest)::
 
 Curriculum modes (Sec. 4.1.2): ``fixed`` (stage 1: one 50-fruit layout at every reset),
 ``counts`` (stage 2: the same layout's fruits, a random subset of a random count at every
-reset), ``random`` (stage 3: a new random layout and count at every reset). A list of
+reset), ``random`` (stage 3: a new random layout and count at every reset), ``layouts``
+(``num_layouts`` fixed layouts, counts spread over ``[min_fruits, max_fruits]``, one of them at
+every reset: the paper's "method that uses only four layouts"). A list of
 stages replaces the preset's list as a whole.
 """
 
@@ -35,7 +37,7 @@ from typing import Any
 
 from harvestplan.errors import ConfigError
 
-STAGE_MODES = ("fixed", "counts", "random")
+STAGE_MODES = ("fixed", "counts", "random", "layouts")
 PRESETS = ("cpu", "paper", "paper-method")
 OBSERVATIONS = ("features", "game")  # learning/features.py's encoder, or the game env's S_k (Sec. 3.2.1)
 VEC_ENVS = ("dummy", "subproc")
@@ -66,6 +68,7 @@ class StageConfig:
         min_fruits, max_fruits: Fruit count range of the scenes (inclusive).
         scene_kind: Scene generator, ``uniform`` or ``clustered``; ``mixed`` alternates.
         p_two_attempts: Probability that a fruit needs two attempts (dynamic scenes, Sec. 4.2.2).
+        num_layouts: Layouts of a ``layouts`` stage.
     """
 
     name: str
@@ -75,6 +78,7 @@ class StageConfig:
     max_fruits: int = 50
     scene_kind: str = "uniform"
     p_two_attempts: float = 0.0
+    num_layouts: int = 4
 
     def __post_init__(self) -> None:
         if self.mode not in STAGE_MODES:

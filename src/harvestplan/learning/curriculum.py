@@ -5,7 +5,8 @@
 * ``fixed``: one layout (``max_fruits`` fruits, drawn once from the run's seed) at every reset;
 * ``counts``: that same layout, a random subset of a random count in
   ``[min_fruits, max_fruits]`` at every reset (the paper's "varying target numbers");
-* ``random``: a new layout and a new count at every reset.
+* ``random``: a new layout and a new count at every reset;
+* ``layouts``: one of ``num_layouts`` fixed layouts (counts spread over the range) at every reset.
 
 :class:`LearningEnv` wraps :class:`harvestplan.game.MultiArmHarvestEnv` (which still owns
 the dynamics, the reward and the masks): it hands the env its scene at every reset, and
@@ -65,12 +66,17 @@ class StageSampler:
 
     def __init__(self, robot: Robot, stage: StageConfig, layout_seed: int) -> None:
         self.robot, self.stage = robot, stage
-        self.base = fixed_layout(robot, stage.max_fruits, layout_seed) if stage.mode != "random" else None
+        self.base = fixed_layout(robot, stage.max_fruits, layout_seed) if stage.mode in ("fixed", "counts") else None
+        counts = np.linspace(stage.min_fruits, stage.max_fruits, max(stage.num_layouts, 1)).round().astype(int)
+        self.layouts = [fixed_layout(robot, int(n), layout_seed * 1000 + 101 + k) for k, n in enumerate(counts)] \
+            if stage.mode == "layouts" else []
 
     def draw(self, rng: np.random.Generator) -> Scene:
         """One episode's scene."""
         st = self.stage
-        if st.mode == "fixed":
+        if st.mode == "layouts":
+            scene = self.layouts[int(rng.integers(len(self.layouts)))]
+        elif st.mode == "fixed":
             scene = self.base
         else:
             n = int(rng.integers(st.min_fruits, st.max_fruits + 1))

@@ -41,3 +41,21 @@ def pick_breakdown(trace: Trace) -> list[dict[str, Any]]:
                 row[f"wait_{s.cause}_s"] += d
         rows.append(row)
     return rows
+
+
+def concurrent_rp_s(trace: Trace) -> float:
+    """Time two arms of one group spend in RP (retract or place) at once: Fig. 3's (RP, RP), summed over groups."""
+    rp: dict[int, list[tuple[float, float]]] = {}
+    for s in trace.segments:
+        if s.kind in ("retract", "place"):
+            rp.setdefault(s.arm_id, []).append((s.start_s, s.end_s))
+    total = 0.0
+    arms = sorted(rp)
+    for i, a in enumerate(arms):
+        for b in arms[i + 1:]:
+            if trace.arm_group[a] != trace.arm_group[b]:
+                continue
+            for s0, e0 in rp[a]:
+                for s1, e1 in rp[b]:
+                    total += max(0.0, min(e0, e1) - max(s0, s1))
+    return total

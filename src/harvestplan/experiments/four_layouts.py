@@ -1,0 +1,105 @@
+"""Four layouts against varied layouts (the paper's claim, Sec. 4.1.2), with the paper's method's recipe.
+
+    python -m harvestplan.experiments.four_layouts /work/runs/paper-method /work/runs/four-layouts \\
+        docs/results --steps 100000
+
+Both arms start from the same checkpoint of the paper's-method run (the curriculum's first
+stage, one fixed 50-fruit layout) and continue with the same PPO settings for ``--steps``
+env steps: one on four fixed layouts (20, 30, 40 and 50 fruits, drawn once), the other on a
+new random layout of 20-50 fruits at every reset (the paper's final stage). Each is then
+evaluated (greedy decoding) on held-out layouts it never saw (seeds 2,000,000 + i, 10 of
+25 and 10 of 50 fruits, static, and the same layouts with the paper's failures) and the
+result is written to ``four_layouts.json`` for the report. Resumable: a finished arm is
+skipped, an interrupted one continues from its checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from harvestplan.learning.config import StageConfig, preset
+from harvestplan.util.files import atomic_write_text
+
+EVAL_SEED = 2_000_000
+ARMS = {"four fixed layouts": "layouts", "varied random layouts": "random"}
+
+
+def _config(start_step: int, mode: str, steps: int):  # noqa: ANN202 - TrainConfig
+    base = preset("paper-method")
+    stages = (StageConfig("pretrained", "fixed", start_step, 50, 50),
+              StageConfig("four-layouts" if mode == "layouts" else "random", mode, steps, 20, 50))
+    return base.with_(stages=stages, vec_env="dummy", eval_every_steps=20_000, checkpoint_every_steps=20_000,
+                      snapshot_every_steps=0, eval_scenes=8)
+
+
+def run_arm(src_run: Path, out: Path, mode: str, steps: int, start: Path | None) -> Path:
+    """Train one arm from the source run's checkpoint (copied once, so both arms share it)."""
+    from harvestplan.learning.policy_io import load_policy_file
+    from harvestplan.learning.train import train
+
+    ck = out / "checkpoints"
+    if not (ck / "last.json").exists():
+        ck.mkdir(parents=True, exist_ok=True)
+        for suf in (".json", ".safetensors"):
+            shutil.copyfile((start or src_run / "checkpoints" / "last").with_suffix(suf), ck / f"last{suf}")
+    step0 = load_policy_file(start or src_run / "checkpoints" / "last").step
+    cfg = _config(step0, mode, steps)
+    if load_policy_file(ck / "last").step < cfg.total_steps:
+        train(cfg, out, resume=True, progress=False)
+    return ck / "last"
+
+
+def evaluate_arm(stem: Path) -> dict[str, float]:
+    """Greedy decoding of a checkpoint on the held-out layouts (static and with the paper's failures)."""
+    from harvestplan.learning.curriculum import held_out_scenes
+    from harvestplan.learning.game_obs import evaluate_game
+    from harvestplan.learning.policy_io import load_policy_file
+    from harvestplan.learning.policy_planner import _module_from_file
+    from harvestplan.robot.description import paper_robot
+
+    robot = paper_robot()
+    pf = load_policy_file(stem, robot=robot)
+    module = _module_from_file(pf, str(stem))
+    sets = {tag: [sc for n in (25, 50) for sc in held_out_scenes(robot, n, 10, first_seed=EVAL_SEED, dynamic=dyn)]
+            for tag, dyn in (("static", False), ("dynamic", True))}
+    res = evaluate_game(module, robot, sets, int(pf.meta["n_max"]))
+    return {"steps": pf.step, "static_makespan_s": res["eval_static_makespan_s"],
+            "dynamic_makespan_s": res["eval_dynamic_makespan_s"], "dynamic_remaining": res["eval_dynamic_remaining"]}
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command-line entry (module docstring)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("src_run")
+    ap.add_argument("out")
+    ap.add_argument("report_dir")
+    ap.add_argument("--steps", type=int, default=100_000)
+    a = ap.parse_args(argv)
+    out = Path(a.out)
+    start = out / "start"
+    if not start.with_suffix(".json").exists():  # one shared starting checkpoint for both arms
+        out.mkdir(parents=True, exist_ok=True)
+        for suf in (".json", ".safetensors"):
+            shutil.copyfile((Path(a.src_run) / "checkpoints" / "last").with_suffix(suf), start.with_suffix(suf))
+    runs = {}
+    for label, mode in ARMS.items():
+        stem = run_arm(Path(a.src_run), out / mode, mode, a.steps, start)
+        runs[label] = evaluate_arm(stem)
+    start_eval = evaluate_arm(start)
+    runs = {"shared start (stage 1 only)": start_eval, **runs}
+    note = (f"Both arms continue the paper's-method run from its checkpoint at step {start_eval['steps']:,} (stage 1, "
+            f"one fixed 50-fruit layout) for {a.steps:,} env steps with the same PPO settings (budget limited by the "
+            "shared 2-core CPU): on four fixed layouts (20, 30, 40, 50 fruits) or on a new random 20-50 fruit layout "
+            "at every reset. Held-out: 10 + 10 layouts of 25 and 50 fruits never trained on (seeds 2,000,000 + i), "
+            "greedy decoding; dynamic = the same layouts with the paper's failures (p = 0.2).")
+    rep = Path(a.report_dir)
+    rep.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(rep / "four_layouts.json", json.dumps({"note": note, "runs": runs}, indent=1) + "\n")
+    print(json.dumps(runs, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,144 @@
+"""Report sections on the paper itself: its method's training, and every departure and contradiction.
+
+Each departure from the paper and each place where the paper contradicts itself is listed
+with its effect measured from this run's jobs where that is possible (issue 12).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harvestplan.experiments import paper
+from harvestplan.experiments.report import Rec, Report, _mk, method_label, paper_method_steps
+
+PAPER_STEPS = 2.01e8
+
+
+def _mean(recs: list[Rec], n: int, planner: str) -> float | None:
+    m = [_mk(r) for r in recs if r["job"]["num_fruits"] == n and r["job"]["planner"] == planner]
+    return float(np.mean(m)) if m else None
+
+
+def _pct(a: float | None, b: float | None) -> str:
+    return f"{100.0 * (a / b - 1.0):+.1f} %" if a is not None and b else "n/a"
+
+
+def paper_method_section(rep: Report, folder: Path) -> None:
+    """The training run of the paper's method: curve, speed, extrapolation; four layouts vs varied."""
+    js = folder / "paper_method_curve.json"
+    rep.text("## The paper's method: training (Fig. 5) and its extrapolation to 2e8 steps")
+    if not js.exists():
+        rep.text("No `paper_method_curve.json` in this folder: run `python -m harvestplan.experiments.paper_method "
+                 "RUN_DIR docs/results` on a `harvestplan train --preset paper-method` run first.")
+        return
+    s = json.loads(js.read_text(encoding="utf-8"))
+    f = s.get("fits", {})
+    ll, pw = f.get("loglinear", {}), f.get("power", {})
+    shipped = paper_method_steps()
+    rep.text(
+        f"Run `{s['run_dir']}`: {s['steps']:,} env steps ({100.0 * s['steps'] / PAPER_STEPS:.2f} % of the paper's "
+        f"2.01e8) in {s['wall_s'] / 3600:.2f} h, {s['steps_per_s']:.0f} steps/s (2 env processes on a 2-core machine "
+        "shared with other jobs; measured under load). The policy shipped for Tables 2-4 "
+        f"(`learning/policies/paper_method.*`) is its checkpoint at step {shipped:,}. " if shipped else
+        f"Run `{s['run_dir']}`: {s['steps']:,} env steps, {s['steps_per_s']:.0f} steps/s. ")
+    rep.text(
+        "Held-out evaluation at every checkpoint (greedy decoding; 8 + 8 layouts of 25 and 50 fruits, seeds "
+        "900,000 + i, never trained on): static makespan "
+        f"{s['last_eval'].get('eval_static_makespan_s', float('nan')):.1f} s at the last checkpoint, best "
+        f"{s.get('best_eval_static_makespan_s') or float('nan'):.1f} s. Fits of held-out makespan against steps "
+        f"({f.get('points', 0)} points): log-linear {ll.get('q_per_decade', float('nan')):+.1f} s per decade, "
+        f"predicting {ll.get('at_2.01e+08', float('nan')):.1f} s at 2.01e8 steps; saturating power law predicting "
+        f"{pw.get('at_2.01e+08', float('nan')):.1f} s (asymptote {pw.get('a_s', float('nan')):.1f} s). Both are "
+        "extrapolations over more than two decades from a run still in the curriculum's first stages: read them "
+        "as a range, not a forecast.")
+    if (folder / "paper_method_curve.png").exists():
+        rep.parts.append("![training of the paper's method](paper_method_curve.png)\n\n*Training of the paper's "
+                         "method: episode return, episode makespan and length (Fig. 5), held-out makespan and fits*\n")
+    fl = folder / "four_layouts.json"
+    if fl.exists():
+        d = json.loads(fl.read_text(encoding="utf-8"))
+        rows = [[k, v["steps"], v["static_makespan_s"], v["dynamic_makespan_s"], v["dynamic_remaining"]]
+                for k, v in d["runs"].items()]
+        rep.text("### Four layouts against varied layouts (the paper's claim, Sec. 4.1.2)\n\n" + d["note"])
+        rep.table("four_layouts", ["training scenes", "steps", "held-out static s", "held-out dynamic s",
+                                   "held-out dynamic remaining"], rows, 1)
+
+
+def _rp_rp(recs: list[Rec]) -> tuple[int, int, float]:
+    runs = [r for r in recs if r.get("rp_rp_s") is not None]
+    hit = [r for r in runs if r["rp_rp_s"] > 1e-9]
+    return len(hit), len(runs), float(np.mean([r["rp_rp_s"] for r in hit])) if hit else 0.0
+
+
+def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
+    """Every departure from the paper and every contradiction in it, with measured effects."""
+    t2, t3 = recs["table2"], recs["table3"]
+    items: list[str] = []
+    for n in (25, 50):
+        pm, po, ga, gc = (_mean(t2, n, p) for p in ("ppo-paper", "ppo", "tao-ga", "tao-ga-coop"))
+        items.append(f"**{n} fruits, Table 2:** paper's method vs tao-ga {_pct(pm, ga)} (paper: "
+                     f"{_pct(paper.TABLE2[n]['ppo']['mean'], paper.TABLE2[n]['tao-ga']['mean'])}); harvestplan's "
+                     f"policy vs paper's method {_pct(po, pm)}; tao-ga-coop vs tao-ga {_pct(gc, ga)}.")
+    gaps = [100.0 * (_mk(r) / r["fitness_s"] - 1.0) for r in t2 if r["job"]["planner"] == "tao-ga"
+            and r["job"]["num_fruits"] == 50 and r.get("fitness_s")]
+    calc = {(n, p): np.mean([r["metrics"]["planning_time_s"] for r in t2 if r["job"]["num_fruits"] == n
+                             and r["job"]["planner"] == p] or [np.nan]) for n in (25, 50) for p in ("tao-ga", "tao-ga-coop")}
+    hit, tot, mean_rp = _rp_rp(t2 + t3)
+    dep = [
+        "**The `ppo` row is not the paper's method.** " + method_label("ppo") + ". The paper's method is the "
+        "`ppo-paper` row (" + method_label("ppo-paper") + "); its effect is the row difference above.",
+        f"**Training budget.** The paper trains 1e8 + 1e6 + 1e8 steps; `ppo-paper` was trained "
+        f"{paper_method_steps() or 0:,} steps so far on a shared 2-core machine (curriculum cut to 5e6 / 1e5 / "
+        "1.49e7, resumable). Effect: the learning curve and extrapolation above.",
+        "**PPO settings the paper does not give** (rollout 2 x 1024, batch 512, 5 epochs, entropy 0.01, reward "
+        "scaled by 0.05 before PPO, eq. 12's value clip = the policy's epsilon 0.2 in those scaled units). Not "
+        "measured.",
+        "**Reward scale.** Eq. 6 has no scale; we charge 0.1 per second of makespan growth, add (not replace) the "
+        "+100 / -50 terminal terms (game/reward.py). Not measured.",
+        f"**tao-ga's fitness.** Our reading of [32]'s MTSP fitness ignores sibling avoidance and beam pushing: at "
+        f"50 fruits its plans run {np.mean(gaps) if gaps else float('nan'):+.1f} % over the fitness it predicts. "
+        "`tao-ga-coop` scores plans by [32]'s cooperation rules through the simulator kernel; the rows above give "
+        "the effect.",
+        f"**Calc times.** Numba GA here, Python on a Ryzen 2600 in the paper. tao-ga calc grows "
+        f"{calc[(50, 'tao-ga')] / calc[(25, 'tao-ga')]:.2f}x from 25 to 50 fruits, tao-ga-coop "
+        f"{calc[(50, 'tao-ga-coop')] / calc[(25, 'tao-ga-coop')]:.2f}x; the paper's 13.1 / 6.3 = 2.08x.",
+        "**Robot and scenes.** Geometry, accelerations and the fruit generator are assumptions (docs/model.md); "
+        "absolute seconds differ (ours are 40-50 % shorter), so compare ratios.",
+        "**Energy.** Both models are assumptions; the paper measured its robot (Table 5 above).",
+        f"**Fig. 3's (RP, RP).** The paper says two arms of a group never retract/place at once. In our simulator "
+        f"it occurs in {hit} of {tot} Table 2/3 runs (mean {mean_rp:.1f} s per run where it occurs): one arm's RP "
+        "needs only its own y axis and the gripper, so nothing in the kinematics forbids it (docs/model.md).",
+    ]
+    p25 = paper.TABLE2[25]
+    p50 = paper.TABLE2[50]
+    long = {p: sum(t[1] > 10 for t in paper.TABLE4[p]) for p in ("tao-ga", "ppo")}
+    contra = [
+        f"**Abstract vs Table 2.** The abstract (and Sec. 4.2.1's text) says PPO cut execution time by 10.7 % and "
+        f"3.1 %; Table 2's means give {100 * (1 - p25['ppo']['mean'] / p25['tao-ga']['mean']):.1f} % and "
+        f"{100 * (1 - p50['ppo']['mean'] / p50['tao-ga']['mean']):.1f} % (25, 50 fruits).",
+        f"**Table 4 text vs table.** The text counts 13 ([32]) and 6 (ours) picks over 10 s; the table lists "
+        f"{long['tao-ga']} and {long['ppo']}. The text says ours cut the total time by 48.2 s; Table 3's round II "
+        f"has ours {paper.TABLE3[25]['ppo'][1][0] - paper.TABLE3[25]['tao-ga'][1][0]:+.1f} s longer, and Sec. "
+        "4.2.3 says ours 'generally requires a longer working time'.",
+        "**Table 3 caption vs text.** The caption says 'different layouts', the text 'tested three times on each "
+        "layout'. We follow the text (one layout, three failure draws).",
+        "**Random rows' variance.** Five runs with Table 2's max, min and mean have a population variance of at "
+        f"least {_min_var(p25['random']):.0f} (25) and {_min_var(p50['random']):.0f} (50); the paper gives 581.6 and "
+        "1536.5, so those rows used more runs or another statistic. The other rows fit either variance.",
+        "**Table 4's caption** says 'real-world environment test', the text 'second round of 25 targets' of the "
+        "simulated Table 3.",
+    ]
+    rep.text("## Departures from the paper, and where the paper contradicts itself\n\n### Effects measured here\n\n"
+             + "\n".join(f"- {i}" for i in items) + "\n\n### Departures\n\n" + "\n".join(f"- {d}" for d in dep)
+             + "\n\n### The paper's contradictions\n\n" + "\n".join(f"- {c}" for c in contra))
+
+
+def _min_var(row: dict[str, Any]) -> float:
+    """Smallest population variance five values with ``row``'s max, min and mean can have."""
+    mx, mn, mean = row["max"], row["min"], row["mean"]
+    mid = (5 * mean - mx - mn) / 3
+    return ((mx - mean) ** 2 + (mn - mean) ** 2 + 3 * (mid - mean) ** 2) / 5
