@@ -119,3 +119,18 @@ def test_replan_from_mid_run_state(robot):
     state = PlanningState.from_simulator(sim, scene.public())
     qf, qa, ql, ms = greedy_plan(state)
     assert ql.sum() == len(state.open_fruits()) and ms >= sim.makespan_s
+
+
+def test_tao_ga_coop_fitness_is_the_simulated_makespan():
+    """tao-ga-coop scores plans with the simulator kernel: on a static scene its fitness is the executed makespan."""
+    import numpy as np
+
+    from harvestplan.planners.registry import get_planner
+    from harvestplan.robot.description import paper_robot
+    from harvestplan.scene.generators import make_scene
+
+    robot = paper_robot()
+    scene = make_scene(robot, 15, np.random.default_rng(2))
+    out = get_planner("tao-ga-coop", iterations=30).solve(robot, scene, seed=0)
+    assert out.result.remaining == 0
+    assert out.info["fitness_s"] == pytest.approx(out.result.makespan_s)

@@ -101,7 +101,7 @@ def evaluate(runner: PolicyRunner, robot: Robot, cfg: TrainConfig) -> dict[str, 
     if cfg.observation == "game":
         from harvestplan.learning.game_obs import evaluate_game
 
-        sets = {("dynamic" if dyn else "static"): [sc for n in (25, min(50, cfg.n_max))
+        sets = {("dynamic" if dyn else "static"): [sc for n in (min(25, cfg.n_max), min(50, cfg.n_max))
                                                     for sc in held_out_scenes(robot, n, k, first_seed=cfg.eval_seed,
                                                                               dynamic=dyn)]
                 for dyn in (False, True)}

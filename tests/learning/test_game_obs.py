@@ -1,0 +1,92 @@
+"""The paper's method: its preset, the game-observation training path, the ppo-paper planner, curves."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from harvestplan.errors import ConfigError
+from harvestplan.experiments.paper_method import fit_curves, summarise
+from harvestplan.learning.config import config_from_dict, preset
+from harvestplan.learning.curriculum import LearningEnv, StageSampler
+from harvestplan.learning.game_obs import PaperMethodPlanner
+from harvestplan.learning.train import train
+from harvestplan.robot.description import paper_robot
+from harvestplan.scene.generators import make_scene
+
+
+def test_paper_method_preset_is_the_papers_method():
+    """Fig. 4 net, the game's S_k, pure PPO, Table 1, eq. 12 clipping, the three stages in order."""
+    cfg = preset("paper-method")
+    assert (cfg.network, cfg.observation, cfg.bc.teacher) == ("paper", "game", "")
+    assert (cfg.ppo.gamma, cfg.ppo.learning_rate, cfg.ppo.clip_range_vf) == (0.95, 5e-4, cfg.ppo.clip_range)
+    assert [s.mode for s in cfg.stages] == ["fixed", "counts", "random"]
+    assert (cfg.vec_env, cfg.device, cfg.ppo.n_envs) == ("subproc", "auto", 2)
+    assert cfg.total_steps >= 10_000_000
+
+
+def test_game_observation_needs_the_flat_network():
+    """The per-fruit network cannot read the game's flat S_k: a clear config error."""
+    with pytest.raises(ConfigError, match="network"):
+        config_from_dict({"preset": "paper-method", "network": "fruit_attention"})
+
+
+def test_learning_env_passes_the_game_observation_through():
+    """observation = game: the wrapper returns the wrapped env's own faithful observation."""
+    robot = paper_robot()
+    stage = preset("paper-method").stages[0]
+    env = LearningEnv(robot, 50, stage, seed=0, layout_seed=0, observation="game")
+    obs, _ = env.reset()
+    assert obs.shape == env.env.observation_space.shape == env.observation_space.shape
+    obs2, *_ = env.step(int(np.flatnonzero(env.action_masks())[0]))
+    assert obs2.shape == obs.shape and not np.array_equal(obs, obs2)
+
+
+def test_layouts_stage_draws_from_four_fixed_layouts():
+    """A ``layouts`` stage cycles through num_layouts fixed scenes with counts over its range."""
+    cfg = config_from_dict({"preset": "paper-method", "stages": [
+        {"name": "four", "mode": "layouts", "steps": 10, "min_fruits": 20, "max_fruits": 50}]})
+    sampler = StageSampler(paper_robot(), cfg.stages[0], layout_seed=0)
+    rng = np.random.default_rng(0)
+    counts = {sampler.draw(rng).num_fruits for _ in range(40)}
+    assert counts == {20, 30, 40, 50}
+
+
+def _tiny_paper_method(tmp_path):
+    cfg = config_from_dict({
+        "preset": "paper-method", "n_max": 12, "vec_env": "dummy", "device": "cpu", "eval_every_steps": 10_000,
+        "checkpoint_every_steps": 64, "snapshot_every_steps": 128, "eval_scenes": 2,
+        "ppo": {"n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1},
+        "net": {"num_tokens": 4, "token_dim": 8, "features_dim": 32},
+        "stages": [{"name": "fixed", "mode": "fixed", "steps": 64, "min_fruits": 12, "max_fruits": 12},
+                   {"name": "counts", "mode": "counts", "steps": 64, "min_fruits": 5, "max_fruits": 12},
+                   {"name": "random", "mode": "random", "steps": 64, "min_fruits": 5, "max_fruits": 12}]})
+    return cfg, train(cfg, tmp_path / "run", progress=False)
+
+
+def test_tiny_paper_method_run_and_its_planner(tmp_path):
+    """A tiny run trains, snapshots, evaluates held-out scenes; ppo-paper then harvests every fruit."""
+    cfg, res = _tiny_paper_method(tmp_path)
+    run = tmp_path / "run"
+    assert res.steps >= cfg.total_steps
+    assert (run / "checkpoints" / "step_0000000128.json").exists()
+    meta = json.loads((run / "checkpoints" / "last.json").read_text())
+    assert meta["observation"] == "game" and meta["layout"]["source"] == "game"
+    robot = paper_robot()
+    scene = make_scene(robot, 10, np.random.default_rng(3))
+    out = PaperMethodPlanner(policy=run / "checkpoints" / "last").solve(robot, scene, seed=0)
+    assert out.result.remaining == 0 and out.result.picked + out.result.invalid == 10
+    again = PaperMethodPlanner(policy=run / "checkpoints" / "last").solve(robot, scene, seed=0)
+    assert again.result.makespan_s == out.result.makespan_s  # argmax decoding is deterministic
+    summary = summarise(run, tmp_path / "rep")
+    assert summary["steps"] >= cfg.total_steps and (tmp_path / "rep" / "paper_method_curve.png").exists()
+
+
+def test_fits_recover_a_known_curve():
+    """The log-linear fit recovers a curve that is exactly log-linear."""
+    s = np.logspace(5, 7, 12)
+    f = fit_curves(s, 300.0 - 10.0 * np.log10(s))
+    assert f["loglinear"]["q_per_decade"] == pytest.approx(-10.0)
+    assert f["loglinear"]["at_1e+07"] == pytest.approx(230.0)
