@@ -93,7 +93,28 @@ def fit_curves(steps: np.ndarray, makespan: np.ndarray, at: tuple[float, ...] = 
     return out
 
 
-def plot_curve(prog: dict[str, np.ndarray], ev: dict[str, np.ndarray], fits: dict[str, Any], out_png: Path) -> Path:
+def reference_makespans(eval_seed: int = 900_000, per_size: int = 8) -> dict[str, float]:
+    """Mean static makespan of tao-ga and greedy on the run's held-out evaluation scenes (the same seeds)."""
+    from harvestplan.learning.curriculum import held_out_scenes
+    from harvestplan.planners.registry import get_planner
+    from harvestplan.robot.description import paper_robot
+
+    robot = paper_robot()
+    scenes = [sc for n in (25, 50) for sc in held_out_scenes(robot, n, per_size, first_seed=eval_seed)]
+    return {p: float(np.mean([get_planner(p).solve(robot, sc, seed=0).result.makespan_s for sc in scenes]))
+            for p in ("tao-ga", "greedy")}
+
+
+def steps_to_reach(fits: dict[str, Any], target_s: float) -> float | None:
+    """Env steps at which the log-linear fit reaches ``target_s`` (None when it never does)."""
+    ll = fits.get("loglinear")
+    if not ll or ll["q_per_decade"] >= 0:
+        return None
+    return float(10 ** ((target_s - ll["p"]) / ll["q_per_decade"]))
+
+
+def plot_curve(prog: dict[str, np.ndarray], ev: dict[str, np.ndarray], fits: dict[str, Any], out_png: Path,
+               refs: dict[str, float] | None = None) -> Path:
     """Fig. 5's two curves and the held-out makespan with the fits."""
     import matplotlib
 
@@ -120,6 +141,8 @@ def plot_curve(prog: dict[str, np.ndarray], ev: dict[str, np.ndarray], fits: dic
     if "power" in fits and "a_s" in fits["power"]:
         f = fits["power"]
         ax[2].semilogx(grid, f["a_s"] + f["b_s"] * (grid / 1e6) ** -f["c"], "-.", label="power-law fit")
+    for (name, val), col in zip((refs or {}).items(), ("tab:red", "tab:green")):
+        ax[2].axhline(val, color=col, lw=0.8, ls=":", label=f"{name} on the same scenes")
     ax[2].axvline(PAPER_STEPS, color="k", lw=0.8)
     ax[2].set(title="held-out makespan vs steps, extrapolated to 2e8", xlabel="env steps (log)", ylabel="s")
     ax[2].legend(fontsize=8)
@@ -132,17 +155,22 @@ def plot_curve(prog: dict[str, np.ndarray], ev: dict[str, np.ndarray], fits: dic
 
 def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
     """Write the curve PNG, the evaluations CSV and the summary JSON; return the summary."""
-    run, out = Path(run_dir), Path(out_dir)
+    run = Path(run_dir)
     prog, ev = load_progress(run), load_evals(run)
     fits = fit_curves(ev["steps"], ev["eval_static_makespan_s"])
+    train_fit = fit_curves(prog["steps"], prog["makespan_s"])  # training episodes (stage 1: the fixed layout)
+    out = Path(out_dir)
+    old = out / "paper_method_curve.json"
+    refs = json.loads(old.read_text())["reference_makespan_s"] if old.exists() else reference_makespans()
     wall = float(prog["wall_s"].sum())
     summary = {"run_dir": str(run), "steps": int(prog["steps"].max()) if len(prog["steps"]) else 0,
                "wall_s": wall, "steps_per_s": float(prog["steps"].max() / wall) if wall > 0 else None,
                "last_eval": {k: float(v[-1]) for k, v in ev.items()} if len(ev["steps"]) else {},
                "best_eval_static_makespan_s": float(np.nanmin(ev["eval_static_makespan_s"])) if len(ev["steps"]) else None,
-               "fits": fits}
+               "fits": fits, "training_episode_fits": train_fit, "reference_makespan_s": refs,
+               "steps_to_reach_loglinear": {k: steps_to_reach(fits, v) for k, v in refs.items()}}
     out.mkdir(parents=True, exist_ok=True)
-    plot_curve(prog, ev, fits, out / "paper_method_curve.png")
+    plot_curve(prog, ev, fits, out / "paper_method_curve.png", refs)
     lines = ["step,eval_static_makespan_s,eval_dynamic_makespan_s,eval_dynamic_remaining"]
     lines += [f"{int(s)},{a:.2f},{b:.2f},{c:.3f}" for s, a, b, c in zip(ev["steps"], ev["eval_static_makespan_s"],
                                                                          ev["eval_dynamic_makespan_s"], ev["eval_dynamic_remaining"])]

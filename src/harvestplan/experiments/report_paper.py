@@ -55,6 +55,15 @@ def paper_method_section(rep: Report, folder: Path) -> None:
         f"{pw.get('at_2.01e+08', float('nan')):.1f} s (asymptote {pw.get('a_s', float('nan')):.1f} s). Both are "
         "extrapolations over more than two decades from a run still in the curriculum's first stages: read them "
         "as a range, not a forecast.")
+    refs, reach = s.get("reference_makespan_s", {}), s.get("steps_to_reach_loglinear", {})
+    tf = s.get("training_episode_fits", {}).get("loglinear", {})
+    rep.text(
+        "On the same held-out scenes tao-ga averages " + ", greedy ".join(f"{v:.1f} s" for v in refs.values())
+        + "; the log-linear fit reaches tao-ga's level at "
+        + (f"{reach['tao-ga']:.3g} steps" if reach.get("tao-ga") else "no step count (it does not fall)")
+        + ". Training episodes (in stage 1 the one fixed 50-fruit layout the policy trains on) fall "
+        f"{-tf.get('q_per_decade', float('nan')):.1f} s per decade of steps (log-linear fit over every rollout), "
+        f"predicting {tf.get('at_2.01e+08', float('nan')):.1f} s at 2.01e8.")
     if (folder / "paper_method_curve.png").exists():
         rep.parts.append("![training of the paper's method](paper_method_curve.png)\n\n*Training of the paper's "
                          "method: episode return, episode makespan and length (Fig. 5), held-out makespan and fits*\n")
