@@ -22,6 +22,7 @@ import csv
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +75,7 @@ def load_evals(run_dir: Path) -> dict[str, np.ndarray]:
 
 def fit_curves(steps: np.ndarray, makespan: np.ndarray, at: tuple[float, ...] = (1e7, PAPER_STEPS)) -> dict[str, Any]:
     """The two fits (module docstring) and their predictions at ``at`` steps."""
-    from scipy.optimize import curve_fit
+    from scipy.optimize import OptimizeWarning, curve_fit
 
     ok = (steps > 0) & np.isfinite(makespan)
     s, m = steps[ok], makespan[ok]
@@ -84,8 +85,10 @@ def fit_curves(steps: np.ndarray, makespan: np.ndarray, at: tuple[float, ...] = 
     q, p = np.polyfit(np.log10(s), m, 1)
     out["loglinear"] = {"p": float(p), "q_per_decade": float(q), **{f"at_{a:.3g}": float(p + q * np.log10(a)) for a in at}}
     try:
-        (a, b, c), _ = curve_fit(lambda x, a, b, c: a + b * (x / 1e6) ** -c, s, m, p0=(m.min() * 0.9, m.max() - m.min() + 1, 0.5),
-                                 bounds=([0, 0, 0], [np.inf, np.inf, 3]), maxfev=20_000)
+        with warnings.catch_warnings():  # a flat curve leaves the covariance undefined; the fit itself is fine
+            warnings.simplefilter("ignore", OptimizeWarning)
+            (a, b, c), _ = curve_fit(lambda x, a, b, c: a + b * (x / 1e6) ** -c, s, m, p0=(m.min() * 0.9, m.max() - m.min() + 1, 0.5),
+                                     bounds=([0, 0, 0], [np.inf, np.inf, 3]), maxfev=20_000)
         out["power"] = {"a_s": float(a), "b_s": float(b), "c": float(c),
                         **{f"at_{x:.3g}": float(a + b * (x / 1e6) ** -c) for x in at}}
     except (RuntimeError, ValueError) as exc:
