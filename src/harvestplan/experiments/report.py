@@ -146,7 +146,7 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
             if not rs:
                 continue
             m = np.array([_mk(r) for r in rs])
-            calc = float(np.mean([r["metrics"]["planning_time_s"] for r in rs]))
+            calc = float(np.median([r["metrics"]["planning_time_s"] for r in rs]))  # a worker's first run compiles
             prow = PAPER_ROW.get(p)
             pp = paper.TABLE2.get(n, {}).get(prow, {}) if prow else {}
             p_ga = paper.TABLE2.get(n, {}).get("tao-ga", {}).get("mean")
@@ -162,7 +162,8 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
              "policy's actions); deterministic planners (argmax policies, greedy, cpsat) repeat the same makespan, "
              "so their variance is 0. Makespan (s); var (n-1) is the sample variance, var (n) the population "
              "variance (the paper does not say which it used; both fit its tao-ga and ppo rows, neither fits its "
-             "random rows, see the departures below); calc = planning time (s); gap = % above the CP-SAT lower "
+             "random rows, see the departures below); calc = median planning time (s; a worker's first run of a "
+             "planner includes numba's compile or cache load; anytime planners stop at the suite's 5 s budget); gap = % above the CP-SAT lower "
              "bound of the layout; ratio = mean / tao-ga's mean; paper row = the paper's row compared against.")
     rep.table("table2_static", ["fruits", "planner", "method", "max", "min", "mean", "var (n-1)", "var (n)", "calc s",
                                 "gap to LB %", "ratio to tao-ga", "paper row", "paper mean", "paper var",

@@ -94,7 +94,7 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
                      f"policy vs paper's method {_pct(po, pm)}; tao-ga-coop vs tao-ga {_pct(gc, ga)}.")
     gaps = [100.0 * (_mk(r) / r["fitness_s"] - 1.0) for r in t2 if r["job"]["planner"] == "tao-ga"
             and r["job"]["num_fruits"] == 50 and r.get("fitness_s")]
-    calc = {(n, p): np.mean([r["metrics"]["planning_time_s"] for r in t2 if r["job"]["num_fruits"] == n
+    calc = {(n, p): np.median([r["metrics"]["planning_time_s"] for r in t2 if r["job"]["num_fruits"] == n
                              and r["job"]["planner"] == p] or [np.nan]) for n in (25, 50) for p in ("tao-ga", "tao-ga-coop")}
     hit, tot, mean_rp = _rp_rp(t2 + t3)
     dep = [
@@ -112,9 +112,11 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         f"50 fruits its plans run {np.mean(gaps) if gaps else float('nan'):+.1f} % over the fitness it predicts. "
         "`tao-ga-coop` scores plans by [32]'s cooperation rules through the simulator kernel; the rows above give "
         "the effect.",
-        f"**Calc times.** Numba GA here, Python on a Ryzen 2600 in the paper. tao-ga calc grows "
+        f"**Calc times.** Numba GA here, Python on a Ryzen 2600 in the paper. Median tao-ga calc grows "
         f"{calc[(50, 'tao-ga')] / calc[(25, 'tao-ga')]:.2f}x from 25 to 50 fruits, tao-ga-coop "
-        f"{calc[(50, 'tao-ga-coop')] / calc[(25, 'tao-ga-coop')]:.2f}x; the paper's 13.1 / 6.3 = 2.08x.",
+        f"{calc[(50, 'tao-ga-coop')] / calc[(25, 'tao-ga-coop')]:.2f}x (its simulator fitness costs more per "
+        "fruit; where it reaches the suite's 5 s budget it stops before 500 generations); the paper's "
+        "13.1 / 6.3 = 2.08x. Measured with two jobs in parallel on a machine shared with other jobs.",
         "**Robot and scenes.** Geometry, accelerations and the fruit generator are assumptions (docs/model.md); "
         "absolute seconds differ (ours are 40-50 % shorter), so compare ratios.",
         "**Energy.** Both models are assumptions; the paper measured its robot (Table 5 above).",
@@ -133,6 +135,10 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         f"{long['tao-ga']} and {long['ppo']}. The text says ours cut the total time by 48.2 s; Table 3's round II "
         f"has ours {paper.TABLE3[25]['ppo'][1][0] - paper.TABLE3[25]['tao-ga'][1][0]:+.1f} s longer, and Sec. "
         "4.2.3 says ours 'generally requires a longer working time'.",
+        f"**Table 4's attempts.** The text says ours 'increased attempts to pick fruits by two'; the table "
+        f"lists {len(paper.TABLE4['ppo']) - len(paper.TABLE4['tao-ga'])} repeats ({len(paper.TABLE4['ppo'])} "
+        f"attempts against {len(paper.TABLE4['tao-ga'])}), which Table 3's round II average (185.2 s / 29 = 6.4 s) "
+        "confirms.",
         "**Table 3 caption vs text.** The caption says 'different layouts', the text 'tested three times on each "
         "layout'. We follow the text (one layout, three failure draws).",
         "**Random rows' variance.** Five runs with Table 2's max, min and mean have a population variance of at "
