@@ -156,6 +156,11 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
                          m.mean() / ga_mean if ga_mean else None, prow or "-",
                          pp.get("mean"), pp.get("var"), pp.get("calc"),
                          pp["mean"] / p_ga if pp.get("mean") and p_ga else None])
+        lbs = [v for k, v in lb.items() if k[1] == n and k[3] == "static"]
+        if lbs:
+            rows.append([n, "lower bound (cpsat)", "proven lower bound of the layout", max(lbs), min(lbs),
+                         float(np.mean(lbs)), None, None, None, None, float(np.mean(lbs)) / ga_mean if ga_mean else None,
+                         None, None, None, None, None])
     rep.text(f"## Table 2: static environment, the paper's protocol\n\nAs the paper states it: each layout run "
              f"{cfg.runs} times ({cfg.table2_layouts} layout per size, layout seed 0). What varies between the runs is "
              "only the planner's seed (the GA's population and operators, the random planner's choices, the sampled "
