@@ -70,9 +70,7 @@ class TaoGACoopPlanner(GAPlanner):
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        args = state.kernel_args()
-
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
-            return sim_fitness(order, assign, *args, state.k_max)
+            return sim_fitness(order, assign, state.kernel, state.k_max)
 
         return ga_plan(state, fitness, self.params, rng, time_budget_s)
