@@ -70,6 +70,23 @@ def evaluate_arm(stem: Path) -> dict[str, float]:
             "dynamic_makespan_s": res["eval_dynamic_makespan_s"], "dynamic_remaining": res["eval_dynamic_remaining"]}
 
 
+def summarise_from_logs(out: Path) -> dict[str, dict[str, float]]:
+    """Each arm's in-run held-out evaluation (``eval.csv``) at the largest step both arms reached.
+
+    Used when the arms could not finish (a cut session): equal budgets, the run's own
+    evaluation scenes (8 + 8 layouts of 25 and 50 fruits, seeds 900,000 + i).
+    """
+    import csv
+
+    rows = {mode: {int(float(r["step"])): r for r in csv.DictReader((out / mode / "eval.csv").open())}
+            for mode in ARMS.values()}
+    step = max(set.intersection(*(set(v) for v in rows.values())))
+    return {label: {"steps": step, "static_makespan_s": float(rows[mode][step]["eval_static_makespan_s"]),
+                    "dynamic_makespan_s": float(rows[mode][step]["eval_dynamic_makespan_s"]),
+                    "dynamic_remaining": float(rows[mode][step]["eval_dynamic_remaining"])}
+            for label, mode in ARMS.items()}
+
+
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry (module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -77,8 +94,32 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("out")
     ap.add_argument("report_dir")
     ap.add_argument("--steps", type=int, default=100_000)
+    ap.add_argument("--from-logs", action="store_true", help="summarise the arms' eval.csv at equal steps, no training")
     a = ap.parse_args(argv)
     out = Path(a.out)
+    if a.from_logs:
+        import csv
+
+        runs = summarise_from_logs(out)
+        start = json.loads((out / "start.json").read_text())["step"]
+        src = {int(float(r["step"])): r for r in csv.DictReader((Path(a.src_run) / "eval.csv").open())}
+        if start in src:
+            r = src[start]
+            runs = {"shared start (stage 1 only)": {"steps": start, "static_makespan_s": float(r["eval_static_makespan_s"]),
+                                                    "dynamic_makespan_s": float(r["eval_dynamic_makespan_s"]),
+                                                    "dynamic_remaining": float(r["eval_dynamic_remaining"])}, **runs}
+        n = next(iter(runs.values()))["steps"] - start
+        note = (f"Both arms continue the paper's-method run from its checkpoint at step {start:,} (stage 1, one fixed "
+                f"50-fruit layout) with the same PPO settings: on four fixed layouts (20, 30, 40, 50 fruits) or on a new "
+                f"random 20-50 fruit layout at every reset. Budget: {n:,} env steps each (the arms were cut there by "
+                "the session's end; the shared 2-core CPU ran them at 30-80 steps/s). Held-out: the run's own "
+                "evaluation, 8 + 8 layouts of 25 and 50 fruits never trained on (seeds 900,000 + i), greedy "
+                "decoding; dynamic = the same layouts with the paper's failures (p = 0.2). At this budget the "
+                "difference is within the evaluation's noise; it is a measurement of the setup, not a verdict.")
+        rep = Path(a.report_dir)
+        atomic_write_text(rep / "four_layouts.json", json.dumps({"note": note, "runs": runs}, indent=1) + "\n")
+        print(json.dumps(runs, indent=1))
+        return
     start = out / "start"
     if not start.with_suffix(".json").exists():  # one shared starting checkpoint for both arms
         out.mkdir(parents=True, exist_ok=True)

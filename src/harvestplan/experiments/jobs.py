@@ -97,7 +97,8 @@ def run_job(job: Job) -> dict[str, Any]:
             "queues": [list(map(list, q)) for q in out.plan.queues],
             "pick_breakdown": pick_breakdown(tr) if tr is not None else [],
             "energy_motion_wh": motion_energy(tr, out.result.makespan_s) if tr is not None else {},
-            "rp_rp_s": concurrent_rp_s(tr) if tr is not None else None, "fitness_s": out.info.get("fitness_s")}
+            "rp_rp_s": concurrent_rp_s(tr) if tr is not None else None, "fitness_s": out.info.get("fitness_s"),
+            "generations": out.info.get("generations")}
 
 
 def _init_worker() -> None:

@@ -63,7 +63,9 @@ class TaoGACoopPlanner(GAPlanner):
     closest defensible reading is to score each individual by running its plan through
     the simulator kernel (:func:`sim_fitness`), which applies exactly those rules (and no
     others). Unlike ``sim-ga`` nothing is seeded: the first generation is random, as in
-    [32]; population, iterations and rates are the paper's (Sec. 4.2).
+    [32]; population, iterations and rates are the paper's (Sec. 4.2), and it always runs the
+    500 iterations: a time budget passed to ``solve`` is ignored (like [32], it is not an
+    anytime planner; its calc time is what the 500 iterations cost).
     """
 
     name = "tao-ga-coop"
@@ -73,4 +75,4 @@ class TaoGACoopPlanner(GAPlanner):
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
             return sim_fitness(order, assign, state.kernel, state.k_max)
 
-        return ga_plan(state, fitness, self.params, rng, time_budget_s)
+        return ga_plan(state, fitness, self.params, rng, None)
