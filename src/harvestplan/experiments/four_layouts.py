@@ -108,7 +108,7 @@ def main(argv: list[str] | None = None) -> None:
             runs = {"shared start (stage 1 only)": {"steps": start, "static_makespan_s": float(r["eval_static_makespan_s"]),
                                                     "dynamic_makespan_s": float(r["eval_dynamic_makespan_s"]),
                                                     "dynamic_remaining": float(r["eval_dynamic_remaining"])}, **runs}
-        n = next(iter(runs.values()))["steps"] - start
+        n = runs["four fixed layouts"]["steps"] - start
         note = (f"Both arms continue the paper's-method run from its checkpoint at step {start:,} (stage 1, one fixed "
                 f"50-fruit layout) with the same PPO settings: on four fixed layouts (20, 30, 40, 50 fruits) or on a new "
                 f"random 20-50 fruit layout at every reset. Budget: {n:,} env steps each (the arms were cut there by "

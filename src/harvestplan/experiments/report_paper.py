@@ -114,8 +114,8 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         "the effect.",
         f"**Calc times.** Numba GA here, Python on a Ryzen 2600 in the paper. Median tao-ga calc grows "
         f"{calc[(50, 'tao-ga')] / calc[(25, 'tao-ga')]:.2f}x from 25 to 50 fruits, tao-ga-coop "
-        f"{calc[(50, 'tao-ga-coop')] / calc[(25, 'tao-ga-coop')]:.2f}x (its simulator fitness costs more per "
-        "fruit; where it reaches the suite's 5 s budget it stops before 500 generations); the paper's "
+        f"{calc[(50, 'tao-ga-coop')] / calc[(25, 'tao-ga-coop')]:.2f}x (it always runs [32]'s 500 iterations, "
+        "and its simulator fitness costs more per fruit; tao-ga finishes its 500 well inside a second); the paper's "
         "13.1 / 6.3 = 2.08x. Measured with two jobs in parallel on a machine shared with other jobs.",
         "**Robot and scenes.** Geometry, accelerations and the fruit generator are assumptions (docs/model.md); "
         "absolute seconds differ (ours are 40-50 % shorter), so compare ratios.",
