@@ -48,8 +48,8 @@ from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
-from harvestplan.sim.state import KernelState
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import KernelState
 
 FRUIT_BASE = 8
 PAIR_FEAT = 5

@@ -12,10 +12,9 @@ from __future__ import annotations
 import time
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch as th
 
 from harvestplan.errors import PolicyFileError
 from harvestplan.game.env import MultiArmHarvestEnv
@@ -23,6 +22,9 @@ from harvestplan.game.observation import ObsLayout as GameLayout
 from harvestplan.planners.base import Planner, PlanResult, realised_plan
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
+
+if TYPE_CHECKING:  # torch loads only when a policy runs (keeps the planner registry fast)
+    import torch as th
 
 
 def game_layout_dict(robot: Robot, n_max: int) -> dict[str, Any]:
@@ -47,6 +49,8 @@ def run_episode(policy: th.nn.Module, robot: Robot, scene: Scene, n_max: int, *,
         deterministic: Argmax decoding when True, sampling from the policy otherwise.
         rng: Seeds torch's sampler when ``deterministic`` is False.
     """
+    import torch as th
+
     env = env or MultiArmHarvestEnv(robot=robot, n_max=n_max, num_fruits=(1, n_max))
     if rng is not None:
         th.manual_seed(int(rng.integers(2**31)))
@@ -105,6 +109,8 @@ class PaperMethodPlanner(Planner):
             self._error = exc
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        import torch as th
+
         from harvestplan.learning.policy_io import check_compatible
 
         if self._error is not None:
@@ -139,6 +145,7 @@ def register() -> None:
     from harvestplan.planners.registry import register_planner
 
     register_planner("ppo-paper", PaperMethodPlanner,
-                     "the paper's method as written: Fig. 4 network on the game's S_k, pure PPO, curriculum; argmax")
-    register_planner("ppo-paper-sampled", lambda **kw: PaperMethodPlanner(sample=True, **kw),
-                     "ppo-paper sampling its actions (seeded), as a stochastic policy runs")
+                     "the paper's method as written: Fig. 4 network on the game's S_k, pure PPO, curriculum; argmax",
+                     extra="rl")
+    register_planner("ppo-paper-sampled", lambda policy=None: PaperMethodPlanner(policy=policy, sample=True),
+                     "ppo-paper sampling its actions (seeded), as a stochastic policy runs", extra="rl")
