@@ -15,14 +15,16 @@ def train(
     out: Annotated[Path, typer.Option(help="Run folder: checkpoints/, TensorBoard logs (tb/), eval.csv, config.toml.")],
     config: Annotated[Path | None, typer.Option(help="Training TOML (see docs/learning.md); default: --preset.")] = None,
     preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores), paper (1e8, 1e6, "
-                                             "1e8 steps) or cpu-expert (expert iteration from a policy, on the scene "
-                                             "families).")] = "cpu",
+                                             "1e8 steps), cpu-expert (expert iteration from a policy, on the scene "
+                                             "families) or paper-method (the paper's method as written, 2e7 steps; "
+                                             "docs/learning.md).")] = "cpu",
     init_policy: Annotated[str | None, typer.Option(help="Start from this policy file ('shipped': the package's).")] = None,
     resume: Annotated[bool, typer.Option(help="Continue from OUT/checkpoints/last (the step count continues).")] = False,
     network: Annotated[str | None, typer.Option(help="Override the network: fruit_attention or paper.")] = None,
     no_bc: Annotated[bool, typer.Option("--no-bc", help="Pure PPO: no behaviour-cloning warm start.")] = False,
     threads: Annotated[int, typer.Option(help="Torch threads.")] = 1,
     max_wall_s: Annotated[float | None, typer.Option(help="Stop PPO after this many seconds (resume later).")] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar (off for runs logged to a file).")] = True,
     json_out: JsonOption = False,
 ) -> None:
     """Train a policy; Ctrl-C or --max-wall-s stops it with a checkpoint you can --resume."""
@@ -44,7 +46,7 @@ def train(
         cfg = cfg.with_(bc=replace(cfg.bc, teacher=""))
     if init_policy is not None:
         cfg = cfg.with_(init_policy=init_policy)
-    res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s)
+    res = run(cfg, out, resume=resume, threads=threads, max_wall_s=max_wall_s, progress=progress)
     if json_out:
         emit_json("train-result", {"steps": res.steps, "last_score": res.last_score, "best_score": res.best_score,
                                    "files": files_record({"best_policy": res.best, "run": out})})

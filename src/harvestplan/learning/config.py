@@ -21,7 +21,9 @@ rest)::
 
 Curriculum modes (Sec. 4.1.2): ``fixed`` (stage 1: one 50-fruit layout at every reset),
 ``counts`` (stage 2: the same layout's fruits, a random subset of a random count at every
-reset), ``random`` (stage 3: a new random layout and count at every reset). A list of
+reset), ``random`` (stage 3: a new random layout and count at every reset), ``layouts``
+(``num_layouts`` fixed layouts, counts spread over ``[min_fruits, max_fruits]``, one of them at
+every reset: the paper's "method that uses only four layouts"). A list of
 stages replaces the preset's list as a whole.
 """
 
@@ -35,8 +37,10 @@ from typing import Any
 
 from harvestplan.errors import ConfigError
 
-STAGE_MODES = ("fixed", "counts", "random")
-PRESETS = ("cpu", "paper", "cpu-expert")
+STAGE_MODES = ("fixed", "counts", "random", "layouts")
+PRESETS = ("cpu", "paper", "cpu-expert", "paper-method")
+OBSERVATIONS = ("features", "game")  # learning/features.py's encoder, or the game env's S_k (Sec. 3.2.1)
+VEC_ENVS = ("dummy", "subproc")
 TRAIN_FAMILIES = ("uniform", "clustered", "clumps", "top-heavy", "branches", "sparse")
 """Families the ``cpu-expert`` preset trains on; the others (overlap, one-side, bottom-heavy, dense)
 are held out for ``benchmarks/bench_quality.py``."""
@@ -68,6 +72,7 @@ class StageConfig:
         scene_kind: Scene family (:data:`harvestplan.scene.families.FAMILY_NAMES`); ``mixed``
             alternates uniform and clustered.
         p_two_attempts: Probability that a fruit needs two attempts (dynamic scenes, Sec. 4.2.2).
+        num_layouts: Layouts of a ``layouts`` stage.
         families: When not empty, each scene's family is drawn uniformly from these (instead
             of ``scene_kind``); the families a policy trained on are recorded in its file, so
             benchmarks can hold others out.
@@ -80,6 +85,7 @@ class StageConfig:
     max_fruits: int = 50
     scene_kind: str = "uniform"
     p_two_attempts: float = 0.0
+    num_layouts: int = 4
     families: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
@@ -123,6 +129,7 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     target_kl: float = 0.0
     reward_scale: float = 0.05
+    clip_range_vf: float = 0.0  # eq. 12's value clipping when > 0 (in units of the scaled return)
 
     def __post_init__(self) -> None:
         _positive("ppo", learning_rate=self.learning_rate, n_envs=self.n_envs, n_steps=self.n_steps,
@@ -195,6 +202,11 @@ class TrainConfig:
     Attributes:
         preset: The preset this config started from.
         network: ``fruit_attention`` (default) or ``paper``.
+        observation: ``features`` (learning/features.py, exact simulator timings) or ``game``
+            (the game env's own faithful S_k, the paper's state; needs ``network = "paper"``).
+        vec_env: ``dummy`` (env copies in this process) or ``subproc`` (one process per copy).
+        device: Torch device for PPO, ``cpu`` or ``auto`` (the GPU when present).
+        snapshot_every_steps: Also keep a weights-only checkpoint ``step_<N>`` this often (0: never).
         robot: Built-in robot name or a robot TOML path.
         n_max: Fruit capacity of the observation and action spaces.
         seed: Master seed (training scenes; evaluation scenes use their own seed range).
@@ -210,6 +222,10 @@ class TrainConfig:
 
     preset: str = "cpu"
     network: str = "fruit_attention"
+    observation: str = "features"
+    vec_env: str = "dummy"
+    device: str = "cpu"
+    snapshot_every_steps: int = 0
     robot: str = "paper"
     n_max: int = 50
     seed: int = 0
@@ -228,6 +244,14 @@ class TrainConfig:
 
         if self.network not in NETWORKS:
             raise ConfigError(f"train.network {self.network!r} unknown; choose one of {list(NETWORKS)}")
+        if self.observation not in OBSERVATIONS:
+            raise ConfigError(f"train.observation {self.observation!r} unknown; choose one of {list(OBSERVATIONS)}")
+        if self.observation == "game" and self.network != "paper":
+            raise ConfigError("train.observation = 'game' needs train.network = 'paper' (the flat Fig. 4 network)")
+        if self.vec_env not in VEC_ENVS:
+            raise ConfigError(f"train.vec_env {self.vec_env!r} unknown; choose one of {list(VEC_ENVS)}")
+        if self.device not in ("cpu", "auto", "cuda"):
+            raise ConfigError(f"train.device {self.device!r} unknown; choose cpu, auto or cuda")
         object.__setattr__(self, "stages", tuple(self.stages))
         if not self.stages:
             raise ConfigError("a training config needs at least one [[stages]] entry")
@@ -268,6 +292,8 @@ class TrainConfig:
 
 
 def _preset_dict(name: str) -> dict[str, Any]:
+    if name == "paper-method":
+        return _paper_method_dict()
     if name == "paper":
         # Sec. 4.1.2: 1e8 steps on a fixed 50-fruit layout, 1e6 with varying counts, 1e8 random.
         return {"preset": "paper", "eval_every_steps": 1_000_000, "checkpoint_every_steps": 1_000_000,
@@ -309,6 +335,27 @@ def _preset_dict(name: str) -> dict[str, Any]:
     raise ConfigError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
 
 
+def _paper_method_dict() -> dict[str, Any]:
+    """The paper's method as written (issue 12), at a budget one machine reaches across sessions.
+
+    Fig. 4 network on the game env's S_k, pure PPO, Table 1's gamma 0.95 and lr 5e-4, eq. 12's
+    value clipping with the policy's epsilon, the three stages of Sec. 4.1.2 in the paper's
+    order (fixed 50-fruit layout, varying counts, random layouts of 20-50 fruits). The paper's
+    1e8 / 1e6 / 1e8 steps are cut to 5e6 / 1e5 / 1.49e7 (2e7 in all); rollout sizes, batch,
+    epochs and entropy are not in the paper (SB3-style values). Two env processes.
+    """
+    return {"preset": "paper-method", "network": "paper", "observation": "game", "vec_env": "subproc",
+            "device": "auto", "eval_every_steps": 100_000, "checkpoint_every_steps": 100_000,
+            "snapshot_every_steps": 500_000, "eval_scenes": 16,
+            "ppo": {"n_envs": 2, "n_steps": 1024, "batch_size": 512, "n_epochs": 5, "learning_rate": 5e-4,
+                    "gamma": 0.95, "clip_range": 0.2, "clip_range_vf": 0.2},
+            "stages": [
+                {"name": "fixed-50", "mode": "fixed", "steps": 5_000_000, "min_fruits": 50, "max_fruits": 50},
+                {"name": "varying-counts", "mode": "counts", "steps": 100_000, "min_fruits": 20, "max_fruits": 50},
+                {"name": "random", "mode": "random", "steps": 14_900_000, "min_fruits": 20, "max_fruits": 50},
+            ]}
+
+
 def config_from_dict(data: dict[str, Any]) -> TrainConfig:
     """Build a config: the preset named by ``data["preset"]`` (default ``cpu``), overridden by ``data``.
 
@@ -337,7 +384,7 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
 
 
 def preset(name: str, **overrides: Any) -> TrainConfig:
-    """A preset (``cpu`` or ``paper``) with optional top-level overrides."""
+    """A preset (``cpu``, ``paper`` or ``paper-method``) with optional top-level overrides."""
     return config_from_dict({"preset": name, **overrides})
 
 

@@ -5,7 +5,8 @@
 * ``fixed``: one layout (``max_fruits`` fruits, drawn once from the run's seed) at every reset;
 * ``counts``: that same layout, a random subset of a random count in
   ``[min_fruits, max_fruits]`` at every reset (the paper's "varying target numbers");
-* ``random``: a new layout and a new count at every reset.
+* ``random``: a new layout and a new count at every reset;
+* ``layouts``: one of ``num_layouts`` fixed layouts (counts spread over the range) at every reset.
 
 :class:`LearningEnv` wraps :class:`harvestplan.game.MultiArmHarvestEnv` (which still owns
 the dynamics, the reward and the masks): it hands the env its scene at every reset, and
@@ -66,12 +67,17 @@ class StageSampler:
 
     def __init__(self, robot: Robot, stage: StageConfig, layout_seed: int) -> None:
         self.robot, self.stage = robot, stage
-        self.base = fixed_layout(robot, stage.max_fruits, layout_seed) if stage.mode != "random" else None
+        self.base = fixed_layout(robot, stage.max_fruits, layout_seed) if stage.mode in ("fixed", "counts") else None
+        counts = np.linspace(stage.min_fruits, stage.max_fruits, max(stage.num_layouts, 1)).round().astype(int)
+        self.layouts = [fixed_layout(robot, int(n), layout_seed * 1000 + 101 + k) for k, n in enumerate(counts)] \
+            if stage.mode == "layouts" else []
 
     def draw(self, rng: np.random.Generator) -> Scene:
         """One episode's scene."""
         st = self.stage
-        if st.mode == "fixed":
+        if st.mode == "layouts":
+            scene = self.layouts[int(rng.integers(len(self.layouts)))]
+        elif st.mode == "fixed":
             scene = self.base
         else:
             n = int(rng.integers(st.min_fruits, st.max_fruits + 1))
@@ -97,19 +103,22 @@ class LearningEnv(gym.ObservationWrapper):
         seed: Seed of this env's scene stream (each vectorised copy gets its own).
         layout_seed: Seed of the curriculum's fixed layout (shared by all copies).
         reward_scale: Factor on the env's reward (see ``PPOConfig.reward_scale``).
+        observation: ``features`` (the default) or ``game``: the wrapped env's own faithful
+            S_k (the paper's state, Sec. 3.2.1) passes through unchanged.
 
     A Gymnasium observation wrapper: :meth:`observation` replaces the game's observation by
-    ``ObservationEncoder(robot, n_max).encode`` of the same state; actions, ``info`` and
-    :meth:`action_masks` are the wrapped env's, the reward is the env's times ``reward_scale``.
+    ``ObservationEncoder(robot, n_max).encode`` of the same state (or, with ``observation="game"``,
+    passes the game's own through); actions, ``info`` and :meth:`action_masks` are the wrapped
+    env's, the reward is the env's times ``reward_scale``.
     """
 
     def __init__(self, robot: Robot, n_max: int, stage: StageConfig, *, seed: int, layout_seed: int,
-                 reward_scale: float = 1.0) -> None:
+                 reward_scale: float = 1.0, observation: str = "features") -> None:
         super().__init__(MultiArmHarvestEnv(robot=robot, n_max=n_max, num_fruits=(1, n_max)))
         self.robot, self.layout_seed, self.reward_scale = robot, layout_seed, float(reward_scale)
-        self.encoder = ObservationEncoder(robot, n_max)
-        lay = self.encoder.layout
-        self.observation_space = spaces.Box(-np.inf, np.inf, (lay.obs_dim,), np.float32)
+        self.encoder = ObservationEncoder(robot, n_max) if observation == "features" else None
+        if self.encoder is not None:
+            self.observation_space = spaces.Box(-np.inf, np.inf, (self.encoder.layout.obs_dim,), np.float32)
         self._rng = seeds.curriculum_rng(layout_seed, seed)
         self.set_stage(stage)
 
@@ -123,6 +132,8 @@ class LearningEnv(gym.ObservationWrapper):
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         """The learned planners' observation of the wrapped env's current state (``observation`` is the game's)."""
+        if self.encoder is None:
+            return observation
         env: MultiArmHarvestEnv = self.env.unwrapped
         return self.encoder.encode(env.simulator, env.scene.observed_m)
 
