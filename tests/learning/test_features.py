@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harvestplan.learning.features import ObservationEncoder, FeatureLayout
+from harvestplan.learning.features import FeatureLayout, ObservationEncoder
 from harvestplan.planners.rules import NearestPlanner
 from harvestplan.sim.simulator import Simulator
 

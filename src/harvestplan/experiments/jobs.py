@@ -20,7 +20,6 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-
 from harvestplan import seeds
 from harvestplan.errors import HarvestPlanError
 

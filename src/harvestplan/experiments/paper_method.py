@@ -185,9 +185,8 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
 def ship_checkpoint(run_dir: str | Path, dst_stem: str | Path | None = None) -> Path:
     """Copy the run's newest checkpoint (``last``), weights only, to the shipped paper's-method policy."""
     from harvestplan.learning.game_obs import paper_method_policy_path
-    from harvestplan.learning.policy_io import load_policy_file, save_policy
+    from harvestplan.learning.policy_io import load_policy_file, load_state_into, save_policy
     from harvestplan.learning.policy_planner import build_policy
-    from harvestplan.learning.policy_io import load_state_into
 
     pf = load_policy_file(Path(run_dir) / "checkpoints" / "last")
     module = build_policy(pf.meta)

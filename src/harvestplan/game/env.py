@@ -21,6 +21,7 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import K_MAX, Simulator, StepOutcome
 
+
 def _metrics_dict(result: SimResult) -> dict[str, Any]:
     """``result.to_dict()`` without its deep copy (the fields are fresh, immutable or owned here)."""
     return {f.name: getattr(result, f.name) for f in fields(result) if f.name != "trace"}

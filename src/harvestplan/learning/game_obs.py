@@ -9,9 +9,8 @@ its operational time), and the simulator behind it is the one every planner is t
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import time
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from harvestplan.errors import PolicyFileError
-from harvestplan.learning.features import ObservationEncoder, FeatureLayout, transfer_problem
+from harvestplan.learning.features import FeatureLayout, ObservationEncoder, transfer_problem
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
