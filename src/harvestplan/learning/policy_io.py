@@ -43,6 +43,11 @@ def robot_hash(robot: Robot) -> str:
     d = robot_to_dict(robot)
     d.pop("name", None)
     d.pop("energy", None)
+    d.pop("platform", None)  # the vehicle along a row does not change a stationary plan
+    for g in d["groups"]:  # ready positions are the start state (observed), not the design
+        g.pop("home_z_m", None)
+        for a in g["arms"]:
+            a.pop("home_x_m", None)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

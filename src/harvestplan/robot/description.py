@@ -21,6 +21,7 @@ from functools import cached_property
 import numpy as np
 
 from harvestplan.errors import RobotDescriptionError
+from harvestplan.robot.platform import DEFAULT_PLATFORM, Platform
 
 
 def _finite_positive(name: str, value: float) -> None:
@@ -141,6 +142,9 @@ class Robot:
         y_min_m, y_max_m: Reachable fruit depth from the retracted gripper plane.
         t_grasp_s, t_place_s: Grasp and placement durations (Table 1).
         energy: Power figures for the energy estimate.
+        platform: The vehicle along the row (``[platform]``, optional; row runs use
+            :data:`harvestplan.robot.platform.DEFAULT_PLATFORM` when it is None). The
+            stationary model ignores it.
     """
 
     name: str
@@ -155,6 +159,7 @@ class Robot:
     t_grasp_s: float = 3.0
     t_place_s: float = 2.0
     energy: EnergyModel = field(default_factory=EnergyModel)
+    platform: Platform | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "groups", tuple(self.groups))
@@ -197,6 +202,11 @@ class Robot:
                 raise RobotDescriptionError(f"home heights of beams {upper.name} and {lower.name} are closer than d_z_m")
 
     # ----- derived views (read-only) -------------------------------------------------
+    @property
+    def platform_or_default(self) -> Platform:
+        """The platform of the description, or the documented default when it has none."""
+        return DEFAULT_PLATFORM if self.platform is None else self.platform
+
     @property
     def num_groups(self) -> int:
         """Number of groups (agents of the Markov game)."""

@@ -17,6 +17,10 @@ Schema (all lengths in metres, times in seconds, powers in watts)::
     t_place_s = 2.0
     [energy]
     base_power_w = 1600.0   # and axis_x_power_w, axis_y_power_w, axis_z_power_w, gripper_power_w
+    [platform]          # optional: the vehicle along the row (row runs; defaults if absent)
+    axis = "x"
+    v_max_mps = 0.5
+    a_max_mps2 = 0.5
     [[groups]]          # top beam first
     name = "U"
     z_min_m = 0.8
@@ -39,6 +43,7 @@ import tomli_w
 
 from harvestplan.errors import RobotDescriptionError
 from harvestplan.robot.description import ArmSpec, Axis, EnergyModel, GroupSpec, Robot
+from harvestplan.robot.platform import Platform
 
 BUILTIN_ROBOTS = ("paper", "apple12")
 
@@ -58,7 +63,7 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
     """Build a validated :class:`Robot` from the TOML schema above (already parsed)."""
     if not isinstance(data, dict):
         raise RobotDescriptionError("a robot description must be a TOML table")
-    known = {"name", "axes", "safety", "reach", "times", "energy", "groups"}
+    known = {"name", "axes", "safety", "reach", "times", "energy", "platform", "groups"}
     unknown = set(data) - known
     if unknown:
         raise RobotDescriptionError(f"unknown top-level key(s) {sorted(unknown)}; allowed: {sorted(known)}")
@@ -77,6 +82,10 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
         kwargs.update(table)
     if "energy" in data:
         kwargs["energy"] = _take(dict(data["energy"]), EnergyModel, "[energy]")
+    if "platform" in data:
+        if not isinstance(data["platform"], dict):
+            raise RobotDescriptionError("[platform] must be a table (axis, v_max_mps, a_max_mps2)")
+        kwargs["platform"] = _take(dict(data["platform"]), Platform, "[platform]")
     groups = []
     for i, g in enumerate(data["groups"]):
         g = dict(g)
@@ -98,7 +107,7 @@ def robot_to_dict(robot: Robot) -> dict[str, Any]:
     def clean(d: dict[str, Any]) -> dict[str, Any]:
         return {k: v for k, v in d.items() if v is not None}
 
-    return {
+    d: dict[str, Any] = {
         "name": robot.name,
         "axes": {ax: asdict(getattr(robot, f"axis_{ax}")) for ax in ("x", "y", "z")},
         "safety": {"d_x_m": robot.d_x_m, "d_z_m": robot.d_z_m},
@@ -113,6 +122,9 @@ def robot_to_dict(robot: Robot) -> dict[str, Any]:
             for g in robot.groups
         ],
     }
+    if robot.platform is not None:
+        d["platform"] = asdict(robot.platform)
+    return d
 
 
 def load_robot(path: str | Path) -> Robot:

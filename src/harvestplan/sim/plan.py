@@ -98,13 +98,21 @@ class Plan:
 
 
 def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool = True,
-                 k_max: int = K_MAX, sim: Simulator | None = None) -> SimResult:
-    """Run ``plan`` through the step-by-step simulator (the reference path) and report."""
+                 k_max: int = K_MAX, sim: Simulator | None = None, deadline_s: float = float("inf")) -> SimResult:
+    """Run ``plan`` through the step-by-step simulator (the reference path) and report.
+
+    A group that waits at or after ``deadline_s`` takes no further entry (it is finished, as
+    when its queue runs out); picks decided before it run to their end. A stop of a
+    stop-and-go row run uses it for its dwell cap (``harvestplan.rows``).
+    """
     plan.validate(robot, scene.num_fruits)
     sim = Simulator(robot, scene, k_max=k_max, record_trace=record_trace) if sim is None else sim
     ptr = [0] * plan.num_groups
     while not sim.done:
         g = sim.deciding_group
+        if sim.now_s >= deadline_s - core.EPS:
+            sim.finish_group()
+            continue
         mask = sim.available_mask(g)
         lo = int(robot.group_arm_offsets[g])
         chosen = None

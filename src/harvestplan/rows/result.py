@@ -1,0 +1,107 @@
+"""What a row run reports: fruit per second, share picked, arm utilisation, per stop."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class StopRecord:
+    """One stop of the platform (stop-and-go): the window the arms worked.
+
+    Attributes:
+        platform_x_m: World x of the robot's base frame at this stop.
+        arrive_s: Row clock when the platform came to rest here.
+        dwell_s: Time the arms worked here (the window's makespan: last placement end).
+        move_s: Time of the advance to this stop from the previous one (0 for the first).
+        num_fruits: Open fruits in the window when the platform arrived.
+        picked: Fruits picked at this stop.
+        attempts: Pick attempts made here.
+    """
+
+    platform_x_m: float
+    arrive_s: float
+    dwell_s: float
+    move_s: float
+    num_fruits: int
+    picked: int
+    attempts: int
+
+
+@dataclass(frozen=True)
+class RowResult:
+    """Outcome of one row run.
+
+    Attributes:
+        mode: ``stop-and-go``.
+        planner: Registry name of the planner that planned every window.
+        rule: The advance rule as a dictionary (``step_m``, ``dwell_cap_s``).
+        num_fruits: Fruits on the row.
+        reachable: Fruits some arm can reach at some platform position (y and z within reach).
+        picked: Fruits picked.
+        dropped: Fruits dropped by failed attempts.
+        attempts: Pick attempts.
+        total_time_s: From the first stop's arrival to the last placement.
+        moving_s: Time the platform spent driving.
+        arm_busy_s: Per arm, time in a pick stage (approach ... place).
+        planning_time_s: Planner calculation time over all windows.
+        stops: Per stop, :class:`StopRecord`.
+        picked_x_m: World x of every picked fruit (for the plot along the row).
+    """
+
+    mode: str
+    planner: str
+    rule: dict[str, float]
+    num_fruits: int
+    reachable: int
+    picked: int
+    dropped: int
+    attempts: int
+    total_time_s: float
+    moving_s: float
+    arm_busy_s: tuple[float, ...]
+    planning_time_s: float
+    stops: tuple[StopRecord, ...] = ()
+    picked_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+
+    @property
+    def fruit_per_s(self) -> float:
+        """Throughput: fruits picked per second of row time."""
+        return self.picked / self.total_time_s if self.total_time_s > 0 else 0.0
+
+    @property
+    def share_picked(self) -> float:
+        """Picked / all fruits on the row."""
+        return self.picked / self.num_fruits if self.num_fruits else 1.0
+
+    @property
+    def share_of_reachable(self) -> float:
+        """Picked / fruits the design can reach (what the advance rule trades against speed)."""
+        return self.picked / self.reachable if self.reachable else 1.0
+
+    @property
+    def arm_utilisation(self) -> float:
+        """Mean over arms of the share of row time spent in a pick stage."""
+        if not self.arm_busy_s or self.total_time_s <= 0:
+            return 0.0
+        return float(np.mean(self.arm_busy_s)) / self.total_time_s
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        return (f"{self.mode} with {self.planner}: {self.fruit_per_s:.3f} fruit/s, picked {self.picked}/{self.num_fruits} "
+                f"({100 * self.share_picked:.1f} %, {100 * self.share_of_reachable:.1f} % of reachable), "
+                f"{self.total_time_s:.0f} s ({self.moving_s:.0f} s driving, {len(self.stops)} stops), "
+                f"arm utilisation {100 * self.arm_utilisation:.0f} %")
+
+    def to_dict(self, *, with_stops: bool = True) -> dict[str, Any]:
+        """JSON-ready metrics (derived figures included)."""
+        d = {k: v for k, v in asdict(self).items() if k not in ("stops", "picked_x_m")}
+        d.update(fruit_per_s=self.fruit_per_s, share_picked=self.share_picked,
+                 share_of_reachable=self.share_of_reachable, arm_utilisation=self.arm_utilisation,
+                 num_stops=len(self.stops))
+        if with_stops:
+            d["stops"] = [asdict(s) for s in self.stops]
+        return d
