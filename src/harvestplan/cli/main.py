@@ -28,7 +28,7 @@ def _register() -> None:
 
     for module in (demo, plan_cmds, data_cmds):
         module.register(app)
-    for name in ("train_cmd", "reproduce_cmd", "render_cmd", "bench_cmd"):
+    for name in ("train_cmd", "reproduce_cmd", "render_cmd", "bench_cmd", "row_cmd"):
         try:
             module = __import__(f"harvestplan.cli.{name}", fromlist=["register"])
         except ModuleNotFoundError as exc:

@@ -127,16 +127,19 @@ def _append(path: Path | None, rec: dict[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
-def run_jobs(jobs: Iterable[Job], *, workers: int | None = None, cache: Path | None = None,
-             ray_address: str | None = None, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+def run_jobs(jobs: Iterable[Any], *, workers: int | None = None, cache: Path | None = None,
+             ray_address: str | None = None, progress: Callable[[int, int], None] | None = None,
+             runner: Callable[[Any], dict[str, Any]] = run_job) -> list[dict[str, Any]]:
     """Run ``jobs`` (skipping those already in ``cache``) and return results in job order.
 
     Args:
-        jobs: The jobs; duplicates run once.
+        jobs: The jobs (hashable, with a stable ``key``); duplicates run once.
         workers: Processes (default: all cores); 1 runs in this process.
         cache: JSON-lines file of finished jobs, appended as they finish (resume support).
         ray_address: Run on an existing Ray cluster instead (``pip install 'harvestplan[ray]'``).
         progress: Called with (finished, total) after each job.
+        runner: A module-level function running one job to a record with its ``key``
+            (default :func:`run_job`; row sweeps pass ``harvestplan.experiments.rows.run_row_job``).
     """
     jobs = list(dict.fromkeys(jobs))
     done = _read_cache(cache)
@@ -154,26 +157,27 @@ def run_jobs(jobs: Iterable[Job], *, workers: int | None = None, cache: Path | N
             progress(finished, total)
 
     if ray_address is not None:
-        _run_on_ray(todo, ray_address, record)
+        _run_on_ray(todo, ray_address, record, runner)
     elif (workers or os.cpu_count() or 1) <= 1 or len(todo) <= 1:
         for j in todo:
-            record(run_job(j))
+            record(runner(j))
     else:
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=get_context("spawn"),
                                  initializer=_init_worker) as pool:
-            futures = [pool.submit(run_job, j) for j in todo]
+            futures = [pool.submit(runner, j) for j in todo]
             for fut in as_completed(futures):
                 record(fut.result())
     return [done[j.key] for j in jobs]
 
 
-def _run_on_ray(jobs: list[Job], address: str, record: Callable[[dict[str, Any]], None]) -> None:
+def _run_on_ray(jobs: list[Any], address: str, record: Callable[[dict[str, Any]], None],
+                runner: Callable[[Any], dict[str, Any]] = run_job) -> None:
     try:
         import ray
     except ImportError:
         raise HarvestPlanError("--ray needs Ray: pip install 'harvestplan[ray]'") from None
     ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-    remote = ray.remote(run_job)
+    remote = ray.remote(runner)
     pending = [remote.remote(j) for j in jobs]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)

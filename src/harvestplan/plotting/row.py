@@ -1,0 +1,79 @@
+"""Plots of row runs: fruit picked along the row, and throughput against the number of arms."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import harvestplan.plotting.style  # noqa: F401  (Agg backend)
+from harvestplan.plotting.gantt import save_figure
+from harvestplan.rows.result import RowResult
+from harvestplan.scene.row import Row
+
+HUMAN_FRUIT_PER_S = 0.83  # Pueyo Svoboda (UC Davis): a human picker, about 0.83 apples/s
+COMMERCIAL_FRUIT_PER_S = 2500 / 3600  # a 6-arm commercial apple harvester, about 2,500 apples/h
+
+
+def plot_row(result: RowResult, row: Row, path: str | Path | None = None, title: str = ""):  # noqa: ANN201
+    """Fruit per metre along the row (all, picked) above the platform's position against time."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(11, 6), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    bins = np.arange(0.0, row.length_m + 1.0, 1.0)
+    ax1.hist(row.scene.positions_m[:, 0], bins=bins, color="#bab0ac", label="on the row")
+    ax1.hist(result.picked_x_m, bins=bins, color="#59a14f", label="picked")
+    ax1.set_ylabel("fruit per metre")
+    ax1.legend(loc="upper right")
+    ax1.set_title(title or result.summary(), fontsize=9)
+    xs, ts = [], []
+    for s in result.stops:
+        xs += [s.platform_x_m, s.platform_x_m]
+        ts += [s.arrive_s, s.arrive_s + s.dwell_s]
+    ax2.plot(xs, ts, "-", color="#4e79a7", drawstyle="default")
+    ax2.plot([s.platform_x_m for s in result.stops], [s.arrive_s for s in result.stops], ".", color="#4e79a7")
+    ax2.set_xlabel("platform position along the row (m)")
+    ax2.set_ylabel("time (s)")
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path | None = None, title: str = ""):  # noqa: ANN201
+    """Fruit per second against the number of arms, one line per (layout family, density, mode).
+
+    Args:
+        records: Sweep table rows with ``num_arms``, ``fruit_per_s``, ``density_per_m``,
+            ``family`` (``Gx2`` or ``2xK``...), ``mode`` and ``planner``.
+        path: PNG to write (atomically).
+        title: Figure title.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    keys = sorted({(r["density_per_m"], r["planner"], r["mode"]) for r in records})
+    cmap = plt.get_cmap("viridis")
+    for i, key in enumerate(keys):
+        pts = sorted((r["num_arms"], r["fruit_per_s"], r["design"]) for r in records
+                     if (r["density_per_m"], r["planner"], r["mode"]) == key)
+        best: dict[int, float] = {}
+        for arms, fps, _ in pts:
+            best[arms] = max(best.get(arms, 0.0), fps)
+        colour = cmap(i / max(1, len(keys) - 1))
+        ax.scatter([p[0] for p in pts], [p[1] for p in pts], color=colour, s=14, alpha=0.6)
+        ax.plot(sorted(best), [best[a] for a in sorted(best)], "-o", color=colour,
+                label=f"{key[0]:g} fruit/m, {key[1]}, {key[2]} (best layout)")
+    ax.axhline(HUMAN_FRUIT_PER_S, color="#e15759", ls="--", label="human picker 0.83/s")
+    ax.axhline(COMMERCIAL_FRUIT_PER_S, color="#f28e2b", ls=":", label="6-arm commercial ~0.7/s")
+    ax.set_xlabel("number of arms")
+    ax.set_ylabel("fruit picked per second")
+    ax.set_title(title or "throughput against the number of arms", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path)
+    return fig

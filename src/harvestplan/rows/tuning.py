@@ -1,0 +1,105 @@
+"""Choosing the advance rule: the most fruit per second at a target share of fruit picked.
+
+The planner tries candidate rules on its own model of the row (the public row: observed
+positions, one attempt each) over a prefix of it, each run by the one simulator through
+:func:`harvestplan.rows.windows.run_stop_and_go`, and keeps the fastest rule whose share of
+reachable fruit picked meets the target (the highest share when none does). Candidates: the
+step between stops (whole windows, or half windows so that leftovers are offered again) and a
+dwell cap at a few fractions of the uncapped median dwell (plus no cap).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.planners.base import Planner
+from harvestplan.robot.description import Robot
+from harvestplan.rows.result import RowResult
+from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
+from harvestplan.scene.row import Row
+
+STEP_FRACTIONS = (1.0, 0.5)
+CAP_FRACTIONS = (0.6, 0.8, 0.9)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One rule tried on the tuning segment, with what it achieved there."""
+
+    rule: AdvanceRule
+    fruit_per_s: float
+    share_of_reachable: float
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """The chosen rule and every candidate tried (in the order tried)."""
+
+    rule: AdvanceRule
+    target_share: float
+    segment_m: float
+    candidates: tuple[Candidate, ...]
+
+
+def row_prefix(row: Row, length_m: float) -> Row:
+    """The first ``length_m`` of ``row`` (the whole row when it is shorter)."""
+    if length_m >= row.length_m:
+        return row
+    keep = np.flatnonzero(row.scene.positions_m[:, 0] <= length_m)
+    sc = row.scene
+    scene = sc.with_(positions_m=sc.positions_m[keep], attempts_needed=sc.attempts_needed[keep],
+                     drop_attempt=sc.drop_attempt[keep], appear_time_s=sc.appear_time_s[keep],
+                     observed_m=sc.observed_m[keep])
+    return Row(scene, float(length_m), row.tree_x_m[row.tree_x_m <= length_m], f"{row.name}[:{length_m:g}m]")
+
+
+def _pick(cands: Sequence[Candidate], target: float) -> AdvanceRule:
+    ok = [c for c in cands if c.share_of_reachable >= target - 1e-12]
+    if ok:
+        return max(ok, key=lambda c: c.fruit_per_s).rule
+    return max(cands, key=lambda c: (c.share_of_reachable, c.fruit_per_s)).rule
+
+
+def choose_rule(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9, segment_m: float | None = None,
+                seed: int = 0, time_budget_s: float | None = None, step_fractions: Sequence[float] = STEP_FRACTIONS,
+                cap_fractions: Sequence[float] = CAP_FRACTIONS) -> Tuning:
+    """Pick the advance rule for ``row`` (see the module docstring).
+
+    Args:
+        robot: The design.
+        row: The row as the planner knows it (pass ``row.public()``).
+        planner: Plans every window.
+        target_share: Share of reachable fruit that must be picked (0 < s <= 1).
+        segment_m: Length of the prefix tried (default: four windows, at least 6 m).
+        seed: Seed of the planner runs.
+        time_budget_s: Per-window budget of anytime planners.
+        step_fractions: Steps tried, as shares of the window.
+        cap_fractions: Dwell caps tried, as shares of the uncapped median dwell.
+    """
+    if not 0.0 < target_share <= 1.0:
+        raise HarvestPlanError(f"target share must be in (0, 1], got {target_share}")
+    x_lo, x_hi = window_m(robot)
+    seg = row_prefix(row, segment_m if segment_m is not None else max(6.0, 4 * (x_hi - x_lo)))
+    cands: list[Candidate] = []
+
+    def trial(rule: AdvanceRule) -> RowResult:
+        r = run_stop_and_go(robot, seg, planner, rule, seed=seed, time_budget_s=time_budget_s)
+        cands.append(Candidate(rule, r.fruit_per_s, r.share_of_reachable))
+        return r
+
+    for frac in step_fractions:
+        free = trial(AdvanceRule(frac, math.inf))
+        dwell = [s.dwell_s for s in free.stops if s.dwell_s > 0]
+        if not dwell:
+            continue
+        median = float(np.median(dwell))
+        for q in cap_fractions:
+            trial(AdvanceRule(frac, q * median))
+    if not cands:
+        return Tuning(AdvanceRule(), target_share, seg.length_m, ())
+    return Tuning(_pick(cands, target_share), target_share, seg.length_m, tuple(cands))
