@@ -40,6 +40,7 @@ def row(
     row_file: Annotated[Path | None, typer.Option("--row", help="Row file (.csv/.json, x from the row's start); default: generate.")] = None,
     length_m: Annotated[float, typer.Option(help="Generated row: length (m).")] = 50.0,
     density: Annotated[float, typer.Option(help="Generated row: fruit per metre.")] = 100.0,
+    tree_family: Annotated[str | None, typer.Option(help="Generated row: lay out each tree with this scene family.")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the generated row and of the planner.")] = 0,
     planner: Annotated[str, typer.Option(help="Planner of every window (see `harvestplan planners`).")] = "greedy",
     step: Annotated[float, typer.Option(help="Advance by this share of the window (0 < s <= 1).")] = 1.0,
@@ -65,7 +66,8 @@ def row(
     guard_outputs(files, force)
     g, sep, k = robot.partition("x")
     rb = job_robot(RowJob(robot, density)) if sep and g.isdigit() and k.isdigit() else get_robot(robot)
-    rw = load_row(row_file) if row_file else orchard_row(np.random.default_rng([16, seed]), length_m=length_m, fruits_per_m=density)
+    rw = load_row(row_file) if row_file else orchard_row(np.random.default_rng([16, seed]), length_m=length_m,
+                                                                 fruits_per_m=density, tree_family=tree_family)
     pl = get_planner(planner)
     rule = AdvanceRule(step, dwell_cap)
     info: dict = {}

@@ -131,8 +131,24 @@ def _tree_fruits(rng: np.random.Generator, tree_x: float, num: int, canopy: Cano
     return np.clip(pts, lo, hi)
 
 
+def _family_tree(rng: np.random.Generator, tree_x: float, num: int, canopy: Canopy, family: str) -> np.ndarray:
+    """``num`` fruits of one tree from a scene family (issue 11), in the tree's canopy box."""
+    from harvestplan.robot.description import ArmSpec, GroupSpec, Robot
+    from harvestplan.scene.families import FAMILY_NAMES
+    from harvestplan.scene.families import family as get_family
+
+    if family not in FAMILY_NAMES:
+        raise SceneError(f"unknown tree family {family!r}; choose one of {list(FAMILY_NAMES)}")
+    c = canopy
+    box = Robot("tree-box", (GroupSpec("canopy", c.z_min_m, c.z_max_m,
+                                   (ArmSpec("tree", tree_x - c.half_width_m, tree_x + c.half_width_m),)),),
+                y_min_m=c.y_min_m, y_max_m=c.y_max_m)
+    return np.array(get_family(family)[0](box, num, rng).positions_m).reshape(-1, 3)
+
+
 def orchard_row(rng: np.random.Generator, *, length_m: float = 50.0, fruits_per_m: float = 100.0,
-                tree_spacing_m: float = 1.0, canopy: Canopy | None = None, name: str = "") -> Row:
+                tree_spacing_m: float = 1.0, canopy: Canopy | None = None, tree_family: str | None = None,
+                name: str = "") -> Row:
     """A generated row: a tree every ``tree_spacing_m``, ``fruits_per_m`` on average.
 
     Args:
@@ -142,15 +158,22 @@ def orchard_row(rng: np.random.Generator, *, length_m: float = 50.0, fruits_per_
             mean ``fruits_per_m * tree_spacing_m``).
         tree_spacing_m: Distance between neighbouring trees (the first at half a spacing).
         canopy: Canopy shape (default :class:`Canopy`).
+        tree_family: Lay out each tree's fruit with this scene family
+            (:mod:`harvestplan.scene.families`, in the tree's canopy box) instead of the
+            default clumps with the canopy's height profile.
         name: Label (default describes the generator).
     """
     c = Canopy() if canopy is None else canopy
     if not (math.isfinite(length_m) and length_m > 0 and tree_spacing_m > 0 and fruits_per_m >= 0):
         raise SceneError("orchard_row: length_m > 0, tree_spacing_m > 0 and fruits_per_m >= 0 are required")
     trees = np.arange(0.5 * tree_spacing_m, length_m, tree_spacing_m)
-    parts = [_tree_fruits(rng, float(t), int(rng.poisson(fruits_per_m * tree_spacing_m)), c) for t in trees]
+    parts = []
+    for t in trees:
+        num = int(rng.poisson(fruits_per_m * tree_spacing_m))
+        parts.append(_tree_fruits(rng, float(t), num, c) if tree_family is None
+                     else _family_tree(rng, float(t), num, c, tree_family))
     pos = np.concatenate(parts) if parts else np.zeros((0, 3))
     pos[:, 0] = np.clip(pos[:, 0], 0.0, length_m)
     pos = pos[np.argsort(pos[:, 0], kind="stable")]
-    label = name or f"row-{length_m:g}m-{fruits_per_m:g}perm"
+    label = name or f"row-{length_m:g}m-{fruits_per_m:g}perm" + (f"-{tree_family}" if tree_family else "")
     return Row(Scene(pos, name=label), float(length_m), trees, label)

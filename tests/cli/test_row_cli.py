@@ -1,0 +1,57 @@
+"""`harvestplan row` and `harvestplan sweep` through the entry function."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+from harvestplan.cli.main import main
+
+
+def test_row_writes_result_stops_and_plot(tmp_path, capsys):
+    """`row` runs a generated row and writes its result, per-stop table, plot and the row."""
+    out = tmp_path / "r"
+    code = main(["row", "--length-m", "3", "--density", "15", "--planner", "nearest", "--out", str(out),
+                 "--save-row", "--json"])
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["mode"] == "stop-and-go" and 0 < data["share_picked"] <= 1 and data["fruit_per_s"] > 0
+    for name in ("row_result.json", "stops.csv", "row.png", "row.json"):
+        assert (out / name).stat().st_size > 0
+    assert main(["row", "--row", str(out / "row.json"), "--planner", "nearest", "--out", str(tmp_path / "again"),
+                 "--json"]) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert again["picked"] == data["picked"]
+
+
+def test_row_refuses_overwrite_and_bad_input(tmp_path, capsys):
+    """Existing outputs need --force; a bad step is one error line; both exit 2."""
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "row.png").write_text("keep")
+    assert main(["row", "--length-m", "2", "--density", "5", "--out", str(out)]) == 2
+    assert (out / "row.png").read_text() == "keep"
+    assert main(["row", "--length-m", "2", "--density", "5", "--step", "2", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("error:") for line in err)
+
+
+def test_sweep_writes_table_and_resumes(tmp_path, capsys):
+    """`sweep` writes the table, plot and robot files; a second run reuses the cache; ppo skips with a reason."""
+    out = tmp_path / "s"
+    args = ["sweep", "--out", str(out), "--designs", "2x2,1x2", "--densities", "8", "--length-m", "2.4",
+            "--planners", "nearest,ppo", "--workers", "1", "--json"]
+    assert main(args) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert len(rows) == 4
+    done = [r for r in rows if not r["skipped"]]
+    assert {r["design"] for r in done} == {"2x2", "1x2"} and all(r["planner"] == "nearest" for r in done)
+    assert all("does not support" in r["skipped"] for r in rows if r["planner"] == "ppo")
+    assert (out / "throughput_vs_arms.png").stat().st_size > 0 and (out / "robots" / "2x2__vx0.25__dx0.2__dz0.3.toml").exists()
+    lines = (out / "jobs.jsonl").read_text().splitlines()
+    assert main(args) == 0
+    again = json.loads(capsys.readouterr().out)
+    assert (out / "jobs.jsonl").read_text().splitlines() == lines
+    assert [r["fruit_per_s"] for r in again] == [r["fruit_per_s"] for r in rows]
+    with open(out / "sweep.csv", newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == 4
