@@ -45,15 +45,15 @@ def main() -> None:
     planner = get_planner(args.planner)
     run_stop_and_go(robot, orchard_row(np.random.default_rng(99), length_m=2.0, fruits_per_m=args.density), planner)
     row = orchard_row(np.random.default_rng([16, args.seed]), length_m=args.length_m, fruits_per_m=args.density)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = run_stop_and_go(robot, row, planner, AdvanceRule(), seed=args.seed)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"{_dt.date.today()} {platform.node()} {platform.processor() or platform.machine()}, one core")
     print(f"robot {robot.name}, row {row.length_m:g} m, {row.num_fruits} fruits, planner {args.planner}")
-    print(f"wall {wall:.1f} s for {len(res.stops)} stops ({wall / max(1, len(res.stops)):.2f} s per stop), "
+    print(f"wall {wall:.1f} s (CPU {cpu:.1f} s) for {len(res.stops)} stops ({wall / max(1, len(res.stops)):.2f} s per stop), "
           f"planning {res.planning_time_s:.1f} s")
     print(f"run: {res.summary()}")
-    print(f"goal <= {GOAL_S:.0f} s: wall / goal = {wall / GOAL_S:.2f}")
+    print(f"goal <= {GOAL_S:.0f} s: wall / goal = {wall / GOAL_S:.2f}, CPU / goal = {cpu / GOAL_S:.2f}")
 
 
 if __name__ == "__main__":

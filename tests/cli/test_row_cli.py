@@ -47,7 +47,7 @@ def test_sweep_writes_table_and_resumes(tmp_path, capsys):
     done = [r for r in rows if not r["skipped"]]
     assert {r["design"] for r in done} == {"2x2", "1x2"} and all(r["planner"] == "nearest" for r in done)
     assert all("does not support" in r["skipped"] for r in rows if r["planner"] == "ppo")
-    assert (out / "throughput_vs_arms.png").stat().st_size > 0 and (out / "robots" / "2x2__vx0.25__dx0.2__dz0.3.toml").exists()
+    assert (out / "throughput_vs_arms.png").stat().st_size > 0 and (out / "robots" / "2x2__vx0.25__vy0.1__dx0.2__dz0.3.toml").exists()
     lines = (out / "jobs.jsonl").read_text().splitlines()
     assert main(args) == 0
     again = json.loads(capsys.readouterr().out)

@@ -101,6 +101,7 @@ def sweep(
     densities: Annotated[str, typer.Option(help="Orchard densities, fruit per metre.")] = "30,60,100",
     length_m: Annotated[float, typer.Option(help="Row length (m).")] = 10.0,
     v_x: Annotated[str, typer.Option(help="Arm x-axis speeds (m/s).")] = "0.25",
+    v_y: Annotated[str, typer.Option(help="Arm extension (y) speeds (m/s).")] = "0.1",
     d_x: Annotated[str, typer.Option(help="Horizontal safety distances (m).")] = "0.2",
     d_z: Annotated[str, typer.Option(help="Vertical safety distances (m).")] = "0.3",
     modes: Annotated[str, typer.Option(help="Platform modes (stop-and-go).")] = "stop-and-go",
@@ -118,7 +119,7 @@ def sweep(
     def names(text: str) -> tuple[str, ...]:
         return tuple(v.strip() for v in text.split(",") if v.strip())
 
-    grid = SweepGrid(names(designs), _floats(densities, "--densities"), _floats(v_x, "--v-x"), _floats(d_x, "--d-x"),
+    grid = SweepGrid(names(designs), _floats(densities, "--densities"), _floats(v_x, "--v-x"), _floats(v_y, "--v-y"), _floats(d_x, "--d-x"),
                      _floats(d_z, "--d-z"), names(modes), _floats(platform_v, "--platform-v"), names(planners),
                      float(length_m), tuple(range(seeds)), float(target_share))
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -45,6 +45,7 @@ class RowJob:
     planner: str = "greedy"
     planner_seed: int = 0
     v_x_mps: float = 0.25
+    v_y_mps: float = 0.10
     d_x_m: float = 0.20
     d_z_m: float = 0.30
     mode: str = "stop-and-go"
@@ -69,8 +70,13 @@ def job_robot(job: RowJob) -> Robot:
     platform = Platform(v_max_mps=job.platform_v_mps)
     g, sep, k = job.design.partition("x")
     if sep and g.isdigit() and k.isdigit():
-        return cartesian_layout(int(g), int(k), v_x_mps=job.v_x_mps, d_x_m=job.d_x_m, d_z_m=job.d_z_m, platform=platform)
-    return replace(load_robot(job.design), platform=platform)
+        return cartesian_layout(int(g), int(k), v_x_mps=job.v_x_mps, v_y_mps=job.v_y_mps, d_x_m=job.d_x_m,
+                                d_z_m=job.d_z_m, platform=platform)
+    from harvestplan.robot.description import Axis
+
+    base = load_robot(job.design)
+    return replace(base, platform=platform, axis_x=Axis(job.v_x_mps, base.axis_x.a_max_mps2),
+                   axis_y=Axis(job.v_y_mps, base.axis_y.a_max_mps2), d_x_m=job.d_x_m, d_z_m=job.d_z_m)
 
 
 def job_row(job: RowJob):  # noqa: ANN201 - Row
@@ -123,6 +129,7 @@ class SweepGrid:
     designs: tuple[str, ...] = ("2x2", "4x2", "2x4", "6x2", "3x4")
     fruits_per_m: tuple[float, ...] = (30.0, 60.0, 100.0)
     v_x_mps: tuple[float, ...] = (0.25,)
+    v_y_mps: tuple[float, ...] = (0.10,)
     d_x_m: tuple[float, ...] = (0.20,)
     d_z_m: tuple[float, ...] = (0.30,)
     modes: tuple[str, ...] = ("stop-and-go",)
@@ -134,13 +141,13 @@ class SweepGrid:
 
     def jobs(self) -> list[RowJob]:
         """Every combination, in a fixed order."""
-        combos = itertools.product(self.designs, self.fruits_per_m, self.v_x_mps, self.d_x_m, self.d_z_m, self.modes,
-                                   self.platform_v_mps, self.planners, self.layout_seeds)
-        return [RowJob(d, f, self.length_m, s, p, 0, vx, dx, dz, m, pv, self.target_share)
-                for d, f, vx, dx, dz, m, pv, p, s in combos]
+        combos = itertools.product(self.designs, self.fruits_per_m, self.v_x_mps, self.v_y_mps, self.d_x_m, self.d_z_m,
+                                   self.modes, self.platform_v_mps, self.planners, self.layout_seeds)
+        return [RowJob(d, f, self.length_m, s, p, 0, vx, vy, dx, dz, m, pv, self.target_share)
+                for d, f, vx, vy, dx, dz, m, pv, p, s in combos]
 
 
-TABLE_COLUMNS = ("design", "num_groups", "num_arms", "v_x_mps", "d_x_m", "d_z_m", "mode", "platform_v_mps",
+TABLE_COLUMNS = ("design", "num_groups", "num_arms", "v_x_mps", "v_y_mps", "d_x_m", "d_z_m", "mode", "platform_v_mps",
                  "density_per_m", "length_m", "layout_seed", "planner", "target_share", "step_fraction", "dwell_cap_s",
                  "fruit_per_s", "share_picked", "share_of_reachable", "arm_utilisation", "picked", "num_fruits",
                  "total_time_s", "wall_s", "skipped")
@@ -152,7 +159,7 @@ def table_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for r in records:
         j, m, rule = r["job"], r.get("metrics", {}), r.get("rule", {})
         rows.append({"design": j["design"], "num_groups": r["num_groups"], "num_arms": r["num_arms"],
-                     "v_x_mps": j["v_x_mps"], "d_x_m": j["d_x_m"], "d_z_m": j["d_z_m"], "mode": j["mode"],
+                     "v_x_mps": j["v_x_mps"], "v_y_mps": j["v_y_mps"], "d_x_m": j["d_x_m"], "d_z_m": j["d_z_m"], "mode": j["mode"],
                      "platform_v_mps": j["platform_v_mps"], "density_per_m": j["fruits_per_m"], "length_m": j["length_m"],
                      "layout_seed": j["layout_seed"], "planner": j["planner"], "target_share": j["target_share"],
                      "step_fraction": rule.get("step_fraction", ""), "dwell_cap_s": rule.get("dwell_cap_s", ""),
@@ -182,7 +189,7 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
     out.mkdir(parents=True, exist_ok=True)
     jobs = grid.jobs()
     for job in jobs:
-        path = out / "robots" / f"{job.design}__vx{job.v_x_mps:g}__dx{job.d_x_m:g}__dz{job.d_z_m:g}.toml"
+        path = out / "robots" / f"{job.design}__vx{job.v_x_mps:g}__vy{job.v_y_mps:g}__dx{job.d_x_m:g}__dz{job.d_z_m:g}.toml"
         if not path.exists():
             try:
                 save_robot(job_robot(job), path)

@@ -43,11 +43,12 @@ def plot_row(result: RowResult, row: Row, path: str | Path | None = None, title:
 
 
 def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path | None = None, title: str = ""):  # noqa: ANN201
-    """Fruit per second against the number of arms, one line per (layout family, density, mode).
+    """Fruit per second against the number of arms: each design (dots, mean over row layouts) and,
+    per (density, planner, mode), a line through the best design at each arm count (labelled).
 
     Args:
-        records: Sweep table rows with ``num_arms``, ``fruit_per_s``, ``density_per_m``,
-            ``family`` (``Gx2`` or ``2xK``...), ``mode`` and ``planner``.
+        records: Sweep table rows with ``design``, ``num_arms``, ``fruit_per_s``,
+            ``density_per_m``, ``mode`` and ``planner``.
         path: PNG to write (atomically).
         title: Figure title.
     """
@@ -57,21 +58,27 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
     keys = sorted({(r["density_per_m"], r["planner"], r["mode"]) for r in records})
     cmap = plt.get_cmap("viridis")
     for i, key in enumerate(keys):
-        pts = sorted((r["num_arms"], r["fruit_per_s"], r["design"]) for r in records
-                     if (r["density_per_m"], r["planner"], r["mode"]) == key)
-        best: dict[int, float] = {}
-        for arms, fps, _ in pts:
-            best[arms] = max(best.get(arms, 0.0), fps)
+        runs: dict[tuple[int, str], list[float]] = {}
+        for r in records:
+            if (r["density_per_m"], r["planner"], r["mode"]) == key:
+                runs.setdefault((int(r["num_arms"]), str(r["design"])), []).append(float(r["fruit_per_s"]))
+        means = {k: float(np.mean(v)) for k, v in runs.items()}  # mean over row layouts (seeds)
+        best: dict[int, tuple[float, str]] = {}
+        for (arms, design), fps in means.items():
+            if fps > best.get(arms, (-1.0, ""))[0]:
+                best[arms] = (fps, design)
         colour = cmap(i / max(1, len(keys) - 1))
-        ax.scatter([p[0] for p in pts], [p[1] for p in pts], color=colour, s=14, alpha=0.6)
-        ax.plot(sorted(best), [best[a] for a in sorted(best)], "-o", color=colour,
-                label=f"{key[0]:g} fruit/m, {key[1]}, {key[2]} (best layout)")
+        ax.scatter([k[0] for k in means], list(means.values()), color=colour, s=14, alpha=0.6)
+        xs = sorted(best)
+        ax.plot(xs, [best[a][0] for a in xs], "-o", color=colour, label=f"{key[0]:g} fruit/m, {key[1]}, {key[2]} (best layout)")
+        for a in xs:
+            ax.annotate(best[a][1], (a, best[a][0]), textcoords="offset points", xytext=(4, 4), fontsize=7, color=colour)
     ax.axhline(HUMAN_FRUIT_PER_S, color="#e15759", ls="--", label="human picker 0.83/s")
     ax.axhline(COMMERCIAL_FRUIT_PER_S, color="#f28e2b", ls=":", label="6-arm commercial ~0.7/s")
     ax.set_xlabel("number of arms")
     ax.set_ylabel("fruit picked per second")
     ax.set_title(title or "throughput against the number of arms", fontsize=10)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="center left")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     if path is not None:
