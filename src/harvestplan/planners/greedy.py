@@ -65,6 +65,8 @@ def _first_level(g: int, t: float, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, 
         for a in range(grp_off[g], grp_off[g + 1]):
             if reach[f, a]:
                 _try(g, f, a, t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, s_arm, s_grp, s_gi, s_misc, out)
+                if out[core.OUT_GRASP_END] == np.inf:
+                    continue  # continuous motion: the fruit leaves this arm's reach before it could be tracked
                 cf[k], ca[k], cg[k], cp[k] = f, a, out[core.OUT_GRASP_END], out[core.OUT_PLACE_END]
                 k += 1
     return cf[:k], ca[:k], cg[:k], cp[:k]

@@ -46,9 +46,12 @@ import numpy as np
 from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.sim.tracking import intercept_s
 
 # robot parameter vector rp
 RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)
+# continuous platform motion only (rp longer than 10): platform speed, then each arm's x range
+RP_VPLAT, RP_ARM_X0 = 10, 11
 # arm_f columns
 AF_X, AF_MOVE_OK, AF_AVAIL, AF_X_PREV = range(4)
 # grp_f columns
@@ -71,7 +74,8 @@ CAUSE_OTHER_GROUP_MOVING = 5
 # commit output vector layout
 OUT_START, OUT_WAIT_FROM, OUT_CAUSE, OUT_APP_END, OUT_EXT_END, OUT_GRASP_END = range(6)
 OUT_RET_END, OUT_PLACE_END, OUT_X0, OUT_Z0, OUT_NPUSH = range(6, 11)
-OUT_PUSH0 = 11
+OUT_X_INT, OUT_X_REST = 11, 12  # x at the approach's end, x after tracking (= fruit x when stationary)
+OUT_PUSH0 = 13
 PUSH_STRIDE = 5  # kind (0 arm x, 1 beam z), id, p0, p1, duration
 
 EPS = 1e-9
@@ -133,6 +137,15 @@ def resolve(t: float, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
                 fruit_i[f, FI_STATUS] = 2 * num_arms + 1
             else:
                 fruit_i[f, FI_STATUS] = 1 + num_arms + arm
+
+
+@njit(cache=True)
+def expire(t: float, fruit_i: np.ndarray, leave: np.ndarray, status_invalid: int) -> None:
+    """Continuous motion: fruits no arm can track any more (``leave [n]`` < ``t``) become invalid (missed)."""
+    num_arms = (status_invalid - 1) // 2
+    for f in range(fruit_i.shape[0]):
+        if leave[f] < t - EPS and fruit_i[f, FI_INFLIGHT] == 0 and not is_terminal_status(fruit_i[f, FI_STATUS], num_arms):
+            fruit_i[f, FI_STATUS] = status_invalid
 
 
 @njit(cache=True)
@@ -225,32 +238,26 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
 
 
 @njit(cache=True)
-def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
-           grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, misc: np.ndarray,
-           out: np.ndarray) -> None:
-    """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
+def _earliest_start(g: int, arm: int, t: float, x_right: float, x_left: float, fz: float, floor: float,
+                    floor_cause: int, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_off: np.ndarray,
+                    out: np.ndarray) -> tuple[float, int, int]:
+    """Earliest start of a pick, its binding wait cause and the avoidance pushes (into ``out``).
 
-    The caller has checked that the fruit is available and reachable by ``arm``. Writes the
-    pick's timing and every avoidance move into ``out`` (layout ``OUT_*``) and updates the
-    state (``misc``: makespan, step and commit counters). The pick follows eq. 5: approach (x and beam z together, eq. 4), extension,
-    grasp, retraction, placement at the retracted pose.
+    The picking arm sweeps ``[x_left, x_right]`` along x (both the fruit's x when stationary;
+    the tracking sweep under continuous motion) and its beam goes to ``fz``; the start is at
+    least ``floor``. Returns ``(start, cause, npush)``.
     """
-    vx, vy, vz = rp[RP_VX], rp[RP_VY], rp[RP_VZ]
-    ax, ay, az = rp[RP_AX], rp[RP_AY], rp[RP_AZ]
     dx, dz = rp[RP_DX], rp[RP_DZ]
-    fx, fy, fz = pos[f, 0], pos[f, 1], pos[f, 2]
     lo, hi = grp_off[g], grp_off[g + 1]
     num_groups = grp_f.shape[0]
-
-    # --- earliest start and its binding cause -------------------------------------------
     start, cause = t, CAUSE_NONE
-    wait_from = max(t, arm_f[arm, AF_AVAIL])
+    start, cause = _note(floor, floor_cause, start, cause)
     start, cause = _note(arm_f[arm, AF_AVAIL], CAUSE_ARM_BUSY, start, cause)
     start, cause = _note(grp_f[g, GF_MOTION_END], CAUSE_BEAM_MOVING, start, cause)
 
     # siblings pushed aside along x (chain), MODEL.md sec. 4
     npush = 0
-    prev = fx
+    prev = x_right
     for b in range(arm + 1, hi):
         need_x = prev + dx
         if arm_f[b, AF_X] < need_x - EPS:
@@ -261,7 +268,7 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
             prev = need_x
         else:
             break
-    prev = fx
+    prev = x_left
     for b in range(arm - 1, lo - 1, -1):
         need_x = prev - dx
         if arm_f[b, AF_X] > need_x + EPS:
@@ -314,13 +321,82 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
             if min(bot_old, bot_new) - _swept_range(grp_f, h, start)[1] < dz - EPS:
                 start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
 
-    # --- timing of the pick (eq. 3-5) ----------------------------------------------------
+    return start, cause, npush
+
+
+@njit(cache=True)
+def platform_speed(rp: np.ndarray) -> float:
+    """Speed of continuous platform motion (0: the stationary model, whose ``rp`` has 10 entries)."""
+    return rp[RP_VPLAT] if rp.shape[0] > RP_VPLAT else 0.0
+
+
+@njit(cache=True)
+def _moving_start(g: int, arm: int, t: float, fx: float, fz: float, x0: float, t_z: float, t_ext: float, v: float,
+                  rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_off: np.ndarray,
+                  out: np.ndarray) -> tuple[float, int, int, float, float, float]:
+    """Start, cause, pushes, approach time, intercept x and x after tracking of a pick of a moving fruit.
+
+    ``fx`` is the fruit's platform-frame x at time 0; it moves at ``-v``. The approach meets
+    the fruit (:func:`harvestplan.sim.tracking.intercept_s`, not before the fruit enters the
+    arm's reach); during extension and grasp the arm tracks it, sweeping ``[x_rest, x_int]``,
+    and the siblings' push chains are computed from that sweep. The sweep depends on the
+    start and the start on the chains' waits, so the two are iterated: the start only grows,
+    through finitely many wait times, until the chains of the current sweep ask for no later
+    start. ``start`` is ``inf`` when the sweep would leave the arm's reach (not feasible).
+    """
+    x_min = rp[RP_ARM_X0 + 2 * arm]
+    x_max = rp[RP_ARM_X0 + 2 * arm + 1]
+    track = v * (t_ext + rp[RP_TGRASP])
+    start, cause = t, CAUSE_NONE
+    npush, t_app, x_int = 0, 0.0, fx
+    for _ in range(8 + 2 * (arm_f.shape[0] + grp_f.shape[0])):
+        t_enter = max(0.0, (fx - x_max) / v - start)
+        t_app = intercept_s(fx - v * start - x0, v, max(t_z, t_enter), rp[RP_VX], rp[RP_AX])
+        x_int = fx - v * (start + t_app)
+        s2, c2, npush = _earliest_start(g, arm, t, x_int, x_int - track, fz, start, cause, rp, arm_f, grp_f,
+                                        grp_off, out)
+        if s2 <= start + EPS:
+            if x_int - track < x_min - EPS:
+                return np.inf, cause, 0, t_app, x_int, x_int - track
+            return start, cause, npush, t_app, x_int, x_int - track
+        start, cause = s2, c2
+    return np.inf, cause, 0, t_app, x_int, x_int - track
+
+
+@njit(cache=True)
+def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
+           grp_i: np.ndarray, fruit_i: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, misc: np.ndarray,
+           out: np.ndarray) -> None:
+    """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
+
+    The caller has checked that the fruit is available and reachable by ``arm``. Writes the
+    pick's timing and every avoidance move into ``out`` (layout ``OUT_*``) and updates the
+    state (``misc``: makespan, step and commit counters). The pick follows eq. 5: approach (x and beam z together, eq. 4), extension,
+    grasp, retraction, placement at the retracted pose.
+    """
+    vx, vy, vz = rp[RP_VX], rp[RP_VY], rp[RP_VZ]
+    ax, ay, az = rp[RP_AX], rp[RP_AY], rp[RP_AZ]
+    fx, fy, fz = pos[f, 0], pos[f, 1], pos[f, 2]
+    wait_from = max(t, arm_f[arm, AF_AVAIL])
     x0 = arm_f[arm, AF_X]
     z0 = grp_f[g, GF_Z]
-    t_x = axis_time(fx - x0, vx, ax)
     t_z = axis_time(fz - z0, vz, az)
-    t_app = max(t_x, t_z)
     t_ext = axis_time(fy, vy, ay)
+    v = platform_speed(rp)
+    if v == 0.0:
+        start, cause, npush = _earliest_start(g, arm, t, fx, fx, fz, t, CAUSE_NONE, rp, arm_f, grp_f, grp_off, out)
+        t_x = axis_time(fx - x0, vx, ax)
+        t_app = max(t_x, t_z)
+        x_int = x_rest = fx
+    else:
+        start, cause, npush, t_app, x_int, x_rest = _moving_start(g, arm, t, fx, fz, x0, t_z, t_ext, v, rp, arm_f,
+                                                                   grp_f, grp_off, out)
+        if start == np.inf:  # the fruit leaves the arm's reach before it could be tracked: not committed
+            out[OUT_GRASP_END] = np.inf
+            out[OUT_NPUSH] = 0
+            return
+
+    # --- timing of the pick (eq. 3-5) ----------------------------------------------------
     app_end = start + t_app
     ext_end = app_end + t_ext
     grasp_end = ext_end + rp[RP_TGRASP]
@@ -347,7 +423,7 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
 
     # --- the picking arm and its beam ---------------------------------------------------
     arm_f[arm, AF_X_PREV] = x0
-    arm_f[arm, AF_X] = fx
+    arm_f[arm, AF_X] = x_rest
     arm_f[arm, AF_MOVE_OK] = ret_end
     arm_f[arm, AF_AVAIL] = place_end
     _move_beam(grp_f, g, t, z0, fz, start + t_z)
@@ -368,6 +444,8 @@ def commit(g: int, f: int, arm: int, t: float, rp: np.ndarray, arm_f: np.ndarray
     out[OUT_X0] = x0
     out[OUT_Z0] = z0
     out[OUT_NPUSH] = npush
+    out[OUT_X_INT] = x_int
+    out[OUT_X_REST] = x_rest
     misc[MI_MAKESPAN] = makespan
     misc[MI_STEPS] += 1
     misc[MI_COMMITS] += 1

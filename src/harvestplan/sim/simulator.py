@@ -29,14 +29,45 @@ from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
 K_MAX = 2000  # MODEL.md sec. 5, eq. 7
 
 
-def robot_params(robot: Robot) -> np.ndarray:
-    """The kernel's robot parameter vector ``rp`` (layout ``core.RP_*``)."""
-    return np.array(
-        [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
-         robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
-         robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s],
-        dtype=np.float64,
-    )
+def robot_params(robot: Robot, platform_speed_mps: float = 0.0) -> np.ndarray:
+    """The kernel's robot parameter vector ``rp`` (layout ``core.RP_*``).
+
+    With a platform speed > 0 (continuous motion) the vector goes on with the speed and each
+    arm's x range (``core.RP_VPLAT``, ``core.RP_ARM_X0``); the stationary vector has 10 entries.
+    """
+    base = [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
+            robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
+            robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s]
+    if platform_speed_mps > 0.0:
+        base += [float(platform_speed_mps)] + [v for a in robot.arms for v in (a.x_min_m, a.x_max_m)]
+    return np.array(base, dtype=np.float64)
+
+
+def _moving_reach(robot: Robot, pos: np.ndarray) -> np.ndarray:
+    """Continuous motion: arm ``a`` reaches fruit ``f`` if y and z are in reach and its x is not already past, ``[n, A]``."""
+    reach = np.zeros((len(pos), robot.num_arms), dtype=bool)
+    for a, arm in enumerate(robot.arms):
+        p = np.array(pos, dtype=np.float64, copy=True)
+        p[:, 0] = 0.5 * (arm.x_min_m + arm.x_max_m)
+        reach[:, a] = robot.reach_matrix(p)[:, a] & (pos[:, 0] >= arm.x_min_m)
+    return reach
+
+
+def leave_times_s(robot: Robot, pos: np.ndarray, reach: np.ndarray, v_mps: float) -> np.ndarray:
+    """Continuous motion: per fruit, the last decision time at which some arm could still track it, ``[n]``.
+
+    A fruit at platform-frame x ``X - v t`` can be tracked by arm ``a`` through extension and
+    grasp only while ``X - v t - v (t_ext + t_grasp) >= x_min(a)``.
+    """
+    from harvestplan.robot.kinematics import axis_time
+
+    leave = np.full(len(pos), -np.inf)
+    for a, arm in enumerate(robot.arms):
+        for f in np.flatnonzero(reach[:, a]):
+            t_ext = axis_time(pos[f, 1], robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
+            track_m = v_mps * (t_ext + robot.t_grasp_s)
+            leave[f] = max(leave[f], (pos[f, 0] - arm.x_min_m - track_m) / v_mps)
+    return leave
 
 
 @dataclass(frozen=True)
@@ -74,9 +105,13 @@ class Simulator:
         k_max: Maximum number of decision steps (passes included) before truncation.
         record_trace: Keep segments, moves and attempts (needed for metrics beyond the
             makespan, plots and plan export); off for fast training rollouts.
+        platform_speed_mps: Continuous platform motion (docs/model.md sec. 8): the scene's
+            x is the platform frame at time 0 and every fruit's x moves at ``-v``; a fruit
+            that has passed the arms' reach is invalid (missed). 0: the stationary model.
     """
 
-    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True) -> None:
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True,
+                 platform_speed_mps: float = 0.0) -> None:
         self.robot = robot
         self.scene = scene
         self.k_max = int(k_max)
@@ -84,13 +119,19 @@ class Simulator:
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms
         self.num_groups = robot.num_groups
-        self.rp = robot_params(robot)
+        v = float(platform_speed_mps)
+        if not (0.0 <= v < robot.axis_x.v_max_mps):
+            raise InvalidDecisionError(f"platform speed {v} m/s must be >= 0 and below the arms' x speed "
+                                       f"{robot.axis_x.v_max_mps} m/s (the arms could not track the fruit)")
+        self.platform_speed_mps = v
+        self.rp = robot_params(robot, v)
         self.pos = np.ascontiguousarray(scene.positions_m, dtype=np.float64)
         self.need = np.ascontiguousarray(scene.attempts_needed, dtype=np.int64)
         self.drop = np.ascontiguousarray(scene.drop_attempt, dtype=np.int64)
         self.appear = np.ascontiguousarray(scene.appear_time_s, dtype=np.float64)
-        self.reach = np.ascontiguousarray(robot.reach_matrix(self.pos))
+        self.reach = np.ascontiguousarray(robot.reach_matrix(self.pos) if v == 0 else _moving_reach(robot, self.pos))
         self.unreachable = ~self.reach.any(axis=1)
+        self.leave = leave_times_s(robot, self.pos, self.reach, v) if v > 0 else None
         self.grp_off = robot.group_arm_offsets
         self.arm_group = robot.arm_group
         self._out = np.zeros(core.out_size(self.num_arms, self.num_groups))
@@ -116,8 +157,15 @@ class Simulator:
         self._deciding = self._advance()
 
     def _advance(self) -> int:
-        g = core.next_decision(self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.appear,
-                               self.reach, self.grp_off)
+        while True:
+            g = core.next_decision(self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.appear,
+                                   self.reach, self.grp_off)
+            if g < 0 or self.leave is None:
+                break
+            t = float(self.grp_f[g, core.GF_FREE])
+            core.expire(t, self.fruit_i, self.leave, self.robot.status_invalid)
+            if core.group_has_work(g, t, self.fruit_i, self.appear, self.reach, self.grp_off):
+                break  # else next_decision lets the group sleep until its next event
         if g < 0:
             core.resolve(np.inf, self.grp_f, self.grp_i, self.fruit_i, self.need, self.drop, self.num_arms)
         return int(g)
@@ -211,6 +259,8 @@ class Simulator:
         out = self._out
         core.commit(g, int(fruit_id), arm, t, self.rp, self.arm_f, self.grp_f, self.grp_i, self.fruit_i,
                     self.pos, self.grp_off, self.misc, out)
+        if out[core.OUT_GRASP_END] == np.inf:  # a moving fruit this arm can no longer track: a pass
+            return self.pass_turn(int(fruit_id), arm)
         if self.trace is not None:
             self._record(g, int(fruit_id), arm, t, out)
         outcome = StepOutcome(
@@ -278,7 +328,8 @@ class Simulator:
         for kind, a, b in (("approach", s, app), ("extend", app, ext), ("grasp", ext, grasp),
                            ("retract", grasp, ret), ("place", ret, place)):
             tr.segments.append(Segment(arm, kind, a, b, f))
-        fx, fy, fz = (float(v) for v in self.pos[f])
+        _, fy, fz = (float(v) for v in self.pos[f])
+        fx, x_rest = float(out[core.OUT_X_INT]), float(out[core.OUT_X_REST])
         x0, z0 = float(out[core.OUT_X0]), float(out[core.OUT_Z0])
         v = self.rp
         from harvestplan.robot.kinematics import axis_time
@@ -287,6 +338,8 @@ class Simulator:
             tr.moves.append(Move("x", arm, s, axis_time(fx - x0, v[core.RP_VX], v[core.RP_AX]), x0, fx))
         if abs(fz - z0) > 0:
             tr.moves.append(Move("z", g, s, axis_time(fz - z0, v[core.RP_VZ], v[core.RP_AZ]), z0, fz))
+        if x_rest != fx:  # continuous motion: the arm tracks the fruit through extension and grasp
+            tr.moves.append(Move("x", arm, app, grasp - app, fx, x_rest, linear=True))
         tr.moves.append(Move("y", arm, app, ext - app, 0.0, fy))
         tr.moves.append(Move("y", arm, grasp, ret - grasp, fy, 0.0))
         for i in range(int(out[core.OUT_NPUSH])):

@@ -47,7 +47,11 @@ class Segment:
 
 @dataclass(frozen=True)
 class Move:
-    """A rest-to-rest move of one axis: ``entity`` is an arm id (axes x, y) or a group id (z)."""
+    """A rest-to-rest move of one axis: ``entity`` is an arm id (axes x, y) or a group id (z).
+
+    ``linear`` marks the constant-speed x move of an arm tracking a moving fruit (continuous
+    platform motion, docs/model.md sec. 8); every other move is trapezoidal (eq. 3).
+    """
 
     axis: str
     entity: int
@@ -55,6 +59,7 @@ class Move:
     duration_s: float
     from_m: float
     to_m: float
+    linear: bool = False
 
     @property
     def end_s(self) -> float:
@@ -133,7 +138,10 @@ class Trace:
             after = times >= m.start_s
             sign = 1.0 if m.to_m >= m.from_m else -1.0
             dist = abs(m.to_m - m.from_m)
-            prog = np.array([axis_progress(dist, v, a, t - m.start_s) for t in times[after]])
+            if m.linear:
+                prog = dist * np.clip((times[after] - m.start_s) / max(m.duration_s, 1e-12), 0.0, 1.0)
+            else:
+                prog = np.array([axis_progress(dist, v, a, t - m.start_s) for t in times[after]])
             p[after] = m.from_m + sign * prog
         return p
 

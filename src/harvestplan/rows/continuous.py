@@ -1,0 +1,80 @@
+"""Continuous motion along a row: the platform drives at a constant speed while the arms pick.
+
+The whole row runs in one :class:`~harvestplan.sim.simulator.Simulator` with
+``platform_speed_mps = v``: the kernel works in the platform frame, where every fruit's x
+moves at ``-v``; an arm intercepts its fruit and tracks it through extension and grasp
+(:func:`harvestplan.sim.core.commit`, docs/model.md sec. 8). At time 0 the robot's window covers
+the row's first metre(s), as at stop-and-go's first stop; a fruit is detected when it enters
+the window (its appear time) and is missed once no arm could track it any more.
+
+The planner must decide online (an :class:`~harvestplan.planners.base.OnlinePlanner`: the
+window slides, and every decision is taken on the fruit in it); offline planners are not
+supported in this mode. A decision the kernel cannot carry out (the fruit would leave the
+arm's reach during tracking) is a pass, after which the group waits for its next event
+(:meth:`Simulator.yield_turn`).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.planners.base import OnlinePlanner, Planner
+from harvestplan.robot.description import Robot
+from harvestplan.rows.result import RowResult
+from harvestplan.rows.windows import window_m
+from harvestplan.scene.row import Row
+from harvestplan.scene.scene import Scene
+from harvestplan.sim.simulator import Simulator
+
+
+def moving_scene(robot: Robot, row: Row, speed_mps: float) -> tuple[Scene, float]:
+    """The row in the platform frame at time 0, with each fruit's entry into the window as its appear time.
+
+    Returns ``(scene, p0_m)``: ``p0_m`` is the platform's position at time 0 (window at the row's start).
+    """
+    x_lo, x_hi = window_m(robot)
+    p0 = -x_lo
+    sc = row.scene
+    off = np.array([p0, 0.0, 0.0])
+    pos = sc.positions_m - off
+    appear = np.maximum(0.0, (pos[:, 0] - x_hi) / speed_mps)
+    return Scene(pos, sc.attempts_needed, sc.drop_attempt, appear, sc.observed_m - off, name=f"{row.name}@{speed_mps:g}mps"), p0
+
+
+def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *, seed: int = 0) -> RowResult:
+    """Drive ``row`` at ``speed_mps`` with ``planner`` deciding online (see the module docstring)."""
+    if not isinstance(planner, OnlinePlanner):
+        raise HarvestPlanError(f"planner {planner.name!r} plans offline; continuous motion needs an online planner "
+                               "(greedy, nearest, random, ppo)")
+    if not 0.0 < speed_mps < robot.axis_x.v_max_mps:
+        raise HarvestPlanError(f"platform speed must be > 0 and below the arms' x speed {robot.axis_x.v_max_mps} m/s, "
+                               f"got {speed_mps}")
+    if speed_mps > robot.platform_or_default.v_max_mps:
+        raise HarvestPlanError(f"platform speed {speed_mps} m/s exceeds the platform's v_max_mps "
+                               f"{robot.platform_or_default.v_max_mps}")
+    scene, _ = moving_scene(robot, row, speed_mps)
+    rng = np.random.default_rng(seed)
+    public = scene.public()
+    sim = Simulator(robot, scene, k_max=4 * scene.num_fruits + 2000, platform_speed_mps=speed_mps)
+    reachable = int((~sim.unreachable).sum())
+    calc = 0.0
+    t0 = time.perf_counter()
+    planner.begin(robot, public, rng)
+    calc += time.perf_counter() - t0
+    while not sim.done:
+        t0 = time.perf_counter()
+        fruit, arm_local = planner.decide(sim, public, rng)
+        calc += time.perf_counter() - t0
+        if sim.decide(int(fruit), int(arm_local)).passed and not sim.done:
+            sim.yield_turn()
+    res = sim.result()
+    status = sim.status
+    picked = (status >= 1) & (status <= robot.num_arms)
+    assert res.trace is not None
+    dropped = int(sum(1 for a in res.trace.attempts if a.dropped))
+    return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps)}, row.num_fruits, reachable,
+                     int(picked.sum()), dropped, res.attempts, res.makespan_s, res.makespan_s,
+                     tuple(float(b) for b in res.arm_busy_s), calc, (), row.scene.positions_m[picked, 0].copy())
