@@ -43,20 +43,23 @@ def row(
     tree_family: Annotated[str | None, typer.Option(help="Generated row: lay out each tree with this scene family.")] = None,
     seed: Annotated[int, typer.Option(help="Seed of the generated row and of the planner.")] = 0,
     planner: Annotated[str, typer.Option(help="Planner of every window (see `harvestplan planners`).")] = "greedy",
-    step: Annotated[float, typer.Option(help="Advance by this share of the window (0 < s <= 1).")] = 1.0,
+    mode: Annotated[str, typer.Option(help="Platform motion: stop-and-go or continuous.")] = "stop-and-go",
+    speed: Annotated[float, typer.Option(help="Continuous: platform speed (m/s), below the arms' x speed.")] = 0.003,
+    step: Annotated[float, typer.Option(help="Stop-and-go: advance by this share of the window (0 < s <= 1).")] = 1.0,
     dwell_cap: Annotated[float, typer.Option(help="Stop taking new picks after this long at a stop (s; inf: none).")] = math.inf,
-    target_share: Annotated[float | None, typer.Option(help="Choose step and dwell cap for this share of reachable fruit.")] = None,
+    target_share: Annotated[float | None, typer.Option(help="Choose the advance rule (or the speed) for this share of reachable fruit.")] = None,
     time_budget: Annotated[float | None, typer.Option(help="Per-window budget (s) of anytime planners.")] = None,
     out: Annotated[Path, typer.Option(help="Folder for row_result.json, stops.csv, row.png (and row.json).")] = Path("harvestplan-out/row"),
     save_row: Annotated[bool, typer.Option(help="Also write the row itself (row.json).")] = False,
     force: Annotated[bool, typer.Option(help="Overwrite existing output files.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print metrics as JSON on stdout.")] = False,
 ) -> None:
-    """Run one orchard row stop-and-go: fruit/s, share picked, arm utilisation and a plot along the row."""
+    """Run one orchard row (stop-and-go or continuous): fruit/s, share picked, arm utilisation, a plot along the row."""
     from harvestplan.experiments.rows import RowJob, job_robot
     from harvestplan.planners.registry import get_planner
     from harvestplan.plotting.row import plot_row
-    from harvestplan.rows.tuning import choose_rule
+    from harvestplan.rows.continuous import run_continuous
+    from harvestplan.rows.tuning import choose_rule, choose_speed
     from harvestplan.rows.windows import AdvanceRule, run_stop_and_go
     from harvestplan.scene.row import orchard_row
     from harvestplan.scene.row_io import load_row, save_row as write_row
@@ -69,16 +72,27 @@ def row(
     rw = load_row(row_file) if row_file else orchard_row(np.random.default_rng([16, seed]), length_m=length_m,
                                                                  fruits_per_m=density, tree_family=tree_family)
     pl = get_planner(planner)
+    if mode not in ("stop-and-go", "continuous"):
+        raise HarvestPlanError(f"unknown mode {mode!r}; choose stop-and-go or continuous")
     rule = AdvanceRule(step, dwell_cap)
     info: dict = {}
-    if target_share is not None:
+    if mode == "continuous":
+        if target_share is not None:
+            with console.status("choosing the platform speed on the planner's model of the row"):
+                sp = choose_speed(rb, rw.public(), pl, target_share=target_share, seed=seed)
+            speed = sp.speed_mps
+            info["tuning"] = [asdict(c) for c in sp.candidates]
+        with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m at {speed:g} m/s with {planner}"):
+            res = run_continuous(rb, rw, pl, speed, seed=seed)
+    elif target_share is not None:
         with console.status("choosing the advance rule on the planner's model of the row"):
             tuning = choose_rule(rb, rw.public(), pl, target_share=target_share, seed=seed, time_budget_s=time_budget)
         rule = tuning.rule
         info["tuning"] = [{**asdict(c.rule), "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable}
                           for c in tuning.candidates]
-    with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m with {planner}"):
-        res = run_stop_and_go(rb, rw, pl, rule, seed=seed, time_budget_s=time_budget)
+    if mode == "stop-and-go":
+        with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m with {planner}"):
+            res = run_stop_and_go(rb, rw, pl, rule, seed=seed, time_budget_s=time_budget)
     out.mkdir(parents=True, exist_ok=True)
     data = {"robot": rb.name, "row": rw.name, "length_m": rw.length_m, **res.to_dict(), **info}
     atomic_write_text(out / "row_result.json", json.dumps(data, indent=1, default=float))
@@ -91,7 +105,10 @@ def row(
         emit_json(data)
     else:
         out_console.print(res.summary())
-        out_console.print(f"advance rule: step {rule.step_fraction:g} window, dwell cap {rule.dwell_cap_s:g} s")
+        if mode == "continuous":
+            out_console.print(f"platform speed {res.rule['speed_mps']:.4g} m/s")
+        else:
+            out_console.print(f"advance rule: step {res.rule['step_fraction']:g} window, dwell cap {res.rule['dwell_cap_s']:g} s")
         out_console.print(f"written to {out}/ (row_result.json, stops.csv, row.png)")
 
 
@@ -104,8 +121,8 @@ def sweep(
     v_y: Annotated[str, typer.Option(help="Arm extension (y) speeds (m/s).")] = "0.1",
     d_x: Annotated[str, typer.Option(help="Horizontal safety distances (m).")] = "0.2",
     d_z: Annotated[str, typer.Option(help="Vertical safety distances (m).")] = "0.3",
-    modes: Annotated[str, typer.Option(help="Platform modes (stop-and-go).")] = "stop-and-go",
-    platform_v: Annotated[str, typer.Option(help="Platform speeds (m/s).")] = "0.5",
+    modes: Annotated[str, typer.Option(help="Platform modes (stop-and-go, continuous; the speed or rule is tuned).")] = "stop-and-go",
+    platform_v: Annotated[str, typer.Option(help="Platform top speeds (m/s).")] = "0.5",
     planners: Annotated[str, typer.Option(help="Planners (a learned one runs where its policy fits the design).")] = "greedy",
     seeds: Annotated[int, typer.Option(help="Row layouts per combination.")] = 1,
     target_share: Annotated[float, typer.Option(help="Share of reachable fruit each design must pick.")] = 0.9,
@@ -134,7 +151,7 @@ def sweep(
         if r["skipped"]:
             out_console.print(f"{r['design']:>6} {r['density_per_m']:>5g}/m {r['planner']:<8} skipped: {r['skipped']}")
         else:
-            out_console.print(f"{r['design']:>6} ({r['num_arms']:>2} arms) {r['density_per_m']:>5g}/m {r['planner']:<8} "
+            out_console.print(f"{r['design']:>6} ({r['num_arms']:>2} arms) {r['density_per_m']:>5g}/m {r['mode']:<11} {r['planner']:<8} "
                               f"{r['fruit_per_s']:.3f} fruit/s, {100 * r['share_picked']:.1f} % picked "
                               f"({100 * r['share_of_reachable']:.1f} % of reachable)")
     out_console.print(f"table: {out / 'sweep.csv'}  plot: {out / 'throughput_vs_arms.png'}")

@@ -30,7 +30,7 @@ from harvestplan.experiments.jobs import run_jobs
 from harvestplan.robot.description import Robot
 from harvestplan.util.files import atomic_write_text
 
-MODES = ("stop-and-go",)
+MODES = ("stop-and-go", "continuous")
 ROW_SEED_SALT = 16  # the row layouts' seed stream (issue 16)
 
 
@@ -90,8 +90,6 @@ def job_row(job: RowJob):  # noqa: ANN201 - Row
 def run_row_job(job: RowJob) -> dict[str, Any]:
     """Run one job; a planner that does not support the design gives a record with ``skipped``."""
     from harvestplan.planners.registry import get_planner
-    from harvestplan.rows.tuning import choose_rule
-    from harvestplan.rows.windows import run_stop_and_go
 
     if job.mode not in MODES:
         raise HarvestPlanError(f"unknown platform mode {job.mode!r}; choose one of {list(MODES)}")
@@ -107,19 +105,36 @@ def run_row_job(job: RowJob) -> dict[str, Any]:
     t0 = time.perf_counter()
     planner = get_planner(job.planner)
     try:
-        tuning = choose_rule(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed,
-                             time_budget_s=job.time_budget_s)
-        result = run_stop_and_go(robot, row, planner, tuning.rule, seed=job.planner_seed, time_budget_s=job.time_budget_s)
+        result, rule, candidates = _run_mode(job, robot, row, planner)
     except HarvestPlanError as exc:
         reason = re.sub(r"policy \S+ was", "its policy was", str(exc))
         rec["skipped"] = f"{job.planner} does not support {job.design}: {reason}"
         return rec
     rec["metrics"] = result.to_dict(with_stops=False)
-    rec["rule"] = asdict(tuning.rule)
-    rec["candidates"] = [{**asdict(c.rule), "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable}
-                         for c in tuning.candidates]
+    rec["rule"] = rule
+    rec["candidates"] = candidates
     rec["wall_s"] = time.perf_counter() - t0
     return rec
+
+
+def _run_mode(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any, dict[str, float], list[dict[str, float]]]:
+    """Tune the advance rule (stop-and-go) or the speed (continuous) on the public row, then run the row."""
+    from harvestplan.rows.continuous import run_continuous
+    from harvestplan.rows.tuning import choose_rule, choose_speed
+    from harvestplan.rows.windows import run_stop_and_go
+
+    if job.mode == "continuous":
+        sp = choose_speed(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed)
+        result = run_continuous(robot, row, planner, sp.speed_mps, seed=job.planner_seed)
+        cands = [{"speed_mps": c.speed_mps, "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable}
+                 for c in sp.candidates]
+        return result, {"speed_mps": sp.speed_mps}, cands
+    tu = choose_rule(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed,
+                     time_budget_s=job.time_budget_s)
+    result = run_stop_and_go(robot, row, planner, tu.rule, seed=job.planner_seed, time_budget_s=job.time_budget_s)
+    cands = [{**asdict(c.rule), "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable}
+             for c in tu.candidates]
+    return result, asdict(tu.rule), cands
 
 
 @dataclass(frozen=True)
@@ -148,7 +163,7 @@ class SweepGrid:
 
 
 TABLE_COLUMNS = ("design", "num_groups", "num_arms", "v_x_mps", "v_y_mps", "d_x_m", "d_z_m", "mode", "platform_v_mps",
-                 "density_per_m", "length_m", "layout_seed", "planner", "target_share", "step_fraction", "dwell_cap_s",
+                 "density_per_m", "length_m", "layout_seed", "planner", "target_share", "step_fraction", "dwell_cap_s", "speed_mps",
                  "fruit_per_s", "share_picked", "share_of_reachable", "arm_utilisation", "picked", "num_fruits",
                  "total_time_s", "wall_s", "skipped")
 
@@ -162,7 +177,7 @@ def table_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
                      "v_x_mps": j["v_x_mps"], "v_y_mps": j["v_y_mps"], "d_x_m": j["d_x_m"], "d_z_m": j["d_z_m"], "mode": j["mode"],
                      "platform_v_mps": j["platform_v_mps"], "density_per_m": j["fruits_per_m"], "length_m": j["length_m"],
                      "layout_seed": j["layout_seed"], "planner": j["planner"], "target_share": j["target_share"],
-                     "step_fraction": rule.get("step_fraction", ""), "dwell_cap_s": rule.get("dwell_cap_s", ""),
+                     "step_fraction": rule.get("step_fraction", ""), "dwell_cap_s": rule.get("dwell_cap_s", ""), "speed_mps": rule.get("speed_mps", ""),
                      "fruit_per_s": m.get("fruit_per_s", ""), "share_picked": m.get("share_picked", ""),
                      "share_of_reachable": m.get("share_of_reachable", ""), "arm_utilisation": m.get("arm_utilisation", ""),
                      "picked": m.get("picked", ""), "num_fruits": r["num_fruits"], "total_time_s": m.get("total_time_s", ""),

@@ -11,6 +11,9 @@ next decision comes then, the **grasp end** is what limits a group's throughput,
    end); a candidate's score is the follow-up's grasp end (its own, when nothing follows);
 2. ties (within 1 ms) go to the earlier placement end, then to the lower fruit id.
 
+Under continuous platform motion (docs/model.md sec. 8) the candidates whose fruit leaves the
+arm's reach within ``URGENT_S`` are considered first (the rest only when none is urgent).
+
 The same rule is an online planner (:class:`GreedyPlanner`, deciding on the live simulator)
 and a whole-plan constructor (:func:`greedy_queues`, used to start searches and to replan).
 Everything runs in numba; a 50-fruit plan takes a few milliseconds.
@@ -24,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.base import OnlinePlanner
+from harvestplan.robot.kinematics import axis_time
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
@@ -31,6 +35,7 @@ from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 
 TIE_S = 1e-3
+URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first
 
 
 @njit(cache=True)
@@ -97,6 +102,27 @@ def _follow_up(g: int, f0: int, a0: int, t: float, rp, arm_f, grp_f, grp_i, frui
 
 
 @njit(cache=True)
+def _urgent_first(t: float, rp: np.ndarray, pos: np.ndarray, cf: np.ndarray, ca: np.ndarray, cg: np.ndarray,
+                  cp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Continuous motion: when some candidate's fruit leaves its arm's reach within ``URGENT_S``, keep only those.
+
+    A fruit at platform-frame x ``X - v t`` can still be tracked by arm ``a`` until
+    ``(X - x_min(a)) / v - (t_ext + t_grasp)``; candidates closer to that than ``URGENT_S``
+    (about three picks) go first, so fruit is not left to drift out of reach.
+    """
+    v = rp[core.RP_VPLAT]
+    keep = np.zeros(cf.shape[0], dtype=np.bool_)
+    for i in range(cf.shape[0]):
+        f, a = cf[i], ca[i]
+        t_ext = axis_time(pos[f, 1], rp[core.RP_VY], rp[core.RP_AY])
+        leave = (pos[f, 0] - rp[core.RP_ARM_X0 + 2 * a]) / v - (t_ext + rp[core.RP_TGRASP])
+        keep[i] = leave - t < URGENT_S
+    if not keep.any():
+        return cf, ca, cg, cp
+    return cf[keep], ca[keep], cg[keep], cp[keep]
+
+
+@njit(cache=True)
 def choose(g: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray,
            fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, appear: np.ndarray, reach: np.ndarray,
            grp_off: np.ndarray, lookahead: int) -> tuple[int, int]:
@@ -108,6 +134,8 @@ def choose(g: int, t: float, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarra
     cf, ca, cg, cp = _first_level(g, t, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach, grp_off, out)
     if cf.shape[0] == 0:
         return -1, -1
+    if core.platform_speed(rp) > 0.0:
+        cf, ca, cg, cp = _urgent_first(t, rp, pos, cf, ca, cg, cp)
     order = np.argsort(cg, kind="mergesort")
     m = min(max(lookahead, 1), cf.shape[0])
     best_i, best_s, best_p = -1, np.inf, np.inf

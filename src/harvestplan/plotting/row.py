@@ -29,6 +29,11 @@ def plot_row(result: RowResult, row: Row, path: str | Path | None = None, title:
     ax1.legend(loc="upper right")
     ax1.set_title(title or result.summary(), fontsize=9)
     xs, ts = [], []
+    if result.mode == "continuous":
+        v = result.rule["speed_mps"]
+        ts = [0.0, result.total_time_s]
+        x0 = result.rule.get("start_x_m", 0.0)
+        xs = [x0, x0 + v * result.total_time_s]
     for s in result.stops:
         xs += [s.platform_x_m, s.platform_x_m]
         ts += [s.arrive_s, s.arrive_s + s.dwell_s]

@@ -55,7 +55,7 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *
     if speed_mps > robot.platform_or_default.v_max_mps:
         raise HarvestPlanError(f"platform speed {speed_mps} m/s exceeds the platform's v_max_mps "
                                f"{robot.platform_or_default.v_max_mps}")
-    scene, _ = moving_scene(robot, row, speed_mps)
+    scene, p0 = moving_scene(robot, row, speed_mps)
     rng = np.random.default_rng(seed)
     public = scene.public()
     sim = Simulator(robot, scene, k_max=4 * scene.num_fruits + 2000, platform_speed_mps=speed_mps)
@@ -75,6 +75,6 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *
     picked = (status >= 1) & (status <= robot.num_arms)
     assert res.trace is not None
     dropped = int(sum(1 for a in res.trace.attempts if a.dropped))
-    return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps)}, row.num_fruits, reachable,
+    return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps), "start_x_m": float(p0)}, row.num_fruits, reachable,
                      int(picked.sum()), dropped, res.attempts, res.makespan_s, res.makespan_s,
                      tuple(float(b) for b in res.arm_busy_s), calc, (), row.scene.positions_m[picked, 0].copy())

@@ -36,9 +36,10 @@ class RowResult:
     """Outcome of one row run.
 
     Attributes:
-        mode: ``stop-and-go``.
-        planner: Registry name of the planner that planned every window.
-        rule: The advance rule as a dictionary (``step_m``, ``dwell_cap_s``).
+        mode: ``stop-and-go`` or ``continuous``.
+        planner: Registry name of the planner that planned every window (or decided online).
+        rule: Stop-and-go: the advance rule (``step_fraction``, ``dwell_cap_s``); continuous:
+            ``speed_mps`` and the platform's position at time 0, ``start_x_m``.
         num_fruits: Fruits on the row.
         reachable: Fruits some arm can reach at some platform position (y and z within reach).
         picked: Fruits picked.
@@ -48,7 +49,7 @@ class RowResult:
         moving_s: Time the platform spent driving.
         arm_busy_s: Per arm, time in a pick stage (approach ... place).
         planning_time_s: Planner calculation time over all windows.
-        stops: Per stop, :class:`StopRecord`.
+        stops: Per stop, :class:`StopRecord` (none under continuous motion).
         picked_x_m: World x of every picked fruit (for the plot along the row).
     """
 

@@ -103,3 +103,56 @@ def choose_rule(robot: Robot, row: Row, planner: Planner, *, target_share: float
     if not cands:
         return Tuning(AdvanceRule(), target_share, seg.length_m, ())
     return Tuning(_pick(cands, target_share), target_share, seg.length_m, tuple(cands))
+
+
+SPEED_FACTORS = (0.5, 0.7, 0.85, 1.0, 1.2, 1.5)
+
+
+@dataclass(frozen=True)
+class SpeedCandidate:
+    """One platform speed tried on the tuning segment, with what it achieved there."""
+
+    speed_mps: float
+    fruit_per_s: float
+    share_of_reachable: float
+
+
+@dataclass(frozen=True)
+class SpeedTuning:
+    """The chosen continuous speed and every candidate tried."""
+
+    speed_mps: float
+    target_share: float
+    segment_m: float
+    candidates: tuple[SpeedCandidate, ...]
+
+
+def choose_speed(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9,
+                 segment_m: float | None = None, seed: int = 0, factors: Sequence[float] = SPEED_FACTORS) -> SpeedTuning:
+    """Pick the continuous platform speed for ``row``: the most fruit/s at ``target_share``.
+
+    The first guess is the speed at which fruit enters the window as fast as the robot picks
+    it stop-and-go on the same segment (its fruit/s over the reachable fruit per metre); the
+    candidates are that guess times ``factors`` (below the arms' x speed and the platform's
+    top speed), each run continuously on the planner's model of the segment.
+    """
+    from harvestplan.rows.continuous import run_continuous
+
+    if not 0.0 < target_share <= 1.0:
+        raise HarvestPlanError(f"target share must be in (0, 1], got {target_share}")
+    x_lo, x_hi = window_m(robot)
+    seg = row_prefix(row, segment_m if segment_m is not None else max(6.0, 4 * (x_hi - x_lo)))
+    base = run_stop_and_go(robot, seg, planner, AdvanceRule(), seed=seed)
+    density = max(base.reachable, 1) / seg.length_m
+    guess = max(base.fruit_per_s, 1e-3) / density
+    cap = min(0.95 * robot.axis_x.v_max_mps, robot.platform_or_default.v_max_mps)
+    cands = []
+    for q in factors:
+        v = min(cap, q * guess)
+        if any(abs(c.speed_mps - v) < 1e-12 for c in cands):
+            continue
+        r = run_continuous(robot, seg, planner, v, seed=seed)
+        cands.append(SpeedCandidate(v, r.fruit_per_s, r.share_of_reachable))
+    ok = [c for c in cands if c.share_of_reachable >= target_share - 1e-12]
+    best = max(ok, key=lambda c: c.fruit_per_s) if ok else max(cands, key=lambda c: (c.share_of_reachable, c.fruit_per_s))
+    return SpeedTuning(best.speed_mps, target_share, seg.length_m, tuple(cands))
