@@ -24,6 +24,16 @@ def test_row_writes_result_stops_and_plot(tmp_path, capsys):
     assert again["picked"] == data["picked"]
 
 
+def test_row_continuous(tmp_path, capsys):
+    """`row --mode continuous` drives the row at the given speed and reports it."""
+    out = tmp_path / "c"
+    assert main(["row", "--length-m", "2", "--density", "10", "--mode", "continuous", "--speed", "0.01",
+                 "--out", str(out), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["mode"] == "continuous" and data["rule"]["speed_mps"] == 0.01 and data["picked"] > 0
+    assert (out / "row.png").stat().st_size > 0
+
+
 def test_row_refuses_overwrite_and_bad_input(tmp_path, capsys):
     """Existing outputs need --force; a bad step is one error line; both exit 2."""
     out = tmp_path / "r"

@@ -33,10 +33,10 @@ from harvestplan.sim.simulator import Simulator
 def moving_scene(robot: Robot, row: Row, speed_mps: float) -> tuple[Scene, float]:
     """The row in the platform frame at time 0, with each fruit's entry into the window as its appear time.
 
-    Returns ``(scene, p0_m)``: ``p0_m`` is the platform's position at time 0 (window at the row's start).
+    Returns ``(scene, p0_m)``: ``p0_m`` is the platform's position at time 0 (the window just before the row).
     """
-    x_lo, x_hi = window_m(robot)
-    p0 = -x_lo
+    _, x_hi = window_m(robot)
+    p0 = -x_hi  # the platform drives into the row: its window's right end at the row's start
     sc = row.scene
     off = np.array([p0, 0.0, 0.0])
     pos = sc.positions_m - off
