@@ -10,10 +10,10 @@ import pytest
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.registry import get_planner
 from harvestplan.rows.tuning import Candidate, _pick, choose_rule, row_prefix
-from harvestplan.rows.windows import AdvanceRule, robot_at, run_stop_and_go, window_m
+from harvestplan.rows.windows import AdvanceRule, robot_at, run_stop_and_go
 from harvestplan.scene.generators import uniform_scene
 from harvestplan.scene.row import Row, orchard_row
-from harvestplan.sim.plan import Plan, execute_plan
+from harvestplan.sim.plan import execute_plan
 
 
 @pytest.fixture(scope="module")
@@ -62,9 +62,7 @@ def test_row_accounting(paper, small_row):
     assert res.picked == sum(s.picked for s in res.stops) == len(res.picked_x_m)
     assert res.total_time_s == pytest.approx(sum(s.dwell_s + s.move_s for s in res.stops))
     assert res.moving_s == pytest.approx(sum(s.move_s for s in res.stops))
-    x_lo, x_hi = window_m(paper)
-    for s in res.stops:
-        assert s.dwell_s > 0
+    assert all(s.dwell_s > 0 for s in res.stops)
     assert 0 < res.arm_utilisation < 1
     assert np.all((res.picked_x_m >= 0) & (res.picked_x_m <= small_row.length_m))
     assert res.share_of_reachable > 0.9  # uncapped: only failures or unreachable fruit stay

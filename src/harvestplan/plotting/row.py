@@ -62,7 +62,10 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
     fig, ax = plt.subplots(figsize=(8, 5))
     keys = sorted({(r["density_per_m"], r["planner"], r["mode"]) for r in records})
     cmap = plt.get_cmap("viridis")
-    for i, key in enumerate(keys):
+    densities = sorted({k[0] for k in keys})
+    styles = {"stop-and-go": ("-", "o"), "continuous": ("--", "s")}
+    planners = sorted({k[1] for k in keys})
+    for key in keys:
         runs: dict[tuple[int, str], list[float]] = {}
         for r in records:
             if (r["density_per_m"], r["planner"], r["mode"]) == key:
@@ -72,10 +75,14 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
         for (arms, design), fps in means.items():
             if fps > best.get(arms, (-1.0, ""))[0]:
                 best[arms] = (fps, design)
-        colour = cmap(i / max(1, len(keys) - 1))
-        ax.scatter([k[0] for k in means], list(means.values()), color=colour, s=14, alpha=0.6)
+        colour = cmap(0.85 * densities.index(key[0]) / max(1, len(densities) - 1))
+        line, marker = styles.get(key[2], ("-.", "^"))
+        if len(planners) > 1 and planners.index(key[1]) > 0:
+            line = ":"
+        ax.scatter([k[0] for k in means], list(means.values()), color=colour, s=14, alpha=0.5, marker=marker)
         xs = sorted(best)
-        ax.plot(xs, [best[a][0] for a in xs], "-o", color=colour, label=f"{key[0]:g} fruit/m, {key[1]}, {key[2]} (best layout)")
+        ax.plot(xs, [best[a][0] for a in xs], line, marker=marker, color=colour,
+                label=f"{key[0]:g} fruit/m, {key[1]}, {key[2]} (best layout)")
         for a in xs:
             ax.annotate(best[a][1], (a, best[a][0]), textcoords="offset points", xytext=(4, 4), fontsize=7, color=colour)
     ax.axhline(HUMAN_FRUIT_PER_S, color="#e15759", ls="--", label="human picker 0.83/s")
