@@ -3,7 +3,7 @@
     python benchmarks/bench_row.py                      # paper robot, 50 m at 100 fruit/m
     python benchmarks/bench_row.py --length-m 20 --robot 3x4
 
-Stop-and-go (whole windows, no dwell cap): every window is planned by the ``greedy``
+Stop-and-go (whole windows, no dwell cap; or ``--speed V`` for continuous motion): every window is planned by the ``greedy``
 planner and run in the one simulator (``harvestplan.rows.windows.run_stop_and_go``). The
 numba kernels are compiled first on a 2 m row (not timed). The process is pinned to one core
 when the platform allows it. Prints fruits, wall time, fruit/s of the run, and the ratio of
@@ -23,6 +23,7 @@ import numpy as np
 from harvestplan.experiments.rows import RowJob, job_robot
 from harvestplan.planners.registry import get_planner
 from harvestplan.robot.io import load_robot
+from harvestplan.rows.continuous import run_continuous
 from harvestplan.rows.windows import AdvanceRule, run_stop_and_go
 from harvestplan.scene.row import orchard_row
 
@@ -37,6 +38,7 @@ def main() -> None:
     ap.add_argument("--density", type=float, default=100.0, help="fruit per metre")
     ap.add_argument("--planner", default="greedy")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--speed", type=float, default=None, help="continuous motion at this speed (m/s) instead")
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
@@ -46,12 +48,14 @@ def main() -> None:
     run_stop_and_go(robot, orchard_row(np.random.default_rng(99), length_m=2.0, fruits_per_m=args.density), planner)
     row = orchard_row(np.random.default_rng([16, args.seed]), length_m=args.length_m, fruits_per_m=args.density)
     t0, c0 = time.perf_counter(), time.process_time()
-    res = run_stop_and_go(robot, row, planner, AdvanceRule(), seed=args.seed)
+    if args.speed is None:
+        res = run_stop_and_go(robot, row, planner, AdvanceRule(), seed=args.seed)
+    else:
+        res = run_continuous(robot, row, planner, args.speed, seed=args.seed)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"{_dt.date.today()} {platform.node()} {platform.processor() or platform.machine()}, one core")
     print(f"robot {robot.name}, row {row.length_m:g} m, {row.num_fruits} fruits, planner {args.planner}")
-    print(f"wall {wall:.1f} s (CPU {cpu:.1f} s) for {len(res.stops)} stops ({wall / max(1, len(res.stops)):.2f} s per stop), "
-          f"planning {res.planning_time_s:.1f} s")
+    print(f"wall {wall:.1f} s (CPU {cpu:.1f} s), {len(res.stops)} stops, planning {res.planning_time_s:.1f} s")
     print(f"run: {res.summary()}")
     print(f"goal <= {GOAL_S:.0f} s: wall / goal = {wall / GOAL_S:.2f}, CPU / goal = {cpu / GOAL_S:.2f}")
 

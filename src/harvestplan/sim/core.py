@@ -237,7 +237,7 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _earliest_start(g: int, arm: int, t: float, x_right: float, x_left: float, fz: float, floor: float,
                     floor_cause: int, rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_off: np.ndarray,
                     out: np.ndarray) -> tuple[float, int, int]:
@@ -324,7 +324,7 @@ def _earliest_start(g: int, arm: int, t: float, x_right: float, x_left: float, f
     return start, cause, npush
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def platform_speed(rp: np.ndarray) -> float:
     """Speed of continuous platform motion (0: the stationary model, whose ``rp`` has 10 entries)."""
     return rp[RP_VPLAT] if rp.shape[0] > RP_VPLAT else 0.0
