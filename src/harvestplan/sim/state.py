@@ -43,6 +43,8 @@ from numba.extending import register_jitable
 
 # robot parameter vector rp
 RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)
+# continuous platform motion only (rp longer than 10): platform speed, then each arm's x range
+RP_VPLAT, RP_ARM_X0 = 10, 11
 # arm_f columns
 AF_X, AF_MOVE_OK, AF_AVAIL, AF_X_PREV = range(4)
 # grp_f columns
