@@ -9,7 +9,9 @@ the predicates (:func:`is_finished`, :func:`is_available`) instead of repeating 
 Shapes use ``A`` arms, ``G`` groups, ``n`` fruits. Static fields (the robot and the scene,
 never changed by a run):
 
-* ``rp [10]``: robot parameters (speeds, accelerations, safety distances, t_grasp, t_place).
+* ``rp [10]``: robot parameters (speeds, accelerations, safety distances, t_grasp, t_place);
+  under continuous platform motion it goes on with the platform speed and each arm's x range
+  (``RP_VPLAT``, ``RP_ARM_X0``; docs/model.md sec. 8).
 * ``pos [n, 3]``, ``need [n]`` (attempts needed), ``drop [n]`` (attempt that drops the fruit,
   0 for none), ``appear [n]`` (detection time), ``reach [n, A]``.
 * ``grp_off [G + 1]`` (first global arm of each group), ``arm_group [A]``.
