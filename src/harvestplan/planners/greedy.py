@@ -11,7 +11,7 @@ next decision comes then, the **grasp end** is what limits a group's throughput,
    end); a candidate's score is the follow-up's grasp end (its own, when nothing follows);
 2. ties (within 1 ms) go to the earlier placement end, then to the lower fruit id.
 
-Under continuous platform motion (docs/model.md sec. 8) the candidates whose fruit leaves the
+Under continuous platform motion (docs/model.md sec. 9) the candidates whose fruit leaves the
 arm's reach within ``URGENT_S`` are considered first (the rest only when none is urgent).
 
 The same rule is an online planner (:class:`GreedyPlanner`, deciding on the live simulator)

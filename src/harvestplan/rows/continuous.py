@@ -3,7 +3,7 @@
 The whole row runs in one :class:`~harvestplan.sim.simulator.Simulator` with
 ``platform_speed_mps = v``: the kernel works in the platform frame, where every fruit's x
 moves at ``-v``; an arm intercepts its fruit and tracks it through extension and grasp
-(:func:`harvestplan.sim.core.commit`, docs/model.md sec. 8). At time 0 the robot's window covers
+(:func:`harvestplan.sim.core.commit`, docs/model.md sec. 9). At time 0 the robot's window covers
 the row's first metre(s), as at stop-and-go's first stop; a fruit is detected when it enters
 the window (its appear time) and is missed once no arm could track it any more.
 

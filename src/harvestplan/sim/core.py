@@ -282,7 +282,7 @@ def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.
     """Earliest start of the pick, its binding wait cause and the avoidance pushes (into ``out``).
 
     The picking arm sweeps ``[x_left, x_right]`` along x (both the fruit's x when stationary; the
-    tracking sweep under continuous motion, docs/model.md sec. 8); the start is at least
+    tracking sweep under continuous motion, docs/model.md sec. 9); the start is at least
     ``floor``. Returns ``(start, cause, npush)``.
     """
     arm_f, grp_f = s.arm_f, s.grp_f
@@ -454,6 +454,15 @@ def decide(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     if out[OUT_GRASP_END] == np.inf:  # continuous motion: the arm could not track the fruit (a pass)
         return -2
     return advance(s)
+
+
+@njit(cache=True)
+def decide_held(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> int:
+    """:func:`decide` without advancing (an outside clock says who decides next): -1, or -2 for a pass."""
+    if not (s.reach[f, arm] and is_available(s, f, t)):
+        return -2
+    commit(s, g, f, arm, t, out)
+    return -1
 
 
 @njit(cache=True)

@@ -11,7 +11,7 @@ never changed by a run):
 
 * ``rp [10]``: robot parameters (speeds, accelerations, safety distances, t_grasp, t_place);
   under continuous platform motion it goes on with the platform speed and each arm's x range
-  (``RP_VPLAT``, ``RP_ARM_X0``; docs/model.md sec. 8).
+  (``RP_VPLAT``, ``RP_ARM_X0``; docs/model.md sec. 9).
 * ``pos [n, 3]``, ``need [n]`` (attempts needed), ``drop [n]`` (attempt that drops the fruit,
   0 for none), ``appear [n]`` (detection time), ``reach [n, A]``.
 * ``grp_off [G + 1]`` (first global arm of each group), ``arm_group [A]``.
@@ -135,6 +135,22 @@ def initial_state(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.nd
     fruit_i[~reach.any(axis=1), FI_STATUS] = invalid_status(num_arms)
     return KernelState(rp, pos, need, drop, appear, reach, grp_off, arm_group, arm_f, grp_f, grp_i, fruit_i,
                        np.zeros(4))
+
+
+def with_fruit(s: KernelState, pos_m: np.ndarray, need: int, drop: int, appear_s: float,
+               reach: np.ndarray) -> KernelState:
+    """The state with one more fruit at ``pos_m [3]`` reachable by ``reach [A]`` (new arrays, ``s`` unchanged).
+
+    The fruit is unvisited, or invalid when no arm reaches it.
+    """
+    row = np.zeros((1, 3), dtype=np.int64)
+    row[0, FI_STATUS] = 0 if reach.any() else invalid_status(len(reach))
+    return s._replace(
+        pos=np.ascontiguousarray(np.concatenate([s.pos, np.asarray(pos_m, np.float64).reshape(1, 3)])),
+        need=np.append(s.need, np.int64(need)), drop=np.append(s.drop, np.int64(drop)),
+        appear=np.append(s.appear, float(appear_s)),
+        reach=np.ascontiguousarray(np.concatenate([s.reach, np.asarray(reach, np.bool_).reshape(1, -1)])),
+        fruit_i=np.concatenate([s.fruit_i, row]))
 
 
 def replace_fields(s: KernelState, **fields: np.ndarray) -> KernelState:

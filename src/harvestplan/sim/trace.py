@@ -50,7 +50,7 @@ class Move:
     """A rest-to-rest move of one axis: ``entity`` is an arm id (axes x, y) or a group id (z).
 
     ``linear`` marks the constant-speed x move of an arm tracking a moving fruit (continuous
-    platform motion, docs/model.md sec. 8); every other move is trapezoidal (eq. 3).
+    platform motion, docs/model.md sec. 9); every other move is trapezoidal (eq. 3).
     """
 
     axis: str
