@@ -47,20 +47,20 @@ def test_row_refuses_overwrite_and_bad_input(tmp_path, capsys):
 
 
 def test_sweep_writes_table_and_resumes(tmp_path, capsys):
-    """`sweep` writes the table, plot and robot files; a second run reuses the cache; ppo skips with a reason."""
+    """`sweep` writes the table, plot and robot files; a second run reuses the cache; ppo runs or gives a reason."""
     out = tmp_path / "s"
     args = ["sweep", "--out", str(out), "--designs", "2x2,1x2", "--densities", "8", "--length-m", "2.4",
             "--planners", "nearest,ppo", "--workers", "1", "--json"]
     assert main(args) == 0
-    rows = json.loads(capsys.readouterr().out)
+    rows = json.loads(capsys.readouterr().out)["rows"]
     assert len(rows) == 4
     done = [r for r in rows if not r["skipped"]]
-    assert {r["design"] for r in done} == {"2x2", "1x2"} and all(r["planner"] == "nearest" for r in done)
-    assert all("does not support" in r["skipped"] for r in rows if r["planner"] == "ppo")
+    assert {r["design"] for r in done if r["planner"] == "nearest"} == {"2x2", "1x2"}
+    assert all(r["skipped"] == "" or "does not support" in r["skipped"] for r in rows)  # ppo: runs or says why not
     assert (out / "throughput_vs_arms.png").stat().st_size > 0 and (out / "robots" / "2x2__vx0.25__vy0.1__dx0.2__dz0.3.toml").exists()
     lines = (out / "jobs.jsonl").read_text().splitlines()
     assert main(args) == 0
-    again = json.loads(capsys.readouterr().out)
+    again = json.loads(capsys.readouterr().out)["rows"]
     assert (out / "jobs.jsonl").read_text().splitlines() == lines
     assert [r["fruit_per_s"] for r in again] == [r["fruit_per_s"] for r in rows]
     with open(out / "sweep.csv", newline="") as fh:

@@ -38,7 +38,7 @@ PlannerOptions = Annotated[list[str] | None, typer.Option(
                            "`harvestplan planners --json` lists each planner's options.")]
 
 # one schema per kind of --json output (docs/formats.md)
-JSON_KINDS = ("plan-result", "sim-result", "comparison", "planners", "robot", "files", "bench", "train-result", "robot-sim-run", "serve-ready")
+JSON_KINDS = ("plan-result", "sim-result", "comparison", "planners", "robot", "files", "bench", "train-result", "robot-sim-run", "serve-ready", "row-result", "sweep-table")
 
 
 def progress_bar() -> Progress:

@@ -102,7 +102,7 @@ def row(
     if save_row:
         write_row(rw, out / "row.json")
     if json_out:
-        emit_json(data)
+        emit_json("row-result", data)
     else:
         out_console.print(res.summary())
         if mode == "continuous":
@@ -145,7 +145,7 @@ def sweep(
         rows = run_sweep(grid, out, workers=workers, ray_address=ray,
                          progress=lambda done, total: progress.update(task, completed=done, total=total))
     if json_out:
-        emit_json(rows)
+        emit_json("sweep-table", {"rows": rows})
         return
     for r in rows:
         if r["skipped"]:
