@@ -40,7 +40,7 @@ TIE_S = 1e-3
 URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _try(s: KernelState, scratch: KernelState, g: int, f: int, a: int, t: float, out: np.ndarray) -> None:
     """Commit (f, a) on ``scratch`` (loaded from ``s`` first; it shares ``fruit_i``, which is left as it was)."""
     ks.load_into(scratch, s)
@@ -60,13 +60,14 @@ def _first_level(s: KernelState, g: int, t: float,
     cg = np.empty(n * num_arms)
     cp = np.empty(n * num_arms)
     scratch = ks.scratch_of(s)
-    fruit_i, appear = s.fruit_i, s.appear
+    fruit_i, appear, reach = s.fruit_i, s.appear, s.reach
+    lo, hi = s.grp_off[g], s.grp_off[g + 1]
     k = 0
     for f in range(n):
         if not ks.fruit_available(fruit_i, appear, num_arms, f, t):
             continue
-        for a in range(s.grp_off[g], s.grp_off[g + 1]):
-            if s.reach[f, a]:
+        for a in range(lo, hi):
+            if reach[f, a]:
                 _try(s, scratch, g, f, a, t, out)
                 if core.out_grasp_end_s(out) == np.inf:
                     continue  # continuous motion: the fruit leaves this arm's reach before it could be tracked
@@ -86,12 +87,13 @@ def _follow_up(s: KernelState, g: int, f0: int, a0: int, t: float, out: np.ndarr
     ks.set_fruit_in_flight(s, f0, 1)  # not a candidate for the follow-up
     second = ks.scratch_of(first)
     best = np.inf
-    fruit_i, appear, num_arms = s.fruit_i, s.appear, ks.num_arms(s)
+    fruit_i, appear, reach, num_arms = s.fruit_i, s.appear, s.reach, ks.num_arms(s)
+    lo, hi = s.grp_off[g], s.grp_off[g + 1]
     for f in range(ks.num_fruits(s)):
         if not ks.fruit_available(fruit_i, appear, num_arms, f, t1):
             continue
-        for a in range(s.grp_off[g], s.grp_off[g + 1]):
-            if s.reach[f, a]:
+        for a in range(lo, hi):
+            if reach[f, a]:
                 _try(first, second, g, f, a, t1, out)
                 best = min(best, core.out_grasp_end_s(out))
     ks.set_fruit_in_flight(s, f0, 1 if old else 0)

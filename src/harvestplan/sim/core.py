@@ -224,9 +224,10 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
     return lo, hi
 
 
-@njit(cache=True)
-def _push_chain(s: KernelState, kind: int, first: int, stop: int, step: int, p: float, sign: float, gap: float,
-                start: float, cause: int, out: np.ndarray, npush: int) -> tuple[float, int, int, int, float, float]:
+@njit(cache=True, inline="always")
+def _push_chain(arm_f: np.ndarray, grp_f: np.ndarray, kind: int, first: int, stop: int, step: int, p: float,
+                sign: float, gap: float, start: float, cause: int, out: np.ndarray,
+                npush: int) -> tuple[float, int, int, int, float, float]:
     """Collect the chain of entities pushed aside by a move to ``p`` (MODEL.md sec. 4).
 
     Entities ``first, first + step, ...`` (before ``stop``) are arms along x (``kind`` 0) or
@@ -245,12 +246,12 @@ def _push_chain(s: KernelState, kind: int, first: int, stop: int, step: int, p: 
     for e in range(first, stop, step):
         need = prev + sign * gap
         if kind == PUSH_ARM_X:
-            cur = s.arm_f[e, AF_X]
-            ready = s.arm_f[e, AF_MOVE_OK]
+            cur = arm_f[e, AF_X]
+            ready = arm_f[e, AF_MOVE_OK]
             why = CAUSE_SIBLING_EXTENDED
         else:
-            cur = s.grp_f[e, GF_Z]
-            ready = max(s.grp_f[e, GF_HELD], s.grp_f[e, GF_MOTION_END])
+            cur = grp_f[e, GF_Z]
+            ready = max(grp_f[e, GF_HELD], grp_f[e, GF_MOTION_END])
             why = CAUSE_OTHER_GROUP_AEG
         in_way = cur < need - EPS if sign > 0 else cur > need + EPS
         if not in_way:
@@ -277,7 +278,8 @@ def _wait_for_moving_neighbour(grp_f: np.ndarray, h: int, above: bool, z_lo: flo
 
 
 @njit(cache=True, inline="always")
-def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray, x_right: float,
+def _earliest_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, pos: np.ndarray, grp_off: np.ndarray,
+                    g: int, f: int, arm: int, t: float, out: np.ndarray, x_right: float,
                     x_left: float, floor: float, floor_cause: int) -> tuple[float, int, int]:
     """Earliest start of the pick, its binding wait cause and the avoidance pushes (into ``out``).
 
@@ -285,22 +287,21 @@ def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.
     tracking sweep under continuous motion, docs/model.md sec. 9); the start is at least
     ``floor``. Returns ``(start, cause, npush)``.
     """
-    arm_f, grp_f = s.arm_f, s.grp_f
-    dx, dz = s.rp[RP_DX], s.rp[RP_DZ]
-    fz = s.pos[f, 2]
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
+    dx, dz = rp[RP_DX], rp[RP_DZ]
+    fz = pos[f, 2]
+    lo, hi = grp_off[g], grp_off[g + 1]
     num_groups = grp_f.shape[0]
     start, cause = t, CAUSE_NONE
     start, cause = _note(floor, floor_cause, start, cause)
     start, cause = _note(arm_f[arm, AF_AVAIL], CAUSE_ARM_BUSY, start, cause)
     start, cause = _note(grp_f[g, GF_MOTION_END], CAUSE_BEAM_MOVING, start, cause)
     # siblings pushed aside along x, then other beams along z (groups above stay >= d_z higher)
-    start, cause, npush, _, _, _ = _push_chain(s, PUSH_ARM_X, arm + 1, hi, 1, x_right, 1.0, dx, start, cause, out, 0)
-    start, cause, npush, _, _, _ = _push_chain(s, PUSH_ARM_X, arm - 1, lo - 1, -1, x_left, -1.0, dx, start, cause,
+    start, cause, npush, _, _, _ = _push_chain(arm_f, grp_f, PUSH_ARM_X, arm + 1, hi, 1, x_right, 1.0, dx, start, cause, out, 0)
+    start, cause, npush, _, _, _ = _push_chain(arm_f, grp_f, PUSH_ARM_X, arm - 1, lo - 1, -1, x_left, -1.0, dx, start, cause,
                                                out, npush)
-    start, cause, npush, top, top_old, top_new = _push_chain(s, PUSH_BEAM_Z, g - 1, -1, -1, fz, 1.0, dz, start,
+    start, cause, npush, top, top_old, top_new = _push_chain(arm_f, grp_f, PUSH_BEAM_Z, g - 1, -1, -1, fz, 1.0, dz, start,
                                                              cause, out, npush)
-    start, cause, npush, bottom, bot_old, bot_new = _push_chain(s, PUSH_BEAM_Z, g + 1, num_groups, 1, fz, -1.0, dz,
+    start, cause, npush, bottom, bot_old, bot_new = _push_chain(arm_f, grp_f, PUSH_BEAM_Z, g + 1, num_groups, 1, fz, -1.0, dz,
                                                                 start, cause, out, npush)
     if top < 0:
         top, top_old, top_new = g, grp_f[g, GF_Z], fz
@@ -315,10 +316,10 @@ def _earliest_start(s: KernelState, g: int, f: int, arm: int, t: float, out: np.
     return start, cause, npush
 
 
-@njit(cache=True)
-def _apply_pushes(s: KernelState, t: float, start: float, npush: int, out: np.ndarray, makespan: float) -> float:
+@njit(cache=True, inline="always")
+def _apply_pushes(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, t: float, start: float, npush: int,
+                  out: np.ndarray, makespan: float) -> float:
     """Commit the avoidance moves in ``out`` (all start with the approach); returns the makespan."""
-    rp, arm_f = s.rp, s.arm_f
     for i in range(npush):
         k = OUT_PUSH0 + PUSH_STRIDE * i
         ent = int(out[k + 1])
@@ -331,7 +332,7 @@ def _apply_pushes(s: KernelState, t: float, start: float, npush: int, out: np.nd
             arm_f[ent, AF_AVAIL] = max(arm_f[ent, AF_AVAIL], start + dur)
         else:
             dur = axis_time(p1 - p0, rp[RP_VZ], rp[RP_AZ])
-            _move_beam(s.grp_f, ent, t, p0, p1, start + dur)
+            _move_beam(grp_f, ent, t, p0, p1, start + dur)
         out[k + 4] = dur
         makespan = max(makespan, start + dur)
     return makespan
@@ -344,7 +345,8 @@ def platform_speed(rp: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def _moving_start(s: KernelState, g: int, f: int, arm: int, t: float, x0: float, t_z: float, t_ext: float,
+def _moving_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, pos: np.ndarray, grp_off: np.ndarray,
+                  g: int, f: int, arm: int, t: float, x0: float, t_z: float, t_ext: float,
                   v: float, out: np.ndarray) -> tuple[float, int, int, float, float, float]:
     """Start, cause, pushes, approach time, intercept x and x after tracking of a pick of a moving fruit.
 
@@ -356,18 +358,17 @@ def _moving_start(s: KernelState, g: int, f: int, arm: int, t: float, x0: float,
     many wait times, until the chains of the current sweep ask for no later start. ``start`` is
     ``inf`` when the sweep would leave the arm's reach (not feasible; nothing is changed).
     """
-    rp = s.rp
-    fx = s.pos[f, 0]
+    fx = pos[f, 0]
     x_min = rp[RP_ARM_X0 + 2 * arm]
     x_max = rp[RP_ARM_X0 + 2 * arm + 1]
     track = v * (t_ext + rp[RP_TGRASP])
     start, cause = t, CAUSE_NONE
     npush, t_app, x_int = 0, 0.0, fx
-    for _ in range(8 + 2 * (s.arm_f.shape[0] + s.grp_f.shape[0])):
+    for _ in range(8 + 2 * (arm_f.shape[0] + grp_f.shape[0])):
         t_enter = max(0.0, (fx - x_max) / v - start)
         t_app = intercept_s(fx - v * start - x0, v, max(t_z, t_enter), rp[RP_VX], rp[RP_AX])
         x_int = fx - v * (start + t_app)
-        s2, c2, npush = _earliest_start(s, g, f, arm, t, out, x_int, x_int - track, start, cause)
+        s2, c2, npush = _earliest_start(rp, arm_f, grp_f, pos, grp_off, g, f, arm, t, out, x_int, x_int - track, start, cause)
         if s2 <= start + EPS:
             if x_int - track < x_min - EPS:
                 return np.inf, cause, 0, t_app, x_int, x_int - track
@@ -384,7 +385,7 @@ def expire(t: float, fruit_i: np.ndarray, leave: np.ndarray, num_arms: int) -> N
             fruit_i[f, FI_STATUS] = 2 * num_arms + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> None:
     """Schedule one pick of fruit ``f`` by global arm ``arm`` of group ``g``, decided at ``t``.
 
@@ -395,8 +396,15 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     pose. Steps: the earliest start with its waits and pushes, the pick's timing (eq. 3-5),
     the pushes, then the picking arm and its beam.
     """
-    rp, arm_f, grp_f = s.rp, s.arm_f, s.grp_f
-    fx, fy, fz = s.pos[f, 0], s.pos[f, 1], s.pos[f, 2]
+    _commit(s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.misc, s.pos, s.grp_off, g, f, arm, t, out)
+
+
+@njit(cache=True)
+def _commit(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray,
+            fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, g: int, f: int, arm: int,
+            t: float, out: np.ndarray) -> None:
+    """:func:`commit` on the state's fields, unpacked once (a field read from the state costs a reference count)."""
+    fx, fy, fz = pos[f, 0], pos[f, 1], pos[f, 2]
     wait_from = max(t, arm_f[arm, AF_AVAIL])
     x0 = arm_f[arm, AF_X]
     z0 = grp_f[g, GF_Z]
@@ -404,12 +412,13 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     t_ext = axis_time(fy, rp[RP_VY], rp[RP_AY])
     v = platform_speed(rp)
     if v == 0.0:
-        start, cause, npush = _earliest_start(s, g, f, arm, t, out, fx, fx, t, CAUSE_NONE)
+        start, cause, npush = _earliest_start(rp, arm_f, grp_f, pos, grp_off, g, f, arm, t, out, fx, fx, t, CAUSE_NONE)
         # timing of the pick (eq. 3-5)
         t_app = max(axis_time(fx - x0, rp[RP_VX], rp[RP_AX]), t_z)
         x_int = x_rest = fx
     else:
-        start, cause, npush, t_app, x_int, x_rest = _moving_start(s, g, f, arm, t, x0, t_z, t_ext, v, out)
+        start, cause, npush, t_app, x_int, x_rest = _moving_start(rp, arm_f, grp_f, pos, grp_off, g, f, arm, t, x0, t_z, t_ext, v,
+                                                                    out)
         if start == np.inf:  # the fruit leaves the arm's reach before it could be tracked: not committed
             out[OUT_GRASP_END] = np.inf
             out[OUT_NPUSH] = 0
@@ -419,7 +428,7 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     grasp_end = ext_end + rp[RP_TGRASP]
     ret_end = grasp_end + t_ext
     place_end = ret_end + rp[RP_TPLACE]
-    makespan = _apply_pushes(s, t, start, npush, out, max(s.misc[MI_MAKESPAN], place_end))
+    makespan = _apply_pushes(rp, arm_f, grp_f, t, start, npush, out, max(misc[MI_MAKESPAN], place_end))
     # the picking arm and its beam
     arm_f[arm, AF_X_PREV] = x0
     arm_f[arm, AF_X] = x_rest
@@ -428,17 +437,17 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     _move_beam(grp_f, g, t, z0, fz, start + t_z)
     grp_f[g, GF_HELD] = grasp_end
     grp_f[g, GF_FREE] = grasp_end
-    s.grp_i[g, GI_FRUIT] = f
-    s.grp_i[g, GI_ARM] = arm
-    s.fruit_i[f, FI_INFLIGHT] = 1
+    grp_i[g, GI_FRUIT] = f
+    grp_i[g, GI_ARM] = arm
+    fruit_i[f, FI_INFLIGHT] = 1
     out[OUT_START], out[OUT_WAIT_FROM], out[OUT_CAUSE] = start, wait_from, cause
     out[OUT_APP_END], out[OUT_EXT_END], out[OUT_GRASP_END] = app_end, ext_end, grasp_end
     out[OUT_RET_END], out[OUT_PLACE_END] = ret_end, place_end
     out[OUT_X0], out[OUT_Z0], out[OUT_NPUSH] = x0, z0, npush
     out[OUT_X_INT], out[OUT_X_REST] = x_int, x_rest
-    s.misc[MI_MAKESPAN] = makespan
-    s.misc[MI_STEPS] += 1
-    s.misc[MI_COMMITS] += 1
+    misc[MI_MAKESPAN] = makespan
+    misc[MI_STEPS] += 1
+    misc[MI_COMMITS] += 1
 
 
 @njit(cache=True)

@@ -177,7 +177,7 @@ def copy_state(s: KernelState) -> KernelState:
                        s.grp_f.copy(), s.grp_i.copy(), s.fruit_i.copy(), s.misc.copy())
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def scratch_of(s: KernelState) -> KernelState:
     """Compiled: a scratch state for trial commits, sharing ``fruit_i`` (and the static fields) with ``s``."""
     return KernelState(s.rp, s.pos, s.need, s.drop, s.appear, s.reach, s.grp_off, s.arm_group, s.arm_f.copy(),
@@ -191,13 +191,23 @@ def scratch_at(s: KernelState, pos: np.ndarray) -> KernelState:
                        s.grp_f.copy(), s.grp_i.copy(), s.fruit_i, s.misc.copy())
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def load_into(scratch: KernelState, s: KernelState) -> None:
     """Compiled: copy the arm, group and counter fields of ``s`` into ``scratch`` (``fruit_i`` is shared)."""
-    scratch.arm_f[:] = s.arm_f
-    scratch.grp_f[:] = s.grp_f
-    scratch.grp_i[:] = s.grp_i
-    scratch.misc[:] = s.misc
+    _copy_2d(scratch.arm_f, s.arm_f)
+    _copy_2d(scratch.grp_f, s.grp_f)
+    _copy_2d(scratch.grp_i, s.grp_i)
+    dst, src = scratch.misc, s.misc
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(cache=True, inline="always")
+def _copy_2d(dst: np.ndarray, src: np.ndarray) -> None:
+    """``dst[:] = src`` for small 2-D arrays of one shape, as a plain loop (cheaper than a slice assignment)."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
 
 
 # ----- sizes ------------------------------------------------------------------------------
