@@ -24,7 +24,7 @@ def env_steps_per_s(steps: int) -> float:
     """Random valid actions in one LearningEnv (game observation), steps/s."""
     from harvestplan.learning.config import preset
     from harvestplan.learning.curriculum import LearningEnv
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
 
     cfg = preset("paper-method")
     env = LearningEnv(paper_robot(), 50, cfg.stages[0], seed=0, layout_seed=0, reward_scale=0.05, observation="game")

@@ -13,7 +13,7 @@ from harvestplan.learning.config import config_from_dict, preset
 from harvestplan.learning.curriculum import LearningEnv, StageSampler
 from harvestplan.learning.game_obs import PaperMethodPlanner
 from harvestplan.learning.train import train
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 
 

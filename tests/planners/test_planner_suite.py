@@ -126,7 +126,7 @@ def test_tao_ga_coop_fitness_is_the_simulated_makespan():
     import numpy as np
 
     from harvestplan.planners.registry import get_planner
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
     from harvestplan.scene.generators import make_scene
 
     robot = paper_robot()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from harvestplan.planners.registry import get_planner
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 from harvestplan.sim.breakdown import concurrent_rp_s, pick_breakdown
 from harvestplan.sim.energy import MotionEnergyModel, motion_energy

@@ -62,7 +62,8 @@ def row(
     from harvestplan.rows.tuning import choose_rule, choose_speed
     from harvestplan.rows.windows import AdvanceRule, run_stop_and_go
     from harvestplan.scene.row import orchard_row
-    from harvestplan.scene.row_io import load_row, save_row as write_row
+    from harvestplan.scene.row_io import load_row
+    from harvestplan.scene.row_io import save_row as write_row
     from harvestplan.util.files import atomic_write_text
 
     files = [out / "row_result.json", out / "stops.csv", out / "row.png"] + ([out / "row.json"] if save_row else [])

@@ -58,7 +58,7 @@ def evaluate_arm(stem: Path) -> dict[str, float]:
     from harvestplan.learning.game_obs import evaluate_game
     from harvestplan.learning.policy_io import load_policy_file
     from harvestplan.learning.policy_planner import _module_from_file
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
 
     robot = paper_robot()
     pf = load_policy_file(stem, robot=robot)

@@ -20,6 +20,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from harvestplan import seeds
 from harvestplan.errors import HarvestPlanError
 

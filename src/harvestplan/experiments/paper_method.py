@@ -100,7 +100,7 @@ def reference_makespans(eval_seed: int = 900_000, per_size: int = 8) -> dict[str
     """Mean static makespan of tao-ga and greedy on the run's held-out evaluation scenes (the same seeds)."""
     from harvestplan.learning.curriculum import held_out_scenes
     from harvestplan.planners.registry import get_planner
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
 
     robot = paper_robot()
     scenes = [sc for n in (25, 50) for sc in held_out_scenes(robot, n, per_size, first_seed=eval_seed)]
