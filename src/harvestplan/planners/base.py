@@ -3,8 +3,14 @@
 Every planner is called the same way::
 
     planner = get_planner("greedy")            # from the registry (harvestplan.planners.registry)
-    out = planner.solve(robot, scene, seed=0, time_budget_s=None)
+    out = planner.solve(robot, scene, seed=0, stop=MaxIterations(500))   # stop: None = the planner's default
     out.result.makespan_s, out.result.planning_time_s, out.plan
+
+A search planner runs until its stopping rule (:mod:`harvestplan.planners.stop`) says so;
+planners that do not search (random, nearest, greedy, ppo) accept ``stop`` and ignore it.
+The numba kernels are compiled (or loaded from numba's cache) by
+:func:`harvestplan.planners.warmup.warm_up` before the clock starts, so compilation never
+counts in the calculation time and never eats a budget.
 
 * An **offline** planner (:class:`OfflinePlanner`) sees only ``scene.public()`` (observed
   positions, one attempt per fruit, no late detections), returns a :class:`Plan`, and the
@@ -28,6 +34,8 @@ from typing import Any
 
 import numpy as np
 
+from harvestplan.planners.stop import StoppingCriterion
+from harvestplan.planners.warmup import warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
@@ -65,26 +73,35 @@ def realised_plan(result: SimResult, robot: Robot) -> Plan:
 
 
 class Planner(ABC):
-    """Base class: ``solve(robot, scene, seed, time_budget_s) -> PlanResult``."""
+    """Base class: ``solve(robot, scene, seed, stop) -> PlanResult``."""
 
     name: str = "planner"
 
     @abstractmethod
-    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
-        """Plan for ``scene`` on ``robot`` and report the simulated outcome."""
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None) -> PlanResult:
+        """Plan for ``scene`` on ``robot`` and report the simulated outcome.
+
+        Args:
+            robot: Robot description.
+            scene: The true scene (offline planners see only ``scene.public()``).
+            seed: Seed of every random choice.
+            stop: Stopping rule of a search (a fresh one per call); None: the planner's default.
+        """
 
 
 class OfflinePlanner(Planner):
     """A planner that computes a whole plan up front from the public scene."""
 
     @abstractmethod
-    def plan(self, robot: Robot, scene: Scene, rng: np.random.Generator, time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+    def plan(self, robot: Robot, scene: Scene, rng: np.random.Generator,
+             stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         """Return a plan for the public ``scene`` and an info dict (may hold ``lower_bound_s``)."""
 
-    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None) -> PlanResult:
         rng = np.random.default_rng(seed)
+        warm_up()
         t0 = time.perf_counter()
-        plan, info = self.plan(robot, scene.public(), rng, time_budget_s)
+        plan, info = self.plan(robot, scene.public(), rng, stop)
         calc = time.perf_counter() - t0
         result = execute_plan(robot, scene, plan).with_planning_time(calc)
         lb = info.pop("lower_bound_s", None)
@@ -104,7 +121,7 @@ class OnlinePlanner(Planner):
         Use ``public_scene.positions_m`` (what the robot sees), not ``sim.scene``.
         """
 
-    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None) -> PlanResult:
         return run_online(self, robot, scene, seed=seed)
 
 
@@ -112,6 +129,7 @@ def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int 
                sim: Simulator | None = None) -> PlanResult:
     """Drive the simulator with an online planner to the end; time only the decisions."""
     rng = np.random.default_rng(seed)
+    warm_up()
     public = scene.public()
     sim = Simulator(robot, scene, k_max=k_max) if sim is None else sim
     calc = 0.0

@@ -26,6 +26,7 @@ by the simulator-in-the-loop LNS of :mod:`harvestplan.planners.lns`.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -36,6 +37,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.cpsat_model import (UNIT_S, Relaxation, analytic_bound, build_model_beam,
                                               jackson_window_bound, relaxation, setup_load_bound)
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.planners.stop import MaxRuntime, StoppingCriterion, time_left_s
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
@@ -71,21 +73,35 @@ class CPSATOutcome:
     arms: tuple[tuple[int, ...], ...] = ()
 
 
-def _solve(model, time_limit_s: float, num_workers: int, seed: int, linearization: int = 1):  # noqa: ANN001, ANN202
-    """Solve with the given limits; ``linearization`` 2 puts the circuits and load cuts in the LP."""
+def _solve(model, time_limit_s: float | None, num_workers: int, seed: int, linearization: int = 1,  # noqa: ANN001, ANN202
+           deterministic_time: float | None = None):
+    """Solve with the given limits; ``linearization`` 2 puts the circuits and load cuts in the LP.
+
+    ``deterministic_time`` bounds CP-SAT's work in its own deterministic units: with one
+    worker and no wall-clock limit the result is then the same on every machine.
+    """
     from ortools.sat.python import cp_model
 
     solver = cp_model.CpSolver()
     solver.parameters.linearization_level = int(linearization)
-    solver.parameters.max_time_in_seconds = max(0.01, float(time_limit_s))
+    if time_limit_s is not None:
+        solver.parameters.max_time_in_seconds = max(0.01, float(time_limit_s))
+    if deterministic_time is not None:
+        solver.parameters.max_deterministic_time = float(deterministic_time)
     solver.parameters.num_workers = int(num_workers)
     solver.parameters.random_seed = int(seed)
     return solver, solver.solve(model)
 
 
-def solve_relaxation(state: PlanningState, time_limit_s: float = 5.0, num_workers: int = 1,
-                     seed: int = 0, model: str = "arms") -> CPSATOutcome:
-    """Build, solve and read the relaxation of ``state`` (``model``: ``"arms"`` or ``"beam"``)."""
+def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num_workers: int = 1,
+                     seed: int = 0, model: str = "arms", deterministic_time: float | None = None) -> CPSATOutcome:
+    """Build, solve and read the relaxation of ``state`` (``model``: ``"arms"`` or ``"beam"``).
+
+    ``time_limit_s`` is a wall-clock limit, ``deterministic_time`` one in CP-SAT's deterministic
+    units (give at least one).
+    """
+    if time_limit_s is None and deterministic_time is None:
+        raise HarvestPlanError("solve_relaxation needs time_limit_s or deterministic_time")
     from ortools.sat.python import cp_model
 
     if model not in MODELS:
@@ -104,7 +120,7 @@ def solve_relaxation(state: PlanningState, time_limit_s: float = 5.0, num_worker
 
         am = ArmsModel(rel, analytic)
         cp, makespan = am.model, am.makespan
-    solver, status = _solve(cp, time_limit_s, num_workers, seed, 1 if model == "beam" else 2)
+    solver, status = _solve(cp, time_limit_s, num_workers, seed, 1 if model == "beam" else 2, deterministic_time)
     name = solver.status_name(status)
     ok = status in (cp_model.OPTIMAL, cp_model.FEASIBLE)
     cp_bound = solver.best_objective_bound * UNIT_S if ok or status == cp_model.UNKNOWN else 0.0
@@ -175,43 +191,56 @@ def orders_to_plan(state: PlanningState, orders: tuple[tuple[int, ...], ...], ma
 class CPSATPlanner(StatePlanner):
     """CP-SAT on the relaxation: a plan to execute and (from a run's start) a proven lower bound.
 
+    Under a stop with a runtime term, CP-SAT gets ``1 - lns_share`` of that time. Otherwise
+    (iteration, evaluation or no-improvement stops) it runs for ``deterministic_time`` of its
+    deterministic units on one worker, so the bound and the plan are the same on every
+    machine; ``stop`` then bounds the LNS polish (iterations: LNS batches).
+
     Args:
-        time_limit_s: Total planning time when the caller gives no budget.
-        num_workers: CP-SAT search workers.
+        time_limit_s: Total planning time when the caller gives no ``stop``.
+        num_workers: CP-SAT search workers (one under a deterministic stop).
         model: ``"arms"`` (default) or ``"beam"`` (the first relaxation, for comparison).
         lns_share: Share of the time given to the LNS polish of the decoded plan (0: none).
+        deterministic_time: CP-SAT's work limit under a stop without a runtime term.
     """
 
     name = "cpsat"
 
     def __init__(self, time_limit_s: float = 5.0, num_workers: int = 1, model: str = "arms",
-                 lns_share: float = 0.2) -> None:
+                 lns_share: float = 0.2, deterministic_time: float = 5.0) -> None:
         if model not in MODELS:
             raise HarvestPlanError(f"unknown cpsat model {model!r}; choose one of {MODELS}")
         if not 0.0 <= lns_share < 1.0:
             raise HarvestPlanError(f"lns_share must be in [0, 1), got {lns_share!r}")
-        self.time_limit_s = float(time_limit_s)
+        if not (math.isfinite(deterministic_time) and deterministic_time > 0):
+            raise HarvestPlanError(f"deterministic_time must be a finite number > 0, got {deterministic_time!r}")
+        self.time_limit_s = MaxRuntime(time_limit_s).max_runtime_s
         self.num_workers = int(num_workers)
         self.model = model
         self.lns_share = float(lns_share)
+        self.deterministic_time = float(deterministic_time)
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         from harvestplan.planners.greedy import greedy_plan
-        from harvestplan.planners.lns import improve
+        from harvestplan.planners.lns import improve, within
 
         t0 = time.perf_counter()
-        limit = self.time_limit_s if time_budget_s is None else float(time_budget_s)
-        out = solve_relaxation(state, (1.0 - self.lns_share) * limit, self.num_workers,
-                               int(rng.integers(2**31 - 1)), self.model)
+        stop = MaxRuntime(self.time_limit_s) if stop is None else stop
+        limit = time_left_s(stop)
+        seed = int(rng.integers(2**31 - 1))
+        if limit is None:
+            out = solve_relaxation(state, None, 1, seed, self.model, self.deterministic_time)
+        else:
+            out = solve_relaxation(state, (1.0 - self.lns_share) * limit, self.num_workers, seed, self.model)
         cands = [greedy_plan(state)[:3]]
         if any(out.orders):
             cands.append(orders_to_plan(state, out.orders, arms=out.arms))
         qf, qa, ql = min(cands, key=lambda q: state.makespan(*q))
         decoded_ms = state.makespan(qf, qa, ql)
-        left = limit - (time.perf_counter() - t0)
-        if self.lns_share > 0 and left > 0 and int(ql.sum()) > 1:
-            qf, qa, ql = improve(state, qf, qa, ql, rng, left)[:3]
+        left = None if limit is None else limit - (time.perf_counter() - t0)
+        if self.lns_share > 0 and (left is None or left > 0) and int(ql.sum()) > 1:
+            qf, qa, ql = improve(state, qf, qa, ql, rng, within(stop, left))[:3]
         info: dict[str, Any] = {"status": out.status, "cp_bound_s": out.cp_bound_s, "analytic_bound_s": out.analytic_s,
                                 "relaxed_makespan_s": out.relaxed_s, "decoded_makespan_s": decoded_ms,
                                 "solve_time_s": time.perf_counter() - t0}

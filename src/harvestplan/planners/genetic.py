@@ -27,7 +27,6 @@ The population is evaluated by a batch fitness function ``fitness(order [P, m], 
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,6 +34,7 @@ import numpy as np
 from numba import njit
 
 from harvestplan.errors import HarvestPlanError
+from harvestplan.planners.stop import StoppingCriterion
 
 
 @dataclass(frozen=True)
@@ -209,25 +209,28 @@ class GAResult:
 
 def run_ga(order: np.ndarray, assign: np.ndarray, fitness: Callable[[np.ndarray, np.ndarray], np.ndarray],
            arms: np.ndarray, count: np.ndarray, params: GAParams, rng: np.random.Generator,
-           time_budget_s: float | None = None) -> GAResult:
+           stop: StoppingCriterion | None = None) -> GAResult:
     """Evolve an initial population ``order [P, m]``, ``assign [P, n]`` (see the module docstring).
 
-    Stops after ``params.iterations`` generations or when ``time_budget_s`` has passed.
+    Stops after ``params.iterations`` generations or earlier when ``stop`` says so (called
+    before each generation with the best fitness and the individuals evaluated since). The
+    random numbers come from ``rng`` only, so with a deterministic ``stop`` the result is too.
     """
-    t0 = time.perf_counter()
     fit = fitness(order, assign)
     history = [float(fit.min())]
+    evaluations = len(fit)
     gen = 0
     p, n = assign.shape
-    for gen in range(1, params.iterations + 1):  # noqa: B007
-        if time_budget_s is not None and time.perf_counter() - t0 > time_budget_s:
-            gen -= 1
+    while gen < params.iterations:
+        if stop is not None and stop(float(fit.min()), evaluations):
             break
         rnd = rng.random((p, 12))
         umask = rng.random((p, n))
         order, assign = breed(order, assign, fit, rnd, umask, arms, count, params.p_crossover, params.p_mutation,
                               params.num_elite)
         fit = fitness(order, assign)
+        evaluations = len(fit)
         history.append(float(fit.min()))
+        gen += 1
     best = int(np.argmin(fit))
     return GAResult(order[best].copy(), assign[best].copy(), float(fit[best]), gen, history)

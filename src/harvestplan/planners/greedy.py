@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.base import OnlinePlanner
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
@@ -191,7 +192,7 @@ class GreedyOfflinePlanner(StatePlanner):
         self.lookahead = int(lookahead)
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         qf, qa, ql, ms = greedy_plan(state, self.lookahead)
         return plan_from_arrays(qf, qa, ql), {"predicted_makespan_s": ms}
 

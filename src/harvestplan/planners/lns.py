@@ -14,9 +14,12 @@ the same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`). Moves:
   removed and reinserted one by one, each at the best of a few sampled (arm, position)
   pairs.
 
-Acceptance is simulated annealing with a temperature that falls linearly with the time
-used, from ``t0_frac`` of the start makespan to zero; the best plan seen is returned.
-Moves run in numba in batches; the time budget is checked between batches.
+Acceptance is simulated annealing in cycles (:class:`LNSParams`): each cycle restarts from
+the best plan seen with the temperature ``t0_frac`` of the start makespan, falling linearly
+to zero over ``cycle`` iterations; the best plan seen is returned. Moves run in numba in
+batches of ``batch`` (one iteration of the stopping rule); the rule is checked between
+batches. Nothing reads the clock except a runtime stop, so with an iteration or evaluation
+stop the same seed gives the same plan on any machine.
 
 :class:`LNSPlanner` starts from the greedy plan; :class:`BestPlanner` (registry name
 ``best``) starts from the best of greedy, tao-ga and sim-ga and is the anytime best-known
@@ -27,16 +30,20 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numba import njit
 
+from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays, run_from
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
 from harvestplan.sim.plan import Plan
 
 NUM_MOVES = 6
+REPAIR_SAMPLES = 6
 
 
 @njit(cache=True)
@@ -149,7 +156,7 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, k
 
 
 @njit(cache=True)
-def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa: ANN001
+def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> int:  # noqa: ANN001
     pos = kargs[6]
     total = ql.sum()
     k = min(2 + np.random.randint(3), total)
@@ -171,65 +178,99 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa:
                 if qf[g, i] == removed[r]:
                     _remove(qf, qa, ql, g, i)
                     break
-    _repair(qf, qa, ql, removed, k, arms, count, arm_group, 6, kargs)
-    return True
+    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, kargs)
+    return k * REPAIR_SAMPLES
 
 
 @njit(cache=True)
-def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs) -> bool:  # noqa: ANN001
-    """Apply one random move of ``kind`` in place; False when it did nothing."""
+def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs) -> int:  # noqa: ANN001
+    """Apply one random move of ``kind`` in place; -1 when it did nothing, else the evaluations it made."""
     reach = kargs[10]
     total = ql.sum()
     if total == 0:
-        return False
+        return -1
     if kind == 0 or kind == 3:
         g, i = _entry(ql, np.random.randint(total))
         f, a = qf[g, i], qa[g, i]
         if kind == 3:
             b = _arm_in_group(f, g, arms, count, arm_group)
             if b == a:
-                return False
+                return -1
             qa[g, i] = b
-            return True
+            return 0
         _remove(qf, qa, ql, g, i)
         b = _random_arm(f, arms, count)
         h = arm_group[b]
         _insert(qf, qa, ql, h, np.random.randint(ql[h] + 1), f, b)
-        return True
+        return 0
     if kind == 1:
-        return _swap(qf, qa, ql, arms, count, arm_group, reach)
+        return 0 if _swap(qf, qa, ql, arms, count, arm_group, reach) else -1
     if kind == 2 or kind == 4:
-        return _two_opt(qf, qa, ql, kind == 4)
+        return 0 if _two_opt(qf, qa, ql, kind == 4) else -1
     return _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs)
 
 
 @njit(cache=True)
 def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
-              kargs) -> tuple[float, float]:
-    """``num_moves`` annealing steps on the current plan (in place); updates the best plan in place."""
+              kargs) -> tuple[float, float, int]:
+    """``num_moves`` annealing steps on the current plan (in place); updates the best plan in place.
+
+    Returns ``(current makespan, best makespan, kernel evaluations made)``.
+    """
     np.random.seed(seed)
     rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, _ag, k_max = kargs
+    evals = 0
     for _ in range(num_moves):
         cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
-        if not _move(np.random.randint(6), cf, ca, cl, arms, count, arm_group, kargs):
+        inner = _move(np.random.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, kargs)
+        if inner < 0:
             continue
         ms = run_from(cf, ca, cl, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
                       grp_off, arm_group, k_max)
+        evals += inner + 1
         if ms <= cur or (temp > 0 and np.random.random() < math.exp(-(ms - cur) / temp)):
             qf[:], qa[:], ql[:] = cf, ca, cl
             cur = ms
             if ms < best - 1e-9:
                 bqf[:], bqa[:], bql[:] = cf, ca, cl
                 best = ms
-    return cur, best
+    return cur, best, evals
+
+
+@dataclass(frozen=True)
+class LNSParams:
+    """Parameters of the annealing schedule of :func:`improve`.
+
+    Attributes:
+        t0_frac: Start temperature as a share of the start makespan.
+        batch: Moves per iteration (the unit a stopping rule's iteration counts).
+        cycle: Iterations per annealing cycle; each cycle restarts from the best plan with the
+            start temperature, which falls linearly to zero over the cycle (restarts keep a
+            long search improving; the schedule does not read the clock, so it is deterministic).
+    """
+
+    t0_frac: float = 0.005
+    batch: int = 100
+    cycle: int = 100
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.t0_frac) and self.t0_frac >= 0):
+            raise HarvestPlanError(f"t0_frac must be a finite number >= 0, got {self.t0_frac!r}")
+        if self.batch < 1 or self.cycle < 1:
+            raise HarvestPlanError("batch and cycle must be >= 1")
 
 
 def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, rng: np.random.Generator,
-            time_budget_s: float, *, t0_frac: float = 0.005, batch: int = 200,
-            max_moves: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, int]:
-    """Improve a kernel-form plan for ``time_budget_s`` (or ``max_moves``); returns ``(qf, qa, ql, makespan, moves)``."""
+            stop: StoppingCriterion, params: LNSParams | None = None, *,
+            batch: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, int]:
+    """Improve a kernel-form plan until ``stop`` (one iteration = one batch of moves).
+
+    Returns ``(qf, qa, ql, makespan, moves)``.
+    """
     from harvestplan.planners.genetic import reach_table
 
+    p = params or LNSParams()
+    size = p.batch if batch is None else int(batch)
     cap = int(ql.sum()) + 1
     g = len(ql)
     cq_f, cq_a = np.full((g, cap), -1, dtype=np.int64), np.full((g, cap), -1, dtype=np.int64)
@@ -240,43 +281,55 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     kargs = (*state.kernel_args(), int(state.k_max))
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
-    t0, moves, temp0 = time.perf_counter(), 0, t0_frac * cur
-    while cq_l.sum() > 1:
-        frac = (time.perf_counter() - t0) / time_budget_s if time_budget_s > 0 else 1.0
-        if frac >= 1.0 or (max_moves is not None and moves >= max_moves):
-            break
+    it, evals, temp0 = 0, 1, p.t0_frac * cur
+    while cq_l.sum() > 1 and not stop(best, evals):
+        phase = it % p.cycle
+        if phase == 0 and it > 0:  # restart the cycle from the best plan
+            cq_f[:], cq_a[:], cq_l[:], cur = bqf, bqa, bql, best
         seed = int(rng.integers(2**31 - 1))
-        cur, best = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, batch, temp0 * (1 - frac), seed,
-                              arms, count, state.arm_group, kargs)
-        moves += batch
-    return bqf, bqa, bql, float(best), moves
+        cur, best, evals = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, size,
+                                     temp0 * (1.0 - phase / p.cycle), seed, arms, count, state.arm_group, kargs)
+        it += 1
+    return bqf, bqa, bql, float(best), it * size
+
+
+def within(stop: StoppingCriterion, budget_s: float | None) -> StoppingCriterion:
+    """``stop``, also ending ``budget_s`` seconds from now (None: ``stop`` alone)."""
+    return stop if budget_s is None else MultipleCriteria([stop, MaxRuntime(max(0.0, budget_s))])
 
 
 class LNSPlanner(StatePlanner):
-    """Greedy start + simulator-in-the-loop local search for ``time_budget_s`` (default ``budget_s``).
+    """Greedy start + simulator-in-the-loop local search (one ``stop`` iteration: a batch of moves).
 
     Args:
-        budget_s: Search time when the caller gives no budget.
+        time_limit_s: Search time when the caller gives no ``stop`` (``MaxRuntime``).
+        t0_frac, batch, cycle: The annealing schedule (:class:`LNSParams`).
     """
 
     name = "lns"
 
-    def __init__(self, budget_s: float = 2.0) -> None:
-        self.budget_s = float(budget_s)
+    def __init__(self, time_limit_s: float = 2.0, t0_frac: float = 0.005, batch: int = 100, cycle: int = 100) -> None:
+        self.time_limit_s = float(MaxRuntime(time_limit_s).max_runtime_s)
+        self.params = LNSParams(float(t0_frac), int(batch), int(cycle))
+
+    def default_stop(self) -> StoppingCriterion:
+        """The stop used when the caller gives none."""
+        return MaxRuntime(self.time_limit_s)
 
     def start(self, state: PlanningState, rng: np.random.Generator,
-              time_budget_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              stop: StoppingCriterion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The starting plan (greedy)."""
         return greedy_plan(state)[:3]
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        budget = self.budget_s if time_budget_s is None else float(time_budget_s)
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        stop = self.default_stop() if stop is None else stop
+        budget = time_left_s(stop)
         t0 = time.perf_counter()
-        qf, qa, ql = self.start(state, rng, budget)
+        qf, qa, ql = self.start(state, rng, stop)
         start_ms = state.makespan(qf, qa, ql)
-        left = max(0.0, budget - (time.perf_counter() - t0))
-        qf, qa, ql, ms, moves = improve(state, qf, qa, ql, rng, left)
+        left = None if budget is None else budget - (time.perf_counter() - t0)
+        qf, qa, ql, ms, moves = improve(state, qf, qa, ql, rng, within(stop, left), self.params)
         return plan_from_arrays(qf, qa, ql), {"start_makespan_s": start_ms, "predicted_makespan_s": ms,
                                               "moves": moves}
 
@@ -284,22 +337,31 @@ class LNSPlanner(StatePlanner):
 class BestPlanner(LNSPlanner):
     """The anytime best-known reference: the best of greedy, tao-ga and sim-ga, then LNS.
 
+    The GA starts run for at most ``ga_generations`` generations each (and, under a runtime
+    stop, 10 % and 30 % of the time); ``stop`` then bounds the LNS (its iterations are LNS
+    batches), and a runtime term bounds the whole call.
+
     Args:
-        budget_s: Total planning time when the caller gives no budget.
+        time_limit_s: Total planning time when the caller gives no ``stop``.
+        ga_generations: Generation cap of each GA start.
     """
 
     name = "best"
 
-    def __init__(self, budget_s: float = 4.0) -> None:
-        super().__init__(budget_s)
+    def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, **lns: Any) -> None:
+        super().__init__(time_limit_s, **lns)
+        self.ga_generations = int(ga_generations)
 
     def start(self, state: PlanningState, rng: np.random.Generator,
-              time_budget_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              stop: StoppingCriterion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         from harvestplan.planners.sim_ga import SimGAPlanner
         from harvestplan.planners.tao_ga import TaoGAPlanner
 
+        budget = time_left_s(stop)
         cands = [greedy_plan(state)[:3]]
-        for planner, share in ((TaoGAPlanner(), 0.1), (SimGAPlanner(), 0.3)):
-            plan, _ = planner.plan_state(state, rng, share * time_budget_s)
+        for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.1),
+                               (SimGAPlanner(iterations=self.ga_generations), 0.3)):
+            sub = MaxIterations(self.ga_generations) if budget is None else MaxRuntime(share * budget)
+            plan, _ = planner.plan_state(state, rng, sub)
             cands.append(plan.to_arrays())
         return min(cands, key=lambda q: state.makespan(*q))

@@ -45,7 +45,8 @@ def _load_builtins() -> None:
     if _LOADED:
         return
     _LOADED = True
-    from harvestplan.planners import cpsat, greedy, lns, replan, rules, sim_ga, tao_ga
+    from harvestplan.planners import cpsat, exact, greedy, lns, replan, rules, sim_ga, tao_ga
+    from harvestplan.planners.stop import MaxRuntime
 
     register_planner("random", rules.RandomPlanner, "uniformly random valid decisions (the paper's random row)")
     register_planner("nearest", rules.NearestPlanner, "nearest available fruit for the arm that can start soonest")
@@ -57,14 +58,17 @@ def _load_builtins() -> None:
     register_planner("tao-ga-replan", lambda **kw: replan.ReplanPlanner(tao_ga.TaoGAPlanner(**kw)),
                      "tao-ga, replanning the remaining fruits after failures and new detections")
     register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
-    register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
+    register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_stop=MaxRuntime(0.5)),
                      "sim-ga, replanning after failures and new detections (0.5 s per replan)")
-    register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (2 s)")
-    register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (4 s)")
-    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_budget_s=0.5),
+    register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (default stop: 2 s)")
+    register_planner("best", lns.BestPlanner,
+                     "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (default stop: 4 s)")
+    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_stop=MaxRuntime(0.5)),
                      "best, replanning after failures and new detections (0.5 s per replan)")
     register_planner("cpsat", cpsat.CPSATPlanner,
-                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (5 s)")
+                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (default stop: 5 s)")
+    register_planner("exact", exact.ExactPlanner,
+                     "branch and bound over the simulator's decisions: the proven optimum, or best plan + bound (default stop: 10 s)")
     _load_learned()
 
 

@@ -8,8 +8,10 @@ queue has run out waits for the next event instead, :meth:`Simulator.yield_turn`
 group waits and some available fruit is not in the rest of the plan (an attempt has failed,
 MODEL.md sec. 6, or a new fruit was detected), it replans **all** available fruits from the
 simulator's current state (:meth:`PlanningState.from_simulator`: current arm and beam poses
-and busy times; hidden facts replaced by the planner's assumptions) within
-``replan_budget_s``.
+and busy times; hidden facts replaced by the planner's assumptions). Each planning call gets
+a fresh copy of a stopping rule: the caller's ``stop`` when given (so an iteration stop makes
+the whole run reproducible), else ``replan_stop`` for the replans and the planner's default
+for the first plan.
 
 ``replan=False`` reproduces the paper's GA behaviour (Table 3): the fixed plan does not react
 to failures, so failed fruits stay on the tree. Its result equals the wrapped planner's
@@ -24,6 +26,8 @@ import numpy as np
 
 from harvestplan.planners.base import Planner, PlanResult, realised_plan
 from harvestplan.planners.state import PlanningState, StatePlanner
+from harvestplan.planners.stop import StoppingCriterion, fresh
+from harvestplan.planners.warmup import warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
@@ -36,15 +40,16 @@ class ReplanPlanner(Planner):
     Args:
         base: The offline planner that makes (and remakes) the plan.
         replan: Replan on events (False: the fixed plan of the paper's GA).
-        replan_budget_s: Time budget of each replanning call (None: the planner's default).
+        replan_stop: Stopping rule of each replanning call when ``solve`` gets no ``stop``
+            (a template, copied per call; None: the planner's default).
         name: Registry name of the wrapper.
     """
 
-    def __init__(self, base: StatePlanner, *, replan: bool = True, replan_budget_s: float | None = None,
+    def __init__(self, base: StatePlanner, *, replan: bool = True, replan_stop: StoppingCriterion | None = None,
                  name: str | None = None) -> None:
         self.base = base
         self.replan = bool(replan)
-        self.replan_budget_s = replan_budget_s
+        self.replan_stop = replan_stop
         self.name = name or (f"{base.name}-replan" if replan else base.name)
 
     def _needs_replan(self, sim: Simulator, plan: Plan, ptr: list[int]) -> bool:
@@ -52,13 +57,15 @@ class ReplanPlanner(Planner):
         open_now = PlanningState.from_simulator(sim, self._public).open_fruits()
         return any(int(f) not in pending for f in open_now)
 
-    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None,
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None,
               k_max: int = K_MAX) -> PlanResult:
         rng = np.random.default_rng(seed)
+        warm_up()
         self._public = scene.public()
         sim = Simulator(robot, scene, k_max=k_max)
+        template = self.replan_stop if stop is None else stop
         t0 = time.perf_counter()
-        plan, info = self.base.plan(robot, self._public, rng, time_budget_s)
+        plan, info = self.base.plan(robot, self._public, rng, None if stop is None else fresh(stop))
         calc = time.perf_counter() - t0
         lb = info.get("lower_bound_s")
         ptr = [0] * robot.num_groups
@@ -68,7 +75,7 @@ class ReplanPlanner(Planner):
                 t0 = time.perf_counter()
                 if self._needs_replan(sim, plan, ptr):
                     state = PlanningState.from_simulator(sim, self._public)
-                    plan, _ = self.base.plan_state(state, rng, self.replan_budget_s)
+                    plan, _ = self.base.plan_state(state, rng, None if template is None else fresh(template))
                     ptr = [0] * robot.num_groups
                     replans += 1
                 calc += time.perf_counter() - t0

@@ -18,6 +18,7 @@ from numba import njit
 
 from harvestplan.planners.genetic import decode
 from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.state import PlanningState, run_from
 from harvestplan.planners.tao_ga import GAPlanner, ga_plan
 from harvestplan.sim.plan import Plan
@@ -48,11 +49,11 @@ class SimGAPlanner(GAPlanner):
     name = "sim-ga"
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         args = state.kernel_args()
 
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
             return sim_fitness(order, assign, *args, state.k_max)
 
         seed = greedy_plan(state)[:3]
-        return ga_plan(state, fitness, self.params, rng, time_budget_s, seed_queues=seed)
+        return ga_plan(state, fitness, self.params, rng, stop, seed_queues=seed)

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.base import OfflinePlanner
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
@@ -159,9 +160,9 @@ class StatePlanner(OfflinePlanner):
 
     @abstractmethod
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        """A plan covering ``state.open_fruits()`` and an info dict."""
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        """A plan covering ``state.open_fruits()`` and an info dict (``stop`` None: the planner's default)."""
 
     def plan(self, robot: Robot, scene: Scene, rng: np.random.Generator,
-             time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        return self.plan_state(PlanningState.from_scene(robot, scene), rng, time_budget_s)
+             stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        return self.plan_state(PlanningState.from_scene(robot, scene), rng, stop)

@@ -41,6 +41,7 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.genetic import GAParams, decode, random_population, reach_table, run_ga
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
@@ -98,7 +99,7 @@ def mtsp_start(state: PlanningState) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def ga_plan(state: PlanningState, fitness, params: GAParams, rng: np.random.Generator,  # noqa: ANN001
-            time_budget_s: float | None, seed_queues: tuple[np.ndarray, ...] | None = None
+            stop: StoppingCriterion | None, seed_queues: tuple[np.ndarray, ...] | None = None
             ) -> tuple[Plan, dict[str, Any]]:
     """Run the GA on ``state`` with a batch ``fitness`` and decode its best individual."""
     fruits = state.open_fruits()
@@ -107,7 +108,7 @@ def ga_plan(state: PlanningState, fitness, params: GAParams, rng: np.random.Gene
     order, assign = random_population(fruits, n, arms, count, params.population, rng)
     if seed_queues is not None and len(fruits):
         order[0], assign[0] = queues_to_chromosomes(*seed_queues, n)
-    res = run_ga(order, assign, fitness, arms, count, params, rng, time_budget_s)
+    res = run_ga(order, assign, fitness, arms, count, params, rng, stop)
     qf, qa, ql = decode_one(res.order, res.assign, state)
     info = {"generations": res.generations, "fitness_s": res.fitness, "history_s": res.history}
     return plan_from_arrays(qf, qa, ql), info
@@ -136,6 +137,9 @@ def queues_to_chromosomes(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, n: int
 class GAPlanner(StatePlanner):
     """Common constructor of the two GA planners (tao-ga, sim-ga).
 
+    One iteration of ``stop`` is one generation; its evaluations are the individuals scored.
+    The GA ends after ``iterations`` generations or earlier when ``stop`` says so.
+
     Args:
         population, iterations, p_crossover, p_mutation, num_elite: GA parameters
             (defaults: the paper's, Sec. 4.2).
@@ -152,11 +156,11 @@ class TaoGAPlanner(GAPlanner):
     name = "tao-ga"
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         x0, af0, z0, bf0 = mtsp_start(state)
         pos, rp, ag, go = state.pos, state.rp, state.arm_group, state.grp_off
 
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
             return mtsp_fitness(order, assign, ag, go, pos, rp, x0, af0, z0, bf0)
 
-        return ga_plan(state, fitness, self.params, rng, time_budget_s)
+        return ga_plan(state, fitness, self.params, rng, stop)

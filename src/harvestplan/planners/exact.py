@@ -1,0 +1,107 @@
+"""exact: the proven optimal makespan of the simulator, by branch and bound over its decisions.
+
+The search (:mod:`harvestplan.planners.exact_search`) starts from a good incumbent (the
+greedy plan improved by ``warm_start_iterations`` LNS iterations) and explores every plan
+the simulator can execute, pruning with a node lower bound. It is exact for the planner's
+view of the scene (static scenes: every attempt succeeds), from the start of a run.
+
+One iteration of ``stop`` is a chunk of ``chunk_nodes`` node expansions; its evaluations are
+the commits (picks timed by the kernel). When the stop ends the search first, the result
+says so (``info["optimal"] = False``) and carries the best plan and the proven bound: the
+larger of the root's relaxation bounds (:func:`harvestplan.planners.cpsat_model.analytic_bound`
+and the height-window bounds) and the smallest bound of the unexplored part of the tree.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.planners import exact_search as xs
+from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion
+from harvestplan.sim import core
+from harvestplan.sim.plan import Plan
+
+
+def root_bound(state: PlanningState) -> float:
+    """The relaxation bounds at the root (the analytic ones the ``cpsat`` planner proves too)."""
+    from harvestplan.planners.cpsat_model import analytic_bound, jackson_window_bound, relaxation, setup_load_bound
+
+    rel = relaxation(state)
+    if len(rel.fruits) == 0:
+        return float(analytic_bound(rel))
+    return float(max(analytic_bound(rel), jackson_window_bound(rel), setup_load_bound(rel)))
+
+
+def path_to_plan(state: PlanningState, best_f: np.ndarray, best_a: np.ndarray, length: int) -> Plan:
+    """The plan (per group, picks in decision order) of a decision path; finish decisions are dropped."""
+    queues: list[list[tuple[int, int]]] = [[] for _ in range(state.num_groups)]
+    for f, a in zip(best_f[:length].tolist(), best_a[:length].tolist(), strict=True):
+        if f >= 0:
+            queues[int(state.arm_group[a])].append((int(f), int(a)))
+    return Plan.from_lists(queues)
+
+
+class ExactPlanner(StatePlanner):
+    """Branch and bound over the simulator's decisions (module docstring).
+
+    Args:
+        time_limit_s: Search time when the caller gives no ``stop``.
+        chunk_nodes: Node expansions per iteration of ``stop``.
+        warm_start_iterations: LNS iterations that improve the greedy incumbent first.
+    """
+
+    name = "exact"
+
+    def __init__(self, time_limit_s: float = 10.0, chunk_nodes: int = 20000, warm_start_iterations: int = 50) -> None:
+        if chunk_nodes < 1 or warm_start_iterations < 0:
+            raise HarvestPlanError("chunk_nodes must be >= 1 and warm_start_iterations >= 0")
+        self.time_limit_s = MaxRuntime(time_limit_s).max_runtime_s
+        self.chunk_nodes = int(chunk_nodes)
+        self.warm_start_iterations = int(warm_start_iterations)
+
+    def incumbent(self, state: PlanningState, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The starting plan: greedy, improved by a fixed number of LNS iterations (deterministic)."""
+        from harvestplan.planners.lns import improve
+
+        qf, qa, ql, _ = greedy_plan(state)
+        if self.warm_start_iterations and int(ql.sum()) > 1:
+            qf, qa, ql = improve(state, qf, qa, ql, rng, MaxIterations(self.warm_start_iterations))[:3]
+        return qf, qa, ql
+
+    def plan_state(self, state: PlanningState, rng: np.random.Generator,
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        stop = MaxRuntime(self.time_limit_s) if stop is None else stop
+        t0 = time.perf_counter()
+        qf, qa, ql = self.incumbent(state, rng)
+        start_ms = state.makespan(qf, qa, ql)
+        search = xs.new_search(state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc, start_ms)
+        w, tail = xs.fruit_times(state.pos, state.rp)
+        args = (state.rp, state.pos, state.need, state.drop, state.appear, state.reach, state.grp_off, w, tail)
+        evals = 0
+        while search.scalars[2] == 0 and not stop(float(search.best_s[0]), evals):
+            before = int(search.scalars[4])
+            xs.search_chunk(self.chunk_nodes, *args, *search.kernel())
+            evals = int(search.scalars[4]) - before
+        optimal = bool(search.scalars[2])
+        best_ms = float(search.best_s[0])
+        plan = plan_from_arrays(qf, qa, ql)
+        if int(search.scalars[1]) > 0 and best_ms < start_ms:
+            plan = path_to_plan(state, search.best_f, search.best_a, int(search.scalars[1]))
+        bound = best_ms if optimal else xs.frontier_bound(int(search.scalars[0]), search.opt_lb, search.opt_n,
+                                                          search.opt_ptr, best_ms)
+        bound = min(best_ms, max(bound, root_bound(state)))
+        info: dict[str, Any] = {"optimal": optimal, "status": "OPTIMAL" if optimal else "STOPPED",
+                                "nodes": int(search.scalars[3]), "start_makespan_s": start_ms,
+                                "predicted_makespan_s": best_ms, "proven_bound_s": bound,
+                                "search_time_s": time.perf_counter() - t0}
+        if state.misc[core.MI_STEPS] == 0 and state.now_s == 0.0:
+            info["lower_bound_s"] = bound
+            if optimal:
+                info["optimum_s"] = best_ms
+        return plan, info
