@@ -30,7 +30,7 @@ def measure(robot, scene, time_limit_s: float, best_budget_s: float,  # noqa: AN
     """(old bound, new bound, best makespan) on one scene."""
     old = lower_bound(robot, scene, time_limit_s=time_limit_s, model="beam").lower_bound_s
     new = lower_bound(robot, scene, time_limit_s=time_limit_s, model="arms").lower_bound_s
-    best = get_planner("best", budget_s=best_budget_s).solve(robot, scene, seed=seed).result.makespan_s
+    best = get_planner("best", time_limit_s=best_budget_s).solve(robot, scene, seed=seed).result.makespan_s
     return old, new, best
 
 
@@ -42,7 +42,7 @@ def main() -> None:
     ap.add_argument("--best-budget", type=float, default=4.0)
     args = ap.parse_args()
     robot = paper_robot()
-    get_planner("best", budget_s=0.2).solve(robot, make_scene(robot, 8, np.random.default_rng(0)), seed=0)  # compile
+    get_planner("best", time_limit_s=0.2).solve(robot, make_scene(robot, 8, np.random.default_rng(0)), seed=0)  # compile
     t0 = time.perf_counter()
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}; "
           f"CP-SAT {args.time_limit:g} s, 1 worker; best planner {args.best_budget:g} s")

@@ -25,7 +25,7 @@ from harvestplan.scene.generators import make_scene, with_retries
 CALC_PLANNERS = ["random", "nearest", "greedy", "greedy-plan", "tao-ga", "sim-ga", "lns", "best", "cpsat"]
 QUALITY = {  # name -> options used in the quality table
     "random": {}, "nearest": {}, "greedy": {}, "greedy-plan": {}, "tao-ga": {}, "tao-ga-replan": {},
-    "sim-ga": {}, "lns": {"budget_s": 1.0}, "best": {"budget_s": 2.0}, "cpsat": {"time_limit_s": 2.0},
+    "sim-ga": {}, "lns": {"time_limit_s": 1.0}, "best": {"time_limit_s": 2.0}, "cpsat": {"time_limit_s": 2.0},
 }
 
 

@@ -13,10 +13,11 @@ FAST_OPTIONS: dict[str, dict] = {
     "tao-ga-replan": {"population": 20, "iterations": 60},
     "sim-ga": {"population": 16, "iterations": 20},
     "sim-ga-replan": {"population": 10, "iterations": 10},
-    "lns": {"budget_s": 0.1},
-    "best": {"budget_s": 0.2},
-    "best-replan": {"budget_s": 0.2},
+    "lns": {"time_limit_s": 0.1},
+    "best": {"time_limit_s": 0.2},
+    "best-replan": {"time_limit_s": 0.2},
     "cpsat": {"time_limit_s": 0.3},
+    "exact": {"time_limit_s": 0.2},
 }
 
 

@@ -16,7 +16,7 @@ from planner_helpers import FAST_OPTIONS
 
 BOUND_PLANNERS = ["random", "nearest", "greedy", "greedy-plan", "tao-ga", "sim-ga", "lns"]
 TINY_OPTIONS = {**FAST_OPTIONS, "tao-ga": {"population": 10, "iterations": 20},
-                "sim-ga": {"population": 8, "iterations": 8}, "lns": {"budget_s": 0.01}}
+                "sim-ga": {"population": 8, "iterations": 8}, "lns": {"time_limit_s": 0.01}}
 
 
 @pytest.mark.parametrize("block", range(4))

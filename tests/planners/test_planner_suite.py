@@ -101,7 +101,7 @@ def test_replanning_leaves_fewer_fruits(robot):
 def test_offline_prediction_matches_execution(robot):
     """On a static scene the planner's own simulator prediction equals the executed makespan."""
     scene = static_scene(robot, 25, 15)
-    out = get_planner("lns", budget_s=0.1).solve(robot, scene, seed=0)
+    out = get_planner("lns", time_limit_s=0.1).solve(robot, scene, seed=0)
     assert out.info["predicted_makespan_s"] == pytest.approx(out.result.makespan_s)
     assert FastPlanEvaluator(robot, scene).makespan(out.plan) == pytest.approx(out.result.makespan_s)
 

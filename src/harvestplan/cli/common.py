@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from datetime import datetime
 from importlib import resources
@@ -13,6 +14,7 @@ import numpy as np
 from rich.console import Console
 
 from harvestplan.errors import HarvestPlanError
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.description import Robot
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import make_scene, with_retries
@@ -71,6 +73,26 @@ def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: in
     if dynamic:
         sc = with_retries(sc, np.random.default_rng([seed, 1]), p_two_attempts)
     return sc
+
+
+STOP_HELP = ("Stopping rule of search planners, KEY=VALUE with KEY iterations, evaluations, runtime (s) or "
+             "no-improvement; several terms (comma-separated or repeated) stop at the first met. Iteration and "
+             "evaluation stops give the same plan on every machine.")
+TIME_LIMIT_HELP = "Wall-clock limit (s) of search planners: the same as --stop runtime=S (combines with --stop)."
+
+
+def build_stop(stop: list[str] | None, time_limit_s: float | None) -> StoppingCriterion | None:
+    """The stopping rule of ``--stop`` and ``--time-limit`` (None when neither is given)."""
+    from harvestplan.planners.stop import MaxRuntime, MultipleCriteria, parse_stop
+
+    rules = [parse_stop(stop)] if stop else []
+    if time_limit_s is not None:
+        if not math.isfinite(time_limit_s) or time_limit_s < 0:
+            raise HarvestPlanError(f"--time-limit {time_limit_s}: give a finite number of seconds >= 0")
+        rules.append(MaxRuntime(time_limit_s))
+    if not rules:
+        return None
+    return rules[0] if len(rules) == 1 else MultipleCriteria(rules)
 
 
 def emit_json(data: Any) -> None:

@@ -13,7 +13,8 @@ import typer
 from rich.progress import Progress
 from rich.table import Table
 
-from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console, run_dir
+from harvestplan.cli.common import (STOP_HELP, TIME_LIMIT_HELP, build_stop, console, emit_json, get_robot, get_scene,
+                                    out_console, run_dir)
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import PlanResult
 from harvestplan.planners.registry import available_planners, get_planner
@@ -21,11 +22,19 @@ from harvestplan.util.files import atomic_write_text
 
 # the planners a first look compares (others: `harvestplan planners`, run with --planner NAME)
 DEMO_PLANNERS: tuple[str, ...] = ("random", "nearest", "greedy", "tao-ga", "sim-ga", "lns", "best", "cpsat",
-                                  "ppo", "ppo-best-of-k")
+                                  "exact", "ppo", "ppo-best-of-k")
+# the demo's default stop: deterministic, so two runs give the same tables and plan files
+DEMO_STOP = "evaluations=60000"
+CLOCK_COLUMNS = ("planning_time_s",)  # kept out of comparison.csv and summary.json (see timing.csv)
 
 
-def _table(rows: list[dict], lower_bound: float | None) -> Table:
-    t = Table(title="planners on the demo scene" + (f" (lower bound {lower_bound:.1f} s)" if lower_bound else ""))
+def _table(rows: list[dict], lower_bound: float | None, optimum: float | None) -> Table:
+    title = "planners on the demo scene"
+    if optimum is not None:
+        title += f" (optimum {optimum:.1f} s, proven by exact)"
+    elif lower_bound:
+        title += f" (lower bound {lower_bound:.1f} s)"
+    t = Table(title=title)
     for col in ("planner", "makespan s", "gap to LB", "picked", "remaining", "attempts", "energy Wh", "calc s"):
         t.add_column(col, justify="right" if col != "planner" else "left")
     for r in rows:
@@ -33,6 +42,36 @@ def _table(rows: list[dict], lower_bound: float | None) -> Table:
         t.add_row(r["planner"], f"{r['makespan_s']:.1f}", gap, str(r["picked"]), str(r["remaining"]),
                   str(r["attempts"]), f"{r['energy_wh']:.1f}", f"{r['planning_time_s']:.3f}")
     return t
+
+
+def _run_planners(names: list[str], asked: bool, rb, sc, seed: int, stop) -> list[PlanResult]:  # noqa: ANN001
+    from harvestplan.planners.stop import fresh
+
+    results: list[PlanResult] = []
+    with Progress(console=console, transient=True) as progress:
+        task = progress.add_task("planning", total=len(names))
+        for name in names:
+            progress.update(task, description=f"planning with {name}")
+            try:
+                results.append(get_planner(name).solve(rb, sc, seed=seed, stop=fresh(stop)))
+            except HarvestPlanError as exc:
+                if asked:  # asked for by name: a real error
+                    raise
+                console.print(f"skipped {name}: {exc}")
+            progress.advance(task)
+    return results
+
+
+def _bounds(results: list[PlanResult], rb, sc) -> tuple[float | None, float | None]:  # noqa: ANN001
+    """The best proven lower bound and the optimum when ``exact`` proved it (static scenes only)."""
+    from harvestplan.planners.quality import analytic_lower_bound
+
+    if sc.is_dynamic:  # the bounds assume one attempt per fruit (docs/lower_bound.md)
+        return None, None
+    optima = [r.info["optimum_s"] for r in results if r.info.get("optimum_s") is not None]
+    lbs = [r.lower_bound_s for r in results if r.lower_bound_s is not None]
+    lower_bound = max(lbs) if lbs else analytic_lower_bound(rb, sc)
+    return (optima[0], optima[0]) if optima else (lower_bound, None)
 
 
 def demo(
@@ -43,66 +82,73 @@ def demo(
     kind: Annotated[str, typer.Option(help="Generator for --num-fruits: uniform or clustered.")] = "clustered",
     dynamic: Annotated[bool, typer.Option(help="Fruits may need two attempts (the paper's dynamic setting).")] = False,
     seed: Annotated[int, typer.Option(help="Seed for scene generation and planners.")] = 0,
-    time_budget: Annotated[float, typer.Option(help="Time budget (s) for anytime planners.")] = 3.0,
+    stop: Annotated[list[str] | None, typer.Option("--stop", help=STOP_HELP + f" Default: {DEMO_STOP}.")] = None,
+    time_limit: Annotated[float | None, typer.Option("--time-limit", help=TIME_LIMIT_HELP + " Replaces the default stop.")] = None,
     out: Annotated[Path, typer.Option(help="Folder under which a new run folder is created.")] = Path("harvestplan-out"),
     json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON on stdout.")] = False,
 ) -> None:
-    """Run every planner on a scene, print a comparison table, and write a Gantt chart and paths plot."""
+    """Run every planner on a scene, print a comparison table, and write a Gantt chart and paths plot.
+
+    By default every search planner stops after the same number of plan evaluations, so two
+    runs write byte-identical comparison.csv, summary.json and plan files (calculation times,
+    which depend on the machine, go to timing.csv only).
+    """
     from harvestplan.plotting.gantt import plot_gantt
     from harvestplan.plotting.paths import plot_paths
 
+    rule = build_stop(stop if (stop or time_limit is not None) else [DEMO_STOP], time_limit)
     rb = get_robot(robot)
     sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
     registered = available_planners()
     names = planner or [n for n in DEMO_PLANNERS if n in registered]
-    results: list[PlanResult] = []
-    with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("planning", total=len(names))
-        for name in names:
-            progress.update(task, description=f"planning with {name}")
-            try:
-                results.append(get_planner(name).solve(rb, sc, seed=seed, time_budget_s=time_budget))
-            except HarvestPlanError as exc:
-                if planner:  # asked for by name: a real error
-                    raise
-                console.print(f"skipped {name}: {exc}")
-            progress.advance(task)
-    # the CP-SAT bound is proven for runs that attempt each fruit once (docs/lower_bound.md)
-    lbs = [r.lower_bound_s for r in results if r.lower_bound_s is not None and not sc.is_dynamic]
-    lower_bound = max(lbs) if lbs else None
+    results = _run_planners(names, bool(planner), rb, sc, seed, rule)
+    lower_bound, optimum = _bounds(results, rb, sc)
     rows = [{"planner": r.planner, **{k: v for k, v in r.result.to_dict().items() if not isinstance(v, (tuple, dict, list))}}
             for r in results]
-    best = min(results, key=lambda r: (r.result.remaining, r.result.makespan_s))
+    best = min(results, key=lambda r: (r.result.remaining, round(r.result.makespan_s, 6), names.index(r.planner)))
     folder = run_dir(out, "demo", rb.name, f"{sc.num_fruits}fruits", f"seed{seed}")
     folder.mkdir(parents=True)
-    files = _write_outputs(folder, rows, best, rb, sc, seed, lower_bound)
+    files = _write_outputs(folder, rows, best, rb, sc, seed, {"lower_bound_s": lower_bound, "optimum_s": optimum,
+                                                             "stop": repr(rule)})
     plot_gantt(best.result, rb, files["gantt"], title=f"{best.planner}: makespan {best.result.makespan_s:.1f} s")
     plot_paths(best.result, rb, sc, files["paths"], title=f"{best.planner}: end-effector paths")
     if json_out:
-        emit_json({"scene": sc.name, "robot": rb.name, "lower_bound_s": lower_bound, "results": rows,
-                   "best": best.planner, "files": {k: str(v) for k, v in files.items()}})
+        emit_json({"scene": sc.name, "robot": rb.name, "lower_bound_s": lower_bound, "optimum_s": optimum,
+                   "stop": repr(rule), "results": rows, "best": best.planner,
+                   "files": {k: str(v) for k, v in files.items()}})
         return
     out_console.print(f"robot [bold]{rb.name}[/] ({rb.num_arms} arms), scene [bold]{sc.name}[/] ({sc.num_fruits} fruits"
-                      f"{', dynamic' if dynamic else ''})")
-    out_console.print(_table(rows, lower_bound))
+                      f"{', dynamic' if dynamic else ''}), stop {rule!r}")
+    out_console.print(_table(rows, lower_bound, optimum))
     out_console.print(f"best: [bold]{best.planner}[/]\n{best.result.summary()}")
     for label, path in files.items():
         out_console.print(f"{label:>8}: {path}")
 
 
-def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, seed: int, lower_bound) -> dict[str, Path]:  # noqa: ANN001
-    from harvestplan.export.plan_file import write_plan
-
-    files = {"table": folder / "comparison.csv", "plan": folder / f"plan_{best.planner}.json",
-             "gantt": folder / f"gantt_{best.planner}.png", "paths": folder / f"paths_{best.planner}.png",
-             "summary": folder / "summary.json"}
+def _csv(rows: list[dict]) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
-    atomic_write_text(files["table"], buf.getvalue())
-    write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed)
-    atomic_write_text(files["summary"], json.dumps({"lower_bound_s": lower_bound, "best": best.planner, "results": rows}, indent=1))
+    return buf.getvalue()
+
+
+def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, seed: int,  # noqa: ANN001
+                   extra: dict) -> dict[str, Path]:
+    """Write the run's files; comparison.csv, summary.json and the plan file hold no clock readings.
+
+    The best plan (whichever planner made it; the plan file names it) is always ``plan_best.json``.
+    """
+    from harvestplan.export.plan_file import write_plan
+
+    files = {"table": folder / "comparison.csv", "timing": folder / "timing.csv",
+             "plan": folder / "plan_best.json", "gantt": folder / "gantt_best.png",
+             "paths": folder / "paths_best.png", "summary": folder / "summary.json"}
+    steady = [{k: v for k, v in r.items() if k not in CLOCK_COLUMNS} for r in rows]
+    atomic_write_text(files["table"], _csv(steady))
+    atomic_write_text(files["timing"], _csv([{"planner": r["planner"], "calc_s": r["planning_time_s"]} for r in rows]))
+    write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed, reproducible=True)
+    atomic_write_text(files["summary"], json.dumps({**extra, "best": best.planner, "results": steady}, indent=1))
     return files
 
 

@@ -41,7 +41,8 @@ class Job:
         setting: ``static``; ``retries:P`` (each fruit needs 2 attempts w.p. P, the paper's
             dynamic scene); ``fail:P`` (each attempt fails w.p. P); ``noise:S`` (planners see
             positions with Gaussian noise S metres).
-        time_budget_s: Budget for anytime planners (None: the planner's default).
+        stop: Stopping rule of search planners as ``--stop`` text (for example
+            ``"runtime=5"`` or ``"iterations=500"``; None: the planner's default).
     """
 
     robot: str
@@ -51,7 +52,7 @@ class Job:
     planner_seed: int = 0
     kind: str = "uniform"
     setting: str = "static"
-    time_budget_s: float | None = None
+    stop: str | None = None
 
     @property
     def key(self) -> str:
@@ -82,9 +83,11 @@ def make_job_scene(job: Job):  # noqa: ANN201 - Scene
 def run_job(job: Job) -> dict[str, Any]:
     """Run one job; returns its metrics (no trace), plan queues and lower bound."""
     from harvestplan.planners.registry import get_planner
+    from harvestplan.planners.stop import parse_stop
 
     robot, scene = make_job_scene(job)
-    out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, time_budget_s=job.time_budget_s)
+    stop = None if job.stop is None else parse_stop(job.stop)
+    out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, stop=stop)
     metrics = out.result.to_dict()
     return {"job": asdict(job), "key": job.key, "metrics": metrics, "lower_bound_s": out.lower_bound_s,
             "queues": [list(map(list, q)) for q in out.plan.queues]}

@@ -8,6 +8,8 @@ from datetime import datetime, timezone
 
 import numpy as np
 
+from harvestplan.planners.stop import StoppingCriterion
+
 from harvestplan.robot.description import Robot
 from harvestplan.scene.generators import uniform_scene
 from harvestplan.sim.plan import FastPlanEvaluator, Plan, execute_plan
@@ -45,12 +47,13 @@ def sim_rates(robot: Robot, num_fruits: int, seconds: float = 1.0, seed: int = 0
     return {"num_fruits": num_fruits, "fast_eps": fast, "fast_us": 1e6 / fast, "reference_eps": ref, "ratio": fast / ref}
 
 
-def planner_calc_s(robot: Robot, planner: str, num_fruits: int, seed: int = 0, time_budget_s: float | None = None) -> dict[str, float]:
-    """Calculation time and makespan of one planner on one seeded scene."""
+def planner_calc_s(robot: Robot, planner: str, num_fruits: int, seed: int = 0,
+                   stop: StoppingCriterion | None = None) -> dict[str, float]:
+    """Calculation time and makespan of one planner on one seeded scene (``stop``: None = its default)."""
     from harvestplan.planners.registry import get_planner
 
     scene = uniform_scene(robot, num_fruits, np.random.default_rng(seed))
-    out = get_planner(planner).solve(robot, scene, seed=seed, time_budget_s=time_budget_s)
+    out = get_planner(planner).solve(robot, scene, seed=seed, stop=stop)
     return {"planner": planner, "num_fruits": num_fruits, "calc_s": out.result.planning_time_s,
             "makespan_s": out.result.makespan_s}
 

@@ -47,7 +47,7 @@ class SuiteConfig:
     noise_sigmas_m: tuple[float, ...] = (0.0, 0.01, 0.02, 0.05)
     noise_size: int = 50
     noise_planners: tuple[str, ...] = ("tao-ga", "greedy", "ppo")
-    time_budget_s: float = 5.0
+    stop: str = "runtime=5"
 
     @classmethod
     def full(cls) -> SuiteConfig:
@@ -61,12 +61,12 @@ class SuiteConfig:
                    dynamic_planners=("tao-ga", "ppo", "greedy", "tao-ga-replan"), scale_sizes=(25, 50, 100),
                    scale_layouts=1, scale_planners=("random", "greedy", "tao-ga", "ppo"), many_arm_sizes=(50,),
                    many_arm_planners=("greedy", "tao-ga"), fail_rates=(0.0, 0.2, 0.4), fail_size=25,
-                   noise_sigmas_m=(0.0, 0.02), noise_size=25, time_budget_s=1.0)
+                   noise_sigmas_m=(0.0, 0.02), noise_size=25, stop="runtime=1")
 
 
 def _jobs(cfg: SuiteConfig, planners, robot, sizes, layouts, setting, registered) -> list[Job]:  # noqa: ANN001
     return [
-        Job(robot, n, r, p, r, cfg.kind, setting, cfg.time_budget_s)
+        Job(robot, n, r, p, r, cfg.kind, setting, cfg.stop)
         for n in sizes for r in range(layouts) for p in planners if p in registered
     ]
 

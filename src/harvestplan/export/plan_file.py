@@ -76,26 +76,37 @@ def _arm_section(result: SimResult, robot: Robot, scene: Scene, arm_id: int) -> 
             "picks": picks, "avoidance": avoid, "moves": moves, "waypoints": waypoints}
 
 
-def plan_to_dict(plan: Plan, result: SimResult, robot: Robot, scene: Scene, *, planner: str = "", seed: int = 0) -> dict[str, Any]:
-    """The plan file's content (see module docstring); ``result`` must carry a trace."""
+def plan_to_dict(plan: Plan, result: SimResult, robot: Robot, scene: Scene, *, planner: str = "", seed: int = 0,
+                 reproducible: bool = False) -> dict[str, Any]:
+    """The plan file's content (see module docstring); ``result`` must carry a trace.
+
+    ``reproducible=True`` leaves out what depends on the clock (the creation time and the
+    planner's calculation time), so the same plan always gives the same bytes.
+    """
     if result.trace is None:
         raise PlanError("exporting a plan needs the simulated trace; run with record_trace=True")
+    metrics = result.to_dict()
+    if reproducible:
+        metrics.pop("planning_time_s", None)
+    stamp = {} if reproducible else {"created": datetime.now(timezone.utc).isoformat(timespec="seconds")}
     return {
         "format": PLAN_FORMAT,
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        **stamp,
         "planner": planner,
         "seed": int(seed),
         "robot": {"name": robot.name, "sha256": robot_fingerprint(robot)},
         "scene": {"name": scene.name, "num_fruits": scene.num_fruits, "sha256": scene_fingerprint(scene)},
         "queues": [[{"fruit_id": f, "arm_id": a} for f, a in q] for q in plan.queues],
-        "metrics": result.to_dict(),
+        "metrics": metrics,
         "arms": [_arm_section(result, robot, scene, a) for a in range(robot.num_arms)],
     }
 
 
-def write_plan(path: str | Path, plan: Plan, result: SimResult, robot: Robot, scene: Scene, *, planner: str = "", seed: int = 0) -> None:
-    """Write the plan file atomically."""
-    atomic_write_text(Path(path), json.dumps(plan_to_dict(plan, result, robot, scene, planner=planner, seed=seed), indent=1))
+def write_plan(path: str | Path, plan: Plan, result: SimResult, robot: Robot, scene: Scene, *, planner: str = "",
+               seed: int = 0, reproducible: bool = False) -> None:
+    """Write the plan file atomically (``reproducible``: see :func:`plan_to_dict`)."""
+    content = plan_to_dict(plan, result, robot, scene, planner=planner, seed=seed, reproducible=reproducible)
+    atomic_write_text(Path(path), json.dumps(content, indent=1))
 
 
 def plan_from_dict(d: object, where: str = "plan") -> Plan:

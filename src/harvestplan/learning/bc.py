@@ -77,6 +77,7 @@ def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, e
     """
     from harvestplan.planners.base import OfflinePlanner
     from harvestplan.planners.registry import get_planner
+    from harvestplan.planners.stop import MaxRuntime
 
     planner = get_planner(teacher)
     offline = isinstance(planner, OfflinePlanner)
@@ -90,7 +91,8 @@ def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, e
         base = env.unwrapped
         public = base.scene.public()
         fallback.begin(robot, public, rng)
-        queues = [list(q) for q in planner.plan(robot, public, rng, teacher_budget_s)[0].queues] if offline else None
+        stop = None if teacher_budget_s is None else MaxRuntime(teacher_budget_s)
+        queues = [list(q) for q in planner.plan(robot, public, rng, stop)[0].queues] if offline else None
         done = False
         while not done:
             sim = base.simulator

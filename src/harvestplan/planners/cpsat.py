@@ -207,7 +207,7 @@ class CPSATPlanner(StatePlanner):
     name = "cpsat"
 
     def __init__(self, time_limit_s: float = 5.0, num_workers: int = 1, model: str = "arms",
-                 lns_share: float = 0.2, deterministic_time: float = 5.0) -> None:
+                 lns_share: float = 0.2, deterministic_time: float = 0.2) -> None:
         if model not in MODELS:
             raise HarvestPlanError(f"unknown cpsat model {model!r}; choose one of {MODELS}")
         if not 0.0 <= lns_share < 1.0:
