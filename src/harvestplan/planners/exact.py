@@ -82,7 +82,8 @@ class ExactPlanner(StatePlanner):
         start_ms = state.makespan(qf, qa, ql)
         search = xs.new_search(state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc, start_ms)
         w, tail = xs.fruit_times(state.pos, state.rp)
-        args = (state.rp, state.pos, state.need, state.drop, state.appear, state.reach, state.grp_off, w, tail)
+        hop = xs.z_hops(state.pos, state.reach, state.grp_off, state.rp)
+        args = (state.rp, state.pos, state.need, state.drop, state.appear, state.reach, state.grp_off, w, tail, hop)
         evals = 0
         while search.scalars[2] == 0 and not stop(float(search.best_s[0]), evals):
             before = int(search.scalars[4])

@@ -37,20 +37,56 @@ PRUNE_EPS_S = 1e-9
 
 
 @njit(cache=True)
+def z_hops(pos: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, rp: np.ndarray) -> np.ndarray:
+    """``hop [G, n]``: beam time to each fruit from the nearest (in z) other fruit group ``g`` reaches.
+
+    Any pick of ``g`` entered from another pick of ``g`` costs at least this beam travel; the
+    nearest fruit is taken over the whole scene (a superset of what is left), so the value
+    stays a lower bound at every node. ``inf`` where ``g`` does not reach the fruit.
+    """
+    num_groups, n = grp_off.shape[0] - 1, pos.shape[0]
+    hop = np.full((num_groups, n), np.inf)
+    for g in range(num_groups):
+        for f in range(n):
+            if not reach[f, grp_off[g]:grp_off[g + 1]].any():
+                continue
+            d = np.inf
+            for h in range(n):
+                if h != f and reach[h, grp_off[g]:grp_off[g + 1]].any():
+                    d = min(d, abs(pos[h, 2] - pos[f, 2]))
+            hop[g, f] = 0.0 if d == np.inf else axis_time(d, rp[core.RP_VZ], rp[core.RP_AZ])
+    return hop
+
+
+@njit(cache=True)
+def _sum_largest(values: np.ndarray, k: int) -> float:
+    """Sum of the ``k`` largest entries (``values`` is overwritten; ``k`` is small: the number of groups)."""
+    total = 0.0
+    for _ in range(min(k, values.shape[0])):
+        i = np.argmax(values)
+        total += values[i]
+        values[i] = -np.inf
+    return total
+
+
+@njit(cache=True)
 def node_bound(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, misc: np.ndarray, w: np.ndarray,
-               tail: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> float:
+               tail: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, hop: np.ndarray) -> float:
     """A lower bound on the makespan of every completion of a state; ``inf`` when none exists.
 
     ``w [n]`` is each fruit's shortest beam hold (extend + grasp), ``tail [n]`` its retract +
-    place. Terms: the committed makespan; per fruit, the earliest free unfinished group that
-    reaches it plus ``w + tail``; per group, its free time plus the holds of the fruits only it
-    can still reach plus their shortest tail; over the unfinished groups, the mean of free
-    times plus all holds plus one shortest tail.
+    place, ``hop [G, n]`` the beam hops of :func:`z_hops`. Terms (docs/lower_bound.md,
+    "The exact planner's node bound"): the committed
+    makespan; per fruit, the earliest free unfinished group that reaches it plus ``w + tail``;
+    per group, its free time plus the holds and beam hops of the fruits only it can still
+    reach (less the largest hop) plus their shortest tail; over the unfinished groups, the
+    mean of free times plus all holds and hops (less the ``|U|`` largest) plus one shortest tail.
     """
     num_groups = grp_f.shape[0]
     num_arms = reach.shape[1]
     lb = misc[core.MI_MAKESPAN]
     load = np.zeros(num_groups)
+    hop_max = np.zeros(num_groups)
     tail_g = np.full(num_groups, np.inf)
     t_sum, num_open = 0.0, 0
     for g in range(num_groups):
@@ -58,36 +94,38 @@ def node_bound(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, misc: 
             t_sum += grp_f[g, core.GF_FREE]
             num_open += 1
     total_w, min_tail, left = 0.0, np.inf, 0
+    cheapest = np.zeros(fruit_i.shape[0])
     for f in range(fruit_i.shape[0]):
         if core.is_terminal_status(fruit_i[f, core.FI_STATUS], num_arms) or fruit_i[f, core.FI_INFLIGHT] == 1:
             continue
-        reachable, owners, owner, first = False, 0, -1, np.inf
+        reachable, owners, owner, first, h_min = False, 0, -1, np.inf, np.inf
         for g in range(num_groups):
-            mine = False
-            for a in range(grp_off[g], grp_off[g + 1]):
-                if reach[f, a]:
-                    mine = True
+            mine = reach[f, grp_off[g]:grp_off[g + 1]].any()
             reachable = reachable or mine
             if mine and grp_i[g, core.GI_DONE] == 0:
                 owners += 1
                 owner = g
                 first = min(first, grp_f[g, core.GF_FREE])
+                h_min = min(h_min, hop[g, f])
         if not reachable:
             continue  # an invalid target: no plan picks it
         if owners == 0:
             return np.inf
+        cheapest[left] = h_min
         left += 1
         lb = max(lb, first + w[f] + tail[f])
-        total_w += w[f]
+        total_w += w[f] + h_min
         min_tail = min(min_tail, tail[f])
         if owners == 1:
-            load[owner] += w[f]
+            load[owner] += w[f] + hop[owner, f]
+            hop_max[owner] = max(hop_max[owner], hop[owner, f])
             tail_g[owner] = min(tail_g[owner], tail[f])
     for g in range(num_groups):
         if grp_i[g, core.GI_DONE] == 0 and load[g] > 0:
-            lb = max(lb, grp_f[g, core.GF_FREE] + load[g] + tail_g[g])
+            lb = max(lb, grp_f[g, core.GF_FREE] + load[g] - hop_max[g] + tail_g[g])
     if left > 0 and num_open > 0:
-        lb = max(lb, (t_sum + total_w + min_tail) / num_open)
+        largest = _sum_largest(cheapest[:left], num_open)  # the hops from each group's start
+        lb = max(lb, (t_sum + total_w - largest + min_tail) / num_open)
     return lb
 
 
@@ -197,7 +235,7 @@ def _can_finish(g: int, t: float, grp_i, fruit_i, appear, reach, grp_off) -> boo
 
 
 @njit(cache=True)
-def _expand(d: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, w, tail,  # noqa: ANN001
+def _expand(d: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, w, tail, hop,  # noqa: ANN001
             opt_f, opt_a, opt_lb, opt_n, opt_ptr, out) -> int:
     """Generate and sort the options of the node at depth ``d``; returns the deciding group (-1: a leaf)."""
     g = core.next_decision(grp_f[d], grp_i[d], fruit_i[d], need, drop, appear, reach, grp_off)
@@ -216,12 +254,12 @@ def _expand(d: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, app
             if reach[f, a]:
                 _apply(d, g, f, a, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, out)
                 opt_f[d, k], opt_a[d, k] = f, a
-                lbs[k] = node_bound(grp_f[d + 1], grp_i[d + 1], fruit_i[d + 1], misc[d + 1], w, tail, reach, grp_off)
+                lbs[k] = node_bound(grp_f[d + 1], grp_i[d + 1], fruit_i[d + 1], misc[d + 1], w, tail, reach, grp_off, hop)
                 k += 1
     if _can_finish(g, t, grp_i[d], fruit_i[d], appear, reach, grp_off):
         _apply(d, g, -1, g, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, out)
         opt_f[d, k], opt_a[d, k] = -1, g
-        lbs[k] = node_bound(grp_f[d + 1], grp_i[d + 1], fruit_i[d + 1], misc[d + 1], w, tail, reach, grp_off)
+        lbs[k] = node_bound(grp_f[d + 1], grp_i[d + 1], fruit_i[d + 1], misc[d + 1], w, tail, reach, grp_off, hop)
         k += 1
     order = np.argsort(lbs[:k], kind="mergesort")
     sf, sa = opt_f[d, :k].copy(), opt_a[d, :k].copy()
@@ -232,7 +270,7 @@ def _expand(d: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, app
 
 
 @njit(cache=True)
-def search_chunk(max_nodes: int, rp, pos, need, drop, appear, reach, grp_off, w, tail,  # noqa: ANN001
+def search_chunk(max_nodes: int, rp, pos, need, drop, appear, reach, grp_off, w, tail, hop,  # noqa: ANN001
                  arm_f, grp_f, grp_i, fruit_i, misc, opt_f, opt_a, opt_lb, opt_n, opt_ptr, path_f, path_a,
                  best_f, best_a, scalars, best_s) -> None:
     """Run up to ``max_nodes`` node expansions of the depth-first branch and bound (state in the arrays)."""
@@ -245,7 +283,7 @@ def search_chunk(max_nodes: int, rp, pos, need, drop, appear, reach, grp_off, w,
             nodes += 1
             scalars[4] += 1
             g = _expand(d, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, w, tail,
-                        opt_f, opt_a, opt_lb, opt_n, opt_ptr, out)
+                        hop, opt_f, opt_a, opt_lb, opt_n, opt_ptr, out)
             scalars[4] += opt_n[d]
             if g < 0:
                 core.resolve(np.inf, grp_f[d], grp_i[d], fruit_i[d], need, drop, reach.shape[1])
@@ -294,6 +332,7 @@ def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (imported 
     """Compile the search kernels on a small state (see :mod:`harvestplan.planners.warmup`)."""
     s = new_search(state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc, np.inf)
     w, tail = fruit_times(state.pos, state.rp)
+    hop = z_hops(state.pos, state.reach, state.grp_off, state.rp)
     search_chunk(10, state.rp, state.pos, state.need, state.drop, state.appear, state.reach, state.grp_off, w, tail,
-                 *s.kernel())
+                 hop, *s.kernel())
     frontier_bound(int(s.scalars[0]), s.opt_lb, s.opt_n, s.opt_ptr, float(s.best_s[0]))

@@ -12,7 +12,10 @@ the same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`). Moves:
 * **or-opt**: a segment of 1-3 picks moves elsewhere in its queue;
 * **destroy and repair** (large neighbourhood): 2-4 picks close to a random one are
   removed and reinserted one by one, each at the best of a few sampled (arm, position)
-  pairs.
+  pairs, half of them next to a near neighbour;
+* **near relocate** and **near swap**: a pick moves next to, or swaps with, one of the 8
+  fruits quickest to approach from its fruit (:func:`harvestplan.planners.queue_ops.near_table`);
+  these keep large scenes improving, where a random position is almost always worse.
 
 Acceptance is simulated annealing in cycles (:class:`LNSParams`): each cycle restarts from
 the best plan seen with the temperature ``t0_frac`` of the start makespan, falling linearly
@@ -38,62 +41,15 @@ from numba import njit
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.queue_ops import (_arm_in_group, _entry, _insert, _random_arm, _remove, locate,
+                                            near_relocate, near_swap, near_table)
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays, run_from
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
+from harvestplan.sim import core
 from harvestplan.sim.plan import Plan
 
-NUM_MOVES = 6
+NUM_MOVES = 8
 REPAIR_SAMPLES = 6
-
-
-@njit(cache=True)
-def _entry(ql: np.ndarray, k: int) -> tuple[int, int]:
-    """The ``k``-th pick over all queues as (group, index)."""
-    for g in range(ql.shape[0]):
-        if k < ql[g]:
-            return g, k
-        k -= ql[g]
-    return -1, -1
-
-
-@njit(cache=True)
-def _remove(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, g: int, i: int) -> tuple[int, int]:
-    f, a = qf[g, i], qa[g, i]
-    for j in range(i, ql[g] - 1):
-        qf[g, j], qa[g, j] = qf[g, j + 1], qa[g, j + 1]
-    ql[g] -= 1
-    return f, a
-
-
-@njit(cache=True)
-def _insert(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, g: int, i: int, f: int, a: int) -> None:
-    for j in range(ql[g], i, -1):
-        qf[g, j], qa[g, j] = qf[g, j - 1], qa[g, j - 1]
-    qf[g, i], qa[g, i] = f, a
-    ql[g] += 1
-
-
-@njit(cache=True)
-def _random_arm(f: int, arms: np.ndarray, count: np.ndarray) -> int:
-    return arms[f, np.random.randint(count[f])]
-
-
-@njit(cache=True)
-def _arm_in_group(f: int, g: int, arms: np.ndarray, count: np.ndarray, arm_group: np.ndarray) -> int:
-    """A random arm of group ``g`` that reaches ``f``; -1 when none does."""
-    k = 0
-    for j in range(count[f]):
-        if arm_group[arms[f, j]] == g:
-            k += 1
-    if k == 0:
-        return -1
-    r = np.random.randint(k)
-    for j in range(count[f]):
-        if arm_group[arms[f, j]] == g:
-            if r == 0:
-                return arms[f, j]
-            r -= 1
-    return -1
 
 
 @njit(cache=True)
@@ -136,16 +92,26 @@ def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
 
 
 @njit(cache=True)
-def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, kargs) -> None:  # noqa: ANN001
-    """Reinsert removed fruits one by one, each at the best of ``samples`` random (arm, position)."""
+def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, kargs, near) -> None:  # noqa: ANN001
+    """Reinsert removed fruits one by one, each at the best of ``samples`` (arm, position) pairs.
+
+    Half the samples are random; the other half sit next to a near neighbour of the fruit.
+    """
     rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, _ag, k_max = kargs
     for r in range(num_removed):
         f = removed[r]
         best, bg, bi, ba = np.inf, -1, -1, -1
-        for _ in range(samples):
-            a = _random_arm(f, arms, count)
-            g = arm_group[a]
-            i = np.random.randint(ql[g] + 1)
+        for s in range(samples):
+            a, g, i = -1, -1, -1
+            if s % 2 == 1:
+                f2 = near[f, np.random.randint(near.shape[1])]
+                g, i = locate(qf, ql, f2) if f2 >= 0 else (-1, -1)
+                a = _arm_in_group(f, g, arms, count, arm_group) if g >= 0 else -1
+                i += np.random.randint(2)
+            if a < 0:
+                a = _random_arm(f, arms, count)
+                g = arm_group[a]
+                i = np.random.randint(ql[g] + 1)
             _insert(qf, qa, ql, g, i, f, a)
             ms = run_from(qf, qa, ql, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
                           grp_off, arm_group, k_max)
@@ -156,7 +122,7 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, k
 
 
 @njit(cache=True)
-def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> int:  # noqa: ANN001
+def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs, near) -> int:  # noqa: ANN001
     pos = kargs[6]
     total = ql.sum()
     k = min(2 + np.random.randint(3), total)
@@ -178,12 +144,12 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs) -> int:  # noqa: 
                 if qf[g, i] == removed[r]:
                     _remove(qf, qa, ql, g, i)
                     break
-    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, kargs)
+    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, kargs, near)
     return k * REPAIR_SAMPLES
 
 
 @njit(cache=True)
-def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs) -> int:  # noqa: ANN001
+def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs, near) -> int:  # noqa: ANN001
     """Apply one random move of ``kind`` in place; -1 when it did nothing, else the evaluations it made."""
     reach = kargs[10]
     total = ql.sum()
@@ -207,12 +173,16 @@ def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs) -> int:  # noqa:
         return 0 if _swap(qf, qa, ql, arms, count, arm_group, reach) else -1
     if kind == 2 or kind == 4:
         return 0 if _two_opt(qf, qa, ql, kind == 4) else -1
-    return _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs)
+    if kind == 6:
+        return 0 if near_relocate(qf, qa, ql, near, arms, count, arm_group) else -1
+    if kind == 7:
+        return 0 if near_swap(qf, qa, ql, near, reach) else -1
+    return _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs, near)
 
 
 @njit(cache=True)
 def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
-              kargs) -> tuple[float, float, int]:
+              kargs, near) -> tuple[float, float, int]:
     """``num_moves`` annealing steps on the current plan (in place); updates the best plan in place.
 
     Returns ``(current makespan, best makespan, kernel evaluations made)``.
@@ -222,7 +192,7 @@ def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms,
     evals = 0
     for _ in range(num_moves):
         cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
-        inner = _move(np.random.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, kargs)
+        inner = _move(np.random.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, kargs, near)
         if inner < 0:
             continue
         ms = run_from(cf, ca, cl, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
@@ -277,7 +247,9 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     for h in range(g):
         cq_f[h, : ql[h]], cq_a[h, : ql[h]] = qf[h, : ql[h]], qa[h, : ql[h]]
     cq_l = np.array(ql, dtype=np.int64)
-    arms, count = reach_table(state.reach, state.open_fruits())
+    fruits = state.open_fruits()
+    arms, count = reach_table(state.reach, fruits)
+    near = near_table(state.pos, fruits, (float(state.rp[core.RP_VX]), float(state.rp[core.RP_VZ])))
     kargs = (*state.kernel_args(), int(state.k_max))
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
@@ -288,7 +260,8 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
             cq_f[:], cq_a[:], cq_l[:], cur = bqf, bqa, bql, best
         seed = int(rng.integers(2**31 - 1))
         cur, best, evals = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, size,
-                                     temp0 * (1.0 - phase / p.cycle), seed, arms, count, state.arm_group, kargs)
+                                     temp0 * (1.0 - phase / p.cycle), seed, arms, count, state.arm_group, kargs,
+                                     near)
         it += 1
     return bqf, bqa, bql, float(best), it * size
 
