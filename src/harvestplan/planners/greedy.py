@@ -159,6 +159,26 @@ def greedy_plan(state: PlanningState, lookahead: int = 6) -> tuple[np.ndarray, n
                          s.reach, s.grp_off, s.k_max, int(lookahead))
 
 
+def greedy_portfolio(state: PlanningState, lookaheads: tuple[int, ...],
+                     deadline_s: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The best greedy plan over several lookaheads (the first is always run; others until ``deadline_s``).
+
+    The rule is myopic, so which lookahead wins varies from scene to scene by several percent
+    (docs/benchmarks.md); trying a few is the cheapest start a search can have.
+    ``deadline_s`` is a ``time.perf_counter()`` reading (None: run them all, deterministic).
+    """
+    import time
+
+    best = greedy_plan(state, lookaheads[0])
+    for la in lookaheads[1:]:
+        if deadline_s is not None and time.perf_counter() >= deadline_s:
+            break
+        cand = greedy_plan(state, la)
+        if cand[3] < best[3] - 1e-9:
+            best = cand
+    return best
+
+
 class GreedyPlanner(OnlinePlanner):
     """Online earliest-grasp-end rule with lookahead (see the module docstring).
 

@@ -24,9 +24,10 @@ batches of ``batch`` (one iteration of the stopping rule); the rule is checked b
 batches. Nothing reads the clock except a runtime stop, so with an iteration or evaluation
 stop the same seed gives the same plan on any machine.
 
-:class:`LNSPlanner` starts from the greedy plan; :class:`BestPlanner` (registry name
-``best``) starts from the best of greedy, tao-ga and sim-ga and is the anytime best-known
-reference used in experiments.
+:class:`LNSPlanner` starts from the best greedy plan over three lookaheads;
+:class:`BestPlanner` (registry name ``best``) starts from the best of greedy over eight
+lookaheads, tao-ga and sim-ga and is the anytime best-known reference used in experiments.
+Under a runtime stop the greedy starts get at most a quarter (lns) or half (best) of the time.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.greedy import greedy_portfolio
 from harvestplan.planners.queue_ops import (_arm_in_group, _entry, _insert, _random_arm, _remove, locate,
                                             near_relocate, near_swap, near_table)
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays, run_from
@@ -50,6 +51,8 @@ from harvestplan.sim.plan import Plan
 
 NUM_MOVES = 8
 REPAIR_SAMPLES = 6
+LNS_LOOKAHEADS = (6, 3, 0)  # greedy starts of lns (the first is the greedy planner's own)
+BEST_LOOKAHEADS = (6, 3, 0, 1, 2, 4, 9, 12)  # greedy starts of best
 
 
 @njit(cache=True)
@@ -291,8 +294,10 @@ class LNSPlanner(StatePlanner):
 
     def start(self, state: PlanningState, rng: np.random.Generator,
               stop: StoppingCriterion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The starting plan (greedy)."""
-        return greedy_plan(state)[:3]
+        """The starting plan: the best greedy plan over a few lookaheads (a runtime stop may cut the list)."""
+        budget = time_left_s(stop)
+        deadline = None if budget is None else time.perf_counter() + 0.25 * budget
+        return greedy_portfolio(state, LNS_LOOKAHEADS, deadline)[:3]
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
@@ -310,8 +315,8 @@ class LNSPlanner(StatePlanner):
 class BestPlanner(LNSPlanner):
     """The anytime best-known reference: the best of greedy, tao-ga and sim-ga, then LNS.
 
-    The GA starts run for at most ``ga_generations`` generations each (and, under a runtime
-    stop, 10 % and 30 % of the time); ``stop`` then bounds the LNS (its iterations are LNS
+    The greedy starts (eight lookaheads) get at most half of a runtime stop; the GA starts
+    run for at most ``ga_generations`` generations each (and 5 % and 15 % of a runtime stop); ``stop`` then bounds the LNS (its iterations are LNS
     batches), and a runtime term bounds the whole call.
 
     Args:
@@ -331,9 +336,10 @@ class BestPlanner(LNSPlanner):
         from harvestplan.planners.tao_ga import TaoGAPlanner
 
         budget = time_left_s(stop)
-        cands = [greedy_plan(state)[:3]]
-        for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.1),
-                               (SimGAPlanner(iterations=self.ga_generations), 0.3)):
+        deadline = None if budget is None else time.perf_counter() + 0.5 * budget
+        cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
+        for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.05),
+                               (SimGAPlanner(iterations=self.ga_generations), 0.15)):
             sub = MaxIterations(self.ga_generations) if budget is None else MaxRuntime(share * budget)
             plan, _ = planner.plan_state(state, rng, sub)
             cands.append(plan.to_arrays())
