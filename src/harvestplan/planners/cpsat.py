@@ -40,7 +40,6 @@ from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_ar
 from harvestplan.planners.stop import MaxRuntime, StoppingCriterion, time_left_s
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
 from harvestplan.sim.plan import Plan
 
 __all__ = ["CPSATOutcome", "CPSATPlanner", "Relaxation", "analytic_bound", "lower_bound", "orders_to_plan",
@@ -244,6 +243,6 @@ class CPSATPlanner(StatePlanner):
         info: dict[str, Any] = {"status": out.status, "cp_bound_s": out.cp_bound_s, "analytic_bound_s": out.analytic_s,
                                 "relaxed_makespan_s": out.relaxed_s, "decoded_makespan_s": decoded_ms,
                                 "solve_time_s": time.perf_counter() - t0}
-        if state.misc[core.MI_STEPS] == 0 and state.now_s == 0.0:
+        if state.steps == 0 and state.now_s == 0.0:
             info["lower_bound_s"] = out.lower_bound_s
         return plan_from_arrays(qf, qa, ql), info

@@ -24,7 +24,6 @@ from harvestplan.planners import exact_search as xs
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion
-from harvestplan.sim import core
 from harvestplan.sim.plan import Plan
 
 
@@ -80,10 +79,11 @@ class ExactPlanner(StatePlanner):
         t0 = time.perf_counter()
         qf, qa, ql = self.incumbent(state, rng)
         start_ms = state.makespan(qf, qa, ql)
-        search = xs.new_search(state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc, start_ms)
-        w, tail = xs.fruit_times(state.pos, state.rp)
-        hop = xs.z_hops(state.pos, state.reach, state.grp_off, state.rp)
-        args = (state.rp, state.pos, state.need, state.drop, state.appear, state.reach, state.grp_off, w, tail, hop)
+        root = state.kernel
+        search = xs.new_search(root, start_ms)
+        w, tail = xs.fruit_times(root.pos, root.rp)
+        hop = xs.z_hops(root.pos, root.reach, root.grp_off, root.rp)
+        args = (root, w, tail, hop)
         evals = 0
         while search.scalars[2] == 0 and not stop(float(search.best_s[0]), evals):
             before = int(search.scalars[4])
@@ -101,7 +101,7 @@ class ExactPlanner(StatePlanner):
                                 "nodes": int(search.scalars[3]), "start_makespan_s": start_ms,
                                 "predicted_makespan_s": best_ms, "proven_bound_s": bound,
                                 "search_time_s": time.perf_counter() - t0}
-        if state.misc[core.MI_STEPS] == 0 and state.now_s == 0.0:
+        if state.steps == 0 and state.now_s == 0.0:
             info["lower_bound_s"] = bound
             if optimal:
                 info["optimum_s"] = best_ms

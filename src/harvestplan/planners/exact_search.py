@@ -32,6 +32,8 @@ from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
+from harvestplan.sim import state as ks
+from harvestplan.sim.state import KernelState
 
 PRUNE_EPS_S = 1e-9
 
@@ -54,7 +56,7 @@ def z_hops(pos: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, rp: np.ndarr
             for h in range(n):
                 if h != f and reach[h, grp_off[g]:grp_off[g + 1]].any():
                     d = min(d, abs(pos[h, 2] - pos[f, 2]))
-            hop[g, f] = 0.0 if d == np.inf else axis_time(d, rp[core.RP_VZ], rp[core.RP_AZ])
+            hop[g, f] = 0.0 if d == np.inf else axis_time(d, ks.speeds_mps(rp)[2], ks.accels_mps2(rp)[2])
     return hop
 
 
@@ -70,42 +72,42 @@ def _sum_largest(values: np.ndarray, k: int) -> float:
 
 
 @njit(cache=True)
-def node_bound(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, misc: np.ndarray, w: np.ndarray,
-               tail: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, hop: np.ndarray) -> float:
-    """A lower bound on the makespan of every completion of a state; ``inf`` when none exists.
+def node_bound(s: KernelState, w: np.ndarray, tail: np.ndarray, hop: np.ndarray) -> float:
+    """A lower bound on the makespan of every completion of state ``s``; ``inf`` when none exists.
 
     ``w [n]`` is each fruit's shortest beam hold (extend + grasp), ``tail [n]`` its retract +
     place, ``hop [G, n]`` the beam hops of :func:`z_hops`. Terms (docs/lower_bound.md,
-    "The exact planner's node bound"): the committed
-    makespan; per fruit, the earliest free unfinished group that reaches it plus ``w + tail``;
-    per group, its free time plus the holds and beam hops of the fruits only it can still
-    reach (less the largest hop) plus their shortest tail; over the unfinished groups, the
-    mean of free times plus all holds and hops (less the ``|U|`` largest) plus one shortest tail.
+    "The exact planner's node bound"): the committed makespan; per fruit, the earliest free
+    unfinished group that reaches it plus ``w + tail``; per group, its free time plus the holds
+    and beam hops of the fruits only it can still reach (less the largest hop) plus their
+    shortest tail; over the unfinished groups, the mean of free times plus all holds and hops
+    (less the ``|U|`` largest) plus one shortest tail.
     """
-    num_groups = grp_f.shape[0]
+    reach, grp_off = s.reach, s.grp_off
+    num_groups = grp_off.shape[0] - 1
     num_arms = reach.shape[1]
-    lb = misc[core.MI_MAKESPAN]
+    lb = ks.makespan_s(s)
     load = np.zeros(num_groups)
     hop_max = np.zeros(num_groups)
     tail_g = np.full(num_groups, np.inf)
     t_sum, num_open = 0.0, 0
     for g in range(num_groups):
-        if grp_i[g, core.GI_DONE] == 0:
-            t_sum += grp_f[g, core.GF_FREE]
+        if not ks.group_finished(s, g):
+            t_sum += ks.group_free_s(s, g)
             num_open += 1
     total_w, min_tail, left = 0.0, np.inf, 0
-    cheapest = np.zeros(fruit_i.shape[0])
-    for f in range(fruit_i.shape[0]):
-        if core.is_terminal_status(fruit_i[f, core.FI_STATUS], num_arms) or fruit_i[f, core.FI_INFLIGHT] == 1:
+    cheapest = np.zeros(reach.shape[0])
+    for f in range(reach.shape[0]):
+        if ks.is_finished(ks.fruit_status(s, f), num_arms) or ks.fruit_in_flight(s, f):
             continue
         reachable, owners, owner, first, h_min = False, 0, -1, np.inf, np.inf
         for g in range(num_groups):
             mine = reach[f, grp_off[g]:grp_off[g + 1]].any()
             reachable = reachable or mine
-            if mine and grp_i[g, core.GI_DONE] == 0:
+            if mine and not ks.group_finished(s, g):
                 owners += 1
                 owner = g
-                first = min(first, grp_f[g, core.GF_FREE])
+                first = min(first, ks.group_free_s(s, g))
                 h_min = min(h_min, hop[g, f])
         if not reachable:
             continue  # an invalid target: no plan picks it
@@ -121,8 +123,8 @@ def node_bound(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, misc: 
             hop_max[owner] = max(hop_max[owner], hop[owner, f])
             tail_g[owner] = min(tail_g[owner], tail[f])
     for g in range(num_groups):
-        if grp_i[g, core.GI_DONE] == 0 and load[g] > 0:
-            lb = max(lb, grp_f[g, core.GF_FREE] + load[g] - hop_max[g] + tail_g[g])
+        if not ks.group_finished(s, g) and load[g] > 0:
+            lb = max(lb, ks.group_free_s(s, g) + load[g] - hop_max[g] + tail_g[g])
     if left > 0 and num_open > 0:
         largest = _sum_largest(cheapest[:left], num_open)  # the hops from each group's start
         lb = max(lb, (t_sum + total_w - largest + min_tail) / num_open)
@@ -135,10 +137,12 @@ def fruit_times(pos: np.ndarray, rp: np.ndarray) -> tuple[np.ndarray, np.ndarray
     n = pos.shape[0]
     w = np.empty(n)
     tail = np.empty(n)
+    t_grasp, t_place = ks.grasp_place_s(rp)
+    vy, ay = ks.speeds_mps(rp)[1], ks.accels_mps2(rp)[1]
     for f in range(n):
-        t_ext = axis_time(pos[f, 1], rp[core.RP_VY], rp[core.RP_AY])
-        w[f] = t_ext + rp[core.RP_TGRASP]
-        tail[f] = t_ext + rp[core.RP_TPLACE]
+        t_ext = axis_time(pos[f, 1], vy, ay)
+        w[f] = t_ext + t_grasp
+        tail[f] = t_ext + t_place
     return w, tail
 
 
@@ -178,10 +182,10 @@ class SearchArrays:
                 self.best_s)
 
 
-def new_search(arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, misc: np.ndarray,
-               incumbent_s: float) -> SearchArrays:
+def new_search(root: KernelState, incumbent_s: float) -> SearchArrays:
     """Search arrays with the root state at depth 0 (not yet expanded) and an incumbent makespan."""
-    n, num_arms, num_groups = fruit_i.shape[0], arm_f.shape[0], grp_f.shape[0]
+    arm_f, grp_f, grp_i, fruit_i, misc = ks.dynamic_arrays(root)
+    n, num_arms, num_groups = ks.num_fruits(root), ks.num_arms(root), ks.num_groups(root)
     depth, k = n + num_groups + 2, n * num_arms + 1
 
     def stack(a: np.ndarray) -> np.ndarray:
@@ -197,69 +201,71 @@ def new_search(arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i:
 
 
 @njit(cache=True)
-def _copy_node(d: int, arm_f, grp_f, grp_i, fruit_i, misc) -> None:  # noqa: ANN001
+def _node(st: KernelState, d: int, arm_f, grp_f, grp_i, fruit_i, misc) -> KernelState:  # noqa: ANN001
+    """The state at depth ``d``: the static fields of ``st`` with that depth's dynamic arrays (views)."""
+    return KernelState(st.rp, st.pos, st.need, st.drop, st.appear, st.reach, st.grp_off, st.arm_group, arm_f[d],
+                       grp_f[d], grp_i[d], fruit_i[d], misc[d])
+
+
+@njit(cache=True)
+def _apply(st: KernelState, d: int, g: int, f: int, a: int, arm_f, grp_f, grp_i, fruit_i, misc, out) -> KernelState:  # noqa: ANN001
+    """State at depth ``d + 1``: depth ``d``'s with option (f, a) of group ``g`` applied (f < 0: finish ``g``)."""
     arm_f[d + 1] = arm_f[d]
     grp_f[d + 1] = grp_f[d]
     grp_i[d + 1] = grp_i[d]
     fruit_i[d + 1] = fruit_i[d]
     misc[d + 1] = misc[d]
-
-
-@njit(cache=True)
-def _apply(d: int, g: int, f: int, a: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, out) -> None:  # noqa: ANN001
-    """State at depth ``d + 1``: depth ``d``'s with option (f, a) of group ``g`` applied."""
-    _copy_node(d, arm_f, grp_f, grp_i, fruit_i, misc)
+    child = _node(st, d + 1, arm_f, grp_f, grp_i, fruit_i, misc)
     if f < 0:
-        grp_i[d + 1, g, core.GI_DONE] = 1
+        ks.finish_group(child, g)
     else:
-        core.commit(g, f, a, grp_f[d + 1, g, core.GF_FREE], rp, arm_f[d + 1], grp_f[d + 1], grp_i[d + 1],
-                    fruit_i[d + 1], pos, grp_off, misc[d + 1], out)
+        core.commit(child, g, f, a, ks.group_free_s(child, g), out)
+    return child
 
 
 @njit(cache=True)
-def _can_finish(g: int, t: float, grp_i, fruit_i, appear, reach, grp_off) -> bool:  # noqa: ANN001
+def _can_finish(s: KernelState, g: int, t: float) -> bool:
     """Every fruit still to pick is reachable by an unfinished group other than ``g``."""
-    num_arms = reach.shape[1]
-    for f in range(fruit_i.shape[0]):
-        if not core.is_available(f, t, fruit_i, appear, num_arms):
+    reach, grp_off = s.reach, s.grp_off
+    for f in range(reach.shape[0]):
+        if not ks.is_available(s, f, t) or not reach[f].any():
             continue
         ok = False
-        for h in range(grp_i.shape[0]):
-            if h != g and grp_i[h, core.GI_DONE] == 0:
-                for b in range(grp_off[h], grp_off[h + 1]):
-                    if reach[f, b]:
-                        ok = True
-        if not ok and reach[f].any():
+        for h in range(grp_off.shape[0] - 1):
+            if h != g and not ks.group_finished(s, h) and reach[f, grp_off[h]:grp_off[h + 1]].any():
+                ok = True
+        if not ok:
             return False
     return True
 
 
 @njit(cache=True)
-def _expand(d: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, w, tail, hop,  # noqa: ANN001
+def _expand(st: KernelState, d: int, arm_f, grp_f, grp_i, fruit_i, misc, w, tail, hop,  # noqa: ANN001
             opt_f, opt_a, opt_lb, opt_n, opt_ptr, out) -> int:
     """Generate and sort the options of the node at depth ``d``; returns the deciding group (-1: a leaf)."""
-    g = core.next_decision(grp_f[d], grp_i[d], fruit_i[d], need, drop, appear, reach, grp_off)
+    node = _node(st, d, arm_f, grp_f, grp_i, fruit_i, misc)
+    g = core.next_decision(node)
     opt_ptr[d] = 0
     if g < 0:
         opt_n[d] = 0
         return -1
-    t = grp_f[d, g, core.GF_FREE]
-    num_arms = reach.shape[1]
+    t = ks.group_free_s(node, g)
+    reach, grp_off = st.reach, st.grp_off
     k = 0
     lbs = np.empty(opt_f.shape[1])
-    for f in range(fruit_i.shape[1]):
-        if not core.is_available(f, t, fruit_i[d], appear, num_arms):
+    for f in range(reach.shape[0]):
+        if not ks.is_available(node, f, t):
             continue
         for a in range(grp_off[g], grp_off[g + 1]):
             if reach[f, a]:
-                _apply(d, g, f, a, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, out)
+                child = _apply(st, d, g, f, a, arm_f, grp_f, grp_i, fruit_i, misc, out)
                 opt_f[d, k], opt_a[d, k] = f, a
-                lbs[k] = node_bound(grp_f[d + 1], grp_i[d + 1], fruit_i[d + 1], misc[d + 1], w, tail, reach, grp_off, hop)
+                lbs[k] = node_bound(child, w, tail, hop)
                 k += 1
-    if _can_finish(g, t, grp_i[d], fruit_i[d], appear, reach, grp_off):
-        _apply(d, g, -1, g, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, out)
+    if _can_finish(node, g, t):
+        child = _apply(st, d, g, -1, g, arm_f, grp_f, grp_i, fruit_i, misc, out)
         opt_f[d, k], opt_a[d, k] = -1, g
-        lbs[k] = node_bound(grp_f[d + 1], grp_i[d + 1], fruit_i[d + 1], misc[d + 1], w, tail, reach, grp_off, hop)
+        lbs[k] = node_bound(child, w, tail, hop)
         k += 1
     order = np.argsort(lbs[:k], kind="mergesort")
     sf, sa = opt_f[d, :k].copy(), opt_a[d, :k].copy()
@@ -270,11 +276,11 @@ def _expand(d: int, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, app
 
 
 @njit(cache=True)
-def search_chunk(max_nodes: int, rp, pos, need, drop, appear, reach, grp_off, w, tail, hop,  # noqa: ANN001
+def search_chunk(max_nodes: int, st: KernelState, w, tail, hop,  # noqa: ANN001
                  arm_f, grp_f, grp_i, fruit_i, misc, opt_f, opt_a, opt_lb, opt_n, opt_ptr, path_f, path_a,
                  best_f, best_a, scalars, best_s) -> None:
     """Run up to ``max_nodes`` node expansions of the depth-first branch and bound (state in the arrays)."""
-    out = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (reach.shape[1] + grp_f.shape[1]))
+    out = np.zeros(core.out_size(st.reach.shape[1], st.grp_off.shape[0] - 1))
     depth = scalars[0]
     nodes = 0
     while nodes < max_nodes and scalars[2] == 0:
@@ -282,12 +288,13 @@ def search_chunk(max_nodes: int, rp, pos, need, drop, appear, reach, grp_off, w,
         if opt_n[d] < 0:  # a new node: expand it
             nodes += 1
             scalars[4] += 1
-            g = _expand(d, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, w, tail,
-                        hop, opt_f, opt_a, opt_lb, opt_n, opt_ptr, out)
+            g = _expand(st, d, arm_f, grp_f, grp_i, fruit_i, misc, w, tail, hop, opt_f, opt_a, opt_lb, opt_n,
+                        opt_ptr, out)
             scalars[4] += opt_n[d]
             if g < 0:
-                core.resolve(np.inf, grp_f[d], grp_i[d], fruit_i[d], need, drop, reach.shape[1])
-                ms = misc[d, core.MI_MAKESPAN]
+                leaf = _node(st, d, arm_f, grp_f, grp_i, fruit_i, misc)
+                core.resolve(leaf, np.inf)
+                ms = ks.makespan_s(leaf)
                 if ms < best_s[0] - PRUNE_EPS_S:
                     best_s[0] = ms
                     best_f[:d] = path_f[:d]
@@ -297,12 +304,8 @@ def search_chunk(max_nodes: int, rp, pos, need, drop, appear, reach, grp_off, w,
         if i < opt_n[d] and opt_lb[d, i] < best_s[0] - PRUNE_EPS_S:
             opt_ptr[d] = i + 1
             f, a = opt_f[d, i], opt_a[d, i]
-            g = a if f < 0 else 0
-            if f >= 0:
-                for h in range(grp_off.shape[0] - 1):
-                    if grp_off[h] <= a < grp_off[h + 1]:
-                        g = h
-            _apply(d, g, f, a, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, out)
+            g = a if f < 0 else st.arm_group[a]
+            _apply(st, d, g, f, a, arm_f, grp_f, grp_i, fruit_i, misc, out)
             path_f[d], path_a[d] = f, a
             depth = d + 1
             opt_n[depth] = -1
@@ -330,9 +333,9 @@ def frontier_bound(depth: int, opt_lb: np.ndarray, opt_n: np.ndarray, opt_ptr: n
 
 def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (imported lazily: no cycle)
     """Compile the search kernels on a small state (see :mod:`harvestplan.planners.warmup`)."""
-    s = new_search(state.arm_f, state.grp_f, state.grp_i, state.fruit_i, state.misc, np.inf)
-    w, tail = fruit_times(state.pos, state.rp)
-    hop = z_hops(state.pos, state.reach, state.grp_off, state.rp)
-    search_chunk(10, state.rp, state.pos, state.need, state.drop, state.appear, state.reach, state.grp_off, w, tail,
-                 hop, *s.kernel())
+    root = state.kernel
+    s = new_search(root, np.inf)
+    w, tail = fruit_times(root.pos, root.rp)
+    hop = z_hops(root.pos, root.reach, root.grp_off, root.rp)
+    search_chunk(10, root, w, tail, hop, *s.kernel())
     frontier_bound(int(s.scalars[0]), s.opt_lb, s.opt_n, s.opt_ptr, float(s.best_s[0]))

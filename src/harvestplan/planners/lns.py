@@ -1,7 +1,7 @@
 """Simulator-in-the-loop local search: improve any plan within a time budget.
 
 The search works on plans in kernel form (one queue of (fruit, arm) per group) and scores
-every candidate with the simulator kernel (:func:`harvestplan.planners.state.run_from`,
+every candidate with the simulator kernel (:func:`harvestplan.sim.core.run_plan_from`,
 the same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`). Moves:
 
 * **relocate** (remove and reinsert): one pick moves to a random position of any queue,
@@ -44,10 +44,12 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
 from harvestplan.planners.queue_ops import (_arm_in_group, _entry, _insert, _random_arm, _remove, locate,
                                             near_relocate, near_swap, near_table)
-from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays, run_from
+from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
-from harvestplan.sim import core
+from harvestplan.sim import state as ks
+from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
+from harvestplan.sim.state import KernelState
 
 NUM_MOVES = 8
 REPAIR_SAMPLES = 6
@@ -95,18 +97,18 @@ def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
 
 
 @njit(cache=True)
-def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, kargs, near) -> None:  # noqa: ANN001
+def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s: KernelState, k_max: int,  # noqa: ANN001
+            near) -> None:
     """Reinsert removed fruits one by one, each at the best of ``samples`` (arm, position) pairs.
 
     Half the samples are random; the other half sit next to a near neighbour of the fruit.
     """
-    rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, _ag, k_max = kargs
     for r in range(num_removed):
         f = removed[r]
         best, bg, bi, ba = np.inf, -1, -1, -1
-        for s in range(samples):
+        for k in range(samples):
             a, g, i = -1, -1, -1
-            if s % 2 == 1:
+            if k % 2 == 1:
                 f2 = near[f, np.random.randint(near.shape[1])]
                 g, i = locate(qf, ql, f2) if f2 >= 0 else (-1, -1)
                 a = _arm_in_group(f, g, arms, count, arm_group) if g >= 0 else -1
@@ -116,8 +118,7 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, k
                 g = arm_group[a]
                 i = np.random.randint(ql[g] + 1)
             _insert(qf, qa, ql, g, i, f, a)
-            ms = run_from(qf, qa, ql, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
-                          grp_off, arm_group, k_max)
+            ms = run_plan_from(s, qf, qa, ql, k_max)
             _remove(qf, qa, ql, g, i)
             if ms < best:
                 best, bg, bi, ba = ms, g, i, a
@@ -125,8 +126,8 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, k
 
 
 @njit(cache=True)
-def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs, near) -> int:  # noqa: ANN001
-    pos = kargs[6]
+def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near) -> int:  # noqa: ANN001
+    pos = s.pos
     total = ql.sum()
     k = min(2 + np.random.randint(3), total)
     g0, i0 = _entry(ql, np.random.randint(total))
@@ -147,14 +148,14 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs, near) -> int:  # 
                 if qf[g, i] == removed[r]:
                     _remove(qf, qa, ql, g, i)
                     break
-    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, kargs, near)
+    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, s, k_max, near)
     return k * REPAIR_SAMPLES
 
 
 @njit(cache=True)
-def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs, near) -> int:  # noqa: ANN001
+def _move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near) -> int:  # noqa: ANN001
     """Apply one random move of ``kind`` in place; -1 when it did nothing, else the evaluations it made."""
-    reach = kargs[10]
+    reach = s.reach
     total = ql.sum()
     if total == 0:
         return -1
@@ -180,26 +181,24 @@ def _move(kind: int, qf, qa, ql, arms, count, arm_group, kargs, near) -> int:  #
         return 0 if near_relocate(qf, qa, ql, near, arms, count, arm_group) else -1
     if kind == 7:
         return 0 if near_swap(qf, qa, ql, near, reach) else -1
-    return _destroy_repair(qf, qa, ql, arms, count, arm_group, kargs, near)
+    return _destroy_repair(qf, qa, ql, arms, count, arm_group, s, k_max, near)
 
 
 @njit(cache=True)
 def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
-              kargs, near) -> tuple[float, float, int]:
+              s: KernelState, k_max: int, near) -> tuple[float, float, int]:
     """``num_moves`` annealing steps on the current plan (in place); updates the best plan in place.
 
     Returns ``(current makespan, best makespan, kernel evaluations made)``.
     """
     np.random.seed(seed)
-    rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach, grp_off, _ag, k_max = kargs
     evals = 0
     for _ in range(num_moves):
         cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
-        inner = _move(np.random.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, kargs, near)
+        inner = _move(np.random.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, s, k_max, near)
         if inner < 0:
             continue
-        ms = run_from(cf, ca, cl, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,
-                      grp_off, arm_group, k_max)
+        ms = run_plan_from(s, cf, ca, cl, k_max)
         evals += inner + 1
         if ms <= cur or (temp > 0 and np.random.random() < math.exp(-(ms - cur) / temp)):
             qf[:], qa[:], ql[:] = cf, ca, cl
@@ -252,8 +251,8 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     cq_l = np.array(ql, dtype=np.int64)
     fruits = state.open_fruits()
     arms, count = reach_table(state.reach, fruits)
-    near = near_table(state.pos, fruits, (float(state.rp[core.RP_VX]), float(state.rp[core.RP_VZ])))
-    kargs = (*state.kernel_args(), int(state.k_max))
+    vx, _vy, vz = ks.speeds_mps(state.rp)
+    near = near_table(state.pos, fruits, (float(vx), float(vz)))
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
     it, evals, temp0 = 0, 1, p.t0_frac * cur
@@ -263,8 +262,8 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
             cq_f[:], cq_a[:], cq_l[:], cur = bqf, bqa, bql, best
         seed = int(rng.integers(2**31 - 1))
         cur, best, evals = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, size,
-                                     temp0 * (1.0 - phase / p.cycle), seed, arms, count, state.arm_group, kargs,
-                                     near)
+                                     temp0 * (1.0 - phase / p.cycle), seed, arms, count, state.arm_group,
+                                     state.kernel, int(state.k_max), near)
         it += 1
     return bqf, bqa, bql, float(best), it * size
 
