@@ -10,21 +10,19 @@ from hypothesis import strategies as st
 from numba import njit
 
 from harvestplan.planners.registry import get_planner
-from harvestplan.planners.state import PlanningState, run_from
+from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.scene import Scene
+from harvestplan.sim.core import run_plan_from
 
 from planner_helpers import static_scene
 
 
 @njit(cache=True)
-def _best_of(plans_f, plans_a, plans_l, rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop, appear, reach,  # noqa: ANN001
-             grp_off, arm_group, k_max) -> float:
+def _best_of(plans_f, plans_a, plans_l, s, k_max):  # noqa: ANN001, ANN202
     best = np.inf
     for p in range(plans_f.shape[0]):
-        ms = run_from(plans_f[p], plans_a[p], plans_l[p], rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, need, drop,
-                      appear, reach, grp_off, arm_group, k_max)
-        best = min(best, ms)
+        best = min(best, run_plan_from(s, plans_f[p], plans_a[p], plans_l[p], k_max))
     return best
 
 
@@ -45,10 +43,7 @@ def exhaustive_optimum(state: PlanningState) -> float:
             pf.append(qf)
             pa.append(qa)
             pl.append([len(q) for q in orders])
-    s = state
-    return float(_best_of(np.array(pf), np.array(pa), np.array(pl, dtype=np.int64), s.rp, s.arm_f, s.grp_f, s.grp_i,
-                          s.fruit_i, s.misc, s.pos, s.need, s.drop, s.appear, s.reach, s.grp_off, s.arm_group,
-                          s.k_max))
+    return float(_best_of(np.array(pf), np.array(pa), np.array(pl, dtype=np.int64), state.kernel, state.k_max))
 
 
 # fruits anywhere in the paper robot's reach, the shared band included (x, y, z in metres)
