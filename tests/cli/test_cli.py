@@ -97,3 +97,39 @@ def test_usage_errors_exit_2(capsys):
     assert main(["render", "--plan", "x.json", "--fps", "0"]) == 2
     assert main(["--help"]) == 0
     assert "demo" in capsys.readouterr().out
+
+
+def test_demo_twice_gives_identical_files(tmp_path, capsys):
+    """Two demo runs with an iteration stop write byte-identical comparison, summary and plan_best files."""
+    folders = []
+    for k in range(2):
+        args = ["demo", "-p", "greedy", "-p", "lns", "-p", "exact", "--stop", "iterations=3",
+                "--out", str(tmp_path / str(k)), "--json"]
+        assert main(args) == 0
+        data = json.loads(capsys.readouterr().out)
+        folders.append(tmp_path / str(k) / data["files"]["plan"].split("/")[-2])
+    for name in ("comparison.csv", "summary.json", "plan_best.json"):
+        assert (folders[0] / name).read_bytes() == (folders[1] / name).read_bytes(), name
+    assert "planning_time_s" not in (folders[0] / "comparison.csv").read_text()
+
+
+def test_stop_values_are_checked(tmp_path, capsys):
+    """--stop and --time-limit refuse inf, NaN and negative values with one error line and exit 2."""
+    for args in (["--stop", "iterations=inf"], ["--stop", "runtime=nan"], ["--stop", "evaluations=-1"],
+                 ["--time-limit", "-2"], ["--stop", "speed=3"]):
+        assert main(["plan", "--planner", "lns", "--out", str(tmp_path / "p.json"), *args]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error:")
+    assert not (tmp_path / "p.json").exists()
+
+
+def test_plan_json_reports_bound_and_gap(tmp_path, capsys):
+    """plan --json gives every static plan a proven bound and its gap; exact adds the optimum on a small scene."""
+    scene = tmp_path / "s.csv"
+    scene.write_text("x_m,y_m,z_m\n0.3,0.1,0.4\n0.8,0.15,1.0\n0.5,0.2,1.6\n0.6,0.1,0.3\n")
+    assert main(["plan", "--planner", "greedy", "--scene", str(scene), "--out", str(tmp_path / "g.json"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert 0 < data["lower_bound_s"] <= data["makespan_s"] and data["gap"] >= 0 and data["optimum_s"] is None
+    assert main(["plan", "--planner", "exact", "--scene", str(scene), "--out", str(tmp_path / "e.json"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert abs(data["optimum_s"] - data["makespan_s"]) < 1e-9 and abs(data["gap"]) < 1e-9
