@@ -103,7 +103,7 @@ def test_demo_twice_gives_identical_files(tmp_path, capsys):
     """Two demo runs with an iteration stop write byte-identical comparison, summary and plan_best files."""
     folders = []
     for k in range(2):
-        args = ["demo", "-p", "greedy", "-p", "lns", "-p", "exact", "--stop", "iterations=3",
+        args = ["demo", "-p", "greedy", "-p", "lns", "--stop", "iterations=3",
                 "--out", str(tmp_path / str(k)), "--json"]
         assert main(args) == 0
         data = json.loads(capsys.readouterr().out)

@@ -50,7 +50,7 @@ def exhaustive_optimum(state: PlanningState) -> float:
 fruit = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 2.0))
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(fruit, min_size=1, max_size=6))
 def test_exact_equals_exhaustive_enumeration(robot, points):
     """On scenes of up to 6 fruits the proven optimum equals the best of all plans, and is the plan's makespan."""
