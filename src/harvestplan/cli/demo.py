@@ -13,11 +13,24 @@ import typer
 from rich.progress import Progress
 from rich.table import Table
 
-from harvestplan.cli.common import (STOP_HELP, TIME_LIMIT_HELP, build_stop, console, emit_json, get_robot, get_scene,
-                                    out_console, run_dir)
+from harvestplan.cli.common import (
+    STOP_HELP,
+    TIME_LIMIT_HELP,
+    JsonOption,
+    RobotOption,
+    build_stop,
+    console,
+    emit_json,
+    files_record,
+    get_robot,
+    get_scene,
+    json_record,
+    out_console,
+    run_dir,
+)
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import PlanResult
-from harvestplan.planners.registry import available_planners, get_planner
+from harvestplan.planners.registry import get_planner, usable_planners
 from harvestplan.util.files import atomic_write_text
 
 # the planners a first look compares (others: `harvestplan planners`, run with --planner NAME)
@@ -77,7 +90,7 @@ def _bounds(results: list[PlanResult], rb, sc) -> tuple[float | None, float | No
 def demo(
     planner: Annotated[list[str] | None, typer.Option("--planner", "-p", help="Planner(s) to run (repeatable); default: all registered.")] = None,
     scene: Annotated[Path | None, typer.Option(help="Scene file (.csv/.json); default: the built-in 25-fruit scene.")] = None,
-    robot: Annotated[str, typer.Option(help="Robot: built-in name (paper, apple12) or TOML file.")] = "paper",
+    robot: RobotOption = "paper",
     num_fruits: Annotated[int | None, typer.Option(help="Generate a scene with this many fruits instead.")] = None,
     kind: Annotated[str, typer.Option(help="Generator for --num-fruits: uniform or clustered.")] = "clustered",
     dynamic: Annotated[bool, typer.Option(help="Fruits may need two attempts (the paper's dynamic setting).")] = False,
@@ -85,7 +98,7 @@ def demo(
     stop: Annotated[list[str] | None, typer.Option("--stop", help=STOP_HELP + f" Default: {DEMO_STOP}.")] = None,
     time_limit: Annotated[float | None, typer.Option("--time-limit", help=TIME_LIMIT_HELP + " Replaces the default stop.")] = None,
     out: Annotated[Path, typer.Option(help="Folder under which a new run folder is created.")] = Path("harvestplan-out"),
-    json_out: Annotated[bool, typer.Option("--json", help="Print the results as JSON on stdout.")] = False,
+    json_out: JsonOption = False,
 ) -> None:
     """Run every planner on a scene, print a comparison table, and write a Gantt chart and paths plot.
 
@@ -99,8 +112,8 @@ def demo(
     rule = build_stop(stop if (stop or time_limit is not None) else [DEMO_STOP], time_limit)
     rb = get_robot(robot)
     sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
-    registered = available_planners()
-    names = planner or [n for n in DEMO_PLANNERS if n in registered]
+    usable = usable_planners()
+    names = planner or [n for n in DEMO_PLANNERS if n in usable]
     results = _run_planners(names, bool(planner), rb, sc, seed, rule)
     lower_bound, optimum = _bounds(results, rb, sc)
     rows = [{"planner": r.planner, **{k: v for k, v in r.result.to_dict().items() if not isinstance(v, (tuple, dict, list))}}
@@ -113,9 +126,8 @@ def demo(
     plot_gantt(best.result, rb, files["gantt"], title=f"{best.planner}: makespan {best.result.makespan_s:.1f} s")
     plot_paths(best.result, rb, sc, files["paths"], title=f"{best.planner}: end-effector paths")
     if json_out:
-        emit_json({"scene": sc.name, "robot": rb.name, "lower_bound_s": lower_bound, "optimum_s": optimum,
-                   "stop": repr(rule), "results": rows, "best": best.planner,
-                   "files": {k: str(v) for k, v in files.items()}})
+        record = {**_comparison(rb, sc, rows, best, lower_bound), "optimum_s": optimum, "stop": repr(rule)}
+        emit_json("comparison", {**record, "files": files_record(files)})
         return
     out_console.print(f"robot [bold]{rb.name}[/] ({rb.num_arms} arms), scene [bold]{sc.name}[/] ({sc.num_fruits} fruits"
                       f"{', dynamic' if dynamic else ''}), stop {rule!r}")
@@ -123,6 +135,12 @@ def demo(
     out_console.print(f"best: [bold]{best.planner}[/]\n{best.result.summary()}")
     for label, path in files.items():
         out_console.print(f"{label:>8}: {path}")
+
+
+def _comparison(rb, sc, rows: list[dict], best: PlanResult, lower_bound: float | None) -> dict:  # noqa: ANN001
+    """The comparison record (``harvestplan.comparison/1``, also the run folder's summary.json)."""
+    return {"robot": rb.name, "scene": sc.name, "num_fruits": sc.num_fruits, "lower_bound_s": lower_bound,
+            "best": best.planner, "results": rows}
 
 
 def _csv(rows: list[dict]) -> str:
@@ -148,7 +166,9 @@ def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, see
     atomic_write_text(files["table"], _csv(steady))
     atomic_write_text(files["timing"], _csv([{"planner": r["planner"], "calc_s": r["planning_time_s"]} for r in rows]))
     write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed, reproducible=True)
-    atomic_write_text(files["summary"], json.dumps({**extra, "best": best.planner, "results": steady}, indent=1))
+    summary = json_record("comparison", {**_comparison(rb, sc, steady, best, extra["lower_bound_s"]),
+                                         "optimum_s": extra["optimum_s"], "stop": extra["stop"]})
+    atomic_write_text(files["summary"], json.dumps(summary, indent=1))
     return files
 
 

@@ -34,9 +34,15 @@ def plan_quality(result: PlanResult, robot: Robot, scene: Scene, bound_s: float 
         robot, scene: What it planned for.
         bound_s: A bound already known for this scene (for example the best of several planners).
     """
+    return quality_of(result.result.makespan_s, result.lower_bound_s, result.info, robot, scene, bound_s)
+
+
+def quality_of(makespan_s: float, planner_bound_s: float | None, info: dict[str, Any], robot: Robot, scene: Scene,
+               bound_s: float | None = None) -> dict[str, Any]:
+    """:func:`plan_quality` from the parts of a result (a makespan, the planner's bound and info)."""
     if scene.is_dynamic:
         return {"lower_bound_s": None, "gap": None, "optimum_s": None}
-    known = [b for b in (result.lower_bound_s, bound_s) if b is not None]
+    known = [b for b in (planner_bound_s, bound_s) if b is not None]
     lb = max(known) if known else analytic_lower_bound(robot, scene)
-    gap = None if lb is None or lb <= 0 else result.result.makespan_s / lb - 1.0
-    return {"lower_bound_s": lb, "gap": gap, "optimum_s": result.info.get("optimum_s")}
+    gap = None if lb is None or lb <= 0 else makespan_s / lb - 1.0
+    return {"lower_bound_s": lb, "gap": gap, "optimum_s": info.get("optimum_s")}

@@ -8,10 +8,8 @@ queue has run out waits for the next event instead, :meth:`Simulator.yield_turn`
 group waits and some available fruit is not in the rest of the plan (an attempt has failed,
 MODEL.md sec. 6, or a new fruit was detected), it replans **all** available fruits from the
 simulator's current state (:meth:`PlanningState.from_simulator`: current arm and beam poses
-and busy times; hidden facts replaced by the planner's assumptions). Each planning call gets
-a fresh copy of a stopping rule: the caller's ``stop`` when given (so an iteration stop makes
-the whole run reproducible), else ``replan_stop`` for the replans and the planner's default
-for the first plan.
+and busy times; hidden facts replaced by the planner's assumptions) within
+``replan_stop`` (or the caller's ``stop``), a fresh copy per call.
 
 ``replan=False`` reproduces the paper's GA behaviour (Table 3): the fixed plan does not react
 to failures, so failed fruits stay on the tree. Its result equals the wrapped planner's
@@ -50,45 +48,64 @@ class ReplanPlanner(Planner):
         self.base = base
         self.replan = bool(replan)
         self.replan_stop = replan_stop
+        self._template = replan_stop
         self.name = name or (f"{base.name}-replan" if replan else base.name)
 
-    def _needs_replan(self, sim: Simulator, plan: Plan, ptr: list[int]) -> bool:
-        pending = {f for g, q in enumerate(plan.queues) for f, _ in q[ptr[g]:]}
-        open_now = PlanningState.from_simulator(sim, self._public).open_fruits()
+    def _needs_replan(self, sim: Simulator, public_scene: Scene) -> bool:
+        pending = {f for g, q in enumerate(self._plan.queues) for f, _ in q[self._ptr[g]:]}
+        open_now = PlanningState.from_simulator(sim, public_scene).open_fruits()
         return any(int(f) not in pending for f in open_now)
+
+    def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator,
+              stop: StoppingCriterion | None = None) -> dict:
+        """Plan once on the public scene; returns the base planner's info.
+
+        ``stop`` (copied per call) then also bounds every replan; None: the planner's default
+        for this plan and ``replan_stop`` for the replans.
+        """
+        self._template = self.replan_stop if stop is None else stop
+        self._plan, info = self.base.plan(robot, public_scene, rng, None if stop is None else fresh(stop))
+        self._ptr = [0] * robot.num_groups
+        self.replans = 0
+        return info
+
+    def reset_plan(self) -> None:
+        """Forget the plan: the next :meth:`decide` plans from the simulator's state (online sessions)."""
+        self._plan: Plan | None = None
+        self.replans = 0
+
+    def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int] | None:
+        """The next ``(fruit_id, arm_local)`` of ``sim.deciding_group``, or None when its plan has none."""
+        if self._plan is None or (self.replan and self._needs_replan(sim, public_scene)):
+            state = PlanningState.from_simulator(sim, public_scene)
+            self._plan, _ = self.base.plan_state(state, rng, None if self._template is None else fresh(self._template))
+            self._ptr = [0] * sim.num_groups
+            self.replans += 1
+        g = sim.deciding_group
+        mask = sim.available_mask(g)
+        lo = int(sim.grp_off[g])
+        q = self._plan.queues[g]
+        while self._ptr[g] < len(q):
+            f, a = q[self._ptr[g]]
+            self._ptr[g] += 1
+            if mask[f, a - lo]:
+                return f, a - lo
+        return None
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None,
               k_max: int = K_MAX) -> PlanResult:
         rng = np.random.default_rng(seed)
         warm_up()
-        self._public = scene.public()
+        public = scene.public()
         sim = Simulator(robot, scene, k_max=k_max)
-        template = self.replan_stop if stop is None else stop
         t0 = time.perf_counter()
-        plan, info = self.base.plan(robot, self._public, rng, None if stop is None else fresh(stop))
+        info = self.begin(robot, public, rng, stop)
         calc = time.perf_counter() - t0
         lb = info.get("lower_bound_s")
-        ptr = [0] * robot.num_groups
-        replans = 0
         while not sim.done:
-            if self.replan:
-                t0 = time.perf_counter()
-                if self._needs_replan(sim, plan, ptr):
-                    state = PlanningState.from_simulator(sim, self._public)
-                    plan, _ = self.base.plan_state(state, rng, None if template is None else fresh(template))
-                    ptr = [0] * robot.num_groups
-                    replans += 1
-                calc += time.perf_counter() - t0
-            g = sim.deciding_group
-            mask = sim.available_mask(g)
-            lo = int(robot.group_arm_offsets[g])
-            chosen = None
-            q = plan.queues[g]
-            while ptr[g] < len(q) and chosen is None:
-                f, a = q[ptr[g]]
-                ptr[g] += 1
-                if mask[f, a - lo]:
-                    chosen = (f, a - lo)
+            t0 = time.perf_counter()
+            chosen = self.decide(sim, public, rng)
+            calc += time.perf_counter() - t0
             if chosen is None:
                 # a fixed plan is over for this group; a replanning one may still get work
                 # (a failed attempt, a late detection), so the group waits for the next event
@@ -96,4 +113,4 @@ class ReplanPlanner(Planner):
             else:
                 sim.decide(*chosen)
         result = sim.result().with_planning_time(calc)
-        return PlanResult(self.name, result, realised_plan(result, robot), lb, {"replans": replans})
+        return PlanResult(self.name, result, realised_plan(result, robot), lb, {"replans": self.replans})

@@ -22,8 +22,8 @@ import numpy as np
 
 from harvestplan.errors import InvalidDecisionError
 from harvestplan.robot.description import Robot
-from harvestplan.scene.scene import Scene
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
@@ -80,6 +80,8 @@ class Simulator:
             makespan, plots and plan export); off for fast training rollouts.
     """
 
+    _decide_kernel = staticmethod(core.decide)  # commit and advance (see ClockedSimulator for the other)
+
     def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True) -> None:
         self.robot = robot
         self.scene = scene
@@ -109,6 +111,25 @@ class Simulator:
                                                    self.grp_off, self.arm_group, self._home_x, self._home_z)
         self.trace = Trace.for_robot(self.robot) if self.record_trace else None
         self._deciding = int(ks.call(core.advance, self.state))
+
+    def add_fruit(self, position_m: np.ndarray, *, appear_s: float = 0.0, attempts_needed: int = 1,
+                  drop_attempt: int = 0) -> int:
+        """A fruit detected during the run (an online session): append it; returns its fruit id.
+
+        The fruit can be assigned from ``appear_s`` on; one that no arm reaches is invalid
+        (status 9). The fruit arrays grow by one row (new arrays, so copies and snapshots
+        made before keep theirs; a snapshot restores only into a simulator of its size).
+        """
+        p = np.asarray(position_m, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(p)) or not np.isfinite(appear_s) or appear_s < 0 or attempts_needed < 1:
+            raise InvalidDecisionError(f"fruit {p.tolist()} (appear {appear_s} s): needs a finite position, a "
+                                       "finite time >= 0 and attempts_needed >= 1")
+        reach = self.robot.reach_matrix(p[None, :])[0]
+        st = self.state = ks.with_fruit(self.state, p, attempts_needed, drop_attempt, appear_s, reach)
+        self.pos, self.need, self.drop, self.appear, self.reach = st.pos, st.need, st.drop, st.appear, st.reach
+        self.unreachable = np.append(self.unreachable, not reach.any())
+        self.num_fruits += 1
+        return self.num_fruits - 1
 
     # ----- what a decision maker sees -------------------------------------------------------
     @property
@@ -190,7 +211,7 @@ class Simulator:
         t = self.now_s
         attempts_before = int(ks.attempts_made(self.state)[f])
         out = self._out
-        nxt = ks.call(core.decide, self.state, g, f, arm, t, out)
+        nxt = ks.call(self._decide_kernel, self.state, g, f, arm, t, out)
         if nxt == -2:
             return self.pass_turn(f, arm)
         if self.trace is not None:
