@@ -130,7 +130,8 @@ def test_plan_json_reports_bound_and_gap(tmp_path, capsys):
     scene.write_text("x_m,y_m,z_m\n0.3,0.1,0.4\n0.8,0.15,1.0\n0.5,0.2,1.6\n0.6,0.1,0.3\n")
     assert main(["plan", "--planner", "greedy", "--scene", str(scene), "--out", str(tmp_path / "g.json"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert 0 < data["lower_bound_s"] <= data["makespan_s"] and data["gap"] >= 0 and data["optimum_s"] is None
+    makespan = data["metrics"]["makespan_s"]
+    assert 0 < data["proven_bound_s"] <= makespan and data["gap"] >= 0 and data["optimum_s"] is None
     assert main(["plan", "--planner", "exact", "--scene", str(scene), "--out", str(tmp_path / "e.json"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert abs(data["optimum_s"] - data["makespan_s"]) < 1e-9 and abs(data["gap"]) < 1e-9
+    assert abs(data["optimum_s"] - data["metrics"]["makespan_s"]) < 1e-9 and abs(data["gap"]) < 1e-9

@@ -21,7 +21,7 @@ def test_unknown_option_lists_the_planners_options():
     with pytest.raises(HarvestPlanError, match="has no option 'popsize'; its options: iterations, num_elite"):
         get_planner("tao-ga", popsize=3)
     with pytest.raises(HarvestPlanError, match="must be float"):
-        parse_option_strings("lns", planner_info("lns").options(), ["budget_s=fast"])
+        parse_option_strings("lns", planner_info("lns").options(), ["time_limit_s=fast"])
 
 
 def test_wrapped_planners_take_their_base_planners_options():
