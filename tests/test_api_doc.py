@@ -60,7 +60,7 @@ def test_same_seed_same_plan(paper, scene25):
 
 
 def test_stop_is_passed_to_planners_that_take_one(paper, scene25):
-    """stop= reaches a planner whose factory takes `stop`; others refuse it with a clear error."""
+    """stop= reaches a planner whose factory takes `stop`; every other planner's solve takes it (non-search ones ignore it)."""
     from harvestplan.planners.registry import _REGISTRY, register_planner
     from harvestplan.planners.rules import NearestPlanner
 
@@ -77,5 +77,6 @@ def test_stop_is_passed_to_planners_that_take_one(paper, scene25):
         assert seen == [rule]
     finally:
         _REGISTRY.pop("test-stoppable")
-    with pytest.raises(hp.HarvestPlanError, match="takes no stopping rule"):
-        hp.solve(paper, scene25, planner="nearest", stop=object())
+    from harvestplan.planners.stop import MaxIterations
+
+    assert hp.solve(paper, scene25, planner="nearest", stop=MaxIterations(1)).result.remaining == 0
