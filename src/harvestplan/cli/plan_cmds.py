@@ -8,9 +8,12 @@ from typing import Annotated
 import typer
 
 from harvestplan.cli.common import (
+    STOP_HELP,
+    TIME_LIMIT_HELP,
     JsonOption,
     PlannerOptions,
     RobotOption,
+    build_stop,
     console,
     emit_json,
     files_record,
@@ -29,22 +32,32 @@ def plan(
     planner: Annotated[str, typer.Option(help="Planner name (see `harvestplan planners`).")] = "greedy",
     option: PlannerOptions = None,
     seed: Annotated[int, typer.Option(help="Seed of the planner.")] = 0,
-    time_budget: Annotated[float | None, typer.Option(help="Time budget (s) for anytime planners.")] = None,
+    stop: Annotated[list[str] | None, typer.Option("--stop", help=STOP_HELP)] = None,
+    time_limit: Annotated[float | None, typer.Option("--time-limit", help=TIME_LIMIT_HELP)] = None,
     out: Annotated[Path, typer.Option(help="Plan file to write (JSON, harvestplan-plan/1).")] = Path("plan.json"),
     gantt: Annotated[Path | None, typer.Option(help="Also write a Gantt chart PNG here.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing output files.")] = False,
     json_out: JsonOption = False,
 ) -> None:
-    """Plan a scene for a robot and write the plan file a controller can replay."""
+    """Plan a scene for a robot and write the plan file a controller can replay.
+
+    With a deterministic ``--stop`` (iterations, evaluations, no-improvement) the plan file
+    leaves out the creation time and the calculation time, so the same seed writes the same
+    bytes in every process and on every machine.
+    """
+    from harvestplan.planners.stop import is_deterministic
     from harvestplan.solver import solve
 
     guard_outputs([out] + ([gantt] if gantt else []), force)
+    rule = build_stop(stop, time_limit)
     rb = get_robot(robot)
     sc = get_scene(scene, rb, None, seed, "uniform", False)
     options = planner_options(planner, option)
     with console.status(f"planning {sc.num_fruits} fruits with {planner}"):
-        sol = solve(rb, sc, planner, seed=seed, time_budget_s=time_budget, **options)
-    files = {"plan": sol.save(out)}
+        sol = solve(rb, sc, planner, seed=seed, stop=rule, **options)
+    # a deterministic stop gives the same plan in every process: leave clock readings out of the file
+    steady = rule is not None and is_deterministic(rule)
+    files = {"plan": sol.save(out, reproducible=steady)}
     if gantt:
         sol.plot_gantt(gantt)
         files["gantt"] = gantt
@@ -52,6 +65,10 @@ def plan(
         emit_json("plan-result", {**sol.to_dict(), "files": files_record(files)})
     else:
         out_console.print(sol.summary())
+        q = sol.quality()
+        if q["proven_bound_s"] is not None:
+            opt = "proven optimal" if q["optimum_s"] is not None else f"gap to it {100 * q['gap']:.1f} %"
+            out_console.print(f"lower bound {q['proven_bound_s']:.1f} s ({opt})")
         out_console.print(f"plan written to {out}")
 
 

@@ -366,10 +366,13 @@ def register(register_planner: Callable[..., None]) -> None:
                      "learned policy, best of k sampled rollouts on the public scene (option k, default 8)", extra="rl")
     from harvestplan.learning.search_planner import PPOSearchPlanner
     from harvestplan.planners.replan import ReplanPlanner
+    from harvestplan.planners.stop import MaxRuntime
+    from harvestplan.planners.stop import MaxRuntime
 
     register_planner("ppo-search", PPOSearchPlanner,
                      "anytime search guided by the policy: sampled and mirrored rollouts, then local search (1 s)", extra="rl")
-    register_planner("ppo-search-replan", lambda **kw: ReplanPlanner(PPOSearchPlanner(**kw), replan_budget_s=0.3,
-                                                                      name="ppo-search-replan"),
+    register_planner("ppo-search-replan",
+                     lambda **kw: ReplanPlanner(PPOSearchPlanner(**kw), replan_stop=MaxRuntime(0.3),
+                                                name="ppo-search-replan"),
                      "ppo-search, replanning after failures and new detections (0.3 s per replan)", extra="rl",
                      options_of=PPOSearchPlanner)

@@ -7,7 +7,8 @@ from collections.abc import Callable
 
 def register(register_planner: Callable[..., None]) -> None:
     """Add the rule, greedy, GA, LNS and CP-SAT planners through ``register_planner(name, factory, description)``."""
-    from harvestplan.planners import cpsat, greedy, lns, replan, rules, sim_ga, tao_ga
+    from harvestplan.planners import cpsat, exact, greedy, lns, replan, rules, sim_ga, tao_ga
+    from harvestplan.planners.stop import MaxRuntime
 
     register_planner("random", rules.RandomPlanner, "uniformly random valid decisions (the paper's random row)")
     register_planner("nearest", rules.NearestPlanner, "nearest available fruit for the arm that can start soonest")
@@ -22,14 +23,17 @@ def register(register_planner: Callable[..., None]) -> None:
     register_planner("tao-ga-coop", sim_ga.TaoGACoopPlanner,
                      "GA of ref. [32], fitness by its cooperation rules (waits, avoidance) via the simulator kernel")
     register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
-    register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
+    register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_stop=MaxRuntime(0.5)),
                      "sim-ga, replanning after failures and new detections (0.5 s per replan)",
                      options_of=sim_ga.SimGAPlanner)
-    register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (2 s)")
-    register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (4 s)")
-    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_budget_s=0.5),
+    register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (default stop: 2 s)")
+    register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (default stop: 4 s)")
+    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_stop=MaxRuntime(0.5)),
                      "best, replanning after failures and new detections (0.5 s per replan)",
                      options_of=lns.BestPlanner)
     register_planner("cpsat", cpsat.CPSATPlanner,
-                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound (5 s)",
-                     extra="cpsat")
+                     "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound "
+                     "(default stop: 5 s)", extra="cpsat")
+    register_planner("exact", exact.ExactPlanner,
+                     "branch and bound over the simulator's decisions: the proven optimum, or best plan + bound "
+                     "(default stop: 10 s)")

@@ -9,7 +9,7 @@ group waits and some available fruit is not in the rest of the plan (an attempt 
 MODEL.md sec. 6, or a new fruit was detected), it replans **all** available fruits from the
 simulator's current state (:meth:`PlanningState.from_simulator`: current arm and beam poses
 and busy times; hidden facts replaced by the planner's assumptions) within
-``replan_budget_s``.
+``replan_stop`` (or the caller's ``stop``), a fresh copy per call.
 
 ``replan=False`` reproduces the paper's GA behaviour (Table 3): the fixed plan does not react
 to failures, so failed fruits stay on the tree. Its result equals the wrapped planner's
@@ -24,6 +24,8 @@ import numpy as np
 
 from harvestplan.planners.base import Planner, PlanResult, realised_plan
 from harvestplan.planners.state import PlanningState, StatePlanner
+from harvestplan.planners.stop import StoppingCriterion, fresh
+from harvestplan.planners.warmup import warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
@@ -36,15 +38,17 @@ class ReplanPlanner(Planner):
     Args:
         base: The offline planner that makes (and remakes) the plan.
         replan: Replan on events (False: the fixed plan of the paper's GA).
-        replan_budget_s: Time budget of each replanning call (None: the planner's default).
+        replan_stop: Stopping rule of each replanning call when ``solve`` gets no ``stop``
+            (a template, copied per call; None: the planner's default).
         name: Registry name of the wrapper.
     """
 
-    def __init__(self, base: StatePlanner, *, replan: bool = True, replan_budget_s: float | None = None,
+    def __init__(self, base: StatePlanner, *, replan: bool = True, replan_stop: StoppingCriterion | None = None,
                  name: str | None = None) -> None:
         self.base = base
         self.replan = bool(replan)
-        self.replan_budget_s = replan_budget_s
+        self.replan_stop = replan_stop
+        self._template = replan_stop
         self.name = name or (f"{base.name}-replan" if replan else base.name)
 
     def _needs_replan(self, sim: Simulator, public_scene: Scene) -> bool:
@@ -53,9 +57,14 @@ class ReplanPlanner(Planner):
         return any(int(f) not in pending for f in open_now)
 
     def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator,
-              time_budget_s: float | None = None) -> dict:
-        """Plan once on the public scene; returns the base planner's info."""
-        self._plan, info = self.base.plan(robot, public_scene, rng, time_budget_s)
+              stop: StoppingCriterion | None = None) -> dict:
+        """Plan once on the public scene; returns the base planner's info.
+
+        ``stop`` (copied per call) then also bounds every replan; None: the planner's default
+        for this plan and ``replan_stop`` for the replans.
+        """
+        self._template = self.replan_stop if stop is None else stop
+        self._plan, info = self.base.plan(robot, public_scene, rng, None if stop is None else fresh(stop))
         self._ptr = [0] * robot.num_groups
         self.replans = 0
         return info
@@ -69,7 +78,7 @@ class ReplanPlanner(Planner):
         """The next ``(fruit_id, arm_local)`` of ``sim.deciding_group``, or None when its plan has none."""
         if self._plan is None or (self.replan and self._needs_replan(sim, public_scene)):
             state = PlanningState.from_simulator(sim, public_scene)
-            self._plan, _ = self.base.plan_state(state, rng, self.replan_budget_s)
+            self._plan, _ = self.base.plan_state(state, rng, None if self._template is None else fresh(self._template))
             self._ptr = [0] * sim.num_groups
             self.replans += 1
         g = sim.deciding_group
@@ -83,13 +92,14 @@ class ReplanPlanner(Planner):
                 return f, a - lo
         return None
 
-    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None,
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None,
               k_max: int = K_MAX) -> PlanResult:
         rng = np.random.default_rng(seed)
+        warm_up()
         public = scene.public()
         sim = Simulator(robot, scene, k_max=k_max)
         t0 = time.perf_counter()
-        info = self.begin(robot, public, rng, time_budget_s)
+        info = self.begin(robot, public, rng, stop)
         calc = time.perf_counter() - t0
         lb = info.get("lower_bound_s")
         while not sim.done:

@@ -19,6 +19,7 @@ from numba import njit
 from harvestplan.planners.genetic import decode
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.tao_ga import GAPlanner, ga_plan
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
@@ -47,12 +48,12 @@ class SimGAPlanner(GAPlanner):
     name = "sim-ga"
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
             return sim_fitness(order, assign, state.kernel, state.k_max)
 
         seed = greedy_plan(state)[:3]
-        return ga_plan(state, fitness, self.params, rng, time_budget_s, seed_queues=seed)
+        return ga_plan(state, fitness, self.params, rng, stop, seed_queues=seed)
 
 
 class TaoGACoopPlanner(GAPlanner):
@@ -64,14 +65,14 @@ class TaoGACoopPlanner(GAPlanner):
     the simulator kernel (:func:`sim_fitness`), which applies exactly those rules (and no
     others). Unlike ``sim-ga`` nothing is seeded: the first generation is random, as in
     [32]; population, iterations and rates are the paper's (Sec. 4.2), and it always runs the
-    500 iterations: a time budget passed to ``solve`` is ignored (like [32], it is not an
+    500 iterations: a stop rule passed to ``solve`` is ignored (like [32], it is not an
     anytime planner; its calc time is what the 500 iterations cost).
     """
 
     name = "tao-ga-coop"
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
             return sim_fitness(order, assign, state.kernel, state.k_max)
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import Planner
+from harvestplan.planners.stop import MaxRuntime
 from harvestplan.robot.description import Robot
 from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.scene.row import Row
@@ -99,7 +100,7 @@ def _window_scene(row: Row, idx: np.ndarray, shift_m: float, st: _RowState, x_lo
 def _work_window(planner: Planner, robot: Robot, scene: Scene, seed: int, cap_s: float,
                  budget_s: float | None) -> tuple[Simulator, float]:
     """Plan the window, then run the realised plan under the dwell cap; ``(simulator, calc_s)``."""
-    out = planner.solve(robot, scene, seed=seed, time_budget_s=budget_s)
+    out = planner.solve(robot, scene, seed=seed, stop=None if budget_s is None else MaxRuntime(budget_s))
     sim = Simulator(robot, scene)
     execute_plan(robot, scene, out.plan, sim=sim, deadline_s=cap_s)
     return sim, out.result.planning_time_s
