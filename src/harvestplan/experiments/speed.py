@@ -9,7 +9,6 @@ from datetime import datetime, timezone
 import numpy as np
 
 from harvestplan.planners.stop import StoppingCriterion
-
 from harvestplan.robot.description import Robot
 from harvestplan.scene.generators import uniform_scene
 from harvestplan.sim.plan import FastPlanEvaluator, Plan, execute_plan

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any

@@ -367,7 +367,6 @@ def register(register_planner: Callable[..., None]) -> None:
     from harvestplan.learning.search_planner import PPOSearchPlanner
     from harvestplan.planners.replan import ReplanPlanner
     from harvestplan.planners.stop import MaxRuntime
-    from harvestplan.planners.stop import MaxRuntime
 
     register_planner("ppo-search", PPOSearchPlanner,
                      "anytime search guided by the policy: sampled and mirrored rollouts, then local search (1 s)", extra="rl")

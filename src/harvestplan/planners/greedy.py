@@ -27,8 +27,8 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.base import OnlinePlanner
-from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core

@@ -42,8 +42,17 @@ from numba import njit
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
-from harvestplan.planners.queue_ops import (_arm_in_group, _entry, _insert, _random_arm, _remove, locate,
-                                            near_relocate, near_swap, near_table)
+from harvestplan.planners.queue_ops import (
+    _arm_in_group,
+    _entry,
+    _insert,
+    _random_arm,
+    _remove,
+    locate,
+    near_relocate,
+    near_swap,
+    near_table,
+)
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
 from harvestplan.sim import state as ks

@@ -41,8 +41,8 @@ import numpy as np
 from numba import njit
 
 from harvestplan.planners.genetic import GAParams, decode, random_population, reach_table, run_ga
-from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan

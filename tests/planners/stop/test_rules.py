@@ -7,8 +7,18 @@ import math
 import pytest
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners.stop import (MaxEvaluations, MaxIterations, MaxRuntime, MultipleCriteria, NoImprovement,
-                                       StoppingCriterion, fresh, is_deterministic, parse_stop, time_left_s)
+from harvestplan.planners.stop import (
+    MaxEvaluations,
+    MaxIterations,
+    MaxRuntime,
+    MultipleCriteria,
+    NoImprovement,
+    StoppingCriterion,
+    fresh,
+    is_deterministic,
+    parse_stop,
+    time_left_s,
+)
 
 
 def _calls_until_stop(rule: StoppingCriterion, costs, evaluations: int = 1) -> int:
