@@ -35,7 +35,7 @@ from harvestplan.sim.state import KernelState
 TIE_S = 1e-3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _try(s: KernelState, scratch: KernelState, g: int, f: int, a: int, t: float, out: np.ndarray) -> None:
     """Commit (f, a) on ``scratch`` (loaded from ``s`` first; it shares ``fruit_i``, which is left as it was)."""
     ks.load_into(scratch, s)

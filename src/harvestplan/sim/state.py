@@ -187,7 +187,7 @@ def scratch_at(s: KernelState, pos: np.ndarray) -> KernelState:
                        s.grp_f.copy(), s.grp_i.copy(), s.fruit_i, s.misc.copy())
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def load_into(scratch: KernelState, s: KernelState) -> None:
     """Compiled: copy the arm, group and counter fields of ``s`` into ``scratch`` (``fruit_i`` is shared)."""
     scratch.arm_f[:] = s.arm_f
@@ -197,117 +197,117 @@ def load_into(scratch: KernelState, s: KernelState) -> None:
 
 
 # ----- sizes ------------------------------------------------------------------------------
-@register_jitable
+@njit(cache=True, inline="always")
 def num_arms(s: KernelState) -> int:
     """Arms ``A`` of the robot."""
     return s.reach.shape[1]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def num_groups(s: KernelState) -> int:
     """Groups ``G`` of the robot."""
     return s.grp_f.shape[0]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def num_fruits(s: KernelState) -> int:
     """Fruits ``n`` of the scene."""
     return s.fruit_i.shape[0]
 
 
 # ----- robot parameters ---------------------------------------------------------------------------
-@register_jitable
+@njit(cache=True, inline="always")
 def speeds_mps(rp: np.ndarray) -> tuple[float, float, float]:
     """Maximum speeds ``(v_x, v_y, v_z)`` of a robot parameter vector."""
     return rp[RP_VX], rp[RP_VY], rp[RP_VZ]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def accels_mps2(rp: np.ndarray) -> tuple[float, float, float]:
     """Maximum accelerations ``(a_x, a_y, a_z)`` of a robot parameter vector."""
     return rp[RP_AX], rp[RP_AY], rp[RP_AZ]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def grasp_place_s(rp: np.ndarray) -> tuple[float, float]:
     """``(t_grasp, t_place)`` of a robot parameter vector."""
     return rp[RP_TGRASP], rp[RP_TPLACE]
 
 
 # ----- scalar accessors (Python and compiled code, outside hot loops) -----------------------------------------------
-@register_jitable
+@njit(cache=True, inline="always")
 def arm_x(s: KernelState, a: int) -> float:
     """Resting x of arm ``a`` after all committed motion (m)."""
     return s.arm_f[a, AF_X]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def arm_avail_s(s: KernelState, a: int) -> float:
     """Time from which arm ``a`` may start a new approach (s)."""
     return s.arm_f[a, AF_AVAIL]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def beam_z(s: KernelState, g: int) -> float:
     """Resting height of group ``g``'s beam after all committed motion (m)."""
     return s.grp_f[g, GF_Z]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def group_free_s(s: KernelState, g: int) -> float:
     """Time group ``g`` next becomes free to decide (s)."""
     return s.grp_f[g, GF_FREE]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def group_held_s(s: KernelState, g: int) -> float:
     """End of the grasp that holds group ``g``'s beam (s)."""
     return s.grp_f[g, GF_HELD]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def group_finished(s: KernelState, g: int) -> bool:
     """Group ``g`` takes no further assignment."""
     return s.grp_i[g, GI_DONE] == 1
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def fruit_status(s: KernelState, f: int) -> int:
     """Status code of fruit ``f`` (see the module docstring)."""
     return s.fruit_i[f, FI_STATUS]
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def fruit_in_flight(s: KernelState, f: int) -> bool:
     """An attempt on fruit ``f`` is under way (outcome not yet known)."""
     return s.fruit_i[f, FI_INFLIGHT] == 1
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def set_fruit_in_flight(s: KernelState, f: int, flag: int) -> None:
     """Set fruit ``f``'s in-flight flag (trial commits undo the flag they set)."""
     s.fruit_i[f, FI_INFLIGHT] = flag
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def finish_group(s: KernelState, g: int) -> None:
     """Group ``g`` takes no further assignment."""
     s.grp_i[g, GI_DONE] = 1
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def forget_attempt(s: KernelState, g: int) -> None:
     """Group ``g`` no longer waits for the outcome of its attempt (a lookahead assumes it known)."""
     s.grp_i[g, GI_FRUIT] = -1
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def steps(s: KernelState) -> int:
     """Decision steps so far, passes included."""
     return int(s.misc[MI_STEPS])
 
 
-@register_jitable
+@njit(cache=True, inline="always")
 def makespan_s(s: KernelState) -> float:
     """End of the last placement or motion scheduled so far (s)."""
     return s.misc[MI_MAKESPAN]
