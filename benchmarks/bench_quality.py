@@ -40,7 +40,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from harvestplan.planners.registry import get_planner  # noqa: E402
-from harvestplan.robot.description import Robot, paper_robot  # noqa: E402
+from harvestplan.robot.description import Robot  # noqa: E402
+from harvestplan.robot.io import paper_robot  # noqa: E402
 from harvestplan.robot.generators import random_robot  # noqa: E402
 from harvestplan.robot.io import load_robot  # noqa: E402
 from harvestplan.scene.families import FAMILY_NAMES  # noqa: E402

@@ -32,7 +32,7 @@ import numpy as np
 
 from harvestplan.online.robot import LocalClient, play, robot_scene
 from harvestplan.online.session import OnlineSession
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
 
 TOKEN = "bench"

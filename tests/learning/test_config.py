@@ -60,7 +60,7 @@ def test_stage_families_are_checked_and_drawn() -> None:
     from harvestplan.errors import ConfigError
     from harvestplan.learning.config import StageConfig, preset
     from harvestplan.learning.curriculum import StageSampler
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
 
     with pytest.raises(ConfigError, match="spiral"):
         StageConfig("s", "random", 10, families=("uniform", "spiral"))

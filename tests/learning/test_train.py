@@ -74,7 +74,7 @@ def test_demonstrations_are_recorded_in_chunks_and_reused(tmp_path, monkeypatch,
 
     import harvestplan.learning.bc as bc_mod
     import harvestplan.learning.train as train_mod
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
 
     cfg = make_config(teacher="greedy")
     cfg = cfg.with_(bc=replace(cfg.bc, episodes=3))

@@ -7,7 +7,7 @@ import pytest
 
 from harvestplan.cli.main import main
 from harvestplan.errors import SceneError
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.families import FAMILY_NAMES, overlap_zones
 from harvestplan.scene.generators import make_scene
