@@ -415,7 +415,7 @@ def decide(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
 @njit(cache=True)
 def decide_held(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> int:
     """:func:`decide` without advancing (an outside clock says who decides next): -1, or -2 for a pass."""
-    if not (s.reach[f, arm] and is_available(s, f, t)):
+    if not (s.reach[f, arm] and fruit_available(s.fruit_i, s.appear, s.reach.shape[1], f, t)):
         return -2
     commit(s, g, f, arm, t, out)
     return -1
