@@ -41,7 +41,7 @@ TIE_S = 1e-3
 URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _try(s: KernelState, scratch: KernelState, g: int, f: int, a: int, t: float, out: np.ndarray) -> None:
     """Commit (f, a) on ``scratch`` (loaded from ``s`` first; it shares ``fruit_i``, which is left as it was)."""
     ks.load_into(scratch, s)
