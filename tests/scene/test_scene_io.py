@@ -74,9 +74,15 @@ def test_public_view_hides_the_hidden_facts() -> None:
         ("0.1,nan,1.0\n", "every coordinate must be finite"),
         ("0.1,0.1,inf\n", "every coordinate must be finite"),
         ("0.1,0.1,-Infinity\n", "every coordinate must be finite"),
-        ("0.1,0.1,1.0,0\n", "attempts must be an integer >= 1"),
-        ("0.1,0.1,1.0,1.5\n", "attempts must be an integer >= 1"),
-        ("0.1,0.1,1.0,2\n0.2,0.2,1.0\n", "attempts column on every row or on none"),
+        ("0.1,0.1,1.0,0\n", "attempts must be an integer in \\[1, 1000\\]"),
+        ("0.1,0.1,1.0,1.5\n", "attempts must be an integer in \\[1, 1000\\]"),
+        ("0.1,0.1,1.0,2\n0.2,0.2,1.0\n", "expected 4 columns like the first line"),
+        ("x_m,y_m,z_m\n0.1,0.2,1,5\n", "expected 3 columns.*comma decimal"),
+        ("0,5;0,1;1,2\n", "separated by ';'"),
+        ('"0,5","0,1","1,2"\n', "use '.' as the decimal point"),
+        ("x_m,y_m,height\n0.1,0.1,1.0\n", "unknown column 'height'"),
+        ("x_m,y_m,x_mm\n0.1,0.1,1.0\n", "column 'x' appears twice"),
+        ("x_m,y_m,attempts\n0.1,0.1,1\n", "no column for z"),
     ],
 )
 def test_malformed_csv_raises(text: str, match: str, tmp_path: Path) -> None:
@@ -96,8 +102,13 @@ def test_malformed_csv_raises(text: str, match: str, tmp_path: Path) -> None:
         ("{\"points\": []}", "'positions_m' list"),
         ("{\"positions_m\": [[0.1, 0.1]]}", "shape \\[n, 3\\]|malformed scene"),
         ("{\"positions_m\": [[0.1, \"a\", 1.0]]}", "malformed scene"),
-        ("{\"positions_m\": [[0.1, NaN, 1.0]]}", "NaN or infinite coordinate"),
-        ("{\"positions_m\": [[0.1, 0.1, Infinity]]}", "NaN or infinite coordinate"),
+        ("{\"positions_m\": [[0.1, NaN, 1.0]]}", "holds NaN; every number must be finite"),
+        ("{\"positions_m\": [[0.1, 0.1, Infinity]]}", "holds Infinity; every number must be finite"),
+        ("{\"positions_m\": [[0.1, \"0.1\", 1.0]]}", "every value must be a JSON number"),
+        ("{\"positions_m\": [[0.1, true, 1.0]]}", "every value must be a JSON number"),
+        ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"attempts_needed\": [1.7]}", "one integer"),
+        ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"colour\": 1}", "unknown key"),
+        ("[" * 5000 + "]" * 5000, "nests deeper"),
         ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"attempts_needed\": [0]}", "attempts_needed must be one integer >= 1"),
         ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"appear_time_s\": [-1]}", "appear_time_s must be one time >= 0"),
     ],
@@ -143,3 +154,14 @@ def test_empty_scene_round_trip(tmp_path: Path) -> None:
     save_scene(s, tmp_path / "e.csv")
     assert load_scene(tmp_path / "e.json").num_fruits == 0 and load_scene(tmp_path / "e.csv").num_fruits == 0
     assert scene_from_dict({"positions_m": []}).num_fruits == 0
+
+
+def test_csv_header_names_units_and_bom(tmp_path: Path) -> None:
+    """Columns are read by header name in any order, units in names convert, and a UTF-8 BOM is accepted."""
+    p = tmp_path / "s.csv"
+    for text in ("x_m,z_m,y_m\n0.1,1.0,0.2\n", "\ufeffx,y,z\n0.1,0.2,1.0\n", "z (mm),x [cm],y_m\n1000,10,0.2\n",
+                 "attempts,x_m,y_m,z_m\n1,0.1,0.2,1.0\n"):
+        p.write_text(text, encoding="utf-8")
+        assert np.allclose(read_csv(p).positions_m, [[0.1, 0.2, 1.0]]), text
+    p.write_text("y_m,x_m,z_m,attempts\n0.2,0.1,1.0,2\n", encoding="utf-8")
+    assert read_csv(p).attempts_needed.tolist() == [2]

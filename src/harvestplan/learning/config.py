@@ -28,7 +28,6 @@ stages replaces the preset's list as a whole.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -313,14 +312,11 @@ def preset(name: str, **overrides: Any) -> TrainConfig:
 
 def load_config(path: str | Path) -> TrainConfig:
     """Load a training config from a TOML file (see the module docstring)."""
+    from harvestplan.util.validate import MAX_CONFIG_BYTES, loads_toml_bounded, read_text_bounded
+
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise ConfigError(f"training config {p} does not exist") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"training config {p} is not valid TOML: {exc}") from exc
-    return config_from_dict(data)
+    text = read_text_bounded(p, "training config", ConfigError, MAX_CONFIG_BYTES)
+    return config_from_dict(loads_toml_bounded(text, f"training config {p}", ConfigError))
 
 
 def config_to_toml(cfg: TrainConfig) -> str:

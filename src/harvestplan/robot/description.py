@@ -23,18 +23,30 @@ import numpy as np
 from harvestplan.errors import RobotDescriptionError
 
 
+MAX_ARMS = 256  # a description with more arms is refused (state arrays are sized by it)
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check_name(what: str, value: object) -> None:
+    if not isinstance(value, str) or not value.strip() or len(value) > 200:
+        raise RobotDescriptionError(f"{what} name must be a non-empty string (at most 200 characters), got {value!r}")
+
+
 def _finite_positive(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if not _number(value) or not math.isfinite(value) or value <= 0:
         raise RobotDescriptionError(f"{name} must be a finite number > 0, got {value!r}; fix it in the robot file")
 
 
 def _finite_nonneg(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+    if not _number(value) or not math.isfinite(value) or value < 0:
         raise RobotDescriptionError(f"{name} must be a finite number >= 0, got {value!r}; fix it in the robot file")
 
 
 def _finite(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not _number(value) or not math.isfinite(value):
         raise RobotDescriptionError(f"{name} must be a finite number, got {value!r}; fix it in the robot file")
 
 
@@ -60,6 +72,7 @@ class ArmSpec:
     home_x_m: float | None = None
 
     def __post_init__(self) -> None:
+        _check_name("arm", self.name)
         _finite(f"{self.name}.x_min_m", self.x_min_m)
         _finite(f"{self.name}.x_max_m", self.x_max_m)
         if not self.x_min_m < self.x_max_m:
@@ -88,6 +101,9 @@ class GroupSpec:
     home_z_m: float | None = None
 
     def __post_init__(self) -> None:
+        _check_name("group", self.name)
+        if not isinstance(self.arms, (tuple, list)) or not all(isinstance(a, ArmSpec) for a in self.arms):
+            raise RobotDescriptionError(f"group {self.name}: arms must be a list of arm tables ([[groups.arms]])")
         object.__setattr__(self, "arms", tuple(self.arms))
         if not self.arms:
             raise RobotDescriptionError(f"group {self.name} has no arms; give it at least one [[groups.arms]] entry")
@@ -157,9 +173,19 @@ class Robot:
     energy: EnergyModel = field(default_factory=EnergyModel)
 
     def __post_init__(self) -> None:
+        _check_name("robot", self.name)
+        if not isinstance(self.groups, (tuple, list)) or not all(isinstance(g, GroupSpec) for g in self.groups):
+            raise RobotDescriptionError("robot groups must be a list of group tables ([[groups]])")
         object.__setattr__(self, "groups", tuple(self.groups))
         if not self.groups:
             raise RobotDescriptionError("robot has no groups; give at least one [[groups]] entry")
+        if sum(len(g.arms) for g in self.groups) > MAX_ARMS:
+            raise RobotDescriptionError(f"robot has more than {MAX_ARMS} arms; that is the limit harvestplan supports")
+        for ax in ("axis_x", "axis_y", "axis_z"):
+            if not isinstance(getattr(self, ax), Axis):
+                raise RobotDescriptionError(f"{ax} must be an Axis (a TOML table [axes.{ax[-1]}] with v_max_mps, a_max_mps2)")
+        if not isinstance(self.energy, EnergyModel):
+            raise RobotDescriptionError("energy must be an EnergyModel (a TOML table [energy])")
         _finite_nonneg("safety.d_x_m", self.d_x_m)
         _finite_nonneg("safety.d_z_m", self.d_z_m)
         _finite_nonneg("reach.y_min_m", self.y_min_m)

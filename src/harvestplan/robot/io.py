@@ -43,7 +43,14 @@ from harvestplan.robot.description import ArmSpec, Axis, EnergyModel, GroupSpec,
 BUILTIN_ROBOTS = ("paper", "apple12")
 
 
+def _table(value: object, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise RobotDescriptionError(f"{where} must be a TOML table, got {value!r}; see `harvestplan robot paper --out robot.toml`")
+    return value
+
+
 def _take(table: dict[str, Any], cls: type, where: str) -> Any:
+    table = _table(table, where)
     allowed = {f.name for f in fields(cls)}
     unknown = set(table) - allowed
     if unknown:
@@ -64,26 +71,26 @@ def robot_from_dict(data: dict[str, Any]) -> Robot:
         raise RobotDescriptionError(f"unknown top-level key(s) {sorted(unknown)}; allowed: {sorted(known)}")
     if "groups" not in data or not isinstance(data["groups"], list):
         raise RobotDescriptionError("robot description needs a [[groups]] array (top beam first)")
-    kwargs: dict[str, Any] = {"name": str(data.get("name", "robot"))}
-    axes = data.get("axes", {})
+    kwargs: dict[str, Any] = {"name": data.get("name", "robot")}
+    axes = _table(data.get("axes", {}), "[axes]")
     for ax in ("x", "y", "z"):
         if ax in axes:
-            kwargs[f"axis_{ax}"] = _take(dict(axes[ax]), Axis, f"[axes.{ax}]")
+            kwargs[f"axis_{ax}"] = _take(axes[ax], Axis, f"[axes.{ax}]")
     for section, keys in (("safety", ("d_x_m", "d_z_m")), ("reach", ("y_min_m", "y_max_m")), ("times", ("t_grasp_s", "t_place_s"))):
-        table = dict(data.get(section, {}))
+        table = dict(_table(data.get(section, {}), f"[{section}]"))
         unknown = set(table) - set(keys)
         if unknown:
             raise RobotDescriptionError(f"unknown key(s) {sorted(unknown)} in [{section}]; allowed: {list(keys)}")
         kwargs.update(table)
     if "energy" in data:
-        kwargs["energy"] = _take(dict(data["energy"]), EnergyModel, "[energy]")
+        kwargs["energy"] = _take(data["energy"], EnergyModel, "[energy]")
     groups = []
     for i, g in enumerate(data["groups"]):
-        g = dict(g)
+        g = dict(_table(g, f"groups[{i}]"))
         arms_raw = g.pop("arms", None)
         if not isinstance(arms_raw, list):
             raise RobotDescriptionError(f"groups[{i}] needs a [[groups.arms]] array (left arm first)")
-        arms = tuple(_take(dict(a), ArmSpec, f"groups[{i}].arms[{j}]") for j, a in enumerate(arms_raw))
+        arms = tuple(_take(a, ArmSpec, f"groups[{i}].arms[{j}]") for j, a in enumerate(arms_raw))
         groups.append(_take({**g, "arms": arms}, GroupSpec, f"groups[{i}]"))
     kwargs["groups"] = tuple(groups)
     try:
@@ -119,14 +126,13 @@ def load_robot(path: str | Path) -> Robot:
     """Load a robot description from a TOML file, or a built-in one by name (``paper``, ``apple12``)."""
     if str(path) in BUILTIN_ROBOTS:
         return load_builtin_robot(str(path))
+    from harvestplan.util.validate import MAX_CONFIG_BYTES, loads_toml_bounded, read_text_bounded
+
     p = Path(path)
     if not p.is_file():
         raise RobotDescriptionError(f"robot file {p} not found; give a TOML path or one of {list(BUILTIN_ROBOTS)}")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise RobotDescriptionError(f"robot file {p} is not valid TOML: {exc}") from None
-    return robot_from_dict(data)
+    text = read_text_bounded(p, "robot file", RobotDescriptionError, MAX_CONFIG_BYTES)
+    return robot_from_dict(loads_toml_bounded(text, f"robot file {p}", RobotDescriptionError))
 
 
 def load_builtin_robot(name: str) -> Robot:
