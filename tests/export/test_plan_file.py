@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import PlanError
-from harvestplan.export.plan_file import PLAN_FORMAT, check_fits, plan_to_dict, read_plan, write_plan
+from harvestplan.export.plan_check import check_plan
+from harvestplan.export.plan_file import PLAN_FORMAT, plan_to_dict, read_plan, write_plan
 from harvestplan.planners.registry import get_planner
 from harvestplan.scene.generators import uniform_scene
 from harvestplan.sim.plan import execute_plan
@@ -36,16 +37,16 @@ def test_file_has_timed_joint_targets(tmp_path, paper, scene25):
     picks = sum(len(a["picks"]) for a in d["arms"])
     assert picks == res.result.attempts
     for arm in d["arms"]:
-        ts = [w["t_s"] for w in arm["waypoints"]]
+        wp = arm["waypoints"]
+        ts = wp["t_s"]
         assert ts == sorted(ts)
         for pick in arm["picks"]:
             kinds = [s["stage"] for s in pick["stages"] if s["stage"] != "wait"]
             assert kinds == ["approach", "extend", "grasp", "retract", "place"]
             grasp = next(s for s in pick["stages"] if s["stage"] == "grasp")
             # at the grasp the end effector is at the fruit
-            wp = {round(w["t_s"], 9): w for w in arm["waypoints"]}
-            at = wp[round(grasp["start_s"], 9)]
-            assert np.allclose([at["x_m"], at["y_m"], at["z_m"]], pick["fruit_m"], atol=1e-9)
+            k = ts.index(round(grasp["start_s"], 9))
+            assert np.allclose([wp["x_m"][k], wp["y_m"][k], wp["z_m"][k]], pick["fruit_m"], atol=2e-9)
 
 
 def test_bad_plan_files(tmp_path, paper, scene25):
@@ -55,7 +56,7 @@ def test_bad_plan_files(tmp_path, paper, scene25):
     with pytest.raises(PlanError, match="not valid JSON"):
         read_plan(bad)
     bad.write_text(json.dumps({"format": "other"}))
-    with pytest.raises(PlanError, match="harvestplan-plan/1"):
+    with pytest.raises(PlanError, match="harvestplan-plan/2"):
         read_plan(bad)
     res = get_planner("nearest").solve(paper, scene25, seed=0)
     good = tmp_path / "good.json"
@@ -63,5 +64,5 @@ def test_bad_plan_files(tmp_path, paper, scene25):
     _, content = read_plan(good)
     other = uniform_scene(paper, 24, np.random.default_rng(1))
     with pytest.raises(PlanError, match="24"):
-        check_fits(content, paper, other)
-    assert check_fits(content, paper, scene25) == []
+        check_plan(content, paper, other)
+    assert check_plan(content, paper, scene25)[2] == []

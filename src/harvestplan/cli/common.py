@@ -18,6 +18,7 @@ from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import make_scene, with_retries
 from harvestplan.scene.io import load_scene
 from harvestplan.scene.scene import Scene
+from harvestplan.util.validate import check_num_fruits, check_outputs, check_scene_reach, check_seed
 
 console = Console(stderr=True)
 out_console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 120)
@@ -27,12 +28,12 @@ class OutputExistsError(HarvestPlanError):
     """An output file exists and ``--force`` was not given."""
 
 
-def guard_outputs(paths: list[Path], force: bool) -> None:
-    """Refuse to overwrite existing files unless ``force`` (checked before any work starts)."""
-    if force:
-        return
-    for p in paths:
-        if p.exists():
+def guard_outputs(paths: list[Path | None], force: bool, inputs: tuple[Path | str | None, ...] = ()) -> None:
+    """Check every output before any work starts: distinct paths (from each other and from the
+    ``inputs``), writable, not a folder, and not existing unless ``force``
+    (:func:`harvestplan.util.validate.check_outputs`)."""
+    for p in check_outputs(paths, inputs):
+        if p.exists() and not force:
             raise OutputExistsError(f"{p} already exists; pass --force to overwrite it or choose another --out")
 
 
@@ -61,15 +62,20 @@ def get_robot(robot: str) -> Robot:
 def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: int, kind: str, dynamic: bool,
               p_two_attempts: float = 0.2) -> Scene:
     """Load ``scene``, or generate ``num_fruits`` fruits, or the built-in demo scene; then optionally
-    make it dynamic (each fruit needs 2 attempts with ``p_two_attempts``, Sec. 4.2.2)."""
+    make it dynamic (each fruit needs 2 attempts with ``p_two_attempts``, Sec. 4.2.2).
+
+    Refuses an empty scene or one no arm can reach; warns when most fruits are out of reach."""
+    check_seed(seed)
     if scene is not None:
         sc = load_scene(scene)
     elif num_fruits is not None:
-        sc = make_scene(robot, num_fruits, np.random.default_rng(seed), kind)
+        sc = make_scene(robot, check_num_fruits(num_fruits, "--num-fruits"), np.random.default_rng(seed), kind)
     else:
         sc = load_scene(default_scene_path())
     if dynamic:
         sc = with_retries(sc, np.random.default_rng([seed, 1]), p_two_attempts)
+    for w in check_scene_reach(sc, robot):
+        console.print(f"warning: {w}")
     return sc
 
 
@@ -90,14 +96,18 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def run_plan_file(plan_file: Path, robot: str, scene: Path | None):  # noqa: ANN201 - (Robot, Scene, content, SimResult)
-    """Load robot, scene and plan file, warn when the plan was made for others, and simulate it."""
-    from harvestplan.export.plan_file import check_fits, read_plan
-    from harvestplan.sim.plan import execute_plan
+def run_plan_file(plan_file: Path, robot: str, scene: Path | None, *, accept_foreign_robot: bool = False,
+                  accept_foreign_scene: bool = False):  # noqa: ANN201 - (Robot, Scene, Plan, content, SimResult)
+    """Load robot, scene and plan file, check the plan as a controller would run it
+    (:func:`harvestplan.export.plan_check.check_plan`), and return its re-simulation."""
+    from harvestplan.export.plan_check import check_plan
+    from harvestplan.export.plan_file import read_plan
 
     rb = get_robot(robot)
     sc = get_scene(scene, rb, None, 0, "uniform", False)
-    pl, content = read_plan(plan_file)
-    for w in check_fits(content, rb, sc):
+    _, content = read_plan(plan_file)
+    pl, res, warnings = check_plan(content, rb, sc, accept_foreign_robot=accept_foreign_robot,
+                                   accept_foreign_scene=accept_foreign_scene)
+    for w in warnings:
         console.print(f"warning: {w}")
-    return rb, sc, pl, content, execute_plan(rb, sc, pl)
+    return rb, sc, pl, content, res

@@ -9,6 +9,7 @@ import numpy as np
 import typer
 
 from harvestplan.cli.common import emit_json, get_robot, guard_outputs, out_console
+from harvestplan.util.validate import BadOptionError, check_num_fruits, check_seed
 
 
 def planners(json_out: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False) -> None:
@@ -33,7 +34,7 @@ def robot(
 
     rb = get_robot(name)
     if out:
-        guard_outputs([out], force)
+        guard_outputs([out], force, inputs=(name,))
         save_robot(rb, out)
         out_console.print(f"wrote {out}")
         return
@@ -56,7 +57,11 @@ def scene(
     from harvestplan.scene.generators import make_scene, with_retries
     from harvestplan.scene.io import save_scene
 
-    guard_outputs([out], force)
+    guard_outputs([out], force, inputs=(robot,))
+    if out.suffix.lower() not in (".csv", ".json"):
+        raise BadOptionError(f"--out {out} has extension {out.suffix!r}; use .csv or .json")
+    num_fruits = check_num_fruits(num_fruits, "--num-fruits")
+    seed = check_seed(seed, "--seed")
     rb = get_robot(robot)
     sc = make_scene(rb, num_fruits, np.random.default_rng(seed), kind)
     if dynamic:

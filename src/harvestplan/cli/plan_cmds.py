@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from harvestplan.errors import PlanError
+from harvestplan.util.validate import check_budget, check_seed
 from harvestplan.cli.common import console, emit_json, get_robot, get_scene, guard_outputs, out_console, run_plan_file
 
 
@@ -25,21 +27,26 @@ def plan(
     from harvestplan.export.plan_file import write_plan
     from harvestplan.planners.registry import get_planner
 
-    guard_outputs([out] + ([gantt] if gantt else []), force)
+    guard_outputs([out, gantt], force, inputs=(scene, robot))
+    seed = check_seed(seed, "--seed")
+    time_budget = check_budget(time_budget, "--time-budget")
     rb = get_robot(robot)
     sc = get_scene(scene, rb, None, seed, "uniform", False)
     pl = get_planner(planner)
     with console.status(f"planning {sc.num_fruits} fruits with {planner}"):
         res = pl.solve(rb, sc, seed=seed, time_budget_s=time_budget)
-    write_plan(out, res.plan, res.result, rb, sc, planner=planner, seed=seed)
+    if res.result.truncated:
+        raise PlanError(f"planner {planner} hit the step limit ({res.result.steps} steps) before the scene was done; "
+                        "split the scene or choose another planner")
+    result = write_plan(out, res.plan, res.result, rb, sc, planner=planner, seed=seed)
     if gantt:
         from harvestplan.plotting.gantt import plot_gantt
 
-        plot_gantt(res.result, rb, gantt)
+        plot_gantt(result, rb, gantt)
     if json_out:
-        emit_json({"plan": str(out), "lower_bound_s": res.lower_bound_s, **res.result.to_dict()})
+        emit_json({"plan": str(out), "lower_bound_s": res.lower_bound_s, **result.to_dict()})
     else:
-        out_console.print(res.result.summary())
+        out_console.print(result.summary())
         out_console.print(f"plan written to {out}")
 
 
@@ -50,13 +57,21 @@ def simulate(
     out: Annotated[Path | None, typer.Option(help="Write the simulated plan file (with trace) here.")] = None,
     gantt: Annotated[Path | None, typer.Option(help="Also write a Gantt chart PNG here.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite existing output files.")] = False,
+    accept_foreign_scene: Annotated[bool, typer.Option(help="Re-simulate a plan made for another scene (a warning, not an error).")] = False,
+    accept_foreign_robot: Annotated[bool, typer.Option(help="Re-simulate a plan made for another robot (a warning, not an error).")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print metrics as JSON on stdout.")] = False,
 ) -> None:
-    """Execute a plan file in the simulator and report its metrics."""
+    """Check a plan file as a controller would run it, re-simulate it, and report its metrics.
+
+    Refused (exit 2): unknown fields, inexact ids, picks an arm cannot reach or that would be
+    skipped, a foreign robot or scene (unless accepted), recorded metrics or timed targets that
+    differ from the simulator's, waypoints whose linear replay breaks a safety distance.
+    """
     from harvestplan.export.plan_file import write_plan
 
-    guard_outputs([p for p in (out, gantt) if p], force)
-    rb, sc, pl, content, res = run_plan_file(plan_file, robot, scene)
+    guard_outputs([out, gantt], force, inputs=(plan_file, scene, robot))
+    rb, sc, pl, content, res = run_plan_file(plan_file, robot, scene, accept_foreign_robot=accept_foreign_robot,
+                                             accept_foreign_scene=accept_foreign_scene)
     if out:
         write_plan(out, pl, res, rb, sc, planner=str(content.get("planner", "")), seed=int(content.get("seed", 0)))
     if gantt:

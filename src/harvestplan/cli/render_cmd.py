@@ -22,7 +22,7 @@ def render(
     """Animate a plan: beams, end effectors and fruits over time."""
     from harvestplan.plotting.animation import render_gif
 
-    guard_outputs([out], force)
+    guard_outputs([out], force, inputs=(plan_file, scene, robot))
     if fps < 1 or speedup <= 0:
         raise typer.BadParameter("--fps must be >= 1 and --speedup > 0")
     rb, sc, _, _, res = run_plan_file(plan_file, robot, scene)

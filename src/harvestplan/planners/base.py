@@ -32,7 +32,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.plan import Plan, execute_plan
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ class OnlinePlanner(Planner):
         return run_online(self, robot, scene, seed=seed)
 
 
-def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int = 0, k_max: int = K_MAX,
+def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int = 0, k_max: int | None = None,
                sim: Simulator | None = None) -> PlanResult:
     """Drive the simulator with an online planner to the end; time only the decisions."""
     rng = np.random.default_rng(seed)

@@ -28,7 +28,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 
 
 @njit(cache=True)
@@ -78,7 +78,7 @@ class PlanningState:
     k_max: int
 
     @classmethod
-    def from_scene(cls, robot: Robot, public_scene: Scene, *, k_max: int = K_MAX) -> PlanningState:
+    def from_scene(cls, robot: Robot, public_scene: Scene, *, k_max: int | None = None) -> PlanningState:
         """The start of a run on ``public_scene`` (the robot at its ready pose)."""
         return cls.from_simulator(Simulator(robot, public_scene, k_max=k_max, record_trace=False), public_scene)
 

@@ -20,7 +20,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim.metrics import SimResult
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ class Plan:
 
 
 def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool = True,
-                 k_max: int = K_MAX, sim: Simulator | None = None) -> SimResult:
+                 k_max: int | None = None, sim: Simulator | None = None) -> SimResult:
     """Run ``plan`` through the step-by-step simulator (the reference path) and report."""
     plan.validate(robot, scene.num_fruits)
     sim = Simulator(robot, scene, k_max=k_max, record_trace=record_trace) if sim is None else sim
@@ -130,9 +130,9 @@ class FastPlanEvaluator:
         >>> ev.makespan(plan)
     """
 
-    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX) -> None:
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None) -> None:
         self._sim = Simulator(robot, scene, k_max=k_max, record_trace=False)
-        self.robot, self.scene, self.k_max = robot, scene, k_max
+        self.robot, self.scene, self.k_max = robot, scene, self._sim.k_max
         s = self._sim
         self._init = s.snapshot()
 

@@ -29,6 +29,16 @@ from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
 K_MAX = 2000  # MODEL.md sec. 5, eq. 7
 
 
+def step_limit(scene: Scene) -> int:
+    """The default step limit for ``scene``: the paper's k_max = 2000, raised for large scenes.
+
+    A scene of n fruits needs at most ``sum(attempts_needed)`` decisions that pick, so
+    ``max(K_MAX, 4 * (n + sum(attempts_needed)))`` leaves room for passes and retries: a plan is
+    never cut by the limit because the scene is large (the Markov game keeps the paper's 2000).
+    """
+    return max(K_MAX, 4 * (scene.num_fruits + int(np.sum(scene.attempts_needed))))
+
+
 def robot_params(robot: Robot) -> np.ndarray:
     """The kernel's robot parameter vector ``rp`` (layout ``core.RP_*``)."""
     return np.array(
@@ -71,15 +81,19 @@ class Simulator:
     Args:
         robot: Robot description.
         scene: The true scene (the simulator knows the hidden attempt needs).
-        k_max: Maximum number of decision steps (passes included) before truncation.
+        k_max: Maximum number of decision steps (passes included) before truncation; default
+            :func:`step_limit` (2000, or more for scenes above 250 fruits).
         record_trace: Keep segments, moves and attempts (needed for metrics beyond the
             makespan, plots and plan export); off for fast training rollouts.
     """
 
-    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True) -> None:
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True) -> None:
+        if not isinstance(robot, Robot) or not isinstance(scene, Scene):
+            raise InvalidDecisionError(f"Simulator(robot, scene) needs a Robot and a Scene, got {type(robot).__name__} "
+                                       f"and {type(scene).__name__}; load them with load_robot() and load_scene()")
         self.robot = robot
         self.scene = scene
-        self.k_max = int(k_max)
+        self.k_max = step_limit(scene) if k_max is None else int(k_max)
         self.record_trace = record_trace
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms

@@ -81,18 +81,19 @@ def check_num_fruits(value: object, name: str = "number of fruits") -> int:
     return check_int(value, name, 1, MAX_SCENE_FRUITS)
 
 
-def check_outputs(paths: Iterable[Path | None], force: bool) -> list[Path]:
-    """Check output files before any work: distinct, not folders, writable, not existing unless ``force``.
-
-    Returns the paths (``None`` entries dropped). Raises :class:`OutputPathError` or the CLI's
-    ``OutputExistsError`` (via the ``exists`` message) without touching the disk.
+def check_outputs(paths: Iterable[Path | None], inputs: Iterable[Path | str | None] = ()) -> list[Path]:
+    """Check output files before any work: distinct from each other and from the inputs, not
+    folders, in a writable folder. Returns the paths (``None`` entries dropped); touches nothing.
     """
     out = [Path(p) for p in paths if p is not None]
+    ins = {Path(os.path.realpath(p)) for p in inputs if p is not None and Path(p).exists()}
     seen: dict[Path, Path] = {}
     for p in out:
-        key = Path(os.path.abspath(p))
+        key = Path(os.path.realpath(p))
         if key in seen:
             raise OutputPathError(f"two outputs would be written to {p}; give each output its own path")
+        if key in ins:
+            raise OutputPathError(f"output {p} is also an input of this command; write to another path")
         seen[key] = p
         if p.is_dir():
             raise OutputPathError(f"output {p} is a folder; give a file path")
@@ -196,3 +197,26 @@ def loads_toml_bounded(text: str, where: str, error: type[HarvestPlanError]) -> 
         raise error(f"{where} is not valid TOML: {exc}") from None
     except RecursionError:
         raise error(f"{where} nests too deeply; it is not a harvestplan file") from None
+
+
+def check_scene_reach(scene: Any, robot: Any) -> list[str]:
+    """What the CLI says about a scene before planning (documented in README "File formats").
+
+    Errors (:class:`harvestplan.errors.SceneError`): the scene is empty, or no fruit is within
+    any arm's reach (typically millimetres instead of metres, or another frame). Warning
+    (returned): more than half of the fruits are out of reach (status 9, never planned).
+    """
+    from harvestplan.errors import SceneError
+
+    n = int(scene.num_fruits)
+    if n == 0:
+        raise SceneError(f"scene {scene.name or ''} has no fruit; nothing to plan (check the file or the detector)")
+    reachable = int(robot.reach_matrix(scene.positions_m).any(axis=1).sum())
+    if reachable == 0:
+        lo, hi = robot.workspace_bounds().T
+        raise SceneError(f"no fruit of the scene is within reach of robot {robot.name!r} (x {lo[0]}..{hi[0]}, "
+                         f"y {lo[1]}..{hi[1]}, z {lo[2]}..{hi[2]} m); are the coordinates in metres, in the robot's base frame?")
+    if reachable * 2 < n:
+        return [f"{n - reachable} of {n} fruits are out of the robot's reach and will not be planned; "
+                "are the coordinates in metres, in the robot's base frame?"]
+    return []
