@@ -86,3 +86,45 @@ def test_weights_of_another_network(tiny_run, tmp_path, paper):
     stem.with_suffix(".json").write_text(json.dumps(meta))
     with pytest.raises(PolicyFileError):
         PolicyRunner.from_file(stem, paper)
+
+
+def _edit(stem, change):
+    jp = stem.with_suffix(".json")
+    meta = json.loads(jp.read_text())
+    change(meta)
+    jp.write_text(json.dumps(meta))
+
+
+def test_edited_settings_fail_the_checksum(tiny_run, tmp_path):
+    """An edited observation layout (weights untouched) is refused by the JSON checksum."""
+    _, out, _ = tiny_run
+    stem = _copy(out / "checkpoints" / "best", tmp_path / "p")
+    _edit(stem, lambda m: m["layout"].update(global_feat=m["layout"]["global_feat"] + 1))
+    with pytest.raises(PolicyFileError, match="meta_sha256"):
+        load_policy_file(stem)
+
+
+def test_oversized_network_refused_before_allocation(tiny_run, tmp_path, monkeypatch):
+    """A file asking for d_model 2048 x 24 layers is refused before any network is built, even with a valid checksum."""
+    from harvestplan.learning import policy_io, policy_planner
+
+    _, out, _ = tiny_run
+    stem = _copy(out / "checkpoints" / "best", tmp_path / "p")
+
+    def big(m):
+        m["net"].update(d_model=2048, num_layers=24)
+        m["meta_sha256"] = policy_io.meta_digest(m)
+
+    _edit(stem, big)
+    monkeypatch.setattr(policy_planner, "build_policy", lambda meta: (_ for _ in ()).throw(AssertionError("built")))
+    with pytest.raises(PolicyFileError, match="d_model = 2048 is out of bounds"):
+        load_policy_file(stem)
+
+
+def test_format_1_files_are_refused_clearly(tiny_run, tmp_path):
+    """A version-1 file (settings not covered by a checksum) is refused with the reason."""
+    _, out, _ = tiny_run
+    stem = _copy(out / "checkpoints" / "best", tmp_path / "p")
+    _edit(stem, lambda m: (m.update(format_version=1), m.pop("meta_sha256")))
+    with pytest.raises(PolicyFileError, match="version 1 files do not cover their settings"):
+        load_policy_file(stem)

@@ -66,3 +66,28 @@ def test_resume_refuses_another_capacity(tmp_path, tiny_run, make_config):
     shutil.copytree(out / "checkpoints", tmp_path / "checkpoints")
     with pytest.raises(PolicyFileError, match="n_max"):
         train(make_config(n_max=20), tmp_path, resume=True, progress=False)
+
+
+def test_resume_without_state_is_an_error(tmp_path, make_config):
+    """--resume into a folder without checkpoints/last raises PolicyFileError naming what is missing, and writes nothing."""
+    with pytest.raises(PolicyFileError, match="no resumable state.*last.json"):
+        train(make_config(teacher=""), tmp_path / "typo", resume=True, progress=False)
+    assert not (tmp_path / "typo").exists()
+
+
+def test_best_is_only_replaced_by_a_better_score(tmp_path, tiny_run, make_config):
+    """A run into a folder that holds a better best checkpoint leaves best.* untouched."""
+    import json
+    import shutil
+
+    _, out, _ = tiny_run
+    (tmp_path / "checkpoints").mkdir()
+    for suffix in (".json", ".safetensors"):
+        shutil.copy(out / "checkpoints" / f"best{suffix}", tmp_path / "checkpoints" / f"best{suffix}")
+    jp = tmp_path / "checkpoints" / "best.json"
+    meta = json.loads(jp.read_text())
+    meta["best_score"] = -1e9
+    jp.write_text(json.dumps(meta))
+    before = {p.name: p.read_bytes() for p in (tmp_path / "checkpoints").iterdir()}
+    train(make_config(teacher="", steps=64), tmp_path, progress=False)
+    assert {n: (tmp_path / "checkpoints" / n).read_bytes() for n in before} == before

@@ -26,6 +26,18 @@ def train(
     from harvestplan.learning.config import preset as make_preset
     from harvestplan.learning.train import train as run
 
+    from harvestplan.util.validate import check_float, check_int, check_output_dir
+
+    check_output_dir(out)
+    check_int(threads, "--threads", 1, 256)
+    if max_wall_s is not None:
+        check_float(max_wall_s, "--max-wall-s", 0.0, 1e7, lo_open=True)
+    last = out / "checkpoints" / "last"
+    if resume and not (last.with_suffix(".json").is_file() and last.with_suffix(".safetensors").is_file()):
+        from harvestplan.errors import PolicyFileError
+
+        raise PolicyFileError(f"--resume: no resumable state in {out} (need {last}.json and {last}.safetensors); "
+                              "check --out, or start a new run without --resume")
     if out.exists() and any(out.iterdir()) and not resume and (out / "checkpoints").exists():
         from harvestplan.cli.common import OutputExistsError
 

@@ -33,8 +33,33 @@ from harvestplan.robot.description import Robot
 from harvestplan.util.files import atomic_write_bytes, atomic_write_text
 
 FORMAT = "harvestplan-policy"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the JSON is covered by ``meta_sha256`` too (1 had only the weights' checksum)
+MAX_WEIGHTS_BYTES = 256 * 1024 * 1024
+MAX_META_BYTES = 4 * 1024 * 1024
+# sizes a policy file may ask for, checked before any network is built (so before any allocation)
+SIZE_LIMITS = {"n_max": 4096, "fruit_feat": 256, "pair_offset": 1 << 20, "pair_feat": 256, "max_arms": 256,
+               "global_feat": 1 << 16, "d_model": 512, "num_layers": 8, "num_heads": 32, "num_tokens": 256,
+               "token_dim": 512, "features_dim": 4096}
 
+
+def meta_digest(meta: dict[str, Any]) -> str:
+    """SHA-256 of a policy file's JSON settings (canonical form, without the ``meta_sha256`` field itself)."""
+    body = {k: v for k, v in meta.items() if k != "meta_sha256"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+
+
+def check_sizes(meta: dict[str, Any], where: str) -> None:
+    """Refuse a file whose network sizes or observation layout are missing or out of bounds (before building)."""
+    lay, net = meta.get("layout"), meta.get("net", {})
+    if not isinstance(lay, dict) or not isinstance(net, dict):
+        raise PolicyFileError(f"policy {where}: 'layout' and 'net' must be objects; the file is corrupt")
+    for src, table in (("layout", lay), ("net", net)):
+        for k, v in table.items():
+            lim = SIZE_LIMITS.get(k)
+            if lim is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= lim:
+                raise PolicyFileError(f"policy {where}: {src}.{k} = {v!r} is out of bounds (an integer in [0, {lim}])")
 
 def robot_hash(robot: Robot) -> str:
     """SHA-256 (first 16 hex digits) of everything in a robot description that affects planning."""
@@ -99,6 +124,7 @@ def save_policy(path: str | Path, policy: th.nn.Module, meta: dict[str, Any],
         meta["optimizer"] = opt_meta
     blob = st_save(tensors, metadata={"format": FORMAT})
     meta.update(format=FORMAT, format_version=FORMAT_VERSION, weights_sha256=hashlib.sha256(blob).hexdigest())
+    meta["meta_sha256"] = meta_digest(meta)
     atomic_write_bytes(stem.with_suffix(".safetensors"), blob)
     atomic_write_text(stem.with_suffix(".json"), json.dumps(meta, indent=1, sort_keys=True))
     return stem
@@ -120,15 +146,22 @@ def load_policy_file(path: str | Path, *, robot: Robot | None = None, n_max: int
     if not jp.is_file() or not wp.is_file():
         raise PolicyFileError(f"policy {stem}: need both {jp.name} and {wp.name}; train one with "
                               "`harvestplan train` or point to an existing checkpoint")
-    try:
-        meta = json.loads(jp.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise PolicyFileError(f"policy {jp} is not valid JSON ({exc}); the file is corrupt, re-download or retrain it") from None
+    from harvestplan.util.validate import loads_json_bounded, read_text_bounded
+
+    meta = loads_json_bounded(read_text_bounded(jp, "policy file", PolicyFileError, MAX_META_BYTES), f"policy {jp}",
+                              PolicyFileError, allow_nonfinite=True)
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise PolicyFileError(f"{jp} is not a harvestplan policy file (format field missing or wrong)")
-    if int(meta.get("format_version", -1)) > FORMAT_VERSION:
-        raise PolicyFileError(f"{jp} has format version {meta.get('format_version')}; this harvestplan reads "
-                              f"up to {FORMAT_VERSION}, upgrade harvestplan")
+    version = meta.get("format_version")
+    if version != FORMAT_VERSION:
+        raise PolicyFileError(f"{jp} has format version {version!r}; this harvestplan reads version {FORMAT_VERSION} "
+                              "(version 1 files do not cover their settings by a checksum: retrain or re-save them)")
+    if meta.get("meta_sha256") != meta_digest(meta):
+        raise PolicyFileError(f"{jp} does not match its own checksum (meta_sha256): its settings were edited or are "
+                              "corrupt; restore the file or retrain")
+    check_sizes(meta, str(stem))
+    if wp.stat().st_size > MAX_WEIGHTS_BYTES:
+        raise PolicyFileError(f"{wp} is larger than {MAX_WEIGHTS_BYTES} bytes; not a harvestplan policy")
     blob = wp.read_bytes()
     if hashlib.sha256(blob).hexdigest() != meta.get("weights_sha256"):
         raise PolicyFileError(f"{wp} does not match the checksum in {jp.name}: the weights are corrupt or "

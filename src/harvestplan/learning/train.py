@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import logging
 import time
 from dataclasses import dataclass
@@ -218,6 +219,20 @@ def make_model(cfg: TrainConfig, robot: Robot, stage_idx: int, env_seed: int, lo
     return model
 
 
+def _existing_best_score(best: Path) -> float:
+    """The score of an existing ``best`` checkpoint (inf when there is none): ``best`` is only replaced by a better one."""
+    jp = best.with_suffix(".json")
+    if not jp.is_file():
+        return float("inf")
+    try:
+        score = json.loads(jp.read_text(encoding="utf-8")).get("best_score")
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, AttributeError) as exc:
+        raise PolicyFileError(f"{jp} exists but cannot be read ({exc}); move it away before training into this folder") from None
+    if isinstance(score, bool) or not isinstance(score, (int, float)) or score != score:
+        raise PolicyFileError(f"{jp} has no usable best_score; move it away before training into this folder")
+    return float(score)
+
+
 def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, threads: int = 1, progress: bool = True,
           max_wall_s: float | None = None) -> TrainResult:
     """Run (or resume) a training; see the module docstring. Checkpoints go to ``out_dir/checkpoints``."""
@@ -226,12 +241,16 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
     robot = load_robot(cfg.robot)
     meta = base_meta(cfg, robot)
     last = out / "checkpoints" / "last"
-    start, best_score, pf = 0, float("inf"), None
-    if resume and last.with_suffix(".json").exists():
+    start, best_score, pf = 0, _existing_best_score(out / "checkpoints" / "best"), None
+    if resume:
+        if not last.with_suffix(".json").is_file() or not last.with_suffix(".safetensors").is_file():
+            raise PolicyFileError(f"--resume: no resumable state in {out} (need {last}.json and {last}.safetensors); "
+                                  "check --out, or start a new run without --resume")
         pf = load_policy_file(last, robot=robot, n_max=cfg.n_max)
         if pf.meta.get("network") != cfg.network:
             raise PolicyFileError(f"checkpoint {last} is a {pf.meta.get('network')!r} network, the config asks for {cfg.network!r}")
-        start, best_score = pf.step, float(pf.meta.get("best_score", float("inf")))
+        start = pf.step
+        best_score = min(best_score, float(pf.meta.get("best_score", float("inf"))))
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "config.toml", config_to_toml(cfg))
     model = make_model(cfg, robot, cfg.stage_at(start)[0], start, out / "tb" / f"{cfg.run_name}")

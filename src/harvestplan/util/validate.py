@@ -163,8 +163,8 @@ _OPEN = np.frombuffer(b"[{", dtype=np.uint8)
 _CLOSE = np.frombuffer(b"]}", dtype=np.uint8)
 
 
-def loads_json_bounded(text: str, where: str, error: type[HarvestPlanError]) -> Any:
-    """``json.loads`` with a nesting limit, non-finite numbers (NaN, Infinity) refused."""
+def loads_json_bounded(text: str, where: str, error: type[HarvestPlanError], *, allow_nonfinite: bool = False) -> Any:
+    """``json.loads`` with a nesting limit; non-finite numbers (NaN, Infinity) refused unless ``allow_nonfinite``."""
     if _bracket_depth(text) > MAX_NESTING:
         raise error(f"{where} nests deeper than {MAX_NESTING} levels; it is not a harvestplan file")
 
@@ -172,7 +172,7 @@ def loads_json_bounded(text: str, where: str, error: type[HarvestPlanError]) -> 
         raise error(f"{where} holds {name}; every number must be finite")
 
     try:
-        return json.loads(text, parse_constant=bad_constant)
+        return json.loads(text) if allow_nonfinite else json.loads(text, parse_constant=bad_constant)
     except json.JSONDecodeError as exc:
         raise error(f"{where} is not valid JSON: {exc}") from None
     except RecursionError:
