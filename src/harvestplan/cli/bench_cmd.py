@@ -8,6 +8,7 @@ import typer
 from rich.table import Table
 
 from harvestplan.cli.common import emit_json, get_robot, out_console
+from harvestplan.util.validate import check_float, check_int
 
 
 def bench(
@@ -20,8 +21,13 @@ def bench(
     """Measure simulator episode rates (compiled vs reference path) and planner calculation times."""
     from harvestplan.experiments.speed import machine_line, planner_calc_s, sim_rates
 
+    check_float(seconds, "--seconds", 0.0, 600.0, lo_open=True)
+    sizes = [check_int(n, "--size", 1, 5000) for n in (sizes or [25, 50, 100, 200])]
+    from harvestplan.planners.registry import get_planner
+
+    for p in planner or []:
+        get_planner(p)  # an unknown name fails before any measuring
     rb = get_robot(robot)
-    sizes = sizes or [25, 50, 100, 200]
     sim = [sim_rates(rb, n, seconds) for n in sizes]
     plans = [planner_calc_s(rb, p, n) for p in (planner or []) for n in sizes]
     if json_out:

@@ -18,6 +18,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import PlanResult
 from harvestplan.planners.registry import available_planners, get_planner
 from harvestplan.util.files import atomic_write_text
+from harvestplan.util.validate import check_budget, check_output_dir, check_seed
 
 # the planners a first look compares (others: `harvestplan planners`, run with --planner NAME)
 DEMO_PLANNERS: tuple[str, ...] = ("random", "nearest", "greedy", "tao-ga", "sim-ga", "lns", "best", "cpsat",
@@ -51,6 +52,9 @@ def demo(
     from harvestplan.plotting.gantt import plot_gantt
     from harvestplan.plotting.paths import plot_paths
 
+    check_seed(seed, "--seed")
+    time_budget = check_budget(time_budget, "--time-budget")
+    check_output_dir(out)
     rb = get_robot(robot)
     sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
     registered = available_planners()

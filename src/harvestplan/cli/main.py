@@ -49,6 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     except HarvestPlanError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a disk or permission problem met while writing (inputs and outputs are checked first)
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"error: {exc.strerror or exc}{where}; check the path and free space", file=sys.stderr)
+        return 2
     except typer.Exit as exc:
         return int(getattr(exc, "exit_code", 0) or 0)
     except (typer.Abort, KeyboardInterrupt):

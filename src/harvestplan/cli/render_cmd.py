@@ -23,8 +23,10 @@ def render(
     from harvestplan.plotting.animation import render_gif
 
     guard_outputs([out], force, inputs=(plan_file, scene, robot))
-    if fps < 1 or speedup <= 0:
-        raise typer.BadParameter("--fps must be >= 1 and --speedup > 0")
+    from harvestplan.util.validate import check_float, check_int
+
+    check_int(fps, "--fps", 1, 60)
+    check_float(speedup, "--speedup", 0.0, 1e4, lo_open=True)
     rb, sc, _, _, res = run_plan_file(plan_file, robot, scene)
     with console.status("rendering frames"):
         n = render_gif(res, rb, sc, out, fps=fps, speedup=speedup)

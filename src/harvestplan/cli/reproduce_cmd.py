@@ -26,6 +26,11 @@ def reproduce(
     from harvestplan.experiments.reproduce import reproduce as run
     from harvestplan.experiments.suite import SuiteConfig
 
+    from harvestplan.util.validate import check_int, check_output_dir
+
+    check_output_dir(out)
+    if workers is not None:
+        check_int(workers, "--workers", 1, 256)
     guard_outputs([out / "report.md"], force)
     cfg = SuiteConfig.quick() if quick else SuiteConfig.full()
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

@@ -33,6 +33,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.plan import Plan, execute_plan
 from harvestplan.sim.simulator import Simulator
+from harvestplan.util.validate import check_solve_args
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,7 @@ class OfflinePlanner(Planner):
         """Return a plan for the public ``scene`` and an info dict (may hold ``lower_bound_s``)."""
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        seed, time_budget_s = check_solve_args(robot, scene, seed, time_budget_s)
         rng = np.random.default_rng(seed)
         t0 = time.perf_counter()
         plan, info = self.plan(robot, scene.public(), rng, time_budget_s)
@@ -105,12 +107,14 @@ class OnlinePlanner(Planner):
         """
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+        check_solve_args(robot, scene, seed, time_budget_s)
         return run_online(self, robot, scene, seed=seed)
 
 
 def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int = 0, k_max: int | None = None,
                sim: Simulator | None = None) -> PlanResult:
     """Drive the simulator with an online planner to the end; time only the decisions."""
+    seed, _ = check_solve_args(robot, scene, seed, None)
     rng = np.random.default_rng(seed)
     public = scene.public()
     sim = Simulator(robot, scene, k_max=k_max) if sim is None else sim

@@ -27,7 +27,7 @@ from harvestplan.planners.state import PlanningState, StatePlanner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 
 
 class ReplanPlanner(Planner):
@@ -53,7 +53,10 @@ class ReplanPlanner(Planner):
         return any(int(f) not in pending for f in open_now)
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None,
-              k_max: int = K_MAX) -> PlanResult:
+              k_max: int | None = None) -> PlanResult:
+        from harvestplan.util.validate import check_solve_args
+
+        seed, time_budget_s = check_solve_args(robot, scene, seed, time_budget_s)
         rng = np.random.default_rng(seed)
         self._public = scene.public()
         sim = Simulator(robot, scene, k_max=k_max)

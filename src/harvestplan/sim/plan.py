@@ -21,6 +21,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import Simulator
+from harvestplan.util.validate import is_exact_int
 
 
 @dataclass(frozen=True)
@@ -35,8 +36,16 @@ class Plan:
 
     @classmethod
     def from_lists(cls, queues: Sequence[Sequence[tuple[int, int]]]) -> Plan:
-        """Build from nested lists."""
-        return cls(tuple(tuple((int(f), int(a)) for f, a in q) for q in queues))
+        """Build from nested lists of ``(fruit_id, arm_id)`` integers (1.7, "1" or True are refused)."""
+        try:
+            entries = [[(f, a) for f, a in q] for q in queues]
+        except (TypeError, ValueError):
+            raise PlanError("a plan is a list (per group) of lists of (fruit_id, arm_id) pairs") from None
+        for q in entries:
+            for f, a in q:
+                if not (is_exact_int(f) and is_exact_int(a)):
+                    raise PlanError(f"plan entry ({f!r}, {a!r}): fruit and arm ids must be integers")
+        return cls(tuple(tuple((int(f), int(a)) for f, a in q) for q in entries))
 
     @classmethod
     def from_arm_sequences(cls, robot: Robot, sequences: Sequence[Sequence[int]]) -> Plan:
@@ -100,6 +109,8 @@ class Plan:
 def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool = True,
                  k_max: int | None = None, sim: Simulator | None = None) -> SimResult:
     """Run ``plan`` through the step-by-step simulator (the reference path) and report."""
+    if not isinstance(plan, Plan):
+        raise PlanError(f"execute_plan() takes a Plan, got {type(plan).__name__}; build one with Plan.from_lists()")
     plan.validate(robot, scene.num_fruits)
     sim = Simulator(robot, scene, k_max=k_max, record_trace=record_trace) if sim is None else sim
     ptr = [0] * plan.num_groups
@@ -131,6 +142,9 @@ class FastPlanEvaluator:
     """
 
     def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None) -> None:
+        if not isinstance(robot, Robot) or not isinstance(scene, Scene):
+            raise PlanError(f"FastPlanEvaluator(robot, scene) needs a Robot and a Scene, got {type(robot).__name__} "
+                            f"and {type(scene).__name__}")
         self._sim = Simulator(robot, scene, k_max=k_max, record_trace=False)
         self.robot, self.scene, self.k_max = robot, scene, self._sim.k_max
         s = self._sim
@@ -145,15 +159,32 @@ class FastPlanEvaluator:
 
     def makespan(self, plan: Plan) -> float:
         """Makespan of ``plan`` (the same number :func:`execute_plan` reports)."""
-        return float(self._run(*plan.to_arrays()).misc[core.MI_MAKESPAN])
+        return float(self._run(*self._arrays(plan)).misc[core.MI_MAKESPAN])
+
+    def _arrays(self, plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if not isinstance(plan, Plan):
+            raise PlanError(f"expected a Plan, got {type(plan).__name__}; build one with Plan.from_lists()")
+        plan.validate(self.robot, self.scene.num_fruits)
+        return plan.to_arrays()
+
+    def _check_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> None:
+        G = self.robot.num_groups
+        for name, a in (("q_fruit", q_fruit), ("q_arm", q_arm), ("q_len", q_len)):
+            if not isinstance(a, np.ndarray) or a.dtype != np.int64:
+                raise PlanError(f"{name} must be an int64 numpy array (see Plan.to_arrays())")
+        if q_fruit.ndim != 2 or q_fruit.shape != q_arm.shape or q_fruit.shape[0] != G or q_len.shape != (G,):
+            raise PlanError(f"kernel-form plan needs q_fruit, q_arm of shape [{G}, L] and q_len of shape [{G}]")
+        if np.any(q_len < 0) or np.any(q_len > q_fruit.shape[1]):
+            raise PlanError(f"q_len must be in [0, {q_fruit.shape[1]}]")
 
     def makespan_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> float:
         """Makespan of a plan already in kernel form (see :meth:`Plan.to_arrays`)."""
+        self._check_arrays(q_fruit, q_arm, q_len)
         return float(self._run(q_fruit, q_arm, q_len).misc[core.MI_MAKESPAN])
 
     def evaluate(self, plan: Plan) -> tuple[float, int]:
         """``(makespan_s, remaining fruits)`` of ``plan``."""
-        s = self._run(*plan.to_arrays())
+        s = self._run(*self._arrays(plan))
         st = s.fruit_i[:, core.FI_STATUS]
         A = s.num_arms
         remaining = int(np.sum(~(((st >= 1) & (st <= A)) | (st == 2 * A + 1))))

@@ -25,6 +25,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
+from harvestplan.util.validate import is_exact_int
 
 K_MAX = 2000  # MODEL.md sec. 5, eq. 7
 
@@ -73,6 +74,8 @@ class Snapshot:
     arrays: tuple[np.ndarray, ...]
     deciding: int
     trace: Trace | None
+    robot: Robot | None = None
+    scene: Scene | None = None
 
 
 class Simulator:
@@ -212,6 +215,9 @@ class Simulator:
             raise InvalidDecisionError("the episode is over; call reset() before deciding again")
         g = self._deciding
         arms = self.group_arms(g)
+        if not (is_exact_int(fruit_id) and is_exact_int(arm_local)):
+            raise InvalidDecisionError(f"decide(fruit_id, arm_local) takes integers, got {fruit_id!r} and {arm_local!r}; "
+                                       "pass the fruit index and the arm's index within the deciding group")
         if not 0 <= arm_local < len(arms):
             raise InvalidDecisionError(f"group {g} has {len(arms)} arms; arm index {arm_local} does not exist")
         if not 0 <= fruit_id < self.num_fruits:
@@ -322,10 +328,20 @@ class Simulator:
     def snapshot(self) -> Snapshot:
         """Freeze the dynamic state; :meth:`restore` returns to it."""
         arrays = tuple(a.copy() for a in (self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc))
-        return Snapshot(arrays, self._deciding, None if self.trace is None else self.trace.copy())
+        return Snapshot(arrays, self._deciding, None if self.trace is None else self.trace.copy(), self.robot, self.scene)
 
     def restore(self, snap: Snapshot) -> None:
-        """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it)."""
+        """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it).
+
+        Raises:
+            InvalidDecisionError: the snapshot was taken on another robot or scene.
+        """
+        if not isinstance(snap, Snapshot):
+            raise InvalidDecisionError(f"restore() takes a Snapshot from snapshot(), got {type(snap).__name__}")
+        if not (snap.robot is self.robot or snap.robot == self.robot):
+            raise InvalidDecisionError("this snapshot was taken on another robot; restore it on a simulator of that robot")
+        if not (snap.scene is self.scene or snap.scene == self.scene):
+            raise InvalidDecisionError("this snapshot was taken on another scene; restore it on a simulator of that scene")
         self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc = (a.copy() for a in snap.arrays)
         self._deciding = snap.deciding
         self.trace = None if snap.trace is None else snap.trace.copy()

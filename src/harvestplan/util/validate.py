@@ -12,6 +12,7 @@ import json
 import math
 import os
 import re
+import tempfile
 import tomllib
 from collections.abc import Iterable
 from numbers import Integral, Real
@@ -104,30 +105,38 @@ def check_outputs(paths: Iterable[Path | None], inputs: Iterable[Path | str | No
 
 
 def _check_parent_writable(p: Path) -> None:
-    parent = Path(os.path.abspath(p)).parent
-    probe = parent
+    probe = _existing_ancestor(p, f"cannot write {p}")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise OutputPathError(f"cannot write {p}: the file is read-only; choose another path")
+    _probe_write(probe, f"cannot write {p}")
+
+
+def _existing_ancestor(p: Path, what: str) -> Path:
+    probe = Path(os.path.abspath(p)).parent
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir():
-        raise OutputPathError(f"cannot write {p}: {probe} is a file, not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputPathError(f"cannot write {p}: folder {probe} is not writable; choose another path")
-    if p.exists() and not os.access(p, os.W_OK):
-        raise OutputPathError(f"cannot write {p}: the file is read-only; choose another path")
+        raise OutputPathError(f"{what}: {probe} is a file, not a folder")
+    return probe
+
+
+def _probe_write(folder: Path, what: str) -> None:
+    """Create and remove a hidden temporary file in ``folder`` (permissions alone miss read-only mounts)."""
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".harvestplan-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise OutputPathError(f"{what}: folder {folder} is not writable ({exc.strerror or exc}); choose another path") from None
 
 
 def check_output_dir(path: Path) -> Path:
-    """Check that a folder for outputs exists or can be created, and is writable (nothing is created)."""
+    """Check that a folder for outputs exists or can be created, and is writable (nothing is left behind)."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise OutputPathError(f"output folder {p} is a file; give a folder path")
-    probe = Path(os.path.abspath(p))
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise OutputPathError(f"cannot create folder {p}: {probe} is a file")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputPathError(f"cannot write into {p}: folder {probe} is not writable; choose another folder")
+    folder = p if p.is_dir() else _existing_ancestor(p / "x", f"cannot create folder {p}")
+    _probe_write(folder, f"cannot write into {p}")
     return p
 
 
@@ -220,3 +229,22 @@ def check_scene_reach(scene: Any, robot: Any) -> list[str]:
         return [f"{n - reachable} of {n} fruits are out of the robot's reach and will not be planned; "
                 "are the coordinates in metres, in the robot's base frame?"]
     return []
+
+
+def is_exact_int(value: object) -> bool:
+    """True for Python and numpy integers, False for bools, floats (even 1.0) and strings."""
+    return isinstance(value, (Integral, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_solve_args(robot: Any, scene: Any, seed: object, time_budget_s: object) -> tuple[int, float | None]:
+    """The arguments of ``Planner.solve``: a Robot, a Scene, a seed and a budget; returns ``(seed, budget)``."""
+    from harvestplan.robot.description import Robot
+    from harvestplan.scene.scene import Scene
+
+    if not isinstance(robot, Robot):
+        raise BadOptionError(f"solve() needs a Robot, got {type(robot).__name__}; use harvestplan.robot.io.load_robot()")
+    if not isinstance(scene, Scene):
+        raise BadOptionError(f"solve() needs a Scene, got {type(scene).__name__}; use harvestplan.scene.io.load_scene()")
+    if scene.num_fruits > MAX_SCENE_FRUITS:
+        raise BadOptionError(f"scene has {scene.num_fruits} fruits, more than the limit of {MAX_SCENE_FRUITS}; split it")
+    return check_seed(seed), check_budget(time_budget_s)  # type: ignore[arg-type]
