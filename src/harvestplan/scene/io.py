@@ -238,7 +238,7 @@ def load_scene(path: str | Path) -> Scene:
     """Read a scene by its extension (``.csv`` or ``.json``)."""
     p = Path(path)
     if not p.is_file():
-        raise SceneError(f"scene file {p} not found")
+        raise SceneError(f"scene file {p} " + ("is not a regular file" if p.exists() else "not found"))
     if p.suffix.lower() == ".csv":
         return read_csv(p)
     if p.suffix.lower() == ".json":
