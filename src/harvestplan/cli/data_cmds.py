@@ -10,7 +10,7 @@ import typer
 
 from harvestplan.cli.common import emit_json, get_robot, guard_outputs, out_console
 from harvestplan.scene.families import FAMILY_NAMES, family
-from harvestplan.util.validate import BadOptionError, check_num_fruits, check_seed
+from harvestplan.util.validate import BadOptionError, check_num_fruits, check_seed, check_suffix
 
 _KIND_HELP = "Scene family: " + "; ".join(f"{k} ({family(k)[1]})" for k in FAMILY_NAMES) + "."
 
@@ -38,6 +38,7 @@ def robot(
     rb = get_robot(name)
     if out:
         guard_outputs([out], force, inputs=(name,))
+        check_suffix(out, (".toml",), "--out")
         save_robot(rb, out)
         out_console.print(f"wrote {out}")
         return

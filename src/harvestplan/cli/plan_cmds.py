@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from harvestplan.errors import PlanError
-from harvestplan.util.validate import check_budget, check_seed
+from harvestplan.util.validate import check_budget, check_seed, check_suffix
 from harvestplan.cli.common import console, emit_json, get_robot, get_scene, guard_outputs, out_console, run_plan_file
 
 
@@ -28,6 +28,8 @@ def plan(
     from harvestplan.planners.registry import get_planner
 
     guard_outputs([out, gantt], force, inputs=(scene, robot))
+    check_suffix(out, (".json",), "--out")
+    check_suffix(gantt, (".png",), "--gantt")
     seed = check_seed(seed, "--seed")
     time_budget = check_budget(time_budget, "--time-budget")
     rb = get_robot(robot)
@@ -70,6 +72,8 @@ def simulate(
     from harvestplan.export.plan_file import write_plan
 
     guard_outputs([out, gantt], force, inputs=(plan_file, scene, robot))
+    check_suffix(out, (".json",), "--out")
+    check_suffix(gantt, (".png",), "--gantt")
     rb, sc, pl, content, res = run_plan_file(plan_file, robot, scene, accept_foreign_robot=accept_foreign_robot,
                                              accept_foreign_scene=accept_foreign_scene)
     if out:

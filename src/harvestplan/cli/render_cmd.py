@@ -23,8 +23,9 @@ def render(
     from harvestplan.plotting.animation import render_gif
 
     guard_outputs([out], force, inputs=(plan_file, scene, robot))
-    from harvestplan.util.validate import check_float, check_int
+    from harvestplan.util.validate import check_float, check_int, check_suffix
 
+    check_suffix(out, (".gif",), "--out")
     check_int(fps, "--fps", 1, 60)
     check_float(speedup, "--speedup", 0.0, 1e4, lo_open=True)
     rb, sc, _, _, res = run_plan_file(plan_file, robot, scene)

@@ -248,3 +248,9 @@ def check_solve_args(robot: Any, scene: Any, seed: object, time_budget_s: object
     if scene.num_fruits > MAX_SCENE_FRUITS:
         raise BadOptionError(f"scene has {scene.num_fruits} fruits, more than the limit of {MAX_SCENE_FRUITS}; split it")
     return check_seed(seed), check_budget(time_budget_s)  # type: ignore[arg-type]
+
+
+def check_suffix(path: Path | None, suffixes: tuple[str, ...], option: str) -> None:
+    """Refuse an output whose extension does not match what is written there (a PNG named .csv)."""
+    if path is not None and Path(path).suffix.lower() not in suffixes:
+        raise BadOptionError(f"{option} {path} has extension {Path(path).suffix!r}; this file is {' or '.join(suffixes)}")
