@@ -49,8 +49,8 @@ API_CASES = {
     "decide_big_arm": lambda w: _sim(w).decide(0, 7),
     "decide_none": lambda w: _sim(w).decide(None, 0),
     "restore_foreign_robot": lambda w: _sim(w).restore(_foreign_snapshot(w)),
-    "restore_foreign_scene": lambda w: _sim(w).restore(
-        Simulator(w[0], make_scene(w[0], 10, np.random.default_rng(9))).snapshot()),
+    "restore_other_scene_size": lambda w: _sim(w).restore(
+        Simulator(w[0], make_scene(w[0], 11, np.random.default_rng(9))).snapshot()),
     "restore_not_snapshot": lambda w: _sim(w).restore("snapshot"),
     "simulator_no_robot": lambda w: Simulator("paper", w[1]),
     "simulator_no_scene": lambda w: Simulator(w[0], np.zeros((3, 3))),

@@ -334,14 +334,16 @@ class Simulator:
         """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it).
 
         Raises:
-            InvalidDecisionError: the snapshot was taken on another robot or scene.
+            InvalidDecisionError: the snapshot was taken on another robot or on a scene with another
+                number of fruits (the public view of the same scene is fine: planners roll out on it).
         """
         if not isinstance(snap, Snapshot):
             raise InvalidDecisionError(f"restore() takes a Snapshot from snapshot(), got {type(snap).__name__}")
         if not (snap.robot is self.robot or snap.robot == self.robot):
             raise InvalidDecisionError("this snapshot was taken on another robot; restore it on a simulator of that robot")
-        if not (snap.scene is self.scene or snap.scene == self.scene):
-            raise InvalidDecisionError("this snapshot was taken on another scene; restore it on a simulator of that scene")
+        if snap.scene is not None and snap.scene.num_fruits != self.num_fruits:
+            raise InvalidDecisionError(f"this snapshot holds {snap.scene.num_fruits} fruits, this simulator's scene "
+                                       f"{self.num_fruits}; restore it on a simulator of the same scene (or its public view)")
         self.arm_f, self.grp_f, self.grp_i, self.fruit_i, self.misc = (a.copy() for a in snap.arrays)
         self._deciding = snap.deciding
         self.trace = None if snap.trace is None else snap.trace.copy()
