@@ -96,16 +96,18 @@ def demo(
 
 def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, seed: int, lower_bound) -> dict[str, Path]:  # noqa: ANN001
     from harvestplan.export.plan_file import write_plan
+    from harvestplan.scene.io import save_scene
 
     files = {"table": folder / "comparison.csv", "plan": folder / f"plan_{best.planner}.json",
              "gantt": folder / f"gantt_{best.planner}.png", "paths": folder / f"paths_{best.planner}.png",
-             "summary": folder / "summary.json"}
+             "summary": folder / "summary.json", "scene": folder / "scene.json"}
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
     w.writeheader()
     w.writerows(rows)
     atomic_write_text(files["table"], buf.getvalue())
     write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed)
+    save_scene(sc, files["scene"])  # the scene the plan was made on (with a dynamic run's hidden attempts)
     atomic_write_text(files["summary"], json.dumps({"lower_bound_s": lower_bound, "best": best.planner, "results": rows}, indent=1))
     return files
 

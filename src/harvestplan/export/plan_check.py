@@ -21,7 +21,15 @@ import math
 from typing import Any
 
 from harvestplan.errors import PlanError
-from harvestplan.export.plan_file import PLAN_FORMAT, PLAN_FORMAT_V1, plan_from_dict, plan_to_dict, robot_fingerprint, scene_fingerprint
+from harvestplan.export.plan_file import (
+    PLAN_FORMAT,
+    PLAN_FORMAT_V1,
+    plan_from_dict,
+    plan_to_dict,
+    robot_fingerprint,
+    scene_fingerprint,
+    scene_truth_fingerprint,
+)
 from harvestplan.export.replay import require_replayable
 from harvestplan.planners.base import realised_plan
 from harvestplan.robot.description import Robot
@@ -84,8 +92,15 @@ def _check_header(content: dict[str, Any], robot: Robot, scene: Scene, accept_ro
         raise PlanError(f"plan was made for {sc.get('num_fruits')!r} fruits but the scene has {scene.num_fruits}")
     if sc.get("sha256") != scene_fingerprint(scene):
         msg = "plan was made for a scene with other fruit positions"
+    elif (content.get("format") == PLAN_FORMAT or "truth_sha256" in sc) and sc.get("truth_sha256") != scene_truth_fingerprint(scene):
+        msg = ("plan was made on these fruit positions but with other hidden facts (attempts needed, drops, detection "
+               "times: a dynamic scene)")
+    else:
+        msg = ""
+    if msg:
         if not accept_scene:
-            raise PlanError(f"{msg}; pass the scene it was made for, or --accept-foreign-scene to re-simulate it anyway")
+            raise PlanError(f"{msg}; pass the scene file it was made on (demo writes it beside the plan), or "
+                            "--accept-foreign-scene to re-simulate it anyway")
         warnings.append(msg)
     return warnings
 

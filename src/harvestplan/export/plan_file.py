@@ -19,7 +19,8 @@ what a team does that with. It holds:
   ends, and samples at most ``waypoint_max_gap_s`` apart while any axis moves). Joining them
   with straight lines keeps every safety distance; running the moves with the profile is
   exact. :mod:`harvestplan.export.replay` is the reference replayer for both.
-* ``robot`` / ``scene``: names and SHA-256 fingerprints, so a plan is not replayed on the wrong
+* ``robot`` / ``scene``: names and SHA-256 fingerprints (for the scene: of the observed
+  positions, ``sha256``, and of the hidden facts the run depended on, ``truth_sha256``), so a plan is not replayed on the wrong
   robot or scene by mistake; ``metrics``: the simulated outcome; ``planner`` and ``seed``.
 
 Format 1 files (sparse waypoints, no ``motion``) are still read for their queues; their
@@ -63,6 +64,15 @@ def robot_fingerprint(robot: Robot) -> str:
 def scene_fingerprint(scene: Scene) -> str:
     """SHA-256 of the observed fruit positions (what a planner planned on)."""
     return hashlib.sha256(np.ascontiguousarray(scene.observed_m, dtype=np.float64).tobytes()).hexdigest()
+
+
+def scene_truth_fingerprint(scene: Scene) -> str:
+    """SHA-256 of what the simulator knows beyond the observed positions: true positions, attempts
+    needed, drops and detection times (a dynamic scene's hidden facts)."""
+    h = hashlib.sha256()
+    for a in (scene.positions_m, scene.attempts_needed, scene.drop_attempt, scene.appear_time_s):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
 
 
 def _attempt_stages(result: SimResult) -> list[list[dict[str, Any]]]:
@@ -152,7 +162,8 @@ def plan_to_dict(plan: Plan, result: SimResult, robot: Robot, scene: Scene, *, p
         "planner": planner,
         "seed": int(seed),
         "robot": {"name": robot.name, "sha256": robot_fingerprint(robot)},
-        "scene": {"name": scene.name, "num_fruits": scene.num_fruits, "sha256": scene_fingerprint(scene)},
+        "scene": {"name": scene.name, "num_fruits": scene.num_fruits, "sha256": scene_fingerprint(scene),
+                  "truth_sha256": scene_truth_fingerprint(scene)},
         "queues": [[{"fruit_id": f, "arm_id": a} for f, a in q] for q in plan.queues],
         "metrics": result.to_dict(),
         "motion": motion_section(robot),
