@@ -277,6 +277,10 @@ def option_cases() -> list[Case]:
         ("train_threads", ["train", "--out", "{d}/run", "--threads", "0"], {}),
         ("train_wall", ["train", "--out", "{d}/run", "--max-wall-s", "nan"], {}),
         ("train_config_bad", ["train", "--out", "{d}/run", "--config", "{d}/c.toml"], {"c.toml": "a" + ".a" * 9000 + " = 1"}),
+        ("train_config_n_max", ["train", "--out", "{d}/run", "--config", "{d}/c.toml"], {"c.toml": "n_max = 1000000000\n"}),
+        ("train_config_n_envs", ["train", "--out", "{d}/run", "--config", "{d}/c.toml"], {"c.toml": "[ppo]\nn_envs = 100000\n"}),
+        ("train_config_d_model", ["train", "--out", "{d}/run", "--config", "{d}/c.toml"],
+         {"c.toml": "[net]\nd_model = 2048\nnum_layers = 24\n"}),
         ("reproduce_workers", ["reproduce", "--out", "{d}/rep", "--workers", "0"], {}),
         ("unknown_command", ["harvest"], {}),
     ]

@@ -46,10 +46,18 @@ def _take(cls: type, data: dict[str, Any], where: str) -> Any:
     return cls(**data)
 
 
+# upper bounds of sizes, so a config cannot ask for an allocation the machine cannot make
+_UPPER = {"n_max": 4096, "n_envs": 256, "n_steps": 1_000_000, "batch_size": 1_000_000, "n_epochs": 1000,
+          "d_model": 512, "num_layers": 8, "num_heads": 32, "num_tokens": 256, "token_dim": 512, "features_dim": 4096,
+          "eval_scenes": 10_000, "episodes": 1_000_000, "epochs": 10_000, "dagger_episodes": 1_000_000}
+
+
 def _positive(where: str, **values: float) -> None:
     for k, v in values.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
             raise ConfigError(f"{where}.{k} must be a positive number, got {v!r}")
+        if k in _UPPER and v > _UPPER[k]:
+            raise ConfigError(f"{where}.{k} is {v!r}; the limit is {_UPPER[k]}")
 
 
 @dataclass(frozen=True)
@@ -215,7 +223,7 @@ class TrainConfig:
         if not self.stages:
             raise ConfigError("a training config needs at least one [[stages]] entry")
         _positive("train", n_max=self.n_max, eval_every_steps=self.eval_every_steps,
-                  checkpoint_every_steps=self.checkpoint_every_steps)
+                  checkpoint_every_steps=self.checkpoint_every_steps, eval_scenes=self.eval_scenes)
         for s in self.stages:
             if s.max_fruits > self.n_max:
                 raise ConfigError(f"stage {s.name!r}: max_fruits {s.max_fruits} exceeds n_max {self.n_max}")
