@@ -226,4 +226,9 @@ def read_plan(path: str | Path) -> tuple[Plan, dict[str, Any]]:
     p = Path(path)
     text = read_text_bounded(p, "plan file", PlanError)
     d = loads_json_bounded(text, f"plan file {p}", PlanError)
-    return plan_from_dict(d, p.name), d
+    from harvestplan.schemas import validate
+
+    plan = plan_from_dict(d, p.name)  # the specific messages first, then the whole file against its schema
+    if d.get("format") == PLAN_FORMAT:
+        validate(d, "plan", f"plan file {p.name}", PlanError)
+    return plan, d

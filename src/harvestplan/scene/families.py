@@ -64,7 +64,7 @@ def clumps_scene(robot: Robot, num_fruits: int, rng: np.random.Generator) -> Sce
 def overlap_zones(robot: Robot) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
     """``(z bands reached by two neighbouring beams, x bands reached by two neighbouring arms of a beam)``."""
     z = [(max(lo.z_min_m, up.z_min_m), min(lo.z_max_m, up.z_max_m)) for up, lo in zip(robot.groups, robot.groups[1:])]
-    x = [(max(l.x_min_m, r.x_min_m), min(l.x_max_m, r.x_max_m)) for g in robot.groups for l, r in zip(g.arms, g.arms[1:])]
+    x = [(max(a.x_min_m, b.x_min_m), min(a.x_max_m, b.x_max_m)) for g in robot.groups for a, b in zip(g.arms, g.arms[1:])]
     return [s for s in z if s[1] > s[0]], [s for s in x if s[1] > s[0]]
 
 

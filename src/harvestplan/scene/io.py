@@ -225,7 +225,12 @@ def read_json(path: str | Path) -> Scene:
         text = read_text_bounded(p, "scene file", SceneError)
     except SceneError as exc:
         raise SceneError(f"cannot read scene file: {exc}") from None
-    scene = scene_from_dict(loads_json_bounded(text, p.name, SceneError), p.name)
+    d = loads_json_bounded(text, p.name, SceneError)
+    from harvestplan.schemas import check_format, validate
+
+    check_format(d, SCENE_FORMAT, f"scene file {p.name}", SceneError)
+    scene = scene_from_dict(d, p.name)  # the specific messages first, then the whole file against its schema
+    validate(d, "scene", f"scene file {p.name}", SceneError)
     return scene if scene.name else scene.with_(name=p.stem)
 
 
