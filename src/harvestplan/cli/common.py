@@ -39,7 +39,7 @@ PlannerOptions = Annotated[list[str] | None, typer.Option(
                            "`harvestplan planners --json` lists each planner's options.")]
 
 # one schema per kind of --json output (docs/formats.md)
-JSON_KINDS = ("plan-result", "sim-result", "comparison", "planners", "robot", "files", "bench", "train-result", "robot-sim-run")
+JSON_KINDS = ("plan-result", "sim-result", "comparison", "planners", "robot", "files", "bench", "train-result", "robot-sim-run", "serve-ready")
 
 
 def progress_bar() -> Progress:
