@@ -338,9 +338,9 @@ class Simulator:
             raise InvalidDecisionError(f"restore() takes a Snapshot from snapshot(), got {type(snap).__name__}")
         if not (snap.robot is self.robot or snap.robot == self.robot):
             raise InvalidDecisionError("this snapshot was taken on another robot; restore it on a simulator of that robot")
-        if snap.scene is not None and snap.scene.num_fruits != self.num_fruits:
-            raise InvalidDecisionError(f"this snapshot holds {snap.scene.num_fruits} fruits, this simulator's scene "
-                                       f"{self.num_fruits}; restore it on a simulator of the same scene (or its public view)")
+        if [a.shape for a in snap.arrays] != [a.shape for a in ks.dynamic_arrays(self.state)]:
+            raise InvalidDecisionError("this snapshot's state has other sizes (another number of fruits or arms); restore it "
+                                       "on a simulator of the same scene (or its public view)")
         self.state = ks.with_dynamic_copies(self.state, snap.arrays)
         self._deciding = snap.deciding
         self.trace = None if snap.trace is None else snap.trace.copy()
