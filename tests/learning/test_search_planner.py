@@ -67,10 +67,10 @@ def test_mirror_symmetry(paper) -> None:
 
 def test_beam_views_on_apple12() -> None:
     """On a 6-beam robot, a 2-beam policy layout sees the deciding beam and its neighbour; others are padding."""
-    from harvestplan.learning.features import ObsLayout
+    from harvestplan.learning.features import FeatureLayout
 
     r = load_robot("apple12")
-    enc = ObservationEncoder(r, 30, ObsLayout(30, 2, 4, 2))
+    enc = ObservationEncoder(r, 30, FeatureLayout(30, 2, 4, 2))
     assert list(enc.view_for(0)) == [0, 1] and list(enc.view_for(3)) == [3, 4] and list(enc.view_for(5)) == [4, 5]
     scene = make_scene(r, 30, np.random.default_rng(0), "uniform")
     sim = Simulator(r, scene, record_trace=False)
@@ -114,10 +114,10 @@ def test_token_limit_keeps_small_scenes_and_plans_large_ones(paper) -> None:
 
 def test_paper_robot_view_is_the_identity(paper) -> None:
     """On the robot a layout was made for, every group is shown in its own slot and nothing is hidden."""
-    from harvestplan.learning.features import ObsLayout
+    from harvestplan.learning.features import FeatureLayout
 
     enc = ObservationEncoder(paper, 20)
-    same = ObservationEncoder(paper, 20, ObsLayout.for_robot(paper, 20))
+    same = ObservationEncoder(paper, 20, FeatureLayout.for_robot(paper, 20))
     assert enc.identity and same.identity and list(enc.view_for(1)) == [0, 1]
     sim = Simulator(paper, make_scene(paper, 20, np.random.default_rng(1), "overlap"), record_trace=False)
     a = np.concatenate([x.ravel() for x in enc.encode_parts(sim)]).copy()

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import clustered_scene, uniform_scene, with_retries
 from harvestplan.sim.plan import FastPlanEvaluator, execute_plan
 

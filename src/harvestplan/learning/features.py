@@ -59,8 +59,8 @@ NOW_SCALE_S = 300.0
 
 
 @dataclass(frozen=True)
-class ObsLayout:
-    """Shape of the flat observation (see the module docstring).
+class FeatureLayout:
+    """Shape of the learned planners' feature vector (see the module docstring; the game's is :class:`harvestplan.game.ObsLayout`).
 
     Attributes:
         n_max: Fruit slots (scenes with fewer fruits are zero-padded).
@@ -76,10 +76,10 @@ class ObsLayout:
 
     def __post_init__(self) -> None:
         if self.n_max < 1 or self.num_groups < 1 or self.max_arms < 1:
-            raise ValueError(f"ObsLayout needs n_max, num_groups, max_arms >= 1, got {self}")
+            raise ValueError(f"FeatureLayout needs n_max, num_groups, max_arms >= 1, got {self}")
 
     @classmethod
-    def for_robot(cls, robot: Robot, n_max: int) -> ObsLayout:
+    def for_robot(cls, robot: Robot, n_max: int) -> FeatureLayout:
         """Layout for ``robot`` with ``n_max`` fruit slots."""
         return cls(int(n_max), robot.num_groups, robot.num_arms, robot.max_arms_per_group)
 
@@ -215,7 +215,7 @@ def _encode(s: KernelState, g: int, t: float, n_rows: int, obs_pos: np.ndarray, 
     glob[k + 2] = remaining / 50.0
 
 
-def transfer_problem(layout: ObsLayout, robot: Robot) -> str | None:
+def transfer_problem(layout: FeatureLayout, robot: Robot) -> str | None:
     """Why a policy of ``layout`` cannot run on ``robot`` through group views, or None when it can.
 
     A policy sees ``layout.num_groups`` beams with up to ``layout.max_arms`` arms each; on a
@@ -235,7 +235,7 @@ def transfer_problem(layout: ObsLayout, robot: Robot) -> str | None:
 
 
 class ObservationEncoder:
-    """Turns a :class:`Simulator` state into the flat observation of :class:`ObsLayout`.
+    """Turns a :class:`Simulator` state into the flat observation of :class:`FeatureLayout`.
 
     Args:
         robot: The robot the simulator runs.
@@ -249,10 +249,10 @@ class ObservationEncoder:
         >>> obs = enc.encode(sim, public_scene.observed_m)   # float32 [enc.layout.obs_dim]
     """
 
-    def __init__(self, robot: Robot, n_max: int, layout: ObsLayout | None = None) -> None:
+    def __init__(self, robot: Robot, n_max: int, layout: FeatureLayout | None = None) -> None:
         self.robot = robot
-        own = ObsLayout.for_robot(robot, n_max)
-        self.layout = own if layout is None else ObsLayout(int(n_max), layout.num_groups, layout.num_arms,
+        own = FeatureLayout.for_robot(robot, n_max)
+        self.layout = own if layout is None else FeatureLayout(int(n_max), layout.num_groups, layout.num_arms,
                                                            layout.max_arms)
         self.identity = (self.layout.num_groups, self.layout.num_arms, self.layout.max_arms) == (
             own.num_groups, own.num_arms, own.max_arms)

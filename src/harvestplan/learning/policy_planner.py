@@ -21,6 +21,7 @@ dropping them changes nothing).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -28,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from harvestplan.errors import PolicyFileError
-from harvestplan.learning.features import ObservationEncoder, ObsLayout, transfer_problem
+from harvestplan.learning.features import ObservationEncoder, FeatureLayout, transfer_problem
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
@@ -95,7 +96,7 @@ class PolicyRunner:
         lay = meta["layout"]
         self.n_max = int(lay["n_max"])
         self.M = int(lay["max_arms"])  # arm slots of the policy's layout (a robot may have fewer)
-        self._layout = ObsLayout(self.n_max, int(lay["num_groups"]), int(lay["num_arms"]), self.M)
+        self._layout = FeatureLayout(self.n_max, int(lay["num_groups"]), int(lay["num_arms"]), self.M)
         self._enc: dict[int, ObservationEncoder] = {}
 
     @classmethod
@@ -158,7 +159,7 @@ class PolicyRunner:
         out[~mask] = -np.inf
         return out[:, : n * self.M] if self.network == "fruit_attention" else out
 
-    def _pruned_logits(self, tok: np.ndarray, active: np.ndarray, glob: np.ndarray, lay: ObsLayout) -> np.ndarray:
+    def _pruned_logits(self, tok: np.ndarray, active: np.ndarray, glob: np.ndarray, lay: FeatureLayout) -> np.ndarray:
         """Logits from the ``max_tokens`` most urgent fruits of each state; the others get ``-inf``.
 
         Urgency: the earliest grasp end over the deciding group's arms for fruits it can take
@@ -224,7 +225,7 @@ def check_robot(meta: dict[str, Any], robot: Robot, where: str) -> None:
     lay = meta["layout"]
     why = ("the paper's flat network (Fig. 4) is tied to the robot it was trained for"
            if meta.get("network") != "fruit_attention"
-           else transfer_problem(ObsLayout(int(lay["n_max"]), int(lay["num_groups"]), int(lay["num_arms"]),
+           else transfer_problem(FeatureLayout(int(lay["n_max"]), int(lay["num_groups"]), int(lay["num_arms"]),
                                            int(lay["max_arms"])), robot))
     if why is not None:
         raise PolicyFileError(f"policy {where} cannot plan for robot {robot.name!r}: {why}; use planner 'greedy' "
@@ -354,10 +355,11 @@ class PPOBestOfKPlanner(PPOPlanner):
         return step[4]
 
 
-def register() -> None:
-    """Add ``ppo``, ``ppo-best-of-k`` and ``ppo-search(-replan)`` to the planner registry."""
-    from harvestplan.planners.registry import register_planner
+def register(register_planner: Callable[..., None]) -> None:
+    """Add ``ppo``, ``ppo-best-of-k`` and ``ppo-search(-replan)`` through ``register_planner``.
 
+    The planner plugin entry point ``learned``; the policy file loads when a planner is made.
+    """
     register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding",
                      extra="rl")
     register_planner("ppo-best-of-k", PPOBestOfKPlanner,

@@ -33,8 +33,7 @@ from typing import Any
 import numpy as np
 
 from harvestplan.errors import ConfigError
-from harvestplan.learning.policy_planner import (PolicyRunner, check_robot, load_policy, shipped_policy_path,
-                                                 token_limit)
+from harvestplan.learning.policy_planner import PolicyRunner, check_robot, load_policy, shipped_policy_path, token_limit
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays

@@ -253,11 +253,6 @@ class Robot:
         """The largest number of arms on one beam."""
         return max(len(g.arms) for g in self.groups)
 
-    @property
-    def status_invalid(self) -> int:
-        """Status code of an invalid target: ``2 * num_arms + 1`` (9 on the paper's robot)."""
-        return 2 * self.num_arms + 1
-
     def workspace_bounds(self) -> np.ndarray:
         """Axis-aligned box of all reachable fruit positions, shape ``[3, 2]`` (min, max per axis)."""
         return np.array(
@@ -300,9 +295,3 @@ class Robot:
         t_ext = axis_time(fy, self.axis_y.v_max_mps, self.axis_y.a_max_mps2)
         return t_app + t_ext + self.t_grasp_s + t_ext + self.t_place_s
 
-
-def paper_robot() -> Robot:
-    """The paper's 4-arm robot (Sec. 2.1, Table 1; reach and safety distances from MODEL.md sec. 3)."""
-    from harvestplan.robot.io import load_builtin_robot
-
-    return load_builtin_robot("paper")
