@@ -27,7 +27,7 @@ from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import make_scene, with_retries
 from harvestplan.scene.io import load_scene
 from harvestplan.scene.scene import Scene
-from harvestplan.util.validate import check_num_fruits, check_outputs, check_scene_reach, check_seed
+from harvestplan.util.validate import check_num_fruits, check_outputs, check_seed
 
 console = Console(stderr=True)
 out_console = Console(soft_wrap=True, width=None if sys.stdout.isatty() else 120)
@@ -156,3 +156,26 @@ def run_plan_file(plan_file: Path, robot: str, scene: Path | None, *, accept_for
     for w in warnings:
         console.print(f"warning: {w}")
     return rb, sc, pl, content, res
+
+
+def check_scene_reach(scene: Scene, robot: Robot) -> list[str]:
+    """What the CLI says about a scene before planning (documented in README "File formats").
+
+    Errors (:class:`harvestplan.errors.SceneError`): the scene is empty, or no fruit is within
+    any arm's reach (typically millimetres instead of metres, or another frame). Warning
+    (returned): more than half of the fruits are out of reach (status 9, never planned).
+    """
+    from harvestplan.errors import SceneError
+
+    n = int(scene.num_fruits)
+    if n == 0:
+        raise SceneError(f"scene {scene.name or ''} has no fruit; nothing to plan (check the file or the detector)")
+    reachable = int(robot.reach_matrix(scene.positions_m).any(axis=1).sum())
+    if reachable == 0:
+        lo, hi = robot.workspace_bounds().T
+        raise SceneError(f"no fruit of the scene is within reach of robot {robot.name!r} (x {lo[0]}..{hi[0]}, "
+                         f"y {lo[1]}..{hi[1]}, z {lo[2]}..{hi[2]} m); are the coordinates in metres, in the robot's base frame?")
+    if reachable * 2 < n:
+        return [f"{n - reachable} of {n} fruits are out of the robot's reach and will not be planned; "
+                "are the coordinates in metres, in the robot's base frame?"]
+    return []

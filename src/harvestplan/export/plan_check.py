@@ -31,7 +31,6 @@ from harvestplan.export.plan_file import (
     scene_truth_fingerprint,
 )
 from harvestplan.export.replay import require_replayable
-from harvestplan.planners.base import realised_plan
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
@@ -116,8 +115,11 @@ def _check_entries(plan: Plan, robot: Robot, scene: Scene) -> None:
 
 
 def _check_all_executed(plan: Plan, res: SimResult, robot: Robot) -> None:
-    done = realised_plan(res, robot)
-    for g, (want, got) in enumerate(zip(plan.queues, done.queues)):
+    assert res.trace is not None
+    done: list[list[tuple[int, int]]] = [[] for _ in range(robot.num_groups)]
+    for at in sorted(res.trace.attempts, key=lambda a: (a.decided_s, a.start_s)):  # decision order, as planners.base
+        done[int(robot.arm_group[at.arm_id])].append((at.fruit_id, at.arm_id))
+    for g, (want, got) in enumerate(zip(plan.queues, done)):
         for k, entry in enumerate(want):
             if k >= len(got) or got[k] != entry:
                 raise PlanError(f"queues[{g}][{k}] (fruit {entry[0]}, arm {entry[1]}) is never executed: the fruit is "

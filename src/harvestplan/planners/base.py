@@ -33,7 +33,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.plan import Plan, execute_plan
 from harvestplan.sim.simulator import Simulator
-from harvestplan.util.validate import check_solve_args
+from harvestplan.util.validate import MAX_SCENE_FRUITS, BadOptionError, check_budget, check_seed
 
 
 @dataclass(frozen=True)
@@ -129,3 +129,14 @@ def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int 
         sim.decide(int(fruit), int(arm_local))
     result = sim.result().with_planning_time(calc)
     return PlanResult(planner.name, result, realised_plan(result, robot))
+
+
+def check_solve_args(robot: Robot, scene: Scene, seed: object, time_budget_s: object) -> tuple[int, float | None]:
+    """The arguments of ``Planner.solve``: a Robot, a Scene, a seed and a budget; returns ``(seed, budget)``."""
+    if not isinstance(robot, Robot):
+        raise BadOptionError(f"solve() needs a Robot, got {type(robot).__name__}; use harvestplan.robot.io.load_robot()")
+    if not isinstance(scene, Scene):
+        raise BadOptionError(f"solve() needs a Scene, got {type(scene).__name__}; use harvestplan.scene.io.load_scene()")
+    if scene.num_fruits > MAX_SCENE_FRUITS:
+        raise BadOptionError(f"scene has {scene.num_fruits} fruits, more than the limit of {MAX_SCENE_FRUITS}; split it")
+    return check_seed(seed), check_budget(time_budget_s)  # type: ignore[arg-type]

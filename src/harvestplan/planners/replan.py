@@ -85,7 +85,7 @@ class ReplanPlanner(Planner):
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None,
               k_max: int | None = None) -> PlanResult:
-        from harvestplan.util.validate import check_solve_args
+        from harvestplan.planners.base import check_solve_args
 
         seed, time_budget_s = check_solve_args(robot, scene, seed, time_budget_s)
         rng = np.random.default_rng(seed)

@@ -26,7 +26,7 @@ JSON carries everything a :class:`Scene` holds::
 
 Only ``positions_m`` is required; every number must be a JSON number (no strings, booleans,
 NaN or Infinity). Empty scenes load (the CLI refuses them, see
-:func:`harvestplan.util.validate.check_scene_reach`).
+:func:`harvestplan.cli.common.check_scene_reach`).
 """
 
 from __future__ import annotations

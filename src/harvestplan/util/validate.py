@@ -208,46 +208,9 @@ def loads_toml_bounded(text: str, where: str, error: type[HarvestPlanError]) -> 
         raise error(f"{where} nests too deeply; it is not a harvestplan file") from None
 
 
-def check_scene_reach(scene: Any, robot: Any) -> list[str]:
-    """What the CLI says about a scene before planning (documented in README "File formats").
-
-    Errors (:class:`harvestplan.errors.SceneError`): the scene is empty, or no fruit is within
-    any arm's reach (typically millimetres instead of metres, or another frame). Warning
-    (returned): more than half of the fruits are out of reach (status 9, never planned).
-    """
-    from harvestplan.errors import SceneError
-
-    n = int(scene.num_fruits)
-    if n == 0:
-        raise SceneError(f"scene {scene.name or ''} has no fruit; nothing to plan (check the file or the detector)")
-    reachable = int(robot.reach_matrix(scene.positions_m).any(axis=1).sum())
-    if reachable == 0:
-        lo, hi = robot.workspace_bounds().T
-        raise SceneError(f"no fruit of the scene is within reach of robot {robot.name!r} (x {lo[0]}..{hi[0]}, "
-                         f"y {lo[1]}..{hi[1]}, z {lo[2]}..{hi[2]} m); are the coordinates in metres, in the robot's base frame?")
-    if reachable * 2 < n:
-        return [f"{n - reachable} of {n} fruits are out of the robot's reach and will not be planned; "
-                "are the coordinates in metres, in the robot's base frame?"]
-    return []
-
-
 def is_exact_int(value: object) -> bool:
     """True for Python and numpy integers, False for bools, floats (even 1.0) and strings."""
     return isinstance(value, (Integral, np.integer)) and not isinstance(value, (bool, np.bool_))
-
-
-def check_solve_args(robot: Any, scene: Any, seed: object, time_budget_s: object) -> tuple[int, float | None]:
-    """The arguments of ``Planner.solve``: a Robot, a Scene, a seed and a budget; returns ``(seed, budget)``."""
-    from harvestplan.robot.description import Robot
-    from harvestplan.scene.scene import Scene
-
-    if not isinstance(robot, Robot):
-        raise BadOptionError(f"solve() needs a Robot, got {type(robot).__name__}; use harvestplan.robot.io.load_robot()")
-    if not isinstance(scene, Scene):
-        raise BadOptionError(f"solve() needs a Scene, got {type(scene).__name__}; use harvestplan.scene.io.load_scene()")
-    if scene.num_fruits > MAX_SCENE_FRUITS:
-        raise BadOptionError(f"scene has {scene.num_fruits} fruits, more than the limit of {MAX_SCENE_FRUITS}; split it")
-    return check_seed(seed), check_budget(time_budget_s)  # type: ignore[arg-type]
 
 
 def check_suffix(path: Path | None, suffixes: tuple[str, ...], option: str) -> None:
