@@ -20,6 +20,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 
 from harvestplan import seeds
 from harvestplan.errors import HarvestPlanError
@@ -68,6 +69,9 @@ def make_job_scene(job: Job):  # noqa: ANN201 - Scene
     scene = gen.make_scene(robot, job.num_fruits, seeds.job_layout_rng(job.layout_seed, job.num_fruits), job.kind)
     rng = seeds.job_dynamics_rng(job.layout_seed, job.num_fruits)
     name, _, arg = job.setting.partition(":")
+    arg, _, draw = arg.partition("#")  # "retries:0.2#1": the same layout, failure draw 1 (Table 3's rounds)
+    if draw:
+        rng = np.random.default_rng([job.layout_seed, job.num_fruits, 99, int(draw)])
     if name == "retries":
         scene = gen.with_retries(scene, rng, float(arg))
     elif name == "fail":
@@ -85,9 +89,17 @@ def run_job(job: Job) -> dict[str, Any]:
 
     robot, scene = make_job_scene(job)
     out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, time_budget_s=job.time_budget_s)
+    from harvestplan.sim.breakdown import concurrent_rp_s, pick_breakdown
+    from harvestplan.sim.energy import motion_energy
+
     metrics = out.result.to_dict()
+    tr = out.result.trace
     return {"job": asdict(job), "key": job.key, "metrics": metrics, "lower_bound_s": out.lower_bound_s,
-            "queues": [list(map(list, q)) for q in out.plan.queues]}
+            "queues": [list(map(list, q)) for q in out.plan.queues],
+            "pick_breakdown": pick_breakdown(tr) if tr is not None else [],
+            "energy_motion_wh": motion_energy(tr, out.result.makespan_s) if tr is not None else {},
+            "rp_rp_s": concurrent_rp_s(tr) if tr is not None else None, "fitness_s": out.info.get("fitness_s"),
+            "generations": out.info.get("generations")}
 
 
 def _init_worker() -> None:
@@ -127,16 +139,19 @@ def _append(path: Path | None, rec: dict[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
-def run_jobs(jobs: Iterable[Job], *, workers: int | None = None, cache: Path | None = None,
-             ray_address: str | None = None, progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+def run_jobs(jobs: Iterable[Any], *, workers: int | None = None, cache: Path | None = None,
+             ray_address: str | None = None, progress: Callable[[int, int], None] | None = None,
+             runner: Callable[[Any], dict[str, Any]] = run_job) -> list[dict[str, Any]]:
     """Run ``jobs`` (skipping those already in ``cache``) and return results in job order.
 
     Args:
-        jobs: The jobs; duplicates run once.
+        jobs: The jobs (hashable, with a stable ``key``); duplicates run once.
         workers: Processes (default: all cores); 1 runs in this process.
         cache: JSON-lines file of finished jobs, appended as they finish (resume support).
         ray_address: Run on an existing Ray cluster instead (``pip install 'harvestplan[ray]'``).
         progress: Called with (finished, total) after each job.
+        runner: A module-level function running one job to a record with its ``key``
+            (default :func:`run_job`; row sweeps pass ``harvestplan.experiments.rows.run_row_job``).
     """
     jobs = list(dict.fromkeys(jobs))
     done = _read_cache(cache)
@@ -154,26 +169,27 @@ def run_jobs(jobs: Iterable[Job], *, workers: int | None = None, cache: Path | N
             progress(finished, total)
 
     if ray_address is not None:
-        _run_on_ray(todo, ray_address, record)
+        _run_on_ray(todo, ray_address, record, runner)
     elif (workers or os.cpu_count() or 1) <= 1 or len(todo) <= 1:
         for j in todo:
-            record(run_job(j))
+            record(runner(j))
     else:
         with ProcessPoolExecutor(max_workers=workers or os.cpu_count(), mp_context=get_context("spawn"),
                                  initializer=_init_worker) as pool:
-            futures = [pool.submit(run_job, j) for j in todo]
+            futures = [pool.submit(runner, j) for j in todo]
             for fut in as_completed(futures):
                 record(fut.result())
     return [done[j.key] for j in jobs]
 
 
-def _run_on_ray(jobs: list[Job], address: str, record: Callable[[dict[str, Any]], None]) -> None:
+def _run_on_ray(jobs: list[Any], address: str, record: Callable[[dict[str, Any]], None],
+                runner: Callable[[Any], dict[str, Any]] = run_job) -> None:
     try:
         import ray
     except ImportError:
         raise HarvestPlanError("--ray needs Ray: pip install 'harvestplan[ray]'") from None
     ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-    remote = ray.remote(run_job)
+    remote = ray.remote(runner)
     pending = [remote.remote(j) for j in jobs]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)

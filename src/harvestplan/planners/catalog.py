@@ -19,6 +19,8 @@ def register(register_planner: Callable[..., None]) -> None:
     register_planner("tao-ga-replan", lambda **kw: replan.ReplanPlanner(tao_ga.TaoGAPlanner(**kw)),
                      "tao-ga, replanning the remaining fruits after failures and new detections",
                      options_of=tao_ga.TaoGAPlanner)
+    register_planner("tao-ga-coop", sim_ga.TaoGACoopPlanner,
+                     "GA of ref. [32], fitness by its cooperation rules (waits, avoidance) via the simulator kernel")
     register_planner("sim-ga", sim_ga.SimGAPlanner, "the GA of ref. [32] with simulator fitness, seeded with greedy")
     register_planner("sim-ga-replan", lambda **kw: replan.ReplanPlanner(sim_ga.SimGAPlanner(**kw), replan_budget_s=0.5),
                      "sim-ga, replanning after failures and new detections (0.5 s per replan)",

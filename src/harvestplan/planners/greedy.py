@@ -11,6 +11,9 @@ next decision comes then, the **grasp end** is what limits a group's throughput,
    end); a candidate's score is the follow-up's grasp end (its own, when nothing follows);
 2. ties (within 1 ms) go to the earlier placement end, then to the lower fruit id.
 
+Under continuous platform motion (docs/model.md sec. 9) the candidates whose fruit leaves the
+arm's reach within ``URGENT_S`` are considered first (the rest only when none is urgent).
+
 The same rule is an online planner (:class:`GreedyPlanner`, deciding on the live simulator)
 and a whole-plan constructor (:func:`greedy_queues`, used to start searches and to replan).
 Everything runs in numba; a 50-fruit plan takes a few milliseconds.
@@ -25,6 +28,7 @@ from numba import njit
 
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
@@ -33,6 +37,7 @@ from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
 
 TIE_S = 1e-3
+URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first
 
 
 @njit(cache=True)
@@ -63,6 +68,8 @@ def _first_level(s: KernelState, g: int, t: float,
         for a in range(s.grp_off[g], s.grp_off[g + 1]):
             if s.reach[f, a]:
                 _try(s, scratch, g, f, a, t, out)
+                if core.out_grasp_end_s(out) == np.inf:
+                    continue  # continuous motion: the fruit leaves this arm's reach before it could be tracked
                 cf[k], ca[k], cg[k], cp[k] = f, a, core.out_grasp_end_s(out), core.out_place_end_s(out)
                 k += 1
     return cf[:k], ca[:k], cg[:k], cp[:k]
@@ -92,6 +99,28 @@ def _follow_up(s: KernelState, g: int, f0: int, a0: int, t: float, out: np.ndarr
 
 
 @njit(cache=True)
+def _urgent_first(s: KernelState, t: float, cf: np.ndarray, ca: np.ndarray, cg: np.ndarray,
+                  cp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Continuous motion: when some candidate's fruit leaves its arm's reach within ``URGENT_S``, keep only those.
+
+    A fruit at platform-frame x ``X - v t`` can still be tracked by arm ``a`` until
+    ``(X - x_min(a)) / v - (t_ext + t_grasp)``; candidates closer to that than ``URGENT_S``
+    (about three picks) go first, so fruit is not left to drift out of reach.
+    """
+    rp = s.rp
+    v = rp[ks.RP_VPLAT]
+    keep = np.zeros(cf.shape[0], dtype=np.bool_)
+    for i in range(cf.shape[0]):
+        f, a = cf[i], ca[i]
+        t_ext = axis_time(s.pos[f, 1], rp[ks.RP_VY], rp[ks.RP_AY])
+        leave = (s.pos[f, 0] - rp[ks.RP_ARM_X0 + 2 * a]) / v - (t_ext + rp[ks.RP_TGRASP])
+        keep[i] = leave - t < URGENT_S
+    if not keep.any():
+        return cf, ca, cg, cp
+    return cf[keep], ca[keep], cg[keep], cp[keep]
+
+
+@njit(cache=True)
 def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
     """The greedy decision ``(fruit, global arm)`` for group ``g`` waiting at ``t``; (-1, -1) if none.
 
@@ -101,6 +130,8 @@ def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
     cf, ca, cg, cp = _first_level(s, g, t, out)
     if cf.shape[0] == 0:
         return -1, -1
+    if core.platform_speed(s.rp) > 0.0:
+        cf, ca, cg, cp = _urgent_first(s, t, cf, ca, cg, cp)
     order = np.argsort(cg, kind="mergesort")
     m = min(max(lookahead, 1), cf.shape[0])
     best_i, best_s, best_p = -1, np.inf, np.inf

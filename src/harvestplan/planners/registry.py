@@ -20,6 +20,7 @@ Planners are plugins found through the entry-point group ``harvestplan.planners`
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -103,6 +104,7 @@ def get_planner(name: str, **options: Any) -> Planner:
 
 ENTRY_POINT_GROUP = "harvestplan.planners"
 _LOADED = False
+_LOAD_LOCK = threading.Lock()  # threads of a server may ask for planners at once: load the plugins once, fully
 
 
 def _load_builtins() -> None:
@@ -118,7 +120,13 @@ def _load_builtins() -> None:
     global _LOADED
     if _LOADED:
         return
-    _LOADED = True
+    with _LOAD_LOCK:
+        if not _LOADED:
+            _run_plugins()
+            _LOADED = True
+
+
+def _run_plugins() -> None:
     from importlib.metadata import entry_points
 
     eps = sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda ep: ep.name)

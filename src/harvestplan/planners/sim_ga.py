@@ -53,3 +53,26 @@ class SimGAPlanner(GAPlanner):
 
         seed = greedy_plan(state)[:3]
         return ga_plan(state, fitness, self.params, rng, time_budget_s, seed_queues=seed)
+
+
+class TaoGACoopPlanner(GAPlanner):
+    """tao-ga with a fitness that follows ref. [32]'s cooperation rules, evaluated by the simulator kernel.
+
+    [32] plans asynchronous picking in overlapping zones: a group waits while the other
+    group's beam holds the shared space, and a sibling in the way moves aside. The
+    closest defensible reading is to score each individual by running its plan through
+    the simulator kernel (:func:`sim_fitness`), which applies exactly those rules (and no
+    others). Unlike ``sim-ga`` nothing is seeded: the first generation is random, as in
+    [32]; population, iterations and rates are the paper's (Sec. 4.2), and it always runs the
+    500 iterations: a time budget passed to ``solve`` is ignored (like [32], it is not an
+    anytime planner; its calc time is what the 500 iterations cost).
+    """
+
+    name = "tao-ga-coop"
+
+    def plan_state(self, state: PlanningState, rng: np.random.Generator,
+                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
+        def fitness(order: np.ndarray, assign: np.ndarray) -> np.ndarray:
+            return sim_fitness(order, assign, state.kernel, state.k_max)
+
+        return ga_plan(state, fitness, self.params, rng, None)

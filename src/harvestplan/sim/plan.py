@@ -100,8 +100,13 @@ class Plan:
 
 
 def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool = True,
-                 k_max: int | None = None, sim: Simulator | None = None) -> SimResult:
-    """Run ``plan`` through the step-by-step simulator (the reference path) and report."""
+                 k_max: int | None = None, sim: Simulator | None = None, deadline_s: float = float("inf")) -> SimResult:
+    """Run ``plan`` through the step-by-step simulator (the reference path) and report.
+
+    A group that waits at or after ``deadline_s`` takes no further entry (it is finished, as
+    when its queue runs out); picks decided before it run to their end. A stop of a
+    stop-and-go row run uses it for its dwell cap (``harvestplan.rows``).
+    """
     if not isinstance(plan, Plan):
         raise PlanError(f"execute_plan() takes a Plan, got {type(plan).__name__}; build one with Plan.from_lists()")
     plan.validate(robot, scene.num_fruits)
@@ -109,6 +114,9 @@ def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool =
     ptr = [0] * plan.num_groups
     while not sim.done:
         g = sim.deciding_group
+        if sim.now_s >= deadline_s - core.EPS:
+            sim.finish_group()
+            continue
         mask = sim.available_mask(g)
         lo = int(robot.group_arm_offsets[g])
         chosen = None

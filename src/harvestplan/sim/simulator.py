@@ -44,14 +44,43 @@ def step_limit(scene: Scene) -> int:
     return max(K_MAX, 4 * (scene.num_fruits + int(np.sum(scene.attempts_needed))))
 
 
-def robot_params(robot: Robot) -> np.ndarray:
-    """The kernel's robot parameter vector ``rp`` (layout ``state.RP_*``)."""
-    return np.array(
-        [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
-         robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
-         robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s],
-        dtype=np.float64,
-    )
+def robot_params(robot: Robot, platform_speed_mps: float = 0.0) -> np.ndarray:
+    """The kernel's robot parameter vector ``rp`` (layout ``state.RP_*``).
+
+    With a platform speed > 0 (continuous motion) the vector goes on with the speed and each
+    arm's x range (``state.RP_VPLAT``, ``state.RP_ARM_X0``); the stationary vector has 10 entries.
+    """
+    base = [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
+            robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
+            robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s]
+    if platform_speed_mps > 0.0:
+        base += [float(platform_speed_mps)] + [v for a in robot.arms for v in (a.x_min_m, a.x_max_m)]
+    return np.array(base, dtype=np.float64)
+
+
+def _moving_reach(robot: Robot, pos: np.ndarray) -> np.ndarray:
+    """Continuous motion: arm ``a`` reaches fruit ``f`` if y and z are in reach and its x is not already past, ``[n, A]``."""
+    reach = np.zeros((len(pos), robot.num_arms), dtype=bool)
+    for a, arm in enumerate(robot.arms):
+        p = np.array(pos, dtype=np.float64, copy=True)
+        p[:, 0] = 0.5 * (arm.x_min_m + arm.x_max_m)
+        reach[:, a] = robot.reach_matrix(p)[:, a] & (pos[:, 0] >= arm.x_min_m)
+    return reach
+
+
+def leave_times_s(robot: Robot, pos: np.ndarray, reach: np.ndarray, v_mps: float) -> np.ndarray:
+    """Continuous motion: per fruit, the last decision time at which some arm could still track it, ``[n]``.
+
+    A fruit at platform-frame x ``X - v t`` can be tracked by arm ``a`` through extension and
+    grasp only while ``X - v t - v (t_ext + t_grasp) >= x_min(a)``.
+    """
+    leave = np.full(len(pos), -np.inf)
+    for a, arm in enumerate(robot.arms):
+        for f in np.flatnonzero(reach[:, a]):
+            t_ext = axis_time(pos[f, 1], robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
+            track_m = v_mps * (t_ext + robot.t_grasp_s)
+            leave[f] = max(leave[f], (pos[f, 0] - arm.x_min_m - track_m) / v_mps)
+    return leave
 
 
 @dataclass(frozen=True)
@@ -92,11 +121,15 @@ class Simulator:
             :func:`step_limit` (2000, or more for scenes above 250 fruits).
         record_trace: Keep segments, moves and attempts (needed for metrics beyond the
             makespan, plots and plan export); off for fast training rollouts.
+        platform_speed_mps: Continuous platform motion (docs/model.md sec. 9): the scene's
+            x is the platform frame at time 0 and every fruit's x moves at ``-v``; a fruit
+            that has passed the arms' reach is invalid (missed). 0: the stationary model.
     """
 
     _decide_kernel = staticmethod(core.decide)  # commit and advance (see ClockedSimulator for the other)
 
-    def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True) -> None:
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True,
+                 platform_speed_mps: float = 0.0) -> None:
         if not isinstance(robot, Robot) or not isinstance(scene, Scene):
             raise InvalidDecisionError(f"Simulator(robot, scene) needs a Robot and a Scene, got {type(robot).__name__} "
                                        f"and {type(scene).__name__}; load them with load_robot() and load_scene()")
@@ -107,13 +140,20 @@ class Simulator:
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms
         self.num_groups = robot.num_groups
-        self.rp = robot_params(robot)
+        v = float(platform_speed_mps)
+        if not (0.0 <= v < robot.axis_x.v_max_mps):
+            raise InvalidDecisionError(f"platform speed {v} m/s must be >= 0 and below the arms' x speed "
+                                       f"{robot.axis_x.v_max_mps} m/s (the arms could not track the fruit)")
+        self.platform_speed_mps = v
+        self.rp = robot_params(robot, v)
         self.pos = ks.kernel_array(scene.positions_m, np.float64)
         self.need = ks.kernel_array(scene.attempts_needed, np.int64)
         self.drop = ks.kernel_array(scene.drop_attempt, np.int64)
         self.appear = ks.kernel_array(scene.appear_time_s, np.float64)
-        self.reach = ks.kernel_array(robot.reach_matrix(self.pos), np.bool_)
+        reach = robot.reach_matrix(self.pos) if v == 0 else _moving_reach(robot, self.pos)
+        self.reach = ks.kernel_array(reach, np.bool_)
         self.unreachable = ~self.reach.any(axis=1)
+        self.leave = leave_times_s(robot, self.pos, self.reach, v) if v > 0 else None
         self.grp_off = ks.kernel_array(robot.group_arm_offsets, np.int64)
         self.arm_group = ks.kernel_array(robot.arm_group, np.int64)
         self._home_x = np.array([a.home_x for a in robot.arms])
@@ -127,7 +167,19 @@ class Simulator:
         self.state: KernelState = ks.initial_state(self.rp, self.pos, self.need, self.drop, self.appear, self.reach,
                                                    self.grp_off, self.arm_group, self._home_x, self._home_z)
         self.trace = Trace.for_robot(self.robot) if self.record_trace else None
-        self._deciding = int(ks.call(core.advance, self.state))
+        self._deciding = self._advance()
+
+    def _advance(self, g: int | None = None) -> int:
+        """The next deciding group (``g`` when the kernel already advanced); under continuous
+        motion, fruits no arm can track any more are expired first (``core.expire``)."""
+        g = int(ks.call(core.advance, self.state)) if g is None else int(g)
+        while self.leave is not None and g >= 0:
+            t = float(self.state.grp_f[g, ks.GF_FREE])
+            core.expire(t, self.state.fruit_i, self.leave, self.num_arms)
+            if ks.call(core.group_has_work, self.state, g, t):
+                break
+            g = int(ks.call(core.advance, self.state))  # the group sleeps until its next event
+        return g
 
     def add_fruit(self, position_m: np.ndarray, *, appear_s: float = 0.0, attempts_needed: int = 1,
                   drop_attempt: int = 0) -> int:
@@ -236,7 +288,7 @@ class Simulator:
             return self.pass_turn(f, arm)
         if self.trace is not None:
             self._record(g, f, arm, t, out, attempts_before + 1)
-        self._deciding = int(nxt)
+        self._deciding = self._advance(int(nxt))
         return StepOutcome(
             False, g, arm, f, t, float(out[core.OUT_START]), float(out[core.OUT_GRASP_END]),
             float(out[core.OUT_PLACE_END]), float(out[core.OUT_START] - out[core.OUT_WAIT_FROM]),
@@ -277,14 +329,14 @@ class Simulator:
             grp_f[g, ks.GF_FREE] = min(later)
         else:
             grp_i[g, ks.GI_DONE] = 1
-        self._deciding = int(ks.call(core.advance, self.state))
+        self._deciding = self._advance()
 
     def finish_group(self) -> None:
         """The waiting group takes no further assignment (a plan ran out); not a decision step."""
         if self.done:
             raise InvalidDecisionError("the episode is over; call reset() first")
         self.state.grp_i[self._deciding, ks.GI_DONE] = 1
-        self._deciding = int(ks.call(core.advance, self.state))
+        self._deciding = self._advance()
 
     def _record(self, g: int, f: int, arm: int, t: float, out: np.ndarray, attempt_no: int) -> None:
         tr = self.trace
@@ -298,13 +350,16 @@ class Simulator:
         for kind, a, b in (("approach", s, app), ("extend", app, ext), ("grasp", ext, grasp),
                            ("retract", grasp, ret), ("place", ret, place)):
             tr.segments.append(Segment(arm, kind, a, b, f))
-        fx, fy, fz = (float(v) for v in self.pos[f])
+        _, fy, fz = (float(v) for v in self.pos[f])
+        fx, x_rest = float(out[core.OUT_X_INT]), float(out[core.OUT_X_REST])
         x0, z0 = float(out[core.OUT_X0]), float(out[core.OUT_Z0])
         v = self.rp
         if abs(fx - x0) > 0:
             tr.moves.append(Move("x", arm, s, axis_time(fx - x0, v[ks.RP_VX], v[ks.RP_AX]), x0, fx))
         if abs(fz - z0) > 0:
             tr.moves.append(Move("z", g, s, axis_time(fz - z0, v[ks.RP_VZ], v[ks.RP_AZ]), z0, fz))
+        if x_rest != fx:  # continuous motion: the arm tracks the fruit through extension and grasp
+            tr.moves.append(Move("x", arm, app, grasp - app, fx, x_rest, linear=True))
         tr.moves.append(Move("y", arm, app, ext - app, 0.0, fy))
         tr.moves.append(Move("y", arm, grasp, ret - grasp, fy, 0.0))
         for i in range(int(out[core.OUT_NPUSH])):

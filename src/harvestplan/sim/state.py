@@ -9,7 +9,9 @@ the predicates (:func:`is_finished`, :func:`is_available`) instead of repeating 
 Shapes use ``A`` arms, ``G`` groups, ``n`` fruits. Static fields (the robot and the scene,
 never changed by a run):
 
-* ``rp [10]``: robot parameters (speeds, accelerations, safety distances, t_grasp, t_place).
+* ``rp [10]``: robot parameters (speeds, accelerations, safety distances, t_grasp, t_place);
+  under continuous platform motion it goes on with the platform speed and each arm's x range
+  (``RP_VPLAT``, ``RP_ARM_X0``; docs/model.md sec. 9).
 * ``pos [n, 3]``, ``need [n]`` (attempts needed), ``drop [n]`` (attempt that drops the fruit,
   0 for none), ``appear [n]`` (detection time), ``reach [n, A]``.
 * ``grp_off [G + 1]`` (first global arm of each group), ``arm_group [A]``.
@@ -43,6 +45,8 @@ from numba.extending import register_jitable
 
 # robot parameter vector rp
 RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)
+# continuous platform motion only (rp longer than 10): platform speed, then each arm's x range
+RP_VPLAT, RP_ARM_X0 = 10, 11
 # arm_f columns
 AF_X, AF_MOVE_OK, AF_AVAIL, AF_X_PREV = range(4)
 # grp_f columns
