@@ -8,6 +8,7 @@ import typer
 from rich.table import Table
 
 from harvestplan.cli.common import JsonOption, RobotOption, emit_json, get_robot, out_console, progress_bar
+from harvestplan.util.validate import check_float, check_int
 
 
 def bench(
@@ -20,6 +21,12 @@ def bench(
     """Measure simulator episode rates (compiled vs reference path) and planner calculation times."""
     from harvestplan.experiments.speed import machine_line, planner_calc_s, sim_rates
 
+    check_float(seconds, "--seconds", 0.0, 600.0, lo_open=True)
+    sizes = [check_int(n, "--size", 1, 5000) for n in (sizes or [25, 50, 100, 200])]
+    from harvestplan.planners.registry import get_planner
+
+    for p in planner or []:
+        get_planner(p)  # an unknown name fails before any measuring
     rb = get_robot(robot)
     sizes = sizes or [25, 50, 100, 200]
     todo = [(p, n) for p in (planner or []) for n in sizes]

@@ -32,6 +32,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import PlanResult
 from harvestplan.planners.registry import get_planner, usable_planners
 from harvestplan.util.files import atomic_write_text
+from harvestplan.util.validate import check_output_dir, check_seed
 
 # the planners a first look compares (others: `harvestplan planners`, run with --planner NAME)
 DEMO_PLANNERS: tuple[str, ...] = ("random", "nearest", "greedy", "tao-ga", "sim-ga", "lns", "best", "cpsat",
@@ -109,6 +110,8 @@ def demo(
     from harvestplan.plotting.gantt import plot_gantt
     from harvestplan.plotting.paths import plot_paths
 
+    check_seed(seed, "--seed")
+    check_output_dir(out)
     rule = build_stop(stop if (stop or time_limit is not None) else [DEMO_STOP], time_limit)
     rb = get_robot(robot)
     sc = get_scene(scene, rb, num_fruits, seed, kind, dynamic)
@@ -158,14 +161,16 @@ def _write_outputs(folder: Path, rows: list[dict], best: PlanResult, rb, sc, see
     The best plan (whichever planner made it; the plan file names it) is always ``plan_best.json``.
     """
     from harvestplan.export.plan_file import write_plan
+    from harvestplan.scene.io import save_scene
 
     files = {"table": folder / "comparison.csv", "timing": folder / "timing.csv",
              "plan": folder / "plan_best.json", "gantt": folder / "gantt_best.png",
-             "paths": folder / "paths_best.png", "summary": folder / "summary.json"}
+             "paths": folder / "paths_best.png", "summary": folder / "summary.json", "scene": folder / "scene.json"}
     steady = [{k: v for k, v in r.items() if k not in CLOCK_COLUMNS} for r in rows]
     atomic_write_text(files["table"], _csv(steady))
     atomic_write_text(files["timing"], _csv([{"planner": r["planner"], "calc_s": r["planning_time_s"]} for r in rows]))
     write_plan(files["plan"], best.plan, best.result, rb, sc, planner=best.planner, seed=seed, reproducible=True)
+    save_scene(sc, files["scene"])  # the scene the plan was made on (with a dynamic run's hidden attempts)
     summary = json_record("comparison", {**_comparison(rb, sc, steady, best, extra["lower_bound_s"]),
                                          "optimum_s": extra["optimum_s"], "stop": extra["stop"]})
     atomic_write_text(files["summary"], json.dumps(summary, indent=1))

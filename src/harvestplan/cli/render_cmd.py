@@ -32,9 +32,12 @@ def render(
     """Animate a plan: beams, end effectors and fruits over time."""
     from harvestplan.plotting.animation import render_gif
 
-    guard_outputs([out], force)
-    if fps < 1 or speedup <= 0:
-        raise typer.BadParameter("--fps must be >= 1 and --speedup > 0")
+    guard_outputs([out], force, inputs=(plan_file, scene, robot))
+    from harvestplan.util.validate import check_float, check_int, check_suffix
+
+    check_suffix(out, (".gif",), "--out")
+    check_int(fps, "--fps", 1, 60)
+    check_float(speedup, "--speedup", 0.0, 1e4, lo_open=True)
     rb, sc, _, _, res = run_plan_file(plan_file, robot, scene)
     with progress_bar() as progress:
         task = progress.add_task("rendering frames", total=None)

@@ -29,7 +29,7 @@ from harvestplan.planners.warmup import warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 
 
 class ReplanPlanner(Planner):
@@ -93,7 +93,10 @@ class ReplanPlanner(Planner):
         return None
 
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None,
-              k_max: int = K_MAX) -> PlanResult:
+              k_max: int | None = None) -> PlanResult:
+        from harvestplan.planners.base import check_solve_args
+
+        seed, _ = check_solve_args(robot, scene, seed, None)
         rng = np.random.default_rng(seed)
         warm_up()
         public = scene.public()

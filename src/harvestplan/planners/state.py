@@ -29,7 +29,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
 
 
@@ -52,7 +52,7 @@ class PlanningState:
     k_max: int
 
     @classmethod
-    def from_scene(cls, robot: Robot, public_scene: Scene, *, k_max: int = K_MAX) -> PlanningState:
+    def from_scene(cls, robot: Robot, public_scene: Scene, *, k_max: int | None = None) -> PlanningState:
         """The start of a run on ``public_scene`` (the robot at its ready pose)."""
         return cls.from_simulator(Simulator(robot, public_scene, k_max=k_max, record_trace=False), public_scene)
 

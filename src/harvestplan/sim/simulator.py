@@ -29,8 +29,19 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.state import EPS, KernelState
 from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
+from harvestplan.util.validate import is_exact_int
 
 K_MAX = 2000  # MODEL.md sec. 5, eq. 7
+
+
+def step_limit(scene: Scene) -> int:
+    """The default step limit for ``scene``: the paper's k_max = 2000, raised for large scenes.
+
+    A scene of n fruits needs at most ``sum(attempts_needed)`` decisions that pick, so
+    ``max(K_MAX, 4 * (n + sum(attempts_needed)))`` leaves room for passes and retries: a plan is
+    never cut by the limit because the scene is large (the Markov game keeps the paper's 2000).
+    """
+    return max(K_MAX, 4 * (scene.num_fruits + int(np.sum(scene.attempts_needed))))
 
 
 def robot_params(robot: Robot, platform_speed_mps: float = 0.0) -> np.ndarray:
@@ -96,6 +107,8 @@ class Snapshot:
     arrays: tuple[np.ndarray, ...]
     deciding: int
     trace: Trace | None
+    robot: Robot | None = None
+    scene: Scene | None = None
 
 
 class Simulator:
@@ -104,7 +117,8 @@ class Simulator:
     Args:
         robot: Robot description.
         scene: The true scene (the simulator knows the hidden attempt needs).
-        k_max: Maximum number of decision steps (passes included) before truncation.
+        k_max: Maximum number of decision steps (passes included) before truncation; default
+            :func:`step_limit` (2000, or more for scenes above 250 fruits).
         record_trace: Keep segments, moves and attempts (needed for metrics beyond the
             makespan, plots and plan export); off for fast training rollouts.
         platform_speed_mps: Continuous platform motion (docs/model.md sec. 9): the scene's
@@ -114,11 +128,14 @@ class Simulator:
 
     _decide_kernel = staticmethod(core.decide)  # commit and advance (see ClockedSimulator for the other)
 
-    def __init__(self, robot: Robot, scene: Scene, *, k_max: int = K_MAX, record_trace: bool = True,
+    def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True,
                  platform_speed_mps: float = 0.0) -> None:
+        if not isinstance(robot, Robot) or not isinstance(scene, Scene):
+            raise InvalidDecisionError(f"Simulator(robot, scene) needs a Robot and a Scene, got {type(robot).__name__} "
+                                       f"and {type(scene).__name__}; load them with load_robot() and load_scene()")
         self.robot = robot
         self.scene = scene
-        self.k_max = int(k_max)
+        self.k_max = step_limit(scene) if k_max is None else int(k_max)
         self.record_trace = record_trace
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms
@@ -254,6 +271,9 @@ class Simulator:
             raise InvalidDecisionError("the episode is over; call reset() before deciding again")
         g = self._deciding
         arms = self.group_arms(g)
+        if not (is_exact_int(fruit_id) and is_exact_int(arm_local)):
+            raise InvalidDecisionError(f"decide(fruit_id, arm_local) takes integers, got {fruit_id!r} and {arm_local!r}; "
+                                       "pass the fruit index and the arm's index within the deciding group")
         if not 0 <= arm_local < len(arms):
             raise InvalidDecisionError(f"group {g} has {len(arms)} arms; arm index {arm_local} does not exist")
         if not 0 <= fruit_id < self.num_fruits:
@@ -360,10 +380,22 @@ class Simulator:
     def snapshot(self) -> Snapshot:
         """Freeze the dynamic state; :meth:`restore` returns to it."""
         arrays = tuple(a.copy() for a in ks.dynamic_arrays(self.state))
-        return Snapshot(arrays, self._deciding, None if self.trace is None else self.trace.copy())
+        return Snapshot(arrays, self._deciding, None if self.trace is None else self.trace.copy(), self.robot, self.scene)
 
     def restore(self, snap: Snapshot) -> None:
-        """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it)."""
+        """Return to a state taken by :meth:`snapshot` (on this simulator or a copy of it).
+
+        Raises:
+            InvalidDecisionError: the snapshot was taken on another robot or on a scene with another
+                number of fruits (the public view of the same scene is fine: planners roll out on it).
+        """
+        if not isinstance(snap, Snapshot):
+            raise InvalidDecisionError(f"restore() takes a Snapshot from snapshot(), got {type(snap).__name__}")
+        if not (snap.robot is self.robot or snap.robot == self.robot):
+            raise InvalidDecisionError("this snapshot was taken on another robot; restore it on a simulator of that robot")
+        if [a.shape for a in snap.arrays] != [a.shape for a in ks.dynamic_arrays(self.state)]:
+            raise InvalidDecisionError("this snapshot's state has other sizes (another number of fruits or arms); restore it "
+                                       "on a simulator of the same scene (or its public view)")
         self.state = ks.with_dynamic_copies(self.state, snap.arrays)
         self._deciding = snap.deciding
         self.trace = None if snap.trace is None else snap.trace.copy()
