@@ -30,7 +30,7 @@ from harvestplan.planners.cpsat import lower_bound
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.stop import MaxRuntime
 from harvestplan.planners.warmup import warm_up
-from harvestplan.robot.description import paper_robot
+from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 
 

@@ -17,7 +17,7 @@ FLOORS = {
     "scene": 2,
     "sim": 3,
     "planners": 4, "game": 4, "plotting": 4, "export": 4, "envs": 4,
-    "learning": 5, "online": 5,
+    "learning": 5, "online": 5, "rows": 5,
     "experiments": 6, "service": 6, "solver": 6,
     "": 7, "cli": 8,  # "" is harvestplan/__init__.py, the flat public API
 }
@@ -31,6 +31,9 @@ KNOWN_UPWARD = {
 KNOWN_CYCLES = [
     ["harvestplan.scene.families", "harvestplan.scene.generators"],
     ["harvestplan.learning.policy_planner", "harvestplan.learning.search_planner"],
+    # planners.base warms the kernels up (planners.warmup, a function-level import of the planners
+    # that import base): a debt of issue 10's warm-up, to be broken by registering warm-ups instead
+    ["harvestplan.planners.base", "harvestplan.planners.greedy"],
     ["harvestplan", "harvestplan.export.plan_file", "harvestplan.scene.io", "harvestplan.schemas", "harvestplan.solver"],
 ]
 PACKED_COLUMN = re.compile(r"^(AF|GF|GI|FI|MI|RP|OUT)_[A-Z0-9_]+$")

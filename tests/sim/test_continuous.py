@@ -9,6 +9,7 @@ from harvestplan.errors import InvalidDecisionError
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import invalid_status
 from harvestplan.sim.trace import STAGES
 
 from sim_invariants import TOL, random_robot, sample_times
@@ -82,7 +83,7 @@ def test_fruit_that_passes_is_missed(paper):
     sim = Simulator(paper, scene, platform_speed_mps=0.05)
     _drive(sim, np.random.default_rng(0))
     st = sim.status
-    assert st[0] == paper.status_invalid and 1 <= st[1] <= paper.num_arms
+    assert st[0] == invalid_status(paper.num_arms) and 1 <= st[1] <= paper.num_arms
 
 
 def test_too_fast_platform_is_refused(paper):

@@ -57,8 +57,8 @@ def row(
     """Run one orchard row (stop-and-go or continuous): fruit/s, share picked, arm utilisation, a plot along the row."""
     from harvestplan.experiments.rows import RowJob, job_robot
     from harvestplan.planners.registry import get_planner
-    from harvestplan.plotting.row import plot_row
     from harvestplan.rows.continuous import run_continuous
+    from harvestplan.rows.plot import plot_row
     from harvestplan.rows.tuning import choose_rule, choose_speed
     from harvestplan.rows.windows import AdvanceRule, run_stop_and_go
     from harvestplan.scene.row import orchard_row

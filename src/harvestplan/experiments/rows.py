@@ -198,8 +198,8 @@ def write_table(rows: list[dict[str, Any]], path: Path) -> None:
 def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_address: str | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """Run ``grid`` (resuming from ``out/jobs.jsonl``), write ``sweep.csv``, the plot and the robot files."""
-    from harvestplan.plotting.row import plot_throughput_vs_arms
     from harvestplan.robot.io import save_robot
+    from harvestplan.rows.plot import plot_throughput_vs_arms
 
     out.mkdir(parents=True, exist_ok=True)
     jobs = grid.jobs()

@@ -44,6 +44,7 @@ from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import invalid_status
 
 
 def simulator_at(state: PlanningState) -> Simulator:
@@ -70,7 +71,7 @@ def mirror_symmetric(robot: Robot) -> bool:
 
 def _at_start(state: PlanningState) -> bool:
     st = ks.statuses(state.kernel)
-    return state.now_s == 0.0 and not np.any((st >= 1) & (st < state.robot.status_invalid))
+    return state.now_s == 0.0 and not np.any((st >= 1) & (st < invalid_status(state.robot.num_arms)))
 
 
 class PPOSearchPlanner(StatePlanner):

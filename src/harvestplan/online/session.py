@@ -32,6 +32,7 @@ from harvestplan.planners.base import Planner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.clocked import OUTCOMES, ClockedSimulator
+from harvestplan.sim.state import invalid_status
 
 __all__ = ["Assignment", "CameraExtrinsics", "OnlineSession", "PickReport"]
 
@@ -130,7 +131,7 @@ class OnlineSession:
         st = self.sim.status[: self.num_fruits]
         A = self.robot.num_arms
         picked = int(np.sum((st >= 1) & (st <= A)))
-        invalid = int(np.sum(st == self.robot.status_invalid))
+        invalid = int(np.sum(st == invalid_status(self.robot.num_arms)))
         failed = sum(1 for r in self.reports if r.outcome == "failed")
         return {"fruits": self.num_fruits, "picked": picked, "failed_attempts": failed, "invalid": invalid,
                 "remaining": self.num_fruits - picked - invalid}

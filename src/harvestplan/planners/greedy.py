@@ -29,7 +29,6 @@ from numba import njit
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import StoppingCriterion
-from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
@@ -108,14 +107,9 @@ def _urgent_first(s: KernelState, t: float, cf: np.ndarray, ca: np.ndarray, cg: 
     ``(X - x_min(a)) / v - (t_ext + t_grasp)``; candidates closer to that than ``URGENT_S``
     (about three picks) go first, so fruit is not left to drift out of reach.
     """
-    rp = s.rp
-    v = rp[ks.RP_VPLAT]
     keep = np.zeros(cf.shape[0], dtype=np.bool_)
     for i in range(cf.shape[0]):
-        f, a = cf[i], ca[i]
-        t_ext = axis_time(s.pos[f, 1], rp[ks.RP_VY], rp[ks.RP_AY])
-        leave = (s.pos[f, 0] - rp[ks.RP_ARM_X0 + 2 * a]) / v - (t_ext + rp[ks.RP_TGRASP])
-        keep[i] = leave - t < URGENT_S
+        keep[i] = ks.track_until_s(s, cf[i], ca[i]) - t < URGENT_S
     if not keep.any():
         return cf, ca, cg, cp
     return cf[keep], ca[keep], cg[keep], cp[keep]

@@ -32,7 +32,7 @@ def warm_up() -> None:
     from harvestplan.planners.base import run_online
     from harvestplan.planners.state import PlanningState
     from harvestplan.planners.stop import MaxIterations
-    from harvestplan.robot.description import paper_robot
+    from harvestplan.robot.io import paper_robot
     from harvestplan.scene.scene import Scene
 
     robot = paper_robot()

@@ -31,6 +31,7 @@ from harvestplan.scene.row import Row
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import execute_plan
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import invalid_status
 
 TOL_M = 1e-9
 
@@ -149,7 +150,7 @@ def run_stop_and_go(robot: Robot, row: Row, planner: Planner, rule: AdvanceRule 
         status = sim.status
         picked_here = (status >= 1) & (status <= robot.num_arms)
         st.picked[idx[picked_here]] = True
-        st.dropped[idx[(status == robot.status_invalid) & reach]] = True
+        st.dropped[idx[(status == invalid_status(robot.num_arms)) & reach]] = True
         assert res.trace is not None
         st.attempts[idx] += np.bincount([a.fruit_id for a in res.trace.attempts], minlength=idx.size)
         ee = sim.arm_positions()

@@ -43,6 +43,8 @@ import numpy as np
 from numba import njit
 from numba.extending import register_jitable
 
+from harvestplan.robot.kinematics import axis_time
+
 # robot parameter vector rp
 RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)
 # continuous platform motion only (rp longer than 10): platform speed, then each arm's x range
@@ -376,6 +378,18 @@ def group_finished_flags(s: KernelState) -> np.ndarray:
 def in_flight_flags(s: KernelState) -> np.ndarray:
     """In-flight flag (1) of every fruit ``[n]`` (a view)."""
     return s.fruit_i[:, FI_INFLIGHT]
+
+
+@njit(cache=True)
+def track_until_s(s: KernelState, f: int, a: int) -> float:
+    """Continuous platform motion: the last time arm ``a`` can start tracking fruit ``f``.
+
+    A fruit at platform-frame x ``X - v t`` can be tracked by arm ``a`` until
+    ``(X - x_min(a)) / v - (t_ext + t_grasp)`` (docs/model.md sec. 9).
+    """
+    rp = s.rp
+    t_ext = axis_time(s.pos[f, 1], rp[RP_VY], rp[RP_AY])
+    return (s.pos[f, 0] - rp[RP_ARM_X0 + 2 * a]) / rp[RP_VPLAT] - (t_ext + rp[RP_TGRASP])
 
 
 # ----- the status rules ----------------------------------------------------------------------------
