@@ -48,7 +48,7 @@ def row(
     step: Annotated[float, typer.Option(help="Stop-and-go: advance by this share of the window (0 < s <= 1).")] = 1.0,
     dwell_cap: Annotated[float, typer.Option(help="Stop taking new picks after this long at a stop (s; inf: none).")] = math.inf,
     target_share: Annotated[float | None, typer.Option(help="Choose the advance rule (or the speed) for this share of reachable fruit.")] = None,
-    time_budget: Annotated[float | None, typer.Option(help="Per-window budget (s) of anytime planners.")] = None,
+    time_budget: Annotated[float | None, typer.Option("--time-limit", help="Per-window time limit (s) of anytime planners.")] = None,
     out: Annotated[Path, typer.Option(help="Folder for row_result.json, stops.csv, row.png (and row.json).")] = Path("harvestplan-out/row"),
     save_row: Annotated[bool, typer.Option(help="Also write the row itself (row.json).")] = False,
     force: Annotated[bool, typer.Option(help="Overwrite existing output files.")] = False,
@@ -66,6 +66,11 @@ def row(
     from harvestplan.scene.row_io import save_row as write_row
     from harvestplan.util.files import atomic_write_text
 
+    from harvestplan.util.validate import check_budget, check_output_dir, check_seed
+
+    seed = check_seed(seed, "--seed")
+    time_budget = check_budget(time_budget, "--time-limit")
+    check_output_dir(out)
     files = [out / "row_result.json", out / "stops.csv", out / "row.png"] + ([out / "row.json"] if save_row else [])
     guard_outputs(files, force)
     g, sep, k = robot.partition("x")
