@@ -65,7 +65,6 @@ def row(
     from harvestplan.scene.row_io import load_row
     from harvestplan.scene.row_io import save_row as write_row
     from harvestplan.util.files import atomic_write_text
-
     from harvestplan.util.validate import check_budget, check_output_dir, check_seed
 
     seed = check_seed(seed, "--seed")
