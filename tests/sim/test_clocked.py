@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from harvestplan.sim import state as ks
 from harvestplan.errors import InvalidDecisionError
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.clocked import ClockedSimulator
@@ -28,7 +29,7 @@ def test_add_fruit_out_of_reach_is_invalid_and_bad_input_refused(paper):
     """An unreachable detection is invalid (status 9); a NaN position is refused."""
     sim = Simulator(paper, Scene(np.zeros((0, 3))))
     i = sim.add_fruit([5.0, 0.1, 1.0])
-    assert sim.status[i] == paper.status_invalid
+    assert sim.status[i] == ks.invalid_status(paper.num_arms)
     with pytest.raises(InvalidDecisionError):
         sim.add_fruit([np.nan, 0.1, 1.0])
     assert sim.num_fruits == 1

@@ -70,7 +70,7 @@ def mirror_symmetric(robot: Robot) -> bool:
 
 def _at_start(state: PlanningState) -> bool:
     st = ks.statuses(state.kernel)
-    return state.now_s == 0.0 and not np.any((st >= 1) & (st < state.robot.status_invalid))
+    return state.now_s == 0.0 and not np.any((st >= 1) & (st < ks.invalid_status(state.robot.num_arms)))
 
 
 class PPOSearchPlanner(StatePlanner):

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from harvestplan.sim import state as ks
 from harvestplan.errors import HarvestPlanError, SessionError
 from harvestplan.online.stepper import Stepper
 from harvestplan.online.targets import Assignment, arm_targets, moved_arms
@@ -130,7 +131,7 @@ class OnlineSession:
         st = self.sim.status[: self.num_fruits]
         A = self.robot.num_arms
         picked = int(np.sum((st >= 1) & (st <= A)))
-        invalid = int(np.sum(st == self.robot.status_invalid))
+        invalid = int(np.sum(st == ks.invalid_status(self.robot.num_arms)))
         failed = sum(1 for r in self.reports if r.outcome == "failed")
         return {"fruits": self.num_fruits, "picked": picked, "failed_attempts": failed, "invalid": invalid,
                 "remaining": self.num_fruits - picked - invalid}

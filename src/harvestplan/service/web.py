@@ -19,6 +19,7 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
+from harvestplan.sim import state as ks
 from harvestplan.service.server import Hosted, PlannerService
 
 STAGE_COLOURS = {"approach": "#4e79a7", "extend": "#76b7b2", "grasp": "#e15759", "retract": "#f28e2b",
@@ -45,7 +46,7 @@ def session_view(h: Hosted) -> dict[str, Any]:
     fruits = []
     for i in range(sim.num_fruits):
         kind = ("in_flight" if fl[i] else "picked" if 1 <= st[i] <= A else "failed" if A < st[i] <= 2 * A
-                else "invalid" if st[i] == s.robot.status_invalid else "open")
+                else "invalid" if st[i] == ks.invalid_status(s.robot.num_arms) else "open")
         fruits.append({"id": i, "x_m": float(sim.pos[i, 0]), "z_m": float(sim.pos[i, 2]), "status": kind})
     tr = sim.trace
     arms = []
