@@ -10,6 +10,7 @@ import pytest
 from harvestplan.export.plan_file import plan_to_dict
 from harvestplan.export.replay import check_linear_safety, linear_positions, profile_positions
 from harvestplan.planners.registry import get_planner
+from harvestplan.planners.stop import MaxRuntime
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import make_scene, with_retries
 
@@ -19,7 +20,7 @@ BENCH_PLANNERS = {"random": None, "nearest": None, "greedy": None, "greedy-plan"
 
 
 def _content(robot, scene, name: str, budget: float | None) -> dict:  # noqa: ANN001
-    res = get_planner(name).solve(robot, scene, seed=0, time_budget_s=budget)
+    res = get_planner(name).solve(robot, scene, seed=0, stop=None if budget is None else MaxRuntime(budget))
     return json.loads(json.dumps(plan_to_dict(res.plan, res.result, robot, scene, planner=name))), res.result
 
 

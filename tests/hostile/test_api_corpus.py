@@ -13,6 +13,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.learning.policy_io import load_policy_file, meta_digest
 from harvestplan.learning.policy_planner import shipped_policy_path
 from harvestplan.planners.registry import get_planner
+from harvestplan.planners.stop import MaxRuntime
 from harvestplan.robot.io import load_robot
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
@@ -58,12 +59,12 @@ API_CASES = {
     "solve_scene_array": lambda w: get_planner("greedy").solve(w[0], np.zeros((3, 3))),
     "solve_seed_negative": lambda w: get_planner("nearest").solve(w[0], w[1], seed=-1),
     "solve_seed_float": lambda w: get_planner("nearest").solve(w[0], w[1], seed=1.5),
-    "solve_budget_inf": lambda w: get_planner("lns").solve(w[0], w[1], time_budget_s=math.inf),
-    "solve_budget_nan": lambda w: get_planner("lns").solve(w[0], w[1], time_budget_s=math.nan),
-    "solve_budget_negative": lambda w: get_planner("tao-ga").solve(w[0], w[1], time_budget_s=-5),
-    "solve_budget_huge": lambda w: get_planner("cpsat").solve(w[0], w[1], time_budget_s=1e9),
-    "solve_budget_string": lambda w: get_planner("sim-ga").solve(w[0], w[1], time_budget_s="3"),
-    "solve_replan_budget_inf": lambda w: get_planner("tao-ga-replan").solve(w[0], w[1], time_budget_s=math.inf),
+    "solve_budget_inf": lambda w: get_planner("lns").solve(w[0], w[1], stop=MaxRuntime(math.inf)),
+    "solve_budget_nan": lambda w: get_planner("lns").solve(w[0], w[1], stop=MaxRuntime(math.nan)),
+    "solve_budget_negative": lambda w: get_planner("tao-ga").solve(w[0], w[1], stop=MaxRuntime(-5)),
+    "solve_budget_huge": lambda w: get_planner("cpsat").solve(w[0], w[1], stop=MaxRuntime(1e9)),
+    "solve_budget_string": lambda w: get_planner("sim-ga").solve(w[0], w[1], stop=MaxRuntime("3")),
+    "solve_replan_budget_inf": lambda w: get_planner("tao-ga-replan").solve(w[0], w[1], stop=MaxRuntime(math.inf)),
     "solve_online_seed": lambda w: get_planner("greedy").solve(w[0], w[1], seed=-2),
     "unknown_planner": lambda w: get_planner("nope"),
     "evaluator_no_robot": lambda w: FastPlanEvaluator(None, w[1]),

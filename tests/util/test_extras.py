@@ -53,7 +53,7 @@ def test_demo_skips_planners_whose_extra_is_missing(no_ortools, no_torch, tmp_pa
     """`demo` with no planner named runs what this installation has."""
     import json
 
-    assert main(["demo", "--out", str(tmp_path), "--json", "--time-budget", "0.2"]) == 0
+    assert main(["demo", "--out", str(tmp_path), "--json", "--time-limit", "0.2"]) == 0
     ran = {r["planner"] for r in json.loads(capsys.readouterr().out)["results"]}
     assert "greedy" in ran and not ran & {"cpsat", "ppo", "ppo-best-of-k"}
 

@@ -6,18 +6,21 @@ import math
 import time
 
 from harvestplan.errors import HarvestPlanError
+from harvestplan.util.validate import MAX_BUDGET_S
 
 
 class MaxRuntime:
     """Stop once ``max_runtime_s`` seconds have passed since the first call.
 
     Args:
-        max_runtime_s: Seconds allowed (finite, >= 0).
+        max_runtime_s: Seconds allowed (0 to one day, ``MAX_BUDGET_S``).
     """
 
     def __init__(self, max_runtime_s: float) -> None:
-        if not isinstance(max_runtime_s, (int, float)) or not math.isfinite(max_runtime_s) or max_runtime_s < 0:
-            raise HarvestPlanError(f"max_runtime_s must be a finite number of seconds >= 0, got {max_runtime_s!r}")
+        if (isinstance(max_runtime_s, bool) or not isinstance(max_runtime_s, (int, float))
+                or not math.isfinite(max_runtime_s) or not 0 <= max_runtime_s <= MAX_BUDGET_S):
+            raise HarvestPlanError(f"max_runtime_s must be a number of seconds in [0, {MAX_BUDGET_S:g}], got "
+                                   f"{max_runtime_s!r}; a longer search is a typo (inf, 1e9): give seconds")
         self.max_runtime_s = float(max_runtime_s)
         self._start: float | None = None
 
