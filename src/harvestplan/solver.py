@@ -73,14 +73,27 @@ class Solution:
         """The ``harvestplan.plan-result/1`` record (what ``harvestplan plan --json`` prints)."""
         return {"schema": RESULT_SCHEMA, "planner": self.planner, "seed": self.seed, "robot": self.robot.name,
                 "scene": self.scene.name, "num_fruits": self.scene.num_fruits, "options": dict(self.options),
-                "lower_bound_s": self.lower_bound_s, "metrics": self.metrics()}
+                "lower_bound_s": self.lower_bound_s, **self.quality(), "metrics": self.metrics()}
 
-    def save(self, path: str | Path) -> Path:
-        """Write the plan file (``harvestplan-plan/1``, atomically); returns its path."""
+    def quality(self) -> dict[str, Any]:
+        """How far from optimal: ``proven_bound_s`` (the planner's bound, else the analytic one; None
+        for dynamic scenes), ``gap`` (makespan / bound - 1) and ``optimum_s`` (when ``exact`` proved it)."""
+        from harvestplan.planners.quality import quality_of
+
+        q = quality_of(self.result.makespan_s, self.lower_bound_s, self.info, self.robot, self.scene)
+        return {"proven_bound_s": q["lower_bound_s"], "gap": q["gap"], "optimum_s": q["optimum_s"]}
+
+    def save(self, path: str | Path, *, reproducible: bool = False) -> Path:
+        """Write the plan file (``harvestplan-plan/1``, atomically); returns its path.
+
+        ``reproducible``: leave out the clock readings (creation and calculation time), so the
+        same plan gives the same bytes (see :func:`harvestplan.export.plan_file.plan_to_dict`).
+        """
         from harvestplan.export.plan_file import write_plan
 
         p = Path(path)
-        write_plan(p, self.plan, self.result, self.robot, self.scene, planner=self.planner, seed=self.seed)
+        write_plan(p, self.plan, self.result, self.robot, self.scene, planner=self.planner, seed=self.seed,
+                   reproducible=reproducible)
         return p
 
     def plot_gantt(self, path: str | Path | None = None, title: str = "") -> Any:
@@ -113,7 +126,7 @@ def _as_scene(scene: Scene | str | Path) -> Scene:
 
 
 def solve(robot: Robot | str | Path, scene: Scene | str | Path, planner: str = "greedy", *, seed: int = 0,
-          time_budget_s: float | None = None, stop: Any = None, **options: Any) -> Solution:
+          time_limit_s: float | None = None, stop: Any = None, **options: Any) -> Solution:
     """Plan ``scene`` for ``robot`` with a registered planner and simulate the plan.
 
     Args:
@@ -121,8 +134,10 @@ def solve(robot: Robot | str | Path, scene: Scene | str | Path, planner: str = "
         scene: A :class:`Scene` or a scene file (``.csv``/``.json``).
         planner: Registry name (``harvestplan.available_planners()``).
         seed: Seed of every random choice the planner makes (same seed, same plan).
-        time_budget_s: Time budget of anytime planners (None: the planner's default).
-        stop: A stopping rule, for planners that take one (``stop`` option or ``solve`` argument).
+        time_limit_s: Wall-clock limit of search planners: ``MaxRuntime(time_limit_s)``, combined
+            with ``stop`` (whichever comes first); None: only ``stop``.
+        stop: A stopping rule (:mod:`harvestplan.planners.stop`) for the planners that search;
+            None: the planner's default. Iteration and evaluation stops are reproducible.
         **options: The planner's options (e.g. ``population=80`` for ``tao-ga``).
 
     Returns:
@@ -136,6 +151,11 @@ def solve(robot: Robot | str | Path, scene: Scene | str | Path, planner: str = "
     from harvestplan.planners.registry import get_planner, planner_info
 
     rb, sc = _as_robot(robot), _as_scene(scene)
+    if time_limit_s is not None:
+        from harvestplan.planners.stop import MaxRuntime, MultipleCriteria
+
+        limit = MaxRuntime(time_limit_s)
+        stop = limit if stop is None else MultipleCriteria([stop, limit])
     build = dict(options)
     solve_kw: dict[str, Any] = {}
     if stop is not None:
@@ -147,7 +167,7 @@ def solve(robot: Robot | str | Path, scene: Scene | str | Path, planner: str = "
     if solve_kw and "stop" not in inspect.signature(pl.solve).parameters:
         raise HarvestPlanError(f"planner {planner!r} takes no stopping rule; drop stop= or use a search planner "
                                "(see harvestplan.available_planners())")
-    out: PlanResult = pl.solve(rb, sc, seed=seed, time_budget_s=time_budget_s, **solve_kw)
+    out: PlanResult = pl.solve(rb, sc, seed=seed, **solve_kw)
     return Solution(planner, rb, sc, int(seed), out.plan, out.result, out.lower_bound_s, dict(options), dict(out.info))
 
 

@@ -10,6 +10,7 @@ import typer
 
 from harvestplan.cli.common import JsonOption, RobotOption, emit_json, files_record, get_robot, guard_outputs, out_console
 from harvestplan.scene.families import FAMILY_NAMES, family
+from harvestplan.util.validate import BadOptionError, check_num_fruits, check_seed, check_suffix
 
 _KIND_HELP = "Scene family: " + "; ".join(f"{k} ({family(k)[1]})" for k in FAMILY_NAMES) + "."
 
@@ -57,7 +58,8 @@ def robot(
     rb = get_robot(name if name is not None else robot)
     files: dict[str, Path] = {}
     if out:
-        guard_outputs([out], force)
+        guard_outputs([out], force, inputs=(name,))
+        check_suffix(out, (".toml",), "--out")
         save_robot(rb, out)
         files["robot"] = out
     if json_out:
@@ -87,7 +89,11 @@ def scene(
     from harvestplan.scene.io import save_scene
     from harvestplan.solver import make_scene
 
-    guard_outputs([out], force)
+    guard_outputs([out], force, inputs=(robot,))
+    if out.suffix.lower() not in (".csv", ".json"):
+        raise BadOptionError(f"--out {out} has extension {out.suffix!r}; use .csv or .json")
+    num_fruits = check_num_fruits(num_fruits, "--num-fruits")
+    seed = check_seed(seed, "--seed")
     sc = make_scene(get_robot(robot), num_fruits, seed=seed, kind=kind, p_two_attempts=0.2 if dynamic else 0.0)
     save_scene(sc, out)
     if json_out:

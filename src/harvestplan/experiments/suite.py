@@ -56,7 +56,7 @@ class SuiteConfig:
     noise_sigmas_m: tuple[float, ...] = (0.0, 0.01, 0.02, 0.05)
     noise_size: int = 50
     noise_planners: tuple[str, ...] = ("tao-ga", "greedy", "ppo")
-    time_budget_s: float = 5.0
+    stop: str = "runtime=5"
 
     @classmethod
     def full(cls) -> SuiteConfig:
@@ -70,12 +70,12 @@ class SuiteConfig:
                    dynamic_planners=("tao-ga", "ppo-paper", "ppo", "greedy", "tao-ga-replan"), scale_sizes=(25, 50, 100),
                    scale_layouts=1, scale_planners=("random", "greedy", "tao-ga", "ppo"), many_arm_sizes=(50,),
                    many_arm_planners=("greedy", "tao-ga"), fail_rates=(0.0, 0.2, 0.4), fail_size=25,
-                   noise_sigmas_m=(0.0, 0.02), noise_size=25, time_budget_s=1.0)
+                   noise_sigmas_m=(0.0, 0.02), noise_size=25, stop="runtime=1")
 
 
 def _jobs(cfg: SuiteConfig, planners, robot, sizes, layouts, setting, registered) -> list[Job]:  # noqa: ANN001
     return [
-        Job(robot, n, r, p, r, cfg.kind, setting, cfg.time_budget_s)
+        Job(robot, n, r, p, r, cfg.kind, setting, cfg.stop)
         for n in sizes for r in range(layouts) for p in planners if p in registered
     ]
 
@@ -84,11 +84,11 @@ def suite_jobs(cfg: SuiteConfig, registered: set[str]) -> dict[str, list[Job]]:
     """The jobs of each report section, keyed by section name."""
     paper = [p for p in cfg.paper_planners + cfg.extra_planners if p in registered]
     sections = {
-        "table2": [Job(cfg.robot, n, lay, p, r, cfg.kind, "static", cfg.time_budget_s)
+        "table2": [Job(cfg.robot, n, lay, p, r, cfg.kind, "static", cfg.stop)
                    for n in cfg.paper_sizes for lay in range(cfg.table2_layouts) for r in range(cfg.runs) for p in paper],
         "table2_layouts": _jobs(cfg, paper, cfg.robot, cfg.paper_sizes, cfg.runs, "static", registered),
         "table3": [Job(cfg.robot, n, 0, p, r, cfg.kind, f"retries:{cfg.p_two_attempts}" + (f"#{r}" if r else ""),
-                       cfg.time_budget_s)
+                       cfg.stop)
                    for n in cfg.paper_sizes for r in range(cfg.rounds) for p in cfg.dynamic_planners if p in registered],
         "scale": _jobs(cfg, cfg.scale_planners, cfg.robot, cfg.scale_sizes, cfg.scale_layouts, "static", registered),
         "many_arm": _jobs(cfg, cfg.many_arm_planners, cfg.many_arm_robot, cfg.many_arm_sizes, cfg.scale_layouts,

@@ -30,7 +30,6 @@ stages replaces the preset's list as a whole.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -54,10 +53,18 @@ def _take(cls: type, data: dict[str, Any], where: str) -> Any:
     return cls(**data)
 
 
+# upper bounds of sizes, so a config cannot ask for an allocation the machine cannot make
+_UPPER = {"n_max": 4096, "n_envs": 256, "n_steps": 1_000_000, "batch_size": 1_000_000, "n_epochs": 1000,
+          "d_model": 512, "num_layers": 8, "num_heads": 32, "num_tokens": 256, "token_dim": 512, "features_dim": 4096,
+          "eval_scenes": 10_000, "episodes": 1_000_000, "epochs": 10_000, "dagger_episodes": 1_000_000}
+
+
 def _positive(where: str, **values: float) -> None:
     for k, v in values.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
             raise ConfigError(f"{where}.{k} must be a positive number, got {v!r}")
+        if k in _UPPER and v > _UPPER[k]:
+            raise ConfigError(f"{where}.{k} is {v!r}; the limit is {_UPPER[k]}")
 
 
 @dataclass(frozen=True)
@@ -256,7 +263,7 @@ class TrainConfig:
         if not self.stages:
             raise ConfigError("a training config needs at least one [[stages]] entry")
         _positive("train", n_max=self.n_max, eval_every_steps=self.eval_every_steps,
-                  checkpoint_every_steps=self.checkpoint_every_steps)
+                  checkpoint_every_steps=self.checkpoint_every_steps, eval_scenes=self.eval_scenes)
         for s in self.stages:
             if s.max_fruits > self.n_max:
                 raise ConfigError(f"stage {s.name!r}: max_fruits {s.max_fruits} exceeds n_max {self.n_max}")
@@ -390,14 +397,11 @@ def preset(name: str, **overrides: Any) -> TrainConfig:
 
 def load_config(path: str | Path) -> TrainConfig:
     """Load a training config from a TOML file (see the module docstring)."""
+    from harvestplan.util.validate import MAX_CONFIG_BYTES, loads_toml_bounded, read_text_bounded
+
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise ConfigError(f"training config {p} does not exist") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"training config {p} is not valid TOML: {exc}") from exc
-    return config_from_dict(data)
+    text = read_text_bounded(p, "training config", ConfigError, MAX_CONFIG_BYTES)
+    return config_from_dict(loads_toml_bounded(text, f"training config {p}", ConfigError))
 
 
 def config_to_toml(cfg: TrainConfig) -> str:

@@ -109,7 +109,8 @@ class PaperMethodPlanner(Planner):
         except PolicyFileError as exc:
             self._error = exc
 
-    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, time_budget_s: float | None = None) -> PlanResult:
+    def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: Any = None) -> PlanResult:
+        """One rollout of the policy (``stop`` is accepted for the common interface and ignored)."""
         import torch as th
 
         from harvestplan.learning.policy_io import check_compatible

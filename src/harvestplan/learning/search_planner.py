@@ -16,7 +16,7 @@ When the budget cannot hold even one greedy rollout (measured on the planner's p
 call: a short replan of a large scene), the local search starts from the greedy rule's plan.
 
 Every candidate is timed by the one simulator kernel. Stopping: the time budget
-(``budget_s``, or the caller's ``time_budget_s``: ``sample_share`` of it for sampling, at
+(``budget_s``, or the runtime term of the caller's ``stop``: ``sample_share`` of it for sampling, at
 least the greedy rollouts) or, for runs that repeat exactly across machines, work:
 ``sample_batches`` sampled batches and ``max_evaluations`` local-search moves.
 
@@ -37,12 +37,14 @@ from harvestplan.learning.policy_planner import PolicyRunner, check_robot, load_
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, time_left_s
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import invalid_status
 
 
 def simulator_at(state: PlanningState) -> Simulator:
@@ -69,7 +71,7 @@ def mirror_symmetric(robot: Robot) -> bool:
 
 def _at_start(state: PlanningState) -> bool:
     st = ks.statuses(state.kernel)
-    return state.now_s == 0.0 and not np.any((st >= 1) & (st < state.robot.status_invalid))
+    return state.now_s == 0.0 and not np.any((st >= 1) & (st < invalid_status(state.robot.num_arms)))
 
 
 class PPOSearchPlanner(StatePlanner):
@@ -143,8 +145,9 @@ class PPOSearchPlanner(StatePlanner):
         return [Plan.from_lists(q).to_arrays() for q in queues]
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        budget = self.budget_s if time_budget_s is None else float(time_budget_s)
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        caller_s = None if stop is None else time_left_s(stop)
+        budget = self.budget_s if caller_s is None else float(caller_s)
         t0 = time.perf_counter()
         runner = self._runner_for(state.robot)
         if len(state.open_fruits()) == 0:
@@ -190,7 +193,13 @@ class PPOSearchPlanner(StatePlanner):
         left = budget - (time.perf_counter() - t0) if self.max_evaluations is None else np.inf
         moves = 0
         if left > 0 and self.max_evaluations != 0:
-            qf, qa, ql, best_ms, moves = improve(state, *best, rng, left, max_moves=self.max_evaluations, batch=100)
+            if self.max_evaluations is not None:
+                lns_stop: StoppingCriterion = MaxIterations(-(-self.max_evaluations // 100))
+            elif stop is not None and caller_s is None:
+                lns_stop = stop  # the caller's deterministic stop bounds the search
+            else:
+                lns_stop = MaxRuntime(max(0.0, left))
+            qf, qa, ql, best_ms, moves = improve(state, *best, rng, lns_stop, batch=100)
             best = (qf, qa, ql)
         return plan_from_arrays(*best), {"start_makespan_s": rollout_ms, "predicted_makespan_s": best_ms,
                                           "rollouts": rollouts, "moves": moves}

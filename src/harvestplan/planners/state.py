@@ -23,12 +23,13 @@ from typing import Any
 import numpy as np
 
 from harvestplan.planners.base import OfflinePlanner
+from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.simulator import K_MAX, Simulator
+from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
 
 
@@ -51,7 +52,7 @@ class PlanningState:
     k_max: int
 
     @classmethod
-    def from_scene(cls, robot: Robot, public_scene: Scene, *, k_max: int = K_MAX) -> PlanningState:
+    def from_scene(cls, robot: Robot, public_scene: Scene, *, k_max: int | None = None) -> PlanningState:
         """The start of a run on ``public_scene`` (the robot at its ready pose)."""
         return cls.from_simulator(Simulator(robot, public_scene, k_max=k_max, record_trace=False), public_scene)
 
@@ -138,9 +139,9 @@ class StatePlanner(OfflinePlanner):
 
     @abstractmethod
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        """A plan covering ``state.open_fruits()`` and an info dict."""
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        """A plan covering ``state.open_fruits()`` and an info dict (``stop`` None: the planner's default)."""
 
     def plan(self, robot: Robot, scene: Scene, rng: np.random.Generator,
-             time_budget_s: float | None) -> tuple[Plan, dict[str, Any]]:
-        return self.plan_state(PlanningState.from_scene(robot, scene), rng, time_budget_s)
+             stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        return self.plan_state(PlanningState.from_scene(robot, scene), rng, stop)

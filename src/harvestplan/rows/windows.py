@@ -24,12 +24,14 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import Planner
+from harvestplan.planners.stop import MaxRuntime
 from harvestplan.robot.description import Robot
 from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.scene.row import Row
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import execute_plan
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import invalid_status
 
 TOL_M = 1e-9
 
@@ -99,7 +101,7 @@ def _window_scene(row: Row, idx: np.ndarray, shift_m: float, st: _RowState, x_lo
 def _work_window(planner: Planner, robot: Robot, scene: Scene, seed: int, cap_s: float,
                  budget_s: float | None) -> tuple[Simulator, float]:
     """Plan the window, then run the realised plan under the dwell cap; ``(simulator, calc_s)``."""
-    out = planner.solve(robot, scene, seed=seed, time_budget_s=budget_s)
+    out = planner.solve(robot, scene, seed=seed, stop=None if budget_s is None else MaxRuntime(budget_s))
     sim = Simulator(robot, scene)
     execute_plan(robot, scene, out.plan, sim=sim, deadline_s=cap_s)
     return sim, out.result.planning_time_s
@@ -148,7 +150,7 @@ def run_stop_and_go(robot: Robot, row: Row, planner: Planner, rule: AdvanceRule 
         status = sim.status
         picked_here = (status >= 1) & (status <= robot.num_arms)
         st.picked[idx[picked_here]] = True
-        st.dropped[idx[(status == robot.status_invalid) & reach]] = True
+        st.dropped[idx[(status == invalid_status(robot.num_arms)) & reach]] = True
         assert res.trace is not None
         st.attempts[idx] += np.bincount([a.fruit_id for a in res.trace.attempts], minlength=idx.size)
         ee = sim.arm_positions()

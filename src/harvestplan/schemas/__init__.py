@@ -1,7 +1,7 @@
 """JSON Schemas of the files harvestplan reads and writes, and the one place they are checked.
 
 * ``scene.schema.json``: JSON scenes (``harvestplan-scene/1``);
-* ``plan.schema.json``: plan files (``harvestplan-plan/1``);
+* ``plan.schema.json``: plan files (``harvestplan-plan/2``; format 1 files are read without a schema);
 * ``result.schema.json``: planning results (``harvestplan.plan-result/1``, ``plan --json``).
 
 docs/formats.md documents each field. :func:`validate` is what the readers call: it turns the
