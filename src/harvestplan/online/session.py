@@ -32,7 +32,7 @@ from harvestplan.planners.base import Planner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.clocked import OUTCOMES, ClockedSimulator
-from harvestplan.sim.state import invalid_status
+from harvestplan.sim.state import invalid_status, is_picked
 
 __all__ = ["Assignment", "CameraExtrinsics", "OnlineSession", "PickReport"]
 
@@ -130,7 +130,7 @@ class OnlineSession:
         """``fruits``, ``picked``, ``failed_attempts``, ``invalid`` and ``remaining`` so far."""
         st = self.sim.status[: self.num_fruits]
         A = self.robot.num_arms
-        picked = int(np.sum((st >= 1) & (st <= A)))
+        picked = int(np.sum(is_picked(st, A)))
         invalid = int(np.sum(st == invalid_status(self.robot.num_arms)))
         failed = sum(1 for r in self.reports if r.outcome == "failed")
         return {"fruits": self.num_fruits, "picked": picked, "failed_attempts": failed, "invalid": invalid,

@@ -28,6 +28,7 @@ from harvestplan.rows.windows import window_m
 from harvestplan.scene.row import Row
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import is_picked
 
 
 def moving_scene(robot: Robot, row: Row, speed_mps: float) -> tuple[Scene, float]:
@@ -72,7 +73,7 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *
             sim.yield_turn()
     res = sim.result()
     status = sim.status
-    picked = (status >= 1) & (status <= robot.num_arms)
+    picked = is_picked(status, robot.num_arms)
     assert res.trace is not None
     dropped = int(sum(1 for a in res.trace.attempts if a.dropped))
     return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps), "start_x_m": float(p0)}, row.num_fruits, reachable,

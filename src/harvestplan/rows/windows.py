@@ -31,7 +31,7 @@ from harvestplan.scene.row import Row
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import execute_plan
 from harvestplan.sim.simulator import Simulator
-from harvestplan.sim.state import invalid_status
+from harvestplan.sim.state import invalid_status, is_picked
 
 TOL_M = 1e-9
 
@@ -148,7 +148,7 @@ def run_stop_and_go(robot: Robot, row: Row, planner: Planner, rule: AdvanceRule 
         res = sim.result()
         calc += c
         status = sim.status
-        picked_here = (status >= 1) & (status <= robot.num_arms)
+        picked_here = is_picked(status, robot.num_arms)
         st.picked[idx[picked_here]] = True
         st.dropped[idx[(status == invalid_status(robot.num_arms)) & reach]] = True
         assert res.trace is not None
