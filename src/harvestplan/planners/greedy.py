@@ -32,6 +32,7 @@ from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
+from harvestplan.sim import trial
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
@@ -40,63 +41,23 @@ TIE_S = 1e-3
 URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first
 
 
-@njit(cache=True, inline="always")
-def _try(s: KernelState, scratch: KernelState, g: int, f: int, a: int, t: float, out: np.ndarray) -> None:
-    """Commit (f, a) on ``scratch`` (loaded from ``s`` first; it shares ``fruit_i``, which is left as it was)."""
-    ks.load_into(scratch, s)
-    old = ks.fruit_in_flight(s, f)
-    core.commit(scratch, g, f, a, t, out)
-    ks.set_fruit_in_flight(s, f, 1 if old else 0)
-
-
 @njit(cache=True)
-def _first_level(s: KernelState, g: int, t: float,
-                 out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Every available (fruit, arm) of group ``g`` with its grasp end and placement end."""
-    num_arms = ks.num_arms(s)
-    n = ks.num_fruits(s)
-    cf = np.empty(n * num_arms, dtype=np.int64)
-    ca = np.empty(n * num_arms, dtype=np.int64)
-    cg = np.empty(n * num_arms)
-    cp = np.empty(n * num_arms)
-    scratch = ks.scratch_of(s)
-    fruit_i, appear, reach = s.fruit_i, s.appear, s.reach
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
-    k = 0
-    for f in range(n):
-        if not ks.fruit_available(fruit_i, appear, num_arms, f, t):
-            continue
-        for a in range(lo, hi):
-            if reach[f, a]:
-                _try(s, scratch, g, f, a, t, out)
-                if core.out_grasp_end_s(out) == np.inf:
-                    continue  # continuous motion: the fruit leaves this arm's reach before it could be tracked
-                cf[k], ca[k], cg[k], cp[k] = f, a, core.out_grasp_end_s(out), core.out_place_end_s(out)
-                k += 1
-    return cf[:k], ca[:k], cg[:k], cp[:k]
+def _follow_up(s: KernelState, g: int, f0: int, a0: int, t: float, out: np.ndarray, cf: np.ndarray, ca: np.ndarray,
+               cg: np.ndarray, cp: np.ndarray) -> float:
+    """Grasp end of the best next pick of group ``g`` after committing (f0, a0); inf when none.
 
-
-@njit(cache=True)
-def _follow_up(s: KernelState, g: int, f0: int, a0: int, t: float, out: np.ndarray) -> float:
-    """Grasp end of the best next pick of group ``g`` after committing (f0, a0); inf when none."""
-    first = ks.scratch_of(s)
-    _try(s, first, g, f0, a0, t, out)
+    ``cf .. cp`` are candidate buffers (scratch, as for :func:`harvestplan.sim.trial.trial_picks`).
+    """
+    first = ks.scratch_of(s)  # shares fruit_i with s
+    old = ks.fruit_in_flight(s, f0)
+    core.commit(first, g, f0, a0, t, out)  # marks f0 in flight: not a candidate for the follow-up
     t1 = core.out_grasp_end_s(out)
     ks.forget_attempt(first, g)  # the first pick's outcome is known at its grasp end
-    old = ks.fruit_in_flight(s, f0)
-    ks.set_fruit_in_flight(s, f0, 1)  # not a candidate for the follow-up
-    second = ks.scratch_of(first)
-    best = np.inf
-    fruit_i, appear, reach, num_arms = s.fruit_i, s.appear, s.reach, ks.num_arms(s)
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
-    for f in range(ks.num_fruits(s)):
-        if not ks.fruit_available(fruit_i, appear, num_arms, f, t1):
-            continue
-        for a in range(lo, hi):
-            if reach[f, a]:
-                _try(first, second, g, f, a, t1, out)
-                best = min(best, core.out_grasp_end_s(out))
+    k = trial.trial_picks(first, g, t1, cf, ca, cg, cp, out)
     ks.set_fruit_in_flight(s, f0, 1 if old else 0)
+    best = np.inf
+    for i in range(k):
+        best = min(best, cg[i])
     return best
 
 
@@ -124,9 +85,15 @@ def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
     The state is left unchanged (all trials run on scratch copies).
     """
     out = np.zeros(core.out_size(ks.num_arms(s), ks.num_groups(s)))
-    cf, ca, cg, cp = _first_level(s, g, t, out)
-    if cf.shape[0] == 0:
+    size = ks.num_fruits(s) * ks.num_arms(s)
+    cf, ca = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
+    cg, cp = np.empty(size), np.empty(size)
+    k = trial.trial_picks(s, g, t, cf, ca, cg, cp, out)
+    if k == 0:
         return -1, -1
+    cf, ca, cg, cp = cf[:k], ca[:k], cg[:k], cp[:k]
+    bf, ba = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
+    bg, bp = np.empty(size), np.empty(size)
     if core.platform_speed(s.rp) > 0.0:
         cf, ca, cg, cp = _urgent_first(s, t, cf, ca, cg, cp)
     order = np.argsort(cg, kind="mergesort")
@@ -136,7 +103,7 @@ def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
         i = order[r]
         sc = cg[i]
         if lookahead > 0:
-            s2 = _follow_up(s, g, cf[i], ca[i], t, out)
+            s2 = _follow_up(s, g, cf[i], ca[i], t, out, bf, ba, bg, bp)
             if s2 < np.inf:
                 sc = s2
         if sc < best_s - TIE_S or (abs(sc - best_s) <= TIE_S and cp[i] < best_p - TIE_S):

@@ -90,9 +90,15 @@ def out_place_end_s(out: np.ndarray) -> float:
 @njit(cache=True)
 def group_has_work(s: KernelState, g: int, t: float) -> bool:
     """Some available fruit is reachable by an arm of group ``g`` at time ``t``."""
-    fruit_i, appear, reach = s.fruit_i, s.appear, s.reach
+    return _group_has_work(s.fruit_i, s.appear, s.reach, s.grp_off, g, t)
+
+
+@njit(cache=True)
+def _group_has_work(fruit_i: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, g: int,
+                    t: float) -> bool:
+    """:func:`group_has_work` on the state's arrays."""
     num_arms = reach.shape[1]
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
+    lo, hi = grp_off[g], grp_off[g + 1]
     for f in range(fruit_i.shape[0]):
         if fruit_available(fruit_i, appear, num_arms, f, t):
             for a in range(lo, hi):
@@ -108,8 +114,13 @@ def resolve(s: KernelState, t: float) -> None:
     Status codes (see :mod:`harvestplan.sim.state`): ``1 + arm`` picked, ``1 + A + arm``
     failed (still on the tree), ``2A + 1`` invalid (here: dropped).
     """
-    grp_f, grp_i, fruit_i = s.grp_f, s.grp_i, s.fruit_i
-    num_arms = s.reach.shape[1]
+    _resolve(s.grp_f, s.grp_i, s.fruit_i, s.need, s.drop, s.reach.shape[1], t)
+
+
+@njit(cache=True)
+def _resolve(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray, drop: np.ndarray,
+             num_arms: int, t: float) -> None:
+    """:func:`resolve` on the state's arrays."""
     for g in range(grp_f.shape[0]):
         f = grp_i[g, GI_FRUIT]
         if f >= 0 and grp_f[g, GF_HELD] <= t + EPS:
@@ -119,27 +130,27 @@ def resolve(s: KernelState, t: float) -> None:
             grp_i[g, GI_FRUIT] = -1
             grp_i[g, GI_ARM] = -1
             att = fruit_i[f, FI_ATTEMPTS]
-            if att >= s.need[f]:
+            if att >= need[f]:
                 fruit_i[f, FI_STATUS] = 1 + arm
-            elif s.drop[f] == att:
+            elif drop[f] == att:
                 fruit_i[f, FI_STATUS] = 2 * num_arms + 1
             else:
                 fruit_i[f, FI_STATUS] = 1 + num_arms + arm
 
 
 @njit(cache=True)
-def _pending_wake(s: KernelState, g: int, t: float) -> float:
+def _pending_wake(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, appear: np.ndarray, reach: np.ndarray,
+                  grp_off: np.ndarray, g: int, t: float) -> float:
     """Earliest later time at which group ``g`` could get work: an outcome or a new detection."""
-    grp_f, grp_i, appear = s.grp_f, s.grp_i, s.appear
     wake = np.inf
     for h in range(grp_f.shape[0]):
         if grp_i[h, GI_FRUIT] >= 0 and grp_f[h, GF_HELD] > t + EPS:
             wake = min(wake, grp_f[h, GF_HELD])
-    num_arms = s.reach.shape[1]
-    for f in range(s.fruit_i.shape[0]):
-        if appear[f] > t + EPS and appear[f] < wake and not is_finished(s.fruit_i[f, FI_STATUS], num_arms):
-            for a in range(s.grp_off[g], s.grp_off[g + 1]):
-                if s.reach[f, a]:
+    num_arms = reach.shape[1]
+    for f in range(fruit_i.shape[0]):
+        if appear[f] > t + EPS and appear[f] < wake and not is_finished(fruit_i[f, FI_STATUS], num_arms):
+            for a in range(grp_off[g], grp_off[g + 1]):
+                if reach[f, a]:
                     wake = appear[f]
                     break
     return wake
@@ -154,7 +165,14 @@ def next_decision(s: KernelState) -> int:
     the next attempt outcome or detection that could give it work, and is finished when no
     such event is pending.
     """
-    grp_f, grp_i = s.grp_f, s.grp_i
+    return _next_decision(s.grp_f, s.grp_i, s.fruit_i, s.need, s.drop, s.appear, s.reach, s.grp_off)
+
+
+@njit(cache=True)
+def _next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray, drop: np.ndarray,
+                   appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> int:
+    """:func:`next_decision` on the state's arrays."""
+    num_arms = reach.shape[1]
     while True:
         g = -1
         best = np.inf
@@ -164,10 +182,10 @@ def next_decision(s: KernelState) -> int:
                 g = h
         if g < 0:
             return -1
-        resolve(s, best)
-        if group_has_work(s, g, best):
+        _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, best)
+        if _group_has_work(fruit_i, appear, reach, grp_off, g, best):
             return g
-        wake = _pending_wake(s, g, best)
+        wake = _pending_wake(grp_f, grp_i, fruit_i, appear, reach, grp_off, g, best)
         if wake == np.inf:
             grp_i[g, GI_DONE] = 1
         else:
@@ -484,34 +502,45 @@ def run_plan_kernel(s: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_le
     runs out is finished. ``q_fruit`` and ``q_arm`` have shape ``[G, L]``; ``q_len [G]``
     gives each queue's length.
     """
-    num_groups = s.grp_f.shape[0]
-    num_arms = s.reach.shape[1]
+    return _run_plan(s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.misc, s.pos, s.need, s.drop, s.appear, s.reach,
+                     s.grp_off, s.arm_group, q_fruit, q_arm, q_len, k_max)
+
+
+@njit(cache=True)
+def _run_plan(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
+              misc: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
+              reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, q_fruit: np.ndarray, q_arm: np.ndarray,
+              q_len: np.ndarray, k_max: int) -> float:
+    """:func:`run_plan_kernel` on the state's arrays (unpacked once: the loop reads no state field)."""
+    num_groups = grp_f.shape[0]
+    num_arms = reach.shape[1]
+    n = pos.shape[0]
     ptr = np.zeros(num_groups, dtype=np.int64)
     out = np.zeros(OUT_PUSH0 + PUSH_STRIDE * (num_arms + num_groups))
-    while s.misc[MI_STEPS] < k_max:
-        g = next_decision(s)
+    while misc[MI_STEPS] < k_max:
+        g = _next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off)
         if g < 0:
             break
-        t = s.grp_f[g, GF_FREE]
+        t = grp_f[g, GF_FREE]
         chosen = False
         while ptr[g] < q_len[g]:
             f = q_fruit[g, ptr[g]]
             a = q_arm[g, ptr[g]]
             ptr[g] += 1
-            if 0 <= f < s.pos.shape[0] and 0 <= a < num_arms and s.arm_group[a] == g and s.reach[f, a] \
-                    and fruit_available(s.fruit_i, s.appear, num_arms, f, t):
-                commit(s, g, f, a, t, out)
+            if 0 <= f < n and 0 <= a < num_arms and arm_group[a] == g and reach[f, a] \
+                    and fruit_available(fruit_i, appear, num_arms, f, t):
+                _commit(rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, g, f, a, t, out)
                 chosen = True
                 break
         if not chosen:
-            s.grp_i[g, GI_DONE] = 1
-    resolve(s, np.inf)
-    return s.misc[MI_MAKESPAN]
+            grp_i[g, GI_DONE] = 1
+    _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, np.inf)
+    return misc[MI_MAKESPAN]
 
 
 @njit(cache=True)
 def run_plan_from(s0: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
     """Makespan of a plan run by :func:`run_plan_kernel` from a copy of ``s0`` (``s0`` is not changed)."""
-    s = KernelState(s0.rp, s0.pos, s0.need, s0.drop, s0.appear, s0.reach, s0.grp_off, s0.arm_group, s0.arm_f.copy(),
-                    s0.grp_f.copy(), s0.grp_i.copy(), s0.fruit_i.copy(), s0.misc.copy())
-    return run_plan_kernel(s, q_fruit, q_arm, q_len, k_max)
+    return _run_plan(s0.rp, s0.arm_f.copy(), s0.grp_f.copy(), s0.grp_i.copy(), s0.fruit_i.copy(), s0.misc.copy(),
+                     s0.pos, s0.need, s0.drop, s0.appear, s0.reach, s0.grp_off, s0.arm_group, q_fruit, q_arm, q_len,
+                     k_max)

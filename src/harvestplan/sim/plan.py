@@ -175,7 +175,8 @@ class FastPlanEvaluator:
                 raise PlanError(f"{name} must be an int64 numpy array (see Plan.to_arrays())")
         if q_fruit.ndim != 2 or q_fruit.shape != q_arm.shape or q_fruit.shape[0] != G or q_len.shape != (G,):
             raise PlanError(f"kernel-form plan needs q_fruit, q_arm of shape [{G}, L] and q_len of shape [{G}]")
-        if np.any(q_len < 0) or np.any(q_len > q_fruit.shape[1]):
+        lengths = q_len.tolist()  # a few groups: Python's min/max on a list cost far less than np.any
+        if lengths and (min(lengths) < 0 or max(lengths) > q_fruit.shape[1]):
             raise PlanError(f"q_len must be in [0, {q_fruit.shape[1]}]")
 
     def makespan_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> float:
