@@ -79,7 +79,7 @@ class ActionCodec:
         if g < 0:
             self._joint[:] = False
         else:
-            ks.call(ks.fill_available, sim.state, self._joint2d, g, sim.now_s)
+            ks.fill_available_from_python(sim.state, self._joint2d, g, sim.now_s)
         return self._joint
 
     @property

@@ -243,44 +243,43 @@ def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]
 
 
 @njit(cache=True, inline="always")
-def _push_chain(arm_f: np.ndarray, grp_f: np.ndarray, kind: int, first: int, stop: int, step: int, p: float,
-                sign: float, gap: float, start: float, cause: int, out: np.ndarray,
-                npush: int) -> tuple[float, int, int, int, float, float]:
+def _push_chain(ent_f: np.ndarray, col: int, ready_a: int, ready_b: int, why: int, kind: int, first: int, stop: int,
+                step: int, p: float, up: bool, gap: float, start: float, cause: int, out: np.ndarray,
+                npush: int) -> tuple[float, int, int, int, float]:
     """Collect the chain of entities pushed aside by a move to ``p`` (MODEL.md sec. 4).
 
-    Entities ``first, first + step, ...`` (before ``stop``) are arms along x (``kind`` 0) or
-    beams along z (``kind`` 1). Each must end at least ``gap`` beyond its predecessor in the
-    direction ``sign`` (+1: higher x or z); the chain stops at the first that already is.
-    A pushed arm is waited for until it is retracted; a pushed beam until it is released
-    and at rest. Pushes are appended to ``out`` from slot ``npush``.
+    Entities ``first, first + step, ...`` (before ``stop``) are rows of ``ent_f``: arms along x
+    (``arm_f``, ``kind`` 0) or beams along z (``grp_f``, ``kind`` 1), at column ``col``. Each must
+    end at least ``gap`` beyond its predecessor (higher when ``up``, else lower); the chain
+    stops at the first that already is. A pushed entity is waited for until
+    ``max(ent_f[e, ready_a], ent_f[e, ready_b])`` (an arm until it is retracted, a beam until it
+    is released and at rest), with wait cause ``why``. Pushes are appended to ``out`` from
+    slot ``npush``.
 
     Returns:
-        ``(start, cause, npush, last, last_old, last_new)``: the start and its binding cause
-        with the chain's waits noted, the push count, and the last pushed entity with its
-        old and new position (``last`` is -1 when nothing is pushed).
+        ``(start, cause, npush, last, last_new)``: the start and its binding cause with the
+        chain's waits noted, the push count, the last pushed entity (-1 when none; it has not
+        moved yet, so its old position is still ``ent_f[last, col]``) and its new position
+        (``p`` when none).
     """
-    last, last_old, last_new = -1, 0.0, 0.0
-    prev = p
-    for e in range(first, stop, step):
-        need = prev + sign * gap
-        if kind == PUSH_ARM_X:
-            cur = arm_f[e, AF_X]
-            ready = arm_f[e, AF_MOVE_OK]
-            why = CAUSE_SIBLING_EXTENDED
-        else:
-            cur = grp_f[e, GF_Z]
-            ready = max(grp_f[e, GF_HELD], grp_f[e, GF_MOTION_END])
-            why = CAUSE_OTHER_GROUP_AEG
-        in_way = cur < need - EPS if sign > 0 else cur > need + EPS
+    last, prev = -1, p
+    e = first - step
+    while True:
+        e += step
+        if e == stop:
+            break
+        need = prev + gap if up else prev - gap
+        cur = ent_f[e, col]
+        in_way = cur < need - EPS if up else cur > need + EPS
         if not in_way:
             break
-        start, cause = _note(ready, why, start, cause)
+        start, cause = _note(max(ent_f[e, ready_a], ent_f[e, ready_b]), why, start, cause)
         k = OUT_PUSH0 + PUSH_STRIDE * npush
         out[k], out[k + 1], out[k + 2], out[k + 3] = float(kind), e, cur, need
         npush += 1
         prev = need
-        last, last_old, last_new = e, cur, need
-    return start, cause, npush, last, last_old, last_new
+        last = e
+    return start, cause, npush, last, prev
 
 
 @njit(cache=True)
@@ -314,17 +313,19 @@ def _earliest_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, pos: n
     start, cause = _note(arm_f[arm, AF_AVAIL], CAUSE_ARM_BUSY, start, cause)
     start, cause = _note(grp_f[g, GF_MOTION_END], CAUSE_BEAM_MOVING, start, cause)
     # siblings pushed aside along x, then other beams along z (groups above stay >= d_z higher)
-    start, cause, npush, _, _, _ = _push_chain(arm_f, grp_f, PUSH_ARM_X, arm + 1, hi, 1, x_right, 1.0, dx, start, cause, out, 0)
-    start, cause, npush, _, _, _ = _push_chain(arm_f, grp_f, PUSH_ARM_X, arm - 1, lo - 1, -1, x_left, -1.0, dx, start, cause,
-                                               out, npush)
-    start, cause, npush, top, top_old, top_new = _push_chain(arm_f, grp_f, PUSH_BEAM_Z, g - 1, -1, -1, fz, 1.0, dz, start,
-                                                             cause, out, npush)
-    start, cause, npush, bottom, bot_old, bot_new = _push_chain(arm_f, grp_f, PUSH_BEAM_Z, g + 1, num_groups, 1, fz, -1.0, dz,
-                                                                start, cause, out, npush)
-    if top < 0:
-        top, top_old, top_new = g, grp_f[g, GF_Z], fz
-    if bottom < 0:
-        bottom, bot_old, bot_new = g, grp_f[g, GF_Z], fz
+    arms, beams = PUSH_ARM_X, PUSH_BEAM_Z
+    start, cause, npush, _, _ = _push_chain(arm_f, AF_X, AF_MOVE_OK, AF_MOVE_OK, CAUSE_SIBLING_EXTENDED, arms, arm + 1,
+                                            hi, 1, x_right, True, dx, start, cause, out, 0)
+    start, cause, npush, _, _ = _push_chain(arm_f, AF_X, AF_MOVE_OK, AF_MOVE_OK, CAUSE_SIBLING_EXTENDED, arms, arm - 1,
+                                            lo - 1, -1, x_left, False, dx, start, cause, out, npush)
+    start, cause, npush, top, top_new = _push_chain(grp_f, GF_Z, GF_HELD, GF_MOTION_END, CAUSE_OTHER_GROUP_AEG, beams,
+                                                    g - 1, -1, -1, fz, True, dz, start, cause, out, npush)
+    start, cause, npush, bottom, bot_new = _push_chain(grp_f, GF_Z, GF_HELD, GF_MOTION_END, CAUSE_OTHER_GROUP_AEG,
+                                                       beams, g + 1, num_groups, 1, fz, False, dz, start, cause, out,
+                                                       npush)
+    top = g if top < 0 else top
+    bottom = g if bottom < 0 else bottom
+    top_old, bot_old = grp_f[top, GF_Z], grp_f[bottom, GF_Z]
     # a beam just outside the moving block whose own committed motion is not over yet
     if top > 0:
         start, cause = _wait_for_moving_neighbour(grp_f, top - 1, True, 0.0, max(top_old, top_new), dz, start, cause)
@@ -417,7 +418,7 @@ def commit(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     _commit(s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.misc, s.pos, s.grp_off, g, f, arm, t, out)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _commit(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray,
             fruit_i: np.ndarray, misc: np.ndarray, pos: np.ndarray, grp_off: np.ndarray, g: int, f: int, arm: int,
             t: float, out: np.ndarray) -> None:

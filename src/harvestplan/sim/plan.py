@@ -134,6 +134,9 @@ def execute_plan(robot: Robot, scene: Scene, plan: Plan, *, record_trace: bool =
     return sim.result()
 
 
+_INT64 = np.dtype(np.int64)
+
+
 class FastPlanEvaluator:
     """Makespans of many plans on one robot and scene, each in one compiled call.
 
@@ -151,6 +154,8 @@ class FastPlanEvaluator:
         s = self._sim
         self._init = s.snapshot()
         self._init_state = ks.with_dynamic_copies(s.state)
+        self._num_groups = robot.num_groups
+        self._len_shape = (robot.num_groups,)
 
     def _run(self, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> Simulator:
         s = self._sim
@@ -169,11 +174,11 @@ class FastPlanEvaluator:
         return plan.to_arrays()
 
     def _check_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> None:
-        G = self.robot.num_groups
+        G = self._num_groups
         for name, a in (("q_fruit", q_fruit), ("q_arm", q_arm), ("q_len", q_len)):
-            if not isinstance(a, np.ndarray) or a.dtype != np.int64:
+            if not isinstance(a, np.ndarray) or a.dtype != _INT64:
                 raise PlanError(f"{name} must be an int64 numpy array (see Plan.to_arrays())")
-        if q_fruit.ndim != 2 or q_fruit.shape != q_arm.shape or q_fruit.shape[0] != G or q_len.shape != (G,):
+        if q_fruit.ndim != 2 or q_fruit.shape != q_arm.shape or q_fruit.shape[0] != G or q_len.shape != self._len_shape:
             raise PlanError(f"kernel-form plan needs q_fruit, q_arm of shape [{G}, L] and q_len of shape [{G}]")
         lengths = q_len.tolist()  # a few groups: Python's min/max on a list cost far less than np.any
         if lengths and (min(lengths) < 0 or max(lengths) > q_fruit.shape[1]):

@@ -454,9 +454,20 @@ def is_available(s: KernelState, f: int, t: float) -> bool:
 @njit(cache=True)
 def fill_available(s: KernelState, out: np.ndarray, g: int, t: float) -> None:
     """``out [>= n, >= arms of g]`` bool: True where (fruit, arm slot of group ``g``) is available at ``t``."""
-    fruit_i, appear, reach = s.fruit_i, s.appear, s.reach
+    _fill_available(s.fruit_i, s.appear, s.reach, s.grp_off, out, g, t)
+
+
+def fill_available_from_python(s: KernelState, out: np.ndarray, g: int, t: float) -> None:
+    """:func:`fill_available` called from Python (a hot loop: only the four fields it reads reach numba)."""
+    _fill_available(s.fruit_i, s.appear, s.reach, s.grp_off, out, g, t)
+
+
+@njit(cache=True)
+def _fill_available(fruit_i: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, out: np.ndarray,
+                    g: int, t: float) -> None:
+    """:func:`fill_available` on the state's arrays."""
     num_arms = reach.shape[1]
-    lo, hi = s.grp_off[g], s.grp_off[g + 1]
+    lo, hi = grp_off[g], grp_off[g + 1]
     out[:, :] = False
     for f in range(fruit_i.shape[0]):
         if fruit_available(fruit_i, appear, num_arms, f, t):
