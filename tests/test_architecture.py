@@ -9,33 +9,22 @@ from pathlib import Path
 import harvestplan
 
 PACKAGE = Path(harvestplan.__file__).parent
+DOC = Path(__file__).parents[1] / "docs" / "architecture.md"
 
-# floor of each top-level part of the package; a module may import its own part and lower floors
+# floor of each top-level part of the package (docs/architecture.md); a module may import its own
+# part and lower floors, never a higher one or a sibling on its own floor. Floor 0 is split in
+# two: errors and the release number below the rest of the foundation, which may use them.
 FLOORS = {
-    "errors": 0, "util": 0.5, "seeds": 0.5, "schemas": 0.5,
+    "errors": 0, "_version": 0,
+    "util": 0.5, "seeds": 0.5, "schemas": 0.5, "envs": 0.5,
     "robot": 1,
     "scene": 2,
     "sim": 3,
-    "planners": 4, "game": 4, "plotting": 4, "export": 4, "envs": 4,
+    "planners": 4, "game": 4, "plotting": 4, "export": 4,
     "learning": 5, "online": 5, "rows": 5,
     "experiments": 6, "service": 6, "solver": 6,
     "": 7, "cli": 8,  # "" is harvestplan/__init__.py, the flat public API
 }
-# Debts that arrived with the merge of other branches (issue 9 removed every older one); each
-# must go, and no new one may come: the tests fail on any import not listed here.
-KNOWN_UPWARD = {
-    ("harvestplan.schemas", "harvestplan"), ("harvestplan.game.env", "harvestplan.envs"),
-    ("harvestplan.game", "harvestplan.envs"), ("harvestplan.game.pettingzoo_env", "harvestplan.envs"),
-    ("harvestplan.export.plan_file", "harvestplan.schemas"),
-}
-KNOWN_CYCLES = [
-    ["harvestplan.scene.families", "harvestplan.scene.generators"],
-    ["harvestplan.learning.policy_planner", "harvestplan.learning.search_planner"],
-    # planners.base warms the kernels up (planners.warmup, a function-level import of the planners
-    # that import base): a debt of issue 10's warm-up, to be broken by registering warm-ups instead
-    ["harvestplan.planners.base", "harvestplan.planners.greedy"],
-    ["harvestplan", "harvestplan.export.plan_file", "harvestplan.scene.io", "harvestplan.schemas", "harvestplan.solver"],
-]
 PACKED_COLUMN = re.compile(r"^(AF|GF|GI|FI|MI|RP|OUT)_[A-Z0-9_]+$")
 
 
@@ -57,7 +46,7 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
                 sub = f"{node.module}.{alias.name}"
                 found.add(sub if sub in modules else node.module)
         elif isinstance(node, ast.Import):
-            found.update(a.name for a in node.names if a.name.startswith("harvestplan."))
+            found.update(a.name for a in node.names if a.name == "harvestplan" or a.name.startswith("harvestplan."))
     return {m for m in found if m in modules}
 
 
@@ -80,7 +69,7 @@ def test_no_import_runs_up_or_sideways() -> None:
     """A module imports only its own part or parts on lower floors."""
     bad = {(a, b) for a, targets in _graph().items() for b in targets
            if _part(a) != _part(b) and FLOORS[_part(b)] >= FLOORS[_part(a)]}
-    assert bad - KNOWN_UPWARD == set()
+    assert bad == set()
 
 
 def test_no_import_cycles() -> None:
@@ -110,8 +99,7 @@ def test_no_import_cycles() -> None:
     for v in graph:
         if v not in index:
             visit(v)
-    known = [sorted(c) for c in KNOWN_CYCLES]
-    assert [c for c in cycles if not any(set(k) <= set(c) for k in known)] == []
+    assert cycles == []
 
 
 def test_packed_columns_stay_in_sim() -> None:
@@ -125,3 +113,14 @@ def test_packed_columns_stay_in_sim() -> None:
             if ident is not None and PACKED_COLUMN.match(ident):
                 bad.append((name, ident))
     assert bad == []
+
+
+def test_docs_show_the_same_floors() -> None:
+    """docs/architecture.md's table puts every part on the floor this test enforces (0.5 is floor 0's upper half)."""
+    documented = {}
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        row = re.match(r"^\| (\d+) \| ([^|]+) \|", line)
+        if row:
+            for part in re.findall(r"`([^`]+)`", row.group(2)):
+                documented["" if part == "harvestplan/__init__.py" else part] = int(row.group(1))
+    assert documented == {part: int(floor) for part, floor in FLOORS.items()}

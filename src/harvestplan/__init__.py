@@ -22,6 +22,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from harvestplan._version import __version__
 from harvestplan.envs import ENV_ID, register_envs
 from harvestplan.errors import (
     ConfigError,
@@ -47,8 +48,6 @@ if TYPE_CHECKING:
     from harvestplan.sim.plan import Plan
     from harvestplan.sim.simulator import Simulator
     from harvestplan.solver import Solution, make_scene, simulate, solve
-
-__version__ = "0.1.0"
 
 # name -> module it lives in, imported on first access (PEP 562) so `import harvestplan` stays light
 _LAZY = {

@@ -22,6 +22,9 @@ stream                      derived from                        used for
 :func:`ppo_seed`            ``seed + env_seed``                 SB3's own seed of a stage model
 :func:`job_layout_rng`      ``[layout_seed, num_fruits]``       an experiment job's layout
 :func:`job_dynamics_rng`    ``[layout_seed, num_fruits, 99]``   that job's retries / detections
+:func:`job_draw_rng`        ``[layout_seed, num_fruits, 99, d]``  that job's failure draw ``d``
+:func:`detections_rng`      ``[seed, 2]``                       a robot scene's late detections
+:func:`noise_rng`           ``[seed, 3]``                       a robot scene's position noise
 ==========================  ==================================  ================================
 
 Planners and the game take their generator from the caller (``solve(seed=...)``,
@@ -33,6 +36,8 @@ from __future__ import annotations
 import numpy as np
 
 RETRIES_SALT = 1
+DETECTIONS_SALT = 2
+NOISE_SALT = 3
 FIXED_LAYOUT_SALT = 7
 CURRICULUM_SALT = 11
 TEACHER_SALT = 23
@@ -106,3 +111,18 @@ def job_layout_rng(layout_seed: int, num_fruits: int) -> np.random.Generator:
 def job_dynamics_rng(layout_seed: int, num_fruits: int) -> np.random.Generator:
     """An experiment job's retries and late detections."""
     return np.random.default_rng([layout_seed, num_fruits, JOB_DYNAMICS_SALT])
+
+
+def job_draw_rng(layout_seed: int, num_fruits: int, draw: int) -> np.random.Generator:
+    """Failure draw ``draw`` of an experiment job (the same layout, Table 3's rounds: ``retries:0.2#1``)."""
+    return np.random.default_rng([layout_seed, num_fruits, JOB_DYNAMICS_SALT, draw])
+
+
+def detections_rng(seed: int) -> np.random.Generator:
+    """The late detections of an online robot's scene (:func:`harvestplan.online.robot.robot_scene`)."""
+    return np.random.default_rng([seed, DETECTIONS_SALT])
+
+
+def noise_rng(seed: int) -> np.random.Generator:
+    """The position noise of an online robot's scene."""
+    return np.random.default_rng([seed, NOISE_SALT])

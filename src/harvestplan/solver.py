@@ -191,10 +191,9 @@ def make_scene(robot: Robot | str | Path, num_fruits: int, *, seed: int = 0, kin
     dynamic scene, Sec. 4.2.2; hidden from planners). Same seed, same scene (the CLI's
     ``harvestplan scene`` draws the same).
     """
-    import numpy as np
-
+    from harvestplan import seeds
     from harvestplan.scene import generators
 
     rb = _as_robot(robot)
-    sc = generators.make_scene(rb, num_fruits, np.random.default_rng(seed), kind)
-    return generators.with_retries(sc, np.random.default_rng([seed, 1]), p_two_attempts) if p_two_attempts else sc
+    sc = generators.make_scene(rb, num_fruits, seeds.layout_rng(seed), kind)
+    return generators.with_retries(sc, seeds.retries_rng(seed), p_two_attempts) if p_two_attempts else sc

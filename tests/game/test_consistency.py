@@ -10,7 +10,7 @@ from harvestplan.scene.generators import uniform_scene, with_retries
 from harvestplan.sim.plan import Plan, execute_plan
 from harvestplan.sim.simulator import Simulator
 
-from conftest import masked_random_action
+from game_helpers import masked_random_action
 
 
 def _play(env: MultiArmHarvestEnv, scene, seed: int) -> tuple[list[tuple[int, int, int, int]], float, dict]:

@@ -10,7 +10,7 @@ from harvestplan.game import MultiArmHarvestEnv
 from harvestplan.scene.generators import uniform_scene
 from harvestplan.sim import state as ks
 
-from conftest import masked_random_action, run_random_episode
+from game_helpers import masked_random_action, run_random_episode
 
 
 @pytest.mark.parametrize("kwargs", [

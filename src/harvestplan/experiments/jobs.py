@@ -20,8 +20,6 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from harvestplan import seeds
 from harvestplan.errors import HarvestPlanError
 
@@ -72,7 +70,7 @@ def make_job_scene(job: Job):  # noqa: ANN201 - Scene
     name, _, arg = job.setting.partition(":")
     arg, _, draw = arg.partition("#")  # "retries:0.2#1": the same layout, failure draw 1 (Table 3's rounds)
     if draw:
-        rng = np.random.default_rng([job.layout_seed, job.num_fruits, 99, int(draw)])
+        rng = seeds.job_draw_rng(job.layout_seed, job.num_fruits, int(draw))
     if name == "retries":
         scene = gen.with_retries(scene, rng, float(arg))
     elif name == "fail":

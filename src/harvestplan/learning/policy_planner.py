@@ -21,7 +21,6 @@ dropping them changes nothing).
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -353,25 +352,3 @@ class PPOBestOfKPlanner(PPOPlanner):
         step = self._plan[self._ptr]
         self._ptr += 1
         return step[4]
-
-
-def register(register_planner: Callable[..., None]) -> None:
-    """Add ``ppo``, ``ppo-best-of-k`` and ``ppo-search(-replan)`` through ``register_planner``.
-
-    The planner plugin entry point ``learned``; the policy file loads when a planner is made.
-    """
-    register_planner("ppo", PPOPlanner, "learned policy (PPO, per-fruit attention; shipped policy), greedy decoding",
-                     extra="rl")
-    register_planner("ppo-best-of-k", PPOBestOfKPlanner,
-                     "learned policy, best of k sampled rollouts on the public scene (option k, default 8)", extra="rl")
-    from harvestplan.learning.search_planner import PPOSearchPlanner
-    from harvestplan.planners.replan import ReplanPlanner
-    from harvestplan.planners.stop import MaxRuntime
-
-    register_planner("ppo-search", PPOSearchPlanner,
-                     "anytime search guided by the policy: sampled and mirrored rollouts, then local search (1 s)", extra="rl")
-    register_planner("ppo-search-replan",
-                     lambda **kw: ReplanPlanner(PPOSearchPlanner(**kw), replan_stop=MaxRuntime(0.3),
-                                                name="ppo-search-replan"),
-                     "ppo-search, replanning after failures and new detections (0.3 s per replan)", extra="rl",
-                     options_of=PPOSearchPlanner)

@@ -23,6 +23,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from harvestplan import seeds
 from harvestplan.online.targets import Assignment
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
@@ -37,9 +38,9 @@ def robot_scene(scene: Scene, seed: int, late_fraction: float = 0.0, late_horizo
     from harvestplan.scene.generators import with_new_detections, with_position_noise
 
     if late_fraction > 0:
-        scene = with_new_detections(scene, np.random.default_rng([seed, 2]), late_fraction, late_horizon_s)
+        scene = with_new_detections(scene, seeds.detections_rng(seed), late_fraction, late_horizon_s)
     if noise_m > 0:
-        scene = with_position_noise(scene, np.random.default_rng([seed, 3]), noise_m)
+        scene = with_position_noise(scene, seeds.noise_rng(seed), noise_m)
     return scene
 
 

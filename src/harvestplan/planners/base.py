@@ -10,7 +10,8 @@ A search planner runs until its stopping rule (:mod:`harvestplan.planners.stop`)
 planners that do not search (random, nearest, greedy, ppo) accept ``stop`` and ignore it.
 The numba kernels are compiled (or loaded from numba's cache) by
 :func:`harvestplan.planners.warmup.warm_up` before the clock starts, so compilation never
-counts in the calculation time and never eats a budget.
+counts in the calculation time and never eats a budget (each module with kernels registers
+its own warm-up; this one the simulator's).
 
 * An **offline** planner (:class:`OfflinePlanner`) sees only ``scene.public()`` (observed
   positions, one attempt per fruit, no late detections), returns a :class:`Plan`, and the
@@ -35,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from harvestplan.planners.stop import StoppingCriterion
-from harvestplan.planners.warmup import warm_up
+from harvestplan.planners.warmup import register_warm_up, warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
@@ -158,3 +159,13 @@ def check_solve_args(robot: Robot, scene: Scene, seed: object, time_budget_s: ob
     if scene.num_fruits > MAX_SCENE_FRUITS:
         raise BadOptionError(f"scene has {scene.num_fruits} fruits, more than the limit of {MAX_SCENE_FRUITS}; split it")
     return check_seed(seed), check_budget(time_budget_s)  # type: ignore[arg-type]
+
+
+@register_warm_up
+def _warm_up_simulator(robot: Robot, scene: Scene) -> None:
+    """Compile the simulator's kernels: an online run (``decide``) and its plan executed offline."""
+    sim = Simulator(robot, scene)
+    while not sim.done:
+        fruit, arm_local = np.argwhere(sim.available_mask())[0]
+        sim.decide(int(fruit), int(arm_local))
+    execute_plan(robot, scene, realised_plan(sim.result(), robot))

@@ -24,6 +24,9 @@ from harvestplan.planners import exact_search as xs
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion
+from harvestplan.planners.warmup import register_warm_up
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
 
 
@@ -106,3 +109,9 @@ class ExactPlanner(StatePlanner):
             if optimal:
                 info["optimum_s"] = best_ms
         return plan, info
+
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile the branch and bound's kernels (:mod:`harvestplan.planners.warmup`)."""
+    xs.warm_up_kernels(PlanningState.from_scene(robot, scene))

@@ -331,8 +331,8 @@ def frontier_bound(depth: int, opt_lb: np.ndarray, opt_n: np.ndarray, opt_ptr: n
     return lb
 
 
-def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (imported lazily: no cycle)
-    """Compile the search kernels on a small state (see :mod:`harvestplan.planners.warmup`)."""
+def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (planners.state is not imported here)
+    """Compile the search kernels on a small state (``planners/exact.py`` registers it, :mod:`harvestplan.planners.warmup`)."""
     root = state.kernel
     s = new_search(root, np.inf)
     w, tail = fruit_times(root.pos, root.rp)

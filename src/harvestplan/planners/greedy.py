@@ -26,9 +26,11 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from harvestplan.planners.base import OnlinePlanner
+from harvestplan.planners.base import OnlinePlanner, run_online
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import StoppingCriterion
+from harvestplan.planners.warmup import register_warm_up
+from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
@@ -231,3 +233,11 @@ class GreedyOfflinePlanner(StatePlanner):
         qf, qa, ql, ms = greedy_plan(state, self.lookahead)
         return plan_from_arrays(qf, qa, ql), {"predicted_makespan_s": ms}
 
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile greedy's kernels and the planning state's (:mod:`harvestplan.planners.warmup`)."""
+    state = PlanningState.from_scene(robot, scene)
+    qf, qa, ql, _ = greedy_plan(state)
+    state.makespan(qf, qa, ql)
+    run_online(GreedyPlanner(), robot, scene)

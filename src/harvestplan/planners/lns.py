@@ -55,6 +55,9 @@ from harvestplan.planners.queue_ops import (
 )
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
+from harvestplan.planners.warmup import register_warm_up
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
@@ -352,3 +355,11 @@ class BestPlanner(LNSPlanner):
             plan, _ = planner.plan_state(state, rng, sub)
             cands.append(plan.to_arrays())
         return min(cands, key=lambda q: state.makespan(*q))
+
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile the local search's kernels (:mod:`harvestplan.planners.warmup`)."""
+    state = PlanningState.from_scene(robot, scene)
+    qf, qa, ql, _ = greedy_portfolio(state, (6,))
+    improve(state, qf, qa, ql, np.random.default_rng(0), MaxIterations(1), batch=8)

@@ -112,9 +112,10 @@ def _load_builtins() -> None:
     function that takes :func:`register_planner` and calls it for each of its planners (the
     plugin imports nothing of the registry, so no import runs back).
 
-    The package declares two in ``pyproject.toml``: ``harvestplan.planners.catalog:register``
-    (the search and rule planners) and ``harvestplan.learning.policy_planner:register`` (the
-    learned ones), so this floor never imports a higher one. A plugin that fails to import is
+    The package declares three in ``pyproject.toml``: ``harvestplan.planners.catalog:register``
+    (the search and rule planners), ``harvestplan.learning.catalog:register`` (the learned
+    ones) and ``harvestplan.learning.game_obs:register`` (the paper's method), so this floor
+    never imports a higher one. A plugin that fails to import is
     skipped with a log line.
     """
     global _LOADED

@@ -21,6 +21,9 @@ from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.tao_ga import GAPlanner, ga_plan
+from harvestplan.planners.warmup import register_warm_up
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.state import KernelState
@@ -77,3 +80,9 @@ class TaoGACoopPlanner(GAPlanner):
             return sim_fitness(order, assign, state.kernel, state.k_max)
 
         return ga_plan(state, fitness, self.params, rng, None)
+
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile the simulator-fitness GA's kernels (:mod:`harvestplan.planners.warmup`)."""
+    SimGAPlanner(population=4, iterations=1).plan_state(PlanningState.from_scene(robot, scene), np.random.default_rng(0), None)

@@ -43,7 +43,10 @@ from numba import njit
 from harvestplan.planners.genetic import GAParams, decode, random_population, reach_table, run_ga
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import StoppingCriterion
+from harvestplan.planners.warmup import register_warm_up
+from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 
@@ -164,3 +167,9 @@ class TaoGAPlanner(GAPlanner):
             return mtsp_fitness(order, assign, ag, go, pos, rp, x0, af0, z0, bf0)
 
         return ga_plan(state, fitness, self.params, rng, stop)
+
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile the GA's kernels (:mod:`harvestplan.planners.warmup`)."""
+    TaoGAPlanner(population=4, iterations=1).plan_state(PlanningState.from_scene(robot, scene), np.random.default_rng(0), None)

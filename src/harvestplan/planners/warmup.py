@@ -1,49 +1,65 @@
-"""Compile (or load from numba's on-disk cache) every planning kernel before a clock starts.
+"""Compile (or load from numba's on-disk cache) the planning kernels before a clock starts.
 
 Numba compiles a function on its first call; with ``cache=True`` later processes load the
 machine code from ``__pycache__`` instead, which still takes a moment. :func:`warm_up` makes
-those first calls on a tiny scene, once per process, so that no planner counts compilation
-in its calculation time or spends its budget on it (a fresh install showed greedy "calc
-10 s" before). Every planner's ``solve`` calls it before starting its clock.
+those first calls on a tiny scene, so that no planner counts compilation in its calculation
+time or spends its budget on it (a fresh install showed greedy "calc 10 s" before). Every
+planner's ``solve`` calls it before starting its clock.
+
+Each module with kernels registers its own warm-up when it is imported
+(:func:`register_warm_up`: ``planners/base.py`` the simulator's, ``greedy.py`` greedy's and
+the planning state's, ``lns.py``, ``tao_ga.py``, ``sim_ga.py``, ``exact_search.py`` theirs),
+and :func:`warm_up` runs those not run yet. So this module imports no planner (the planners
+import it: no cycle), and a process warms exactly the kernels it has loaded.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
 import time
+from collections.abc import Callable
 
 import numpy as np
 
+from harvestplan.robot.description import Robot
+from harvestplan.robot.io import paper_robot
+from harvestplan.scene.scene import Scene
+
+WarmUp = Callable[[Robot, Scene], None]
+
 _log = logging.getLogger(__name__)
-_DONE = False
+_PENDING: list[WarmUp] = []
+_LOCK = threading.RLock()  # re-entrant: a warm-up may run a planner, whose solve calls warm_up()
+_ACTIVE = False  # warm-ups are running (in the thread holding _LOCK)
 
 # three fruits: one per exclusive band of the paper robot and one in the shared band
 _POSITIONS_M = ((0.3, 0.1, 0.4), (0.8, 0.15, 1.0), (0.5, 0.2, 1.6))
 
 
-def warm_up() -> None:
-    """Run every planning kernel once on a tiny scene (only the first call does anything)."""
-    global _DONE
-    if _DONE:
-        return
-    _DONE = True
-    t0 = time.perf_counter()
-    from harvestplan.planners import exact_search, greedy, lns, sim_ga, tao_ga
-    from harvestplan.planners.base import run_online
-    from harvestplan.planners.state import PlanningState
-    from harvestplan.planners.stop import MaxIterations
-    from harvestplan.robot.io import paper_robot
-    from harvestplan.scene.scene import Scene
+def register_warm_up(fn: WarmUp) -> WarmUp:
+    """Add ``fn(robot, scene)`` to the warm-ups the next :func:`warm_up` runs (usable as a decorator)."""
+    with _LOCK:
+        _PENDING.append(fn)
+    return fn
 
-    robot = paper_robot()
-    scene = Scene(np.array(_POSITIONS_M), name="warm-up")
-    state = PlanningState.from_scene(robot, scene)
-    rng = np.random.default_rng(0)
-    qf, qa, ql, _ = greedy.greedy_plan(state)
-    state.makespan(qf, qa, ql)
-    lns.improve(state, qf, qa, ql, rng, MaxIterations(1), batch=8)
-    for ga in (tao_ga.TaoGAPlanner(population=4, iterations=1), sim_ga.SimGAPlanner(population=4, iterations=1)):
-        ga.plan_state(state, rng, None)
-    exact_search.warm_up_kernels(state)
-    run_online(greedy.GreedyPlanner(), robot, scene)
-    _log.info("planning kernels ready in %.2f s (compilation or cache load, not counted)", time.perf_counter() - t0)
+
+def warm_up() -> None:
+    """Run every registered warm-up not run yet, on the paper robot and a three-fruit scene."""
+    global _ACTIVE
+    if not _PENDING:
+        return
+    with _LOCK:
+        if _ACTIVE:  # called again from inside a warm-up (it ran a planner): the outer loop runs the rest
+            return
+        _ACTIVE = True
+        try:
+            t0, count = time.perf_counter(), 0
+            robot, scene = paper_robot(), Scene(np.array(_POSITIONS_M), name="warm-up")
+            while _PENDING:
+                _PENDING.pop(0)(robot, scene)
+                count += 1
+            _log.info("%d planning kernel warm-ups in %.2f s (compilation or cache load, not counted)",
+                      count, time.perf_counter() - t0)
+        finally:
+            _ACTIVE = False

@@ -19,8 +19,10 @@ sparse          spread out: a minimum spacing between fruits where the box allow
 dense           packed in one sub-box of about a third of the workspace in x and z
 ==============  ==========================================================================
 
-:data:`FAMILIES` maps each name to its generator and a one-line description; the CLI's
-``harvestplan scene --kind NAME`` and :func:`harvestplan.scene.generators.make_scene` use it.
+:func:`family` maps each name to its generator and a one-line description; the CLI's
+``harvestplan scene --kind NAME`` and :func:`harvestplan.scene.generators.make_scene` use it
+(``generators`` re-exports ``uniform_scene`` and ``clustered_scene``; this module imports
+nothing of it).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from harvestplan.errors import SceneError
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 
@@ -48,6 +51,56 @@ def _finish(robot: Robot, pos: np.ndarray, name: str, rng: np.random.Generator) 
 
 def _uniform_y(robot: Robot, n: int, rng: np.random.Generator) -> np.ndarray:
     return rng.uniform(robot.y_min_m, robot.y_max_m, n)
+
+
+def check_count(num_fruits: int) -> None:
+    """Refuse a fruit count that is not an integer >= 0 (:class:`SceneError`)."""
+    if not isinstance(num_fruits, (int, np.integer)) or num_fruits < 0:
+        raise SceneError(f"number of fruits must be an integer >= 0, got {num_fruits!r}")
+
+
+def uniform_scene(robot: Robot, num_fruits: int, rng: np.random.Generator) -> Scene:
+    """Fruits uniformly distributed in the robot's workspace box."""
+    check_count(num_fruits)
+    b = robot.workspace_bounds()
+    pos = rng.uniform(b[:, 0], b[:, 1], size=(num_fruits, 3))
+    return Scene(pos, name=f"uniform-{num_fruits}")
+
+
+def clustered_scene(
+    robot: Robot,
+    num_fruits: int,
+    rng: np.random.Generator,
+    num_clusters: int | None = None,
+    cluster_std_m: float = 0.08,
+    background_fraction: float = 0.15,
+) -> Scene:
+    """An uneven canopy: clumps of fruit, sparse areas, and more fruit at some heights.
+
+    Cluster centres are drawn with a height preference (a Beta(2, 2)-shaped density over the
+    workspace height, so the middle of the canopy bears more fruit, as apple canopies do);
+    cluster sizes are Dirichlet-distributed, so some clumps are large and some tiny; a
+    ``background_fraction`` of fruits are scattered uniformly (the sparse areas).
+    Positions are clipped into the workspace box.
+    """
+    check_count(num_fruits)
+    b = robot.workspace_bounds()
+    k = num_clusters if num_clusters is not None else max(2, int(round(np.sqrt(max(num_fruits, 1)) / 1.5)))
+    n_bg = int(round(background_fraction * num_fruits))
+    n_cl = num_fruits - n_bg
+    span = b[:, 1] - b[:, 0]
+    centres = np.empty((k, 3))
+    centres[:, 0] = rng.uniform(b[0, 0], b[0, 1], k)
+    centres[:, 1] = rng.uniform(b[1, 0], b[1, 1], k)
+    centres[:, 2] = b[2, 0] + span[2] * rng.beta(2.0, 2.0, k)
+    weights = rng.dirichlet(np.full(k, 0.8))
+    labels = rng.choice(k, size=n_cl, p=weights)
+    scale = np.array([cluster_std_m, cluster_std_m * 0.5, cluster_std_m])
+    pts = centres[labels] + rng.normal(0.0, 1.0, (n_cl, 3)) * scale
+    bg = rng.uniform(b[:, 0], b[:, 1], size=(n_bg, 3))
+    pos = np.clip(np.concatenate([pts, bg]), b[:, 0], b[:, 1])
+    pos = pos[rng.permutation(num_fruits)]
+    return Scene(pos, name=f"clustered-{num_fruits}")
 
 
 def clumps_scene(robot: Robot, num_fruits: int, rng: np.random.Generator) -> Scene:
@@ -156,8 +209,6 @@ def dense_scene(robot: Robot, num_fruits: int, rng: np.random.Generator) -> Scen
 
 
 def _registry() -> dict[str, tuple[Generator, str]]:
-    from harvestplan.scene.generators import clustered_scene, uniform_scene
-
     return {
         "uniform": (uniform_scene, "uniform in the workspace box"),
         "clustered": (clustered_scene, "clumps, more fruit mid-canopy, sparse background"),

@@ -1,6 +1,8 @@
-"""Scene generators (kept apart from the dynamics, as in rl4co): uniform and clustered canopies.
+"""Scene generation (kept apart from the dynamics, as in rl4co): families by name, dynamics, redraw.
 
-The other named families (clumps, overlap, one-side, ...) are in :mod:`harvestplan.scene.families`.
+The layouts themselves (uniform, clustered, clumps, overlap, ...) are the families of
+:mod:`harvestplan.scene.families`; :func:`make_scene` picks one by name, and ``uniform_scene``
+and ``clustered_scene`` are re-exported here. :func:`draw_reachable` is the one redraw rule.
 
 Every generator takes an explicit :class:`numpy.random.Generator`; the same seed gives the
 same scene. Dynamic properties (retries, drops, new detections, position noise) are added by
@@ -17,66 +19,19 @@ import numpy as np
 
 from harvestplan.errors import SceneError
 from harvestplan.robot.description import Robot
-from harvestplan.scene.families import FAMILY_NAMES, family
+from harvestplan.scene.families import FAMILY_NAMES, check_count, clustered_scene, family, uniform_scene
 from harvestplan.scene.scene import Scene
 
 GENERATORS = FAMILY_NAMES  # every named family (harvestplan.scene.families)
-
-
-def _check_count(num_fruits: int) -> None:
-    if not isinstance(num_fruits, (int, np.integer)) or num_fruits < 0:
-        raise SceneError(f"number of fruits must be an integer >= 0, got {num_fruits!r}")
-
-
-def uniform_scene(robot: Robot, num_fruits: int, rng: np.random.Generator) -> Scene:
-    """Fruits uniformly distributed in the robot's workspace box."""
-    _check_count(num_fruits)
-    b = robot.workspace_bounds()
-    pos = rng.uniform(b[:, 0], b[:, 1], size=(num_fruits, 3))
-    return Scene(pos, name=f"uniform-{num_fruits}")
-
-
-def clustered_scene(
-    robot: Robot,
-    num_fruits: int,
-    rng: np.random.Generator,
-    num_clusters: int | None = None,
-    cluster_std_m: float = 0.08,
-    background_fraction: float = 0.15,
-) -> Scene:
-    """An uneven canopy: clumps of fruit, sparse areas, and more fruit at some heights.
-
-    Cluster centres are drawn with a height preference (a Beta(2, 2)-shaped density over the
-    workspace height, so the middle of the canopy bears more fruit, as apple canopies do);
-    cluster sizes are Dirichlet-distributed, so some clumps are large and some tiny; a
-    ``background_fraction`` of fruits are scattered uniformly (the sparse areas).
-    Positions are clipped into the workspace box.
-    """
-    _check_count(num_fruits)
-    b = robot.workspace_bounds()
-    k = num_clusters if num_clusters is not None else max(2, int(round(np.sqrt(max(num_fruits, 1)) / 1.5)))
-    n_bg = int(round(background_fraction * num_fruits))
-    n_cl = num_fruits - n_bg
-    span = b[:, 1] - b[:, 0]
-    centres = np.empty((k, 3))
-    centres[:, 0] = rng.uniform(b[0, 0], b[0, 1], k)
-    centres[:, 1] = rng.uniform(b[1, 0], b[1, 1], k)
-    centres[:, 2] = b[2, 0] + span[2] * rng.beta(2.0, 2.0, k)
-    weights = rng.dirichlet(np.full(k, 0.8))
-    labels = rng.choice(k, size=n_cl, p=weights)
-    scale = np.array([cluster_std_m, cluster_std_m * 0.5, cluster_std_m])
-    pts = centres[labels] + rng.normal(0.0, 1.0, (n_cl, 3)) * scale
-    bg = rng.uniform(b[:, 0], b[:, 1], size=(n_bg, 3))
-    pos = np.clip(np.concatenate([pts, bg]), b[:, 0], b[:, 1])
-    pos = pos[rng.permutation(num_fruits)]
-    return Scene(pos, name=f"clustered-{num_fruits}")
+__all__ = ["GENERATORS", "MAX_DRAWS", "clustered_scene", "draw_reachable", "make_scene", "uniform_scene", "with_drops",
+           "with_new_detections", "with_position_noise", "with_retries", "with_success_probability"]
 
 
 def make_scene(robot: Robot, num_fruits: int, rng: np.random.Generator, kind: str = "uniform") -> Scene:
     """Dispatch to a scene family by name (:data:`GENERATORS`, see :mod:`harvestplan.scene.families`)."""
     if kind not in GENERATORS:
         raise SceneError(f"unknown scene generator {kind!r}; choose one of {list(GENERATORS)}")
-    _check_count(num_fruits)
+    check_count(num_fruits)
     return family(kind)[0](robot, int(num_fruits), rng)
 
 

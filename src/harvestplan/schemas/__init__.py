@@ -15,6 +15,7 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
+from harvestplan._version import __version__
 from harvestplan.errors import HarvestPlanError
 
 SCHEMAS = {"scene": "scene.schema.json", "plan": "plan.schema.json", "result": "result.schema.json"}
@@ -67,8 +68,6 @@ def check_format(data: object, expected: str, where: str, error: type[HarvestPla
         return
     family = expected.rpartition("/")[0]
     if isinstance(fmt, str) and fmt.startswith(family + "/"):
-        from harvestplan import __version__
-
         raise error(f"{where} is {fmt}, but harvestplan {__version__} reads {expected} only; write it again with "
                     f"this release (or open it with the harvestplan release that wrote it)")
     raise error(f"{where} has format {fmt!r}; expected {expected}")
