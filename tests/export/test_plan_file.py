@@ -66,3 +66,18 @@ def test_bad_plan_files(tmp_path, paper, scene25):
     with pytest.raises(PlanError, match="24"):
         check_plan(content, paper, other)
     assert check_plan(content, paper, scene25)[2] == []
+
+
+def test_file_is_compact_and_line_oriented(tmp_path, paper, scene25):
+    """The written file reads back as its content, a quarter smaller than one value a line, one pick and move a line."""
+    res = get_planner("nearest").solve(paper, scene25, seed=0)
+    path = tmp_path / "plan.json"
+    again = write_plan(path, res.plan, res.result, paper, scene25, reproducible=True)
+    text = path.read_text()
+    content = json.loads(json.dumps(plan_to_dict(res.plan, again, paper, scene25, reproducible=True)))
+    assert json.loads(text) == content == read_plan(path)[1]
+    assert len(text) < 0.75 * len(json.dumps(content, indent=1))
+    lines = [line.strip().rstrip(",") for line in text.splitlines()]
+    assert sum(json.loads(line).keys() == {"fruit_id", "arm_id"} for line in lines if line.startswith('{"fruit_id"')) \
+        == sum(len(q) for q in content["queues"])
+    assert sum(line.startswith('{"axis"') for line in lines) == sum(len(a["moves"]) for a in content["arms"])

@@ -47,6 +47,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.plan import Plan
 from harvestplan.util.files import atomic_write_text
+from harvestplan.util.json_layout import dumps_layout
 from harvestplan.util.validate import loads_json_bounded, read_text_bounded
 
 log = logging.getLogger(__name__)
@@ -200,11 +201,13 @@ def write_plan(path: str | Path, plan: Plan, result: SimResult, robot: Robot, sc
                seed: int = 0, reproducible: bool = False) -> SimResult:
     """Write the plan file atomically; returns the (re-simulated) result it records.
 
-    ``reproducible``: see :func:`plan_to_dict`.
+    The JSON is laid out by :func:`harvestplan.util.json_layout.dumps_layout`: one line per
+    pick, move and stage, the waypoint columns wrapped (a third smaller than one value a line,
+    and still diffable). ``reproducible``: see :func:`plan_to_dict`.
     """
     result = replayed_result(plan, result, robot, scene)
     content = plan_to_dict(plan, result, robot, scene, planner=planner, seed=seed, reproducible=reproducible)
-    atomic_write_text(Path(path), json.dumps(content, indent=1))
+    atomic_write_text(Path(path), dumps_layout(content))
     return result
 
 
