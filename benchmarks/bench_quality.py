@@ -39,6 +39,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from harvestplan import seeds  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
 from harvestplan.robot.description import Robot  # noqa: E402
 from harvestplan.robot.generators import random_robot  # noqa: E402
@@ -70,9 +71,9 @@ def scenes_for(robot: Robot, family: str, n: int, count: int, dynamic: bool) -> 
     """``count`` seeded scenes of a family (dynamic ones share the static layouts)."""
     out = []
     for i in range(count):
-        sc = make_scene(robot, n, np.random.default_rng([FIRST_SEED + i, n]), family)
+        sc = make_scene(robot, n, seeds.job_layout_rng(FIRST_SEED + i, n), family)
         if dynamic:
-            sc = with_retries(sc, np.random.default_rng([FIRST_SEED + i, n, 1]))
+            sc = with_retries(sc, seeds.job_retries_rng(FIRST_SEED + i, n))
         out.append(sc)
     return out
 

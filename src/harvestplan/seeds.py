@@ -20,7 +20,8 @@ stream                      derived from                        used for
 :func:`dagger_demo_seed`    ``seed + 100 + round``              a DAgger round's demonstrations
 :func:`env_copy_seed`       ``env_seed * 1000 + copy``          a vectorised env copy
 :func:`ppo_seed`            ``seed + env_seed``                 SB3's own seed of a stage model
-:func:`job_layout_rng`      ``[layout_seed, num_fruits]``       an experiment job's layout
+:func:`job_layout_rng`      ``[layout_seed, num_fruits]``       an experiment job's layout (and bench_quality's)
+:func:`job_retries_rng`     ``[layout_seed, num_fruits, 1]``    bench_quality's retries of that layout
 :func:`job_dynamics_rng`    ``[layout_seed, num_fruits, 99]``   that job's retries / detections
 :func:`job_draw_rng`        ``[layout_seed, num_fruits, 99, d]``  that job's failure draw ``d``
 :func:`detections_rng`      ``[seed, 2]``                       a robot scene's late detections
@@ -106,6 +107,11 @@ def ppo_seed(seed: int, env_seed: int) -> int:
 def job_layout_rng(layout_seed: int, num_fruits: int) -> np.random.Generator:
     """An experiment job's layout (shared by every planner and setting of that seed)."""
     return np.random.default_rng([layout_seed, num_fruits])
+
+
+def job_retries_rng(layout_seed: int, num_fruits: int) -> np.random.Generator:
+    """Retries of a ``(layout_seed, num_fruits)`` layout (``benchmarks/bench_quality.py``'s dynamic scenes)."""
+    return np.random.default_rng([layout_seed, num_fruits, RETRIES_SALT])
 
 
 def job_dynamics_rng(layout_seed: int, num_fruits: int) -> np.random.Generator:
