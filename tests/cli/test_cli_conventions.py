@@ -18,9 +18,11 @@ def _json(capsys):
 
 
 def test_version(capsys):
-    """--version prints the package version and exits 0."""
+    """--version prints the package version, then whether the kernels are compiled, and exits 0."""
     assert main(["--version"]) == 0
-    assert capsys.readouterr().out.strip() == f"harvestplan {__version__}"
+    first, second = capsys.readouterr().out.strip().splitlines()
+    assert first == f"harvestplan {__version__}"
+    assert second.startswith(("kernels compiled with numba ", "kernels interpreted ("))
 
 
 def test_every_command_has_json_with_a_schema(tmp_path, capsys):

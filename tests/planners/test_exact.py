@@ -7,13 +7,13 @@ import itertools
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from numba import njit
 
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.core import run_plan_from
+from harvestplan.util.jit import njit
 
 from planner_helpers import static_scene
 

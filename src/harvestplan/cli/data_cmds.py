@@ -30,12 +30,14 @@ def planners(json_out: JsonOption = False) -> None:
     """List the registered planners, their options and the extra each needs."""
     from rich.markup import escape
 
-    from harvestplan.util.extras import install_hint
+    from harvestplan.util.extras import install_hint, kernel_status
 
     rows = _planner_rows()
+    kernels = kernel_status()
     if json_out:
-        emit_json("planners", {"planners": rows})
+        emit_json("planners", {"planners": rows, "kernels": kernels})
         return
+    out_console.print(escape(kernels))
     for r in rows:
         note = "" if r["available"] else f"  [yellow](needs {escape(install_hint(r['extra']))})[/]"
         opts = ", ".join(f"{k}={v}" for k, v in r["options"].items() if k not in ("runner",))

@@ -27,15 +27,16 @@ app = typer.Typer(
 def _show_version(value: bool) -> None:
     if value:
         from harvestplan import __version__
+        from harvestplan.util.extras import kernel_status
 
-        print(f"harvestplan {__version__}")
+        print(f"harvestplan {__version__}\n{kernel_status()}")
         raise typer.Exit(0)
 
 
 @app.callback()
 def _root(
     version: Annotated[bool, typer.Option("--version", callback=_show_version, is_eager=True,
-                                          help="Print the version and exit.")] = False,
+                                          help="Print the version (and whether the kernels are compiled) and exit.")] = False,
 ) -> None:
     """Plan which fruit each arm of a multi-arm harvesting robot picks, and in what order."""
 

@@ -13,11 +13,11 @@ passed down every call costs more than the work).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 # layout of the ``ints`` and ``scales`` vectors of fill_observation
 I_INVALID, I_X0, I_M = range(3)

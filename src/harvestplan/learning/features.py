@@ -42,7 +42,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
@@ -50,6 +49,7 @@ from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 FRUIT_BASE = 8
 PAIR_FEAT = 5

@@ -28,12 +28,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 PRUNE_EPS_S = 1e-9
 

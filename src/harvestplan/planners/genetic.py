@@ -31,10 +31,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.stop import StoppingCriterion
+from harvestplan.util.jit import njit
 
 
 @dataclass(frozen=True)

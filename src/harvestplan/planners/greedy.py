@@ -24,7 +24,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
@@ -35,6 +34,7 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 TIE_S = 1e-3
 URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first

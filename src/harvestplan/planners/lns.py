@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
@@ -59,6 +58,7 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 NUM_MOVES = 8
 REPAIR_SAMPLES = 6
@@ -150,7 +150,7 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: i
             fr[j] = f
             dist[j] = abs(pos[f, 0] - pos[f0, 0]) + abs(pos[f, 2] - pos[f0, 2]) + 0.3 * np.random.random()
             j += 1
-    removed = fr[np.argsort(dist)[:k]]
+    removed = fr[np.argsort(dist, kind="mergesort")[:k]]  # stable: compiled and interpreted break ties alike
     for r in range(k):
         for g in range(ql.shape[0]):
             for i in range(ql[g]):

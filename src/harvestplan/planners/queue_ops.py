@@ -1,12 +1,14 @@
 """In-place edits of kernel-form plan queues (``qf, qa [G, L]``, ``ql [G]``) for the local searches.
 
-Random choices use numba's ``np.random`` (seeded by the caller of the numba batch).
+Random choices use the kernels' ``np.random`` (seeded by the caller of the batch; numba's own generator
+when compiled, NumPy's global one when interpreted, drawing the same numbers: harvestplan.util.jit).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from harvestplan.util.jit import njit
 
 
 @njit(cache=True)

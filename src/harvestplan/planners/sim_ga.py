@@ -14,7 +14,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from harvestplan.planners.genetic import decode
 from harvestplan.planners.greedy import greedy_plan
@@ -24,6 +23,7 @@ from harvestplan.planners.tao_ga import GAPlanner, ga_plan
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 
 @njit(cache=True)

@@ -38,7 +38,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from harvestplan.planners.genetic import GAParams, decode, random_population, reach_table, run_ga
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
@@ -46,6 +45,7 @@ from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
+from harvestplan.util.jit import njit
 
 
 @njit(cache=True)

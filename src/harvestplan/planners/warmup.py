@@ -4,7 +4,8 @@ Numba compiles a function on its first call; with ``cache=True`` later processes
 machine code from ``__pycache__`` instead, which still takes a moment. :func:`warm_up` makes
 those first calls on a tiny scene, once per process, so that no planner counts compilation
 in its calculation time or spends its budget on it (a fresh install showed greedy "calc
-10 s" before). Every planner's ``solve`` calls it before starting its clock.
+10 s" before). Every planner's ``solve`` calls it before starting its clock. Without numba
+(the core install without ``[fast]``) there is nothing to compile and it does nothing.
 """
 
 from __future__ import annotations
@@ -27,6 +28,10 @@ def warm_up() -> None:
     if _DONE:
         return
     _DONE = True
+    from harvestplan.util.jit import compiled
+
+    if not compiled():  # interpreted kernels (no numba): nothing to compile
+        return
     t0 = time.perf_counter()
     from harvestplan.planners import exact_search, greedy, lns, sim_ga, tao_ga
     from harvestplan.planners.base import run_online

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from harvestplan.util.jit import njit
 
 
 @njit(cache=True)

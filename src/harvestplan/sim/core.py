@@ -29,7 +29,6 @@ Rules, in the words of MODEL.md:
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim.tracking import intercept_s
@@ -39,6 +38,7 @@ from harvestplan.sim.state import (
     MI_MAKESPAN, MI_STEPS, RP_ARM_X0, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE, RP_VPLAT, RP_VX, RP_VY,
     RP_VZ, KernelState, fruit_available, is_available, is_finished,
 )
+from harvestplan.util.jit import njit
 
 # wait causes (see harvestplan.sim.trace.WAIT_CAUSES)
 CAUSE_NONE = 0

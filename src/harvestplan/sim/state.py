@@ -40,10 +40,9 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
-from numba.extending import register_jitable
 
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.util.jit import njit, register_jitable
 
 # robot parameter vector rp
 RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)

@@ -20,9 +20,8 @@ With ``v = 0`` the approach lasts ``max(t_x, t_z)``: the stationary model exactl
 
 from __future__ import annotations
 
-from numba import njit
-
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.util.jit import njit
 
 BISECTIONS = 60
 

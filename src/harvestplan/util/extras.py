@@ -6,13 +6,18 @@ writes files and plots. The extras add the rest (pyproject.toml lists them):
 * ``cpsat``: OR-Tools, for the ``cpsat`` planner and its proven lower bound;
 * ``rl``: PyTorch, Stable-Baselines3, sb3-contrib, TensorBoard, safetensors, for the learned
   planners and ``harvestplan train``;
-* ``ray``: Ray, for ``harvestplan reproduce --ray``.
+* ``ray``: Ray, for ``harvestplan reproduce --ray``;
+* ``fast``: numba, which compiles the simulator's and planners' kernels; without it the same
+  kernels run as plain Python (``harvestplan.util.jit``), with the same results, about 100x
+  slower. ``[all]`` and ``[dev]`` include it, and so does the README's install line.
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
+import sys
 from types import ModuleType
 
 from harvestplan.errors import MissingExtraError
@@ -22,6 +27,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "cpsat": ("ortools",),
     "rl": ("torch", "stable_baselines3", "sb3_contrib", "safetensors"),
     "ray": ("ray",),
+    "fast": ("numba",),
 }
 
 
@@ -62,3 +68,33 @@ def import_extra(module: str, extra: str, feature: str) -> ModuleType:
             raise
         raise MissingExtraError(f"{feature} needs the [{extra}] extra ({exc.name} not installed): "
                                 f"{install_hint(extra)}") from None
+
+
+def kernel_status() -> str:
+    """One line for ``--version`` and ``planners``: whether the kernels are compiled, and by which numba.
+
+    Cheap: numba is not imported for it. Once a kernel module has loaded
+    (``harvestplan.util.jit``), the answer is that module's; before, it is read from what is
+    installed and from ``NUMBA_DISABLE_JIT``.
+    """
+    jit = sys.modules.get("harvestplan.util.jit")
+    if jit is not None:
+        compiled, why = jit.compiled(), jit.WHY_INTERPRETED
+    elif importlib.util.find_spec("numba") is None:
+        compiled, why = False, "numba is not installed"
+    else:
+        disabled = os.environ.get("NUMBA_DISABLE_JIT", "0").strip() not in ("", "0")
+        compiled, why = not disabled, "NUMBA_DISABLE_JIT is set"
+    if compiled:
+        return f"kernels compiled with numba {_dist_version('numba')}"
+    return f"kernels interpreted ({why}; {install_hint('fast')} compiles them)"
+
+
+def _dist_version(name: str) -> str:
+    """The installed version of distribution ``name`` ("?" when its metadata is missing)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "?"

@@ -1,0 +1,100 @@
+"""The one switch between the numba-compiled kernels and the same source run as plain Python.
+
+Every kernel module imports :func:`njit` (and :func:`register_jitable`) from here, never from
+numba. With the ``[fast]`` extra installed (numba) they are numba's own decorators and the
+kernels compile on first use (or load from numba's on-disk cache). Without it, the core install,
+they return the function unchanged, so the same kernel source runs interpreted: same results,
+bit for bit (tests/util/test_jit.py), about 100x slower. This is exactly what numba itself does
+under ``NUMBA_DISABLE_JIT=1``, so a kernel that runs one way runs the other.
+
+Why the results agree: the kernels use only what both paths compute alike. Integer and float
+arithmetic is IEEE double either way (numba does not use fast-math here); ``np.random.seed``,
+``randint`` and ``random`` inside a kernel draw from numba's Mersenne Twister when compiled and
+from NumPy's legacy global one when interpreted, and numba seeds and draws them as NumPy does
+(``init_genrand``, the low bits of each 32-bit output, ``genrand_res53``); sorts that could meet
+ties are stable (``kind="mergesort"``). The one visible difference: interpreted, a kernel's
+``np.random.seed`` reseeds NumPy's global generator (the kernels' own, numba's, when compiled).
+No code outside the kernels draws from that global generator (randomness elsewhere goes through
+explicit ``numpy.random.Generator`` objects).
+
+Without numba the first kernel module to load logs one warning (logger ``harvestplan.util.jit``)
+saying so and what to install.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+from harvestplan.util.extras import install_hint
+
+_log = logging.getLogger(__name__)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+INSTALL_HINT = install_hint("fast")
+
+
+def _import_numba() -> tuple[Any, str]:
+    """numba (None without it) and, when the kernels will not compile, why."""
+    try:
+        import numba
+    except ImportError as exc:  # the core install (no [fast] extra), or a numba that cannot load
+        missing = isinstance(exc, ModuleNotFoundError) and exc.name == "numba"
+        return None, "numba is not installed" if missing else f"numba could not be imported ({exc})"
+    disabled = bool(getattr(numba.config, "DISABLE_JIT", False))
+    return numba, "NUMBA_DISABLE_JIT is set" if disabled else ""
+
+
+_numba, WHY_INTERPRETED = _import_numba()
+
+_warned = False
+
+
+def _warn_interpreted() -> None:
+    """Log, once per process, that the kernels run interpreted and how to compile them."""
+    global _warned
+    if _warned:
+        return
+    _warned = True
+    _log.warning("%s: the simulator and planners run as plain Python (about 100x slower); "
+                 "for the compiled kernels: %s", WHY_INTERPRETED, INSTALL_HINT)
+
+
+def njit(*args: Any, **options: Any) -> Any:  # noqa: ANN401 - a decorator, or what it decorates
+    """numba's ``njit`` when numba is installed, else a decorator that returns the function unchanged.
+
+    Both forms work either way: ``@njit`` and ``@njit(cache=True, inline="always")``; without
+    numba the options are ignored.
+    """
+    if _numba is not None:
+        return _numba.njit(*args, **options)
+    _warn_interpreted()
+    if len(args) == 1 and callable(args[0]) and not options:
+        return args[0]
+    return _unchanged
+
+
+def register_jitable(*args: Any, **options: Any) -> Any:  # noqa: ANN401 - a decorator, or what it decorates
+    """numba's ``register_jitable`` (a helper callable from compiled code and from Python), or nothing.
+
+    Without numba a plain function already is both, so it is returned unchanged.
+    """
+    if _numba is not None:
+        from numba.extending import register_jitable as _register_jitable
+
+        return _register_jitable(*args, **options)
+    if len(args) == 1 and callable(args[0]) and not options:
+        return args[0]
+    return _unchanged
+
+
+def _unchanged(fn: F) -> F:
+    """The decorator :func:`njit` returns without numba: the function itself."""
+    return fn
+
+
+def compiled() -> bool:
+    """Whether the kernels compile (numba importable and ``NUMBA_DISABLE_JIT`` not set)."""
+    return _numba is not None and not _numba.config.DISABLE_JIT
