@@ -4,7 +4,8 @@ Numba compiles a function on its first call; with ``cache=True`` later processes
 machine code from ``__pycache__`` instead, which still takes a moment. :func:`warm_up` makes
 those first calls on a tiny scene, so that no planner counts compilation in its calculation
 time or spends its budget on it (a fresh install showed greedy "calc 10 s" before). Every
-planner's ``solve`` calls it before starting its clock.
+planner's ``solve`` calls it before starting its clock. Without numba (the core install
+without ``[fast]``) there is nothing to compile and it does nothing.
 
 Each module with kernels registers its own warm-up when it is imported
 (:func:`register_warm_up`: ``planners/base.py`` the simulator's, ``greedy.py`` greedy's and
@@ -48,6 +49,12 @@ def warm_up() -> None:
     """Run every registered warm-up not run yet, on the paper robot and a three-fruit scene."""
     global _ACTIVE
     if not _PENDING:
+        return
+    from harvestplan.util.jit import compiled
+
+    if not compiled():  # interpreted kernels (no numba): nothing to compile
+        with _LOCK:
+            _PENDING.clear()
         return
     with _LOCK:
         if _ACTIVE:  # called again from inside a warm-up (it ran a planner): the outer loop runs the rest
