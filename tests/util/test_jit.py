@@ -114,16 +114,15 @@ def test_shim_without_numba_returns_the_function(monkeypatch: pytest.MonkeyPatch
 
 
 def test_warm_up_is_a_no_op_when_interpreted(monkeypatch: pytest.MonkeyPatch) -> None:
-    """warm_up() compiles nothing (imports no planner) when the kernels are interpreted."""
+    """warm_up() runs no registered warm-up (compiles nothing) when the kernels are interpreted."""
     from harvestplan.planners import warmup
     from harvestplan.util import jit
 
     monkeypatch.setattr(jit, "_numba", None)
-    monkeypatch.setattr(warmup, "_DONE", False)
     calls: list[str] = []
-    monkeypatch.setattr(warmup.time, "perf_counter", lambda: calls.append("clock") or 0.0)
+    monkeypatch.setattr(warmup, "_PENDING", [lambda robot, scene: calls.append("ran")])
     warmup.warm_up()
-    assert calls == [] and warmup._DONE
+    assert calls == [] and warmup._PENDING == []
 
 
 @needs_numba
