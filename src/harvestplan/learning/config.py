@@ -349,12 +349,16 @@ def _paper_method_dict() -> dict[str, Any]:
     value clipping with the policy's epsilon, the three stages of Sec. 4.1.2 in the paper's
     order (fixed 50-fruit layout, varying counts, random layouts of 20-50 fruits). The paper's
     1e8 / 1e6 / 1e8 steps are cut to 5e6 / 1e5 / 1.49e7 (2e7 in all); rollout sizes, batch,
-    epochs and entropy are not in the paper (SB3-style values). Two env processes.
+    epochs and entropy are not in the paper (SB3-style values). A rollout is 2048 transitions
+    (16 env copies x 128 steps, in this process: on a 2-core CPU the policy forward per step
+    costs more than the simulator, so one batched forward over 16 envs beats one process per
+    env; until step 850k of /work/runs/paper-method it was 2 processes x 1024, the same 2048);
+    each update is 5 epochs of minibatches of 512.
     """
-    return {"preset": "paper-method", "network": "paper", "observation": "game", "vec_env": "subproc",
+    return {"preset": "paper-method", "network": "paper", "observation": "game", "vec_env": "dummy",
             "device": "auto", "eval_every_steps": 100_000, "checkpoint_every_steps": 100_000,
             "snapshot_every_steps": 500_000, "eval_scenes": 16,
-            "ppo": {"n_envs": 2, "n_steps": 1024, "batch_size": 512, "n_epochs": 5, "learning_rate": 5e-4,
+            "ppo": {"n_envs": 16, "n_steps": 128, "batch_size": 512, "n_epochs": 5, "learning_rate": 5e-4,
                     "gamma": 0.95, "clip_range": 0.2, "clip_range_vf": 0.2},
             "stages": [
                 {"name": "fixed-50", "mode": "fixed", "steps": 5_000_000, "min_fruits": 50, "max_fruits": 50},

@@ -259,6 +259,9 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
     """Run (or resume) a training; see the module docstring. Checkpoints go to ``out_dir/checkpoints``."""
     out = Path(out_dir)
     th.set_num_threads(int(threads))
+    # SB3's masked categorical re-validates its logits at every forward (about 10 % of a paper-method
+    # rollout on one core, docs/benchmarks.md issue 12); the checks only raise on NaN, they change no number
+    th.distributions.Distribution.set_default_validate_args(False)
     robot = load_robot(cfg.robot)
     meta = base_meta(cfg, robot)
     last = out / "checkpoints" / "last"
