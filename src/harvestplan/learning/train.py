@@ -1,7 +1,7 @@
 """Training: optional behaviour cloning, then MaskablePPO through the curriculum, with resume.
 
     harvestplan train --preset cpu --out runs/cpu            # or --config my.toml (the one entry point)
-    harvestplan train --preset cpu --out runs/cpu --resume   # after an interruption
+    harvestplan train --preset cpu --out runs/cpu --resume   # after an interruption (Ctrl-C or SIGTERM)
 
 Reads top to bottom: build the env copies and the model, restore ``checkpoints/last`` when
 resuming (the step count continues) or clone the teacher when asked, then learn. A callback
@@ -17,6 +17,8 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -296,17 +298,35 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
             warm_start(model, cfg, robot, cb)
     remaining = cfg.total_steps - start
     if remaining > 0:
+        prev = _sigterm_as_interrupt()
         try:
             model.learn(total_timesteps=remaining, reset_num_timesteps=pf is None, callback=cb, progress_bar=False)
         except KeyboardInterrupt:
             cb.save("last", with_optimizer=True)
             log.info("interrupted at step %d; checkpoint %s written, continue with --resume", cb.num_timesteps, last)
             raise
+        finally:
+            if prev is not None:
+                signal.signal(signal.SIGTERM, prev)
     cb.save("last", with_optimizer=True)
     res = cb.run_eval()
     if not (out / "checkpoints" / "best.json").exists():
         cb.save("best", with_optimizer=False)
     return TrainResult(last, out / "checkpoints" / "best", int(model.num_timesteps), res["eval_score"], cb.best_score)
+
+
+def _sigterm_as_interrupt() -> Any:
+    """Make SIGTERM stop training like Ctrl-C (checkpoint, then exit); a background run ignores SIGINT.
+
+    Returns the previous handler (None off the main thread, where signals cannot be set).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def _interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, _interrupt)
 
 
 def init_from(model: MaskablePPO, policy: str, robot: Robot) -> None:
