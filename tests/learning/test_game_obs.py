@@ -23,7 +23,8 @@ def test_paper_method_preset_is_the_papers_method():
     assert (cfg.network, cfg.observation, cfg.bc.teacher) == ("paper", "game", "")
     assert (cfg.ppo.gamma, cfg.ppo.learning_rate, cfg.ppo.clip_range_vf) == (0.95, 5e-4, cfg.ppo.clip_range)
     assert [s.mode for s in cfg.stages] == ["fixed", "counts", "random"]
-    assert (cfg.vec_env, cfg.device, cfg.ppo.n_envs) == ("subproc", "auto", 2)
+    assert (cfg.vec_env, cfg.device, cfg.ppo.n_envs) == ("dummy", "auto", 16)
+    assert (cfg.ppo.n_envs * cfg.ppo.n_steps, cfg.ppo.batch_size, cfg.ppo.n_epochs) == (2048, 512, 5)
     assert cfg.total_steps >= 10_000_000
 
 
@@ -90,3 +91,52 @@ def test_fits_recover_a_known_curve():
     f = fit_curves(s, 300.0 - 10.0 * np.log10(s))
     assert f["loglinear"]["q_per_decade"] == pytest.approx(-10.0)
     assert f["loglinear"]["at_1e+07"] == pytest.approx(230.0)
+
+
+def test_resume_with_more_env_copies_continues_the_same_run(tmp_path):
+    """Resuming with 4 env copies instead of 2 keeps the step count, the stage and the optimizer state."""
+    from dataclasses import replace
+
+    from harvestplan.learning.policy_io import load_policy_file
+
+    cfg, first = _tiny_paper_method(tmp_path)
+    run = tmp_path / "run"
+    stem = run / "checkpoints" / "last"
+    before = load_policy_file(stem, robot=paper_robot())
+    more = cfg.with_(stages=(*cfg.stages[:2], replace(cfg.stages[2], steps=128)),
+                     ppo=replace(cfg.ppo, n_envs=4, n_steps=16))
+    second = train(more, run, resume=True, progress=False)
+    after = load_policy_file(stem, robot=paper_robot())
+    assert before.step == first.steps and second.steps == after.step >= first.steps + 64
+    assert after.meta["stage"] == 2 and after.meta["config"]["ppo"]["n_envs"] == 4
+    # Adam's step counter went on from the checkpoint's (a fresh optimizer would count only the new updates)
+    new_updates = (second.steps - first.steps) // (4 * 16) * more.ppo.n_epochs * (4 * 16 // more.ppo.batch_size)
+    assert float(after.optim_tensors["optim/0/step"]) == float(before.optim_tensors["optim/0/step"]) + new_updates
+
+
+def test_sigterm_stops_training_with_a_checkpoint(tmp_path):
+    """SIGTERM (how a background run is stopped) saves ``last`` and stops like Ctrl-C, resumable."""
+    import os
+    import signal
+    import threading
+    import time
+    from dataclasses import replace
+
+    cfg, _ = _tiny_paper_method(tmp_path)
+    long = cfg.with_(stages=(replace(cfg.stages[0], steps=10**7),), checkpoint_every_steps=10**7)
+    out = tmp_path / "long"
+    progress = out / "tb" / long.run_name / "progress.csv"
+
+    def stop() -> None:  # once PPO has logged its first rollout, the handler is in place
+        for _ in range(1200):
+            if progress.exists() and len(progress.read_text().splitlines()) >= 2:
+                break
+            time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=stop, daemon=True).start()
+    with pytest.raises(KeyboardInterrupt):
+        train(long, out, progress=False)
+    step = json.loads((out / "checkpoints" / "last.json").read_text())["step"]
+    assert 0 < step < 10**7
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
