@@ -48,12 +48,14 @@ def _num(v: str | None) -> float:
 def load_progress(run_dir: Path) -> dict[str, np.ndarray]:
     """Training rows of every run segment (resumes included), sorted by env step, one per step."""
     rows: dict[int, dict[str, str]] = {}
-    segments = []
-    for p in sorted(run_dir.glob("tb/*/progress*.csv")):
-        seg = _rows(p)
-        segments.append(seg)
+    segments = [seg for seg in (_rows(p) for p in run_dir.glob("tb/*/progress*.csv")) if seg]
+    segments.sort(key=lambda seg: _num(seg[0].get("time/total_timesteps")))
+    for k, seg in enumerate(segments):
+        # a resume restarts from the last checkpoint: rows past it in the earlier segment were lost with it
+        end = _num(segments[k + 1][0].get("time/total_timesteps")) if k + 1 < len(segments) else math.inf
         for r in seg:
-            rows[int(_num(r.get("time/total_timesteps")))] = r
+            if _num(r.get("time/total_timesteps")) < end:
+                rows[int(_num(r.get("time/total_timesteps")))] = r
     steps = np.array(sorted(rows), dtype=float)
     keys = ("charts/episode_return", "charts/makespan_s", "charts/episode_length", "charts/steps_per_s", "charts/stage")
     out = {"steps": steps}
@@ -63,6 +65,31 @@ def load_progress(run_dir: Path) -> dict[str, np.ndarray]:
     out["wall_s"] = np.array([sum(max(_num(r.get("time/time_elapsed")) for r in seg if r.get("time/time_elapsed"))
                                   for seg in segments if seg)])
     return out
+
+
+def segment_rates(run_dir: Path) -> list[dict[str, float]]:
+    """Per run segment (one per start or resume, oldest first): its first and last step, its wall steps/s."""
+    out = []
+    for p in run_dir.glob("tb/*/progress*.csv"):
+        seg = [r for r in _rows(p) if r.get("time/total_timesteps")]
+        if not seg:
+            continue
+        first, last = int(_num(seg[0]["time/total_timesteps"])), int(_num(seg[-1]["time/total_timesteps"]))
+        out.append({"first_step": first, "last_step": last, "steps_per_s": _num(seg[-1].get("charts/steps_per_s"))})
+    return sorted(out, key=lambda d: d["first_step"])
+
+
+def run_layout(run_dir: Path) -> dict[str, Any]:
+    """The run's current env layout from its ``config.toml`` (empty when it has none)."""
+    import tomllib
+
+    p = run_dir / "config.toml"
+    if not p.is_file():
+        return {}
+    cfg = tomllib.loads(p.read_text(encoding="utf-8"))
+    ppo = cfg.get("ppo", {})
+    return {"vec_env": cfg.get("vec_env", ""), "n_envs": ppo.get("n_envs"), "n_steps": ppo.get("n_steps"),
+            "batch_size": ppo.get("batch_size"), "n_epochs": ppo.get("n_epochs")}
 
 
 def load_evals(run_dir: Path) -> dict[str, np.ndarray]:
@@ -146,7 +173,8 @@ def plot_curve(prog: dict[str, np.ndarray], ev: dict[str, np.ndarray], fits: dic
         ax[2].semilogx(grid, f["a_s"] + f["b_s"] * (grid / 1e6) ** -f["c"], "-.", label="power-law fit")
     for (name, val), col in zip((refs or {}).items(), ("tab:red", "tab:green")):
         ax[2].axhline(val, color=col, lw=0.8, ls=":", label=f"{name} on the same scenes")
-    ax[2].axvline(PAPER_STEPS, color="k", lw=0.8)
+    ax[2].axvline(1e7, color="grey", lw=0.8, ls="--", label="1e7 steps (this project's goal)")
+    ax[2].axvline(PAPER_STEPS, color="k", lw=0.8, label="2.01e8 steps (the paper's)")
     ax[2].set(title="held-out makespan vs steps, extrapolated to 2e8", xlabel="env steps (log)", ylabel="s")
     ax[2].legend(fontsize=8)
     fig.tight_layout()
@@ -172,6 +200,12 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
                "best_eval_static_makespan_s": float(np.nanmin(ev["eval_static_makespan_s"])) if len(ev["steps"]) else None,
                "fits": fits, "training_episode_fits": train_fit, "reference_makespan_s": refs,
                "steps_to_reach_loglinear": {k: steps_to_reach(fits, v) for k, v in refs.items()}}
+    segs = segment_rates(run)
+    rate = segs[-1]["steps_per_s"] if segs else math.nan
+    if segs:  # where the run stands: its newest segment's last row (an earlier segment may have run past it)
+        summary["steps"] = int(segs[-1]["last_step"])
+    summary.update(segments=segs, layout=run_layout(run), last_segment_steps_per_s=rate,
+                   hours_to_1e7_at_last_rate=max(1e7 - summary["steps"], 0) / rate / 3600 if rate and rate > 0 else None)
     out.mkdir(parents=True, exist_ok=True)
     plot_curve(prog, ev, fits, out / "paper_method_curve.png", refs)
     lines = ["step,eval_static_makespan_s,eval_dynamic_makespan_s,eval_dynamic_remaining"]

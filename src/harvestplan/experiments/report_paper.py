@@ -39,12 +39,20 @@ def paper_method_section(rep: Report, folder: Path) -> None:
     f = s.get("fits", {})
     ll, pw = f.get("loglinear", {}), f.get("power", {})
     shipped = paper_method_steps()
+    lay = s.get("layout") or {}
+    envs = (f"{lay['n_envs']} env copies {'in subprocesses' if lay.get('vec_env') == 'subproc' else 'in one process'}"
+            if lay.get("n_envs") else "its env copies")
+    hours = s.get("hours_to_1e7_at_last_rate")
     rep.text(
         f"Run `{s['run_dir']}`: {s['steps']:,} env steps ({100.0 * s['steps'] / PAPER_STEPS:.2f} % of the paper's "
-        f"2.01e8) in {s['wall_s'] / 3600:.2f} h, {s['steps_per_s']:.0f} steps/s (2 env processes on a 2-core machine "
-        "shared with other jobs; measured under load). The policy shipped for Tables 2-4 "
-        f"(`learning/policies/paper_method.*`) is its checkpoint at step {shipped:,}. " if shipped else
-        f"Run `{s['run_dir']}`: {s['steps']:,} env steps, {s['steps_per_s']:.0f} steps/s. ")
+        f"2.01e8; {100.0 * s['steps'] / 1e7:.1f} % of this project's goal of 1e7, **not reached**) in "
+        f"{s['wall_s'] / 3600:.2f} h of training segments, {s['steps_per_s']:.0f} steps/s on average, "
+        f"{s.get('last_segment_steps_per_s', float('nan')):.0f} steps/s in its last segment ({envs}; a 2-core machine "
+        "shared with other jobs, the run at nice 19: measured under load). At the last segment's rate 1e7 steps are "
+        + (f"{hours:.0f} h away" if hours is not None else "not projected")
+        + " (docs/benchmarks.md gives the rate per CPU second, which a free core would reach). "
+        + (f"The policy shipped for Tables 2-4 (`learning/policies/paper_method.*`) is its checkpoint at step "
+           f"{shipped:,}. " if shipped else ""))
     rep.text(
         "Held-out evaluation at every checkpoint (greedy decoding; 8 + 8 layouts of 25 and 50 fruits, seeds "
         "900,000 + i, never trained on): static makespan "
@@ -103,7 +111,9 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         f"**Training budget.** The paper trains 1e8 + 1e6 + 1e8 steps; `ppo-paper` was trained "
         f"{paper_method_steps() or 0:,} steps so far on a shared 2-core machine (curriculum cut to 5e6 / 1e5 / "
         "1.49e7, resumable). Effect: the learning curve and extrapolation above.",
-        "**PPO settings the paper does not give** (rollout 2 x 1024, batch 512, 5 epochs, entropy 0.01, reward "
+        "**PPO settings the paper does not give** (rollout 2048 transitions per update: 2 env processes x 1024 steps "
+        "for the run's first 1.1e6 steps, 16 env copies in one process x 128 since, for speed; batch 512, 5 epochs, "
+        "entropy 0.01, reward "
         "scaled by 0.05 before PPO, eq. 12's value clip = the policy's epsilon 0.2 in those scaled units). Not "
         "measured.",
         "**Reward scale.** Eq. 6 has no scale; we charge 0.1 per second of makespan growth, add (not replace) the "
