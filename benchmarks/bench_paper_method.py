@@ -2,6 +2,7 @@
 
     python benchmarks/bench_paper_method.py --steps 8192
     python benchmarks/bench_paper_method.py --layouts subproc:2:v,dummy:16 --repeat 2
+    python benchmarks/bench_paper_method.py --breakdown 16     # where a step's CPU time goes
 
 1. The game env with the curriculum's first stage, random valid actions, one process: the
    ceiling the simulator and the observation set.
@@ -82,6 +83,45 @@ def ppo_steps_per_s(vec_env: str, n_envs: int, steps: int, validate: bool = Fals
     return steps / cpu_s, steps / wall_s
 
 
+def breakdown(n_envs: int, steps: int) -> dict[str, float]:
+    """CPU ms per env step of the in-process layout: env steps, masks, policy forward (+buffer, callback), update."""
+    import torch as th
+
+    from harvestplan.learning.config import preset
+    from harvestplan.learning.train import make_model
+    from harvestplan.robot.io import load_robot
+
+    th.set_num_threads(1)
+    th.distributions.Distribution.set_default_validate_args(False)
+    cfg = preset("paper-method")
+    cfg = cfg.with_(vec_env="dummy", ppo=replace(cfg.ppo, n_envs=n_envs, n_steps=2048 // n_envs))
+    model = make_model(cfg, load_robot(cfg.robot), 0, 0, None)
+    acc: dict[str, float] = {}
+
+    def timed(obj: object, name: str, key: str) -> None:
+        inner = getattr(obj, name)
+
+        def wrapper(*args: object, **kwargs: object) -> object:
+            c = time.process_time()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                acc[key] = acc.get(key, 0.0) + time.process_time() - c
+
+        setattr(obj, name, wrapper)
+
+    for obj, name, key in ((model, "collect_rollouts", "rollout"), (model, "train", "update"),
+                           (model.env, "step_wait", "env step"), (model.env, "env_method", "action masks")):
+        timed(obj, name, key)
+    model.learn(2048)
+    acc.clear()
+    c0 = time.process_time()
+    model.learn(steps, reset_num_timesteps=False)
+    total = time.process_time() - c0
+    acc["policy forward, buffer, callback"] = acc["rollout"] - acc["env step"] - acc["action masks"]
+    return {"total": 1e3 * total / steps, **{k: 1e3 * v / steps for k, v in acc.items() if k != "rollout"}}
+
+
 def measure_child(spec: str, steps: int) -> tuple[float, float]:
     """Run one layout in a fresh child process; (steps per CPU second, steps per wall second)."""
     out = subprocess.run([sys.executable, __file__, "--one", spec, "--steps", str(steps)], check=True,
@@ -97,8 +137,14 @@ def main() -> None:
     ap.add_argument("--layouts", default="subproc:2:v,dummy:8,dummy:16,dummy:32",
                     help="vec_env:n_envs[:v], comma-separated (:v = distribution checks on, the old code path)")
     ap.add_argument("--repeat", type=int, default=1, help="measure the layouts this many times, interleaved")
+    ap.add_argument("--breakdown", type=int, metavar="N_ENVS", help="only the CPU split per step of dummy x N_ENVS")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.breakdown:
+        b = breakdown(a.breakdown, a.steps)
+        print(f"dummy x {a.breakdown}, CPU ms per env step: " + ", ".join(f"{k} {v:.3f}" for k, v in b.items())
+              + f" ({1e3 / b['total']:.0f} steps per CPU s)")
+        return
     if a.one:
         ve, n, *flag = a.one.split(":")
         cpu, wall = ppo_steps_per_s(ve, int(n), a.steps, validate=flag == ["v"])
