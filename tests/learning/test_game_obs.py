@@ -140,3 +140,19 @@ def test_sigterm_stops_training_with_a_checkpoint(tmp_path):
     step = json.loads((out / "checkpoints" / "last.json").read_text())["step"]
     assert 0 < step < 10**7
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_resumed_segment_supersedes_rows_past_its_checkpoint(tmp_path):
+    """Rows an interrupted segment ran past the checkpoint are dropped; the run stands at the newest segment's end."""
+    from harvestplan.experiments.paper_method import load_progress, segment_rates
+
+    tb = tmp_path / "tb" / "run"
+    tb.mkdir(parents=True)
+    head = "time/total_timesteps,charts/steps_per_s,charts/makespan_s,time/time_elapsed\n"
+    (tb / "progress_until_0000000100_1.csv").write_text(head + "".join(f"{s},10,{300 - s / 10},{s}\n" for s in (50, 100, 150, 200)))
+    (tb / "progress.csv").write_text(head + "".join(f"{s},40,{290 - s / 10},{s}\n" for s in (140, 180)))
+    prog = load_progress(tmp_path)
+    assert prog["steps"].tolist() == [50, 100, 140, 180]
+    assert prog["makespan_s"].tolist() == [295.0, 290.0, 276.0, 272.0]
+    segs = segment_rates(tmp_path)
+    assert [(d["first_step"], d["last_step"], d["steps_per_s"]) for d in segs] == [(50, 200, 10.0), (140, 180, 40.0)]
