@@ -10,15 +10,20 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
 (c) load: ``--load`` robots at once against one server, each paced at ``--speed`` times real
-    time, p99 latency against the same robot alone.
+    time, p99 latency against the same robots one at a time. Each robot is its own process
+    (as real robots are separate machines; robots as threads of one process would measure
+    this benchmark's own GIL), started together once all have loaded;
+(d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
+    once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
-caches, the policy file) so the first call's loading is not counted.
+caches, the policy file) so the first call's loading is not counted in (a)-(c).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import platform
 import subprocess
 import sys
@@ -80,12 +85,13 @@ class TimingClient(LocalClient):
         return a
 
 
-def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
+def start_server(folder: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     """``harvestplan serve`` on a free loopback port in a child process."""
     ready = folder / "ready.json"
+    ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
                              "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "-1",
-                             "--ready-file", str(ready), "--rate", "100000"],
+                             "--ready-file", str(ready), "--rate", "100000", *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     while not ready.exists():
         if proc.poll() is not None:
@@ -149,31 +155,64 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
     return rows
 
 
+def _robot_process(address: str, i: int, n: int, speed: float, ready, go, results) -> None:  # noqa: ANN001
+    """One robot in its own process: load and warm up, wait for the start, play, send the latencies."""
+    robot = paper_robot()
+    scene = scene_for(robot, n, 500 + i)
+    play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
+    ready.put(i)
+    go.wait()
+    results.put((i, remote_run(address, f"load-{i}", "greedy", robot, scene, i, speed).latencies_s))
+
+
 def load_table(robot, address: str, robots: int, n: int, speed: float, alone: int) -> list[str]:  # noqa: ANN001
-    """Rows: one robot alone vs ``robots`` at once (greedy, paced at ``speed`` x real time)."""
-    scenes = [scene_for(robot, n, 500 + i) for i in range(robots)]
+    """Rows: ``robots`` robots (one process each) at once vs the same robots one at a time (greedy, paced)."""
     remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
     alone_s: list[float] = []
     for i in range(min(alone, robots)):  # the baseline: the same robots one at a time (pooled)
-        alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scenes[i], i, speed).latencies_s
-    runs: dict[int, object] = {}
-
-    def one(i: int) -> None:
-        runs[i] = remote_run(address, f"load-{i}", "greedy", robot, scenes[i], i, speed)
-
-    threads = [threading.Thread(target=one, args=(i,)) for i in range(robots)]
+        alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i, speed).latencies_s
+    ctx = mp.get_context("spawn")
+    ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
+    procs = [ctx.Process(target=_robot_process, args=(address, i, n, speed, ready, go, results)) for i in range(robots)]
+    for p in procs:
+        p.start()
+    for _ in procs:
+        ready.get(timeout=600)
     t0 = time.perf_counter()
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
+    go.set()
+    runs = dict(results.get(timeout=3600) for _ in procs)
     wall = time.perf_counter() - t0
-    lat = [x for r in runs.values() for x in r.latencies_s]
+    for p in procs:
+        p.join()
+    lat = [x for r in runs.values() for x in r]
     (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
-    return ["| robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|",
-            f"| 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
-            f"| {robots} | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
-            f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall"]
+    return ["| pace | robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|---|",
+            f"| {speed:g}x | 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
+            f"| {speed:g}x | {robots} (one process each) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
+            f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall, {len(lat)} decisions"]
+
+
+def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
+    """A fresh server, then at once a ppo session: its CreateSession and first Next (ms), and the rest."""
+    from harvestplan.service.client import ServiceClient
+
+    folder.mkdir(exist_ok=True)
+    t_start = time.perf_counter()
+    proc, address = start_server(folder)
+    try:
+        t_ready = time.perf_counter()
+        c = ServiceClient(address, "first-ppo", token=TOKEN, retry_s=120, call_timeout_s=120)
+        c.create(planner="ppo", seed=0)
+        t_created = time.perf_counter()
+        run = play(c, robot, scene_for(robot, n, 77))
+        c.close_channel()
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    first, rest = run.latencies_s[0] * 1e3, pct(run.latencies_s[1:])
+    return ["| server start to ready (s) | CreateSession (s) | first Next (ms) | later Next p50 / p99 (ms) |",
+            "|---|---|---|---|",
+            f"| {t_ready - t_start:.2f} | {t_created - t_ready:.2f} | {first:.2f} | {rest[0]:.2f} / {rest[1]:.2f} |"]
 
 
 def main() -> None:
@@ -181,7 +220,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[50, 100, 200])
     ap.add_argument("--planners", nargs="+", default=["greedy", "ppo"])
-    ap.add_argument("--parts", nargs="+", default=["latency", "repair", "load"], choices=["latency", "repair", "load"])
+    ap.add_argument("--parts", nargs="+", default=["latency", "repair", "load", "first"],
+                    choices=["latency", "repair", "load", "first"])
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
     ap.add_argument("--load-fruits", type=int, default=25)
@@ -204,6 +244,8 @@ def main() -> None:
         finally:
             proc.terminate()
             proc.wait(10)
+        if "first" in args.parts:
+            print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
 
 
 if __name__ == "__main__":

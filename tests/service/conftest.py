@@ -65,7 +65,8 @@ def spawn_server(journal: Path, port: int, ready: Path, *extra: str) -> subproce
     """``harvestplan serve`` in a child process on 127.0.0.1:port; returns once it serves (60 s at most)."""
     ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", f"127.0.0.1:{port}",
-                             "--journal", str(journal), "--token", TOKEN, "--ready-file", str(ready), *extra],
+                             "--journal", str(journal), "--token", TOKEN, "--ready-file", str(ready), "--warm", "greedy",
+                             *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while not ready.exists():

@@ -40,6 +40,19 @@ def _read(path: Path | None, what: str) -> bytes | None:
     return None if path is None else _read_bytes(path, what)
 
 
+def _warm_names(warm: str | None) -> tuple[str, ...]:
+    from harvestplan.planners.registry import available_planners
+
+    if warm is None:  # ppo only where its extra (PyTorch) is installed
+        return tuple(w for w in ("greedy", "ppo") if w in available_planners())
+    names = tuple(w.strip() for w in warm.split(",") if w.strip() and w.strip() != "none")
+    unknown = [w for w in names if w not in available_planners()]
+    if unknown:
+        raise HarvestPlanError(f"--warm: unknown planner {unknown[0]!r}; choose from {', '.join(available_planners())} "
+                               "or 'none'")
+    return names
+
+
 def serve(
     address: Annotated[str, typer.Option(help="gRPC host:port (port 0: any free one).")] = "127.0.0.1:50051",
     journal: Annotated[Path, typer.Option(help="SQLite journal; open sessions in it are resumed.")] = Path("sessions.sqlite"),
@@ -53,6 +66,9 @@ def serve(
     rate: Annotated[float, typer.Option(help="Events per second per session (sustained).")] = 2000.0,
     ready_file: Annotated[Path | None, typer.Option(help="Write {grpc_port, http_port} JSON here once serving.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the bound ports as one JSON record once serving.")] = False,
+    warm: Annotated[str | None, typer.Option(help="Planners to warm up in the background from the start (comma-separated, "
+                                                  "or 'none'; default greedy and ppo): kernels and policy load before any "
+                                                  "decision.")] = None,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
     _need_grpc()
@@ -74,7 +90,8 @@ def serve(
     except sqlite3.Error as exc:
         raise HarvestPlanError(f"cannot open the journal {journal}: {exc}; check the path and its folder") from None
     try:
-        server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits)
+        server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits,
+                                             warm=_warm_names(warm))
     except RuntimeError as exc:
         raise HarvestPlanError(f"cannot listen on {address}: {exc}; choose another --address") from None
     view_port = -1

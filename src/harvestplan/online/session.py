@@ -27,7 +27,7 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError, SessionError
 from harvestplan.online.stepper import Stepper
-from harvestplan.online.targets import Assignment, arm_targets, moved_arms
+from harvestplan.online.targets import Assignment, assignment_targets
 from harvestplan.planners.base import Planner
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
@@ -229,7 +229,7 @@ class OnlineSession:
         rest = sim.arm_positions()
         out = sim.decide(*choice)
         new = sorted(tr.moves[k0:], key=lambda m: m.start_s)
-        targets = tuple(arm_targets(tr, new, arm, rest[arm]) for arm in moved_arms(tr, new, out.arm_id))
+        targets = assignment_targets(tr, new, out.arm_id, rest)
         a = Assignment("pick", int(group), out.fruit_id, out.arm_id, float(time_s), out.start_s, out.grasp_end_s,
                        out.place_end_s, targets)
         self.assignments.append(a)

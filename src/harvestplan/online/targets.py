@@ -9,7 +9,7 @@ moves, timed joint targets ``(t_s, x_m, y_m, z_m)`` at each instant a motion sta
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -17,9 +17,12 @@ from harvestplan.robot.kinematics import axis_progress
 from harvestplan.sim.trace import Move, Trace
 
 
-@dataclass(frozen=True)
-class Waypoint:
-    """A timed joint target of one arm's end effector (base frame, seconds from the session start)."""
+class Waypoint(NamedTuple):
+    """A timed joint target of one arm's end effector (base frame, seconds from the session start).
+
+    A named tuple, not a frozen dataclass: a decision makes a dozen, and building them is on
+    the decision's critical path (a frozen dataclass costs several times more to construct).
+    """
 
     t_s: float
     x_m: float
@@ -71,16 +74,37 @@ class Assignment:
                 "targets": [{"arm_id": t.arm_id, "waypoints": [w.to_dict() for w in t.waypoints]} for t in self.targets]}
 
 
-def _axis_at(moves: list[Move], base_m: float, t: float, v: float, a: float) -> float:
-    p = base_m
-    for m in moves:
-        if t >= m.start_s:
-            sign = 1.0 if m.to_m >= m.from_m else -1.0
-            p = m.from_m + sign * axis_progress(abs(m.to_m - m.from_m), v, a, t - m.start_s)
-    return p
+def _axis_samples(moves: list[Move], base_m: float, times_s: list[float], v: float, a: float) -> list[float]:
+    """Position of one axis at each of ``times_s`` (sorted), over ``moves`` (sorted by start): the
+    latest move started by then sets it (``base_m`` before any). One pass, and the compiled
+    profile only for the instants inside a move (most targets are a move's start or end)."""
+    out: list[float] = []
+    k, cur = 0, None
+    for t in times_s:
+        while k < len(moves) and t >= moves[k].start_s:
+            cur = moves[k]
+            k += 1
+        if cur is None:
+            out.append(base_m)
+            continue
+        tau = t - cur.start_s
+        dist = abs(cur.to_m - cur.from_m)
+        sign = 1.0 if cur.to_m >= cur.from_m else -1.0
+        prog = 0.0 if tau <= 0.0 else dist if tau >= cur.duration_s else axis_progress(dist, v, a, tau)
+        out.append(cur.from_m + sign * prog)
+    return out
 
 
-def arm_targets(trace: Trace, new_moves: list[Move], arm_id: int, rest_m: np.ndarray) -> ArmTargets:
+def _split(trace: Trace, new_moves: list[Move]) -> dict[tuple[int, int], list[Move]]:
+    """``new_moves`` by ``(axis index, entity)`` (x and y: an arm id; z: a group id), order kept."""
+    by: dict[tuple[int, int], list[Move]] = {}
+    for m in new_moves:
+        by.setdefault(("xyz".index(m.axis), m.entity), []).append(m)
+    return by
+
+
+def arm_targets(trace: Trace, new_moves: list[Move], arm_id: int, rest_m: np.ndarray,
+                by_axis: dict[tuple[int, int], list[Move]] | None = None) -> ArmTargets:
     """Timed targets of ``arm_id`` over ``new_moves`` (the moves one decision added).
 
     Args:
@@ -88,26 +112,36 @@ def arm_targets(trace: Trace, new_moves: list[Move], arm_id: int, rest_m: np.nda
         new_moves: Moves appended by the decision, in time order.
         arm_id: The arm.
         rest_m: The arm's resting ``(x, y, z)`` before the decision, shape ``[3]``.
+        by_axis: ``new_moves`` split by :func:`_split` (computed when not given).
     """
+    by = _split(trace, new_moves) if by_axis is None else by_axis
     g = trace.arm_group[arm_id]
-    per_axis = {
-        "x": [m for m in new_moves if m.axis == "x" and m.entity == arm_id],
-        "y": [m for m in new_moves if m.axis == "y" and m.entity == arm_id],
-        "z": [m for m in new_moves if m.axis == "z" and m.entity == g],
-    }
-    times = sorted({t for ms in per_axis.values() for m in ms for t in (m.start_s, m.end_s)})
-    pts = []
-    for t in times:
-        xyz = [_axis_at(per_axis[ax], float(rest_m[i]), t, *trace.axis_limits[i]) for i, ax in enumerate("xyz")]
-        pts.append(Waypoint(float(t), *xyz))
-    return ArmTargets(arm_id, tuple(pts))
+    per_axis = (by.get((0, arm_id), []), by.get((1, arm_id), []), by.get((2, g), []))
+    times = sorted({t for ms in per_axis for m in ms for t in (m.start_s, m.end_s)})
+    cols = [_axis_samples(per_axis[i], float(rest_m[i]), times, *trace.axis_limits[i]) for i in range(3)]
+    return ArmTargets(arm_id, tuple(Waypoint(float(t), x, y, z) for t, x, y, z in zip(times, *cols)))
 
 
-def moved_arms(trace: Trace, new_moves: list[Move], arm_id: int) -> list[int]:
+def moved_arms(trace: Trace, new_moves: list[Move], arm_id: int,
+               by_axis: dict[tuple[int, int], list[Move]] | None = None) -> list[int]:
     """The picking arm first, then every other arm a new move touches (x of an arm, z of its beam)."""
+    by = _split(trace, new_moves) if by_axis is None else by_axis
     out = [arm_id]
     for a in range(trace.num_arms):
-        if a != arm_id and any((m.axis in "xy" and m.entity == a) or (m.axis == "z" and m.entity == trace.arm_group[a])
-                               for m in new_moves):
+        if a != arm_id and ((0, a) in by or (1, a) in by or (2, trace.arm_group[a]) in by):
             out.append(a)
     return out
+
+
+def assignment_targets(trace: Trace, new_moves: list[Move], arm_id: int,
+                       rest_m: np.ndarray) -> tuple[ArmTargets, ...]:
+    """Timed targets of every arm that ``new_moves`` move, the picking arm ``arm_id`` first.
+
+    Args:
+        trace: The session's trace.
+        new_moves: Moves appended by the decision, in time order.
+        arm_id: The picking arm.
+        rest_m: Every arm's resting ``(x, y, z)`` before the decision, shape ``[A, 3]``.
+    """
+    by = _split(trace, new_moves)
+    return tuple(arm_targets(trace, new_moves, a, rest_m[a], by) for a in moved_arms(trace, new_moves, arm_id, by))

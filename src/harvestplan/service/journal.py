@@ -3,18 +3,30 @@
 A session is its creation parameters plus its events in sequence order; replaying them
 rebuilds it exactly (decisions are replayed as journalled, with the planner's random state),
 so a server restarted after a crash resumes every open session. Each event is committed
-before its reply is sent (WAL mode: a killed process loses nothing it has answered).
+before its reply is sent.
+
+Durability and cost: WAL mode with ``synchronous=NORMAL``. A commit appends the event's pages
+to the write-ahead log with ``write()`` and returns without ``fsync``: a killed process
+(SIGKILL, a crash) loses nothing it has answered, since the log is in the operating system's
+page cache; only a power loss or kernel crash can lose the events since the log was last
+synced (at most ``checkpoint_s`` of them; a server that must survive those too needs
+``synchronous=FULL``, an ``fsync`` per event, a few milliseconds each on common disks). The log is copied
+into the database (a checkpoint, which syncs) by a background thread every
+``checkpoint_s``, never by a request (SQLite's automatic checkpoint would run inside the
+commit that crosses 1000 pages, a latency spike of one request). ``events`` is a
+``WITHOUT ROWID`` table: one B-tree, so a commit writes one leaf page instead of two.
 
 Tables::
 
     sessions(id TEXT PRIMARY KEY, config TEXT, created_s REAL, closed INTEGER)
     events(session TEXT, seq INTEGER, kind TEXT, request BLOB, reply BLOB, extra TEXT,
-           PRIMARY KEY (session, seq))
+           PRIMARY KEY (session, seq)) WITHOUT ROWID
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import sqlite3
 import threading
 import time
@@ -22,12 +34,14 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+log = logging.getLogger(__name__)
+
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS sessions (id TEXT PRIMARY KEY, config TEXT NOT NULL, created_s REAL NOT NULL,
                                      closed INTEGER NOT NULL DEFAULT 0);
 CREATE TABLE IF NOT EXISTS events (session TEXT NOT NULL, seq INTEGER NOT NULL, kind TEXT NOT NULL,
                                    request BLOB NOT NULL, reply BLOB NOT NULL, extra TEXT,
-                                   PRIMARY KEY (session, seq));
+                                   PRIMARY KEY (session, seq)) WITHOUT ROWID;
 """
 
 
@@ -36,18 +50,41 @@ class Journal:
 
     Args:
         path: Database file (created when missing); ``":memory:"`` for tests.
+        checkpoint_s: Seconds between background checkpoints (0: SQLite's own, in the commits).
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, checkpoint_s: float = 1.0) -> None:
         self.path = str(path)
         self._lock = threading.Lock()
         self._db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_SCHEMA)
+        self._stop = threading.Event()
+        self._checkpointer: threading.Thread | None = None
+        if checkpoint_s > 0 and self.path != ":memory:":
+            self._db.execute("PRAGMA wal_autocheckpoint=0")
+            self._checkpointer = threading.Thread(target=self._checkpoints, args=(float(checkpoint_s),),
+                                                  name="journal-checkpoint", daemon=True)
+            self._checkpointer.start()
+
+    def _checkpoints(self, every_s: float) -> None:
+        """Copy the log into the database now and then, on a connection of its own (never blocks writers)."""
+        db = sqlite3.connect(self.path, check_same_thread=False, isolation_level=None)
+        try:
+            while not self._stop.wait(every_s):
+                try:
+                    db.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchall()
+                except sqlite3.OperationalError as exc:  # busy: the next round copies it
+                    log.debug("journal checkpoint skipped: %s", exc)
+        finally:
+            db.close()
 
     def close(self) -> None:
-        """Close the database."""
+        """Stop the checkpoints and close the database (its log is checkpointed on close)."""
+        self._stop.set()
+        if self._checkpointer is not None:
+            self._checkpointer.join()
         with self._lock:
             self._db.close()
 

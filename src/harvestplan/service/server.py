@@ -11,6 +11,19 @@ Every event (Detect, Report, Next, CloseSession) of a session runs under that se
 5. journalled (committed), then answered.
 
 On start, :meth:`PlannerService.resume` replays the journal: every open session is back.
+
+Warm-up: a planner's first decision in a process compiles (or loads from numba's cache) its
+kernels, and a learned planner also imports PyTorch and loads its policy file: seconds, which
+must not land inside a robot's ``Next``. :meth:`PlannerService.warm` plays a tiny scene
+through a throwaway session of each planner; ``build_server(warm=...)`` runs it in the
+background at start, and ``CreateSession`` of a planner not warmed yet runs it first (or
+waits for the background one), so the cost is paid once, before any decision.
+
+Concurrency: gRPC's thread pool runs calls (one thread per call in flight; the pool has room
+for one call of every open session, so a slow ``CreateSession`` never queues a ``Next``);
+events of one session are serialised by its lock, sessions run side by side (the GIL is
+released in SQLite and PyTorch); the journal has one writer at a time (a commit takes a
+tenth of a millisecond).
 """
 
 from __future__ import annotations
@@ -72,6 +85,7 @@ class Hosted:
     tokens: float = 0.0
     refill_t: float = field(default_factory=time.monotonic)
     latencies_s: list[float] = field(default_factory=list)
+    rng_journalled: dict[str, Any] | None = None  # the planner's random state as last journalled
 
 
 def _new_session(config: dict[str, Any]) -> OnlineSession:
@@ -95,7 +109,29 @@ class PlannerService(pb_grpc.PlannerServicer):
         self.limits = limits or Limits()
         self.hosted: dict[str, Hosted] = {}
         self._lock = threading.Lock()
+        self._warm_lock = threading.Lock()
+        self.warmed: dict[str, float] = {}  # planner -> seconds its warm-up took
         available_planners()  # load the registry once here: it is not safe to load from many threads at once
+
+    # ----- warm-up ---------------------------------------------------------------------------
+    def warm(self, planners: tuple[str, ...] | list[str]) -> None:
+        """Compile and load what each planner's decisions need, before any session asks (see the module docstring)."""
+        for name in planners:
+            self._warm_one(name)
+
+    def _warm_one(self, name: str) -> None:
+        if name in self.warmed:
+            return
+        with self._warm_lock:
+            if name in self.warmed:
+                return
+            t0 = time.perf_counter()
+            try:
+                _warm_planner(name)
+            except (HarvestPlanError, ImportError) as exc:  # the session's own creation reports it
+                log.warning("warm-up of planner %s failed: %s", name, exc)
+            self.warmed[name] = time.perf_counter() - t0
+            log.info("planner %s warmed up in %.2f s", name, self.warmed[name])
 
     # ----- restart ---------------------------------------------------------------------------
     def resume(self) -> int:
@@ -105,6 +141,7 @@ class PlannerService(pb_grpc.PlannerServicer):
             for seq, kind, req, rep, extra in self.journal.events(sid):
                 _replay(h, kind, req, rep, extra)
                 h.last_seq = seq
+            h.rng_journalled = h.session.rng.bit_generator.state
             self.hosted[sid] = h
             log.info("resumed session %s at seq %d", sid, h.last_seq)
         return len(self.hosted)
@@ -119,6 +156,7 @@ class PlannerService(pb_grpc.PlannerServicer):
         h = self.hosted.get(request.session_id)
         resumed = h is not None
         if h is None:  # built outside the lock: loading a policy must not hold up other sessions
+            self._warm_one(config["planner"])
             try:
                 fresh = Hosted(request.session_id, config, _new_session(config), tokens=float(self.limits.burst))
             except (HarvestPlanError, TypeError) as exc:
@@ -170,7 +208,11 @@ class PlannerService(pb_grpc.PlannerServicer):
             a = h.session.next(request.group, time_s=request.time_s)
             h.latencies_s.append(time.perf_counter() - t0)
             del h.latencies_s[:-10000]
-            return assignment_to_pb(a), {"rng": h.session.rng.bit_generator.state}
+            rng = h.session.rng.bit_generator.state
+            if rng == h.rng_journalled:  # unchanged (greedy never draws): replay keeps the state it has
+                return assignment_to_pb(a), None
+            h.rng_journalled = rng
+            return assignment_to_pb(a), {"rng": rng}
         return self._event(request, context, "next", apply, pb.Assignment)
 
     def CloseSession(self, request: pb.CloseRequest, context: grpc.ServicerContext) -> pb.CloseReply:  # noqa: N802
@@ -238,6 +280,18 @@ class PlannerService(pb_grpc.PlannerServicer):
         h.tokens -= 1.0
 
 
+def _warm_planner(name: str) -> None:
+    """Play a three-fruit scene (one retry, one late detection) through a throwaway session of ``name``."""
+    from harvestplan.online.robot import LocalClient, play
+    from harvestplan.robot.io import paper_robot
+    from harvestplan.scene.scene import Scene
+
+    robot = paper_robot()
+    pos = np.array([(0.3, 0.1, 0.4), (0.8, 0.15, 1.0), (0.5, 0.2, 1.6)])
+    scene = Scene(pos, attempts_needed=np.array([1, 2, 1]), appear_time_s=np.array([0.0, 0.0, 5.0]), name="warm-up")
+    play(LocalClient(OnlineSession(robot, name, seed=0, max_fruits=3)), robot, scene)
+
+
 def _replay(h: Hosted, kind: str, req: bytes, rep: bytes, extra: dict[str, Any] | None) -> None:
     s = h.session
     if kind == "detect":
@@ -273,7 +327,8 @@ class TokenInterceptor(grpc.ServerInterceptor):
 
 
 def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
-                 limits: Limits | None = None, max_workers: int = 16) -> tuple[grpc.Server, PlannerService, int]:
+                 limits: Limits | None = None, max_workers: int | None = None,
+                 warm: tuple[str, ...] = ()) -> tuple[grpc.Server, PlannerService, int]:
     """A started-ready gRPC server (call ``.start()``); returns it, its servicer and the bound port.
 
     Args:
@@ -282,12 +337,16 @@ def build_server(address: str, journal: Journal, *, token: str | None = None, tl
         token: Required bearer token (None: no token, for loopback only).
         tls: ``(certificate chain PEM, private key PEM)`` to serve TLS.
         limits: Session limits.
-        max_workers: Threads serving calls.
+        max_workers: Threads serving calls (default: one per open session allowed, plus 4).
+        warm: Planners to warm up in a background thread from now on (see the module docstring).
     """
     from concurrent.futures import ThreadPoolExecutor
 
     service = PlannerService(journal, limits)
     service.resume()
+    if warm:
+        threading.Thread(target=service.warm, args=(tuple(warm),), name="warm-up", daemon=True).start()
+    max_workers = service.limits.max_sessions + 4 if max_workers is None else max_workers
     interceptors = [TokenInterceptor(token)] if token else []
     server = grpc.server(ThreadPoolExecutor(max_workers=max_workers), interceptors=interceptors,
                          options=[("grpc.max_receive_message_length", 4 << 20)])
