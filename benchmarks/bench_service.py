@@ -6,7 +6,10 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     p = 0.2, 20 % late detections), for each planner, in process (an ``OnlineSession`` called
     directly) and over loopback (``harvestplan serve`` in a child process, the robot here;
     the latency is the robot's wall time of the call: serialisation, the network stack, the
-    decision and the journal commit);
+    decision and the journal commit). Two controls come with it: the server's own time of each
+    Next, from its arrival in the handler to the journal commit (wall and CPU, from the live
+    view's ``/api/sessions``; the worst session's p99), and a ``GetState`` (no work) timed right
+    after every Next: the floor this machine puts under any call;
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
 (c) load: ``--load`` robots at once against one server, each paced at ``--speed`` times real
@@ -90,32 +93,67 @@ def start_server(folder: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     ready = folder / "ready.json"
     ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
-                             "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "-1",
+                             "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "0",
                              "--ready-file", str(ready), "--rate", "100000", *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     while not ready.exists():
         if proc.poll() is not None:
             raise RuntimeError("server failed to start")
         time.sleep(0.05)
-    return proc, f"127.0.0.1:{json.loads(ready.read_text())['grpc_port']}"
+    ports = json.loads(ready.read_text())
+    return proc, f"127.0.0.1:{ports['grpc_port']}", int(ports["http_port"])
 
 
-def remote_run(address: str, sid: str, planner: str, robot, scene, seed: int, speed: float = 0.0):  # noqa: ANN001, ANN201
-    """One robot over loopback; returns its PlayResult."""
+def server_view(http_port: int, prefix: str) -> list[dict]:
+    """The live view's JSON of the sessions whose id starts with ``prefix``."""
+    from urllib.request import urlopen
+
+    with urlopen(f"http://127.0.0.1:{http_port}/api/sessions?token={TOKEN}", timeout=60) as r:  # noqa: S310 - loopback
+        return [v for v in json.loads(r.read()) if v["session_id"].startswith(prefix)]
+
+
+class ProbeClient:
+    """A service client that also times a ``GetState`` (no work) right after every ``next``."""
+
+    def __init__(self, client) -> None:  # noqa: ANN001
+        self.client, self.probe_s = client, []
+
+    def detect(self, positions_m, time_s):  # noqa: ANN001, ANN201
+        return self.client.detect(positions_m, time_s)
+
+    def report(self, *args) -> None:  # noqa: ANN002
+        self.client.report(*args)
+
+    def next(self, group: int, time_s: float):  # noqa: ANN201
+        a = self.client.next(group, time_s)
+        t0 = time.perf_counter()
+        self.client.state()
+        self.probe_s.append(time.perf_counter() - t0)
+        return a
+
+
+def remote_run(address: str, sid: str, planner: str, robot, scene, seed: int, speed: float = 0.0,  # noqa: ANN001, ANN201
+               probe: list[float] | None = None):
+    """One robot over loopback; returns its PlayResult (``probe`` gets the GetState times, if given)."""
     from harvestplan.service.client import ServiceClient
 
     c = ServiceClient(address, sid, token=TOKEN, retry_s=60)
     c.create(planner=planner, seed=seed)
-    run = play(c, robot, scene, speed=speed)
+    pc = ProbeClient(c) if probe is not None else c
+    run = play(pc, robot, scene, speed=speed)
+    if probe is not None:
+        probe += pc.probe_s
     c.close()
     c.close_channel()
     return run
 
 
-def latency_table(robot, sizes: list[int], planners: list[str], address: str, runs: int) -> list[str]:  # noqa: ANN001
-    """Rows: planner, fruits, in-process p50/p99, loopback p50/p99 (ms), decisions."""
+def latency_table(robot, sizes: list[int], planners: list[str], address: str, http_port: int,  # noqa: ANN001
+                  runs: int) -> list[str]:
+    """Rows: planner, fruits, in-process p50/p99, loopback p50/p99 and its controls (ms), decisions."""
     rows = ["| planner | fruits | in process p50 / p99 (ms) | in process CPU p50 / p99 (ms) | "
-            "loopback p50 / p99 (ms) | decisions |", "|---|---|---|---|---|---|"]
+            "loopback p50 / p99 (ms) | server wall p50 / p99 (ms) | server CPU p50 / p99 (ms) | "
+            "GetState p50 / p99 (ms) | decisions |", "|---|---|---|---|---|---|---|---|---|"]
     print("\n".join(rows), flush=True)
     for planner in planners:
         warm = scene_for(robot, 15, 999)
@@ -123,17 +161,22 @@ def latency_table(robot, sizes: list[int], planners: list[str], address: str, ru
         remote_run(address, f"warm-{planner}", planner, robot, warm, 0)
         for n in sizes:
             timer = TimingClient(OnlineSession(robot, planner))
-            local_s, remote_s, same = [], [], True
+            local_s, remote_s, probe_s, same = [], [], [], True
             for r in range(runs):  # several seeded scenes per size, so p99 is not just the maximum
                 sc = scene_for(robot, n, 10 * n + r)
                 timer.session = OnlineSession(robot, planner, seed=r, max_fruits=n)
                 local = play(timer, robot, sc)
-                remote = remote_run(address, f"lat-{planner}-{n}-{r}", planner, robot, sc, r)
+                remote = remote_run(address, f"lat-{planner}-{n}-{r}", planner, robot, sc, r, probe=probe_s)
                 local_s += local.latencies_s
                 remote_s += remote.latencies_s
                 same &= remote.picks == local.picks
             (l50, l99), (r50, r99), (c50, c99) = pct(local_s), pct(remote_s), pct(timer.cpu_s)
+            (g50, g99), views = pct(probe_s), server_view(http_port, f"lat-{planner}-{n}-")
+            w50, w99 = np.median([v["next_handler_ms_p50"] for v in views]), max(v["next_handler_ms_p99"] for v in views)
+            s50 = np.median([v["next_handler_cpu_ms_p50"] for v in views])
+            s99 = max(v["next_handler_cpu_ms_p99"] for v in views)
             rows.append(f"| {planner} | {n} | {l50:.2f} / {l99:.2f} | {c50:.2f} / {c99:.2f} | {r50:.2f} / {r99:.2f} | "
+                        f"{w50:.2f} / {w99:.2f} | {s50:.2f} / {s99:.2f} | {g50:.2f} / {g99:.2f} | "
                         f"{len(local_s)}{'' if same else ' (runs differ!)'} |")
             print(rows[-1], flush=True)
     return rows
@@ -198,7 +241,7 @@ def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
 
     folder.mkdir(exist_ok=True)
     t_start = time.perf_counter()
-    proc, address = start_server(folder)
+    proc, address, _ = start_server(folder)
     try:
         t_ready = time.perf_counter()
         c = ServiceClient(address, "first-ppo", token=TOKEN, retry_s=120, call_timeout_s=120)
@@ -232,10 +275,10 @@ def main() -> None:
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
     with tempfile.TemporaryDirectory() as tmp:
-        proc, address = start_server(Path(tmp))
+        proc, address, http_port = start_server(Path(tmp))
         try:
             if "latency" in args.parts:
-                latency_table(robot, args.sizes, args.planners, address, args.runs)
+                latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
                 print()
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)

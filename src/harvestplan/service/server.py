@@ -85,6 +85,7 @@ class Hosted:
     tokens: float = 0.0
     refill_t: float = field(default_factory=time.monotonic)
     latencies_s: list[float] = field(default_factory=list)
+    handler_s: list[tuple[float, float]] = field(default_factory=list)  # Next: (wall, CPU) from arrival to commit
     rng_journalled: dict[str, Any] | None = None  # the planner's random state as last journalled
 
 
@@ -245,6 +246,7 @@ class PlannerService(pb_grpc.PlannerServicer):
 
     def _event(self, request: Any, context: grpc.ServicerContext, kind: str,
                apply: Callable[[Hosted], tuple[Any, dict[str, Any] | None]], reply_type: type) -> Any:
+        t0, c0 = time.perf_counter(), time.thread_time()
         h = self._get(request.session_id, context)
         with h.lock:
             seq = int(request.seq)
@@ -265,6 +267,9 @@ class PlannerService(pb_grpc.PlannerServicer):
             reply.seq = seq
             self.journal.append(h.session_id, seq, kind, request.SerializeToString(), reply.SerializeToString(), extra)
             h.last_seq = seq
+            if kind == "next":
+                h.handler_s.append((time.perf_counter() - t0, time.thread_time() - c0))
+                del h.handler_s[:-10000]
             return reply
 
     def _check_limits(self, h: Hosted, context: grpc.ServicerContext) -> None:

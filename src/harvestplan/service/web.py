@@ -55,10 +55,19 @@ def session_view(h: Hosted) -> dict[str, Any]:
         arms.append({"arm_id": a, "x_m": float(p[0]), "y_m": float(p[1]), "z_m": float(p[2])})
     segs = [{"arm_id": g.arm_id, "kind": g.kind, "start_s": g.start_s, "end_s": min(g.end_s, max(now, g.start_s)),
              "fruit_id": g.fruit_id} for g in tr.segments if g.start_s <= now]
-    lat = np.array(h.latencies_s[-1000:]) * 1e3
-    p50, p99 = (float(np.percentile(lat, 50)), float(np.percentile(lat, 99))) if lat.size else (0.0, 0.0)
+    p50, p99 = _pcts(h.latencies_s[-1000:])
+    handler = np.array(h.handler_s[-1000:]).reshape(-1, 2)
+    (w50, w99), (c50, c99) = _pcts(handler[:, 0]), _pcts(handler[:, 1])
     return {"session_id": h.session_id, "planner": h.config["planner"], "last_seq": h.last_seq, "closed": h.closed,
-            "now_s": now, "decision_ms_p50": p50, "decision_ms_p99": p99, "counts": s.counts(), "fruits": fruits, "arms": arms, "segments": segs}
+            "now_s": now, "decision_ms_p50": p50, "decision_ms_p99": p99,
+            "next_handler_ms_p50": w50, "next_handler_ms_p99": w99, "next_handler_cpu_ms_p50": c50,
+            "next_handler_cpu_ms_p99": c99, "counts": s.counts(), "fruits": fruits, "arms": arms, "segments": segs}
+
+
+def _pcts(values_s: list[float] | np.ndarray) -> tuple[float, float]:
+    """p50 and p99 in milliseconds (0 when empty)."""
+    a = np.asarray(values_s, dtype=np.float64) * 1e3
+    return (float(np.percentile(a, 50)), float(np.percentile(a, 99))) if a.size else (0.0, 0.0)
 
 
 def _xz_svg(v: dict[str, Any], bounds: np.ndarray, num_groups: int, arm_group: list[int]) -> str:
