@@ -13,9 +13,10 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
 (c) load: ``--load`` robots at once against one server, each paced at ``--speed`` times real
-    time, p99 latency against the same robots one at a time. Each robot is its own process
-    (as real robots are separate machines; robots as threads of one process would measure
-    this benchmark's own GIL), started together once all have loaded;
+    time, p99 latency against the same robots one at a time. The robots run in ``--procs``
+    processes (threads inside), started together once all have loaded: real robots are
+    separate machines, and 20 robot threads in one process would measure this benchmark's own
+    GIL (one process per robot would, on a small machine, measure 20 interpreters' start);
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
@@ -198,40 +199,50 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
     return rows
 
 
-def _robot_process(address: str, i: int, n: int, speed: float, ready, go, results) -> None:  # noqa: ANN001
-    """One robot in its own process: load and warm up, wait for the start, play, send the latencies."""
+def _robot_process(address: str, ids: list[int], n: int, speed: float, ready, go, results) -> None:  # noqa: ANN001
+    """Robots ``ids`` in one process (a thread each): warm up, wait for the start, play, send the latencies."""
     robot = paper_robot()
-    scene = scene_for(robot, n, 500 + i)
     play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
-    ready.put(i)
+    ready.put(ids)
     go.wait()
-    results.put((i, remote_run(address, f"load-{i}", "greedy", robot, scene, i, speed).latencies_s))
+
+    def one(i: int) -> None:
+        results.put((i, remote_run(address, f"load-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i,
+                                   speed).latencies_s))
+
+    threads = [threading.Thread(target=one, args=(i,)) for i in ids]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
 
 
-def load_table(robot, address: str, robots: int, n: int, speed: float, alone: int) -> list[str]:  # noqa: ANN001
-    """Rows: ``robots`` robots (one process each) at once vs the same robots one at a time (greedy, paced)."""
+def load_table(robot, address: str, robots: int, n: int, speed: float, alone: int,  # noqa: ANN001
+               procs: int) -> list[str]:
+    """Rows: ``robots`` robots (over ``procs`` processes) at once vs the same robots one at a time (greedy, paced)."""
     remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
     alone_s: list[float] = []
     for i in range(min(alone, robots)):  # the baseline: the same robots one at a time (pooled)
         alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i, speed).latencies_s
     ctx = mp.get_context("spawn")
     ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
-    procs = [ctx.Process(target=_robot_process, args=(address, i, n, speed, ready, go, results)) for i in range(robots)]
-    for p in procs:
+    groups = [list(range(robots))[k::procs] for k in range(min(procs, robots))]
+    workers = [ctx.Process(target=_robot_process, args=(address, ids, n, speed, ready, go, results)) for ids in groups]
+    for p in workers:
         p.start()
-    for _ in procs:
-        ready.get(timeout=600)
+    for _ in workers:
+        ready.get(timeout=900)
     t0 = time.perf_counter()
     go.set()
-    runs = dict(results.get(timeout=3600) for _ in procs)
+    runs = dict(results.get(timeout=3600) for _ in range(robots))
     wall = time.perf_counter() - t0
-    for p in procs:
+    for p in workers:
         p.join()
     lat = [x for r in runs.values() for x in r]
     (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
     return ["| pace | robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|---|",
             f"| {speed:g}x | 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
-            f"| {speed:g}x | {robots} (one process each) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
+            f"| {speed:g}x | {robots} ({len(groups)} processes) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
             f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall, {len(lat)} decisions"]
 
 
@@ -270,6 +281,7 @@ def main() -> None:
     ap.add_argument("--load-fruits", type=int, default=25)
     ap.add_argument("--alone", type=int, default=5, help="robots run one at a time for the baseline")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
+    ap.add_argument("--procs", type=int, default=4, help="processes the load test's robots run in")
     args = ap.parse_args()
     robot = paper_robot()
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
@@ -283,7 +295,8 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed, args.alone)))
+                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed, args.alone,
+                                                 args.procs)))
         finally:
             proc.terminate()
             proc.wait(10)

@@ -144,13 +144,14 @@ def test_limits_bound_each_session(tmp_path):
         s.stop()
 
 
-def test_restart_resumes_open_sessions(tmp_path, paper, live_scene):
+@pytest.mark.parametrize("planner", ["greedy", "random"])
+def test_restart_resumes_open_sessions(tmp_path, paper, live_scene, planner):
     """A server stopped mid-session and started again on its journal resumes it; the run is unchanged."""
-    local = play(LocalClient(OnlineSession(paper, "greedy", seed=4)), paper, live_scene)
+    local = play(LocalClient(OnlineSession(paper, planner, seed=4)), paper, live_scene)
     port = free_port()
     s = Served(tmp_path / "r.sqlite", port=port)
     client = ServiceClient(f"127.0.0.1:{port}", "resume", token=TOKEN, retry_s=30)
-    client.create(seed=4)
+    client.create(planner=planner, seed=4)
     calls = {"n": 0}
     orig = client.call
 
@@ -188,3 +189,15 @@ def _self_signed() -> tuple[bytes, bytes]:
     return (cert.public_bytes(serialization.Encoding.PEM),
             key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
                               serialization.NoEncryption()))
+
+
+def test_create_session_warms_a_cold_planner_first(served):
+    """CreateSession of a planner not warmed yet warms it (once) before the session's first decision."""
+    assert "nearest" not in served.service.warmed
+    c = ServiceClient(served.address, "warm-nearest", token=TOKEN)
+    c.create(planner="nearest")
+    assert "nearest" in served.service.warmed
+    took = served.service.warmed["nearest"]
+    ServiceClient(served.address, "warm-nearest-2", token=TOKEN).create(planner="nearest")
+    assert served.service.warmed["nearest"] == took  # not warmed twice
+    assert c.next(0, 0.0).kind == "wait"  # no fruit yet; the session works
