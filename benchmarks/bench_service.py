@@ -217,7 +217,7 @@ def _robot_process(address: str, ids: list[int], n: int, speed: float, ready, go
         th.join()
 
 
-def load_table(robot, address: str, robots: int, n: int, speed: float, alone: int,  # noqa: ANN001
+def load_table(robot, address: str, http_port: int, robots: int, n: int, speed: float, alone: int,  # noqa: ANN001
                procs: int) -> list[str]:
     """Rows: ``robots`` robots (over ``procs`` processes) at once vs the same robots one at a time (greedy, paced)."""
     remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
@@ -240,9 +240,18 @@ def load_table(robot, address: str, robots: int, n: int, speed: float, alone: in
         p.join()
     lat = [x for r in runs.values() for x in r]
     (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
-    return ["| pace | robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|---|",
-            f"| {speed:g}x | 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
-            f"| {speed:g}x | {robots} ({len(groups)} processes) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
+
+    def server(prefix: str) -> str:  # the server's own time of a Next: worst session's p99, wall / CPU
+        views = server_view(http_port, prefix)
+        return (f"{max(v['next_handler_ms_p99'] for v in views):.2f} / "
+                f"{max(v['next_handler_cpu_ms_p99'] for v in views):.2f}")
+
+    return ["| pace | robots | finished | p50 (ms) | p99 (ms) | p99 / single | server p99 wall / CPU (ms) |",
+            "|---|---|---|---|---|---|---|",
+            f"| {speed:g}x | 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 | "
+            f"{server('alone-')} |",
+            f"| {speed:g}x | {robots} ({len(groups)} processes) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} | "
+            f"{server('load-')} |",
             f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall, {len(lat)} decisions"]
 
 
@@ -295,7 +304,7 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed, args.alone,
+                print("\n" + "\n".join(load_table(robot, address, http_port, args.load, args.load_fruits, args.speed, args.alone,
                                                  args.procs)))
         finally:
             proc.terminate()
