@@ -77,6 +77,7 @@ def serve(
     from harvestplan.service.web import start_view
 
     token = token or os.environ.get("HARVESTPLAN_TOKEN") or None
+    warm_planners = _warm_names(warm)
     if (tls_cert is None) != (tls_key is None):
         raise HarvestPlanError("TLS needs both --tls-cert and --tls-key")
     tls = None if tls_cert is None or tls_key is None else (_read_bytes(tls_cert, "certificate"), _read_bytes(tls_key, "key"))
@@ -91,7 +92,7 @@ def serve(
         raise HarvestPlanError(f"cannot open the journal {journal}: {exc}; check the path and its folder") from None
     try:
         server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits,
-                                             warm=_warm_names(warm))
+                                             warm=warm_planners)
     except RuntimeError as exc:
         raise HarvestPlanError(f"cannot listen on {address}: {exc}; choose another --address") from None
     view_port = -1
