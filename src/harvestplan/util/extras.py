@@ -8,7 +8,7 @@ writes files and plots. The extras add the rest (pyproject.toml lists them):
   planners and ``harvestplan train``;
 * ``ray``: Ray, for ``harvestplan reproduce --ray``;
 * ``fast``: numba, which compiles the simulator's and planners' kernels; without it the same
-  kernels run as plain Python (``harvestplan.util.jit``), with the same results, about 100x
+  kernels run as plain Python (``harvestplan.util.jit``), with the same results, 10-70x
   slower. ``[all]`` and ``[dev]`` include it, and so does the README's install line.
 """
 

@@ -4,8 +4,8 @@ Every kernel module imports :func:`njit` (and :func:`register_jitable`) from her
 numba. With the ``[fast]`` extra installed (numba) they are numba's own decorators and the
 kernels compile on first use (or load from numba's on-disk cache). Without it, the core install,
 they return the function unchanged, so the same kernel source runs interpreted: same results,
-bit for bit (tests/util/test_jit.py), about 100x slower. This is exactly what numba itself does
-under ``NUMBA_DISABLE_JIT=1``, so a kernel that runs one way runs the other.
+bit for bit (tests/util/test_jit.py), 10-70x slower (benchmarks/bench_jit.py). This is what
+numba itself does under ``NUMBA_DISABLE_JIT=1``, so a kernel that runs one way runs the other.
 
 Why the results agree: the kernels use only what both paths compute alike. Integer and float
 arithmetic is IEEE double either way (numba does not use fast-math here); ``np.random.seed``,
@@ -58,7 +58,7 @@ def _warn_interpreted() -> None:
     if _warned:
         return
     _warned = True
-    _log.warning("%s: the simulator and planners run as plain Python (about 100x slower); "
+    _log.warning("%s: harvestplan's simulator and planners run as plain Python (same results, tens of times slower); "
                  "for the compiled kernels: %s", WHY_INTERPRETED, INSTALL_HINT)
 
 
