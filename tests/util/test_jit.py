@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -123,6 +124,31 @@ def test_warm_up_is_a_no_op_when_interpreted(monkeypatch: pytest.MonkeyPatch) ->
     monkeypatch.setattr(warmup, "_PENDING", [lambda robot, scene: calls.append(scene.name)])
     warmup.warm_up()
     assert calls == [] and warmup._PENDING == []
+
+
+def test_interpreted_random_is_per_thread_and_leaves_numpy_alone() -> None:
+    """Interpreted, krandom draws numpy.random's legacy numbers, one state per thread, the global one untouched."""
+    from harvestplan.util.jit import _PerThreadRandom
+
+    rnd = _PerThreadRandom()
+    np.random.seed(123)
+    before = np.random.get_state()[1].copy()
+
+    def draws() -> list[float]:
+        rnd.seed(5)
+        return [float(rnd.randint(10)) for _ in range(4)] + [rnd.random()]
+
+    rnd.seed(5)
+    mine = [float(rnd.randint(10)) for _ in range(2)]
+    theirs: list[list[float]] = []
+    worker = threading.Thread(target=lambda: theirs.append(draws()))
+    worker.start()
+    worker.join()
+    mine += [float(rnd.randint(10)) for _ in range(2)] + [rnd.random()]  # continues where it was
+    ref = np.random.RandomState(5)
+    expected = [float(ref.randint(10)) for _ in range(4)] + [ref.random_sample()]
+    assert mine == expected and theirs == [expected]
+    assert np.array_equal(np.random.get_state()[1], before)
 
 
 @needs_numba

@@ -61,7 +61,7 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.state import KernelState
-from harvestplan.util.jit import njit
+from harvestplan.util.jit import krandom, njit
 
 NUM_MOVES = 8
 REPAIR_SAMPLES = 6
@@ -72,8 +72,8 @@ BEST_LOOKAHEADS = (6, 3, 0, 1, 2, 4, 9, 12)  # greedy starts of best
 @njit(cache=True)
 def _swap(qf, qa, ql, arms, count, arm_group, reach) -> bool:  # noqa: ANN001
     total = ql.sum()
-    g1, i1 = _entry(ql, np.random.randint(total))
-    g2, i2 = _entry(ql, np.random.randint(total))
+    g1, i1 = _entry(ql, krandom.randint(total))
+    g2, i2 = _entry(ql, krandom.randint(total))
     f1, f2 = qf[g1, i1], qf[g2, i2]
     a1 = qa[g1, i1] if reach[f2, qa[g1, i1]] else _arm_in_group(f2, g1, arms, count, arm_group)
     a2 = qa[g2, i2] if reach[f1, qa[g2, i2]] else _arm_in_group(f1, g2, arms, count, arm_group)
@@ -86,10 +86,10 @@ def _swap(qf, qa, ql, arms, count, arm_group, reach) -> bool:  # noqa: ANN001
 
 @njit(cache=True)
 def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
-    g = np.random.randint(ql.shape[0])
+    g = krandom.randint(ql.shape[0])
     if ql[g] < 2:
         return False
-    i, j = np.random.randint(ql[g]), np.random.randint(ql[g])
+    i, j = krandom.randint(ql[g]), krandom.randint(ql[g])
     if i == j:
         return False
     if i > j:
@@ -98,11 +98,11 @@ def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
         qf[g, i:j + 1] = qf[g, i:j + 1][::-1].copy()
         qa[g, i:j + 1] = qa[g, i:j + 1][::-1].copy()
         return True
-    seg = min(1 + np.random.randint(3), ql[g] - i)
+    seg = min(1 + krandom.randint(3), ql[g] - i)
     sf, sa = qf[g, i:i + seg].copy(), qa[g, i:i + seg].copy()
     for _ in range(seg):
         _remove(qf, qa, ql, g, i)
-    pos = np.random.randint(ql[g] + 1)
+    pos = krandom.randint(ql[g] + 1)
     for s in range(seg):
         _insert(qf, qa, ql, g, pos + s, sf[s], sa[s])
     return True
@@ -121,14 +121,14 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s
         for k in range(samples):
             a, g, i = -1, -1, -1
             if k % 2 == 1:
-                f2 = near[f, np.random.randint(near.shape[1])]
+                f2 = near[f, krandom.randint(near.shape[1])]
                 g, i = locate(qf, ql, f2) if f2 >= 0 else (-1, -1)
                 a = _arm_in_group(f, g, arms, count, arm_group) if g >= 0 else -1
-                i += np.random.randint(2)
+                i += krandom.randint(2)
             if a < 0:
                 a = _random_arm(f, arms, count)
                 g = arm_group[a]
-                i = np.random.randint(ql[g] + 1)
+                i = krandom.randint(ql[g] + 1)
             _insert(qf, qa, ql, g, i, f, a)
             ms = run_plan_from(s, qf, qa, ql, k_max)
             _remove(qf, qa, ql, g, i)
@@ -141,8 +141,8 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s
 def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near) -> int:  # noqa: ANN001
     pos = s.pos
     total = ql.sum()
-    k = min(2 + np.random.randint(3), total)
-    g0, i0 = _entry(ql, np.random.randint(total))
+    k = min(2 + krandom.randint(3), total)
+    g0, i0 = _entry(ql, krandom.randint(total))
     f0 = qf[g0, i0]
     fr = np.empty(total, dtype=np.int64)
     dist = np.empty(total)
@@ -151,7 +151,7 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: i
         for i in range(ql[g]):
             f = qf[g, i]
             fr[j] = f
-            dist[j] = abs(pos[f, 0] - pos[f0, 0]) + abs(pos[f, 2] - pos[f0, 2]) + 0.3 * np.random.random()
+            dist[j] = abs(pos[f, 0] - pos[f0, 0]) + abs(pos[f, 2] - pos[f0, 2]) + 0.3 * krandom.random()
             j += 1
     removed = fr[np.argsort(dist, kind="mergesort")[:k]]  # stable: compiled and interpreted break ties alike
     for r in range(k):
@@ -172,7 +172,7 @@ def _move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: 
     if total == 0:
         return -1
     if kind == 0 or kind == 3:
-        g, i = _entry(ql, np.random.randint(total))
+        g, i = _entry(ql, krandom.randint(total))
         f, a = qf[g, i], qa[g, i]
         if kind == 3:
             b = _arm_in_group(f, g, arms, count, arm_group)
@@ -183,7 +183,7 @@ def _move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: 
         _remove(qf, qa, ql, g, i)
         b = _random_arm(f, arms, count)
         h = arm_group[b]
-        _insert(qf, qa, ql, h, np.random.randint(ql[h] + 1), f, b)
+        _insert(qf, qa, ql, h, krandom.randint(ql[h] + 1), f, b)
         return 0
     if kind == 1:
         return 0 if _swap(qf, qa, ql, arms, count, arm_group, reach) else -1
@@ -203,16 +203,16 @@ def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms,
 
     Returns ``(current makespan, best makespan, kernel evaluations made)``.
     """
-    np.random.seed(seed)
+    krandom.seed(seed)
     evals = 0
     for _ in range(num_moves):
         cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
-        inner = _move(np.random.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, s, k_max, near)
+        inner = _move(krandom.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, s, k_max, near)
         if inner < 0:
             continue
         ms = run_plan_from(s, cf, ca, cl, k_max)
         evals += inner + 1
-        if ms <= cur or (temp > 0 and np.random.random() < math.exp(-(ms - cur) / temp)):
+        if ms <= cur or (temp > 0 and krandom.random() < math.exp(-(ms - cur) / temp)):
             qf[:], qa[:], ql[:] = cf, ca, cl
             cur = ms
             if ms < best - 1e-9:

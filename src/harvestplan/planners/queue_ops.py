@@ -1,14 +1,15 @@
 """In-place edits of kernel-form plan queues (``qf, qa [G, L]``, ``ql [G]``) for the local searches.
 
-Random choices use the kernels' ``np.random`` (seeded by the caller of the batch; numba's own generator
-when compiled, NumPy's global one when interpreted, drawing the same numbers: harvestplan.util.jit).
+Random choices use :data:`harvestplan.util.jit.krandom` (seeded by the caller of the batch: numba's
+per-thread generator when compiled, a per-thread legacy ``RandomState`` drawing the same numbers
+when interpreted).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from harvestplan.util.jit import njit
+from harvestplan.util.jit import krandom, njit
 
 
 @njit(cache=True)
@@ -40,7 +41,7 @@ def _insert(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, g: int, i: int, f: i
 
 @njit(cache=True)
 def _random_arm(f: int, arms: np.ndarray, count: np.ndarray) -> int:
-    return arms[f, np.random.randint(count[f])]
+    return arms[f, krandom.randint(count[f])]
 
 
 @njit(cache=True)
@@ -52,7 +53,7 @@ def _arm_in_group(f: int, g: int, arms: np.ndarray, count: np.ndarray, arm_group
             k += 1
     if k == 0:
         return -1
-    r = np.random.randint(k)
+    r = krandom.randint(k)
     for j in range(count[f]):
         if arm_group[arms[f, j]] == g:
             if r == 0:
@@ -76,9 +77,9 @@ def near_relocate(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, near: np.ndarr
                   count: np.ndarray, arm_group: np.ndarray) -> bool:
     """Move a random pick next to (before or after) one of its fruit's near neighbours, any arm of that group."""
     total = ql.sum()
-    g, i = _entry(ql, np.random.randint(total))
+    g, i = _entry(ql, krandom.randint(total))
     f, a = qf[g, i], qa[g, i]
-    f2 = near[f, np.random.randint(near.shape[1])]
+    f2 = near[f, krandom.randint(near.shape[1])]
     if f2 < 0:
         return False
     _remove(qf, qa, ql, g, i)
@@ -87,7 +88,7 @@ def near_relocate(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, near: np.ndarr
     if b < 0:
         _insert(qf, qa, ql, g, i, f, a)
         return False
-    _insert(qf, qa, ql, h, j + np.random.randint(2), f, b)
+    _insert(qf, qa, ql, h, j + krandom.randint(2), f, b)
     return True
 
 
@@ -95,9 +96,9 @@ def near_relocate(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, near: np.ndarr
 def near_swap(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, near: np.ndarray, reach: np.ndarray) -> bool:
     """Swap a random pick with the pick of one of its fruit's near neighbours (arms kept; both must reach)."""
     total = ql.sum()
-    g, i = _entry(ql, np.random.randint(total))
+    g, i = _entry(ql, krandom.randint(total))
     f = qf[g, i]
-    f2 = near[f, np.random.randint(near.shape[1])]
+    f2 = near[f, krandom.randint(near.shape[1])]
     if f2 < 0:
         return False
     h, j = locate(qf, ql, f2)

@@ -8,14 +8,13 @@ bit for bit (tests/util/test_jit.py), 10-70x slower (benchmarks/bench_jit.py). T
 numba itself does under ``NUMBA_DISABLE_JIT=1``, so a kernel that runs one way runs the other.
 
 Why the results agree: the kernels use only what both paths compute alike. Integer and float
-arithmetic is IEEE double either way (numba does not use fast-math here); ``np.random.seed``,
-``randint`` and ``random`` inside a kernel draw from numba's Mersenne Twister when compiled and
-from NumPy's legacy global one when interpreted, and numba seeds and draws them as NumPy does
-(``init_genrand``, the low bits of each 32-bit output, ``genrand_res53``); sorts that could meet
-ties are stable (``kind="mergesort"``). The one visible difference: interpreted, a kernel's
-``np.random.seed`` reseeds NumPy's global generator (the kernels' own, numba's, when compiled).
-No code outside the kernels draws from that global generator (randomness elsewhere goes through
-explicit ``numpy.random.Generator`` objects).
+arithmetic is IEEE double either way (numba does not use fast-math here); sorts that could meet
+ties are stable (``kind="mergesort"``); and kernels draw random numbers through :data:`krandom`
+(``krandom.seed``, ``randint``, ``random``). Compiled, ``krandom`` is ``numpy.random``, which numba
+replaces by its own Mersenne Twister, one per thread; interpreted, it is one legacy
+``numpy.random.RandomState`` per thread (never NumPy's global one, which a user's script may
+own). numba seeds and draws as NumPy's legacy generator does (``init_genrand``, the low bits of
+each 32-bit output, ``genrand_res53``), so the same seed gives the same numbers either way.
 
 Without numba the first kernel module to load logs one warning (logger ``harvestplan.util.jit``)
 saying so and what to install.
@@ -24,8 +23,11 @@ saying so and what to install.
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Callable
 from typing import Any, TypeVar
+
+import numpy as np
 
 from harvestplan.util.extras import install_hint
 
@@ -98,3 +100,36 @@ def _unchanged(fn: F) -> F:
 def compiled() -> bool:
     """Whether the kernels compile (numba importable and ``NUMBA_DISABLE_JIT`` not set)."""
     return _numba is not None and not _numba.config.DISABLE_JIT
+
+
+class _PerThreadRandom:
+    """``numpy.random``'s legacy ``seed``/``randint``/``random`` on one ``RandomState`` per thread.
+
+    What :data:`krandom` is when the kernels are interpreted: like numba's generator, each thread
+    has its own state, and NumPy's global generator is left alone.
+    """
+
+    def __init__(self) -> None:
+        self._local = threading.local()
+
+    def _state(self) -> np.random.RandomState:
+        state = getattr(self._local, "state", None)
+        if state is None:
+            state = self._local.state = np.random.RandomState()
+        return state
+
+    def seed(self, seed: int) -> None:
+        """Seed this thread's generator (``init_genrand``, as ``numpy.random.seed`` and numba)."""
+        self._state().seed(seed)
+
+    def randint(self, low: int, high: int | None = None) -> Any:  # noqa: ANN401 - what numpy returns
+        """An integer in ``[0, low)`` or ``[low, high)``, as ``numpy.random.randint``."""
+        return self._state().randint(low, high)
+
+    def random(self) -> float:
+        """A float in ``[0, 1)``, as ``numpy.random.random``."""
+        return self._state().random_sample()
+
+
+# the kernels' random numbers (see the module docstring): numba's per-thread generator when compiled
+krandom: Any = np.random if compiled() else _PerThreadRandom()
