@@ -15,10 +15,10 @@ each candidate (candidates are available, so their flag was 0).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from harvestplan.sim.core import OUT_GRASP_END, OUT_NPUSH, OUT_PLACE_END, OUT_PUSH0, PUSH_ARM_X, PUSH_STRIDE, _commit
 from harvestplan.sim.state import FI_INFLIGHT, KernelState, fruit_available
+from harvestplan.util.jit import njit
 
 
 @njit(cache=True)
