@@ -222,7 +222,9 @@ def plan_from_dict(d: object, where: str = "plan") -> Plan:
     if not isinstance(d, dict) or not isinstance(d.get("queues"), list):
         raise PlanError(f"{where} is not a {PLAN_FORMAT} file (needs 'format' and 'queues'); write it with `harvestplan plan`")
     if d.get("format") not in READABLE_FORMATS:
-        raise PlanError(f"{where} has format {d.get('format')!r}; this harvestplan reads {list(READABLE_FORMATS)}")
+        raise PlanError(f"{where} has format {d.get('format')!r}, but this harvestplan reads "
+                        f"{' and '.join(READABLE_FORMATS)} only; write it again with this release "
+                        "(`harvestplan plan`), or open it with the harvestplan release that wrote it")
     queues = []
     for g, q in enumerate(d["queues"]):
         if not isinstance(q, list):
