@@ -129,8 +129,20 @@ class OnlinePlanner(Planner):
 
 
 def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int = 0, k_max: int | None = None,
-               sim: Simulator | None = None) -> PlanResult:
-    """Drive the simulator with an online planner to the end; time only the decisions."""
+               sim: Simulator | None = None, yield_on_pass: bool = False) -> PlanResult:
+    """Drive the simulator with an online planner to the end; time only the decisions.
+
+    Args:
+        planner: Decides whenever a group waits.
+        robot: Robot description.
+        scene: The true scene (the planner sees ``scene.public()``).
+        seed: Seed of the planner's random choices.
+        k_max: Step limit of the simulator made here (ignored when ``sim`` is given).
+        sim: Run this simulator (built on ``robot`` and ``scene``) instead of a new one.
+        yield_on_pass: After a decision the simulator cannot carry out (a pass), the group
+            waits for its next event (:meth:`Simulator.yield_turn`) instead of deciding again
+            at once: continuous platform motion, where a fruit may not be trackable yet.
+    """
     seed, _ = check_solve_args(robot, scene, seed, None)
     rng = np.random.default_rng(seed)
     warm_up()
@@ -144,7 +156,8 @@ def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int 
         t0 = time.perf_counter()
         fruit, arm_local = planner.decide(sim, public, rng)
         calc += time.perf_counter() - t0
-        sim.decide(int(fruit), int(arm_local))
+        if sim.decide(int(fruit), int(arm_local)).passed and yield_on_pass and not sim.done:
+            sim.yield_turn()
     result = sim.result().with_planning_time(calc)
     return PlanResult(planner.name, result, realised_plan(result, robot))
 

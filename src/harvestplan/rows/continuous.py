@@ -16,12 +16,10 @@ arm's reach during tracking) is a pass, after which the group waits for its next
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners.base import OnlinePlanner, Planner
+from harvestplan.planners.base import OnlinePlanner, Planner, run_online
 from harvestplan.robot.description import Robot
 from harvestplan.rows.result import RowResult
 from harvestplan.rows.windows import window_m
@@ -31,13 +29,23 @@ from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import is_picked
 
 
-def moving_scene(robot: Robot, row: Row, speed_mps: float) -> tuple[Scene, float]:
+def moving_scene(robot: Robot, row: Row, speed_mps: float, lead_m: float = 0.0) -> tuple[Scene, float]:
     """The row in the platform frame at time 0, with each fruit's entry into the window as its appear time.
 
-    Returns ``(scene, p0_m)``: ``p0_m`` is the platform's position at time 0 (the window just before the row).
+    Args:
+        robot: The design.
+        row: The row (world frame).
+        speed_mps: Platform speed.
+        lead_m: Length of row already inside the window at time 0 (0: the window just before
+            the row; the window's length: the window over the row's first metre(s), as at
+            stop-and-go's first stop).
+
+    Returns ``(scene, p0_m)``: ``p0_m`` is the platform's position at time 0.
     """
-    _, x_hi = window_m(robot)
-    p0 = -x_hi  # the platform drives into the row: its window's right end at the row's start
+    x_lo, x_hi = window_m(robot)
+    if not 0.0 <= lead_m <= x_hi - x_lo:
+        raise HarvestPlanError(f"lead_m must be in [0, window length {x_hi - x_lo:g} m], got {lead_m}")
+    p0 = -x_hi + lead_m  # the window's right end lead_m into the row
     sc = row.scene
     off = np.array([p0, 0.0, 0.0])
     pos = sc.positions_m - off
@@ -45,7 +53,8 @@ def moving_scene(robot: Robot, row: Row, speed_mps: float) -> tuple[Scene, float
     return Scene(pos, sc.attempts_needed, sc.drop_attempt, appear, sc.observed_m - off, name=f"{row.name}@{speed_mps:g}mps"), p0
 
 
-def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *, seed: int = 0) -> RowResult:
+def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *, seed: int = 0,
+                   lead_m: float = 0.0) -> RowResult:
     """Drive ``row`` at ``speed_mps`` with ``planner`` deciding online (see the module docstring)."""
     if not isinstance(planner, OnlinePlanner):
         raise HarvestPlanError(f"planner {planner.name!r} plans offline; continuous motion needs an online planner "
@@ -56,26 +65,14 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *
     if speed_mps > robot.platform_or_default.v_max_mps:
         raise HarvestPlanError(f"platform speed {speed_mps} m/s exceeds the platform's v_max_mps "
                                f"{robot.platform_or_default.v_max_mps}")
-    scene, p0 = moving_scene(robot, row, speed_mps)
-    rng = np.random.default_rng(seed)
-    public = scene.public()
+    scene, p0 = moving_scene(robot, row, speed_mps, lead_m)
     sim = Simulator(robot, scene, k_max=4 * scene.num_fruits + 2000, platform_speed_mps=speed_mps)
     reachable = int((~sim.unreachable).sum())
-    calc = 0.0
-    t0 = time.perf_counter()
-    planner.begin(robot, public, rng)
-    calc += time.perf_counter() - t0
-    while not sim.done:
-        t0 = time.perf_counter()
-        fruit, arm_local = planner.decide(sim, public, rng)
-        calc += time.perf_counter() - t0
-        if sim.decide(int(fruit), int(arm_local)).passed and not sim.done:
-            sim.yield_turn()
-    res = sim.result()
+    res = run_online(planner, robot, scene, seed=seed, sim=sim, yield_on_pass=True).result
     status = sim.status
     picked = is_picked(status, robot.num_arms)
     assert res.trace is not None
     dropped = int(sum(1 for a in res.trace.attempts if a.dropped))
-    return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps), "start_x_m": float(p0)}, row.num_fruits, reachable,
+    return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps), "lead_m": float(lead_m), "start_x_m": float(p0)}, row.num_fruits, reachable,
                      int(picked.sum()), dropped, res.attempts, res.makespan_s, res.makespan_s,
-                     tuple(float(b) for b in res.arm_busy_s), calc, (), row.scene.positions_m[picked, 0].copy())
+                     tuple(float(b) for b in res.arm_busy_s), res.planning_time_s, (), row.scene.positions_m[picked, 0].copy())
