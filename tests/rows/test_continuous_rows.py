@@ -27,6 +27,17 @@ def test_moving_scene_enters_the_window_in_order(paper, row):
     assert np.allclose(scene.appear_time_s, (x - 1.2) / 0.01)
 
 
+def test_lead_puts_part_of_the_window_over_the_row(paper, row):
+    """With a lead of half the window, fruit in the row's first 0.6 m is in reach at time 0, the rest enters later."""
+    scene, p0 = moving_scene(paper, row, 0.01, lead_m=0.6)
+    assert p0 == pytest.approx(-0.6)
+    x = row.scene.positions_m[:, 0]
+    assert np.all(scene.appear_time_s[x <= 0.6] == 0.0)
+    assert np.allclose(scene.appear_time_s[x > 0.6], (x[x > 0.6] - 0.6) / 0.01)
+    with pytest.raises(HarvestPlanError, match="lead_m"):
+        moving_scene(paper, row, 0.01, lead_m=2.0)
+
+
 def test_continuous_run_accounts_and_repeats(paper, row):
     """Picked fruit lie on the row, no more than the reachable ones; same seed, same run."""
     a = run_continuous(paper, row, get_planner("greedy"), 0.01)
@@ -56,9 +67,12 @@ def test_continuous_needs_an_online_planner_and_a_sane_speed(paper, row):
 
 
 def test_choose_speed_meets_the_target_on_its_segment(paper, row):
-    """The chosen speed is the fastest candidate meeting the target share on the segment."""
+    """The chosen speed is the fastest candidate meeting the target share; candidates bracket the target."""
     sp = choose_speed(paper, row.public(), get_planner("nearest"), target_share=0.8, segment_m=3.0)
     ok = [c for c in sp.candidates if c.share_of_reachable >= 0.8]
-    if ok:
-        assert sp.speed_mps == max(ok, key=lambda c: c.fruit_per_s).speed_mps
-    assert all(0 < c.speed_mps < paper.axis_x.v_max_mps for c in sp.candidates)
+    assert ok and sp.speed_mps == max(ok, key=lambda c: c.fruit_per_s).speed_mps
+    speeds = [c.speed_mps for c in sp.candidates]
+    assert speeds == sorted(speeds) and all(0 < v < paper.axis_x.v_max_mps for v in speeds)
+    assert sp.lead_m == pytest.approx(0.6)
+    shares = [c.share_of_reachable for c in sp.candidates]
+    assert min(shares) < 0.8 <= max(shares)

@@ -45,6 +45,7 @@ def row(
     planner: Annotated[str, typer.Option(help="Planner of every window (see `harvestplan planners`).")] = "greedy",
     mode: Annotated[str, typer.Option(help="Platform motion: stop-and-go or continuous.")] = "stop-and-go",
     speed: Annotated[float, typer.Option(help="Continuous: platform speed (m/s), below the arms' x speed.")] = 0.003,
+    lead: Annotated[float, typer.Option(help="Continuous: share of the window over the row at time 0 (0-1).")] = 0.5,
     step: Annotated[float, typer.Option(help="Stop-and-go: advance by this share of the window (0 < s <= 1).")] = 1.0,
     dwell_cap: Annotated[float, typer.Option(help="Stop taking new picks after this long at a stop (s; inf: none).")] = math.inf,
     target_share: Annotated[float | None, typer.Option(help="Choose the advance rule (or the speed) for this share of reachable fruit.")] = None,
@@ -60,7 +61,7 @@ def row(
     from harvestplan.rows.continuous import run_continuous
     from harvestplan.rows.plot import plot_row
     from harvestplan.rows.tuning import choose_rule, choose_speed
-    from harvestplan.rows.windows import AdvanceRule, run_stop_and_go
+    from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
     from harvestplan.scene.row import orchard_row
     from harvestplan.scene.row_io import load_row
     from harvestplan.scene.row_io import save_row as write_row
@@ -79,16 +80,18 @@ def row(
     pl = get_planner(planner)
     if mode not in ("stop-and-go", "continuous"):
         raise HarvestPlanError(f"unknown mode {mode!r}; choose stop-and-go or continuous")
+    if not 0.0 <= lead <= 1.0:
+        raise HarvestPlanError(f"--lead must be in [0, 1] (share of the window over the row at the start), got {lead}")
     rule = AdvanceRule(step, dwell_cap)
     info: dict = {}
     if mode == "continuous":
         if target_share is not None:
             with console.status("choosing the platform speed on the planner's model of the row"):
-                sp = choose_speed(rb, rw.public(), pl, target_share=target_share, seed=seed)
+                sp = choose_speed(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
             speed = sp.speed_mps
             info["tuning"] = [asdict(c) for c in sp.candidates]
         with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m at {speed:g} m/s with {planner}"):
-            res = run_continuous(rb, rw, pl, speed, seed=seed)
+            res = run_continuous(rb, rw, pl, speed, seed=seed, lead_m=lead * (window_m(rb)[1] - window_m(rb)[0]))
     elif target_share is not None:
         with console.status("choosing the advance rule on the planner's model of the row"):
             tuning = choose_rule(rb, rw.public(), pl, target_share=target_share, seed=seed, time_budget_s=time_budget)

@@ -111,6 +111,7 @@ def run_row_job(job: RowJob) -> dict[str, Any]:
         rec["skipped"] = f"{job.planner} does not support {job.design}: {reason}"
         return rec
     rec["metrics"] = result.to_dict(with_stops=False)
+    rec["model_is_row"] = bool(row.public().scene == row.scene)  # the tuning's runs are then runs of the row itself
     rec["rule"] = rule
     rec["candidates"] = candidates
     rec["wall_s"] = time.perf_counter() - t0
@@ -125,10 +126,10 @@ def _run_mode(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any, d
 
     if job.mode == "continuous":
         sp = choose_speed(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed)
-        result = run_continuous(robot, row, planner, sp.speed_mps, seed=job.planner_seed)
+        result = run_continuous(robot, row, planner, sp.speed_mps, seed=job.planner_seed, lead_m=sp.lead_m)
         cands = [{"speed_mps": c.speed_mps, "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable}
                  for c in sp.candidates]
-        return result, {"speed_mps": sp.speed_mps}, cands
+        return result, {"speed_mps": sp.speed_mps, "lead_m": sp.lead_m}, cands
     tu = choose_rule(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed,
                      time_budget_s=job.time_budget_s)
     result = run_stop_and_go(robot, row, planner, tu.rule, seed=job.planner_seed, time_budget_s=job.time_budget_s)
@@ -185,19 +186,59 @@ def table_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def write_table(rows: list[dict[str, Any]], path: Path) -> None:
-    """Write the sweep table as CSV, atomically."""
+def write_table(rows: list[dict[str, Any]], path: Path, columns: tuple[str, ...] = TABLE_COLUMNS) -> None:
+    """Write a sweep table as CSV, atomically."""
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(TABLE_COLUMNS), lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in r.items()})
     atomic_write_text(path, buf.getvalue())
 
 
+MODE_COLUMNS = ("design", "num_arms", "density_per_m", "layout_seed", "planner", "sg_fruit_per_s", "sg_share_of_reachable",
+                "c_speed_mps", "c_fruit_per_s", "c_share_of_reachable", "matched_speed_mps", "matched_fruit_per_s",
+                "matched_share_of_reachable", "matched_over_sg")
+
+
+def _design_key(rec: dict[str, Any]) -> tuple[Any, ...]:
+    j = rec["job"]
+    return tuple(v for k, v in sorted(j.items()) if k not in ("mode", "target_share", "time_budget_s"))
+
+
+def mode_comparison(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Stop-and-go against continuous motion at the same share picked, per design, orchard and layout.
+
+    For each stop-and-go record with a continuous twin (same job but the mode), the continuous
+    speed is the fastest tried by the twin's tuning whose share of reachable fruit is at least
+    the share stop-and-go reached on the row (the tuning's runs are of the whole row when the
+    planner's model is the row: ``model_is_row``); ``c_*`` is the twin's run at its own target.
+    Empty ``matched_*`` when no tried speed reaches that share.
+    """
+    cont = {_design_key(r): r for r in records if r["job"]["mode"] == "continuous" and "metrics" in r}
+    rows = []
+    for r in records:
+        j = r["job"]
+        twin = cont.get(_design_key(r))
+        if j["mode"] != "stop-and-go" or "metrics" not in r or twin is None:
+            continue
+        sg, c = r["metrics"], twin["metrics"]
+        ok = [x for x in twin.get("candidates", []) if x["share_of_reachable"] >= sg["share_of_reachable"] - 1e-12]
+        best = max(ok, key=lambda x: x["fruit_per_s"]) if ok and twin.get("model_is_row") else None
+        rows.append({"design": j["design"], "num_arms": r["num_arms"], "density_per_m": j["fruits_per_m"],
+                     "layout_seed": j["layout_seed"], "planner": j["planner"], "sg_fruit_per_s": sg["fruit_per_s"],
+                     "sg_share_of_reachable": sg["share_of_reachable"], "c_speed_mps": twin["rule"]["speed_mps"],
+                     "c_fruit_per_s": c["fruit_per_s"], "c_share_of_reachable": c["share_of_reachable"],
+                     "matched_speed_mps": best["speed_mps"] if best else "",
+                     "matched_fruit_per_s": best["fruit_per_s"] if best else "",
+                     "matched_share_of_reachable": best["share_of_reachable"] if best else "",
+                     "matched_over_sg": best["fruit_per_s"] / sg["fruit_per_s"] if best and sg["fruit_per_s"] > 0 else ""})
+    return rows
+
+
 def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_address: str | None = None,
               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """Run ``grid`` (resuming from ``out/jobs.jsonl``), write ``sweep.csv``, the plot and the robot files."""
+    """Run ``grid`` (resuming from ``out/jobs.jsonl``), write ``sweep.csv`` (and ``modes.csv``), the plot and the robot files."""
     from harvestplan.robot.io import save_robot
     from harvestplan.rows.plot import plot_throughput_vs_arms
 
@@ -214,6 +255,9 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
                        runner=run_row_job)
     rows = table_rows(records)
     write_table(rows, out / "sweep.csv")
+    modes = mode_comparison(records)
+    if modes:
+        write_table(modes, out / "modes.csv", MODE_COLUMNS)
     done = [r for r in rows if not r["skipped"]]
     if done:
         plot_throughput_vs_arms(done, out / "throughput_vs_arms.png",

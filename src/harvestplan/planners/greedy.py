@@ -12,7 +12,8 @@ next decision comes then, the **grasp end** is what limits a group's throughput,
 2. ties (within 1 ms) go to the earlier placement end, then to the lower fruit id.
 
 Under continuous platform motion (docs/model.md sec. 9) the candidates whose fruit leaves the
-arm's reach within ``URGENT_S`` are considered first (the rest only when none is urgent).
+arm's reach within ``URGENT_S`` can be considered first (the rest only when none is urgent);
+it is off (0 s): at the same share picked, 30 s cost 5-10 % of the fruit/s (docs/rows.md).
 
 The same rule is an online planner (:class:`GreedyPlanner`, deciding on the live simulator)
 and a whole-plan constructor (:func:`greedy_queues`, used to start searches and to replan).
@@ -37,7 +38,7 @@ from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
 
 TIE_S = 1e-3
-URGENT_S = 30.0  # continuous motion: fruit leaving reach sooner than this goes first
+URGENT_S = 0.0  # continuous motion: fruit leaving reach sooner than this goes first (0: off, docs/rows.md)
 
 
 @njit(cache=True, inline="always")

@@ -105,12 +105,16 @@ def choose_rule(robot: Robot, row: Row, planner: Planner, *, target_share: float
     return Tuning(_pick(cands, target_share), target_share, seg.length_m, tuple(cands))
 
 
-SPEED_FACTORS = (0.5, 0.7, 0.85, 1.0, 1.2, 1.5)
+SPEED_STEP = 1.04  # continuous: neighbouring candidate speeds differ by 4 %
+CURVE_SHARES = (0.85, 0.99)  # the walk goes down to this share and up to this one (or MAX_WALK steps)
+MAX_WALK = 6
+MAX_STEPS = 25  # and never more than this many steps from the first guess
+LEAD_FRACTION = 0.5  # continuous: half the window over the row at time 0
 
 
 @dataclass(frozen=True)
 class SpeedCandidate:
-    """One platform speed tried on the tuning segment, with what it achieved there."""
+    """One platform speed tried on the planner's model of the row, with what it achieved there."""
 
     speed_mps: float
     fruit_per_s: float
@@ -119,40 +123,72 @@ class SpeedCandidate:
 
 @dataclass(frozen=True)
 class SpeedTuning:
-    """The chosen continuous speed and every candidate tried."""
+    """The chosen continuous speed and every candidate tried (ascending speed)."""
 
     speed_mps: float
+    lead_m: float
     target_share: float
     segment_m: float
     candidates: tuple[SpeedCandidate, ...]
 
 
+def _first_guess_mps(robot: Robot, row: Row, planner: Planner, seed: int) -> float:
+    """The speed at which fruit enters the window as fast as the robot picks the row's first window standing still."""
+    x_lo, x_hi = window_m(robot)
+    first = run_stop_and_go(robot, row_prefix(row, x_hi - x_lo), planner, AdvanceRule(), seed=seed)
+    density = max(first.reachable, 1) / min(row.length_m, x_hi - x_lo)
+    return max(first.fruit_per_s, 1e-3) / density
+
+
 def choose_speed(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9,
-                 segment_m: float | None = None, seed: int = 0, factors: Sequence[float] = SPEED_FACTORS) -> SpeedTuning:
+                 segment_m: float | None = None, seed: int = 0, lead_fraction: float = LEAD_FRACTION) -> SpeedTuning:
     """Pick the continuous platform speed for ``row``: the most fruit/s at ``target_share``.
 
-    The first guess is the speed at which fruit enters the window as fast as the robot picks
-    it stop-and-go on the same segment (its fruit/s over the reachable fruit per metre); the
-    candidates are that guess times ``factors`` (below the arms' x speed and the platform's
-    top speed), each run continuously on the planner's model of the segment.
+    Candidates lie on a geometric grid (:data:`SPEED_STEP`) through a first guess (the speed
+    at which fruit enters the window as fast as the robot picks the first window standing
+    still); each is one continuous run of the planner's model of the row (the whole public
+    row by default: one simulator pass, cheap next to stop-and-go's planning of every
+    window). The walk goes to faster speeds until the share falls below
+    ``CURVE_SHARES[0]`` and to slower ones until it reaches ``CURVE_SHARES[1]`` (the target
+    included), at most :data:`MAX_WALK` steps each way beyond the target, so the candidates
+    are also the design's fruit/s-against-share curve. The platform starts with
+    ``lead_fraction`` of the window over the row.
     """
     from harvestplan.rows.continuous import run_continuous
 
     if not 0.0 < target_share <= 1.0:
         raise HarvestPlanError(f"target share must be in (0, 1], got {target_share}")
+    if not 0.0 <= lead_fraction <= 1.0:
+        raise HarvestPlanError(f"lead_fraction must be in [0, 1], got {lead_fraction}")
     x_lo, x_hi = window_m(robot)
-    seg = row_prefix(row, segment_m if segment_m is not None else max(6.0, 4 * (x_hi - x_lo)))
-    base = run_stop_and_go(robot, seg, planner, AdvanceRule(), seed=seed)
-    density = max(base.reachable, 1) / seg.length_m
-    guess = max(base.fruit_per_s, 1e-3) / density
+    seg = row if segment_m is None else row_prefix(row, segment_m)
+    lead_m = lead_fraction * (x_hi - x_lo)
     cap = min(0.95 * robot.axis_x.v_max_mps, robot.platform_or_default.v_max_mps)
-    cands = []
-    for q in factors:
-        v = min(cap, q * guess)
-        if any(abs(c.speed_mps - v) < 1e-12 for c in cands):
-            continue
-        r = run_continuous(robot, seg, planner, v, seed=seed)
-        cands.append(SpeedCandidate(v, r.fruit_per_s, r.share_of_reachable))
+    guess = min(cap, _first_guess_mps(robot, seg, planner, seed))
+    tried: dict[int, SpeedCandidate] = {}
+
+    def trial(k: int) -> SpeedCandidate:
+        if k not in tried:
+            v = min(cap, guess * SPEED_STEP**k)
+            r = run_continuous(robot, seg, planner, v, seed=seed, lead_m=lead_m)
+            tried[k] = SpeedCandidate(v, r.fruit_per_s, r.share_of_reachable)
+        return tried[k]
+
+    lo_share, hi_share = min(CURVE_SHARES[0], target_share), max(CURVE_SHARES[1], target_share)
+    k, walked = 0, 0
+    while trial(k).share_of_reachable >= lo_share and walked < MAX_WALK and tried[k].speed_mps < cap and k < MAX_STEPS:
+        k += 1
+        walked += 1 if tried[k - 1].share_of_reachable < target_share else 0
+    k, walked = 0, 0
+    while trial(k).share_of_reachable < hi_share and walked < MAX_WALK and k > -MAX_STEPS:
+        k -= 1
+        walked += 1 if tried[k + 1].share_of_reachable >= target_share else 0
+    cands = sorted(tried.values(), key=lambda c: c.speed_mps)
+    return SpeedTuning(best_speed(cands, target_share), lead_m, target_share, seg.length_m, tuple(cands))
+
+
+def best_speed(cands: Sequence[SpeedCandidate], target_share: float) -> float:
+    """The speed of the most fruit/s among candidates meeting ``target_share`` (the highest share when none does)."""
     ok = [c for c in cands if c.share_of_reachable >= target_share - 1e-12]
     best = max(ok, key=lambda c: c.fruit_per_s) if ok else max(cands, key=lambda c: (c.share_of_reachable, c.fruit_per_s))
-    return SpeedTuning(best.speed_mps, target_share, seg.length_m, tuple(cands))
+    return best.speed_mps
