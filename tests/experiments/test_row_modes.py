@@ -34,3 +34,14 @@ def test_no_match_when_no_speed_reaches_the_share_or_the_model_is_not_the_row():
     sg = _rec("stop-and-go", 0.25, 0.9)
     (row,) = mode_comparison([sg, _rec("continuous", 0.2, 0.97, rule={"speed_mps": 0.004}, candidates=cands, model_is_row=False)])
     assert row["matched_speed_mps"] == ""
+
+
+def test_mode_curves_plot(tmp_path):
+    """The per-design plot of continuous speeds and stop-and-go points is written."""
+    from harvestplan.rows.plot import plot_mode_curves
+
+    cands = [{"speed_mps": 0.004, "fruit_per_s": 0.20, "share_of_reachable": 0.99},
+             {"speed_mps": 0.005, "fruit_per_s": 0.24, "share_of_reachable": 0.95}]
+    recs = [_rec("stop-and-go", 0.25, 0.94), _rec("continuous", 0.24, 0.95, rule={"speed_mps": 0.005}, candidates=cands)]
+    plot_mode_curves(recs, tmp_path / "modes.png")
+    assert (tmp_path / "modes.png").stat().st_size > 0

@@ -240,7 +240,7 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
               progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """Run ``grid`` (resuming from ``out/jobs.jsonl``), write ``sweep.csv`` (and ``modes.csv``), the plot and the robot files."""
     from harvestplan.robot.io import save_robot
-    from harvestplan.rows.plot import plot_throughput_vs_arms
+    from harvestplan.rows.plot import plot_mode_curves, plot_throughput_vs_arms
 
     out.mkdir(parents=True, exist_ok=True)
     jobs = grid.jobs()
@@ -258,6 +258,7 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
     modes = mode_comparison(records)
     if modes:
         write_table(modes, out / "modes.csv", MODE_COLUMNS)
+        plot_mode_curves(records, out / "modes.png", f"{grid.length_m:g} m rows: continuous speeds tried and stop-and-go")
     done = [r for r in rows if not r["skipped"]]
     if done:
         plot_throughput_vs_arms(done, out / "throughput_vs_arms.png",
