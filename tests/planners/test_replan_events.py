@@ -39,3 +39,15 @@ def test_yield_turn_sleeps_until_the_next_event(paper):
         sim.yield_turn() if sim.available_mask().sum() == 0 else sim.decide(*map(int, np.argwhere(sim.available_mask())[0]))
     res = sim.result()
     assert res.picked == 3 and res.remaining == 0
+
+
+def test_two_groups_that_both_yield_sleep_until_the_next_detection(paper):
+    """Both groups yielding at one instant do not wake each other every microsecond: the next wake is the detection."""
+    pos = np.array([[0.3, 0.1, 1.8], [0.4, 0.1, 0.3], [0.5, 0.1, 1.0]])
+    sim = Simulator(paper, Scene(pos, appear_time_s=np.array([0.0, 0.0, 30.0])))
+    sim.yield_turn()  # upper group, t = 0: the lower one decides at the same instant, so it wakes just after
+    assert sim.deciding_group == 1 and sim.now_s == 0.0
+    sim.yield_turn()  # the lower group yields too: the upper group's wake-up is no event, it sleeps to t = 30 s
+    assert sim.deciding_group == 0 and 0.0 < sim.now_s < 1e-3
+    sim.yield_turn()
+    assert sim.now_s == 30.0 and sim.steps == 0

@@ -107,7 +107,7 @@ def run_row_job(job: RowJob) -> dict[str, Any]:
     try:
         result, rule, candidates = _run_mode(job, robot, row, planner)
     except HarvestPlanError as exc:
-        reason = re.sub(r"policy \S+ was", "its policy was", str(exc))
+        reason = re.sub(r"policy \S+ (was|cannot)", r"its policy \1", str(exc))  # no machine paths in the table
         rec["skipped"] = f"{job.planner} does not support {job.design}: {reason}"
         return rec
     rec["metrics"] = result.to_dict(with_stops=False)

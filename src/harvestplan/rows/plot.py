@@ -113,20 +113,25 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
     done = [r for r in records if "metrics" in r]
     designs = list(dict.fromkeys(r["job"]["design"] for r in done))
     densities = sorted({float(r["job"]["fruits_per_m"]) for r in done})
+    planners = sorted({str(r["job"]["planner"]) for r in done})
+    lines, marks = ("-", "--", ":", "-."), ("o", "^", "s", "D")
     cols = min(4, max(1, len(designs)))
     rows = -(-len(designs) // cols) if designs else 1
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.9 * rows), squeeze=False, sharex=True)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.9 * rows + 0.6), squeeze=False, sharex=True)
     cmap = plt.get_cmap("viridis")
+
+    def colour(d: float) -> Any:
+        return cmap(0.85 * densities.index(d) / max(1, len(densities) - 1))
+
     for ax, design in zip(axes.flat, designs, strict=False):
         for r in (r for r in done if r["job"]["design"] == design):
-            d = float(r["job"]["fruits_per_m"])
-            colour = cmap(0.85 * densities.index(d) / max(1, len(densities) - 1))
+            c, p = colour(float(r["job"]["fruits_per_m"])), planners.index(str(r["job"]["planner"])) % 4
             if r["job"]["mode"] == "continuous":
-                c = sorted(r.get("candidates", []), key=lambda x: x["share_of_reachable"])
-                ax.plot([x["share_of_reachable"] for x in c], [x["fruit_per_s"] for x in c], "-", color=colour, lw=1, alpha=0.8)
+                cs = sorted(r.get("candidates", []), key=lambda x: x["speed_mps"])
+                ax.plot([x["share_of_reachable"] for x in cs], [x["fruit_per_s"] for x in cs], lines[p], color=c, lw=1, alpha=0.8)
             else:
                 m = r["metrics"]
-                ax.plot(m["share_of_reachable"], m["fruit_per_s"], "o", color=colour, ms=5, mec="black", mew=0.5)
+                ax.plot(m["share_of_reachable"], m["fruit_per_s"], marks[p], color=c, ms=5, mec="black", mew=0.5)
         ax.set_title(design, fontsize=9)
         ax.set_xlim(0.75, 1.01)  # the walk's fastest speeds go lower; the comparison lives above 75 %
         ax.grid(alpha=0.3)
@@ -136,13 +141,13 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
         ax.set_xlabel("share of reachable picked", fontsize=8)
     for ax in axes[:, 0]:
         ax.set_ylabel("fruit/s", fontsize=8)
-    handles = [plt.Line2D([], [], color=cmap(0.85 * i / max(1, len(densities) - 1)), label=f"{d:g} fruit/m")
-               for i, d in enumerate(densities)]
-    handles += [plt.Line2D([], [], color="grey", label="continuous (speeds tried)"),
-                plt.Line2D([], [], color="grey", marker="o", ls="", mec="black", label="stop-and-go (tuned rule)")]
-    fig.legend(handles=handles, loc="lower right", fontsize=7)
+    handles = [plt.Line2D([], [], color=colour(d), lw=4, label=f"{d:g} fruit/m") for d in densities]
+    for i, p in enumerate(planners):
+        handles += [plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds tried)"),
+                    plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {p}")]
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), fontsize=7)
     fig.suptitle(title or "fruit/s against share picked: continuous speeds and stop-and-go", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.6 / (2.9 * rows + 0.6) + 0.02, 1, 1))
     if path is not None:
         save_figure(fig, path)
     return fig

@@ -32,6 +32,7 @@ from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
 from harvestplan.util.validate import is_exact_int
 
 K_MAX = 2000  # MODEL.md sec. 5, eq. 7
+YIELD_BUMP_S = 1e-6  # a group that yields while another decides at the same instant wakes this much later
 
 
 def step_limit(scene: Scene) -> int:
@@ -167,6 +168,7 @@ class Simulator:
         self.state: KernelState = ks.initial_state(self.rp, self.pos, self.need, self.drop, self.appear, self.reach,
                                                    self.grp_off, self.arm_group, self._home_x, self._home_z)
         self.trace = Trace.for_robot(self.robot) if self.record_trace else None
+        self._yield_s = np.full(self.num_groups, -np.inf)  # per group, when it last yielded (yield_turn)
         self._deciding = self._advance()
 
     def _advance(self, g: int | None = None) -> int:
@@ -318,13 +320,18 @@ class Simulator:
             raise InvalidDecisionError("the episode is over; call reset() first")
         g, t = self._deciding, self.now_s
         grp_f, grp_i = self.state.grp_f, self.state.grp_i
-        others = [float(grp_f[h, ks.GF_FREE]) for h in range(self.num_groups) if h != g and grp_i[h, ks.GI_DONE] == 0]
+        ys = self._yield_s
+        # another group's wake-up just after its own yield is no event (else two groups that both have
+        # nothing they can do now wake each other every microsecond until the step limit)
+        others = [float(grp_f[h, ks.GF_FREE]) for h in range(self.num_groups) if h != g and grp_i[h, ks.GI_DONE] == 0
+                  and not float(grp_f[h, ks.GF_FREE]) <= ys[h] + YIELD_BUMP_S + EPS]
+        ys[g] = t
         arms = self.group_arms(g)
         open_ = ~ks.is_finished(ks.statuses(self.state), self.num_arms)
         late = self.appear[(self.appear > t + EPS) & open_ & self.reach[:, arms.start:arms.stop].any(axis=1)]
         later = [x for x in others if x > t + EPS] + [float(x) for x in late if np.isfinite(x)]
         if any(x <= t + EPS for x in others):
-            grp_f[g, ks.GF_FREE] = t + 1e-6
+            grp_f[g, ks.GF_FREE] = t + YIELD_BUMP_S
         elif later:
             grp_f[g, ks.GF_FREE] = min(later)
         else:
@@ -397,6 +404,7 @@ class Simulator:
             raise InvalidDecisionError("this snapshot's state has other sizes (another number of fruits or arms); restore it "
                                        "on a simulator of the same scene (or its public view)")
         self.state = ks.with_dynamic_copies(self.state, snap.arrays)
+        self._yield_s = np.full(self.num_groups, -np.inf)
         self._deciding = snap.deciding
         self.trace = None if snap.trace is None else snap.trace.copy()
 
