@@ -28,12 +28,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 PRUNE_EPS_S = 1e-9
 
@@ -331,8 +331,8 @@ def frontier_bound(depth: int, opt_lb: np.ndarray, opt_n: np.ndarray, opt_ptr: n
     return lb
 
 
-def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (imported lazily: no cycle)
-    """Compile the search kernels on a small state (see :mod:`harvestplan.planners.warmup`)."""
+def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (planners.state is not imported here)
+    """Compile the search kernels on a small state (``planners/exact.py`` registers it, :mod:`harvestplan.planners.warmup`)."""
     root = state.kernel
     s = new_search(root, np.inf)
     w, tail = fruit_times(root.pos, root.rp)
