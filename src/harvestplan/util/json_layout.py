@@ -73,11 +73,11 @@ def _capped(value: Any, room: int) -> str | None:
     parts, used = [], 2
     for key, member in pairs:
         head = _key(key) + ": " if is_dict else ""
-        text = _capped(member, room - used - len(head))
-        if text is None:
+        member_text = _capped(member, room - used - len(head))
+        if member_text is None:
             return None
-        parts.append(head + text)
-        used += len(head) + len(text) + 2
+        parts.append(head + member_text)
+        used += len(head) + len(member_text) + 2
         if used > room + 2:  # the last member needs no ", "
             return None
     body = ", ".join(parts)
