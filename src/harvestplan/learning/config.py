@@ -312,7 +312,9 @@ def _preset_dict(name: str) -> dict[str, Any]:
                 ]}
     if name == "cpu":
         # <= 90 min on 2 cores: behaviour cloning of the LNS search's plans (about 15 min to record
-        # 900 plans at 1 s each, 5 min to fit), then PPO fine-tuning through a short curriculum.
+        # 900 plans at 1 s each, 5-10 min to fit), then PPO fine-tuning through a short curriculum. The
+        # shipped policy is step 180 k (the best evaluation) of this recipe run with a 600 k-step last stage,
+        # whose later evaluations only got worse (127.0 at 620 k against 125.5): the last stage stops at 200 k.
         return {"preset": "cpu", "eval_every_steps": 20_000, "checkpoint_every_steps": 20_000, "eval_scenes": 16,
                 # gamma 1: the undiscounted return is -0.1 * makespan (+ bonuses), the objective itself; with
                 # Table 1's 0.95 the fine-tuning drifted from the cloned plans toward myopic (greedy-like) choices
@@ -322,7 +324,7 @@ def _preset_dict(name: str) -> dict[str, Any]:
                 "stages": [
                     {"name": "fixed-50", "mode": "fixed", "steps": 10_000, "min_fruits": 50, "max_fruits": 50},
                     {"name": "varying-counts", "mode": "counts", "steps": 10_000, "min_fruits": 20, "max_fruits": 50},
-                    {"name": "random", "mode": "random", "steps": 600_000, "min_fruits": 20, "max_fruits": 50,
+                    {"name": "random", "mode": "random", "steps": 180_000, "min_fruits": 20, "max_fruits": 50,
                      "scene_kind": "mixed", "p_two_attempts": 0.1},
                 ]}
     if name == "cpu-expert":

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from harvestplan.errors import PolicyFileError
+from harvestplan.learning.fast_net import CompiledFruitNet, compiled_available
 from harvestplan.learning.features import FeatureLayout, ObservationEncoder, transfer_problem
 from harvestplan.planners.base import OnlinePlanner
 from harvestplan.robot.description import Robot
@@ -98,6 +99,8 @@ class PolicyRunner:
         self.M = int(lay["max_arms"])  # arm slots of the policy's layout (a robot may have fewer)
         self._layout = FeatureLayout(self.n_max, int(lay["num_groups"]), int(lay["num_arms"]), self.M)
         self._enc: dict[int, ObservationEncoder] = {}
+        self._compiled: tuple[int, CompiledFruitNet] | None = None  # (weights version, compiled copy)
+        self._params: list[Any] | None = None
 
     @classmethod
     def from_file(cls, path: str | Path, robot: Robot) -> PolicyRunner:
@@ -124,10 +127,57 @@ class PolicyRunner:
             enc = self._enc[num_fruits] = ObservationEncoder(self.robot, max(num_fruits, 1), self._layout)
         return enc
 
+    def _compiled_net(self) -> CompiledFruitNet | None:
+        """The compiled forward of the per-fruit net, rebuilt when its weights changed (None: use PyTorch)."""
+        if self.network != "fruit_attention" or not compiled_available():
+            return None
+        if self._params is None:
+            self._params = list(self.policy.fruit_net.parameters())
+        version = sum([p._version for p in self._params])  # bumped by every in-place update (optimizer, loading)
+        if self._compiled is None or self._compiled[0] != version:
+            self._compiled = (version, CompiledFruitNet(self.policy.fruit_net))
+        return self._compiled[1]
+
+    def _rows(self, tok: np.ndarray, n: int, G: int) -> np.ndarray:
+        """Token rows the network sees: the active fruits, the most urgent ``max_tokens`` of them (:meth:`_pruned_logits`)."""
+        rows = np.flatnonzero((tok[:n, 0] > 0.5) & (tok[:n, 1] < 0.5))
+        K = self.max_tokens
+        if K is None or len(rows) <= K:
+            return rows
+        t = tok[rows]
+        p0 = self._layout.pair_offset
+        pair = t[:, p0:p0 + self.M * 5].reshape(len(rows), self.M, 5)
+        grasp_end = np.where(pair[..., 0] > 0.5, pair[..., 2], np.inf).min(axis=1)
+        appr = np.where(t[:, 8:8 + G] > 0.5, t[:, 8 + G:8 + 2 * G], np.inf).min(axis=1)
+        score = np.where(np.isfinite(grasp_end), grasp_end, 1e6 + appr)
+        return rows[np.argsort(score, kind="stable")[:K]]
+
+    def _logits_compiled(self, fast: CompiledFruitNet, sims: list[Simulator], observed_m: np.ndarray) -> np.ndarray:
+        """:meth:`logits` through the compiled forward, one state at a time on its own active tokens."""
+        n = sims[0].num_fruits
+        enc = self.encoder(n)
+        out = np.full((len(sims), n, self.M), -np.inf)
+        for i, s in enumerate(sims):
+            tok, glob = enc.encode_parts(s, observed_m)
+            rows = self._rows(tok, n, enc.layout.num_groups)
+            if len(rows):
+                out[i, rows] = fast.logits(tok, rows, glob)
+            if s.done:
+                out[i] = -np.inf
+            else:
+                m = s.available_mask()
+                o = out[i, :, : m.shape[1]]
+                o[~m] = -np.inf
+                out[i, :, m.shape[1]:] = -np.inf
+        return out.reshape(len(sims), n * self.M)
+
     def logits(self, sims: list[Simulator], observed_m: np.ndarray) -> np.ndarray:
         """Masked logits ``[len(sims), n * M]`` (``-inf`` where unavailable) for sims of one scene."""
         import torch as th
 
+        fast = self._compiled_net()
+        if fast is not None:
+            return self._logits_compiled(fast, sims, observed_m)
         n = sims[0].num_fruits
         enc = self.encoder(n)
         lay = enc.layout
