@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
@@ -55,10 +54,14 @@ from harvestplan.planners.queue_ops import (
 )
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
+from harvestplan.planners.warmup import register_warm_up
+from harvestplan.robot.description import Robot
+from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
 from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.state import KernelState
+from harvestplan.util.jit import njit
 
 NUM_MOVES = 8
 REPAIR_SAMPLES = 6
@@ -150,7 +153,7 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: i
             fr[j] = f
             dist[j] = abs(pos[f, 0] - pos[f0, 0]) + abs(pos[f, 2] - pos[f0, 2]) + 0.3 * np.random.random()
             j += 1
-    removed = fr[np.argsort(dist)[:k]]
+    removed = fr[np.argsort(dist, kind="mergesort")[:k]]  # stable: compiled and interpreted break ties alike
     for r in range(k):
         for g in range(ql.shape[0]):
             for i in range(ql[g]):
@@ -352,3 +355,11 @@ class BestPlanner(LNSPlanner):
             plan, _ = planner.plan_state(state, rng, sub)
             cands.append(plan.to_arrays())
         return min(cands, key=lambda q: state.makespan(*q))
+
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile the local search's kernels (:mod:`harvestplan.planners.warmup`)."""
+    state = PlanningState.from_scene(robot, scene)
+    qf, qa, ql, _ = greedy_portfolio(state, (6,))
+    improve(state, qf, qa, ql, np.random.default_rng(0), MaxIterations(1), batch=8)
