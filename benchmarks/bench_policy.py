@@ -17,18 +17,16 @@ rows (they do not depend on the policy).
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import os
-import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
 from harvestplan.learning.curriculum import held_out_scenes  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
@@ -118,9 +116,7 @@ def gap(a: float, b: float) -> str:
 def markdown(rows: dict, lat: dict, thr: dict, args: argparse.Namespace, meta: dict) -> str:
     """The ``## PPO policy`` section."""
     names = list(next(iter(rows.values())))
-    lines = [SECTION, "", f"Measured {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC on {platform.node()} "
-             f"({platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, shared), Python {platform.python_version()}.",
-             "Command: `python " + " ".join(sys.argv) + "`.",
+    lines = [SECTION, "", *measured_header(),
              f"Policy: `{meta.get('policy')}` ({meta.get('network')}, trained {meta.get('step')} PPO steps; "
              "docs/learning.md). Held-out uniform scenes, seeds 2,000,000 + i; dynamic = the same layouts with "
              "`with_retries(p=0.2)`. Means over the scenes; calc = planning time per scene.", ""]
@@ -138,16 +134,6 @@ def markdown(rows: dict, lat: dict, thr: dict, args: argparse.Namespace, meta: d
               "Training throughput (MaskablePPO rollout + update, cpu-preset settings, one thread): " +
               ", ".join(f"{k} {v:.0f} env steps/s" for k, v in thr.items()) + ".", ""]
     return "\n".join(lines)
-
-
-def write_section(path: Path, text: str) -> None:
-    """Replace (or append) the PPO section of docs/benchmarks.md, keeping every other section."""
-    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n"
-    if SECTION in old:
-        head, _, rest = old.partition(SECTION)
-        nxt = rest.find("\n## ")
-        old = head.rstrip("\n") + "\n\n" + (rest[nxt + 1:] if nxt >= 0 else "")
-    path.write_text(old.rstrip("\n") + "\n\n" + text, encoding="utf-8")
 
 
 def main() -> None:
@@ -188,18 +174,14 @@ def main() -> None:
         rows[k].update(base[k])
     lat = latency_50(a.policy, a.scenes)
     thr = throughput()
-    from harvestplan.learning.policy_io import load_policy_file
-    from harvestplan.learning.policy_planner import shipped_policy_path
-
-    stem = Path(a.policy) if a.policy else shipped_policy_path()
-    m = load_policy_file(stem).meta
+    stem, m = policy_meta(a.policy)
     meta = {"policy": str(stem.name), "network": m.get("network"), "step": m.get("step")}
     text = markdown(rows, lat, thr, a, meta)
     print(text)
     if a.json:
         Path(a.json).write_text(json.dumps({"rows": rows, "latency": lat, "throughput": thr, "meta": meta}, indent=1))
     if a.write_docs:
-        write_section(Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md", text)
+        write_section(SECTION, text)
 
 
 if __name__ == "__main__":

@@ -27,10 +27,8 @@ families`` section of docs/benchmarks.md.
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -38,6 +36,7 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
 from harvestplan.planners.registry import get_planner  # noqa: E402
 from harvestplan.robot.description import Robot  # noqa: E402
@@ -156,11 +155,8 @@ def _mean(xs: list[dict], k: str = "makespan_s") -> float:
 
 def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) -> str:
     """The docs section."""
-    now = dt.datetime.now(dt.timezone.utc)
-    lines = [SECTION, "", f"Measured {now:%Y-%m-%d %H:%M} UTC on {platform.node()} ({platform.machine()}, "
-             f"{os.cpu_count()} CPUs, **shared: measured under load by other jobs**, so wall-clock budgets buy "
-             f"fewer moves and planning times are inflated), Python {platform.python_version()}.",
-             "Command: `python " + " ".join(sys.argv) + "`.",
+    lines = [SECTION, "", *measured_header("**shared: measured under load by other jobs**, so wall-clock budgets buy "
+                                           "fewer moves and planning times are inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
              f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. long = `best` with {args.long_s:g} s "
              f"(at least the best plan seen); LB = CP-SAT's proven bound ({args.lb_s:g} s). Means over scenes.", "",
@@ -196,16 +192,6 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     return "\n".join(lines) + "\n"
 
 
-def write_section(path: Path, text: str) -> None:
-    """Replace (or append) this benchmark's section of docs/benchmarks.md, keeping the others."""
-    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n"
-    if SECTION in old:
-        head, _, rest = old.partition(SECTION)
-        nxt = rest.find("\n## ")
-        old = head.rstrip("\n") + "\n\n" + (rest[nxt + 1:] if nxt >= 0 else "")
-    path.write_text(old.rstrip("\n") + "\n\n" + text, encoding="utf-8")
-
-
 def main() -> None:
     """Command-line entry."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -223,11 +209,8 @@ def main() -> None:
     if a.quick:
         a.sizes, a.scenes, a.long_s, a.lb_s, a.random_robots = "25,50", 1, 6.0, 2.0, 1
     a.sizes = [int(s) for s in str(a.sizes).split(",")]
-    from harvestplan.learning.policy_io import load_policy_file
-    from harvestplan.learning.policy_planner import shipped_policy_path
-
-    stem = Path(a.policy) if a.policy else shipped_policy_path()
-    seen = trained_families(load_policy_file(stem).meta)
+    stem, meta = policy_meta(a.policy)
+    seen = trained_families(meta)
     if seen & set(HELD_OUT) or not set(HELD_OUT) <= set(FAMILY_NAMES):
         sys.exit(f"error: policy {stem.name} was trained on {sorted(seen & set(HELD_OUT))}: not held out")
     run = Runner(Path(a.cache) if a.cache else None, a.policy)
@@ -236,7 +219,7 @@ def main() -> None:
     text = markdown(rows, robots, a, stem.name)
     print(text)
     if a.write_docs:
-        write_section(Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md", text)
+        write_section(SECTION, text)
 
 
 if __name__ == "__main__":

@@ -22,12 +22,12 @@ the ``ppo`` plans are the same.
 
 from __future__ import annotations
 
-import importlib.util
 import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
+
+from harvestplan.util.jit import compiled, njit
 
 if TYPE_CHECKING:
     from harvestplan.learning.extractors import FruitAttentionNet
@@ -128,60 +128,50 @@ def _attention(qkv: np.ndarray, heads: int, out: np.ndarray) -> None:
 
 
 @njit(cache=True, fastmath=True)
-def _forward(tok: np.ndarray, rows: np.ndarray, glob: np.ndarray, emb_w: np.ndarray, emb_b: np.ndarray,
-             glob_w: np.ndarray, glob_b: np.ndarray, ln1: np.ndarray, qkv_w: np.ndarray, qkv_b: np.ndarray,
-             o_w: np.ndarray, o_b: np.ndarray, ln2: np.ndarray, ff1_w: np.ndarray, ff1_b: np.ndarray,
-             ff2_w: np.ndarray, ff2_b: np.ndarray, lnf: np.ndarray, eps: np.ndarray, heads: int, p0: int, pf: int,
-             hx_w: np.ndarray, hp_w: np.ndarray, ha_w: np.ndarray, h_b: np.ndarray, out_w: np.ndarray,
-             out_b: float, logits: np.ndarray) -> None:
-    """Logits ``[len(rows), A]`` of the tokens ``tok[rows]`` (float64 features, cast to float32 as the net does)."""
-    k = rows.shape[0]
-    fdim = tok.shape[1]
-    d = emb_w.shape[1]
-    n_layers = qkv_w.shape[0]
-    t32 = np.empty((k, fdim), np.float32)
+def _add_into(x: np.ndarray, y: np.ndarray, relu: bool) -> None:
+    """``x += y`` row-wise (``y`` may have one row, broadcast); ``relu``: then ``x = max(x, 0)``."""
+    k, d = x.shape
+    one = y.shape[0] == 1
     for i in range(k):
-        for c in range(fdim):
-            t32[i, c] = np.float32(tok[rows[i], c])
-    g32 = np.empty((1, glob.shape[0]), np.float32)
-    for c in range(glob.shape[0]):
-        g32[0, c] = np.float32(glob[c])
-    gv = np.empty((1, d), np.float32)
-    _linear(g32, glob_w, glob_b, gv)
-    x = np.empty((k, d), np.float32)
-    _linear(t32, emb_w, emb_b, x)
-    for i in range(k):
+        r = 0 if one else i
         for j in range(d):
-            x[i, j] += gv[0, j]
+            v = x[i, j] + y[r, j]
+            x[i, j] = max(v, np.float32(0.0)) if relu else v
+
+
+@njit(cache=True, fastmath=True)
+def _block(x: np.ndarray, layer: int, ln1: np.ndarray, qkv_w: np.ndarray, qkv_b: np.ndarray, o_w: np.ndarray,
+           o_b: np.ndarray, ln2: np.ndarray, ff1_w: np.ndarray, ff1_b: np.ndarray, ff2_w: np.ndarray,
+           ff2_b: np.ndarray, eps: np.ndarray, heads: int) -> None:
+    """One pre-norm transformer layer on ``x [k, d]`` in place: ``x += SA(LN1(x)); x += FF(LN2(x))``."""
+    k, d = x.shape
     h = np.empty((k, d), np.float32)
     qkv = np.empty((k, 3 * d), np.float32)
     att = np.empty((k, d), np.float32)
-    tmp = np.empty((k, d), np.float32)
     ff = np.empty((k, ff1_w.shape[2]), np.float32)
-    for layer in range(n_layers):
-        _layer_norm(x, ln1[layer, 0], ln1[layer, 1], eps[layer, 0], h)
-        _linear(h, qkv_w[layer], qkv_b[layer], qkv)
-        _attention(qkv, heads, att)
-        _linear(att, o_w[layer], o_b[layer], tmp)
-        for i in range(k):
-            for j in range(d):
-                x[i, j] += tmp[i, j]
-        _layer_norm(x, ln2[layer, 0], ln2[layer, 1], eps[layer, 1], h)
-        _linear(h, ff1_w[layer], ff1_b[layer], ff)
-        for i in range(k):
-            for j in range(ff.shape[1]):
-                ff[i, j] = max(ff[i, j], np.float32(0.0))
-        _linear(ff, ff2_w[layer], ff2_b[layer], tmp)
-        for i in range(k):
-            for j in range(d):
-                x[i, j] += tmp[i, j]
-    _layer_norm(x, lnf[0], lnf[1], eps[n_layers, 0], h)
+    zero = np.zeros((1, ff.shape[1]), np.float32)
+    _layer_norm(x, ln1[layer, 0], ln1[layer, 1], eps[layer, 0], h)
+    _linear(h, qkv_w[layer], qkv_b[layer], qkv)
+    _attention(qkv, heads, att)
+    _linear(att, o_w[layer], o_b[layer], h)
+    _add_into(x, h, False)
+    _layer_norm(x, ln2[layer, 0], ln2[layer, 1], eps[layer, 1], h)
+    _linear(h, ff1_w[layer], ff1_b[layer], ff)
+    _add_into(ff, zero, True)
+    _linear(ff, ff2_w[layer], ff2_b[layer], h)
+    _add_into(x, h, False)
+
+
+@njit(cache=True, fastmath=True)
+def _pair_head(h: np.ndarray, t32: np.ndarray, p0: int, pf: int, hx_w: np.ndarray, hp_w: np.ndarray,
+               ha_w: np.ndarray, h_b: np.ndarray, out_w: np.ndarray, out_b: float, logits: np.ndarray) -> None:
+    """``logits[i, a] = w2 . relu(Wx h_i + Wp pair_ia + Wa e_a + b1) + b2`` (the pair head, split by input block)."""
+    k = h.shape[0]
     dh = h_b.shape[0]
     base = np.empty((k, dh), np.float32)
     _linear(h, hx_w, h_b, base)
-    n_arms = ha_w.shape[0]
     for i in range(k):
-        for a in range(n_arms):
+        for a in range(ha_w.shape[0]):
             acc = np.float32(out_b)
             for j in range(dh):
                 z = base[i, j] + ha_w[a, j]
@@ -192,9 +182,37 @@ def _forward(tok: np.ndarray, rows: np.ndarray, glob: np.ndarray, emb_w: np.ndar
             logits[i, a] = acc
 
 
+@njit(cache=True, fastmath=True)
+def _forward(tok: np.ndarray, rows: np.ndarray, glob: np.ndarray, emb_w: np.ndarray, emb_b: np.ndarray,
+             glob_w: np.ndarray, glob_b: np.ndarray, ln1: np.ndarray, qkv_w: np.ndarray, qkv_b: np.ndarray,
+             o_w: np.ndarray, o_b: np.ndarray, ln2: np.ndarray, ff1_w: np.ndarray, ff1_b: np.ndarray,
+             ff2_w: np.ndarray, ff2_b: np.ndarray, lnf: np.ndarray, eps: np.ndarray, heads: int, p0: int, pf: int,
+             hx_w: np.ndarray, hp_w: np.ndarray, ha_w: np.ndarray, h_b: np.ndarray, out_w: np.ndarray,
+             out_b: float, logits: np.ndarray) -> None:
+    """Logits ``[len(rows), A]`` of the tokens ``tok[rows]`` (float64 features, cast to float32 as the net does)."""
+    k = rows.shape[0]
+    t32 = np.empty((k, tok.shape[1]), np.float32)
+    for i in range(k):
+        for c in range(tok.shape[1]):
+            t32[i, c] = np.float32(tok[rows[i], c])
+    g32 = np.empty((1, glob.shape[0]), np.float32)
+    for c in range(glob.shape[0]):
+        g32[0, c] = np.float32(glob[c])
+    gv = np.empty((1, emb_w.shape[1]), np.float32)
+    _linear(g32, glob_w, glob_b, gv)
+    x = np.empty((k, emb_w.shape[1]), np.float32)
+    _linear(t32, emb_w, emb_b, x)
+    _add_into(x, gv, False)
+    for layer in range(qkv_w.shape[0]):
+        _block(x, layer, ln1, qkv_w, qkv_b, o_w, o_b, ln2, ff1_w, ff1_b, ff2_w, ff2_b, eps, heads)
+    h = np.empty_like(x)
+    _layer_norm(x, lnf[0], lnf[1], eps[qkv_w.shape[0], 0], h)
+    _pair_head(h, t32, p0, pf, hx_w, hp_w, ha_w, h_b, out_w, out_b, logits)
+
+
 def compiled_available() -> bool:
-    """True when numba compiles the forward (without it, the planners run the PyTorch net)."""
-    return importlib.util.find_spec("numba") is not None
+    """True when numba compiles the forward (:func:`harvestplan.util.jit.compiled`); else the planners run PyTorch."""
+    return compiled()
 
 
 class CompiledFruitNet:
