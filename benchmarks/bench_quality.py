@@ -83,6 +83,7 @@ class Runner:
         self.path = cache
         self.data = json.loads(cache.read_text()) if cache and cache.exists() else {}
         self.pol = {"policy": policy} if policy else {}
+        self.warmed: set[str] = set()
 
     def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None) -> dict:  # noqa: ANN001
         if key in self.data:
@@ -94,6 +95,9 @@ class Runner:
             out = {"makespan_s": float(lower_bound(robot, scene.public(), time_limit_s=opts["lb_s"]).lower_bound_s)}
         else:
             p = get_planner(planner, **({**self.pol, **(opts or {})} if learned else (opts or {})))
+            if planner not in self.warmed:  # the first run of a planner loads and compiles (not planning time)
+                p.solve(robot, make_scene(robot, 10, np.random.default_rng(0)), seed=0)
+                self.warmed.add(planner)
             c0 = time.process_time()
             res = p.solve(robot, scene, seed=0).result
             out = {"makespan_s": res.makespan_s, "remaining": res.remaining, "calc_s": res.planning_time_s,

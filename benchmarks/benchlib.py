@@ -32,14 +32,17 @@ def measured_header(note: str = "shared") -> list[str]:
 
 
 def write_section(section: str, text: str, path: Path = DOCS) -> None:
-    """Replace the section headed ``section`` of ``path`` with ``text`` (append it when absent), others kept."""
+    """Replace the section headed ``section`` of ``path`` with ``text`` in place (append it when absent), others kept."""
     old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n"
-    if section in old:
+    if section in old:  # in place: the sections keep their order
         head, _, rest = old.partition(section)
         nxt = rest.find("\n## ")
-        old = head.rstrip("\n") + "\n\n" + (rest[nxt + 1:] if nxt >= 0 else "")
+        tail = rest[nxt + 1:] if nxt >= 0 else ""
+        new = head.rstrip("\n") + "\n\n" + text.rstrip("\n") + "\n" + ("\n" + tail if tail else "")
+    else:
+        new = old.rstrip("\n") + "\n\n" + text
     tmp = path.with_suffix(".md.tmp")
-    tmp.write_text(old.rstrip("\n") + "\n\n" + text, encoding="utf-8")
+    tmp.write_text(new, encoding="utf-8")
     tmp.replace(path)  # atomic: an interrupted write leaves the old file
 
 
