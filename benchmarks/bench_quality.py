@@ -27,10 +27,8 @@ families`` section of docs/benchmarks.md.
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -38,6 +36,7 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
 from harvestplan import seeds  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
@@ -85,6 +84,7 @@ class Runner:
         self.path = cache
         self.data = json.loads(cache.read_text()) if cache and cache.exists() else {}
         self.pol = {"policy": policy} if policy else {}
+        self.warmed: set[str] = set()
 
     def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None) -> dict:  # noqa: ANN001
         if key in self.data:
@@ -96,6 +96,9 @@ class Runner:
             out = {"makespan_s": float(lower_bound(robot, scene.public(), time_limit_s=opts["lb_s"]).lower_bound_s)}
         else:
             p = get_planner(planner, **({**self.pol, **(opts or {})} if learned else (opts or {})))
+            if planner not in self.warmed:  # the first run of a planner loads and compiles (not planning time)
+                p.solve(robot, make_scene(robot, 10, np.random.default_rng(0)), seed=0)
+                self.warmed.add(planner)
             c0 = time.process_time()
             res = p.solve(robot, scene, seed=0).result
             out = {"makespan_s": res.makespan_s, "remaining": res.remaining, "calc_s": res.planning_time_s,
@@ -157,11 +160,8 @@ def _mean(xs: list[dict], k: str = "makespan_s") -> float:
 
 def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) -> str:
     """The docs section."""
-    now = dt.datetime.now(dt.timezone.utc)
-    lines = [SECTION, "", f"Measured {now:%Y-%m-%d %H:%M} UTC on {platform.node()} ({platform.machine()}, "
-             f"{os.cpu_count()} CPUs, **shared: measured under load by other jobs**, so wall-clock budgets buy "
-             f"fewer moves and planning times are inflated), Python {platform.python_version()}.",
-             "Command: `python " + " ".join(sys.argv) + "`.",
+    lines = [SECTION, "", *measured_header("**shared: measured under load by other jobs**, so wall-clock budgets buy "
+                                           "fewer moves and planning times are inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
              f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. long = `best` with {args.long_s:g} s "
              f"(at least the best plan seen); LB = CP-SAT's proven bound ({args.lb_s:g} s). Means over scenes.", "",
@@ -197,16 +197,6 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     return "\n".join(lines) + "\n"
 
 
-def write_section(path: Path, text: str) -> None:
-    """Replace (or append) this benchmark's section of docs/benchmarks.md, keeping the others."""
-    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n"
-    if SECTION in old:
-        head, _, rest = old.partition(SECTION)
-        nxt = rest.find("\n## ")
-        old = head.rstrip("\n") + "\n\n" + (rest[nxt + 1:] if nxt >= 0 else "")
-    path.write_text(old.rstrip("\n") + "\n\n" + text, encoding="utf-8")
-
-
 def main() -> None:
     """Command-line entry."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -224,11 +214,8 @@ def main() -> None:
     if a.quick:
         a.sizes, a.scenes, a.long_s, a.lb_s, a.random_robots = "25,50", 1, 6.0, 2.0, 1
     a.sizes = [int(s) for s in str(a.sizes).split(",")]
-    from harvestplan.learning.policy_io import load_policy_file
-    from harvestplan.learning.policy_planner import shipped_policy_path
-
-    stem = Path(a.policy) if a.policy else shipped_policy_path()
-    seen = trained_families(load_policy_file(stem).meta)
+    stem, meta = policy_meta(a.policy)
+    seen = trained_families(meta)
     if seen & set(HELD_OUT) or not set(HELD_OUT) <= set(FAMILY_NAMES):
         sys.exit(f"error: policy {stem.name} was trained on {sorted(seen & set(HELD_OUT))}: not held out")
     run = Runner(Path(a.cache) if a.cache else None, a.policy)
@@ -237,7 +224,7 @@ def main() -> None:
     text = markdown(rows, robots, a, stem.name)
     print(text)
     if a.write_docs:
-        write_section(Path(__file__).resolve().parents[1] / "docs" / "benchmarks.md", text)
+        write_section(SECTION, text)
 
 
 if __name__ == "__main__":
