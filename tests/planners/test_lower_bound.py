@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from harvestplan.planners.cpsat import analytic_bound, lower_bound, relaxation
+from harvestplan.planners.cpsat import analytic_bound, lower_bound, relaxation, solve_relaxation
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
 from harvestplan.scene.generators import make_scene
@@ -68,6 +68,8 @@ def test_bound_below_exhaustive_optimum(robot, seed):
 def test_analytic_bound_below_cp_bound_on_solved_model(robot):
     """When CP-SAT proves optimality, its bound is at least the analytic one (which it also enforces)."""
     scene = make_scene(robot, 6, np.random.default_rng(1))
-    lb = lower_bound(robot, scene, time_limit_s=2.0)
-    rel = relaxation(PlanningState.from_scene(robot, scene))
+    state = PlanningState.from_scene(robot, scene)
+    # a deterministic work limit on one worker (no wall clock): the same outcome under any load
+    lb = solve_relaxation(state, None, num_workers=1, seed=0, deterministic_time=5.0)
+    rel = relaxation(state)
     assert lb.status == "OPTIMAL" and lb.cp_bound_s >= analytic_bound(rel) - 1e-3
