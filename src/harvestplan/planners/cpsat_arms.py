@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from harvestplan.planners.beam_arcs import pair_gap_s
 from harvestplan.planners.cpsat_model import Z_EPS_M, Relaxation, _horizon, floor_ms, height_windows
 
 
@@ -130,15 +131,33 @@ class ArmsModel:
                     arcs.append((i + 1, j + 1, lit))
                     sj, aj = self.ext_start[j], self.app_start[j]
                     tz = floor_ms(rel.setup_s[i, j])
-                    self.beam_in.setdefault((g, j), []).append((lit, tz))
-                    model.add(sj >= s + d + tz).only_enforce_if(lit)
+                    gap = floor_ms(rel.beam_gap_s[g, i, j])
+                    self.beam_in.setdefault((g, j), []).append((lit, gap))
+                    model.add(sj >= s + d + gap).only_enforce_if(lit)
                     model.add(aj >= s + d).only_enforce_if(lit)
+                    self._arm_pairs(g, i, j, lit, gap)
                     if tz > 0 and _unshortened(up, down, rel.pos[j, 2] - rel.pos[i, 2]):
                         model.add(self.app_dur[j] >= tz).only_enforce_if(lit)
                         self.app_in.setdefault(("beam", j), []).append((lit, tz))
         arcs.append((0, 0, model.new_bool_var(f"beam_empty_g{g}")))
         model.add_circuit(arcs)
         model.add_no_overlap(intervals)
+
+    def _arm_pairs(self, g: int, i: int, j: int, lit: Any, least_ms: int) -> None:
+        """Beam arc ``i -> j`` with given arms: the gap of that arm pair when it exceeds the arc's least."""
+        rel, model = self.rel, self.model
+        lo, hi = int(rel.grp_off[g]), int(rel.grp_off[g + 1])
+        up, down = g < len(rel.groups) - 1, g > 0
+        pi, pj = rel.pos[i], rel.pos[j]
+        for a in range(lo, hi):
+            for b in range(lo, hi):
+                if (a, i) not in self.arm_present or (b, j) not in self.arm_present:
+                    continue
+                c = floor_ms(pair_gap_s(pi[0], pi[2], pj[0], pj[2], float(rel.ext_s[i]), rel.t_place_s, abs(b - a),
+                                        b > a, up, down, rel.d_x_m, *rel.axes))
+                if c > least_ms:
+                    model.add(self.ext_start[j] >= self.ext_start[i] + self.dur[i] + c).only_enforce_if(
+                        [lit, self.arm_present[a, i], self.arm_present[b, j]])
 
     def _arm(self, a: int) -> None:
         """Arm intervals, no-overlap and the arm circuit of arm ``a``."""

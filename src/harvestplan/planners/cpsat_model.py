@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from harvestplan.planners.beam_arcs import assignment_load_bound, beam_arc_costs, incoming_setups
 from harvestplan.planners.state import PlanningState
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
@@ -57,6 +58,11 @@ class Relaxation:
         ext_s: Extension time of each fruit ``[m]``; ``t_place_s`` the placement time.
         xtime_s: ``[m, m]`` arm x travel time between fruits; ``x0time_s [A, m]`` from each arm's x.
         d_z_m: Vertical safety distance between neighbouring beams.
+        beam_gap_s: ``[G, m, m]`` least time from ``i``'s grasp end to ``j``'s extension start
+            when ``j`` is group ``g``'s next pick after ``i`` (beam travel and beam sharing:
+            :func:`harvestplan.planners.beam_arcs.beam_arc_costs`; inf where ``g`` misses one).
+        d_x_m: Horizontal safety distance between neighbouring arms of a group.
+        axes: ``(v_x, a_x, v_z, a_z)`` of the x and z axes.
     """
 
     fruits: np.ndarray
@@ -78,6 +84,9 @@ class Relaxation:
     xtime_s: np.ndarray
     x0time_s: np.ndarray
     d_z_m: float
+    beam_gap_s: np.ndarray
+    d_x_m: float
+    axes: tuple[float, float, float, float]
 
 
 def relaxation(state: PlanningState) -> Relaxation:
@@ -106,10 +115,12 @@ def relaxation(state: PlanningState) -> Relaxation:
             first[g, i], any_[g, i] = max(tz, min(x0time[a, i] for a in range(lo, hi) if reach[i, a])), tz
     release = np.maximum(ks.group_helds_s(state.kernel), state.now_s)
     arm_release = np.maximum(ks.arm_avails_s(state.kernel), state.now_s)
+    gap = beam_arc_costs(p.reshape(m, 3), reach, np.asarray(r.group_arm_offsets, dtype=np.int64), ext.reshape(m),
+                         float(r.t_place_s), float(r.d_x_m), vx, ax, vz, az)
     return Relaxation(fruits, tuple(groups), ext + r.t_grasp_s, ext + r.t_place_s, first, any_, setup, release,
                       p.copy(), reach.copy(), arm_x0, arm_release, ks.beam_zs(state.kernel).copy(),
                       np.asarray(r.group_arm_offsets, dtype=np.int64), ext, float(r.t_place_s), xtime, x0time,
-                      float(r.d_z_m))
+                      float(r.d_z_m), gap, float(r.d_x_m), (float(vx), float(ax), float(vz), float(az)))
 
 
 def analytic_bound(rel: Relaxation) -> float:
@@ -136,22 +147,27 @@ def analytic_bound(rel: Relaxation) -> float:
 
 
 def setup_load_bound(rel: Relaxation) -> float:
-    """Load bound with each pick's cheapest beam setup: the beams share ``sum_f min_g (D_f + s_{g,f})``.
+    """Load bounds with each pick's least beam gap (docs/lower_bound.md, items 17 and 19).
 
     ``s_{g,f}`` is the least time from the beam's previous grasp end (or release) to ``S_f``:
-    the z travel from the nearest other fruit ``g`` reaches, or the first-pick setup. Per
-    group, the fruits only it reaches give a bound on their own.
+    the least :attr:`Relaxation.beam_gap_s` from another fruit ``g`` reaches (beam travel and
+    beam sharing), or the first-pick setup. The beams share ``sum_f min_g (D_f + s_{g,f})``
+    (or, tighter, an assignment of predecessors); per group, the fruits only it reaches give
+    a bound on their own.
     """
     m, num_groups = len(rel.fruits), len(rel.groups)
     if m == 0:
         return 0.0
-    cost = np.full((num_groups, m), np.inf)
+    cost = np.minimum(rel.first_s, incoming_setups(rel.beam_gap_s, rel.groups)) + rel.dur_s[None, :]
     for g, idx in enumerate(rel.groups):
-        for i in idx.tolist():
-            others = [rel.setup_s[j, i] for j in idx.tolist() if j != i]
-            cost[g, i] = rel.dur_s[i] + min([rel.first_s[g, i], *others])
+        mask = np.ones(m, dtype=bool)
+        mask[idx] = False
+        cost[g, mask] = np.inf
     tail_min = float(rel.tail_s.min())
-    bound = float(cost.min(axis=0).sum()) / num_groups + float(rel.release_s.min()) + tail_min
+    release_min = float(rel.release_s.min())
+    bound = float(cost.min(axis=0).sum()) / num_groups + release_min + tail_min
+    bound = max(bound, assignment_load_bound(rel.beam_gap_s, rel.first_s, rel.dur_s, rel.groups, release_min,
+                                             tail_min))
     only = np.isfinite(cost).sum(axis=0) == 1
     for g in range(num_groups):
         mine = only & np.isfinite(cost[g])

@@ -21,6 +21,7 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners import exact_search as xs
+from harvestplan.planners.beam_arcs import beam_hops
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion
@@ -82,7 +83,7 @@ class ExactPlanner(StatePlanner):
         root = state.kernel
         search = xs.new_search(root, start_ms)
         w, tail = xs.fruit_times(root.pos, root.rp)
-        hop = xs.z_hops(root.pos, root.reach, root.grp_off, root.rp)
+        hop = beam_hops(np.asarray(root.pos), np.asarray(root.reach), state.robot)
         args = (root, w, tail, hop)
         evals = 0
         while search.scalars[2] == 0 and not stop(float(search.best_s[0]), evals):

@@ -1,0 +1,77 @@
+"""Beam gaps with beam sharing: every simulated run keeps them, and the bounds built on them stay below optima."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from harvestplan.planners.cpsat import solve_relaxation
+from harvestplan.planners.cpsat_model import relaxation, setup_load_bound
+from harvestplan.planners.registry import get_planner
+from harvestplan.planners.state import PlanningState
+from harvestplan.planners.stop import MaxIterations
+from harvestplan.robot.kinematics import axis_time
+from harvestplan.scene.generators import make_scene
+from harvestplan.scene.scene import Scene
+
+FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
+
+
+def _check_gaps(robot, scene, result) -> tuple[int, int]:  # noqa: ANN001
+    """Assert each group's consecutive picks keep the least beam gap; returns (pairs checked, pairs above z travel)."""
+    rel = relaxation(PlanningState.from_scene(robot, scene))
+    index = {int(f): i for i, f in enumerate(rel.fruits)}
+    pos = np.asarray(scene.positions_m)
+    checked, sharing = 0, 0
+    for g in range(robot.num_groups):
+        picks = sorted((a for a in result.trace.attempts if int(robot.arm_group[a.arm_id]) == g),
+                       key=lambda a: a.start_s)
+        for prev, nxt in zip(picks, picks[1:]):
+            e_j = axis_time(float(pos[nxt.fruit_id, 1]), robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
+            ext_start = nxt.grasp_end_s - robot.t_grasp_s - e_j
+            gap = rel.beam_gap_s[g, index[prev.fruit_id], index[nxt.fruit_id]]
+            assert ext_start - prev.grasp_end_s >= gap - 1e-6, (g, prev, nxt, gap)
+            checked += 1
+            sharing += int(gap > rel.setup_s[index[prev.fruit_id], index[nxt.fruit_id]] + 1e-3)
+    return checked, sharing
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_simulated_runs_keep_the_beam_gaps(robot, family):
+    """In random, greedy and LNS runs, each pick starts its extension at least the least beam gap after the group's previous grasp."""
+    checked, sharing = 0, 0
+    for seed in range(4):
+        scene = make_scene(robot, 6 + 3 * seed, np.random.default_rng(9100 + seed), family)
+        for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
+            c, b = _check_gaps(robot, scene, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+            checked, sharing = checked + c, sharing + b
+    assert checked > 50 and sharing > 5  # the beam-sharing terms were exercised
+
+
+fruit = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 2.0))
+clump = st.tuples(st.floats(0.3, 0.6), st.floats(0.05, 0.30), st.floats(0.7, 1.3))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.one_of(fruit, clump), min_size=2, max_size=6))
+def test_bounds_below_the_exact_optimum(robot, points):
+    """On scenes of up to 6 fruits (many close together in x) the setup load bound and the CP bound are <= the proven optimum."""
+    scene = Scene(np.array(points))
+    state = PlanningState.from_scene(robot, scene)
+    out = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
+    assert out.info["optimal"]
+    opt = out.info["optimum_s"]
+    assert setup_load_bound(relaxation(state)) <= opt + 1e-6
+    cp = solve_relaxation(state, None, num_workers=1, seed=0, deterministic_time=0.5)
+    assert cp.lower_bound_s <= opt + 1e-6
+
+
+@pytest.mark.parametrize("family", ("clumps", "overlap"))
+def test_bound_below_best_known_on_larger_scenes(robot, family):
+    """At 25 fruits the bound stays below the best plan LNS finds in a few iterations."""
+    scene = make_scene(robot, 25, np.random.default_rng(9200), family)
+    state = PlanningState.from_scene(robot, scene)
+    lns = get_planner("lns").solve(robot, scene, seed=0, stop=MaxIterations(20)).result.makespan_s
+    assert setup_load_bound(relaxation(state)) <= lns + 1e-6
