@@ -2,17 +2,19 @@
 
 Run:  python benchmarks/bench_gap.py [--families uniform,clumps,overlap] [--seed0 5000]
           [--exact-sizes 8,10,12,14] [--exact-s 60] [--long-sizes 25,50,100] [--long-s 60]
-          [--lb-s 10] [--scale-sizes 100,200] [--json out.json]
+          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--scale-sizes 100,200] [--json out.json]
 
 Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1003 and
 3000 + size; nothing was tuned on these). Four sections, each printed as a markdown table:
 
 1. ``exact`` with ``MaxRuntime(--exact-s)``: solved or not, time, nodes; where it proves the
    optimum, ``best`` at its default stop (4 s) over the optimum (goal: <= 1.01 on average at
-   8-12 fruits);
-2. ``best`` with ``MaxRuntime(--long-s)`` (the long-budget best-known reference) over the
-   proven lower bound (max of CP-SAT's bound after ``--lb-s`` s and the analytic bounds;
-   goal: <= 1.05 at 25, <= 1.08 at 50 and 100);
+   8-12 fruits), and the optimum over the root lower bound (how loose the bound is);
+2. ``best`` with ``MaxRuntime(--long-s)``, or ``MaxIterations(--long-iters)`` when given (the
+   long-budget best-known reference; iterations make it the same on every machine), over the
+   proven lower bound (max of CP-SAT's bound and the analytic bounds; CP-SAT runs ``--lb-s``
+   s, or ``--lb-dtime`` deterministic units on one worker when given; goal: <= 1.05 at 25,
+   <= 1.08 at 50 and 100);
 3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95).
 Timings depend on the machine and its load; the ratios are what to compare.
 """
@@ -26,9 +28,10 @@ import time
 import numpy as np
 
 from harvestplan.experiments.speed import machine_line
-from harvestplan.planners.cpsat import lower_bound
+from harvestplan.planners.cpsat import lower_bound, solve_relaxation
 from harvestplan.planners.registry import get_planner
-from harvestplan.planners.stop import MaxRuntime
+from harvestplan.planners.state import PlanningState
+from harvestplan.planners.stop import MaxIterations, MaxRuntime
 from harvestplan.planners.warmup import warm_up
 from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
@@ -38,11 +41,20 @@ def _scene(robot, kind: str, n: int, seed0: int):  # noqa: ANN001, ANN202
     return make_scene(robot, n, np.random.default_rng(seed0 + n), kind)
 
 
-def exact_section(robot, families, sizes, limit_s: float, seed0: int) -> list[dict]:  # noqa: ANN001
-    """Section 1: exact's reach and best / optimum."""
+def _bound(robot, sc, lb_s: float, lb_dtime: float | None) -> float:  # noqa: ANN001
+    """The proven root bound: CP-SAT for ``lb_s`` s, or ``lb_dtime`` deterministic units on one worker."""
+    if lb_dtime is None:
+        return lower_bound(robot, sc, time_limit_s=lb_s).lower_bound_s
+    return solve_relaxation(PlanningState.from_scene(robot, sc), None, 1, 0, deterministic_time=lb_dtime).lower_bound_s
+
+
+def exact_section(robot, families, sizes, limit_s: float, seed0: int, lb_s: float,  # noqa: ANN001
+                  lb_dtime: float | None) -> list[dict]:
+    """Section 1: exact's reach, best / optimum and optimum / root bound."""
     rows = []
-    print(f"\n### exact within {limit_s:g} s\n\n| family | fruits | solved | time s | nodes | optimum s | best (4 s) s | best / optimum |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(f"\n### exact within {limit_s:g} s\n\n| family | fruits | solved | time s | nodes | optimum s | best (4 s) s | "
+          "best / optimum | lower bound s | optimum / LB |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for kind in families:
         for n in sizes:
             sc = _scene(robot, kind, n, seed0)
@@ -51,28 +63,35 @@ def exact_section(robot, families, sizes, limit_s: float, seed0: int) -> list[di
             took = time.perf_counter() - t0
             best = get_planner("best").solve(robot, sc, seed=0).result.makespan_s
             opt = ex.info.get("optimum_s")
+            root = _bound(robot, sc, lb_s, lb_dtime)
             row = {"family": kind, "fruits": n, "solved": bool(ex.info["optimal"]), "time_s": took,
                    "nodes": ex.info["nodes"], "optimum_s": opt, "bound_s": ex.lower_bound_s, "best_s": best,
-                   "ratio": None if opt is None else best / opt}
+                   "ratio": None if opt is None else best / opt, "root_lb_s": root,
+                   "opt_over_lb": None if opt is None else opt / root}
             rows.append(row)
             print(f"| {kind} | {n} | {'yes' if opt is not None else 'no'} | {took:.1f} | {row['nodes']} | "
                   f"{opt if opt is None else round(opt, 2)} | {best:.2f} | "
-                  f"{'-' if opt is None else f'{best / opt:.4f}'} |", flush=True)
+                  f"{'-' if opt is None else f'{best / opt:.4f}'} | {root:.2f} | "
+                  f"{'-' if opt is None else f'{opt / root:.3f}'} |", flush=True)
     return rows
 
 
-def long_section(robot, families, sizes, long_s: float, lb_s: float, seed0: int) -> list[dict]:  # noqa: ANN001
+def long_section(robot, families, sizes, long_s: float, lb_s: float, seed0: int, long_iters: int,  # noqa: ANN001
+                 lb_dtime: float | None) -> list[dict]:
     """Section 2: the long-budget best-known plan over the proven bound."""
     rows = []
-    print(f"\n### best ({long_s:g} s) over the lower bound (CP-SAT {lb_s:g} s)\n")
+    budget = f"{long_iters} iterations" if long_iters else f"{long_s:g} s"
+    cp = f"{lb_s:g} s" if lb_dtime is None else f"deterministic time {lb_dtime:g}, 1 worker"
+    print(f"\n### best ({budget}) over the lower bound (CP-SAT {cp})\n")
     print("| family | fruits | greedy s | best-known s | lower bound s | best-known / LB |")
     print("|---|---|---|---|---|---|")
     for kind in families:
         for n in sizes:
             sc = _scene(robot, kind, n, seed0)
             greedy = get_planner("greedy").solve(robot, sc, seed=0).result.makespan_s
-            best = get_planner("best").solve(robot, sc, seed=0, stop=MaxRuntime(long_s)).result.makespan_s
-            lb = lower_bound(robot, sc, time_limit_s=lb_s).lower_bound_s
+            stop = MaxIterations(long_iters) if long_iters else MaxRuntime(long_s)
+            best = get_planner("best").solve(robot, sc, seed=0, stop=stop).result.makespan_s
+            lb = _bound(robot, sc, lb_s, lb_dtime)
             rows.append({"family": kind, "fruits": n, "greedy_s": greedy, "best_s": best, "lb_s": lb, "ratio": best / lb})
             print(f"| {kind} | {n} | {greedy:.1f} | {best:.1f} | {lb:.1f} | {best / lb:.3f} |", flush=True)
     return rows
@@ -108,7 +127,9 @@ def main() -> None:
     ap.add_argument("--exact-s", type=float, default=60.0)
     ap.add_argument("--long-sizes", default="25,50,100")
     ap.add_argument("--long-s", type=float, default=60.0)
+    ap.add_argument("--long-iters", type=int, default=0, help="best-known with MaxIterations (0: --long-s)")
     ap.add_argument("--lb-s", type=float, default=10.0)
+    ap.add_argument("--lb-dtime", type=float, default=None, help="CP-SAT deterministic time (1 worker)")
     ap.add_argument("--scale-sizes", default="100,200")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -117,12 +138,16 @@ def main() -> None:
     warm_up()
     print(f"machine: {machine_line()}")
     out = {"machine": machine_line(), "args": vars(args)}
-    out["exact"] = exact_section(robot, families, _ints(args.exact_sizes), args.exact_s, args.seed0)
+    out["exact"] = exact_section(robot, families, _ints(args.exact_sizes), args.exact_s, args.seed0, args.lb_s,
+                                 args.lb_dtime)
     solved = [r["ratio"] for r in out["exact"] if r["ratio"] is not None and 8 <= r["fruits"] <= 12]
     if solved:
         print(f"\nbest / optimum at 8-12 fruits: mean {np.mean(solved):.4f} over {len(solved)} scenes (goal <= 1.01)")
+        loose = [r["opt_over_lb"] for r in out["exact"] if r["opt_over_lb"] is not None]
+        print(f"optimum / lower bound where solved: mean {np.mean(loose):.3f} over {len(loose)} scenes")
     out["scale"] = scale_section(robot, families, _ints(args.scale_sizes), args.seed0)
-    out["long"] = long_section(robot, families, _ints(args.long_sizes), args.long_s, args.lb_s, args.seed0)
+    out["long"] = long_section(robot, families, _ints(args.long_sizes), args.long_s, args.lb_s, args.seed0,
+                               args.long_iters, args.lb_dtime)
     for n in _ints(args.long_sizes):
         ratios = [r["ratio"] for r in out["long"] if r["fruits"] == n]
         print(f"best-known / LB at {n} fruits: mean {np.mean(ratios):.3f}")
