@@ -228,17 +228,24 @@ class LNSParams:
         cycle: Iterations per annealing cycle; each cycle restarts from the best plan with the
             start temperature, which falls linearly to zero over the cycle (restarts keep a
             long search improving; the schedule does not read the clock, so it is deterministic).
+        descent_patience: Before the cycles, batches at temperature 0 (pure descent) run until
+            this many in a row have not lowered the best makespan (0: anneal from the start).
+            On large scenes a hot start wanders off for the whole default budget; descent
+            first gets the easy gains (docs/benchmarks.md, issue 10).
     """
 
     t0_frac: float = 0.005
     batch: int = 100
     cycle: int = 100
+    descent_patience: int = 3
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.t0_frac) and self.t0_frac >= 0):
             raise HarvestPlanError(f"t0_frac must be a finite number >= 0, got {self.t0_frac!r}")
         if self.batch < 1 or self.cycle < 1:
             raise HarvestPlanError("batch and cycle must be >= 1")
+        if self.descent_patience < 0:
+            raise HarvestPlanError(f"descent_patience must be >= 0, got {self.descent_patience!r}")
 
 
 def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, rng: np.random.Generator,
@@ -265,15 +272,21 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
     it, evals, temp0 = 0, 1, p.t0_frac * cur
+    descent, phase, idle = p.descent_patience > 0, 0, 0
     while cq_l.sum() > 1 and not stop(best, evals):
-        phase = it % p.cycle
-        if phase == 0 and it > 0:  # restart the cycle from the best plan
+        if not descent and phase % p.cycle == 0 and phase > 0:  # restart the cycle from the best plan
             cq_f[:], cq_a[:], cq_l[:], cur = bqf, bqa, bql, best
         seed = int(rng.integers(2**31 - 1))
-        cur, best, evals = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, size,
-                                     temp0 * (1.0 - phase / p.cycle), seed, arms, count, state.arm_group,
-                                     state.kernel, int(state.k_max), near)
+        before = best
+        temp = 0.0 if descent else temp0 * (1.0 - (phase % p.cycle) / p.cycle)
+        cur, best, evals = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, size, temp, seed, arms, count,
+                                     state.arm_group, state.kernel, int(state.k_max), near)
         it += 1
+        if descent:  # descend until descent_patience batches in a row gain nothing; then anneal in cycles
+            idle = 0 if best < before - 1e-9 else idle + 1
+            descent = idle < p.descent_patience
+        else:
+            phase += 1
     return bqf, bqa, bql, float(best), it * size
 
 
