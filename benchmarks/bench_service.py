@@ -6,19 +6,28 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     p = 0.2, 20 % late detections), for each planner, in process (an ``OnlineSession`` called
     directly) and over loopback (``harvestplan serve`` in a child process, the robot here;
     the latency is the robot's wall time of the call: serialisation, the network stack, the
-    decision and the journal commit);
+    decision and the journal commit). Two controls come with it: the server's own time of each
+    Next, from its arrival in the handler to the journal commit (wall and CPU, from the live
+    view's ``/api/sessions``; the worst session's p99), and a ``GetState`` (no work) timed right
+    after every Next: the floor this machine puts under any call;
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
 (c) load: ``--load`` robots at once against one server, each paced at ``--speed`` times real
-    time, p99 latency against the same robot alone.
+    time, p99 latency against the same robots one at a time. The robots run in ``--procs``
+    processes (threads inside), started together once all have loaded: real robots are
+    separate machines, and 20 robot threads in one process would measure this benchmark's own
+    GIL (one process per robot would, on a small machine, measure 20 interpreters' start);
+(d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
+    once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
-caches, the policy file) so the first call's loading is not counted.
+caches, the policy file) so the first call's loading is not counted in (a)-(c).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
 import platform
 import subprocess
 import sys
@@ -80,36 +89,72 @@ class TimingClient(LocalClient):
         return a
 
 
-def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
+def start_server(folder: Path, *extra: str) -> tuple[subprocess.Popen, str]:
     """``harvestplan serve`` on a free loopback port in a child process."""
     ready = folder / "ready.json"
+    ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
-                             "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "-1",
-                             "--ready-file", str(ready), "--rate", "100000"],
+                             "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "0",
+                             "--ready-file", str(ready), "--rate", "100000", *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     while not ready.exists():
         if proc.poll() is not None:
             raise RuntimeError("server failed to start")
         time.sleep(0.05)
-    return proc, f"127.0.0.1:{json.loads(ready.read_text())['grpc_port']}"
+    ports = json.loads(ready.read_text())
+    return proc, f"127.0.0.1:{ports['grpc_port']}", int(ports["http_port"])
 
 
-def remote_run(address: str, sid: str, planner: str, robot, scene, seed: int, speed: float = 0.0):  # noqa: ANN001, ANN201
-    """One robot over loopback; returns its PlayResult."""
+def server_view(http_port: int, prefix: str) -> list[dict]:
+    """The live view's JSON of the sessions whose id starts with ``prefix``."""
+    from urllib.request import urlopen
+
+    with urlopen(f"http://127.0.0.1:{http_port}/api/sessions?token={TOKEN}", timeout=60) as r:  # noqa: S310 - loopback
+        return [v for v in json.loads(r.read()) if v["session_id"].startswith(prefix)]
+
+
+class ProbeClient:
+    """A service client that also times a ``GetState`` (no work) right after every ``next``."""
+
+    def __init__(self, client) -> None:  # noqa: ANN001
+        self.client, self.probe_s = client, []
+
+    def detect(self, positions_m, time_s):  # noqa: ANN001, ANN201
+        return self.client.detect(positions_m, time_s)
+
+    def report(self, *args) -> None:  # noqa: ANN002
+        self.client.report(*args)
+
+    def next(self, group: int, time_s: float):  # noqa: ANN201
+        a = self.client.next(group, time_s)
+        t0 = time.perf_counter()
+        self.client.state()
+        self.probe_s.append(time.perf_counter() - t0)
+        return a
+
+
+def remote_run(address: str, sid: str, planner: str, robot, scene, seed: int, speed: float = 0.0,  # noqa: ANN001, ANN201
+               probe: list[float] | None = None):
+    """One robot over loopback; returns its PlayResult (``probe`` gets the GetState times, if given)."""
     from harvestplan.service.client import ServiceClient
 
     c = ServiceClient(address, sid, token=TOKEN, retry_s=60)
     c.create(planner=planner, seed=seed)
-    run = play(c, robot, scene, speed=speed)
+    pc = ProbeClient(c) if probe is not None else c
+    run = play(pc, robot, scene, speed=speed)
+    if probe is not None:
+        probe += pc.probe_s
     c.close()
     c.close_channel()
     return run
 
 
-def latency_table(robot, sizes: list[int], planners: list[str], address: str, runs: int) -> list[str]:  # noqa: ANN001
-    """Rows: planner, fruits, in-process p50/p99, loopback p50/p99 (ms), decisions."""
+def latency_table(robot, sizes: list[int], planners: list[str], address: str, http_port: int,  # noqa: ANN001
+                  runs: int) -> list[str]:
+    """Rows: planner, fruits, in-process p50/p99, loopback p50/p99 and its controls (ms), decisions."""
     rows = ["| planner | fruits | in process p50 / p99 (ms) | in process CPU p50 / p99 (ms) | "
-            "loopback p50 / p99 (ms) | decisions |", "|---|---|---|---|---|---|"]
+            "loopback p50 / p99 (ms) | server wall p50 / p99 (ms) | server CPU p50 / p99 (ms) | "
+            "GetState p50 / p99 (ms) | decisions |", "|---|---|---|---|---|---|---|---|---|"]
     print("\n".join(rows), flush=True)
     for planner in planners:
         warm = scene_for(robot, 15, 999)
@@ -117,17 +162,22 @@ def latency_table(robot, sizes: list[int], planners: list[str], address: str, ru
         remote_run(address, f"warm-{planner}", planner, robot, warm, 0)
         for n in sizes:
             timer = TimingClient(OnlineSession(robot, planner))
-            local_s, remote_s, same = [], [], True
+            local_s, remote_s, probe_s, same = [], [], [], True
             for r in range(runs):  # several seeded scenes per size, so p99 is not just the maximum
                 sc = scene_for(robot, n, 10 * n + r)
                 timer.session = OnlineSession(robot, planner, seed=r, max_fruits=n)
                 local = play(timer, robot, sc)
-                remote = remote_run(address, f"lat-{planner}-{n}-{r}", planner, robot, sc, r)
+                remote = remote_run(address, f"lat-{planner}-{n}-{r}", planner, robot, sc, r, probe=probe_s)
                 local_s += local.latencies_s
                 remote_s += remote.latencies_s
                 same &= remote.picks == local.picks
             (l50, l99), (r50, r99), (c50, c99) = pct(local_s), pct(remote_s), pct(timer.cpu_s)
+            (g50, g99), views = pct(probe_s), server_view(http_port, f"lat-{planner}-{n}-")
+            w50, w99 = np.median([v["next_handler_ms_p50"] for v in views]), max(v["next_handler_ms_p99"] for v in views)
+            s50 = np.median([v["next_handler_cpu_ms_p50"] for v in views])
+            s99 = max(v["next_handler_cpu_ms_p99"] for v in views)
             rows.append(f"| {planner} | {n} | {l50:.2f} / {l99:.2f} | {c50:.2f} / {c99:.2f} | {r50:.2f} / {r99:.2f} | "
+                        f"{w50:.2f} / {w99:.2f} | {s50:.2f} / {s99:.2f} | {g50:.2f} / {g99:.2f} | "
                         f"{len(local_s)}{'' if same else ' (runs differ!)'} |")
             print(rows[-1], flush=True)
     return rows
@@ -149,31 +199,83 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
     return rows
 
 
-def load_table(robot, address: str, robots: int, n: int, speed: float, alone: int) -> list[str]:  # noqa: ANN001
-    """Rows: one robot alone vs ``robots`` at once (greedy, paced at ``speed`` x real time)."""
-    scenes = [scene_for(robot, n, 500 + i) for i in range(robots)]
-    remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
-    alone_s: list[float] = []
-    for i in range(min(alone, robots)):  # the baseline: the same robots one at a time (pooled)
-        alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scenes[i], i, speed).latencies_s
-    runs: dict[int, object] = {}
+def _robot_process(address: str, ids: list[int], n: int, speed: float, ready, go, results) -> None:  # noqa: ANN001
+    """Robots ``ids`` in one process (a thread each): warm up, wait for the start, play, send the latencies."""
+    robot = paper_robot()
+    play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
+    ready.put(ids)
+    go.wait()
 
     def one(i: int) -> None:
-        runs[i] = remote_run(address, f"load-{i}", "greedy", robot, scenes[i], i, speed)
+        results.put((i, remote_run(address, f"load-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i,
+                                   speed).latencies_s))
 
-    threads = [threading.Thread(target=one, args=(i,)) for i in range(robots)]
-    t0 = time.perf_counter()
+    threads = [threading.Thread(target=one, args=(i,)) for i in ids]
     for th in threads:
         th.start()
     for th in threads:
         th.join()
+
+
+def load_table(robot, address: str, http_port: int, robots: int, n: int, speed: float, alone: int,  # noqa: ANN001
+               procs: int) -> list[str]:
+    """Rows: ``robots`` robots (over ``procs`` processes) at once vs the same robots one at a time (greedy, paced)."""
+    remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
+    alone_s: list[float] = []
+    for i in range(min(alone, robots)):  # the baseline: the same robots one at a time (pooled)
+        alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i, speed).latencies_s
+    ctx = mp.get_context("spawn")
+    ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
+    groups = [list(range(robots))[k::procs] for k in range(min(procs, robots))]
+    workers = [ctx.Process(target=_robot_process, args=(address, ids, n, speed, ready, go, results)) for ids in groups]
+    for p in workers:
+        p.start()
+    for _ in workers:
+        ready.get(timeout=900)
+    t0 = time.perf_counter()
+    go.set()
+    runs = dict(results.get(timeout=3600) for _ in range(robots))
     wall = time.perf_counter() - t0
-    lat = [x for r in runs.values() for x in r.latencies_s]
+    for p in workers:
+        p.join()
+    lat = [x for r in runs.values() for x in r]
     (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
-    return ["| robots | finished | p50 (ms) | p99 (ms) | p99 / single |", "|---|---|---|---|---|",
-            f"| 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 |",
-            f"| {robots} | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} |",
-            f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall"]
+
+    def server(prefix: str) -> str:  # the server's own time of a Next: worst session's p99, wall / CPU
+        views = server_view(http_port, prefix)
+        return (f"{max(v['next_handler_ms_p99'] for v in views):.2f} / "
+                f"{max(v['next_handler_cpu_ms_p99'] for v in views):.2f}")
+
+    return ["| pace | robots | finished | p50 (ms) | p99 (ms) | p99 / single | server p99 wall / CPU (ms) |",
+            "|---|---|---|---|---|---|---|",
+            f"| {speed:g}x | 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 | "
+            f"{server('alone-')} |",
+            f"| {speed:g}x | {robots} ({len(groups)} processes) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} | "
+            f"{server('load-')} |",
+            f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall, {len(lat)} decisions"]
+
+
+def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
+    """A fresh server, then at once a ppo session: its CreateSession and first Next (ms), and the rest."""
+    from harvestplan.service.client import ServiceClient
+
+    folder.mkdir(exist_ok=True)
+    t_start = time.perf_counter()
+    proc, address, _ = start_server(folder)
+    try:
+        t_ready = time.perf_counter()
+        c = ServiceClient(address, "first-ppo", token=TOKEN, retry_s=120, call_timeout_s=120)
+        c.create(planner="ppo", seed=0)
+        t_created = time.perf_counter()
+        run = play(c, robot, scene_for(robot, n, 77))
+        c.close_channel()
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    first, rest = run.latencies_s[0] * 1e3, pct(run.latencies_s[1:])
+    return ["| server start to ready (s) | CreateSession (s) | first Next (ms) | later Next p50 / p99 (ms) |",
+            "|---|---|---|---|",
+            f"| {t_ready - t_start:.2f} | {t_created - t_ready:.2f} | {first:.2f} | {rest[0]:.2f} / {rest[1]:.2f} |"]
 
 
 def main() -> None:
@@ -181,29 +283,34 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[50, 100, 200])
     ap.add_argument("--planners", nargs="+", default=["greedy", "ppo"])
-    ap.add_argument("--parts", nargs="+", default=["latency", "repair", "load"], choices=["latency", "repair", "load"])
+    ap.add_argument("--parts", nargs="+", default=["latency", "repair", "load", "first"],
+                    choices=["latency", "repair", "load", "first"])
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
     ap.add_argument("--load-fruits", type=int, default=25)
     ap.add_argument("--alone", type=int, default=5, help="robots run one at a time for the baseline")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
+    ap.add_argument("--procs", type=int, default=4, help="processes the load test's robots run in")
     args = ap.parse_args()
     robot = paper_robot()
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
     with tempfile.TemporaryDirectory() as tmp:
-        proc, address = start_server(Path(tmp))
+        proc, address, http_port = start_server(Path(tmp))
         try:
             if "latency" in args.parts:
-                latency_table(robot, args.sizes, args.planners, address, args.runs)
+                latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
                 print()
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                print("\n" + "\n".join(load_table(robot, address, args.load, args.load_fruits, args.speed, args.alone)))
+                print("\n" + "\n".join(load_table(robot, address, http_port, args.load, args.load_fruits, args.speed, args.alone,
+                                                 args.procs)))
         finally:
             proc.terminate()
             proc.wait(10)
+        if "first" in args.parts:
+            print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
 
 
 if __name__ == "__main__":
