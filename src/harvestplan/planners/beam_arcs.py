@@ -20,7 +20,7 @@ two fruits. :func:`assignment_load_bound` is the load bound whose setups form an
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from harvestplan.util.jit import njit
 
 from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
@@ -102,9 +102,14 @@ def assignment_load_bound(cost: np.ndarray, first: np.ndarray, dur: np.ndarray, 
     sum_j (dur_j + setup into j)``, the predecessor of ``j`` being another pick that a group
     reaching both could have made just before, or a group's start (each used at most once);
     averaged over the groups, plus the earliest release and the shortest tail. Solved with
-    ``scipy.optimize.linear_sum_assignment``; 0 when no assignment exists.
+    ``scipy.optimize.linear_sum_assignment`` (scipy is not a dependency of the package: without
+    it this bound is skipped, returning 0, and the other bounds still hold); 0 when no
+    assignment exists.
     """
-    from scipy.optimize import linear_sum_assignment
+    try:
+        from scipy.optimize import linear_sum_assignment
+    except ImportError:
+        return 0.0
 
     num_groups, m = cost.shape[0], cost.shape[1]
     if m == 0:
