@@ -156,10 +156,11 @@ def latency_table(robot, sizes: list[int], planners: list[str], address: str, ht
             "loopback p50 / p99 (ms) | server wall p50 / p99 (ms) | server CPU p50 / p99 (ms) | "
             "GetState p50 / p99 (ms) | decisions |", "|---|---|---|---|---|---|---|---|---|"]
     print("\n".join(rows), flush=True)
+    warm = scene_for(robot, 15, 999)
+    for planner in planners:  # every planner warm before any is timed: the server warms them in the
+        play(LocalClient(OnlineSession(robot, planner, seed=0)), robot, warm)  # background, and a warm-up
+        remote_run(address, f"warm-{planner}", planner, robot, warm, 0)  # still running would be timed too
     for planner in planners:
-        warm = scene_for(robot, 15, 999)
-        play(LocalClient(OnlineSession(robot, planner, seed=0)), robot, warm)
-        remote_run(address, f"warm-{planner}", planner, robot, warm, 0)
         for n in sizes:
             timer = TimingClient(OnlineSession(robot, planner))
             local_s, remote_s, probe_s, same = [], [], [], True

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from harvestplan.learning.extractors import FruitAttentionNet
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _linear(x: np.ndarray, w_t: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """``out [k, J] = x [k, K] @ w_t [K, J] + b [J]``.
 
@@ -66,7 +66,7 @@ def _linear(x: np.ndarray, w_t: np.ndarray, b: np.ndarray, out: np.ndarray) -> N
                 oi[j] += xc * wr[j]
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _layer_norm(x: np.ndarray, w: np.ndarray, b: np.ndarray, eps: float, out: np.ndarray) -> None:
     """Row-wise LayerNorm of ``x [k, d]`` (biased variance, as PyTorch)."""
     k, d = x.shape
@@ -84,7 +84,7 @@ def _layer_norm(x: np.ndarray, w: np.ndarray, b: np.ndarray, eps: float, out: np
             out[i, j] = (x[i, j] - m) * r * w[j] + b[j]
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _attention(qkv: np.ndarray, heads: int, out: np.ndarray) -> None:
     """Multi-head scaled dot-product attention of ``qkv [k, 3d]`` (q | k | v) into ``out [k, d]`` (eq. 13-14).
 
@@ -127,7 +127,7 @@ def _attention(qkv: np.ndarray, heads: int, out: np.ndarray) -> None:
                 out[i, q0 + c] = acc * inv
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _add_into(x: np.ndarray, y: np.ndarray, relu: bool) -> None:
     """``x += y`` row-wise (``y`` may have one row, broadcast); ``relu``: then ``x = max(x, 0)``."""
     k, d = x.shape
@@ -139,7 +139,7 @@ def _add_into(x: np.ndarray, y: np.ndarray, relu: bool) -> None:
             x[i, j] = max(v, np.float32(0.0)) if relu else v
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _block(x: np.ndarray, layer: int, ln1: np.ndarray, qkv_w: np.ndarray, qkv_b: np.ndarray, o_w: np.ndarray,
            o_b: np.ndarray, ln2: np.ndarray, ff1_w: np.ndarray, ff1_b: np.ndarray, ff2_w: np.ndarray,
            ff2_b: np.ndarray, eps: np.ndarray, heads: int) -> None:
@@ -162,7 +162,7 @@ def _block(x: np.ndarray, layer: int, ln1: np.ndarray, qkv_w: np.ndarray, qkv_b:
     _add_into(x, h, False)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _pair_head(h: np.ndarray, t32: np.ndarray, p0: int, pf: int, hx_w: np.ndarray, hp_w: np.ndarray,
                ha_w: np.ndarray, h_b: np.ndarray, out_w: np.ndarray, out_b: float, logits: np.ndarray) -> None:
     """``logits[i, a] = w2 . relu(Wx h_i + Wp pair_ia + Wa e_a + b1) + b2`` (the pair head, split by input block)."""
@@ -182,7 +182,7 @@ def _pair_head(h: np.ndarray, t32: np.ndarray, p0: int, pf: int, hx_w: np.ndarra
             logits[i, a] = acc
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True)
 def _forward(tok: np.ndarray, rows: np.ndarray, glob: np.ndarray, emb_w: np.ndarray, emb_b: np.ndarray,
              glob_w: np.ndarray, glob_b: np.ndarray, ln1: np.ndarray, qkv_w: np.ndarray, qkv_b: np.ndarray,
              o_w: np.ndarray, o_b: np.ndarray, ln2: np.ndarray, ff1_w: np.ndarray, ff1_b: np.ndarray,

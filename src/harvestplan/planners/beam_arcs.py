@@ -20,10 +20,10 @@ two fruits. :func:`assignment_load_bound` is the load bound whose setups form an
 from __future__ import annotations
 
 import numpy as np
-from harvestplan.util.jit import njit
 
 from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.util.jit import njit
 
 X_EPS_M = 1e-6  # pairs closer than this to the conflict threshold are left out (float safety)
 
@@ -102,14 +102,10 @@ def assignment_load_bound(cost: np.ndarray, first: np.ndarray, dur: np.ndarray, 
     sum_j (dur_j + setup into j)``, the predecessor of ``j`` being another pick that a group
     reaching both could have made just before, or a group's start (each used at most once);
     averaged over the groups, plus the earliest release and the shortest tail. Solved with
-    ``scipy.optimize.linear_sum_assignment`` (scipy is not a dependency of the package: without
-    it this bound is skipped, returning 0, and the other bounds still hold); 0 when no
-    assignment exists.
+    :func:`harvestplan.planners.assignment.min_cost_assignment` (the Hungarian method; the
+    same on every install); 0 when no assignment exists.
     """
-    try:
-        from scipy.optimize import linear_sum_assignment
-    except ImportError:
-        return 0.0
+    from harvestplan.planners.assignment import min_cost_assignment
 
     num_groups, m = cost.shape[0], cost.shape[1]
     if m == 0:
@@ -123,7 +119,7 @@ def assignment_load_bound(cost: np.ndarray, first: np.ndarray, dur: np.ndarray, 
         idx = groups[g]
         mat[idx, m + g] = first[g, idx]
     mat += dur[:, None]
-    rows, cols = linear_sum_assignment(mat)
+    rows, cols = min_cost_assignment(mat)
     value = float(mat[rows, cols].sum())
     if value >= big:
         return 0.0

@@ -32,9 +32,8 @@ from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
+from harvestplan.sim import core, trial
 from harvestplan.sim import state as ks
-from harvestplan.sim import trial
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import KernelState
