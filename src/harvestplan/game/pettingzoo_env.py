@@ -14,14 +14,30 @@ from harvestplan.game.env import MultiArmHarvestEnv
 _TERMINAL_TERMS = ("r_harvested", "r_truncation")
 
 
-def agent_spaces(game: MultiArmHarvestEnv, agents: list[str]) -> tuple[dict[str, spaces.Space], dict[str, spaces.Space]]:
-    """Per-agent observation spaces (one object, shared) and action spaces (one per agent, seeded apart)."""
-    size = game.action_codec.joint_size
-    obs_space = spaces.Dict({
-        "observation": game.observation_space,
-        "action_mask": spaces.Box(0, 1, (size,), dtype=np.int8),
-    })
-    return dict.fromkeys(agents, obs_space), {a: spaces.Discrete(size) for a in agents}
+class GroupAgents:
+    """What the AEC and the parallel env share: the game, one agent per robot group, their spaces."""
+
+    def _init_game(self, kwargs: dict[str, Any]) -> None:
+        """Build the flat-action game from ``kwargs`` (``action_form`` is ignored) and the agents' spaces."""
+        kwargs.pop("action_form", None)
+        self.game = MultiArmHarvestEnv(action_form="flat", **kwargs)
+        self.render_mode = None
+        self.possible_agents = [g.name for g in self.game.robot.groups]
+        size = self.game.action_codec.joint_size
+        obs_space = spaces.Dict({
+            "observation": self.game.observation_space,
+            "action_mask": spaces.Box(0, 1, (size,), dtype=np.int8),
+        })
+        # one observation space object, shared; one action space per agent, seeded apart
+        self.observation_spaces = dict.fromkeys(self.possible_agents, obs_space)
+        self.action_spaces = {a: spaces.Discrete(size) for a in self.possible_agents}
+        self._zero_mask = np.zeros(size, dtype=np.int8)
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self.action_spaces[agent]
 
 
 def terminal_reward(info: dict[str, Any]) -> float:
@@ -29,7 +45,7 @@ def terminal_reward(info: dict[str, Any]) -> float:
     return float(sum(info[t] for t in _TERMINAL_TERMS))
 
 
-class HarvestAECEnv(AECEnv):
+class HarvestAECEnv(GroupAgents, AECEnv):
     """Multi-arm fruit picking as an agent-environment-cycle game (Sec. 3.2, Algorithm 1).
 
     ## Description
@@ -77,19 +93,8 @@ class HarvestAECEnv(AECEnv):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__()
-        kwargs.pop("action_form", None)
-        self.game = MultiArmHarvestEnv(action_form="flat", **kwargs)
-        self.render_mode = None
-        self.possible_agents = [g.name for g in self.game.robot.groups]
+        self._init_game(kwargs)
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
-        self.observation_spaces, self.action_spaces = agent_spaces(self.game, self.possible_agents)
-        self._zero_mask = np.zeros(self.game.action_codec.joint_size, dtype=np.int8)
-
-    def observation_space(self, agent: str) -> spaces.Space:
-        return self.observation_spaces[agent]
-
-    def action_space(self, agent: str) -> spaces.Space:
-        return self.action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> None:
         self._state, info = self.game.reset(seed=seed, options=options)

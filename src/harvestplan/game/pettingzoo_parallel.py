@@ -5,15 +5,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from harvestplan.errors import InvalidDecisionError
-from harvestplan.game.env import MultiArmHarvestEnv
-from harvestplan.game.pettingzoo_env import agent_spaces, terminal_reward
+from harvestplan.game.pettingzoo_env import GroupAgents, terminal_reward
 
 
-class HarvestParallelEnv(ParallelEnv):
+class HarvestParallelEnv(GroupAgents, ParallelEnv):
     """Multi-arm fruit picking with every agent stepping at once (Sec. 3.2, Algorithm 1).
 
     ## Description
@@ -49,19 +47,8 @@ class HarvestParallelEnv(ParallelEnv):
     metadata = {"name": "harvestplan_multiarm_v0", "render_modes": [], "is_parallelizable": True}
 
     def __init__(self, **kwargs: Any) -> None:
-        kwargs.pop("action_form", None)
-        self.game = MultiArmHarvestEnv(action_form="flat", **kwargs)
-        self.render_mode = None
-        self.possible_agents = [g.name for g in self.game.robot.groups]
+        self._init_game(kwargs)
         self.agents: list[str] = []
-        self.observation_spaces, self.action_spaces = agent_spaces(self.game, self.possible_agents)
-        self._zero_mask = np.zeros(self.game.action_codec.joint_size, dtype=np.int8)
-
-    def observation_space(self, agent: str) -> spaces.Space:
-        return self.observation_spaces[agent]
-
-    def action_space(self, agent: str) -> spaces.Space:
-        return self.action_spaces[agent]
 
     @property
     def acting_agent(self) -> str:
