@@ -11,9 +11,9 @@ next decision comes then, the **grasp end** is what limits a group's throughput,
    end); a candidate's score is the follow-up's grasp end (its own, when nothing follows);
 2. ties (within 1 ms) go to the earlier placement end, then to the lower fruit id.
 
-Under continuous platform motion (docs/model.md sec. 9) the candidates whose fruit leaves the
-arm's reach within ``URGENT_S`` can be considered first (the rest only when none is urgent);
-it is off (0 s): at the same share picked, 30 s cost 5-10 % of the fruit/s (docs/rows.md).
+Under continuous platform motion (docs/model.md sec. 9) the rule is the same: an earlier
+"fruit leaving reach within 30 s goes first" rule cost 5-10 % of the fruit/s at the same share
+picked and was removed (docs/rows.md).
 
 The same rule is an online planner (:class:`GreedyPlanner`, deciding on the live simulator)
 and a whole-plan constructor (:func:`greedy_queues`, used to start searches and to replan).
@@ -40,7 +40,6 @@ from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import njit
 
 TIE_S = 1e-3
-URGENT_S = 0.0  # continuous motion: fruit leaving reach sooner than this goes first (0: off, docs/rows.md)
 
 
 @njit(cache=True)
@@ -64,23 +63,6 @@ def _follow_up(s: KernelState, g: int, f0: int, a0: int, t: float, out: np.ndarr
 
 
 @njit(cache=True)
-def _urgent_first(s: KernelState, t: float, cf: np.ndarray, ca: np.ndarray, cg: np.ndarray,
-                  cp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Continuous motion: when some candidate's fruit leaves its arm's reach within ``URGENT_S``, keep only those.
-
-    A fruit at platform-frame x ``X - v t`` can still be tracked by arm ``a`` until
-    ``(X - x_min(a)) / v - (t_ext + t_grasp)``; candidates closer to that than ``URGENT_S``
-    (about three picks) go first, so fruit is not left to drift out of reach.
-    """
-    keep = np.zeros(cf.shape[0], dtype=np.bool_)
-    for i in range(cf.shape[0]):
-        keep[i] = ks.track_until_s(s, cf[i], ca[i]) - t < URGENT_S
-    if not keep.any():
-        return cf, ca, cg, cp
-    return cf[keep], ca[keep], cg[keep], cp[keep]
-
-
-@njit(cache=True)
 def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
     """The greedy decision ``(fruit, global arm)`` for group ``g`` waiting at ``t``; (-1, -1) if none.
 
@@ -96,8 +78,6 @@ def choose(s: KernelState, g: int, t: float, lookahead: int) -> tuple[int, int]:
     cf, ca, cg, cp = cf[:k], ca[:k], cg[:k], cp[:k]
     bf, ba = np.empty(size, dtype=np.int64), np.empty(size, dtype=np.int64)
     bg, bp = np.empty(size), np.empty(size)
-    if core.platform_speed(s.rp) > 0.0:
-        cf, ca, cg, cp = _urgent_first(s, t, cf, ca, cg, cp)
     order = np.argsort(cg, kind="mergesort")
     m = min(max(lookahead, 1), cf.shape[0])
     best_i, best_s, best_p = -1, np.inf, np.inf
