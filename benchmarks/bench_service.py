@@ -12,11 +12,11 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     after every Next: the floor this machine puts under any call;
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
-(c) load: ``--load`` robots at once against one server, each paced at ``--speed`` times real
-    time, p99 latency against the same robots one at a time. The robots run in ``--procs``
-    processes (threads inside), started together once all have loaded: real robots are
-    separate machines, and 20 robot threads in one process would measure this benchmark's own
-    GIL (one process per robot would, on a small machine, measure 20 interpreters' start);
+(c) load (benchmarks/service_load.py): ``--alone`` robots one at a time, then ``--load`` robots
+    at once, back to back against one server, each paced at ``--speed`` times real time and
+    each in a process of its own (started and warmed up before the run, released together):
+    p50/p99 of a Next and the ratio, the load average, and each Next split into stages
+    (request, session lock, plan, journal, response) from the robot's and the server's marks;
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
@@ -27,12 +27,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing as mp
 import platform
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from datetime import date
 from pathlib import Path
@@ -43,6 +41,9 @@ from harvestplan.online.robot import LocalClient, play, robot_scene
 from harvestplan.online.session import OnlineSession
 from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
+
+sys.path.insert(0, str(Path(__file__).parent))
+from service_load import load_report  # noqa: E402
 
 TOKEN = "bench"
 
@@ -200,62 +201,6 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
     return rows
 
 
-def _robot_process(address: str, ids: list[int], n: int, speed: float, ready, go, results) -> None:  # noqa: ANN001
-    """Robots ``ids`` in one process (a thread each): warm up, wait for the start, play, send the latencies."""
-    robot = paper_robot()
-    play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
-    ready.put(ids)
-    go.wait()
-
-    def one(i: int) -> None:
-        results.put((i, remote_run(address, f"load-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i,
-                                   speed).latencies_s))
-
-    threads = [threading.Thread(target=one, args=(i,)) for i in ids]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-
-
-def load_table(robot, address: str, http_port: int, robots: int, n: int, speed: float, alone: int,  # noqa: ANN001
-               procs: int) -> list[str]:
-    """Rows: ``robots`` robots (over ``procs`` processes) at once vs the same robots one at a time (greedy, paced)."""
-    remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
-    alone_s: list[float] = []
-    for i in range(min(alone, robots)):  # the baseline: the same robots one at a time (pooled)
-        alone_s += remote_run(address, f"alone-{i}", "greedy", robot, scene_for(robot, n, 500 + i), i, speed).latencies_s
-    ctx = mp.get_context("spawn")
-    ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
-    groups = [list(range(robots))[k::procs] for k in range(min(procs, robots))]
-    workers = [ctx.Process(target=_robot_process, args=(address, ids, n, speed, ready, go, results)) for ids in groups]
-    for p in workers:
-        p.start()
-    for _ in workers:
-        ready.get(timeout=900)
-    t0 = time.perf_counter()
-    go.set()
-    runs = dict(results.get(timeout=3600) for _ in range(robots))
-    wall = time.perf_counter() - t0
-    for p in workers:
-        p.join()
-    lat = [x for r in runs.values() for x in r]
-    (a50, a99), (c50, c99) = pct(alone_s), pct(lat)
-
-    def server(prefix: str) -> str:  # the server's own time of a Next: worst session's p99, wall / CPU
-        views = server_view(http_port, prefix)
-        return (f"{max(v['next_handler_ms_p99'] for v in views):.2f} / "
-                f"{max(v['next_handler_cpu_ms_p99'] for v in views):.2f}")
-
-    return ["| pace | robots | finished | p50 (ms) | p99 (ms) | p99 / single | server p99 wall / CPU (ms) |",
-            "|---|---|---|---|---|---|---|",
-            f"| {speed:g}x | 1 (x{min(alone, robots)}, one at a time) | all | {a50:.2f} | {a99:.2f} | 1.00 | "
-            f"{server('alone-')} |",
-            f"| {speed:g}x | {robots} ({len(groups)} processes) | {len(runs)} | {c50:.2f} | {c99:.2f} | {c99 / a99:.2f} | "
-            f"{server('load-')} |",
-            f"\n{robots} robots x {n} fruits at {speed:g}x real time: {wall:.1f} s wall, {len(lat)} decisions"]
-
-
 def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
     """A fresh server, then at once a ppo session: its CreateSession and first Next (ms), and the rest."""
     from harvestplan.service.client import ServiceClient
@@ -291,13 +236,15 @@ def main() -> None:
     ap.add_argument("--load-fruits", type=int, default=25)
     ap.add_argument("--alone", type=int, default=5, help="robots run one at a time for the baseline")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
-    ap.add_argument("--procs", type=int, default=4, help="processes the load test's robots run in")
+    ap.add_argument("--starts", nargs="+", default=["together", "staggered"], choices=["together", "staggered"],
+                    help="load runs: robots released at the same instant, and/or spread over one decision interval")
+    ap.add_argument("--concurrent-events", type=int, default=1, help="the server's --concurrent-events (0: no bound)")
     args = ap.parse_args()
     robot = paper_robot()
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
     with tempfile.TemporaryDirectory() as tmp:
-        proc, address, http_port = start_server(Path(tmp))
+        proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events))
         try:
             if "latency" in args.parts:
                 latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
@@ -305,8 +252,9 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                print("\n" + "\n".join(load_table(robot, address, http_port, args.load, args.load_fruits, args.speed, args.alone,
-                                                 args.procs)))
+                remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
+                print("\n" + "\n".join(load_report(address, http_port, TOKEN, args.load, args.load_fruits, args.speed,
+                                                   args.alone, args.starts)), flush=True)
         finally:
             proc.terminate()
             proc.wait(10)

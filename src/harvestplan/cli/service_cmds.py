@@ -64,6 +64,8 @@ def serve(
     max_fruits: Annotated[int, typer.Option(help="Fruits per session at most.")] = 1000,
     max_events: Annotated[int, typer.Option(help="Events per session at most.")] = 200_000,
     rate: Annotated[float, typer.Option(help="Events per second per session (sustained).")] = 2000.0,
+    concurrent_events: Annotated[int, typer.Option(help="Events of all sessions applied at once; the others queue, "
+                                                        "first come first served (0: no bound).")] = 1,
     ready_file: Annotated[Path | None, typer.Option(help="Write {grpc_port, http_port} JSON here once serving.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the bound ports as one JSON record once serving.")] = False,
     warm: Annotated[str | None, typer.Option(help="Planners to warm up in the background from the start (comma-separated, "
@@ -84,8 +86,10 @@ def serve(
     host = address.rsplit(":", 1)[0]
     if host not in ("127.0.0.1", "localhost", "[::1]") and token is None:
         console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
+    if concurrent_events < 0:
+        raise HarvestPlanError(f"--concurrent-events must be 0 (no bound) or more, not {concurrent_events}")
     limits = Limits(max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events, rate_per_s=rate,
-                    burst=int(max(rate * 2, 1)))
+                    burst=int(max(rate * 2, 1)), concurrent_events=concurrent_events)
     try:
         jr = Journal(journal)
     except sqlite3.Error as exc:

@@ -28,6 +28,7 @@ tenth of a millisecond).
 
 from __future__ import annotations
 
+import contextlib
 import hmac
 import logging
 import sqlite3
@@ -62,6 +63,8 @@ class Limits:
         max_events: Events per session.
         rate_per_s: Sustained events per second per session.
         burst: Events a session may send at once above the rate.
+        concurrent_events: Events (of all sessions) applied and journalled at once; the others wait
+            their turn, first come first served (0: no bound). See the module docstring.
     """
 
     max_sessions: int = 64
@@ -70,6 +73,7 @@ class Limits:
     max_events: int = 200_000
     rate_per_s: float = 2000.0
     burst: int = 4000
+    concurrent_events: int = 1
 
 
 @dataclass
@@ -86,7 +90,15 @@ class Hosted:
     refill_t: float = field(default_factory=time.monotonic)
     latencies_s: list[float] = field(default_factory=list)
     handler_s: list[tuple[float, float]] = field(default_factory=list)  # Next: (wall, CPU) from arrival to commit
+    next_marks: list[tuple[float, ...]] = field(default_factory=list)  # Next: see :data:`MARKS`
     rng_journalled: dict[str, Any] | None = None  # the planner's random state as last journalled
+
+
+MARKS = ("seq", "enter_s", "locked_s", "planned_s", "journalled_s", "cpu_s")
+"""What :attr:`Hosted.next_marks` holds per Next: its seq, then ``time.perf_counter()`` (the system-wide
+monotonic clock on Linux, comparable across processes) when the handler was entered, had the session's
+lock and an event slot (``Limits.concurrent_events``), had the decision, had the journal commit; then the handler's CPU time. The live view's
+``/api/timings`` serves them, for a per-stage split of a Next's time (benchmarks/profile_service.py)."""
 
 
 def _new_session(config: dict[str, Any]) -> OnlineSession:
@@ -111,6 +123,8 @@ class PlannerService(pb_grpc.PlannerServicer):
         self.hosted: dict[str, Hosted] = {}
         self._lock = threading.Lock()
         self._warm_lock = threading.Lock()
+        n = self.limits.concurrent_events
+        self._slots: threading.Semaphore | contextlib.nullcontext = threading.Semaphore(n) if n > 0 else contextlib.nullcontext()
         self.warmed: dict[str, float] = {}  # planner -> seconds its warm-up took
         available_planners()  # load the registry once here: it is not safe to load from many threads at once
 
@@ -260,16 +274,22 @@ class PlannerService(pb_grpc.PlannerServicer):
             if h.closed:
                 context.abort(grpc.StatusCode.FAILED_PRECONDITION, f"session {h.session_id} is closed")
             self._check_limits(h, context)
-            try:
-                reply, extra = apply(h)
-            except HarvestPlanError as exc:
-                context.abort(grpc.StatusCode.INVALID_ARGUMENT, str(exc))
-            reply.seq = seq
-            self.journal.append(h.session_id, seq, kind, request.SerializeToString(), reply.SerializeToString(), extra)
-            h.last_seq = seq
+            with self._slots:
+                t_locked = time.perf_counter()
+                try:
+                    reply, extra = apply(h)
+                except HarvestPlanError as exc:
+                    context.abort(grpc.StatusCode.INVALID_ARGUMENT, str(exc))
+                reply.seq = seq
+                t_planned = time.perf_counter()
+                self.journal.append(h.session_id, seq, kind, request.SerializeToString(), reply.SerializeToString(),
+                                    extra)
+                h.last_seq = seq
             if kind == "next":
-                h.handler_s.append((time.perf_counter() - t0, time.thread_time() - c0))
-                del h.handler_s[:-10000]
+                t1, cpu_s = time.perf_counter(), time.thread_time() - c0
+                h.handler_s.append((t1 - t0, cpu_s))
+                h.next_marks.append((seq, t0, t_locked, t_planned, t1, cpu_s))
+                del h.handler_s[:-10000], h.next_marks[:-10000]
             return reply
 
     def _check_limits(self, h: Hosted, context: grpc.ServicerContext) -> None:

@@ -3,7 +3,8 @@
 ``GET /`` is a page with every session: its arms, beams and fruits in the x-z view (fruits
 coloured by status), the Gantt chart of the stages so far, and picked/remaining counts. The
 page refreshes its SVG every second from ``GET /fragment``; ``GET /api/sessions`` gives the
-same as JSON. With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
+same as JSON, ``GET /api/timings`` the per-stage timestamps of every Next
+(:data:`~harvestplan.service.server.MARKS`). With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
 so the page needs no script library and shows the same in any browser.
 """
 
@@ -19,7 +20,7 @@ from urllib.parse import parse_qs, urlparse
 
 import numpy as np
 
-from harvestplan.service.server import Hosted, PlannerService
+from harvestplan.service.server import MARKS, Hosted, PlannerService
 from harvestplan.sim.state import invalid_status
 
 STAGE_COLOURS = {"approach": "#4e79a7", "extend": "#76b7b2", "grasp": "#e15759", "retract": "#f28e2b",
@@ -152,6 +153,10 @@ def make_handler(service: PlannerService, token: str | None) -> type[BaseHTTPReq
                     with h.lock:
                         views.append(session_view(h))
                 return self._send(200, "application/json", json.dumps(views))
+            if url.path == "/api/timings":  # every session's Next marks (server.MARKS), for profiles
+                marks = {h.session_id: {"fields": MARKS, "marks": list(h.next_marks)}
+                         for h in list(service.hosted.values())}
+                return self._send(200, "application/json", json.dumps(marks))
             return self._send(404, "text/plain", "not found")
 
         def _send(self, code: int, ctype: str, body: str) -> None:

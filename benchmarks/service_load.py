@@ -1,0 +1,178 @@
+"""The planning service under load: N robots at once against one server, and where a Next's time goes.
+
+Used by ``bench_service.py --parts load`` (see its docstring). One script run measures, back to
+back on one server and under the same machine conditions:
+
+1. **single**: ``alone`` robots one after another (one session open at a time);
+2. **load**: ``robots`` robots at once (one session each), started together.
+
+Every robot runs in a process of its own (``procs`` = robots by default), started and warmed up
+before the run and released together: real robots are separate machines, so no robot waits for
+another robot's GIL, and none for the server's. Each robot paces itself at ``speed`` x real time.
+
+For every ``Next`` the robot notes when it sent the call and when the answer came back, and the
+server notes (``/api/timings``, see :data:`harvestplan.service.server.MARKS`) when its handler was
+entered, had the session's lock, had the decision and had the journal commit. ``time.perf_counter``
+is the system-wide monotonic clock on Linux, so the marks of both sides line up, and each Next
+splits into stages:
+
+* ``request``: robot sends -> server handler entered (client serialisation, loopback, gRPC's
+  server poll thread and thread pool, deserialisation);
+* ``queue``: waiting for the session's lock and for an event slot (``serve --concurrent-events``);
+* ``plan``: the decision (``OnlineSession.next``);
+* ``journal``: the SQLite commit (the journal's writer lock included);
+* ``response``: commit -> the robot has the answer (serialisation, loopback, the robot's thread).
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+from urllib.request import urlopen
+
+import numpy as np
+
+from harvestplan.online.robot import LocalClient, play
+from harvestplan.online.session import OnlineSession
+from harvestplan.robot.io import paper_robot
+from harvestplan.service.client import ServiceClient
+
+STAGES = ("request", "queue", "plan", "journal", "response")
+DECISION_S = 4.0  # a real robot asks for about one decision per group every 4 s (a pick takes 5-8 s, Table 4)
+
+
+class MarkingClient(ServiceClient):
+    """A service client that notes ``(seq, sent, answered)`` (``perf_counter``) of every ``next``."""
+
+    def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003
+        super().__init__(*args, **kwargs)
+        self.marks: list[tuple[int, float, float]] = []
+
+    def next(self, group: int, time_s: float):  # noqa: ANN201
+        t0 = time.perf_counter()
+        a = super().next(group, time_s)
+        self.marks.append((self.seq, t0, time.perf_counter()))
+        return a
+
+
+def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]], n: int, speed: float,  # noqa: ANN001
+                   ready, go, results) -> None:
+    """Robots ``runs`` (session id, seed, start delay in s) one after another in this process: warm up, wait
+    for the start, play each, send its marks."""
+    from bench_service import scene_for
+
+    robot = paper_robot()
+    play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
+    clients = []
+    for sid, seed, _ in runs:
+        c = MarkingClient(address, sid, token=token, retry_s=60)
+        c.create(planner="greedy", seed=seed)
+        clients.append(c)
+    ready.put(len(runs))
+    go.wait()
+    t0 = time.perf_counter()
+    for c, (sid, seed, delay_s) in zip(clients, runs):
+        time.sleep(max(0.0, t0 + delay_s - time.perf_counter()))
+        play(c, robot, scene_for(robot, n, seed), speed=speed)
+        c.close()
+        c.close_channel()
+        results.put((sid, c.marks))
+
+
+def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float]]], n: int,
+               speed: float) -> tuple[dict[str, list], float]:
+    """One process per group of robots (each group's robots one after another), all released together;
+    the marks of every robot and the run's wall time (s)."""
+    ctx = mp.get_context("spawn")
+    ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
+    workers = [ctx.Process(target=_robot_process, args=(address, token, g, n, speed, ready, go, results))
+               for g in groups]
+    for p in workers:
+        p.start()
+    for _ in workers:
+        ready.get(timeout=900)
+    t0 = time.perf_counter()
+    go.set()
+    marks = dict(results.get(timeout=3600) for g in groups for _ in g)
+    wall_s = time.perf_counter() - t0
+    for p in workers:
+        p.join()
+    return marks, wall_s
+
+
+def server_marks(http_port: int, token: str) -> dict[str, list]:
+    """The server's Next marks per session (``/api/timings``)."""
+    with urlopen(f"http://127.0.0.1:{http_port}/api/timings?token={token}", timeout=60) as r:  # noqa: S310 - loopback
+        return {sid: v["marks"] for sid, v in json.loads(r.read()).items()}
+
+
+def split(client: dict[str, list], server: dict[str, list]) -> dict[str, np.ndarray]:
+    """Per Next (joined on session and seq): total, each stage and the server's CPU, in ms."""
+    rows = []
+    for sid, marks in client.items():
+        srv = {int(m[0]): m for m in server.get(sid, [])}
+        for seq, sent, got in marks:
+            m = srv.get(int(seq))
+            if m is None:
+                continue
+            _, enter, locked, planned, done, cpu = m
+            rows.append((got - sent, enter - sent, locked - enter, planned - locked, done - planned, got - done,
+                         cpu, sent))
+    a = np.array(rows).reshape(-1, 8)
+    t_first = a[:, 7].min() if a.size else 0.0
+    out = {"total": a[:, 0] * 1e3, **{s: a[:, 1 + k] * 1e3 for k, s in enumerate(STAGES)}, "cpu": a[:, 6] * 1e3}
+    out["at_s"] = a[:, 7] - t_first
+    return out
+
+
+def stage_rows(label: str, s: dict[str, np.ndarray]) -> list[str]:
+    """Markdown rows: p50, p99, and the mean over the slowest 1 % of Nexts, of every stage."""
+    slow = s["total"] >= np.percentile(s["total"], 99)
+    cells = {k: s[k] for k in ("total", *STAGES, "cpu")}
+    return [f"| {label} | {what} | " + " | ".join(f"{f(v):.2f}" for v in cells.values()) + " |"
+            for what, f in (("p50", lambda v: np.percentile(v, 50)), ("p99", lambda v: np.percentile(v, 99)),
+                            ("slowest 1 %, mean", lambda v: v[slow].mean()))]
+
+
+def _stats(label: str, s: dict[str, np.ndarray], finished: int, base_p99: float) -> str:
+    p50, p99 = np.percentile(s["total"], [50, 99])
+    return (f"| {label} | {finished} | {s['total'].size} | {p50:.2f} | {p99:.2f} | {p99 / base_p99:.2f} | "
+            f"{np.percentile(s['cpu'], 50):.2f} / {np.percentile(s['cpu'], 99):.2f} |")
+
+
+def load_report(address: str, http_port: int, token: str, robots: int, n: int, speed: float, alone: int,
+                starts: list[str]) -> list[str]:
+    """Run single, then each start of the load (see the module docstring); markdown tables and the load average."""
+    spread_s = DECISION_S / speed
+    rng = np.random.default_rng(7)
+    runs = {"single": [[(f"alone-{i}", 500 + i, 0.0) for i in range(alone)]]}
+    for start in starts:
+        delays = rng.uniform(0.0, spread_s, robots) if start == "staggered" else np.zeros(robots)
+        runs[start] = [[(f"{start}-{i}", 500 + i, float(delays[i]))] for i in range(robots)]
+    marks, walls, loads = {}, {}, [os.getloadavg()[0]]
+    for name, groups in runs.items():
+        marks[name], walls[name] = run_robots(address, token, groups, n, speed)
+        loads.append(os.getloadavg()[0])
+    srv = server_marks(http_port, token)
+    splits = {name: split(m, srv) for name, m in marks.items()}
+    base = float(np.percentile(splits["single"]["total"], 99))
+    labels = {"single": f"1 robot at a time (x{alone})", "together": f"{robots} at once, started together",
+              "staggered": f"{robots} at once, starts spread over {spread_s:.2f} s"}
+    lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
+             + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(runs)})", "",
+             f"Greedy, {n} fruits per robot, {speed:g}x real time, one process per robot:", "",
+             "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [_stats(labels[k], v, len(marks[k]), base) for k, v in splits.items()]
+    lines += ["", "Wall time of each run (s): " + ", ".join(f"{k} {w:.1f}" for k, w in walls.items()), "",
+              "Where a Next's time goes (ms; the stages in benchmarks/service_load.py's docstring):", "",
+              "| run | statistic | total | " + " | ".join(STAGES) + " | server CPU |", "|---|---|" + "---|" * 7]
+    for k, v in splits.items():
+        lines += stage_rows(k, v)
+    for k, v in splits.items():
+        slow = v["total"] >= np.percentile(v["total"], 99)
+        lines.append(f"\n{k}: the slowest 1 % of Nexts were sent at {np.round(np.sort(v['at_s'][slow]), 2).tolist()} "
+                     "s after the run's first")
+    return lines
