@@ -3,12 +3,18 @@
 Used by ``bench_service.py --parts load`` (see its docstring). One script run measures, back to
 back on one server and under the same machine conditions:
 
-1. **single**: ``alone`` robots one after another (one session open at a time);
-2. **load**: ``robots`` robots at once (one session each), started together.
+1. **single**: ``alone`` robots one after another, in one process of their own (one session
+   open at a time): the baseline;
+2. **together**: ``robots`` robots at once (one session each), released in the same instant:
+   every robot sends its first Detect and a Next per group at once, a burst;
+3. **staggered**: the same robots, each starting after a seeded delay drawn uniformly from one
+   decision interval (``DECISION_S`` of real time, over the pace): independent robots.
 
-Every robot runs in a process of its own (``procs`` = robots by default), started and warmed up
-before the run and released together: real robots are separate machines, so no robot waits for
-another robot's GIL, and none for the server's. Each robot paces itself at ``speed`` x real time.
+Every robot of 2 and 3 runs in a process of its own, started and warmed up before the run and
+released together: real robots are separate machines, so no robot waits for another robot's
+GIL, and none for the server's. Each robot paces itself at ``speed`` x real time. The load
+average (1 min) is printed before and after each run: on a shared machine, read the wall-clock
+figures next to it.
 
 For every ``Next`` the robot notes when it sent the call and when the answer came back, and the
 server notes (``/api/timings``, see :data:`harvestplan.service.server.MARKS`) when its handler was

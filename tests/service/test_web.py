@@ -59,3 +59,27 @@ def test_live_view_shows_each_session(served, paper):
     assert len(re.findall(r'<circle class="fruit ', body)) == 12
     assert len(re.findall(r'<rect class="arm"', body)) == paper.num_arms
     assert len(re.findall(r'<rect class="seg grasp"', body)) >= picked
+
+
+def test_timings_mark_every_next_in_order(served, paper):
+    """``/api/timings`` has one mark per Next of a session, its seq and stage times in order."""
+    import json
+
+    from harvestplan.online.robot import play
+    from harvestplan.service.server import MARKS
+
+    view = start_view(served.service, "127.0.0.1", 0, TOKEN)
+    try:
+        c = ServiceClient(served.address, "timed", token=TOKEN)
+        c.create()
+        run = play(c, paper, uniform_scene(paper, 8, np.random.default_rng(2)))
+        url = f"http://127.0.0.1:{view.server_address[1]}/api/timings?token={TOKEN}"
+        with urllib.request.urlopen(url, timeout=30) as r:  # noqa: S310 - loopback
+            got = json.loads(r.read())["timed"]
+    finally:
+        view.shutdown()
+    assert tuple(got["fields"]) == MARKS
+    marks = np.array(got["marks"])
+    assert len(marks) == len(run.assignments)
+    assert np.all(np.diff(marks[:, 0]) > 0) and marks[-1, 0] <= c.seq
+    assert np.all(np.diff(marks[:, 1:5], axis=1) >= 0) and np.all(marks[:, 5] >= 0)

@@ -21,9 +21,14 @@ waits for the background one), so the cost is paid once, before any decision.
 
 Concurrency: gRPC's thread pool runs calls (one thread per call in flight; the pool has room
 for one call of every open session, so a slow ``CreateSession`` never queues a ``Next``);
-events of one session are serialised by its lock, sessions run side by side (the GIL is
-released in SQLite and PyTorch); the journal has one writer at a time (a commit takes a
-tenth of a millisecond).
+events of one session are serialised by its lock, and events of all sessions are applied and
+journalled at most ``Limits.concurrent_events`` at a time (default 1), first come first
+served. Python runs one thread at a time anyway; unbounded, a burst of events (20 robots
+starting at once) ran as 20 threads that each planned a little, released the interpreter in
+the SQLite commit and then waited for every other thread to get it back, so all of them
+finished late (the journal's share of a Next grew from 0.08 ms to 13 ms in the burst).
+Durability: an event is committed (in the log) before it is answered, never after (see
+:mod:`harvestplan.service.journal`).
 """
 
 from __future__ import annotations
