@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
-from harvestplan.planners.stop import MaxIterations
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.core import run_plan_from
 from harvestplan.util.jit import njit
@@ -83,3 +83,20 @@ def test_node_bound_never_exceeds_the_optimum(robot):
         state = PlanningState.from_scene(robot, scene)
         out = get_planner("exact").solve(robot, scene, seed=0, stop=MaxIterations(0))
         assert out.lower_bound_s <= exhaustive_optimum(state) + 1e-9
+
+
+def test_interpreted_pieces_give_the_same_search(robot, monkeypatch):
+    """Without numba a chunk runs in pieces (a runtime stop is checked between them): same nodes, plan and bound."""
+    from harvestplan.planners import exact
+
+    scene = static_scene(robot, 12, 5)
+
+    def run() -> tuple:
+        stop = MultipleCriteria([MaxIterations(2), MaxRuntime(3600)])
+        out = get_planner("exact", chunk_nodes=600, warm_start_iterations=2).solve(robot, scene, seed=0, stop=stop)
+        return out.info["nodes"], out.result.makespan_s, out.lower_bound_s, out.plan.to_arrays()[0].tolist()
+
+    whole = run()
+    monkeypatch.setattr(exact, "compiled", lambda: False)
+    monkeypatch.setattr(exact, "INTERPRETED_CHECK_NODES", 7)
+    assert run() == whole and whole[0] == 1200

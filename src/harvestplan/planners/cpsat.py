@@ -39,9 +39,8 @@ from harvestplan.planners.cpsat_model import (
     Relaxation,
     analytic_bound,
     build_model_beam,
-    jackson_window_bound,
     relaxation,
-    setup_load_bound,
+    relaxation_bound,
 )
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxRuntime, StoppingCriterion, time_left_s
@@ -113,9 +112,7 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
     if model not in MODELS:
         raise HarvestPlanError(f"unknown cpsat model {model!r}; choose one of {MODELS}")
     rel = relaxation(state)
-    analytic = analytic_bound(rel)
-    if model == "arms" and len(rel.fruits):
-        analytic = max(analytic, jackson_window_bound(rel), setup_load_bound(rel))
+    analytic = relaxation_bound(rel) if model == "arms" else analytic_bound(rel)
     if len(rel.fruits) == 0:
         return CPSATOutcome(analytic, 0.0, analytic, 0.0, "EMPTY", tuple(() for _ in rel.groups),
                             tuple(() for _ in rel.groups))

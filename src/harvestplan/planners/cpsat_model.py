@@ -25,6 +25,7 @@ import numpy as np
 
 from harvestplan.planners.beam_arcs import assignment_load_bound, beam_arc_costs, incoming_setups
 from harvestplan.planners.state import PlanningState
+from harvestplan.planners.window_bound import window_setup_bound
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
 
@@ -192,6 +193,25 @@ def height_windows(rel: Relaxation) -> list[np.ndarray]:
     return out
 
 
+def window_heads(rel: Relaxation) -> np.ndarray:
+    """``[m]``: each fruit's earliest extension start (min over the groups reaching it of release + beam travel)."""
+    heads = np.zeros(len(rel.fruits))
+    for i in range(len(rel.fruits)):
+        starts = [rel.release_s[g] + rel.any_s[g, i] for g, idx in enumerate(rel.groups) if i in set(idx.tolist())]
+        heads[i] = min(starts) if starts else 0.0
+    return heads
+
+
+def relaxation_bound(rel: Relaxation) -> float:
+    """The largest of the analytic bounds (docs/lower_bound.md items 9, 10, 17, 20, 21)."""
+    bound = analytic_bound(rel)
+    if len(rel.fruits) == 0:
+        return float(bound)
+    windows = height_windows(rel)
+    return float(max(bound, jackson_window_bound(rel), setup_load_bound(rel),
+                     window_setup_bound(rel, windows, window_heads(rel))))
+
+
 def jackson_window_bound(rel: Relaxation) -> float:
     """Preemptive one-machine bound (Jackson's rule) over every height window.
 
@@ -199,8 +219,7 @@ def jackson_window_bound(rel: Relaxation) -> float:
     beam travel), processing = extend + grasp, tail = retract + place.
     """
     best = 0.0
-    heads = np.array([min(rel.release_s[g] + rel.any_s[g, i] for g, idx in enumerate(rel.groups) if i in set(idx))
-                      if any(i in set(idx) for idx in rel.groups) else 0.0 for i in range(len(rel.fruits))])
+    heads = window_heads(rel)
     for win in height_windows(rel):
         r, p, q = heads[win], rel.dur_s[win].copy(), rel.tail_s[win]
         t, done, value = float(r.min()), np.zeros(len(win), dtype=bool), 0.0

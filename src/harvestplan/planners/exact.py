@@ -24,21 +24,21 @@ from harvestplan.planners import exact_search as xs
 from harvestplan.planners.beam_arcs import beam_hops
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
-from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, time_left_s
 from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
+from harvestplan.util.jit import compiled
+
+INTERPRETED_CHECK_NODES = 250  # without numba, a runtime stop is checked this often (about 0.3 s of nodes)
 
 
 def root_bound(state: PlanningState) -> float:
     """The relaxation bounds at the root (the analytic ones the ``cpsat`` planner proves too)."""
-    from harvestplan.planners.cpsat_model import analytic_bound, jackson_window_bound, relaxation, setup_load_bound
+    from harvestplan.planners.cpsat_model import relaxation, relaxation_bound
 
-    rel = relaxation(state)
-    if len(rel.fruits) == 0:
-        return float(analytic_bound(rel))
-    return float(max(analytic_bound(rel), jackson_window_bound(rel), setup_load_bound(rel)))
+    return relaxation_bound(relaxation(state))
 
 
 def path_to_plan(state: PlanningState, best_f: np.ndarray, best_a: np.ndarray, length: int) -> Plan:
@@ -68,20 +68,43 @@ class ExactPlanner(StatePlanner):
         self.chunk_nodes = int(chunk_nodes)
         self.warm_start_iterations = int(warm_start_iterations)
 
-    def incumbent(self, state: PlanningState, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The starting plan: greedy, improved by a fixed number of LNS iterations (deterministic)."""
-        from harvestplan.planners.lns import improve
+    def incumbent(self, state: PlanningState, rng: np.random.Generator,
+                  budget_s: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The starting plan: greedy, improved by a fixed number of LNS iterations (deterministic).
+
+        ``budget_s`` (a runtime stop's time) caps the LNS at half of it.
+        """
+        from harvestplan.planners.lns import improve, within
 
         qf, qa, ql, _ = greedy_plan(state)
         if self.warm_start_iterations and int(ql.sum()) > 1:
-            qf, qa, ql = improve(state, qf, qa, ql, rng, MaxIterations(self.warm_start_iterations))[:3]
+            warm = within(MaxIterations(self.warm_start_iterations), None if budget_s is None else 0.5 * budget_s)
+            qf, qa, ql = improve(state, qf, qa, ql, rng, warm)[:3]
         return qf, qa, ql
+
+    def run_chunk(self, search: xs.SearchArrays, args: tuple, stop: StoppingCriterion) -> None:
+        """One iteration of ``stop``: ``chunk_nodes`` node expansions.
+
+        Interpreted (no numba) they run in pieces of ``INTERPRETED_CHECK_NODES``, and a runtime
+        term of ``stop`` that runs out ends the iteration early; deterministic stops see the
+        same iterations either way, so plans stay identical to the compiled ones.
+        """
+        left = time_left_s(stop)
+        piece = self.chunk_nodes if compiled() or left is None else min(self.chunk_nodes, INTERPRETED_CHECK_NODES)
+        deadline = None if left is None else time.perf_counter() + left
+        done = 0
+        while done < self.chunk_nodes and search.scalars[2] == 0:
+            n = min(piece, self.chunk_nodes - done)
+            xs.search_chunk(n, *args, *search.kernel())
+            done += n
+            if deadline is not None and time.perf_counter() >= deadline:
+                return
 
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         stop = MaxRuntime(self.time_limit_s) if stop is None else stop
         t0 = time.perf_counter()
-        qf, qa, ql = self.incumbent(state, rng)
+        qf, qa, ql = self.incumbent(state, rng, time_left_s(stop))
         start_ms = state.makespan(qf, qa, ql)
         root = state.kernel
         search = xs.new_search(root, start_ms)
@@ -91,7 +114,7 @@ class ExactPlanner(StatePlanner):
         evals = 0
         while search.scalars[2] == 0 and not stop(float(search.best_s[0]), evals):
             before = int(search.scalars[4])
-            xs.search_chunk(self.chunk_nodes, *args, *search.kernel())
+            self.run_chunk(search, args, stop)
             evals = int(search.scalars[4]) - before
         optimal = bool(search.scalars[2])
         best_ms = float(search.best_s[0])

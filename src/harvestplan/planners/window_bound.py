@@ -1,0 +1,101 @@
+"""Height windows as one machine with setups: the window setup bound (docs/lower_bound.md, item 21).
+
+The fruits of a height window (heights spanning less than ``d_z``) are picked one at a time:
+their ``[S_f, S_f + D_f]`` (extension start to grasp end) are disjoint whatever the groups
+(item 14). :func:`harvestplan.planners.cpsat_model.jackson_window_bound` charges each window
+its heads, work and tails, but nothing between two consecutive picks of the window. This
+module charges that gap. For ``i`` then ``j`` consecutive in a window:
+
+* **different groups** (``i`` on beam ``g``, ``j`` on beam ``h``): beam ``g`` rests at
+  ``z_i`` at ``i``'s grasp end and must be at least ``d_z`` from ``z_j`` when ``j`` extends,
+  so it moves at least ``d_z - |z_i - z_j|`` in between, from rest: at least
+  :func:`travel_from_rest_s` of that distance;
+* **the same group** ``g``: either ``j`` is ``g``'s next pick after ``i`` (the beam gap of
+  :func:`harvestplan.planners.beam_arcs.beam_arc_costs`), or another pick ``k`` of ``g``
+  lies between, outside the window (inside it, ``i`` and ``j`` would not be consecutive): at
+  least ``t_z(|z_i - z_j|) + D_k`` (the beam's legs, subadditive, and ``k``'s extend + grasp).
+
+The makespan is then at least an assignment (each pick of the window has one predecessor,
+a pick or the start; each pick or the end one successor) of heads, work, gaps and tails.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from harvestplan.planners.assignment import min_cost_assignment
+
+if TYPE_CHECKING:
+    from harvestplan.planners.cpsat_model import Relaxation
+
+BIG_S = 1e9  # a forbidden pair in the assignment
+
+
+def travel_from_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.ndarray:
+    """Least time to cover ``dist_m`` starting at rest, ending at any speed (``|a| <= a_max``, ``|v| <= v_max``).
+
+    At most :func:`harvestplan.robot.kinematics.axis_time` (which also ends at rest).
+    """
+    d = np.maximum(np.asarray(dist_m, dtype=np.float64), 0.0)
+    ramp_m = v_max * v_max / (2.0 * a_max)
+    return np.where(d <= ramp_m, np.sqrt(2.0 * d / a_max), v_max / (2.0 * a_max) + d / v_max)
+
+
+def window_gaps_s(rel: Relaxation, win: np.ndarray) -> np.ndarray:
+    """``gap [n, n]``: least time from ``win[i]``'s grasp end to ``win[j]``'s extension start.
+
+    When ``j`` is the window's next pick after ``i`` (module docstring); ``inf`` on the
+    diagonal and where no group assignment allows the pair.
+    """
+    m, n = len(rel.fruits), len(win)
+    member = np.zeros((len(rel.groups), m), dtype=bool)
+    for g, idx in enumerate(rel.groups):
+        member[g, idx] = True
+    inside = np.zeros(m, dtype=bool)
+    inside[win] = True
+    z = rel.pos[win, 2]
+    tz = rel.setup_s[np.ix_(win, win)]
+    _vx, _ax, vz, az = rel.axes
+    cross = travel_from_rest_s(rel.d_z_m - np.abs(z[:, None] - z[None, :]), vz, az)
+    gap = np.full((n, n), np.inf)
+    mem = member[:, win]  # [G, n]
+    for g in range(len(rel.groups)):
+        outside = member[g] & ~inside
+        d_out = float(rel.dur_s[outside].min()) if outside.any() else math.inf
+        both = mem[g][:, None] & mem[g][None, :]
+        same = np.minimum(rel.beam_gap_s[g][np.ix_(win, win)], tz + d_out)
+        gap = np.where(both, np.minimum(gap, same), gap)
+        for h in range(len(rel.groups)):
+            if h != g:
+                pair = mem[g][:, None] & mem[h][None, :]
+                gap = np.where(pair, np.minimum(gap, cross), gap)
+    np.fill_diagonal(gap, np.inf)
+    return gap
+
+
+def window_setup_value(rel: Relaxation, win: np.ndarray, heads_s: np.ndarray) -> float:
+    """The bound of one window: min over assignments of head + work + gaps + tail (0: none exists)."""
+    n = len(win)
+    gap = window_gaps_s(rel, win)
+    mat = np.full((n + 1, n + 1), BIG_S)  # rows: successors (window picks, then the end)
+    mat[:n, :n] = np.where(np.isfinite(gap.T), gap.T, BIG_S)  # [successor j, predecessor i]
+    mat[:n, n] = heads_s[win]  # the start precedes j
+    mat[:n, :] += rel.dur_s[win][:, None]
+    mat[n, :n] = rel.tail_s[win]  # i precedes the end
+    rows, cols = min_cost_assignment(mat)
+    value = float(mat[rows, cols].sum())
+    return 0.0 if value >= BIG_S else value
+
+
+def window_setup_bound(rel: Relaxation, windows: list[np.ndarray], heads_s: np.ndarray) -> float:
+    """The largest :func:`window_setup_value` over ``windows`` (the height windows of ``rel``).
+
+    Args:
+        rel: The relaxation's data.
+        windows: Index arrays into ``rel.fruits`` (:func:`harvestplan.planners.cpsat_model.height_windows`).
+        heads_s: ``[m]`` each fruit's earliest extension start (as the Jackson bound's heads).
+    """
+    return max((window_setup_value(rel, win, heads_s) for win in windows if len(win) > 1), default=0.0)

@@ -1,0 +1,103 @@
+"""The window setup bound: simulated runs keep its gaps, and it stays below proven optima and best-known plans."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from harvestplan.planners.cpsat_model import height_windows, jackson_window_bound, relaxation, window_heads
+from harvestplan.planners.exact import root_bound
+from harvestplan.planners.registry import get_planner
+from harvestplan.planners.state import PlanningState
+from harvestplan.planners.stop import MaxIterations
+from harvestplan.planners.window_bound import travel_from_rest_s, window_gaps_s, window_setup_bound
+from harvestplan.robot.kinematics import axis_time
+from harvestplan.scene.generators import make_scene
+from harvestplan.scene.io import load_scene
+from harvestplan.scene.scene import Scene
+
+FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
+
+
+def _check_windows(robot, scene, result) -> tuple[int, int]:  # noqa: ANN001
+    """Assert consecutive picks of every height window keep the least window gap; (pairs checked, pairs with gap > 0.5 s)."""
+    rel = relaxation(PlanningState.from_scene(robot, scene))
+    index = {int(f): i for i, f in enumerate(rel.fruits)}
+    pos = np.asarray(scene.positions_m)
+    ext_start, grasp_end = {}, {}
+    for a in result.trace.attempts:
+        e = axis_time(float(pos[a.fruit_id, 1]), robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
+        ext_start[index[a.fruit_id]] = a.grasp_end_s - robot.t_grasp_s - e
+        grasp_end[index[a.fruit_id]] = a.grasp_end_s
+    checked, binding = 0, 0
+    for win in height_windows(rel):
+        gap = window_gaps_s(rel, win)
+        order = sorted((k for k in range(len(win)) if int(win[k]) in ext_start), key=lambda k: ext_start[int(win[k])])
+        for i, j in zip(order, order[1:]):
+            assert ext_start[int(win[j])] - grasp_end[int(win[i])] >= gap[i, j] - 1e-6, (win[i], win[j], gap[i, j])
+            checked += 1
+            binding += int(gap[i, j] > 0.5)
+    return checked, binding
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_simulated_runs_keep_the_window_gaps(robot, family):
+    """In random, greedy and LNS runs, consecutive picks of a height window are at least the least window gap apart."""
+    checked, binding = 0, 0
+    for seed in range(3):
+        scene = make_scene(robot, 8 + 4 * seed, np.random.default_rng(9300 + seed), family)
+        for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
+            c, b = _check_windows(robot, scene, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+            checked, binding = checked + c, binding + b
+    assert checked > 20 and binding > 3  # the gaps were exercised
+
+
+def test_travel_from_rest_below_rest_to_rest():
+    """Travel from rest with a free end is at most the rest-to-rest time, continuous and 0 at 0."""
+    d = np.linspace(0.0, 1.0, 401)
+    t = travel_from_rest_s(d, 0.3, 1.0)
+    assert t[0] == 0.0 and np.all(np.diff(t) >= 0)
+    ramp_m = 0.3**2 / 2.0
+    assert travel_from_rest_s(np.array([ramp_m + 1e-9]), 0.3, 1.0)[0] == pytest.approx(
+        travel_from_rest_s(np.array([ramp_m - 1e-9]), 0.3, 1.0)[0], abs=1e-6)
+    assert np.all(t <= np.array([axis_time(x, 0.3, 1.0) for x in d]) + 1e-12)
+
+
+band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))
+fruit = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 2.0))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.one_of(band, band, fruit), min_size=2, max_size=6))
+def test_window_bound_below_the_exact_optimum(robot, points):
+    """On scenes of up to 6 fruits (most in the band both groups reach) the window setup bound is <= the proven optimum."""
+    scene = Scene(np.array(points))
+    state = PlanningState.from_scene(robot, scene)
+    out = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
+    assert out.info["optimal"]
+    rel = relaxation(state)
+    assert window_setup_bound(rel, height_windows(rel), window_heads(rel)) <= out.info["optimum_s"] + 1e-6
+
+
+@pytest.mark.parametrize("family", ("clumps", "overlap"))
+def test_window_bound_below_best_known_on_larger_scenes(robot, family):
+    """At 25 fruits the window setup bound stays below the best plan LNS finds in a few iterations."""
+    scene = make_scene(robot, 25, np.random.default_rng(9200), family)
+    state = PlanningState.from_scene(robot, scene)
+    lns = get_planner("lns").solve(robot, scene, seed=0, stop=MaxIterations(20)).result.makespan_s
+    rel = relaxation(state)
+    assert window_setup_bound(rel, height_windows(rel), window_heads(rel)) <= lns + 1e-6
+
+
+def test_window_bound_raises_the_demo_bound(robot):
+    """On the demo scene (most fruits in one window) the root bound is the window setup bound, above Jackson's."""
+    state = PlanningState.from_scene(robot, load_scene(Path(str(resources.files("harvestplan.scene") / "data" / "demo25.csv"))))
+    rel = relaxation(state)
+    win = window_setup_bound(rel, height_windows(rel), window_heads(rel))
+    assert win > jackson_window_bound(rel) + 5.0
+    assert root_bound(state) == pytest.approx(win)
