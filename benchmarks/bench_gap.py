@@ -2,7 +2,8 @@
 
 Run:  python benchmarks/bench_gap.py [--families uniform,clumps,overlap] [--seed0 5000]
           [--exact-sizes 8,10,12,14] [--exact-s 60] [--long-sizes 25,50,100] [--long-s 60]
-          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--scale-sizes 100,200] [--json out.json]
+          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--scale-sizes 100,200] [--bound-sizes 25,50,100]
+          [--json out.json]
 
 Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1003 and
 3000 + size; nothing was tuned on these). Four sections, each printed as a markdown table:
@@ -15,7 +16,8 @@ Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1
    proven lower bound (max of CP-SAT's bound and the analytic bounds; CP-SAT runs ``--lb-s``
    s, or ``--lb-dtime`` deterministic units on one worker when given; goal: <= 1.05 at 25,
    <= 1.08 at 50 and 100);
-3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95).
+3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95);
+4. (``--bound-sizes``) the analytic root bound and the CP-SAT bound alone (no search).
 Timings depend on the machine and its load; the ratios are what to compare.
 """
 
@@ -114,6 +116,24 @@ def scale_section(robot, families, sizes, seed0: int) -> list[dict]:  # noqa: AN
     return rows
 
 
+def bounds_section(robot, families, sizes, seed0: int, lb_s: float, lb_dtime: float | None) -> list[dict]:  # noqa: ANN001
+    """Section 4: the analytic root bound (milliseconds, docs/lower_bound.md) and the CP-SAT bound per scene."""
+    from harvestplan.planners.exact import root_bound
+
+    rows = []
+    print("\n### lower bounds\n\n| family | fruits | greedy s | analytic root bound s | CP-SAT bound s |")
+    print("|---|---|---|---|---|")
+    for kind in families:
+        for n in sizes:
+            sc = _scene(robot, kind, n, seed0)
+            greedy = get_planner("greedy").solve(robot, sc, seed=0).result.makespan_s
+            root = root_bound(PlanningState.from_scene(robot, sc))
+            lb = _bound(robot, sc, lb_s, lb_dtime)
+            rows.append({"family": kind, "fruits": n, "greedy_s": greedy, "root_s": root, "lb_s": lb})
+            print(f"| {kind} | {n} | {greedy:.1f} | {root:.1f} | {lb:.1f} |", flush=True)
+    return rows
+
+
 def _ints(text: str) -> list[int]:
     return [int(t) for t in text.split(",") if t]
 
@@ -131,6 +151,7 @@ def main() -> None:
     ap.add_argument("--lb-s", type=float, default=10.0)
     ap.add_argument("--lb-dtime", type=float, default=None, help="CP-SAT deterministic time (1 worker)")
     ap.add_argument("--scale-sizes", default="100,200")
+    ap.add_argument("--bound-sizes", default="", help="sizes of the lower-bound section (analytic and CP-SAT)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     robot = paper_robot()
@@ -145,6 +166,7 @@ def main() -> None:
         print(f"\nbest / optimum at 8-12 fruits: mean {np.mean(solved):.4f} over {len(solved)} scenes (goal <= 1.01)")
         loose = [r["opt_over_lb"] for r in out["exact"] if r["opt_over_lb"] is not None]
         print(f"optimum / lower bound where solved: mean {np.mean(loose):.3f} over {len(loose)} scenes")
+    out["bounds"] = bounds_section(robot, families, _ints(args.bound_sizes), args.seed0, args.lb_s, args.lb_dtime)
     out["scale"] = scale_section(robot, families, _ints(args.scale_sizes), args.seed0)
     out["long"] = long_section(robot, families, _ints(args.long_sizes), args.long_s, args.lb_s, args.seed0,
                                args.long_iters, args.lb_dtime)
