@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
-from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria
+from harvestplan.planners.stop import MaxEvaluations, MaxIterations, MaxRuntime, MultipleCriteria
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.core import run_plan_from
 from harvestplan.util.jit import njit
@@ -91,12 +91,15 @@ def test_interpreted_pieces_give_the_same_search(robot, monkeypatch):
 
     scene = static_scene(robot, 12, 5)
 
-    def run() -> tuple:
-        stop = MultipleCriteria([MaxIterations(2), MaxRuntime(3600)])
+    def run(stop) -> tuple:  # noqa: ANN001
         out = get_planner("exact", chunk_nodes=600, warm_start_iterations=2).solve(robot, scene, seed=0, stop=stop)
         return out.info["nodes"], out.result.makespan_s, out.lower_bound_s, out.plan.to_arrays()[0].tolist()
 
-    whole = run()
+    def stops() -> tuple:
+        return MultipleCriteria([MaxIterations(2), MaxRuntime(3600)]), MultipleCriteria([MaxEvaluations(900), MaxRuntime(3600)])
+
+    whole = [run(s) for s in stops()]
     monkeypatch.setattr(exact, "compiled", lambda: False)
     monkeypatch.setattr(exact, "INTERPRETED_CHECK_NODES", 7)
-    assert run() == whole and whole[0] == 1200
+    assert [run(s) for s in stops()] == whole
+    assert whole[0][0] == 1200 and 0 < whole[1][0] < 600  # the evaluation stop ended the first chunk early

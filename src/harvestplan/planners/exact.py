@@ -24,7 +24,7 @@ from harvestplan.planners import exact_search as xs
 from harvestplan.planners.beam_arcs import beam_hops
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
-from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, time_left_s
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, evaluations_left, time_left_s
 from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
@@ -32,6 +32,7 @@ from harvestplan.sim.plan import Plan
 from harvestplan.util.jit import compiled
 
 INTERPRETED_CHECK_NODES = 250  # without numba, a runtime stop is checked this often (about 0.3 s of nodes)
+NO_CAP = 1 << 62  # no evaluation limit in a chunk
 
 
 def root_bound(state: PlanningState) -> float:
@@ -85,18 +86,24 @@ class ExactPlanner(StatePlanner):
     def run_chunk(self, search: xs.SearchArrays, args: tuple, stop: StoppingCriterion) -> None:
         """One iteration of ``stop``: ``chunk_nodes`` node expansions.
 
-        Interpreted (no numba) they run in pieces of ``INTERPRETED_CHECK_NODES``, and a runtime
-        term of ``stop`` that runs out ends the iteration early; deterministic stops see the
-        same iterations either way, so plans stay identical to the compiled ones.
+        An evaluation term of ``stop`` ends the chunk once it is used up (checked at every node,
+        so the overshoot is one node's children, compiled or not). Interpreted (no numba) the
+        nodes run in pieces of ``INTERPRETED_CHECK_NODES``, and a runtime term of ``stop`` that
+        runs out ends the iteration early; deterministic stops see the same nodes either way,
+        so plans stay identical to the compiled ones.
         """
         left = time_left_s(stop)
         piece = self.chunk_nodes if compiled() or left is None else min(self.chunk_nodes, INTERPRETED_CHECK_NODES)
         deadline = None if left is None else time.perf_counter() + left
+        cap = evaluations_left(stop)
+        evals_left = NO_CAP if cap is None else cap
         done = 0
-        while done < self.chunk_nodes and search.scalars[2] == 0:
+        while done < self.chunk_nodes and search.scalars[2] == 0 and evals_left > 0:
             n = min(piece, self.chunk_nodes - done)
-            xs.search_chunk(n, *args, *search.kernel())
+            before = int(search.scalars[4])
+            xs.search_chunk(n, evals_left, *args, *search.kernel())
             done += n
+            evals_left -= int(search.scalars[4]) - before
             if deadline is not None and time.perf_counter() >= deadline:
                 return
 

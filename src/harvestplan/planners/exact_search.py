@@ -276,14 +276,19 @@ def _expand(st: KernelState, d: int, arm_f, grp_f, grp_i, fruit_i, misc, w, tail
 
 
 @njit(cache=True)
-def search_chunk(max_nodes: int, st: KernelState, w, tail, hop,  # noqa: ANN001
+def search_chunk(max_nodes: int, max_evals: int, st: KernelState, w, tail, hop,  # noqa: ANN001
                  arm_f, grp_f, grp_i, fruit_i, misc, opt_f, opt_a, opt_lb, opt_n, opt_ptr, path_f, path_a,
                  best_f, best_a, scalars, best_s) -> None:
-    """Run up to ``max_nodes`` node expansions of the depth-first branch and bound (state in the arrays)."""
+    """Run up to ``max_nodes`` node expansions of the depth-first branch and bound (state in the arrays).
+
+    The chunk also ends once it has made ``max_evals`` evaluations (checked before each step),
+    so an evaluation stop overshoots by at most one node's children.
+    """
     out = np.zeros(core.out_size(st.reach.shape[1], st.grp_off.shape[0] - 1))
     depth = scalars[0]
     nodes = 0
-    while nodes < max_nodes and scalars[2] == 0:
+    evals0 = scalars[4]
+    while nodes < max_nodes and scalars[2] == 0 and scalars[4] - evals0 < max_evals:
         d = depth
         if opt_n[d] < 0:  # a new node: expand it
             nodes += 1
@@ -337,5 +342,5 @@ def warm_up_kernels(state) -> None:  # noqa: ANN001 - a PlanningState (planners.
     s = new_search(root, np.inf)
     w, tail = fruit_times(root.pos, root.rp)
     hop = z_hops(root.pos, root.reach, root.grp_off, root.rp)
-    search_chunk(10, root, w, tail, hop, *s.kernel())
+    search_chunk(10, 1 << 62, root, w, tail, hop, *s.kernel())
     frontier_bound(int(s.scalars[0]), s.opt_lb, s.opt_n, s.opt_ptr, float(s.best_s[0]))

@@ -89,6 +89,12 @@ def time_left_s(stop: StoppingCriterion) -> float | None:
     return min(left) if left else None
 
 
+def evaluations_left(stop: StoppingCriterion) -> int | None:
+    """Evaluations an evaluation term of ``stop`` still allows (None when it has none)."""
+    left = [max(0, c.max_evaluations - c.evaluations) for c in _leaves(stop) if isinstance(c, MaxEvaluations)]
+    return min(left) if left else None
+
+
 def is_deterministic(stop: StoppingCriterion) -> bool:
     """True when no term of ``stop`` depends on the clock (same seed, same result anywhere)."""
     return not any(isinstance(c, MaxRuntime) for c in _leaves(stop))
