@@ -14,7 +14,8 @@ Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1
 2. ``best`` with ``MaxRuntime(--long-s)``, or ``MaxIterations(--long-iters)`` when given (the
    long-budget best-known reference; iterations make it the same on every machine), over the
    proven lower bound (max of CP-SAT's bound and the analytic bounds; CP-SAT runs ``--lb-s``
-   s, or ``--lb-dtime`` deterministic units on one worker when given; goal: <= 1.05 at 25,
+   s, or ``--lb-dtime`` deterministic units on one worker when given, or the analytic root
+   bound alone with ``--lb-s 0``; goal: <= 1.05 at 25,
    <= 1.08 at 50 and 100);
 3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95);
 4. (``--bound-sizes``) the analytic root bound and the CP-SAT bound alone (no search).
@@ -44,7 +45,14 @@ def _scene(robot, kind: str, n: int, seed0: int):  # noqa: ANN001, ANN202
 
 
 def _bound(robot, sc, lb_s: float, lb_dtime: float | None) -> float:  # noqa: ANN001
-    """The proven root bound: CP-SAT for ``lb_s`` s, or ``lb_dtime`` deterministic units on one worker."""
+    """The proven root bound: CP-SAT for ``lb_s`` s, or ``lb_dtime`` deterministic units on one worker.
+
+    ``lb_s = 0`` and no ``lb_dtime``: the analytic root bound alone (milliseconds; no CP-SAT).
+    """
+    if lb_dtime is None and lb_s <= 0:
+        from harvestplan.planners.exact import root_bound
+
+        return root_bound(PlanningState.from_scene(robot, sc))
     if lb_dtime is None:
         return lower_bound(robot, sc, time_limit_s=lb_s).lower_bound_s
     return solve_relaxation(PlanningState.from_scene(robot, sc), None, 1, 0, deterministic_time=lb_dtime).lower_bound_s

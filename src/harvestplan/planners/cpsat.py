@@ -40,8 +40,8 @@ from harvestplan.planners.cpsat_model import (
     analytic_bound,
     build_model_beam,
     relaxation,
-    relaxation_bound,
 )
+from harvestplan.planners.root_bounds import relaxation_bound
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxRuntime, StoppingCriterion, time_left_s
 from harvestplan.robot.description import Robot

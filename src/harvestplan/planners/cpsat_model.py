@@ -25,7 +25,6 @@ import numpy as np
 
 from harvestplan.planners.beam_arcs import assignment_load_bound, beam_arc_costs, incoming_setups
 from harvestplan.planners.state import PlanningState
-from harvestplan.planners.window_bound import window_setup_bound
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.sim import state as ks
 
@@ -200,16 +199,6 @@ def window_heads(rel: Relaxation) -> np.ndarray:
         starts = [rel.release_s[g] + rel.any_s[g, i] for g, idx in enumerate(rel.groups) if i in set(idx.tolist())]
         heads[i] = min(starts) if starts else 0.0
     return heads
-
-
-def relaxation_bound(rel: Relaxation) -> float:
-    """The largest of the analytic bounds (docs/lower_bound.md items 9, 10, 17, 20, 21)."""
-    bound = analytic_bound(rel)
-    if len(rel.fruits) == 0:
-        return float(bound)
-    windows = height_windows(rel)
-    return float(max(bound, jackson_window_bound(rel), setup_load_bound(rel),
-                     window_setup_bound(rel, windows, window_heads(rel))))
 
 
 def jackson_window_bound(rel: Relaxation) -> float:

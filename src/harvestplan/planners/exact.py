@@ -37,7 +37,8 @@ NO_CAP = 1 << 62  # no evaluation limit in a chunk
 
 def root_bound(state: PlanningState) -> float:
     """The relaxation bounds at the root (the analytic ones the ``cpsat`` planner proves too)."""
-    from harvestplan.planners.cpsat_model import relaxation, relaxation_bound
+    from harvestplan.planners.cpsat_model import relaxation
+    from harvestplan.planners.root_bounds import relaxation_bound
 
     return relaxation_bound(relaxation(state))
 

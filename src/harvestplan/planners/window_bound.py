@@ -22,14 +22,11 @@ a pick or the start; each pick or the end one successor) of heads, work, gaps an
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from harvestplan.planners.assignment import min_cost_assignment
-
-if TYPE_CHECKING:
-    from harvestplan.planners.cpsat_model import Relaxation
+from harvestplan.planners.cpsat_model import Relaxation
 
 BIG_S = 1e9  # a forbidden pair in the assignment
 
