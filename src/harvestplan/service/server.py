@@ -26,7 +26,8 @@ journalled at most ``Limits.concurrent_events`` at a time (default 1), first com
 served. Python runs one thread at a time anyway; unbounded, a burst of events (20 robots
 starting at once) ran as 20 threads that each planned a little, released the interpreter in
 the SQLite commit and then waited for every other thread to get it back, so all of them
-finished late (the journal's share of a Next grew from 0.08 ms to 13 ms in the burst).
+finished late (in a 20-robot start burst the journal stage of a Next grew from 0.08 ms to
+13-82 ms at p99; bounded, 1.9 ms: docs/benchmarks.md, session 4).
 Durability: an event is committed (in the log) before it is answered, never after (see
 :mod:`harvestplan.service.journal`).
 """
