@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from harvestplan.planners.stop import StoppingCriterion
-from harvestplan.planners.warmup import register_warm_up, warm_up
+from harvestplan.planners.warmup import ALWAYS, register_warm_up, warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.metrics import SimResult
@@ -78,6 +78,16 @@ class Planner(ABC):
     """Base class: ``solve(robot, scene, seed, stop) -> PlanResult``."""
 
     name: str = "planner"
+    # modules whose registered kernel warm-ups this planner needs (harvestplan.planners.warmup);
+    # None: every registered one (the safe default for a planner that does not say)
+    warm_ups: tuple[str, ...] | None = None
+
+    def warm_up(self) -> None:
+        """Compile (or load) the kernels this planner runs, before its clock starts."""
+        if self.warm_ups is None:
+            warm_up()
+        else:
+            warm_up(ALWAYS, *self.warm_ups)
 
     @abstractmethod
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None) -> PlanResult:
@@ -102,7 +112,7 @@ class OfflinePlanner(Planner):
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None) -> PlanResult:
         seed, _ = check_solve_args(robot, scene, seed, None)
         rng = np.random.default_rng(seed)
-        warm_up()
+        self.warm_up()
         t0 = time.perf_counter()
         plan, info = self.plan(robot, scene.public(), rng, stop)
         calc = time.perf_counter() - t0
@@ -146,7 +156,7 @@ def run_online(planner: OnlinePlanner, robot: Robot, scene: Scene, *, seed: int 
     """
     seed, _ = check_solve_args(robot, scene, seed, None)
     rng = np.random.default_rng(seed)
-    warm_up()
+    planner.warm_up()
     public = scene.public()
     sim = Simulator(robot, scene, k_max=k_max) if sim is None else sim
     calc = 0.0

@@ -152,6 +152,7 @@ class GreedyPlanner(OnlinePlanner):
     """
 
     name = "greedy"
+    warm_ups = (__name__,)
 
     def __init__(self, lookahead: int = 6) -> None:
         self.lookahead = int(lookahead)
@@ -171,6 +172,7 @@ class GreedyOfflinePlanner(StatePlanner):
     """The greedy rule run once on the public scene; its plan is then executed as a fixed plan."""
 
     name = "greedy-plan"
+    warm_ups = (__name__,)
 
     def __init__(self, lookahead: int = 6) -> None:
         self.lookahead = int(lookahead)

@@ -307,6 +307,7 @@ class LNSPlanner(StatePlanner):
     """
 
     name = "lns"
+    warm_ups: tuple[str, ...] | None = (__name__, "harvestplan.planners.greedy")  # its start is greedy's
 
     def __init__(self, time_limit_s: float = 2.0, t0_frac: float = 0.005, batch: int = 100, cycle: int = 100) -> None:
         self.time_limit_s = float(MaxRuntime(time_limit_s).max_runtime_s)
@@ -349,6 +350,7 @@ class BestPlanner(LNSPlanner):
     """
 
     name = "best"
+    warm_ups = None  # greedy, both GAs and the LNS
 
     def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, **lns: Any) -> None:
         super().__init__(time_limit_s, **lns)

@@ -25,7 +25,6 @@ import numpy as np
 from harvestplan.planners.base import Planner, PlanResult, realised_plan
 from harvestplan.planners.state import PlanningState, StatePlanner
 from harvestplan.planners.stop import StoppingCriterion, fresh
-from harvestplan.planners.warmup import warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.plan import Plan
@@ -98,7 +97,7 @@ class ReplanPlanner(Planner):
 
         seed, _ = check_solve_args(robot, scene, seed, None)
         rng = np.random.default_rng(seed)
-        warm_up()
+        self.base.warm_up()
         public = scene.public()
         sim = Simulator(robot, scene, k_max=k_max)
         t0 = time.perf_counter()

@@ -14,6 +14,7 @@ class RandomPlanner(OnlinePlanner):
     """Uniformly random valid decision whenever a group waits (the paper's "random" row, Table 2)."""
 
     name = "random"
+    warm_ups = ()  # the simulator's only
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         choices = np.argwhere(sim.available_mask())
@@ -29,6 +30,7 @@ class NearestPlanner(OnlinePlanner):
     """
 
     name = "nearest"
+    warm_ups = ()  # the simulator's only
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         from harvestplan.robot.kinematics import axis_time
