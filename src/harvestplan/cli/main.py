@@ -41,6 +41,11 @@ def _root(
     """Plan which fruit each arm of a multi-arm harvesting robot picks, and in what order."""
 
 
+def _configure_logging() -> None:
+    """The CLI's log format, set before the commands (and the kernels, whose start-up may log) are imported."""
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+
+
 def _register() -> None:
     from harvestplan.cli import data_cmds, demo, plan_cmds
 
@@ -56,12 +61,13 @@ def _register() -> None:
         module.register(app)
 
 
+_configure_logging()  # first: a kernel module may log while the commands import it (numba missing)
 _register()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 2 bad input, 1 unexpected failure)."""
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    _configure_logging()  # no-op when already set (a caller's own configuration stays)
     try:
         rc = app(args=argv, standalone_mode=False)
     except HarvestPlanError as exc:
