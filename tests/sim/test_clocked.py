@@ -67,3 +67,28 @@ def test_unreported_grasp_holds_its_beam(paper):
     out = sim.decide(1, 0)  # needs the upper beam pushed up: waits for its hold (until now)
     assert out.start_s >= late - 1e-9
     assert sim.copy().__class__ is Simulator
+
+
+def test_add_fruits_batch_equals_one_by_one(paper):
+    """add_fruits appends a batch with one copy: the same ids, arrays and run as add_fruit in a loop."""
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([0.0, 0.05, 0.0], [1.4, 0.3, 2.2], size=(12, 3))  # some out of reach
+    one, batch = (Simulator(paper, Scene(np.array([[0.3, 0.1, 1.5]]))) for _ in range(2))
+    ids = [one.add_fruit(p, appear_s=1.0 + i, attempts_needed=1 + i % 2) for i, p in enumerate(pts)]
+    got = batch.add_fruits(pts, appear_s=1.0 + np.arange(12), attempts_needed=1 + np.arange(12) % 2)
+    assert got.tolist() == ids == list(range(1, 13))
+    for a, b in zip(one.state, batch.state):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(one.unreachable, batch.unreachable)
+    for sim in (one, batch):
+        while not sim.done:
+            m = sim.available_mask()
+            if not m.any():
+                sim.yield_turn()
+                continue
+            f, a = np.argwhere(m)[0]
+            sim.decide(int(f), int(a))
+    assert one.result().makespan_s == batch.result().makespan_s
+    with pytest.raises(InvalidDecisionError, match="finite"):
+        batch.add_fruits(np.array([[0.5, 0.1, 1.0], [0.5, np.inf, 1.0]]))
+    assert batch.num_fruits == 13  # nothing of a refused batch was added

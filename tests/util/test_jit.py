@@ -121,7 +121,7 @@ def test_warm_up_is_a_no_op_when_interpreted(monkeypatch: pytest.MonkeyPatch) ->
 
     calls: list[str] = []
     monkeypatch.setattr(jit, "_numba", None)
-    monkeypatch.setattr(warmup, "_PENDING", [lambda robot, scene: calls.append(scene.name)])
+    monkeypatch.setattr(warmup, "_PENDING", [("test", lambda robot, scene: calls.append(scene.name))])
     warmup.warm_up()
     assert calls == [] and warmup._PENDING == []
 

@@ -209,6 +209,7 @@ class ObservationBuilder:
         self.check_fits(scene)
         n = scene.num_fruits
         self._n = n
+        self._fruit_n = self._fruit[:n]  # the view each step fills
         self._buf[:] = 0.0
         self._pos = np.array(scene.observed_m, dtype=np.float64, order="C")  # writeable: numba's fast path
         self._coords = np.clip((self._pos - self._bounds[:, 0]) / self._span, 0.0, 1.0).astype(np.float32)
@@ -232,7 +233,9 @@ class ObservationBuilder:
             op_time_s: Per group, end of its last scheduled placement, shape ``[G]``.
         """
         lay = self.layout
-        ks.call(_k.fill_observation, sim.state, self._fruit[: self._n], self._group, self._dec, self._coords,
-                self._pos, sim.deciding_group, prev_fruit, prev_arm, op_time_s, sim.now_s, self._ints, self._scales,
-                self._has_late, lay.extra_features)
+        st = sim.state
+        _k.fill_observation_arrays(st.fruit_i, st.appear, st.arm_f, st.grp_f, st.arm_group, st.rp, st.grp_off,
+                                   self._fruit_n, self._group, self._dec, self._coords, self._pos, sim.deciding_group,
+                                   prev_fruit, prev_arm, op_time_s, sim.now_s, self._ints, self._scales,
+                                   self._has_late, lay.extra_features)
         return self._buf.copy()

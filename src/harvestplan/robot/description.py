@@ -282,15 +282,19 @@ class Robot:
             Boolean array ``[n, num_arms]``.
         """
         p = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+        lo, hi = self._reach_box
+        q = p[:, None, :]
+        return ((q >= lo) & (q <= hi)).all(axis=2)
+
+    @cached_property
+    def _reach_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per arm, the lowest and highest reachable ``(x, y, z)`` with a 1e-9 m tolerance, ``[A, 3]`` each."""
         tol = 1e-9
-        ok_y = (p[:, 1] >= self.y_min_m - tol) & (p[:, 1] <= self.y_max_m + tol)
-        cols = []
-        for g in self.groups:
-            ok_z = (p[:, 2] >= g.z_min_m - tol) & (p[:, 2] <= g.z_max_m + tol)
-            for a in g.arms:
-                ok_x = (p[:, 0] >= a.x_min_m - tol) & (p[:, 0] <= a.x_max_m + tol)
-                cols.append(ok_x & ok_y & ok_z)
-        return np.stack(cols, axis=1) if cols else np.zeros((len(p), 0), dtype=bool)
+        rows = [((a.x_min_m, self.y_min_m, g.z_min_m), (a.x_max_m, self.y_max_m, g.z_max_m))
+                for g in self.groups for a in g.arms]
+        lo = np.array([[v - tol for v in r[0]] for r in rows], dtype=float).reshape(-1, 3)
+        hi = np.array([[v + tol for v in r[1]] for r in rows], dtype=float).reshape(-1, 3)
+        return lo, hi
 
     def pick_time_s(self, start_x_m: float, start_z_m: float, fruit_m: np.ndarray) -> float:
         """Eq. 5: one uninterrupted pick from a retracted pose (approach, extend, grasp, retract, place)."""

@@ -13,7 +13,6 @@ the usual way, every attempt in flight assumed to end at its predicted grasp end
 from __future__ import annotations
 
 from harvestplan.errors import InvalidDecisionError
-from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.simulator import Simulator
 
@@ -23,7 +22,7 @@ OUTCOMES = ("picked", "failed", "dropped")
 class ClockedSimulator(Simulator):
     """A simulator driven by an outside clock (see the module docstring); same arguments as Simulator."""
 
-    _decide_kernel = staticmethod(core.decide_held)  # commit; nobody decides until set_turn
+    _advances = False  # commit only; nobody decides until set_turn (core.decide_held)
 
     def reset(self) -> None:
         """Back to the start; nobody decides until the robot asks (:meth:`set_turn`)."""

@@ -31,31 +31,20 @@ from __future__ import annotations
 import numpy as np
 
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.sim.avoidance import (  # noqa: F401 - the commit vector's layout and the wait causes, re-exported
+    CAUSE_ARM_BUSY, CAUSE_BEAM_MOVING, CAUSE_NONE, CAUSE_OTHER_GROUP_AEG, CAUSE_OTHER_GROUP_MOVING,
+    CAUSE_SIBLING_EXTENDED, OUT_APP_END, OUT_CAUSE, OUT_EXT_END, OUT_GRASP_END, OUT_NPUSH, OUT_PLACE_END, OUT_PUSH0,
+    OUT_RET_END, OUT_START, OUT_WAIT_FROM, OUT_X0, OUT_X_INT, OUT_X_REST, OUT_Z0, PUSH_ARM_X, PUSH_BEAM_Z, PUSH_STRIDE,
+    _apply_pushes, _earliest_start, _move_beam,
+)
 from harvestplan.sim.tracking import intercept_s
 from harvestplan.sim.state import (
     AF_AVAIL, AF_MOVE_OK, AF_X, AF_X_PREV, EPS, FI_ATTEMPTS, FI_INFLIGHT, FI_STATUS, GF_FREE, GF_HELD,
-    GF_MOTION_END, GF_OLD_END, GF_Z, GF_Z_HI, GF_Z_LO, GF_Z_PREV, GI_ARM, GI_DONE, GI_FRUIT, MI_COMMITS,
-    MI_MAKESPAN, MI_STEPS, RP_ARM_X0, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE, RP_VPLAT, RP_VX, RP_VY,
-    RP_VZ, KernelState, fruit_available, is_available, is_finished,
+    GF_Z, GI_ARM, GI_DONE, GI_FRUIT, MI_COMMITS,
+    MI_MAKESPAN, MI_STEPS, RP_ARM_X0, RP_AX, RP_AY, RP_AZ, RP_TGRASP, RP_TPLACE, RP_VPLAT, RP_VX, RP_VY,
+    RP_VZ, KernelState, fruit_available, is_finished,
 )
 from harvestplan.util.jit import njit
-
-# wait causes (see harvestplan.sim.trace.WAIT_CAUSES)
-CAUSE_NONE = 0
-CAUSE_ARM_BUSY = 1
-CAUSE_BEAM_MOVING = 2
-CAUSE_SIBLING_EXTENDED = 3
-CAUSE_OTHER_GROUP_AEG = 4
-CAUSE_OTHER_GROUP_MOVING = 5
-
-# commit output vector layout
-OUT_START, OUT_WAIT_FROM, OUT_CAUSE, OUT_APP_END, OUT_EXT_END, OUT_GRASP_END = range(6)
-OUT_RET_END, OUT_PLACE_END, OUT_X0, OUT_Z0, OUT_NPUSH = range(6, 11)
-OUT_X_INT, OUT_X_REST = 11, 12  # x at the approach's end, x after tracking (= the fruit's x when stationary)
-OUT_PUSH0 = 13
-PUSH_STRIDE = 5  # kind (0 arm x, 1 beam z), id, p0, p1, duration
-PUSH_ARM_X, PUSH_BEAM_Z = 0, 1
-
 
 @njit(cache=True)
 def out_size(num_arms: int, num_groups: int) -> int:
@@ -156,6 +145,18 @@ def _pending_wake(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, app
     return wake
 
 
+@njit(cache=True, inline="always")
+def _hinted_work(fruit_i: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, g: int, t: float,
+                 f: int) -> bool:
+    """Fruit ``f`` (a hint; -1 for none) is available at ``t`` and reachable by an arm of group ``g``."""
+    if f < 0 or f >= fruit_i.shape[0] or not fruit_available(fruit_i, appear, reach.shape[1], f, t):
+        return False
+    for a in range(grp_off[g], grp_off[g + 1]):
+        if reach[f, a]:
+            return True
+    return False
+
+
 @njit(cache=True)
 def next_decision(s: KernelState) -> int:
     """Advance to the next group that waits for a decision (Algorithm 1); -1 when none is left.
@@ -165,13 +166,19 @@ def next_decision(s: KernelState) -> int:
     the next attempt outcome or detection that could give it work, and is finished when no
     such event is pending.
     """
-    return _next_decision(s.grp_f, s.grp_i, s.fruit_i, s.need, s.drop, s.appear, s.reach, s.grp_off)
+    return _next_decision(s.grp_f, s.grp_i, s.fruit_i, s.need, s.drop, s.appear, s.reach, s.grp_off,
+                          np.full(s.grp_f.shape[0], -1, dtype=np.int64))
 
 
 @njit(cache=True)
 def _next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, need: np.ndarray, drop: np.ndarray,
-                   appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray) -> int:
-    """:func:`next_decision` on the state's arrays."""
+                   appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray, hint: np.ndarray) -> int:
+    """:func:`next_decision` on the state's arrays.
+
+    ``hint [G]``: per group, a fruit it will ask for next (-1: none known; a plan's next
+    entry). When that fruit is available and reachable by the group, the group has work and the
+    scan over every fruit (:func:`_group_has_work`) is skipped: the answer is the same.
+    """
     num_arms = reach.shape[1]
     while True:
         g = -1
@@ -183,7 +190,8 @@ def _next_decision(grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray, ne
         if g < 0:
             return -1
         _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, best)
-        if _group_has_work(fruit_i, appear, reach, grp_off, g, best):
+        if _hinted_work(fruit_i, appear, reach, grp_off, g, best, hint[g]) or \
+                _group_has_work(fruit_i, appear, reach, grp_off, g, best):
             return g
         wake = _pending_wake(grp_f, grp_i, fruit_i, appear, reach, grp_off, g, best)
         if wake == np.inf:
@@ -199,162 +207,6 @@ def advance(s: KernelState) -> int:
     if g < 0:
         resolve(s, np.inf)
     return g
-
-
-@njit(cache=True)
-def _note(cause_time: float, cause: int, best_time: float, best_cause: int) -> tuple[float, int]:
-    if cause_time > best_time + EPS:
-        return cause_time, cause
-    return best_time, best_cause
-
-
-@njit(cache=True)
-def _move_beam(grp_f: np.ndarray, h: int, t: float, z0: float, z1: float, end: float) -> None:
-    """Commit a z motion of beam ``h`` from ``z0`` to ``z1`` ending at ``end``, decided at ``t``.
-
-    Motions of one beam follow each other in time. The previous last motion, if it is still
-    pending at ``t``, joins the hull ``[GF_Z_LO, GF_Z_HI]`` of earlier pending motions (ending
-    at ``GF_OLD_END``): a later decision (start >= its own decision time >= ``t``) may overlap
-    them in time, so :func:`_swept_range` must still see them.
-    """
-    if grp_f[h, GF_MOTION_END] > t + EPS:
-        lo = min(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
-        hi = max(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
-        if grp_f[h, GF_OLD_END] > t + EPS:
-            lo = min(lo, grp_f[h, GF_Z_LO])
-            hi = max(hi, grp_f[h, GF_Z_HI])
-        grp_f[h, GF_Z_LO] = lo
-        grp_f[h, GF_Z_HI] = hi
-        grp_f[h, GF_OLD_END] = grp_f[h, GF_MOTION_END]
-    grp_f[h, GF_Z_PREV] = z0
-    grp_f[h, GF_Z] = z1
-    grp_f[h, GF_MOTION_END] = end
-
-
-@njit(cache=True)
-def _swept_range(grp_f: np.ndarray, h: int, start: float) -> tuple[float, float]:
-    """Lowest and highest z of beam ``h`` from ``start`` on, over its pending committed motions."""
-    lo = min(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
-    hi = max(grp_f[h, GF_Z_PREV], grp_f[h, GF_Z])
-    if grp_f[h, GF_OLD_END] > start + EPS:
-        lo = min(lo, grp_f[h, GF_Z_LO])
-        hi = max(hi, grp_f[h, GF_Z_HI])
-    return lo, hi
-
-
-@njit(cache=True, inline="always")
-def _push_chain(ent_f: np.ndarray, col: int, ready_a: int, ready_b: int, why: int, kind: int, first: int, stop: int,
-                step: int, p: float, up: bool, gap: float, start: float, cause: int, out: np.ndarray,
-                npush: int) -> tuple[float, int, int, int, float]:
-    """Collect the chain of entities pushed aside by a move to ``p`` (MODEL.md sec. 4).
-
-    Entities ``first, first + step, ...`` (before ``stop``) are rows of ``ent_f``: arms along x
-    (``arm_f``, ``kind`` 0) or beams along z (``grp_f``, ``kind`` 1), at column ``col``. Each must
-    end at least ``gap`` beyond its predecessor (higher when ``up``, else lower); the chain
-    stops at the first that already is. A pushed entity is waited for until
-    ``max(ent_f[e, ready_a], ent_f[e, ready_b])`` (an arm until it is retracted, a beam until it
-    is released and at rest), with wait cause ``why``. Pushes are appended to ``out`` from
-    slot ``npush``.
-
-    Returns:
-        ``(start, cause, npush, last, last_new)``: the start and its binding cause with the
-        chain's waits noted, the push count, the last pushed entity (-1 when none; it has not
-        moved yet, so its old position is still ``ent_f[last, col]``) and its new position
-        (``p`` when none).
-    """
-    last, prev = -1, p
-    e = first - step
-    while True:
-        e += step
-        if e == stop:
-            break
-        need = prev + gap if up else prev - gap
-        cur = ent_f[e, col]
-        in_way = cur < need - EPS if up else cur > need + EPS
-        if not in_way:
-            break
-        start, cause = _note(max(ent_f[e, ready_a], ent_f[e, ready_b]), why, start, cause)
-        k = OUT_PUSH0 + PUSH_STRIDE * npush
-        out[k], out[k + 1], out[k + 2], out[k + 3] = float(kind), e, cur, need
-        npush += 1
-        prev = need
-        last = e
-    return start, cause, npush, last, prev
-
-
-@njit(cache=True)
-def _wait_for_moving_neighbour(grp_f: np.ndarray, h: int, above: bool, z_lo: float, z_hi: float, dz: float,
-                               start: float, cause: int) -> tuple[float, int]:
-    """Wait for beam ``h`` next to the moving block ``[z_lo, z_hi]`` while its own motion could break ``d_z``."""
-    if grp_f[h, GF_MOTION_END] > start + EPS:
-        lo, hi = _swept_range(grp_f, h, start)
-        gap = lo - z_hi if above else z_lo - hi
-        if gap < dz - EPS:
-            start, cause = _note(grp_f[h, GF_MOTION_END], CAUSE_OTHER_GROUP_MOVING, start, cause)
-    return start, cause
-
-
-@njit(cache=True, inline="always")
-def _earliest_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, pos: np.ndarray, grp_off: np.ndarray,
-                    g: int, f: int, arm: int, t: float, out: np.ndarray, x_right: float,
-                    x_left: float, floor: float, floor_cause: int) -> tuple[float, int, int]:
-    """Earliest start of the pick, its binding wait cause and the avoidance pushes (into ``out``).
-
-    The picking arm sweeps ``[x_left, x_right]`` along x (both the fruit's x when stationary; the
-    tracking sweep under continuous motion, docs/model.md sec. 9); the start is at least
-    ``floor``. Returns ``(start, cause, npush)``.
-    """
-    dx, dz = rp[RP_DX], rp[RP_DZ]
-    fz = pos[f, 2]
-    lo, hi = grp_off[g], grp_off[g + 1]
-    num_groups = grp_f.shape[0]
-    start, cause = t, CAUSE_NONE
-    start, cause = _note(floor, floor_cause, start, cause)
-    start, cause = _note(arm_f[arm, AF_AVAIL], CAUSE_ARM_BUSY, start, cause)
-    start, cause = _note(grp_f[g, GF_MOTION_END], CAUSE_BEAM_MOVING, start, cause)
-    # siblings pushed aside along x, then other beams along z (groups above stay >= d_z higher)
-    arms, beams = PUSH_ARM_X, PUSH_BEAM_Z
-    start, cause, npush, _, _ = _push_chain(arm_f, AF_X, AF_MOVE_OK, AF_MOVE_OK, CAUSE_SIBLING_EXTENDED, arms, arm + 1,
-                                            hi, 1, x_right, True, dx, start, cause, out, 0)
-    start, cause, npush, _, _ = _push_chain(arm_f, AF_X, AF_MOVE_OK, AF_MOVE_OK, CAUSE_SIBLING_EXTENDED, arms, arm - 1,
-                                            lo - 1, -1, x_left, False, dx, start, cause, out, npush)
-    start, cause, npush, top, top_new = _push_chain(grp_f, GF_Z, GF_HELD, GF_MOTION_END, CAUSE_OTHER_GROUP_AEG, beams,
-                                                    g - 1, -1, -1, fz, True, dz, start, cause, out, npush)
-    start, cause, npush, bottom, bot_new = _push_chain(grp_f, GF_Z, GF_HELD, GF_MOTION_END, CAUSE_OTHER_GROUP_AEG,
-                                                       beams, g + 1, num_groups, 1, fz, False, dz, start, cause, out,
-                                                       npush)
-    top = g if top < 0 else top
-    bottom = g if bottom < 0 else bottom
-    top_old, bot_old = grp_f[top, GF_Z], grp_f[bottom, GF_Z]
-    # a beam just outside the moving block whose own committed motion is not over yet
-    if top > 0:
-        start, cause = _wait_for_moving_neighbour(grp_f, top - 1, True, 0.0, max(top_old, top_new), dz, start, cause)
-    if bottom < num_groups - 1:
-        start, cause = _wait_for_moving_neighbour(grp_f, bottom + 1, False, min(bot_old, bot_new), 0.0, dz, start,
-                                                  cause)
-    return start, cause, npush
-
-
-@njit(cache=True, inline="always")
-def _apply_pushes(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, t: float, start: float, npush: int,
-                  out: np.ndarray, makespan: float) -> float:
-    """Commit the avoidance moves in ``out`` (all start with the approach); returns the makespan."""
-    for i in range(npush):
-        k = OUT_PUSH0 + PUSH_STRIDE * i
-        ent = int(out[k + 1])
-        p0, p1 = out[k + 2], out[k + 3]
-        if out[k] == PUSH_ARM_X:
-            dur = axis_time(p1 - p0, rp[RP_VX], rp[RP_AX])
-            arm_f[ent, AF_X_PREV] = p0
-            arm_f[ent, AF_X] = p1
-            arm_f[ent, AF_MOVE_OK] = max(arm_f[ent, AF_MOVE_OK], start + dur)
-            arm_f[ent, AF_AVAIL] = max(arm_f[ent, AF_AVAIL], start + dur)
-        else:
-            dur = axis_time(p1 - p0, rp[RP_VZ], rp[RP_AZ])
-            _move_beam(grp_f, ent, t, p0, p1, start + dur)
-        out[k + 4] = dur
-        makespan = max(makespan, start + dur)
-    return makespan
 
 
 @njit(cache=True, inline="always")
@@ -476,21 +328,40 @@ def decide(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) 
     Returns the next deciding group (-1 when none is left), or -2 when the decision was not
     available (a pass: nothing changes; the caller counts the step).
     """
-    if not (s.reach[f, arm] and is_available(s, f, t)):
-        return -2
-    commit(s, g, f, arm, t, out)
-    if out[OUT_GRASP_END] == np.inf:  # continuous motion: the arm could not track the fruit (a pass)
-        return -2
-    return advance(s)
+    return decide_arrays(s.rp, s.pos, s.need, s.drop, s.appear, s.reach, s.grp_off, s.arm_f, s.grp_f, s.grp_i,
+                         s.fruit_i, s.misc, g, f, arm, t, out, True)
 
 
 @njit(cache=True)
 def decide_held(s: KernelState, g: int, f: int, arm: int, t: float, out: np.ndarray) -> int:
     """:func:`decide` without advancing (an outside clock says who decides next): -1, or -2 for a pass."""
-    if not (s.reach[f, arm] and fruit_available(s.fruit_i, s.appear, s.reach.shape[1], f, t)):
+    return decide_arrays(s.rp, s.pos, s.need, s.drop, s.appear, s.reach, s.grp_off, s.arm_f, s.grp_f, s.grp_i,
+                         s.fruit_i, s.misc, g, f, arm, t, out, False)
+
+
+@njit(cache=True)
+def decide_arrays(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
+                  reach: np.ndarray, grp_off: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray,
+                  fruit_i: np.ndarray, misc: np.ndarray, g: int, f: int, arm: int, t: float, out: np.ndarray,
+                  advance: bool) -> int:
+    """:func:`decide` (``advance``) or :func:`decide_held` on the state's fields but ``arm_group``.
+
+    The Python simulator calls this one: numba's dispatch costs about 0.3 us per array argument,
+    so a call from Python passes only the fields the decision reads.
+    """
+    num_arms = reach.shape[1]
+    if not (reach[f, arm] and fruit_available(fruit_i, appear, num_arms, f, t)):
         return -2
-    commit(s, g, f, arm, t, out)
-    return -1
+    _commit(rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, g, f, arm, t, out)
+    if not advance:
+        return -1
+    if out[OUT_GRASP_END] == np.inf:  # continuous motion: the arm could not track the fruit (a pass)
+        return -2
+    nxt = _next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off,
+                         np.full(grp_f.shape[0], -1, dtype=np.int64))
+    if nxt < 0:
+        _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, np.inf)
+    return nxt
 
 
 @njit(cache=True)
@@ -517,9 +388,13 @@ def _run_plan(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.nd
     num_arms = reach.shape[1]
     n = pos.shape[0]
     ptr = np.zeros(num_groups, dtype=np.int64)
+    hint = np.full(num_groups, -1, dtype=np.int64)  # each group's next queue entry (saves a scan when it is open)
+    for h in range(num_groups):
+        if q_len[h] > 0:
+            hint[h] = q_fruit[h, 0]
     out = np.zeros(OUT_PUSH0 + PUSH_STRIDE * (num_arms + num_groups))
     while misc[MI_STEPS] < k_max:
-        g = _next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off)
+        g = _next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off, hint)
         if g < 0:
             break
         t = grp_f[g, GF_FREE]
@@ -533,6 +408,7 @@ def _run_plan(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.nd
                 _commit(rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, g, f, a, t, out)
                 chosen = True
                 break
+        hint[g] = q_fruit[g, ptr[g]] if ptr[g] < q_len[g] else -1
         if not chosen:
             grp_i[g, GI_DONE] = 1
     _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, np.inf)

@@ -186,7 +186,14 @@ class FastPlanEvaluator:
 
     def makespan_arrays(self, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray) -> float:
         """Makespan of a plan already in kernel form (see :meth:`Plan.to_arrays`)."""
-        self._check_arrays(q_fruit, q_arm, q_len)
+        if not (type(q_fruit) is np.ndarray and type(q_arm) is np.ndarray and type(q_len) is np.ndarray  # noqa: E721
+                and q_fruit.dtype is _INT64 and q_arm.dtype is _INT64 and q_len.dtype is _INT64
+                and q_len.shape == self._len_shape and q_fruit.ndim == 2 and q_fruit.shape == q_arm.shape
+                and q_fruit.shape[0] == self._num_groups):
+            self._check_arrays(q_fruit, q_arm, q_len)  # the slow path says what is wrong (or that it is fine)
+        lengths = q_len.tolist()  # a few groups: Python's min/max on a list cost far less than np.any
+        if lengths and (min(lengths) < 0 or max(lengths) > q_fruit.shape[1]):
+            raise PlanError(f"q_len must be in [0, {q_fruit.shape[1]}]")
         return float(ks.call(core.run_plan_from, self._init_state, q_fruit, q_arm, q_len, self.k_max))
 
     def evaluate(self, plan: Plan) -> tuple[float, int]:

@@ -27,61 +27,21 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.setup import (  # noqa: F401 - K_MAX, robot_params, step_limit re-exported (their old home)
+    K_MAX,
+    leave_times_s,
+    moving_reach,
+    robot_arrays,
+    robot_params,
+    step_limit,
+)
 from harvestplan.sim.state import EPS, KernelState
 from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
 from harvestplan.util.validate import is_exact_int
 
-K_MAX = 2000  # MODEL.md sec. 5, eq. 7
+_axis_time = getattr(axis_time, "py_func", axis_time)  # from Python: the plain function (same floats, no dispatch)
+
 YIELD_BUMP_S = 1e-6  # a group that yields while another decides at the same instant wakes this much later
-
-
-def step_limit(scene: Scene) -> int:
-    """The default step limit for ``scene``: the paper's k_max = 2000, raised for large scenes.
-
-    A scene of n fruits needs at most ``sum(attempts_needed)`` decisions that pick, so
-    ``max(K_MAX, 4 * (n + sum(attempts_needed)))`` leaves room for passes and retries: a plan is
-    never cut by the limit because the scene is large (the Markov game keeps the paper's 2000).
-    """
-    return max(K_MAX, 4 * (scene.num_fruits + int(np.sum(scene.attempts_needed))))
-
-
-def robot_params(robot: Robot, platform_speed_mps: float = 0.0) -> np.ndarray:
-    """The kernel's robot parameter vector ``rp`` (layout ``state.RP_*``).
-
-    With a platform speed > 0 (continuous motion) the vector goes on with the speed and each
-    arm's x range (``state.RP_VPLAT``, ``state.RP_ARM_X0``); the stationary vector has 10 entries.
-    """
-    base = [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
-            robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
-            robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s]
-    if platform_speed_mps > 0.0:
-        base += [float(platform_speed_mps)] + [v for a in robot.arms for v in (a.x_min_m, a.x_max_m)]
-    return np.array(base, dtype=np.float64)
-
-
-def _moving_reach(robot: Robot, pos: np.ndarray) -> np.ndarray:
-    """Continuous motion: arm ``a`` reaches fruit ``f`` if y and z are in reach and its x is not already past, ``[n, A]``."""
-    reach = np.zeros((len(pos), robot.num_arms), dtype=bool)
-    for a, arm in enumerate(robot.arms):
-        p = np.array(pos, dtype=np.float64, copy=True)
-        p[:, 0] = 0.5 * (arm.x_min_m + arm.x_max_m)
-        reach[:, a] = robot.reach_matrix(p)[:, a] & (pos[:, 0] >= arm.x_min_m)
-    return reach
-
-
-def leave_times_s(robot: Robot, pos: np.ndarray, reach: np.ndarray, v_mps: float) -> np.ndarray:
-    """Continuous motion: per fruit, the last decision time at which some arm could still track it, ``[n]``.
-
-    A fruit at platform-frame x ``X - v t`` can be tracked by arm ``a`` through extension and
-    grasp only while ``X - v t - v (t_ext + t_grasp) >= x_min(a)``.
-    """
-    leave = np.full(len(pos), -np.inf)
-    for a, arm in enumerate(robot.arms):
-        for f in np.flatnonzero(reach[:, a]):
-            t_ext = axis_time(pos[f, 1], robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
-            track_m = v_mps * (t_ext + robot.t_grasp_s)
-            leave[f] = max(leave[f], (pos[f, 0] - arm.x_min_m - track_m) / v_mps)
-    return leave
 
 
 @dataclass(frozen=True)
@@ -127,7 +87,7 @@ class Simulator:
             that has passed the arms' reach is invalid (missed). 0: the stationary model.
     """
 
-    _decide_kernel = staticmethod(core.decide)  # commit and advance (see ClockedSimulator for the other)
+    _advances = True  # a decision advances to the next deciding group (ClockedSimulator: an outside clock does)
 
     def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True,
                  platform_speed_mps: float = 0.0) -> None:
@@ -146,27 +106,24 @@ class Simulator:
             raise InvalidDecisionError(f"platform speed {v} m/s must be >= 0 and below the arms' x speed "
                                        f"{robot.axis_x.v_max_mps} m/s (the arms could not track the fruit)")
         self.platform_speed_mps = v
-        self.rp = robot_params(robot, v)
+        self.rp, self.grp_off, self.arm_group, self._start = robot_arrays(robot, v)
+        self._xz_limits = tuple(self.rp[[ks.RP_VX, ks.RP_AX, ks.RP_VZ, ks.RP_AZ]].tolist())  # the trace's move times
         self.pos = ks.kernel_array(scene.positions_m, np.float64)
         self.need = ks.kernel_array(scene.attempts_needed, np.int64)
         self.drop = ks.kernel_array(scene.drop_attempt, np.int64)
         self.appear = ks.kernel_array(scene.appear_time_s, np.float64)
-        reach = robot.reach_matrix(self.pos) if v == 0 else _moving_reach(robot, self.pos)
+        reach = robot.reach_matrix(self.pos) if v == 0 else moving_reach(robot, self.pos)
         self.reach = ks.kernel_array(reach, np.bool_)
         self.unreachable = ~self.reach.any(axis=1)
         self.leave = leave_times_s(robot, self.pos, self.reach, v) if v > 0 else None
-        self.grp_off = ks.kernel_array(robot.group_arm_offsets, np.int64)
-        self.arm_group = ks.kernel_array(robot.arm_group, np.int64)
-        self._home_x = np.array([a.home_x for a in robot.arms])
-        self._home_z = np.array([g.home_z for g in robot.groups])
-        self._out = np.zeros(core.out_size(self.num_arms, self.num_groups))
+        self._out = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (self.num_arms + self.num_groups))
         self.reset()
 
     # ----- lifecycle ----------------------------------------------------------------------
     def reset(self) -> None:
         """Back to the start: arms at their ready positions, every reachable fruit status 0."""
-        self.state: KernelState = ks.initial_state(self.rp, self.pos, self.need, self.drop, self.appear, self.reach,
-                                                   self.grp_off, self.arm_group, self._home_x, self._home_z)
+        self.state: KernelState = ks.start_state(self.rp, self.pos, self.need, self.drop, self.appear, self.reach,
+                                                 self.grp_off, self.arm_group, self._start, self.unreachable)
         self.trace = Trace.for_robot(self.robot) if self.record_trace else None
         self._yield_s = np.full(self.num_groups, -np.inf)  # per group, when it last yielded (yield_turn)
         self._deciding = self._advance()
@@ -190,17 +147,42 @@ class Simulator:
         The fruit can be assigned from ``appear_s`` on; one that no arm reaches is invalid
         (status 9). The fruit arrays grow by one row (new arrays, so copies and snapshots
         made before keep theirs; a snapshot restores only into a simulator of its size).
+        Several fruits at once: :meth:`add_fruits` (one copy of the arrays for all).
         """
         p = np.asarray(position_m, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(p)) or not np.isfinite(appear_s) or appear_s < 0 or attempts_needed < 1:
             raise InvalidDecisionError(f"fruit {p.tolist()} (appear {appear_s} s): needs a finite position, a "
                                        "finite time >= 0 and attempts_needed >= 1")
-        reach = self.robot.reach_matrix(p[None, :])[0]
-        st = self.state = ks.with_fruit(self.state, p, attempts_needed, drop_attempt, appear_s, reach)
+        return int(self._append(p[None, :], np.array([appear_s], np.float64), np.array([attempts_needed]),
+                                np.array([drop_attempt]))[0])
+
+    def add_fruits(self, positions_m: np.ndarray, *, appear_s: float | np.ndarray = 0.0,
+                   attempts_needed: int | np.ndarray = 1, drop_attempt: int | np.ndarray = 0) -> np.ndarray:
+        """:meth:`add_fruit` for ``k`` fruits at ``positions_m [k, 3]`` at once; returns their ids ``[k]``.
+
+        ``appear_s``, ``attempts_needed`` and ``drop_attempt`` are one value for all or one per
+        fruit. The arrays are copied once for the batch (a detection of 40 fruits: one copy).
+        """
+        p = np.asarray(positions_m, dtype=np.float64).reshape(-1, 3)
+        k = len(p)
+        appear = np.broadcast_to(np.asarray(appear_s, dtype=np.float64), (k,))
+        need, drop = (np.broadcast_to(np.asarray(v), (k,)) for v in (attempts_needed, drop_attempt))
+        bad = ~(np.isfinite(p).all(axis=1) & np.isfinite(appear) & (appear >= 0) & (need >= 1))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InvalidDecisionError(f"fruit {p[i].tolist()} (appear {appear[i]} s): needs a finite position, a "
+                                       "finite time >= 0 and attempts_needed >= 1")
+        return self._append(p, appear, need, drop)
+
+    def _append(self, p: np.ndarray, appear: np.ndarray, need: np.ndarray, drop: np.ndarray) -> np.ndarray:
+        """Append checked fruits ``p [k, 3]`` to the state (one copy of each array); their ids ``[k]``."""
+        reach = self.robot.reach_matrix(p)
+        st = self.state = ks.with_fruits(self.state, p, need, drop, appear, reach)
         self.pos, self.need, self.drop, self.appear, self.reach = st.pos, st.need, st.drop, st.appear, st.reach
-        self.unreachable = np.append(self.unreachable, not reach.any())
-        self.num_fruits += 1
-        return self.num_fruits - 1
+        self.unreachable = np.concatenate([self.unreachable, ~reach.any(axis=1)])
+        first = self.num_fruits
+        self.num_fruits += len(p)
+        return np.arange(first, self.num_fruits, dtype=np.int64)
 
     # ----- what a decision maker sees -------------------------------------------------------
     @property
@@ -285,7 +267,9 @@ class Simulator:
         t = self.now_s
         attempts_before = int(ks.attempts_made(self.state)[f])
         out = self._out
-        nxt = ks.call(self._decide_kernel, self.state, g, f, arm, t, out)
+        st = self.state
+        nxt = core.decide_arrays(st.rp, st.pos, st.need, st.drop, st.appear, st.reach, st.grp_off, st.arm_f, st.grp_f,
+                                 st.grp_i, st.fruit_i, st.misc, g, f, arm, t, out, self._advances)
         if nxt == -2:
             return self.pass_turn(f, arm)
         if self.trace is not None:
@@ -346,39 +330,42 @@ class Simulator:
         self._deciding = self._advance()
 
     def _record(self, g: int, f: int, arm: int, t: float, out: np.ndarray, attempt_no: int) -> None:
+        """Append the committed pick in ``out`` to the trace: its stages, its moves and its pushes, and the attempt."""
         tr = self.trace
         assert tr is not None
-        s, wf = float(out[core.OUT_START]), float(out[core.OUT_WAIT_FROM])
-        app, ext, grasp = float(out[core.OUT_APP_END]), float(out[core.OUT_EXT_END]), float(out[core.OUT_GRASP_END])
-        ret, place = float(out[core.OUT_RET_END]), float(out[core.OUT_PLACE_END])
-        cause = WAIT_CAUSES[int(out[core.OUT_CAUSE])]
+        o = out.tolist()  # Python floats at once (indexing the array costs a NumPy scalar per read)
+        s, wf, app, ext = o[core.OUT_START], o[core.OUT_WAIT_FROM], o[core.OUT_APP_END], o[core.OUT_EXT_END]
+        grasp, ret, place = o[core.OUT_GRASP_END], o[core.OUT_RET_END], o[core.OUT_PLACE_END]
+        cause = WAIT_CAUSES[int(o[core.OUT_CAUSE])]
+        seg, mov = tr.segments.append, tr.moves.append
         if s > wf + EPS:
-            tr.segments.append(Segment(arm, "wait", wf, s, f, cause))
-        for kind, a, b in (("approach", s, app), ("extend", app, ext), ("grasp", ext, grasp),
-                           ("retract", grasp, ret), ("place", ret, place)):
-            tr.segments.append(Segment(arm, kind, a, b, f))
-        _, fy, fz = (float(v) for v in self.pos[f])
-        fx, x_rest = float(out[core.OUT_X_INT]), float(out[core.OUT_X_REST])
-        x0, z0 = float(out[core.OUT_X0]), float(out[core.OUT_Z0])
-        v = self.rp
+            seg(Segment(arm, "wait", wf, s, f, cause))
+        seg(Segment(arm, "approach", s, app, f))
+        seg(Segment(arm, "extend", app, ext, f))
+        seg(Segment(arm, "grasp", ext, grasp, f))
+        seg(Segment(arm, "retract", grasp, ret, f))
+        seg(Segment(arm, "place", ret, place, f))
+        _, fy, fz = self.pos[f].tolist()
+        fx, x_rest, x0, z0 = o[core.OUT_X_INT], o[core.OUT_X_REST], o[core.OUT_X0], o[core.OUT_Z0]
+        vx, ax, vz, az = self._xz_limits
         if abs(fx - x0) > 0:
-            tr.moves.append(Move("x", arm, s, axis_time(fx - x0, v[ks.RP_VX], v[ks.RP_AX]), x0, fx))
+            mov(Move("x", arm, s, _axis_time(fx - x0, vx, ax), x0, fx))
         if abs(fz - z0) > 0:
-            tr.moves.append(Move("z", g, s, axis_time(fz - z0, v[ks.RP_VZ], v[ks.RP_AZ]), z0, fz))
+            mov(Move("z", g, s, _axis_time(fz - z0, vz, az), z0, fz))
         if x_rest != fx:  # continuous motion: the arm tracks the fruit through extension and grasp
-            tr.moves.append(Move("x", arm, app, grasp - app, fx, x_rest, linear=True))
-        tr.moves.append(Move("y", arm, app, ext - app, 0.0, fy))
-        tr.moves.append(Move("y", arm, grasp, ret - grasp, fy, 0.0))
-        for i in range(int(out[core.OUT_NPUSH])):
+            mov(Move("x", arm, app, grasp - app, fx, x_rest, linear=True))
+        mov(Move("y", arm, app, ext - app, 0.0, fy))
+        mov(Move("y", arm, grasp, ret - grasp, fy, 0.0))
+        for i in range(int(o[core.OUT_NPUSH])):
             k = core.OUT_PUSH0 + core.PUSH_STRIDE * i
-            ent, p0, p1, dur = int(out[k + 1]), float(out[k + 2]), float(out[k + 3]), float(out[k + 4])
-            if out[k] == core.PUSH_ARM_X:
-                tr.moves.append(Move("x", ent, s, dur, p0, p1))
-                tr.segments.append(Segment(ent, "avoid", s, s + dur, -1, "sibling"))
+            ent, p0, p1, dur = int(o[k + 1]), o[k + 2], o[k + 3], o[k + 4]
+            if o[k] == core.PUSH_ARM_X:
+                mov(Move("x", ent, s, dur, p0, p1))
+                seg(Segment(ent, "avoid", s, s + dur, -1, "sibling"))
             else:
-                tr.moves.append(Move("z", ent, s, dur, p0, p1))
+                mov(Move("z", ent, s, dur, p0, p1))
                 for b in self.group_arms(ent):
-                    tr.segments.append(Segment(b, "avoid", s, s + dur, -1, "other_group"))
+                    seg(Segment(b, "avoid", s, s + dur, -1, "other_group"))
         success = attempt_no >= self.need[f]
         dropped = (not success) and self.drop[f] == attempt_no
         tr.attempts.append(Attempt(f, arm, attempt_no, t, s, grasp, place, bool(success), bool(dropped), s - wf, cause))

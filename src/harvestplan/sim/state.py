@@ -36,75 +36,85 @@ dropped).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any, NamedTuple
-
 import numpy as np
 
-from harvestplan.robot.kinematics import axis_time
+from harvestplan.sim.accessors import (  # noqa: F401 - the named accessors, re-exported
+    accels_mps2,
+    arm_avail_s,
+    arm_avails_of,
+    arm_avails_s,
+    arm_x,
+    arm_xs,
+    arm_xs_of,
+    attempts_made,
+    beam_z,
+    beam_zs,
+    beam_zs_of,
+    finish_group,
+    forget_attempt,
+    fruit_in_flight,
+    fruit_status,
+    grasp_place_s,
+    group_finished,
+    group_finished_flags,
+    group_free_s,
+    group_frees_of,
+    group_frees_s,
+    group_held_s,
+    group_helds_s,
+    in_flight,
+    in_flight_flags,
+    in_flight_flags_of,
+    makespan_s,
+    num_arms,
+    num_fruits,
+    num_groups,
+    set_fruit_in_flight,
+    speeds_mps,
+    statuses,
+    statuses_of,
+    steps,
+    track_until_s,
+)
+from harvestplan.sim.entry import call  # noqa: F401 - re-exported: state.call(kernel, s, *args)
+from harvestplan.sim.layout import (  # noqa: F401 - the packing, re-exported
+    AF_AVAIL,
+    AF_MOVE_OK,
+    AF_X,
+    AF_X_PREV,
+    EPS,
+    FI_ATTEMPTS,
+    FI_INFLIGHT,
+    FI_STATUS,
+    GF_FREE,
+    GF_HELD,
+    GF_MOTION_END,
+    GF_OLD_END,
+    GF_Z,
+    GF_Z_HI,
+    GF_Z_LO,
+    GF_Z_PREV,
+    GI_ARM,
+    GI_DONE,
+    GI_FRUIT,
+    MI_COMMITS,
+    MI_MAKESPAN,
+    MI_STEPS,
+    RP_ARM_X0,
+    RP_AX,
+    RP_AY,
+    RP_AZ,
+    RP_DX,
+    RP_DZ,
+    RP_TGRASP,
+    RP_TPLACE,
+    RP_VPLAT,
+    RP_VX,
+    RP_VY,
+    RP_VZ,
+    KernelState,
+)
 from harvestplan.util.jit import njit, register_jitable
-
-# robot parameter vector rp
-RP_VX, RP_VY, RP_VZ, RP_AX, RP_AY, RP_AZ, RP_DX, RP_DZ, RP_TGRASP, RP_TPLACE = range(10)
-# continuous platform motion only (rp longer than 10): platform speed, then each arm's x range
-RP_VPLAT, RP_ARM_X0 = 10, 11
-# arm_f columns
-AF_X, AF_MOVE_OK, AF_AVAIL, AF_X_PREV = range(4)
-# grp_f columns
-GF_Z, GF_HELD, GF_MOTION_END, GF_FREE, GF_Z_PREV, GF_Z_LO, GF_Z_HI, GF_OLD_END = range(8)
-# grp_i columns
-GI_FRUIT, GI_ARM, GI_DONE = range(3)
-# fruit_i columns
-FI_STATUS, FI_ATTEMPTS, FI_INFLIGHT = range(3)
-# misc entries
-MI_MAKESPAN, MI_STEPS, MI_COMMITS = range(3)
-
-EPS = 1e-9  # time tolerance of every comparison in the simulator (s)
-
-
-class KernelState(NamedTuple):
-    """Static scene and robot arrays plus the dynamic state (see the module docstring)."""
-
-    rp: np.ndarray
-    pos: np.ndarray
-    need: np.ndarray
-    drop: np.ndarray
-    appear: np.ndarray
-    reach: np.ndarray
-    grp_off: np.ndarray
-    arm_group: np.ndarray
-    arm_f: np.ndarray
-    grp_f: np.ndarray
-    grp_i: np.ndarray
-    fruit_i: np.ndarray
-    misc: np.ndarray
-
-
-def _entry_for(kernel: Callable[..., Any]) -> Callable[..., Any]:
-    """A compiled twin of ``kernel(s, *args)`` that takes ``(*s, *args)`` (the state's fields loose)."""
-
-    @njit(cache=True)
-    def entry(*args):  # noqa: ANN002, ANN202 - 13 state fields, then the kernel's other arguments
-        return kernel(KernelState(*args[:13]), *args[13:])
-
-    return entry
-
-
-_ENTRIES: dict[Callable[..., Any], Callable[..., Any]] = {}
-
-
-def call(kernel: Callable[..., Any], s: KernelState, *args: Any) -> Any:  # noqa: ANN401 - whatever the kernel returns
-    """``kernel(s, *args)`` from Python, fast.
-
-    numba types a ``NamedTuple`` argument on its slow path (several microseconds a call), but
-    loose arrays on its fast one; so Python callers of a kernel in a hot loop go through
-    here: the state's fields are passed loose to a compiled twin that rebuilds the state.
-    Inside compiled code, call kernels directly.
-    """
-    entry = _ENTRIES.get(kernel)
-    if entry is None:
-        entry = _ENTRIES[kernel] = _entry_for(kernel)
-    return entry(*s, *args)
 
 
 def kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
@@ -116,26 +126,39 @@ def kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
     return np.array(values, dtype=dtype, order="C", copy=True)
 
 
-assert len(KernelState._fields) == 13, "_entry_for slices the first 13 arguments"
-
-
 def initial_state(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
                   reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, home_x: np.ndarray,
                   home_z: np.ndarray) -> KernelState:
     """The start of a run: arms at ``home_x [A]``, beams at ``home_z [G]``, unreachable fruits invalid."""
-    num_arms, num_groups, n = len(home_x), len(home_z), len(pos)
-    arm_f = np.zeros((num_arms, 4))
+    return start_state(rp, pos, need, drop, appear, reach, grp_off, arm_group, robot_start(home_x, home_z),
+                       ~reach.any(axis=1))
+
+
+def robot_start(home_x: np.ndarray, home_z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The robot's part of a start, ``(arm_f, grp_f, grp_i)``: arms at ``home_x [A]``, beams at ``home_z [G]``.
+
+    The same for every run of a robot: build it once and hand it to :func:`start_state` (which copies it).
+    """
+    arm_f = np.zeros((len(home_x), 4))
     arm_f[:, AF_X] = home_x
     arm_f[:, AF_X_PREV] = home_x
-    grp_f = np.zeros((num_groups, 8))
+    grp_f = np.zeros((len(home_z), 8))
     for col in (GF_Z, GF_Z_PREV, GF_Z_LO, GF_Z_HI):
         grp_f[:, col] = home_z
-    grp_i = np.full((num_groups, 3), -1, dtype=np.int64)
+    grp_i = np.full((len(home_z), 3), -1, dtype=np.int64)
     grp_i[:, GI_DONE] = 0
-    fruit_i = np.zeros((n, 3), dtype=np.int64)
-    fruit_i[~reach.any(axis=1), FI_STATUS] = invalid_status(num_arms)
-    return KernelState(rp, pos, need, drop, appear, reach, grp_off, arm_group, arm_f, grp_f, grp_i, fruit_i,
-                       np.zeros(4))
+    return arm_f, grp_f, grp_i
+
+
+def start_state(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
+                reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray,
+                start: tuple[np.ndarray, np.ndarray, np.ndarray], unreachable: np.ndarray) -> KernelState:
+    """:func:`initial_state` from the robot's :func:`robot_start` and the fruits no arm reaches (``unreachable [n]``)."""
+    fruit_i = np.zeros((len(pos), 3), dtype=np.int64)
+    fruit_i[unreachable, FI_STATUS] = invalid_status(reach.shape[1])
+    arm_f, grp_f, grp_i = start
+    return KernelState(rp, pos, need, drop, appear, reach, grp_off, arm_group, arm_f.copy(), grp_f.copy(),
+                       grp_i.copy(), fruit_i, np.zeros(4))
 
 
 def with_fruit(s: KernelState, pos_m: np.ndarray, need: int, drop: int, appear_s: float,
@@ -144,14 +167,25 @@ def with_fruit(s: KernelState, pos_m: np.ndarray, need: int, drop: int, appear_s
 
     The fruit is unvisited, or invalid when no arm reaches it.
     """
-    row = np.zeros((1, 3), dtype=np.int64)
-    row[0, FI_STATUS] = 0 if reach.any() else invalid_status(len(reach))
+    return with_fruits(s, np.asarray(pos_m, np.float64).reshape(1, 3), np.array([need], np.int64),
+                       np.array([drop], np.int64), np.array([appear_s], np.float64),
+                       np.asarray(reach, np.bool_).reshape(1, -1))
+
+
+def with_fruits(s: KernelState, pos_m: np.ndarray, need: np.ndarray, drop: np.ndarray, appear_s: np.ndarray,
+                reach: np.ndarray) -> KernelState:
+    """The state with ``k`` more fruits at ``pos_m [k, 3]`` (``need, drop, appear_s [k]``, ``reach [k, A]``).
+
+    New arrays, ``s`` unchanged, each field copied once for the whole batch. The fruits are
+    unvisited, or invalid when no arm reaches them.
+    """
+    rows = np.zeros((len(pos_m), 3), dtype=np.int64)
+    rows[~reach.any(axis=1), FI_STATUS] = invalid_status(reach.shape[1])
     return s._replace(
-        pos=np.ascontiguousarray(np.concatenate([s.pos, np.asarray(pos_m, np.float64).reshape(1, 3)])),
-        need=np.append(s.need, np.int64(need)), drop=np.append(s.drop, np.int64(drop)),
-        appear=np.append(s.appear, float(appear_s)),
-        reach=np.ascontiguousarray(np.concatenate([s.reach, np.asarray(reach, np.bool_).reshape(1, -1)])),
-        fruit_i=np.concatenate([s.fruit_i, row]))
+        pos=np.concatenate([s.pos, np.asarray(pos_m, np.float64)]), need=np.concatenate([s.need, need.astype(np.int64)]),
+        drop=np.concatenate([s.drop, drop.astype(np.int64)]),
+        appear=np.concatenate([s.appear, appear_s.astype(np.float64)]),
+        reach=np.concatenate([s.reach, reach.astype(np.bool_)]), fruit_i=np.concatenate([s.fruit_i, rows]))
 
 
 def replace_fields(s: KernelState, **fields: np.ndarray) -> KernelState:
@@ -209,196 +243,6 @@ def _copy_2d(dst: np.ndarray, src: np.ndarray) -> None:
     for i in range(src.shape[0]):
         for j in range(src.shape[1]):
             dst[i, j] = src[i, j]
-
-
-# ----- sizes ------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def num_arms(s: KernelState) -> int:
-    """Arms ``A`` of the robot."""
-    return s.reach.shape[1]
-
-
-@njit(cache=True, inline="always")
-def num_groups(s: KernelState) -> int:
-    """Groups ``G`` of the robot."""
-    return s.grp_f.shape[0]
-
-
-@njit(cache=True, inline="always")
-def num_fruits(s: KernelState) -> int:
-    """Fruits ``n`` of the scene."""
-    return s.fruit_i.shape[0]
-
-
-# ----- robot parameters ---------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def speeds_mps(rp: np.ndarray) -> tuple[float, float, float]:
-    """Maximum speeds ``(v_x, v_y, v_z)`` of a robot parameter vector."""
-    return rp[RP_VX], rp[RP_VY], rp[RP_VZ]
-
-
-@njit(cache=True, inline="always")
-def accels_mps2(rp: np.ndarray) -> tuple[float, float, float]:
-    """Maximum accelerations ``(a_x, a_y, a_z)`` of a robot parameter vector."""
-    return rp[RP_AX], rp[RP_AY], rp[RP_AZ]
-
-
-@njit(cache=True, inline="always")
-def grasp_place_s(rp: np.ndarray) -> tuple[float, float]:
-    """``(t_grasp, t_place)`` of a robot parameter vector."""
-    return rp[RP_TGRASP], rp[RP_TPLACE]
-
-
-# ----- scalar accessors (Python and compiled code, outside hot loops) -----------------------------------------------
-@njit(cache=True, inline="always")
-def arm_x(s: KernelState, a: int) -> float:
-    """Resting x of arm ``a`` after all committed motion (m)."""
-    return s.arm_f[a, AF_X]
-
-
-@njit(cache=True, inline="always")
-def arm_avail_s(s: KernelState, a: int) -> float:
-    """Time from which arm ``a`` may start a new approach (s)."""
-    return s.arm_f[a, AF_AVAIL]
-
-
-@njit(cache=True, inline="always")
-def beam_z(s: KernelState, g: int) -> float:
-    """Resting height of group ``g``'s beam after all committed motion (m)."""
-    return s.grp_f[g, GF_Z]
-
-
-@njit(cache=True, inline="always")
-def group_free_s(s: KernelState, g: int) -> float:
-    """Time group ``g`` next becomes free to decide (s)."""
-    return s.grp_f[g, GF_FREE]
-
-
-@njit(cache=True, inline="always")
-def group_held_s(s: KernelState, g: int) -> float:
-    """End of the grasp that holds group ``g``'s beam (s)."""
-    return s.grp_f[g, GF_HELD]
-
-
-@njit(cache=True, inline="always")
-def group_finished(s: KernelState, g: int) -> bool:
-    """Group ``g`` takes no further assignment."""
-    return s.grp_i[g, GI_DONE] == 1
-
-
-@njit(cache=True, inline="always")
-def fruit_status(s: KernelState, f: int) -> int:
-    """Status code of fruit ``f`` (see the module docstring)."""
-    return s.fruit_i[f, FI_STATUS]
-
-
-@njit(cache=True, inline="always")
-def fruit_in_flight(s: KernelState, f: int) -> bool:
-    """An attempt on fruit ``f`` is under way (outcome not yet known)."""
-    return s.fruit_i[f, FI_INFLIGHT] == 1
-
-
-@njit(cache=True, inline="always")
-def set_fruit_in_flight(s: KernelState, f: int, flag: int) -> None:
-    """Set fruit ``f``'s in-flight flag (trial commits undo the flag they set)."""
-    s.fruit_i[f, FI_INFLIGHT] = flag
-
-
-@njit(cache=True, inline="always")
-def finish_group(s: KernelState, g: int) -> None:
-    """Group ``g`` takes no further assignment."""
-    s.grp_i[g, GI_DONE] = 1
-
-
-@njit(cache=True, inline="always")
-def forget_attempt(s: KernelState, g: int) -> None:
-    """Group ``g`` no longer waits for the outcome of its attempt (a lookahead assumes it known)."""
-    s.grp_i[g, GI_FRUIT] = -1
-
-
-@njit(cache=True, inline="always")
-def steps(s: KernelState) -> int:
-    """Decision steps so far, passes included."""
-    return int(s.misc[MI_STEPS])
-
-
-@njit(cache=True, inline="always")
-def makespan_s(s: KernelState) -> float:
-    """End of the last placement or motion scheduled so far (s)."""
-    return s.misc[MI_MAKESPAN]
-
-
-# ----- vector accessors (views; Python and compiled code) -----------------------------------------
-@register_jitable
-def arm_xs(s: KernelState) -> np.ndarray:
-    """Resting x of every arm ``[A]`` (a view). Read views like this once, before a loop."""
-    return s.arm_f[:, AF_X]
-
-
-@register_jitable
-def arm_avails_s(s: KernelState) -> np.ndarray:
-    """Time each arm may start a new approach ``[A]`` (a view)."""
-    return s.arm_f[:, AF_AVAIL]
-
-
-@register_jitable
-def beam_zs(s: KernelState) -> np.ndarray:
-    """Resting height of every beam ``[G]`` (a view)."""
-    return s.grp_f[:, GF_Z]
-
-
-@register_jitable
-def group_helds_s(s: KernelState) -> np.ndarray:
-    """End of the grasp holding each beam ``[G]`` (a view)."""
-    return s.grp_f[:, GF_HELD]
-
-
-@register_jitable
-def statuses(s: KernelState) -> np.ndarray:
-    """Status code of every fruit ``[n]`` (a view)."""
-    return s.fruit_i[:, FI_STATUS]
-
-
-@register_jitable
-def attempts_made(s: KernelState) -> np.ndarray:
-    """Finished attempts of every fruit ``[n]`` (a view)."""
-    return s.fruit_i[:, FI_ATTEMPTS]
-
-
-@register_jitable
-def in_flight(s: KernelState) -> np.ndarray:
-    """Fruits being attempted right now ``[n]`` bool (a new array)."""
-    return s.fruit_i[:, FI_INFLIGHT] == 1
-
-
-@register_jitable
-def group_frees_s(s: KernelState) -> np.ndarray:
-    """Time each group next becomes free to decide ``[G]`` (a view)."""
-    return s.grp_f[:, GF_FREE]
-
-
-@register_jitable
-def group_finished_flags(s: KernelState) -> np.ndarray:
-    """Finished flag (1) of every group ``[G]`` (a view)."""
-    return s.grp_i[:, GI_DONE]
-
-
-@register_jitable
-def in_flight_flags(s: KernelState) -> np.ndarray:
-    """In-flight flag (1) of every fruit ``[n]`` (a view)."""
-    return s.fruit_i[:, FI_INFLIGHT]
-
-
-@njit(cache=True)
-def track_until_s(s: KernelState, f: int, a: int) -> float:
-    """Continuous platform motion: the last time arm ``a`` can start tracking fruit ``f``.
-
-    A fruit at platform-frame x ``X - v t`` can be tracked by arm ``a`` until
-    ``(X - x_min(a)) / v - (t_ext + t_grasp)`` (docs/model.md sec. 9).
-    """
-    rp = s.rp
-    t_ext = axis_time(s.pos[f, 1], rp[RP_VY], rp[RP_AY])
-    return (s.pos[f, 0] - rp[RP_ARM_X0 + 2 * a]) / rp[RP_VPLAT] - (t_ext + rp[RP_TGRASP])
 
 
 # ----- the status rules ----------------------------------------------------------------------------
