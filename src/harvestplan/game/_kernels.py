@@ -113,6 +113,18 @@ def fill_observation(s: KernelState, fr: np.ndarray, gr: np.ndarray, dec: np.nda
 
 
 @njit(cache=True)
+def fill_observation_faithful(fruit_i: np.ndarray, appear: np.ndarray, fr: np.ndarray, gr: np.ndarray, dec: np.ndarray,
+                              coords: np.ndarray, deciding: int, prev_fruit: np.ndarray, prev_arm: np.ndarray,
+                              op_time: np.ndarray, now: float, ints: np.ndarray, scales: np.ndarray,
+                              has_late: bool) -> None:
+    """The paper's (faithful) part of the observation: what :func:`fill_observation_arrays` fills without extras."""
+    M = ints[I_M]
+    fill_fruits(fr, coords, ks.statuses_of(fruit_i), appear, now, ints[I_INVALID], has_late)
+    fill_group_rows(gr, M, dec, deciding, prev_fruit, prev_arm, op_time, scales[S_INV_N], scales[S_INV_H],
+                    scales[S_CAP])
+
+
+@njit(cache=True)
 def fill_observation_arrays(fruit_i: np.ndarray, appear: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray,
                             arm_group: np.ndarray, rp: np.ndarray, grp_off: np.ndarray, fr: np.ndarray,
                             gr: np.ndarray, dec: np.ndarray, coords: np.ndarray, pos: np.ndarray, deciding: int,
@@ -120,11 +132,10 @@ def fill_observation_arrays(fruit_i: np.ndarray, appear: np.ndarray, arm_f: np.n
                             ints: np.ndarray, scales: np.ndarray, has_late: bool, extra: bool) -> None:
     """:func:`fill_observation` on the seven state fields it reads (the env calls this one: numba's dispatch
     costs about 0.3 us per array argument, so a call from Python passes only those)."""
-    M = ints[I_M]
-    fill_fruits(fr, coords, ks.statuses_of(fruit_i), appear, now, ints[I_INVALID], has_late)
-    fill_group_rows(gr, M, dec, deciding, prev_fruit, prev_arm, op_time, scales[S_INV_N], scales[S_INV_H],
-                    scales[S_CAP])
+    fill_observation_faithful(fruit_i, appear, fr, gr, dec, coords, deciding, prev_fruit, prev_arm, op_time, now, ints,
+                              scales, has_late)
     if extra:
+        M = ints[I_M]
         arm_x, arm_avail, beam_z = ks.arm_xs_of(arm_f), ks.arm_avails_of(arm_f), ks.beam_zs_of(grp_f)
         fill_fruit_extras(fr, ints[I_X0], pos, arm_x, arm_avail, beam_z, arm_group, ks.in_flight_flags_of(fruit_i), rp,
                           now, scales[S_INV_T], scales[S_CAP])

@@ -234,8 +234,13 @@ class ObservationBuilder:
         """
         lay = self.layout
         st = sim.state
-        _k.fill_observation_arrays(st.fruit_i, st.appear, st.arm_f, st.grp_f, st.arm_group, st.rp, st.grp_off,
-                                   self._fruit_n, self._group, self._dec, self._coords, self._pos, sim.deciding_group,
-                                   prev_fruit, prev_arm, op_time_s, sim.now_s, self._ints, self._scales,
-                                   self._has_late, lay.extra_features)
+        if lay.extra_features:
+            _k.fill_observation_arrays(st.fruit_i, st.appear, st.arm_f, st.grp_f, st.arm_group, st.rp, st.grp_off,
+                                       self._fruit_n, self._group, self._dec, self._coords, self._pos,
+                                       sim.deciding_group, prev_fruit, prev_arm, op_time_s, sim.now_s, self._ints,
+                                       self._scales, self._has_late, True)
+        else:  # fewer arrays for numba to unbox (about 0.3 us each)
+            _k.fill_observation_faithful(st.fruit_i, st.appear, self._fruit_n, self._group, self._dec, self._coords,
+                                         sim.deciding_group, prev_fruit, prev_arm, op_time_s, sim.now_s, self._ints,
+                                         self._scales, self._has_late)
         return self._buf.copy()

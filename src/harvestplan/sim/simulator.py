@@ -215,12 +215,12 @@ class Simulator:
     @property
     def truncated(self) -> bool:
         """The step limit k_max was reached first."""
-        return not self.terminated and self.steps >= self.k_max
+        return self._deciding >= 0 and self.state.misc[ks.MI_STEPS] >= self.k_max
 
     @property
     def done(self) -> bool:
         """Terminated or truncated."""
-        return self.terminated or self.steps >= self.k_max
+        return self._deciding < 0 or self.state.misc[ks.MI_STEPS] >= self.k_max  # read many times a step: no property calls
 
     @property
     def status(self) -> np.ndarray:
@@ -255,7 +255,8 @@ class Simulator:
             raise InvalidDecisionError("the episode is over; call reset() before deciding again")
         g = self._deciding
         arms = self.group_arms(g)
-        if not (is_exact_int(fruit_id) and is_exact_int(arm_local)):
+        if not (type(fruit_id) is int and type(arm_local) is int) and not (is_exact_int(fruit_id)
+                                                                           and is_exact_int(arm_local)):
             raise InvalidDecisionError(f"decide(fruit_id, arm_local) takes integers, got {fruit_id!r} and {arm_local!r}; "
                                        "pass the fruit index and the arm's index within the deciding group")
         if not 0 <= arm_local < len(arms):
