@@ -215,12 +215,12 @@ class Simulator:
     @property
     def truncated(self) -> bool:
         """The step limit k_max was reached first."""
-        return self._deciding >= 0 and self.state.misc[ks.MI_STEPS] >= self.k_max
+        return self._deciding >= 0 and bool(self.state.misc[ks.MI_STEPS] >= self.k_max)
 
     @property
     def done(self) -> bool:
         """Terminated or truncated."""
-        return self._deciding < 0 or self.state.misc[ks.MI_STEPS] >= self.k_max  # read many times a step: no property calls
+        return self._deciding < 0 or bool(self.state.misc[ks.MI_STEPS] >= self.k_max)  # read often: no property calls
 
     @property
     def status(self) -> np.ndarray:
