@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from harvestplan.experiments.jobs import Job, run_jobs
+from harvestplan.experiments.jobs import Job, rewrite_cache, run_job, run_jobs
 from harvestplan.experiments.reproduce import reproduce
 from harvestplan.experiments.suite import SuiteConfig
 
@@ -34,6 +34,32 @@ def test_resume_skips_finished_jobs(tmp_path):
     assert _strip(again[:2]) == _strip(first)
     lines = [json.loads(x) for x in cache.read_text().splitlines() if x.startswith('{"job"')]
     assert len(lines) == 4
+
+
+def _never(job):  # noqa: ANN001, ANN202 - a runner that must not be called
+    raise AssertionError(f"{job} ran although it was cached")
+
+
+def test_a_cache_with_the_old_budget_field_is_reused(tmp_path):
+    """A record keyed by ``time_budget_s`` (before the stop rules) serves the same job with ``stop = runtime=S``."""
+    cache = tmp_path / "jobs.jsonl"
+    job = Job("paper", 12, 0, "nearest", 0, stop="runtime=5")
+    rec = run_jobs([job], workers=1)[0]
+    old_job = {k: v for k, v in rec["job"].items() if k != "stop"} | {"time_budget_s": 5.0}
+    cache.write_text(json.dumps(rec | {"job": old_job, "key": json.dumps(old_job, sort_keys=True)}) + "\n")
+    again = run_jobs([job], workers=1, cache=cache, runner=_never)
+    assert again[0]["metrics"]["makespan_s"] == rec["metrics"]["makespan_s"] and again[0]["key"] == job.key
+    assert rewrite_cache(cache) == (1, 0) and json.loads(cache.read_text())["key"] == job.key  # migrated in place
+
+
+def test_rewrite_cache_drops_the_chosen_planners(tmp_path):
+    """Dropped records (a planner whose code changed) run again; the others stay cached."""
+    cache = tmp_path / "jobs.jsonl"
+    run_jobs(JOBS, workers=1, cache=cache)
+    assert rewrite_cache(cache, lambda r: r["job"]["planner"] == "random") == (2, 2)
+    ran = []
+    run_jobs(JOBS, workers=1, cache=cache, runner=lambda j: ran.append(j.planner) or run_job(j))
+    assert ran == ["random", "random"]
 
 
 def test_tiny_suite_writes_report(tmp_path):

@@ -17,6 +17,8 @@ def reproduce(
     workers: Annotated[int | None, typer.Option(help="Parallel processes (default: all cores).")] = None,
     ray: Annotated[str | None, typer.Option("--ray", help="Run jobs on an existing Ray cluster at this address.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite an existing report.md in the folder.")] = False,
+    rerun: Annotated[list[str] | None, typer.Option(help="Run this planner's jobs again although cached (its code "
+                                                    "or policy changed); repeat for several.")] = None,
     json_out: JsonOption = False,
 ) -> None:
     """Run the reproduction suite and write a Markdown report with the paper's numbers beside ours.
@@ -36,7 +38,8 @@ def reproduce(
         task = progress.add_task("experiment jobs", total=None)
         path = run(out, cfg, workers=workers, ray_address=ray,
                    progress=lambda done, total: progress.update(task, completed=done, total=total),
-                   command="harvestplan " + " ".join(sys.argv[1:]) if sys.argv[1:] else "harvestplan reproduce")
+                   command="harvestplan " + " ".join(sys.argv[1:]) if sys.argv[1:] else "harvestplan reproduce",
+                   rerun=tuple(rerun or ()))
     if json_out:
         emit_json("files", {"files": files_record({"report": path})})
     else:

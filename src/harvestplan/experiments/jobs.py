@@ -112,6 +112,23 @@ def _init_worker() -> None:
         pass
 
 
+def migrate_record(rec: dict[str, Any]) -> dict[str, Any]:
+    """A cached record of an older version, re-keyed to today's :class:`Job` fields (the same job).
+
+    Before the stop rules a job had ``time_budget_s`` (seconds for anytime planners, None: the
+    planner's default); ``stop = "runtime=S"`` is that budget as a stopping rule, so the
+    record's outcome stands. Records of today's format come back unchanged.
+    """
+    job = rec.get("job")
+    if not isinstance(job, dict) or "time_budget_s" not in job or "stop" in job:
+        return rec
+    job = dict(job)
+    budget = job.pop("time_budget_s")
+    job["stop"] = None if budget is None else f"runtime={float(budget):g}"
+    new = Job(**job)
+    return {**rec, "job": asdict(new), "key": new.key}
+
+
 def _read_cache(path: Path | None) -> dict[str, dict[str, Any]]:
     done: dict[str, dict[str, Any]] = {}
     if path is None or not path.exists():
@@ -121,8 +138,24 @@ def _read_cache(path: Path | None) -> dict[str, dict[str, Any]]:
             rec = json.loads(line)
         except json.JSONDecodeError:
             continue  # a line cut short by an interruption: that job runs again
-        done[rec["key"]] = rec
+        if isinstance(rec, dict) and "key" in rec:
+            rec = migrate_record(rec)
+            done[rec["key"]] = rec
     return done
+
+
+def rewrite_cache(path: Path, drop: Callable[[dict[str, Any]], bool] | None = None) -> tuple[int, int]:
+    """Rewrite a cache file in today's format (atomically), leaving out the records ``drop`` selects.
+
+    Returns (records kept, records dropped). Used to migrate an old cache in place and to make
+    chosen jobs run again (for example every job of a planner whose code or policy changed).
+    """
+    from harvestplan.util.files import atomic_write_text
+
+    recs = list(_read_cache(path).values())
+    kept = [r for r in recs if drop is None or not drop(r)]
+    atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in kept))
+    return len(kept), len(recs) - len(kept)
 
 
 def _append(path: Path | None, rec: dict[str, Any]) -> None:

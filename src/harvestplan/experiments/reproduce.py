@@ -15,6 +15,7 @@ from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
 
+from harvestplan.errors import ConfigError
 from harvestplan.experiments import beyond, report, report_paper
 from harvestplan.experiments.jobs import run_jobs
 from harvestplan.experiments.suite import SuiteConfig, missing_planners, suite_jobs
@@ -26,12 +27,29 @@ def _cached_keys(path: Path) -> set[str]:
     return set(_read_cache(path))
 
 
+def _all_planner_names(cfg: SuiteConfig) -> tuple[str, ...]:
+    return (cfg.paper_planners + cfg.extra_planners + cfg.dynamic_planners + cfg.scale_planners + cfg.many_arm_planners
+            + cfg.fail_planners + cfg.noise_planners)
+
+
 def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray_address: str | None = None,
-              progress: Callable[[int, int], None] | None = None, command: str = "") -> Path:
-    """Run every job of ``cfg`` (resuming from the folder's cache) and write ``report.md``."""
+              progress: Callable[[int, int], None] | None = None, command: str = "",
+              rerun: tuple[str, ...] = ()) -> Path:
+    """Run every job of ``cfg`` (resuming from the folder's cache) and write ``report.md``.
+
+    ``rerun``: planners whose cached jobs are dropped first, so they run again (their code or
+    their shipped policy changed; the cache key names the job, not the planner's version).
+    """
+    from harvestplan.experiments.jobs import rewrite_cache
     from harvestplan.planners.registry import usable_planners
 
+    wanted = set(_all_planner_names(cfg))
+    unknown = sorted(set(rerun) - wanted)
+    if unknown:
+        raise ConfigError(f"--rerun {', '.join(unknown)}: not a planner of this suite; use one of {', '.join(sorted(wanted))}")
     folder.mkdir(parents=True, exist_ok=True)
+    if (folder / "jobs.jsonl").exists():  # today's key format (an old cache is migrated in place), minus ``rerun``
+        rewrite_cache(folder / "jobs.jsonl", lambda r: r["job"]["planner"] in rerun)
     registered = set(usable_planners())
     sections = suite_jobs(cfg, registered)
     all_jobs = [j for js in sections.values() for j in js]
