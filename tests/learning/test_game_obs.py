@@ -68,7 +68,7 @@ def _tiny_paper_method(tmp_path):
 
 
 def test_tiny_paper_method_run_and_its_planner(tmp_path):
-    """A tiny run trains, snapshots, evaluates held-out scenes; ppo-paper then harvests every fruit."""
+    """A tiny run trains, snapshots, evaluates held-out scenes; ppo-paper then harvests every fruit; a snapshot ships."""
     cfg, res = _tiny_paper_method(tmp_path)
     run = tmp_path / "run"
     assert res.steps >= cfg.total_steps
@@ -83,6 +83,24 @@ def test_tiny_paper_method_run_and_its_planner(tmp_path):
     assert again.result.makespan_s == out.result.makespan_s  # argmax decoding is deterministic
     summary = summarise(run, tmp_path / "rep")
     assert summary["steps"] >= cfg.total_steps and (tmp_path / "rep" / "paper_method_curve.png").exists()
+    assert summary["stage"] == "random"
+    _check_shipping(tmp_path)
+
+
+def _check_shipping(tmp_path):
+    """A step snapshot ships weights only, keeps its step, and runs as ppo-paper; an absent step names those present."""
+    from harvestplan.errors import PolicyFileError
+    from harvestplan.experiments.paper_method import ship_checkpoint
+    from harvestplan.learning.policy_io import load_policy_file
+
+    stem, step = ship_checkpoint(tmp_path / "run", "128", dst_stem=tmp_path / "shipped")
+    pf = load_policy_file(stem)
+    assert step == pf.step == 128 and not pf.optim_tensors and "optimizer" not in pf.meta
+    robot = paper_robot()
+    out = PaperMethodPlanner(policy=stem).solve(robot, make_scene(robot, 8, np.random.default_rng(1)), seed=0)
+    assert out.result.remaining == 0
+    with pytest.raises(PolicyFileError, match="128"):
+        ship_checkpoint(tmp_path / "run", "999", dst_stem=tmp_path / "other")
 
 
 def test_fits_recover_a_known_curve():

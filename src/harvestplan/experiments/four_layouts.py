@@ -19,23 +19,29 @@ import argparse
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
-from harvestplan.learning.config import StageConfig, preset
+import numpy as np
+
+from harvestplan.learning.config import StageConfig, load_config, preset
 from harvestplan.util.files import atomic_write_text
 
 EVAL_SEED = 2_000_000
+EVAL_LAYOUTS = 10  # per size (25 and 50 fruits)
 ARMS = {"four fixed layouts": "layouts", "varied random layouts": "random"}
 
 
-def _config(start_step: int, mode: str, steps: int):  # noqa: ANN202 - TrainConfig
-    base = preset("paper-method")
+def _config(start_step: int, mode: str, steps: int, existing: Path | None = None):  # noqa: ANN202 - TrainConfig
+    """The arm's config: the preset's PPO settings, or those the arm was started with (a resumed arm keeps them)."""
+    base = load_config(existing) if existing is not None and existing.is_file() else preset("paper-method")
     stages = (StageConfig("pretrained", "fixed", start_step, 50, 50),
               StageConfig("four-layouts" if mode == "layouts" else "random", mode, steps, 20, 50))
     return base.with_(stages=stages, vec_env="dummy", eval_every_steps=20_000, checkpoint_every_steps=20_000,
                       snapshot_every_steps=0, eval_scenes=8)
 
 
-def run_arm(src_run: Path, out: Path, mode: str, steps: int, start: Path | None) -> Path:
+def run_arm(src_run: Path, out: Path, mode: str, steps: int, start: Path | None,
+            max_wall_s: float | None = None) -> Path:
     """Train one arm from the source run's checkpoint (copied once, so both arms share it)."""
     from harvestplan.learning.policy_io import load_policy_file
     from harvestplan.learning.train import train
@@ -46,16 +52,20 @@ def run_arm(src_run: Path, out: Path, mode: str, steps: int, start: Path | None)
         for suf in (".json", ".safetensors"):
             shutil.copyfile((start or src_run / "checkpoints" / "last").with_suffix(suf), ck / f"last{suf}")
     step0 = load_policy_file(start or src_run / "checkpoints" / "last").step
-    cfg = _config(step0, mode, steps)
+    cfg = _config(step0, mode, steps, out / "config.toml")
     if load_policy_file(ck / "last").step < cfg.total_steps:
-        train(cfg, out, resume=True, progress=False)
+        train(cfg, out, resume=True, progress=False, max_wall_s=max_wall_s)
     return ck / "last"
 
 
-def evaluate_arm(stem: Path) -> dict[str, float]:
-    """Greedy decoding of a checkpoint on the held-out layouts (static and with the paper's failures)."""
+def evaluate_arm(stem: Path) -> dict[str, Any]:
+    """Greedy decoding of a checkpoint on the held-out layouts (static and with the paper's failures).
+
+    Returns the means and, under ``per_scene``, each layout's makespan (same order for every
+    arm, so arms compare layout by layout).
+    """
     from harvestplan.learning.curriculum import held_out_scenes
-    from harvestplan.learning.game_obs import evaluate_game
+    from harvestplan.learning.game_obs import run_episode
     from harvestplan.learning.policy_io import load_policy_file
     from harvestplan.learning.policy_planner import _module_from_file
     from harvestplan.robot.io import paper_robot
@@ -63,11 +73,21 @@ def evaluate_arm(stem: Path) -> dict[str, float]:
     robot = paper_robot()
     pf = load_policy_file(stem, robot=robot)
     module = _module_from_file(pf, str(stem))
-    sets = {tag: [sc for n in (25, 50) for sc in held_out_scenes(robot, n, 10, first_seed=EVAL_SEED, dynamic=dyn)]
-            for tag, dyn in (("static", False), ("dynamic", True))}
-    res = evaluate_game(module, robot, sets, int(pf.meta["n_max"]))
-    return {"steps": pf.step, "static_makespan_s": res["eval_static_makespan_s"],
-            "dynamic_makespan_s": res["eval_dynamic_makespan_s"], "dynamic_remaining": res["eval_dynamic_remaining"]}
+    n_max = int(pf.meta["n_max"])
+    res = {tag: [run_episode(module, robot, sc, n_max) for n in (25, 50)
+                 for sc in held_out_scenes(robot, n, EVAL_LAYOUTS, first_seed=EVAL_SEED, dynamic=dyn)]
+           for tag, dyn in (("static", False), ("dynamic", True))}
+    return {"steps": pf.step, "static_makespan_s": float(np.mean([r["makespan_s"] for r in res["static"]])),
+            "dynamic_makespan_s": float(np.mean([r["makespan_s"] for r in res["dynamic"]])),
+            "dynamic_remaining": float(np.mean([r["remaining"] for r in res["dynamic"]])),
+            "per_scene": {tag: [float(r["makespan_s"]) for r in rs] for tag, rs in res.items()}}
+
+
+def paired(a: list[float], b: list[float]) -> dict[str, float]:
+    """Mean of ``a - b`` layout by layout, its standard error, and how many layouts ``a`` wins."""
+    d = np.asarray(a) - np.asarray(b)
+    return {"mean_s": float(d.mean()), "se_s": float(d.std(ddof=1) / np.sqrt(len(d))), "a_better": int((d < 0).sum()),
+            "layouts": len(d)}
 
 
 def summarise_from_logs(out: Path) -> dict[str, dict[str, float]]:
@@ -95,6 +115,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("report_dir")
     ap.add_argument("--steps", type=int, default=100_000)
     ap.add_argument("--from-logs", action="store_true", help="summarise the arms' eval.csv at equal steps, no training")
+    ap.add_argument("--max-wall-s", type=float, default=None, help="stop each arm's training after this long (resumable)")
     a = ap.parse_args(argv)
     out = Path(a.out)
     if a.from_logs:
@@ -127,19 +148,36 @@ def main(argv: list[str] | None = None) -> None:
             shutil.copyfile((Path(a.src_run) / "checkpoints" / "last").with_suffix(suf), start.with_suffix(suf))
     runs = {}
     for label, mode in ARMS.items():
-        stem = run_arm(Path(a.src_run), out / mode, mode, a.steps, start)
+        stem = run_arm(Path(a.src_run), out / mode, mode, a.steps, start, a.max_wall_s)
         runs[label] = evaluate_arm(stem)
     start_eval = evaluate_arm(start)
     runs = {"shared start (stage 1 only)": start_eval, **runs}
-    note = (f"Both arms continue the paper's-method run from its checkpoint at step {start_eval['steps']:,} (stage 1, "
-            f"one fixed 50-fruit layout) for {a.steps:,} env steps with the same PPO settings (budget limited by the "
-            "shared 2-core CPU): on four fixed layouts (20, 30, 40, 50 fruits) or on a new random 20-50 fruit layout "
-            "at every reset. Held-out: 10 + 10 layouts of 25 and 50 fruits never trained on (seeds 2,000,000 + i), "
-            "greedy decoding; dynamic = the same layouts with the paper's failures (p = 0.2).")
     rep = Path(a.report_dir)
     rep.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(rep / "four_layouts.json", json.dumps({"note": note, "runs": runs}, indent=1) + "\n")
-    print(json.dumps(runs, indent=1))
+    doc = {"note": _note(runs), "runs": runs}
+    atomic_write_text(rep / "four_layouts.json", json.dumps(doc, indent=1) + "\n")
+    print(json.dumps({k: {m: v for m, v in r.items() if m != "per_scene"} for k, r in runs.items()}, indent=1))
+
+
+def _note(runs: dict[str, dict[str, Any]]) -> str:
+    """The report's paragraph: set-up, budgets, the paired comparison, and what it can and cannot say."""
+    four, varied, start = runs["four fixed layouts"], runs["varied random layouts"], runs["shared start (stage 1 only)"]
+    st, dy = (paired(four["per_scene"][t], varied["per_scene"][t]) for t in ("static", "dynamic"))
+    better = "four fixed layouts" if st["mean_s"] < 0 else "varied layouts"
+    return (
+        f"Both arms continue the paper's-method run from its checkpoint at step {start['steps']:,} (stage 1, one fixed "
+        "50-fruit layout) with the same PPO settings (Table 1, 2 env copies x 1024 steps per rollout): one on four "
+        "fixed layouts (20, 30, 40, 50 fruits, drawn once), one on a new random 20-50 fruit layout at every reset "
+        f"(the paper's final stage). Steps trained from the shared start: {four['steps'] - start['steps']:,} "
+        f"(four layouts) and {varied['steps'] - start['steps']:,} (varied); the paper trains 1e8. Held-out: "
+        f"{EVAL_LAYOUTS} + {EVAL_LAYOUTS} layouts of 25 and 50 fruits that neither arm nor the main run ever saw "
+        f"(seeds {EVAL_SEED:,} + i), greedy decoding; dynamic = the same layouts with the paper's failures (p = 0.2). "
+        f"Layout by layout, four layouts minus varied: static {st['mean_s']:+.1f} s (standard error {st['se_s']:.1f} s; "
+        f"four layouts shorter on {st['a_better']} of {st['layouts']}), dynamic {dy['mean_s']:+.1f} s (SE "
+        f"{dy['se_s']:.1f} s). The paper's claim is that varied layouts generalise better; at this budget "
+        f"{better} come out ahead. Caveat: this is 0.1 % of the paper's budget, both arms are still at the shared "
+        "start's level (the arms' own 8 + 8-layout evaluations move by up to 11 s between neighbouring checkpoints), "
+        "so it measures the set-up, not the claim.")
 
 
 if __name__ == "__main__":

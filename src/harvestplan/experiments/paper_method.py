@@ -89,7 +89,31 @@ def run_layout(run_dir: Path) -> dict[str, Any]:
     cfg = tomllib.loads(p.read_text(encoding="utf-8"))
     ppo = cfg.get("ppo", {})
     return {"vec_env": cfg.get("vec_env", ""), "n_envs": ppo.get("n_envs"), "n_steps": ppo.get("n_steps"),
-            "batch_size": ppo.get("batch_size"), "n_epochs": ppo.get("n_epochs")}
+            "batch_size": ppo.get("batch_size"), "n_epochs": ppo.get("n_epochs"),
+            "stages": [(st.get("name", ""), int(st.get("steps", 0))) for st in cfg.get("stages", [])]}
+
+
+def stage_at(layout: dict[str, Any], step: int) -> str:
+    """Name of the curriculum stage the run is in at ``step`` (past the last: the last's name)."""
+    end = 0
+    for name, steps in layout.get("stages", []):
+        end += steps
+        if step < end:
+            return str(name)
+    return str(layout["stages"][-1][0]) if layout.get("stages") else ""
+
+
+def evals_by_stage(layout: dict[str, Any], ev: dict[str, np.ndarray], last: int = 5) -> dict[str, dict[str, float]]:
+    """Per curriculum stage: its checkpoints' count and the mean held-out static makespan of its last ``last``."""
+    out, lo = {}, 0
+    for name, steps in layout.get("stages", []):
+        hi = lo + steps
+        m = ev["eval_static_makespan_s"][(ev["steps"] > lo) & (ev["steps"] <= hi)]
+        if len(m):
+            out[str(name)] = {"checkpoints": int(len(m)), "last_mean_s": float(np.mean(m[-last:])),
+                              "last_n": int(min(last, len(m)))}
+        lo = hi
+    return out
 
 
 def load_evals(run_dir: Path) -> dict[str, np.ndarray]:
@@ -189,7 +213,8 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
     run = Path(run_dir)
     prog, ev = load_progress(run), load_evals(run)
     fits = fit_curves(ev["steps"], ev["eval_static_makespan_s"])
-    train_fit = fit_curves(prog["steps"], prog["makespan_s"])  # training episodes (stage 1: the fixed layout)
+    first = prog["stage"] == np.nanmin(prog["stage"]) if len(prog["stage"]) else np.zeros(0, bool)
+    train_fit = fit_curves(prog["steps"][first], prog["makespan_s"][first])  # stage 1's episodes: its one fixed layout
     out = Path(out_dir)
     old = out / "paper_method_curve.json"
     refs = json.loads(old.read_text())["reference_makespan_s"] if old.exists() else reference_makespans()
@@ -204,7 +229,9 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
     rate = segs[-1]["steps_per_s"] if segs else math.nan
     if segs:  # where the run stands: its newest segment's last row (an earlier segment may have run past it)
         summary["steps"] = int(segs[-1]["last_step"])
-    summary.update(segments=segs, layout=run_layout(run), last_segment_steps_per_s=rate,
+    layout = run_layout(run)
+    summary.update(segments=segs, layout=layout, stage=stage_at(layout, summary["steps"]), last_segment_steps_per_s=rate,
+                   held_out_by_stage=evals_by_stage(layout, ev),
                    hours_to_1e7_at_last_rate=max(1e7 - summary["steps"], 0) / rate / 3600 if rate and rate > 0 else None)
     out.mkdir(parents=True, exist_ok=True)
     plot_curve(prog, ev, fits, out / "paper_method_curve.png", refs)
@@ -216,20 +243,89 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
     return summary
 
 
-def ship_checkpoint(run_dir: str | Path, dst_stem: str | Path | None = None) -> Path:
-    """Copy the run's newest checkpoint (``last``), weights only, to the shipped paper's-method policy."""
+def _copy_checkpoint(run_dir: Path, which: str, tmp: Path) -> Path:
+    """Copy a checkpoint of a (possibly running) run to ``tmp``: ``last``, ``best`` or an env step."""
+    import shutil
+
+    from harvestplan.errors import PolicyFileError
+    from harvestplan.learning.policy_io import load_policy_file
+
+    ck = run_dir / "checkpoints"
+    src = ck / which if which in ("last", "best") else ck / f"step_{int(which):010d}"
+    for _ in range(5):  # the trainer may replace ``last`` between the two copies: the checksums tell
+        for suf in (".json", ".safetensors"):
+            if not src.with_suffix(suf).is_file():
+                have = sorted(p.stem for p in ck.glob("step_*.json"))
+                raise PolicyFileError(f"no checkpoint {src.name} in {ck}; use last, best or one of "
+                                      f"{', '.join(str(int(h[5:])) for h in have) or 'none'}")
+            shutil.copyfile(src.with_suffix(suf), (tmp / "ck").with_suffix(suf))
+        try:
+            load_policy_file(tmp / "ck")
+            return tmp / "ck"
+        except PolicyFileError:
+            continue
+    raise PolicyFileError(f"{src} kept changing while it was copied; try again or name a step snapshot")
+
+
+def ship_checkpoint(run_dir: str | Path, which: str = "last", dst_stem: str | Path | None = None) -> tuple[Path, int]:
+    """Ship a checkpoint of the run, weights only, as the ``ppo-paper`` policy; returns (stem, env steps).
+
+    ``which``: ``last``, ``best`` or an env step with a snapshot (``step_<N>`` in the run's
+    checkpoints). The run's own files are only read (copied first), so a running training is
+    not disturbed.
+    """
+    import tempfile
+
     from harvestplan.learning.game_obs import paper_method_policy_path
     from harvestplan.learning.policy_io import load_policy_file, load_state_into, save_policy
     from harvestplan.learning.policy_planner import build_policy
 
-    pf = load_policy_file(Path(run_dir) / "checkpoints" / "last")
+    with tempfile.TemporaryDirectory() as tmp:
+        pf = load_policy_file(_copy_checkpoint(Path(run_dir), which, Path(tmp)))
     module = build_policy(pf.meta)
     load_state_into(module, pf)
-    return save_policy(paper_method_policy_path() if dst_stem is None else dst_stem, module, pf.meta, None)
+    meta = {k: v for k, v in pf.meta.items() if k != "optimizer"}
+    stem = save_policy(paper_method_policy_path() if dst_stem is None else dst_stem, module, meta, None)
+    return stem, int(pf.step)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    """Command line: everything in the report that depends on the run, in one command.
+
+    ``python -m harvestplan.experiments.paper_method RUN REPORT [--ship STEP] [--reproduce]``: the
+    curve, its CSV and JSON; with ``--ship`` the chosen checkpoint becomes the ``ppo-paper``
+    policy; with ``--reproduce`` the report is re-rendered (``harvestplan reproduce``'s suite,
+    running again only the ``ppo-paper`` jobs when a checkpoint was shipped, every other job
+    from the folder's cache).
+    """
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m harvestplan.experiments.paper_method", description=main.__doc__.splitlines()[0])
+    ap.add_argument("run_dir", type=Path, help="folder of a `harvestplan train --preset paper-method` run")
+    ap.add_argument("report_dir", type=Path, help="report folder (docs/results)")
+    ap.add_argument("--ship", metavar="STEP", help="ship this checkpoint as ppo-paper: last, best or an env step with a snapshot")
+    ap.add_argument("--reproduce", action="store_true", help="re-render report.md (reruns ppo-paper jobs after --ship)")
+    ap.add_argument("--workers", type=int, default=None, help="parallel processes for --reproduce (default: all cores)")
+    a = ap.parse_args(argv)
+    if not (a.run_dir / "eval.csv").is_file():
+        ap.error(f"{a.run_dir} has no eval.csv: give the folder of a `harvestplan train --preset paper-method` run")
+    out: dict[str, Any] = {"summary": summarise(a.run_dir, a.report_dir)}
+    if a.ship:
+        stem, step = ship_checkpoint(a.run_dir, a.ship)
+        out["shipped"] = {"policy": str(stem), "step": step}
+    if a.reproduce:
+        from harvestplan.experiments.reproduce import reproduce
+        from harvestplan.experiments.suite import SuiteConfig
+
+        cmd = "python -m harvestplan.experiments.paper_method " + " ".join(argv if argv is not None else sys.argv[1:])
+        rerun = ("ppo-paper", "ppo-paper-sampled") if a.ship else ()
+        out["report"] = str(reproduce(a.report_dir, SuiteConfig.full(), workers=a.workers, command=cmd, rerun=rerun))
+    return out
 
 
 if __name__ == "__main__":
-    if "--ship" in sys.argv:
-        print(ship_checkpoint(sys.argv[1]))
-    else:
-        print(json.dumps(summarise(sys.argv[1], sys.argv[2]), indent=1))
+    try:
+        print(json.dumps(main(), indent=1))
+    except (OSError, ValueError) as exc:  # project errors are ValueErrors: one line, exit 2
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)

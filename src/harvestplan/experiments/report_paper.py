@@ -43,16 +43,18 @@ def paper_method_section(rep: Report, folder: Path) -> None:
     envs = (f"{lay['n_envs']} env copies {'in subprocesses' if lay.get('vec_env') == 'subproc' else 'in one process'}"
             if lay.get("n_envs") else "its env copies")
     hours = s.get("hours_to_1e7_at_last_rate")
+    goal = ("reached" if s["steps"] >= 1e7 else "**not reached**; at the last segment's rate 1e7 steps are "
+            + (f"{hours:.1f} h away" if hours is not None else "not projected"))
+    stages = ", ".join(f"{name} {steps:,}" for name, steps in lay.get("stages", []))
     rep.text(
         f"Run `{s['run_dir']}`: {s['steps']:,} env steps ({100.0 * s['steps'] / PAPER_STEPS:.2f} % of the paper's "
-        f"2.01e8; {100.0 * s['steps'] / 1e7:.1f} % of this project's goal of 1e7, **not reached**) in "
-        f"{s['wall_s'] / 3600:.2f} h of training segments, {s['steps_per_s']:.0f} steps/s on average, "
-        f"{s.get('last_segment_steps_per_s', float('nan')):.0f} steps/s in its last segment ({envs}; a 2-core machine "
-        "shared with other jobs, the run at nice 19: measured under load). At the last segment's rate 1e7 steps are "
-        + (f"{hours:.0f} h away" if hours is not None else "not projected")
-        + " (docs/benchmarks.md gives the rate per CPU second, which a free core would reach). "
-        + (f"The policy shipped for Tables 2-4 (`learning/policies/paper_method.*`) is its checkpoint at step "
-           f"{shipped:,}. " if shipped else ""))
+        f"2.01e8; this project's goal of 1e7 {goal}) in {s['wall_s'] / 3600:.2f} h of training segments, "
+        f"{s['steps_per_s']:.0f} steps/s on average, {s.get('last_segment_steps_per_s', float('nan')):.0f} steps/s in "
+        f"its last segment ({envs}; a 2-core machine shared with other jobs: measured under load; docs/benchmarks.md "
+        "gives the rate per CPU second). "
+        + (f"Curriculum (steps per stage): {stages}; the run is in stage `{s.get('stage', '?')}`. " if stages else "")
+        + (f"The policy shipped as `ppo-paper` for Tables 2-5 (`learning/policies/paper_method.*`) is its checkpoint "
+           f"at step {shipped:,}" + _eval_at(folder, shipped) + ". " if shipped else ""))
     rep.text(
         "Held-out evaluation at every checkpoint (greedy decoding; 8 + 8 layouts of 25 and 50 fruits, seeds "
         "900,000 + i, never trained on): static makespan "
@@ -60,18 +62,21 @@ def paper_method_section(rep: Report, folder: Path) -> None:
         f"{s.get('best_eval_static_makespan_s') or float('nan'):.1f} s. Fits of held-out makespan against steps "
         f"({f.get('points', 0)} points): log-linear {ll.get('q_per_decade', float('nan')):+.1f} s per decade, "
         f"predicting {ll.get('at_2.01e+08', float('nan')):.1f} s at 2.01e8 steps; saturating power law predicting "
-        f"{pw.get('at_2.01e+08', float('nan')):.1f} s (asymptote {pw.get('a_s', float('nan')):.1f} s). Both are "
-        "extrapolations over more than two decades from a run still in the curriculum's first stages: read them "
-        "as a range, not a forecast.")
+        f"{pw.get('at_2.01e+08', float('nan')):.1f} s ("
+        + (f"exponent {pw.get('c', float('nan')):.3f}: it degenerates into the log-linear, no asymptote in sight"
+           if pw.get("c", 1.0) < 0.05 else f"asymptote {pw.get('a_s', float('nan')):.1f} s")
+        + f"). Both are extrapolations over {np.log10(PAPER_STEPS / max(s['steps'], 1)):.1f} decades: read them as a "
+        "range, not a forecast. " + _by_stage(s.get("held_out_by_stage", {})))
     refs, reach = s.get("reference_makespan_s", {}), s.get("steps_to_reach_loglinear", {})
     tf = s.get("training_episode_fits", {}).get("loglinear", {})
     rep.text(
         "On the same held-out scenes tao-ga averages " + ", greedy ".join(f"{v:.1f} s" for v in refs.values())
         + "; the log-linear fit reaches tao-ga's level at "
         + (f"{reach['tao-ga']:.3g} steps" if reach.get("tao-ga") else "no step count (it does not fall)")
-        + ". Training episodes (in stage 1 the one fixed 50-fruit layout the policy trains on) fall "
-        f"{-tf.get('q_per_decade', float('nan')):.1f} s per decade of steps (log-linear fit over every rollout), "
-        f"predicting {tf.get('at_2.01e+08', float('nan')):.1f} s at 2.01e8.")
+        + ". Stage 1's training episodes (its one fixed 50-fruit layout, the layout the policy is trained on) "
+        f"fall {-tf.get('q_per_decade', float('nan')):.1f} s per decade of steps (log-linear fit over its rollouts), "
+        f"which would give {tf.get('at_2.01e+08', float('nan')):.1f} s at 2.01e8; held-out layouts move "
+        f"{ll.get('q_per_decade', float('nan')):+.1f} s per decade over the whole run.")
     if (folder / "paper_method_curve.png").exists():
         rep.parts.append("![training of the paper's method](paper_method_curve.png)\n\n*Training of the paper's "
                          "method: episode return, episode makespan and length (Fig. 5), held-out makespan and fits*\n")
@@ -83,6 +88,113 @@ def paper_method_section(rep: Report, folder: Path) -> None:
         rep.text("### Four layouts against varied layouts (the paper's claim, Sec. 4.1.2)\n\n" + d["note"])
         rep.table("four_layouts", ["training scenes", "steps", "held-out static s", "held-out dynamic s",
                                    "held-out dynamic remaining"], rows, 1)
+
+
+def _round_of(r: Rec) -> int:
+    _, _, draw = r["job"]["setting"].partition("#")
+    return int(draw) if draw else 0
+
+
+def _split(r: Rec) -> dict[str, float]:
+    """Per-pick means of one run's breakdown: motion, interference (avoid + waits), picks over 10 s."""
+    b = r.get("pick_breakdown") or []
+    waits = [sum(v for k, v in x.items() if k.startswith("wait_")) + x["avoid_s"] for x in b]
+    long = [x for x in b if x["pick_s"] > 10.0]
+    return {"picks": len(b), "long": len(long), "motion_s": float(np.mean([x["motion_s"] for x in b])) if b else np.nan,
+            "interference_s": float(np.mean(waits)) if b else np.nan,
+            "long_motion_s": float(np.mean([x["motion_s"] for x in long])) if long else np.nan,
+            "long_interference_s": float(np.mean([sum(v for k, v in x.items() if k.startswith("wait_")) + x["avoid_s"]
+                                                  for x in long])) if long else np.nan}
+
+
+def _mechanism_stats(rs: list[Rec]) -> dict[str, float]:
+    """One planner's Table 3 runs: long-pick share, motion and interference per pick, energies, makespan."""
+    sp = [_split(r) for r in rs]
+    em = [r.get("energy_motion_wh") or {} for r in rs]
+    return {"long": 100.0 * float(np.mean([x["long"] / max(x["picks"], 1) for x in sp])),
+            "motion_s": float(np.mean([x["motion_s"] for x in sp])),
+            "interference_s": float(np.mean([x["interference_s"] for x in sp])),
+            "long_motion_s": float(np.nanmean([x["long_motion_s"] for x in sp])),
+            "long_interference_s": float(np.nanmean([x["long_interference_s"] for x in sp])),
+            "makespan_s": float(np.mean([_mk(r) for r in rs])),
+            "remaining": float(np.mean([r["metrics"]["remaining"] for r in rs])),
+            "base_wh": float(np.mean([r["metrics"]["energy_wh"] for r in rs])),
+            "motion_wh": float(np.mean([e.get("motion", np.nan) for e in em])),
+            "motion_wh_per_pick": float(np.mean([e.get("motion", np.nan) / max(x["picks"], 1) for e, x in zip(em, sp)]))}
+
+
+def _mechanism_text(by: dict[str, dict[str, float]]) -> str:
+    """What the table says about the paper's explanation, worded from the numbers."""
+    pm, ga = by["ppo-paper"], by["tao-ga"]
+    more = pm["long"] > ga["long"]
+    d_motion, d_int = pm["motion_s"] - ga["motion_s"], pm["interference_s"] - ga["interference_s"]
+    cause = "motion" if abs(d_motion) > abs(d_int) else "interference"
+    text = (f"Here the paper's method has {'more' if more else 'fewer'} long picks than tao-ga ({pm['long']:.0f} % "
+            f"against {ga['long']:.0f} %: the paper's Table 4 claim is {'reversed' if more else 'borne out'}) and the "
+            f"difference per pick is mostly {cause}: {d_motion:+.2f} s of motion against {d_int:+.2f} s of "
+            "interference" + (" (its picks travel farther; they do not wait longer)" if cause == "motion" and d_int <= 0
+                              else "")
+            + f". In the motion-visible energy model its motion energy per pick is "
+            f"{_pct(pm['motion_wh_per_pick'], ga['motion_wh_per_pick'])} against tao-ga's (per run "
+            f"{_pct(pm['motion_wh'], ga['motion_wh'])}; base model per run {_pct(pm['base_wh'], ga['base_wh'])}, which "
+            "follows the makespan). ")
+    if "tao-ga-coop" in by:
+        gc = by["tao-ga-coop"]
+        both = gc["interference_s"] < ga["interference_s"] and gc["motion_wh_per_pick"] < ga["motion_wh_per_pick"]
+        text += (f"tao-ga-coop, whose fitness counts the interference that tao-ga's ignores, has "
+                 f"{gc['interference_s']:.2f} s of interference per pick against {ga['interference_s']:.2f} s and motion "
+                 f"energy per pick {_pct(gc['motion_wh_per_pick'], ga['motion_wh_per_pick'])} against tao-ga's: "
+                 + ("planning around interference lowers both, so the paper's mechanism exists in this model. " if both
+                    else "less interference here does not come with less motion energy. "))
+    return text + "Energy in both models is an assumption (docs/model.md); the paper measured its robot."
+
+
+def mechanism(rep: Report, t3: list[Rec]) -> None:
+    """Table 4 and 5 examined: is the paper's mechanism (less mutual avoidance) what makes the difference here?"""
+    planners = [p for p in ("tao-ga", "tao-ga-coop", "ppo-paper", "ppo")
+                if any(r["job"]["planner"] == p and r.get("pick_breakdown") for r in t3)]
+    if not planners:
+        return
+    by = {p: _mechanism_stats([r for r in t3 if r["job"]["planner"] == p and r.get("pick_breakdown")]) for p in planners}
+    runs = {p: sum(r["job"]["planner"] == p for r in t3) for p in planners}
+    keys = ("long", "motion_s", "interference_s", "long_motion_s", "long_interference_s", "makespan_s", "remaining",
+            "base_wh", "motion_wh")
+    rows = [[p, runs[p], *(b[k] for k in keys), 1000.0 * b["motion_wh_per_pick"]] for p, b in by.items()]
+    rep.text("### Table 4 and 5 examined: motion against interference, over every Table 3 run\n\n"
+             "The paper explains its fewer long picks (Table 4) and its lower energy (Table 5) by less mutual "
+             "avoidance. Per pick, over all rounds and both sizes of Table 3 (means of the runs' per-pick means; "
+             "interference = pushed aside + every wait cause, from the simulator's trace); energy per run from the "
+             "two models of Table 5, and motion energy per pick (tao-ga and tao-ga-coop plan once and leave the "
+             "fruits that need a second attempt, so their runs have fewer picks).")
+    rep.table("table45_mechanism", ["planner", "runs", "% picks > 10 s", "motion s per pick", "interference s per pick",
+                                    "motion s per pick > 10 s", "interference s per pick > 10 s", "mean total s",
+                                    "mean remaining", "base model Wh", "motion Wh (motion-visible model)",
+                                    "motion mWh per pick"], rows, 2)
+    if "ppo-paper" in by and "tao-ga" in by:
+        rep.text(_mechanism_text(by))
+
+
+def _by_stage(by: dict[str, dict[str, float]]) -> str:
+    """``"By curriculum stage, ... : fixed-50 X s, ..."`` (the held-out makespan as the curriculum moves on)."""
+    if not by:
+        return ""
+    return ("Held-out static makespan by curriculum stage (mean of the stage's last checkpoints, of those so far): "
+            + "; ".join(f"`{k}` {v['last_mean_s']:.1f} s (last {v['last_n']} of {v['checkpoints']})" for k, v in by.items())
+            + ".")
+
+
+def _eval_at(folder: Path, step: int) -> str:
+    """``" (held-out static makespan X s ...)"`` from the report's copy of the run's evaluations, or nothing."""
+    import csv
+
+    p = folder / "paper_method_eval.csv"
+    if not p.is_file():
+        return ""
+    with p.open(newline="") as fh:
+        rows = {int(float(r["step"])): r for r in csv.DictReader(fh)}
+    r = rows.get(step)
+    return (f" (held-out static makespan {float(r['eval_static_makespan_s']):.1f} s, dynamic "
+            f"{float(r['eval_dynamic_makespan_s']):.1f} s at that checkpoint)") if r else ""
 
 
 def _rp_rp(recs: list[Rec]) -> tuple[int, int, float]:
@@ -127,6 +239,13 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         f"{calc[(50, 'tao-ga-coop')] / calc[(25, 'tao-ga-coop')]:.2f}x (it always runs [32]'s 500 iterations, "
         "and its simulator fitness costs more per fruit; tao-ga finishes its 500 well inside a second); the paper's "
         "13.1 / 6.3 = 2.08x. Measured with two jobs in parallel on a machine shared with other jobs.",
+        "**Decoding.** The paper does not say whether its tests sample the policy's actions; `ppo-paper` takes "
+        "the argmax (deterministic, so its five runs repeat: variance 0), `ppo-paper-sampled` samples (seed = run). "
+        f"Effect on Table 2's mean, sampled vs argmax: {_pct(_mean(t2, 25, 'ppo-paper-sampled'), _mean(t2, 25, 'ppo-paper'))}"
+        f" (25 fruits), {_pct(_mean(t2, 50, 'ppo-paper-sampled'), _mean(t2, 50, 'ppo-paper'))} (50).",
+        "**Anytime planners under load.** best, cpsat and best-replan (ours, not the paper's) stop at 5 s of wall "
+        "time; the jobs ran on a 2-core machine shared with other work, so their search got a fraction of a core "
+        "and their rows are what that gave, not what 5 s of a free core gives (docs/benchmarks.md, issue 12).",
         "**Robot and scenes.** Geometry, accelerations and the fruit generator are assumptions (docs/model.md); "
         "absolute seconds differ (ours are 40-50 % shorter), so compare ratios.",
         "**Energy.** Both models are assumptions; the paper measured its robot (Table 5 above).",

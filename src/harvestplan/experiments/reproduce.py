@@ -69,6 +69,7 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
     report.table2_layouts(rep, recs["table2_layouts"], cfg)
     report.table3(rep, recs["table3"], cfg)
     report.table4(rep, recs["table3"], cfg)
+    report_paper.mechanism(rep, recs["table3"])
     report_paper.paper_method_section(rep, folder)
     report_paper.departures(rep, recs)
     report.figures(rep, [r for r in recs["table2"]])
