@@ -75,3 +75,12 @@ def test_tiny_suite_writes_report(tmp_path):
     for name in ("table2_static.csv", "table3_dynamic.csv", "beyond_scale.png", "beyond_failure_makespan.png",
                  "beyond_noise.csv", "beyond_many_arm.csv"):
         assert (tmp_path / name).is_file(), name
+
+
+def test_four_layouts_paired_comparison():
+    """The arms compare layout by layout: mean difference, its standard error, and the wins of the first arm."""
+    from harvestplan.experiments.four_layouts import paired
+
+    d = paired([10.0, 12.0, 9.0, 11.0], [11.0, 12.5, 10.0, 10.0])
+    assert d["mean_s"] == -0.375 and d["a_better"] == 3 and d["layouts"] == 4
+    assert abs(d["se_s"] - 0.4732) < 1e-3

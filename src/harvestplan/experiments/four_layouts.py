@@ -90,23 +90,6 @@ def paired(a: list[float], b: list[float]) -> dict[str, float]:
             "layouts": len(d)}
 
 
-def summarise_from_logs(out: Path) -> dict[str, dict[str, float]]:
-    """Each arm's in-run held-out evaluation (``eval.csv``) at the largest step both arms reached.
-
-    Used when the arms could not finish (a cut session): equal budgets, the run's own
-    evaluation scenes (8 + 8 layouts of 25 and 50 fruits, seeds 900,000 + i).
-    """
-    import csv
-
-    rows = {mode: {int(float(r["step"])): r for r in csv.DictReader((out / mode / "eval.csv").open())}
-            for mode in ARMS.values()}
-    step = max(set.intersection(*(set(v) for v in rows.values())))
-    return {label: {"steps": step, "static_makespan_s": float(rows[mode][step]["eval_static_makespan_s"]),
-                    "dynamic_makespan_s": float(rows[mode][step]["eval_dynamic_makespan_s"]),
-                    "dynamic_remaining": float(rows[mode][step]["eval_dynamic_remaining"])}
-            for label, mode in ARMS.items()}
-
-
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry (module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -114,33 +97,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("out")
     ap.add_argument("report_dir")
     ap.add_argument("--steps", type=int, default=100_000)
-    ap.add_argument("--from-logs", action="store_true", help="summarise the arms' eval.csv at equal steps, no training")
     ap.add_argument("--max-wall-s", type=float, default=None, help="stop each arm's training after this long (resumable)")
     a = ap.parse_args(argv)
     out = Path(a.out)
-    if a.from_logs:
-        import csv
-
-        runs = summarise_from_logs(out)
-        start = json.loads((out / "start.json").read_text())["step"]
-        src = {int(float(r["step"])): r for r in csv.DictReader((Path(a.src_run) / "eval.csv").open())}
-        if start in src:
-            r = src[start]
-            runs = {"shared start (stage 1 only)": {"steps": start, "static_makespan_s": float(r["eval_static_makespan_s"]),
-                                                    "dynamic_makespan_s": float(r["eval_dynamic_makespan_s"]),
-                                                    "dynamic_remaining": float(r["eval_dynamic_remaining"])}, **runs}
-        n = runs["four fixed layouts"]["steps"] - start
-        note = (f"Both arms continue the paper's-method run from its checkpoint at step {start:,} (stage 1, one fixed "
-                f"50-fruit layout) with the same PPO settings: on four fixed layouts (20, 30, 40, 50 fruits) or on a new "
-                f"random 20-50 fruit layout at every reset. Budget: {n:,} env steps each (the arms were cut there by "
-                "the session's end; the shared 2-core CPU ran them at 30-80 steps/s). Held-out: the run's own "
-                "evaluation, 8 + 8 layouts of 25 and 50 fruits never trained on (seeds 900,000 + i), greedy "
-                "decoding; dynamic = the same layouts with the paper's failures (p = 0.2). At this budget the "
-                "difference is within the evaluation's noise; it is a measurement of the setup, not a verdict.")
-        rep = Path(a.report_dir)
-        atomic_write_text(rep / "four_layouts.json", json.dumps({"note": note, "runs": runs}, indent=1) + "\n")
-        print(json.dumps(runs, indent=1))
-        return
     start = out / "start"
     if not start.with_suffix(".json").exists():  # one shared starting checkpoint for both arms
         out.mkdir(parents=True, exist_ok=True)
@@ -154,12 +113,26 @@ def main(argv: list[str] | None = None) -> None:
     runs = {"shared start (stage 1 only)": start_eval, **runs}
     rep = Path(a.report_dir)
     rep.mkdir(parents=True, exist_ok=True)
-    doc = {"note": _note(runs), "runs": runs}
+    doc = {"note": _note(runs, checkpoint_jitter(out)), "runs": runs}
     atomic_write_text(rep / "four_layouts.json", json.dumps(doc, indent=1) + "\n")
     print(json.dumps({k: {m: v for m, v in r.items() if m != "per_scene"} for k, r in runs.items()}, indent=1))
 
 
-def _note(runs: dict[str, dict[str, Any]]) -> str:
+def checkpoint_jitter(out: Path) -> float | None:
+    """Largest change of an arm's in-run held-out makespan between neighbouring checkpoints (its noise floor)."""
+    import csv
+
+    steps = []
+    for mode in ARMS.values():
+        p = out / mode / "eval.csv"
+        if p.is_file():
+            with p.open(newline="") as fh:
+                m = [float(r["eval_static_makespan_s"]) for r in csv.DictReader(fh)]
+            steps += [abs(b - a) for a, b in zip(m, m[1:])]
+    return max(steps) if steps else None
+
+
+def _note(runs: dict[str, dict[str, Any]], jitter: float | None) -> str:
     """The report's paragraph: set-up, budgets, the paired comparison, and what it can and cannot say."""
     four, varied, start = runs["four fixed layouts"], runs["varied random layouts"], runs["shared start (stage 1 only)"]
     st, dy = (paired(four["per_scene"][t], varied["per_scene"][t]) for t in ("static", "dynamic"))
@@ -175,9 +148,12 @@ def _note(runs: dict[str, dict[str, Any]]) -> str:
         f"Layout by layout, four layouts minus varied: static {st['mean_s']:+.1f} s (standard error {st['se_s']:.1f} s; "
         f"four layouts shorter on {st['a_better']} of {st['layouts']}), dynamic {dy['mean_s']:+.1f} s (SE "
         f"{dy['se_s']:.1f} s). The paper's claim is that varied layouts generalise better; at this budget "
-        f"{better} come out ahead. Caveat: this is 0.1 % of the paper's budget, both arms are still at the shared "
-        "start's level (the arms' own 8 + 8-layout evaluations move by up to 11 s between neighbouring checkpoints), "
-        "so it measures the set-up, not the claim.")
+        f"{better} come out ahead (the shared start: {start['static_makespan_s']:.1f} s static, four layouts "
+        f"{four['static_makespan_s']:.1f} s, varied {varied['static_makespan_s']:.1f} s). Caveat: "
+        f"{100.0 * (four['steps'] - start['steps']) / 1e8:.2f} % of the paper's budget per arm, and "
+        + (f"the arms' own 8 + 8-layout evaluations move by up to {jitter:.1f} s between neighbouring checkpoints, "
+           if jitter is not None else "")
+        + "so it measures the set-up, not the claim.")
 
 
 if __name__ == "__main__":

@@ -88,6 +88,13 @@ def paper_method_section(rep: Report, folder: Path) -> None:
         rep.text("### Four layouts against varied layouts (the paper's claim, Sec. 4.1.2)\n\n" + d["note"])
         rep.table("four_layouts", ["training scenes", "steps", "held-out static s", "held-out dynamic s",
                                    "held-out dynamic remaining"], rows, 1)
+        by = s.get("held_out_by_stage", {})
+        if len(by) >= 2:
+            (a, va), (b, vb) = list(by.items())[0], list(by.items())[-1]
+            rep.text(f"The main run gives a longer but uncontrolled view (its last stage follows {a}'s steps): its "
+                     f"held-out static makespan is {va['last_mean_s']:.1f} s at the end of `{a}` and "
+                     f"{vb['last_mean_s']:.1f} s over the last {vb['last_n']} checkpoints of `{b}` "
+                     f"({vb['checkpoints']} so far).")
 
 
 def _round_of(r: Rec) -> int:
