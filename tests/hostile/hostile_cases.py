@@ -282,6 +282,7 @@ def option_cases() -> list[Case]:
         ("train_config_d_model", ["train", "--out", "{d}/run", "--config", "{d}/c.toml"],
          {"c.toml": "[net]\nd_model = 2048\nnum_layers = 24\n"}),
         ("reproduce_workers", ["reproduce", "--out", "{d}/rep", "--workers", "0"], {}),
+        ("reproduce_rerun_unknown", ["reproduce", "--out", "{d}/rep", "--rerun", "no-such-planner"], {}),
         ("unknown_command", ["harvest"], {}),
     ]
     return cases
