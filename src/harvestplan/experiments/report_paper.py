@@ -229,7 +229,8 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         "`ppo-paper` row (" + method_label("ppo-paper") + "); its effect is the row difference above.",
         f"**Training budget.** The paper trains 1e8 + 1e6 + 1e8 steps; `ppo-paper` was trained "
         f"{paper_method_steps() or 0:,} steps so far on a shared 2-core machine (curriculum cut to 5e6 / 1e5 / "
-        "1.49e7, resumable). Effect: the learning curve and extrapolation above.",
+        "1.49e7, resumable). Effect: the learning curve and extrapolation above. Table 2's protocol uses one layout "
+        "per size; the training section's held-out mean covers 16 layouts never trained on.",
         "**PPO settings the paper does not give** (rollout 2048 transitions per update: 2 env processes x 1024 steps "
         "for the run's first 1.1e6 steps, 16 env copies in one process x 128 since, for speed; batch 512, 5 epochs, "
         "entropy 0.01, reward "
