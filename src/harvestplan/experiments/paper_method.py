@@ -59,8 +59,8 @@ def load_progress(run_dir: Path) -> dict[str, np.ndarray]:
     steps = np.array(sorted(rows), dtype=float)
     keys = ("charts/episode_return", "charts/makespan_s", "charts/episode_length", "charts/steps_per_s", "charts/stage")
     out = {"steps": steps}
-    for k in keys:
-        out[k.split("/")[1]] = np.array([_num(rows[int(s)].get(k)) for s in steps])
+    for key in keys:
+        out[key.split("/")[1]] = np.array([_num(rows[int(s)].get(key)) for s in steps])
     # wall time: each segment's elapsed seconds, added up
     out["wall_s"] = np.array([sum(max(_num(r.get("time/time_elapsed")) for r in seg if r.get("time/time_elapsed"))
                                   for seg in segments if seg)])
@@ -219,7 +219,7 @@ def summarise(run_dir: str | Path, out_dir: str | Path) -> dict[str, Any]:
     old = out / "paper_method_curve.json"
     refs = json.loads(old.read_text())["reference_makespan_s"] if old.exists() else reference_makespans()
     wall = float(prog["wall_s"].sum())
-    summary = {"run_dir": str(run), "steps": int(prog["steps"].max()) if len(prog["steps"]) else 0,
+    summary: dict[str, Any] = {"run_dir": str(run), "steps": int(prog["steps"].max()) if len(prog["steps"]) else 0,
                "wall_s": wall, "steps_per_s": float(prog["steps"].max() / wall) if wall > 0 else None,
                "last_eval": {k: float(v[-1]) for k, v in ev.items()} if len(ev["steps"]) else {},
                "best_eval_static_makespan_s": float(np.nanmin(ev["eval_static_makespan_s"])) if len(ev["steps"]) else None,
@@ -300,7 +300,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     """
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m harvestplan.experiments.paper_method", description=main.__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m harvestplan.experiments.paper_method", description=(main.__doc__ or "").splitlines()[0])
     ap.add_argument("run_dir", type=Path, help="folder of a `harvestplan train --preset paper-method` run")
     ap.add_argument("report_dir", type=Path, help="report folder (docs/results)")
     ap.add_argument("--ship", metavar="STEP", help="ship this checkpoint as ppo-paper: last, best or an env step with a snapshot")
