@@ -160,7 +160,7 @@ class OnlineSession:
         if self.num_fruits + len(p) > self.max_fruits:
             raise SessionError(f"the session holds at most {self.max_fruits} fruits (max_fruits); "
                                f"{self.num_fruits} are known and {len(p)} more were sent")
-        ids = [self.sim.add_fruit(row, appear_s=float(time_s)) for row in p]
+        ids = [int(i) for i in self.sim.add_fruits(p, appear_s=float(time_s))] if len(p) else []  # all checked first
         self._public = None
         self.clock_s = max(self.clock_s, float(time_s))
         return ids
