@@ -165,3 +165,11 @@ def test_csv_header_names_units_and_bom(tmp_path: Path) -> None:
         assert np.allclose(read_csv(p).positions_m, [[0.1, 0.2, 1.0]]), text
     p.write_text("y_m,x_m,z_m,attempts\n0.2,0.1,1.0,2\n", encoding="utf-8")
     assert read_csv(p).attempts_needed.tolist() == [2]
+
+
+def test_csv_with_nul_or_bare_cr_is_a_scene_error(tmp_path):
+    """Bytes the csv module refuses (a bare CR before NUL) give a SceneError naming the file, not csv.Error."""
+    p = tmp_path / "bad.csv"
+    p.write_bytes(b"\r\x00")
+    with pytest.raises(SceneError, match="bad.csv line 1: not a readable CSV scene"):
+        read_csv(p)

@@ -97,7 +97,13 @@ def _header_columns(cells: list[str], where: str) -> tuple[list[int], list[float
 
 def _csv_rows(text: str, name: str) -> list[tuple[int, list[str]]]:
     rows = []
-    for lineno, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+    reader = csv.reader(io.StringIO(text))
+    try:
+        numbered = list(enumerate(reader, start=1))
+    except csv.Error as exc:  # a NUL byte or a broken quote: not a text CSV file
+        raise SceneError(f"{name} line {reader.line_num}: not a readable CSV scene ({exc}); "
+                         "write plain comma-separated text (x_m,y_m,z_m per line)") from None
+    for lineno, row in numbered:
         if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
             continue
         if any(";" in c for c in row):
