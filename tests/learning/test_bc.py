@@ -49,3 +49,11 @@ def test_undiscounted_return_is_the_episode_reward_sum(paper):
     for ep in np.unique(d.episodes):
         idx = np.flatnonzero(d.episodes == ep)
         assert abs(g[idx[0]] - d.rewards[idx].sum()) < 1e-3
+
+
+def test_lns_teacher_with_an_iteration_stop_records_the_same_demonstrations_twice(paper):
+    """teacher_iterations makes the LNS teacher deterministic: same seed, same labels and rewards."""
+    a, b = (record_teacher(paper, 12, STAGE, "lns", 2, seed=4, teacher_iterations=3) for _ in range(2))
+    assert a.offline and len(a) > 0
+    np.testing.assert_array_equal(a.actions, b.actions)
+    np.testing.assert_array_equal(a.rewards, b.rewards)

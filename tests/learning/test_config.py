@@ -37,6 +37,7 @@ def test_override_and_stage_lookup():
 
 
 @pytest.mark.parametrize("bad", [{"nonsense": 1}, {"ppo": {"gamma": 1.5}}, {"network": "mlp"},
+                                 {"bc": {"teacher_iterations": -1}}, {"bc": {"teacher_iterations": 1.5}},
                                  {"stages": [{"name": "s", "mode": "weird", "steps": 1}]},
                                  {"n_max": 20, "stages": [{"name": "s", "mode": "random", "steps": 1, "max_fruits": 30}]}])
 def test_bad_configs_raise_config_error(bad):
@@ -72,3 +73,10 @@ def test_stage_families_are_checked_and_drawn() -> None:
     cfg = preset("cpu-expert")
     assert cfg.init_policy == "shipped" and cfg.bc.teacher == "ppo-search"
     assert not {"overlap", "one-side", "bottom-heavy", "dense"} & set(cfg.stages[-1].families)
+
+
+def test_cpu_preset_teacher_stops_on_iterations_not_the_clock():
+    """The cpu preset's LNS teacher has a deterministic stop (100 batches), so its demonstrations repeat."""
+    from harvestplan.learning.config import preset
+
+    assert preset("cpu").bc.teacher_iterations == 100

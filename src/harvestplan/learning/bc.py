@@ -64,7 +64,7 @@ class Demonstrations:
 
 def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, episodes: int, *, seed: int,
                    reward_scale: float = 1.0, driver: Callable[[Simulator, Scene], tuple[int, int]] | None = None,
-                   teacher_budget_s: float | None = None) -> Demonstrations:
+                   teacher_budget_s: float | None = None, teacher_iterations: int = 0) -> Demonstrations:
     """Run ``teacher`` for ``episodes`` scenes of ``stage`` and record its decisions and the (scaled) rewards.
 
     Args:
@@ -74,11 +74,13 @@ def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, e
             nothing available for the waiting group, ``greedy`` decides).
         driver: When given (DAgger), this policy chooses the actions that are executed,
             while the teacher (online only) still gives the labels.
-        teacher_budget_s: Planning time per scene for an offline teacher.
+        teacher_budget_s: Planning time per scene for an offline teacher (wall clock).
+        teacher_iterations: When > 0, an offline teacher stops after this many iterations of
+            its stopping rule instead (deterministic: the same demonstrations under any load).
     """
     from harvestplan.planners.base import OfflinePlanner
     from harvestplan.planners.registry import get_planner
-    from harvestplan.planners.stop import MaxRuntime
+    from harvestplan.planners.stop import MaxIterations, MaxRuntime
 
     planner = get_planner(teacher)
     offline = isinstance(planner, OfflinePlanner)
@@ -92,7 +94,8 @@ def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, e
         base = env.unwrapped
         public = base.scene.public()
         fallback.begin(robot, public, rng)
-        stop = None if teacher_budget_s is None else MaxRuntime(teacher_budget_s)
+        stop = (MaxIterations(teacher_iterations) if teacher_iterations > 0
+                else None if teacher_budget_s is None else MaxRuntime(teacher_budget_s))
         queues = [list(q) for q in planner.plan(robot, public, rng, stop)[0].queues] if offline else None
         done = False
         while not done:

@@ -172,7 +172,13 @@ class BCConfig:
             scene once on the public scene and its plan is replayed (greedy decides where
             the plan has nothing available, e.g. retries in dynamic scenes).
         episodes: Teacher episodes recorded (scenes drawn like the last stage's).
-        teacher_budget_s: Planning time per scene of an offline teacher.
+        teacher_budget_s: Planning time per scene of an offline teacher (wall clock: the
+            plans, and so the run, then depend on the machine's load). Used only when
+            ``teacher_iterations`` is 0.
+        teacher_iterations: Deterministic stop of an offline teacher: this many iterations
+            of its stopping rule per scene (for ``lns``: batches of 100 moves), so the same
+            seed records the same demonstrations on any machine under any load; 0: use
+            ``teacher_budget_s``.
         demos_cache: Optional ``.npz`` path: loaded instead of recording when it exists,
             written after recording otherwise (recording the LNS teacher is the slow part).
         epochs: Passes over the recorded decisions.
@@ -188,6 +194,7 @@ class BCConfig:
     teacher: str = ""
     episodes: int = 200
     teacher_budget_s: float = 1.0
+    teacher_iterations: int = 0
     demos_cache: str = ""
     epochs: int = 8
     learning_rate: float = 1e-3
@@ -200,6 +207,10 @@ class BCConfig:
     def __post_init__(self) -> None:
         _positive("bc", episodes=self.episodes, epochs=self.epochs, learning_rate=self.learning_rate,
                   batch_size=self.batch_size, teacher_budget_s=self.teacher_budget_s)
+        if isinstance(self.teacher_iterations, bool) or not isinstance(self.teacher_iterations, int) \
+                or self.teacher_iterations < 0:
+            raise ConfigError(f"bc.teacher_iterations must be a whole number >= 0 (0: use teacher_budget_s), "
+                              f"got {self.teacher_iterations!r}")
 
 
 @dataclass(frozen=True)
@@ -320,7 +331,9 @@ def _preset_dict(name: str) -> dict[str, Any]:
                 # Table 1's 0.95 the fine-tuning drifted from the cloned plans toward myopic (greedy-like) choices
                 "ppo": {"n_envs": 8, "n_steps": 128, "batch_size": 256, "n_epochs": 4, "learning_rate": 5e-5,
                         "gamma": 1.0, "clip_range": 0.1, "ent_coef": 0.0, "target_kl": 0.02},
-                "bc": {"teacher": "lns", "episodes": 900, "teacher_budget_s": 1.0, "epochs": 8},
+                # 100 LNS batches (10,000 moves) per plan: what 1 s of an idle core bought the shipped run, made a
+                # deterministic stop (session 4) so the same seed records the same demonstrations under any load
+                "bc": {"teacher": "lns", "episodes": 900, "teacher_iterations": 100, "epochs": 8},
                 "stages": [
                     {"name": "fixed-50", "mode": "fixed", "steps": 10_000, "min_fruits": 50, "max_fruits": 50},
                     {"name": "varying-counts", "mode": "counts", "steps": 10_000, "min_fruits": 20, "max_fruits": 50},

@@ -38,6 +38,7 @@ from harvestplan.learning.config import TrainConfig, config_to_toml
 from harvestplan.learning.curriculum import LearningEnv, held_out_scenes
 from harvestplan.learning.extractors import policy_spec
 from harvestplan.learning.features import FeatureLayout
+from harvestplan.learning.ledger import CpuLedger
 from harvestplan.learning.policy_io import load_optimizer_state, load_policy_file, load_state_into, robot_hash, save_policy
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
 from harvestplan.planners.base import run_online
@@ -139,6 +140,7 @@ class HarvestCallback(BaseCallback):
         self.next_ckpt = (start_step // cfg.checkpoint_every_steps + 1) * cfg.checkpoint_every_steps
         self._bar: Any = None
         self._t0 = time.perf_counter()
+        self.ledger = CpuLedger(out_dir / "timing.csv")
 
     def _on_training_start(self) -> None:
         n = self.training_env.num_envs
@@ -179,6 +181,7 @@ class HarvestCallback(BaseCallback):
         if step >= self.next_ckpt:
             self.next_ckpt += self.cfg.checkpoint_every_steps
             self.save("last", with_optimizer=True)
+            self.ledger.mark("ppo", step)
             snap = self.cfg.snapshot_every_steps
             if snap and step // snap > (step - self.training_env.num_envs) // snap:
                 self.save(f"step_{step:010d}", with_optimizer=False)
@@ -295,7 +298,11 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         if cfg.init_policy:
             init_from(model, cfg.init_policy, robot)
         if cfg.bc.teacher:
-            warm_start(model, cfg, robot, cb)
+            try:
+                warm_start(model, cfg, robot, cb)
+            except KeyboardInterrupt:  # recorded demonstration chunks are kept; --resume is not possible yet
+                cb.ledger.mark("bc-interrupted", 0)
+                raise
     remaining = cfg.total_steps - start
     if remaining > 0:
         prev = _sigterm_as_interrupt()
@@ -303,6 +310,7 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
             model.learn(total_timesteps=remaining, reset_num_timesteps=pf is None, callback=cb, progress_bar=False)
         except KeyboardInterrupt:
             cb.save("last", with_optimizer=True)
+            cb.ledger.mark("ppo-interrupted", cb.num_timesteps)
             log.info("interrupted at step %d; checkpoint %s written, continue with --resume", cb.num_timesteps, last)
             raise
         finally:
@@ -312,6 +320,7 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
     res = cb.run_eval()
     if not (out / "checkpoints" / "best.json").exists():
         cb.save("best", with_optimizer=False)
+    cb.ledger.mark("final-eval", int(model.num_timesteps))
     return TrainResult(last, out / "checkpoints" / "best", int(model.num_timesteps), res["eval_score"], cb.best_score)
 
 
@@ -355,7 +364,8 @@ def _record_chunked(robot: Robot, cfg: TrainConfig, stage: Any, folder: Path, kw
             continue
         n = min(DEMO_CHUNK, bc.episodes - start)
         parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, n, seed=seeds.demo_seed(cfg.seed) + k,
-                                    teacher_budget_s=bc.teacher_budget_s, **kw))
+                                    teacher_budget_s=bc.teacher_budget_s, teacher_iterations=bc.teacher_iterations,
+                                    **kw))
         save_demos(path, parts[-1])
         log.info("behaviour cloning: recorded %d/%d teacher episodes (%s)", start + n, bc.episodes, path)
     return merge(parts)
@@ -381,6 +391,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
         # an offline teacher's plan cannot foresee retries: its demonstrations use static scenes
         rec_stage = replace(stage, p_two_attempts=0.0) if isinstance(get_planner(bc.teacher), OfflinePlanner) else stage
         parts = [_record_chunked(robot, cfg, rec_stage, cb.out_dir / "demos", kw)]
+        cb.ledger.mark("record", 0)
         if cache is not None:
             save_demos(cache, parts[0])
     demos = parts[0]
@@ -398,6 +409,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
         stats = clone(model.policy, demos, replace(bc, epochs=bc.dagger_epochs), seed=cfg.seed + r, gamma=cfg.ppo.gamma)
         _log_bc(model, cb, stats, demos, t0, r)
     cb.save("bc", with_optimizer=False)
+    cb.ledger.mark("clone", 0)
 
 
 def _log_bc(model: MaskablePPO, cb: HarvestCallback, stats: dict[str, float], demos: object, t0: float, rnd: int) -> None:
