@@ -33,6 +33,25 @@ def test_search_is_deterministic_under_an_evaluation_budget_and_never_worse_than
     assert a.result.makespan_s <= ppo.makespan_s + 1e-9
 
 
+def test_a_callers_iteration_stop_makes_the_whole_search_repeatable(paper) -> None:
+    """With stop=MaxIterations (no max_evaluations), sampling runs a fixed number of batches too: same plan twice."""
+    from harvestplan.planners.stop import MaxIterations
+
+    scene = make_scene(paper, 14, np.random.default_rng(5), "one-side")
+    p = get_planner("ppo-search", batch=3, sample_batches=2, starts=2)
+    a, b = (p.solve(paper, scene, seed=1, stop=MaxIterations(3)) for _ in range(2))
+    assert a.plan == b.plan and a.info["rollouts"] == 1 + 1 + 2 * 3
+    assert a.info["starts"] == 1  # the caller's single stop bounds one local search
+
+
+def test_several_starts_split_an_evaluation_budget(paper) -> None:
+    """starts=3 polishes up to three distinct rollouts and never returns worse than the best rollout."""
+    scene = make_scene(paper, 14, np.random.default_rng(6), "dense")
+    r = get_planner("ppo-search", max_evaluations=300, batch=4, sample_batches=2, starts=3).solve(paper, scene, seed=2)
+    assert 1 <= r.info["starts"] <= 3 and r.info["moves"] > 0
+    assert r.info["predicted_makespan_s"] <= r.info["start_makespan_s"] + 1e-9
+
+
 def test_replanning_search_leaves_nothing_in_dynamic_scenes(paper) -> None:
     """ppo-search-replan picks every fruit of a scene with retries."""
     scene = with_retries(make_scene(paper, 12, np.random.default_rng(1), "dense"), np.random.default_rng(2), 0.5)
@@ -46,6 +65,8 @@ def test_bad_options_are_config_errors() -> None:
         get_planner("ppo-search", budget_s=0)
     with pytest.raises(ConfigError):
         get_planner("ppo-search", max_evaluations=-1)
+    with pytest.raises(ConfigError):
+        get_planner("ppo-search", starts=0)
 
 
 def test_simulator_at_a_planning_state_is_that_state(paper) -> None:

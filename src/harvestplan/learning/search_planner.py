@@ -35,9 +35,9 @@ import numpy as np
 from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_planner import PolicyRunner, check_robot, load_policy, shipped_policy_path, token_limit
 from harvestplan.planners.greedy import greedy_plan
-from harvestplan.planners.lns import improve
+from harvestplan.planners.lns import LNSParams, improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
-from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, time_left_s
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, is_deterministic, time_left_s
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
@@ -89,14 +89,23 @@ class PPOSearchPlanner(StatePlanner):
         policy: Policy file (default: the shipped policy).
         runner: An already built :class:`PolicyRunner`.
         max_tokens: As for ``ppo`` (None: the policy's ``n_max``; 0: all fruits).
+        starts: Local searches, each from one of the best rollouts (distinct makespans), the
+            budget split evenly; the best result is returned.
+        lns_cycle, lns_t0_frac: The local search's annealing schedule (:class:`LNSParams`:
+            batches of 100 moves per cycle, start temperature as a share of the makespan).
     """
 
     name = "ppo-search"
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
-                 sample_share: float = 0.3, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
+                 sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
                  mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
-                 max_tokens: int | None = None) -> None:
+                 max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
+                 lns_t0_frac: float = 0.005) -> None:
+        if int(starts) < 1:
+            raise ConfigError(f"ppo-search needs starts >= 1 (rollouts polished by the local search), got {starts}")
+        self.starts = int(starts)
+        self.lns_params = LNSParams(t0_frac=float(lns_t0_frac), batch=100, cycle=int(lns_cycle))
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
         if max_evaluations is not None and int(max_evaluations) < 0 or int(sample_batches) < 0:
@@ -144,6 +153,71 @@ class PPOSearchPlanner(StatePlanner):
             live = [i for i in live if not sims[i].done]
         return [Plan.from_lists(q).to_arrays() for q in queues]
 
+    def _sample(self, runner: PolicyRunner, state: PlanningState, rng: np.random.Generator, t0: float, budget: float,
+                fixed_work: bool) -> tuple[list[tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]]], int]:
+        """Policy rollouts (greedy, mirrored, then sampled batches); returns (makespan, plan) pairs and the count."""
+        base, pos = simulator_at(state), state.pos
+        sims = [(base, pos, False)]
+        if self.mirror and _at_start(state) and mirror_symmetric(state.robot):
+            b = state.robot.workspace_bounds()
+            mpos = pos.copy()
+            mpos[:, 0] = b[0, 0] + b[0, 1] - mpos[:, 0]
+            sims.append((simulator_at(PlanningState.from_scene(state.robot, Scene(mpos, appear_time_s=state.kernel.appear),
+                                                               k_max=state.k_max)), mpos, True))
+        num_open = len(state.open_fruits())
+        if not fixed_work and self._s_per_pick is not None and num_open * self._s_per_pick > budget:
+            # not even one policy rollout fits the budget (a short replan of a large scene): the search starts
+            # from the greedy rule's plan instead
+            q = greedy_plan(state)[:3]
+            return [(state.makespan(*q), q)], 0
+        found, k = [], 0
+        while True:
+            # batch 0 (and 1 when mirrored): greedy decoding; then sampled batches at cycling temperatures
+            sim0, p0, flip = sims[k % len(sims)]
+            temps = np.zeros(1) if k < len(sims) else np.array(
+                [self.temperatures[(j + k) % len(self.temperatures)] for j in range(self.batch)])
+            t_batch = time.perf_counter()
+            for q in self._rollouts(runner, sim0, p0, temps, rng, flip):
+                if k == 0:
+                    self._s_per_pick = (time.perf_counter() - t_batch) / max(num_open, 1)
+                found.append((state.makespan(*q), q))
+            k += 1
+            if (k >= len(sims) + self.sample_batches) if fixed_work else (
+                    time.perf_counter() - t0 >= self.sample_share * budget):
+                return found, len(found)
+
+    def _starts(self, found: list[tuple[float, Any]]) -> list[tuple[float, Any]]:
+        """The ``starts`` best rollouts with distinct makespans, best first."""
+        out: list[tuple[float, Any]] = []
+        for ms, q in sorted(found, key=lambda c: c[0]):
+            if not out or ms > out[-1][0] + 1e-9:
+                out.append((ms, q))
+            if len(out) == self.starts:
+                break
+        return out
+
+    def _polish(self, state: PlanningState, starts: list[tuple[float, Any]], rng: np.random.Generator,
+                stop: StoppingCriterion | None, caller_s: float | None, left: float) -> tuple[Any, float, int, int]:
+        """Local search from each start (the budget split evenly); the best result, the moves and searches made."""
+        best, best_ms = starts[0][1], starts[0][0]
+        if self.max_evaluations == 0 or left <= 0:
+            return best, best_ms, 0, 0
+        if stop is not None and caller_s is None and self.max_evaluations is None:
+            starts = starts[:1]  # the caller's deterministic stop bounds one search
+        moves, t0 = 0, time.perf_counter()
+        for i, (_, q) in enumerate(starts):
+            if self.max_evaluations is not None:
+                lns_stop: StoppingCriterion = MaxIterations(-(-self.max_evaluations // (100 * len(starts))))
+            elif stop is not None and caller_s is None:
+                lns_stop = stop
+            else:
+                lns_stop = MaxRuntime(max(0.0, (left - (time.perf_counter() - t0)) / (len(starts) - i)))
+            qf, qa, ql, ms, m = improve(state, *q, rng, lns_stop, self.lns_params)
+            moves += m
+            if ms < best_ms - 1e-9:
+                best, best_ms = (qf, qa, ql), ms
+        return best, best_ms, moves, len(starts)
+
     def plan_state(self, state: PlanningState, rng: np.random.Generator,
                    stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
         caller_s = None if stop is None else time_left_s(stop)
@@ -152,54 +226,11 @@ class PPOSearchPlanner(StatePlanner):
         runner = self._runner_for(state.robot)
         if len(state.open_fruits()) == 0:
             return Plan.from_lists([[] for _ in range(state.num_groups)]), {"rollouts": 0, "moves": 0}
-        base = simulator_at(state)
-        pos = state.pos
-        mirrored = None
-        if self.mirror and _at_start(state) and mirror_symmetric(state.robot):
-            b = state.robot.workspace_bounds()
-            mpos = pos.copy()
-            mpos[:, 0] = b[0, 0] + b[0, 1] - mpos[:, 0]
-            mirrored = (simulator_at(PlanningState.from_scene(state.robot, Scene(mpos, appear_time_s=state.kernel.appear),
-                                                              k_max=state.k_max)), mpos)
-        sims = [(base, pos, False)] + ([] if mirrored is None else [(*mirrored, True)])
-        best, best_ms, rollouts, k = None, np.inf, 0, 0
-        num_open = len(state.open_fruits())
-        if self.max_evaluations is None and self._s_per_pick is not None and num_open * self._s_per_pick > budget:
-            # not even one policy rollout fits the budget (a short replan of a large scene): the search starts
-            # from the greedy rule's plan instead
-            best = greedy_plan(state)[:3]
-            best_ms, k = state.makespan(*best), -1
-        while k >= 0:
-            # batch 0 (and 1 when mirrored): greedy decoding; then sampled batches at cycling temperatures
-            sim0, p0, flip = sims[k % len(sims)]
-            greedy = k < len(sims)
-            temps = np.zeros(1) if greedy else np.array(
-                [self.temperatures[(j + k) % len(self.temperatures)] for j in range(self.batch)])
-            t_batch = time.perf_counter()
-            for q in self._rollouts(runner, sim0, p0, temps, rng, flip):
-                if k == 0:
-                    self._s_per_pick = (time.perf_counter() - t_batch) / max(num_open, 1)
-                ms = state.makespan(*q)
-                rollouts += 1
-                if ms < best_ms - 1e-9:
-                    best, best_ms = q, ms
-            k += 1
-            if self.max_evaluations is not None:  # an evaluation budget: the same work on every machine
-                if k >= len(sims) + self.sample_batches:
-                    break
-            elif time.perf_counter() - t0 >= self.sample_share * budget:
-                break
-        rollout_ms = best_ms
-        left = budget - (time.perf_counter() - t0) if self.max_evaluations is None else np.inf
-        moves = 0
-        if left > 0 and self.max_evaluations != 0:
-            if self.max_evaluations is not None:
-                lns_stop: StoppingCriterion = MaxIterations(-(-self.max_evaluations // 100))
-            elif stop is not None and caller_s is None:
-                lns_stop = stop  # the caller's deterministic stop bounds the search
-            else:
-                lns_stop = MaxRuntime(max(0.0, left))
-            qf, qa, ql, best_ms, moves = improve(state, *best, rng, lns_stop, batch=100)
-            best = (qf, qa, ql)
-        return plan_from_arrays(*best), {"start_makespan_s": rollout_ms, "predicted_makespan_s": best_ms,
-                                          "rollouts": rollouts, "moves": moves}
+        # a work stop (max_evaluations, or a caller's stop without a clock term): sample_batches batches
+        fixed_work = self.max_evaluations is not None or (stop is not None and is_deterministic(stop))
+        found, rollouts = self._sample(runner, state, rng, t0, budget, fixed_work)
+        starts = self._starts(found)
+        left = np.inf if fixed_work else budget - (time.perf_counter() - t0)
+        best, best_ms, moves, searches = self._polish(state, starts, rng, stop, caller_s, left)
+        return plan_from_arrays(*best), {"start_makespan_s": starts[0][0], "predicted_makespan_s": best_ms,
+                                          "rollouts": rollouts, "moves": moves, "starts": searches}
