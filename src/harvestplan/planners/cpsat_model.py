@@ -192,6 +192,15 @@ def height_windows(rel: Relaxation) -> list[np.ndarray]:
     return out
 
 
+def window_heads(rel: Relaxation) -> np.ndarray:
+    """``[m]``: each fruit's earliest extension start (min over the groups reaching it of release + beam travel)."""
+    heads = np.zeros(len(rel.fruits))
+    for i in range(len(rel.fruits)):
+        starts = [rel.release_s[g] + rel.any_s[g, i] for g, idx in enumerate(rel.groups) if i in set(idx.tolist())]
+        heads[i] = min(starts) if starts else 0.0
+    return heads
+
+
 def jackson_window_bound(rel: Relaxation) -> float:
     """Preemptive one-machine bound (Jackson's rule) over every height window.
 
@@ -199,8 +208,7 @@ def jackson_window_bound(rel: Relaxation) -> float:
     beam travel), processing = extend + grasp, tail = retract + place.
     """
     best = 0.0
-    heads = np.array([min(rel.release_s[g] + rel.any_s[g, i] for g, idx in enumerate(rel.groups) if i in set(idx))
-                      if any(i in set(idx) for idx in rel.groups) else 0.0 for i in range(len(rel.fruits))])
+    heads = window_heads(rel)
     for win in height_windows(rel):
         r, p, q = heads[win], rel.dur_s[win].copy(), rel.tail_s[win]
         t, done, value = float(r.min()), np.zeros(len(win), dtype=bool), 0.0
