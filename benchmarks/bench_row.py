@@ -30,6 +30,19 @@ from harvestplan.scene.row import orchard_row
 GOAL_S = 60.0
 
 
+def _profile_run(robot, row, planner, scale: float, seed: int):  # noqa: ANN001, ANN202
+    """The row's work profile on the planner's model (one stop-and-go run), then one continuous run on it."""
+    from harvestplan.rows.tuning import LEAD_FRACTION, pace_profile, work_profile
+    from harvestplan.rows.windows import window_m
+
+    x_lo, x_hi = window_m(robot)
+    lead = LEAD_FRACTION * (x_hi - x_lo)
+    stops_x, pace = work_profile(robot, row.public(), planner, seed)
+    cap = min(0.95 * robot.axis_x.v_max_mps, robot.platform_or_default.v_max_mps)
+    prof = pace_profile(robot, stops_x, pace, scale, -x_hi + lead, row.length_m + (x_hi - x_lo) + x_hi - lead, cap)
+    return run_continuous(robot, row, planner, prof, seed=seed, lead_m=lead)
+
+
 def main() -> None:
     """Run the benchmark and print its figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -39,6 +52,8 @@ def main() -> None:
     ap.add_argument("--planner", default="greedy")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--speed", type=float, default=None, help="continuous motion at this speed (m/s) instead")
+    ap.add_argument("--profile-scale", type=float, default=None,
+                    help="continuous motion with the speed profile at this pace scale (its work run timed too)")
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
@@ -48,7 +63,9 @@ def main() -> None:
     run_stop_and_go(robot, orchard_row(np.random.default_rng(99), length_m=2.0, fruits_per_m=args.density), planner)
     row = orchard_row(np.random.default_rng([16, args.seed]), length_m=args.length_m, fruits_per_m=args.density)
     t0, c0 = time.perf_counter(), time.process_time()
-    if args.speed is None:
+    if args.profile_scale is not None:
+        res = _profile_run(robot, row, planner, args.profile_scale, args.seed)
+    elif args.speed is None:
         res = run_stop_and_go(robot, row, planner, AdvanceRule(), seed=args.seed)
     else:
         res = run_continuous(robot, row, planner, args.speed, seed=args.seed)

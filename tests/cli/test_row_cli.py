@@ -65,3 +65,21 @@ def test_sweep_writes_table_and_resumes(tmp_path, capsys):
     assert [r["fruit_per_s"] for r in again] == [r["fruit_per_s"] for r in rows]
     with open(out / "sweep.csv", newline="") as fh:
         assert len(list(csv.DictReader(fh))) == 4
+
+
+def test_row_and_sweep_with_a_speed_profile(tmp_path, capsys):
+    """`--speed-plan profile` chooses a speed that varies along the row; `--finished-only` runs nothing new."""
+    assert main(["row", "--length-m", "2", "--density", "10", "--mode", "continuous", "--planner", "nearest",
+                 "--speed-plan", "profile", "--target-share", "0.8", "--out", str(tmp_path / "p"), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["rule"]["profile_min_mps"] <= data["rule"]["speed_mps"] <= data["rule"]["profile_max_mps"]
+    assert main(["row", "--length-m", "2", "--density", "10", "--speed-plan", "profile", "--out", str(tmp_path / "q")]) == 2
+    assert capsys.readouterr().err.startswith("error: --speed-plan profile")
+    out = tmp_path / "s"
+    base = ["sweep", "--out", str(out), "--designs", "2x2", "--densities", "8", "--length-m", "2.4", "--planners", "nearest",
+            "--workers", "1", "--json"]
+    assert main(base) == 0
+    capsys.readouterr()
+    assert main([*base, "--modes", "stop-and-go,continuous", "--speed-plan", "profile", "--finished-only"]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    assert [r["mode"] for r in rows] == ["stop-and-go"]  # the continuous job was not run

@@ -46,6 +46,7 @@ def row(
     mode: Annotated[str, typer.Option(help="Platform motion: stop-and-go or continuous.")] = "stop-and-go",
     speed: Annotated[float, typer.Option(help="Continuous: platform speed (m/s), below the arms' x speed.")] = 0.003,
     lead: Annotated[float, typer.Option(help="Continuous: share of the window over the row at time 0 (0-1).")] = 0.5,
+    speed_plan: Annotated[str, typer.Option(help="Continuous with --target-share: one 'constant' speed, or a 'profile' that varies along the row with its work.")] = "constant",
     step: Annotated[float, typer.Option(help="Stop-and-go: advance by this share of the window (0 < s <= 1).")] = 1.0,
     dwell_cap: Annotated[float, typer.Option(help="Stop taking new picks after this long at a stop (s; inf: none).")] = math.inf,
     target_share: Annotated[float | None, typer.Option(help="Choose the advance rule (or the speed) for this share of reachable fruit.")] = None,
@@ -60,7 +61,7 @@ def row(
     from harvestplan.planners.registry import get_planner
     from harvestplan.rows.continuous import run_continuous
     from harvestplan.rows.plot import plot_row
-    from harvestplan.rows.tuning import choose_rule, choose_speed
+    from harvestplan.rows.tuning import choose_profile, choose_rule, choose_speed
     from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
     from harvestplan.scene.row import orchard_row
     from harvestplan.scene.row_io import load_row
@@ -82,15 +83,24 @@ def row(
         raise HarvestPlanError(f"unknown mode {mode!r}; choose stop-and-go or continuous")
     if not 0.0 <= lead <= 1.0:
         raise HarvestPlanError(f"--lead must be in [0, 1] (share of the window over the row at the start), got {lead}")
+    if speed_plan not in ("constant", "profile"):
+        raise HarvestPlanError(f"unknown --speed-plan {speed_plan!r}; choose constant or profile")
+    if speed_plan == "profile" and (mode != "continuous" or target_share is None):
+        raise HarvestPlanError("--speed-plan profile is chosen for a share: use it with --mode continuous --target-share S")
     rule = AdvanceRule(step, dwell_cap)
     info: dict = {}
     if mode == "continuous":
-        if target_share is not None:
+        if speed_plan == "profile":
+            with console.status("choosing the speed along the row on the planner's model of the row"):
+                pt = choose_profile(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
+            speed = pt.profile  # type: ignore[assignment]
+            info["tuning"] = [asdict(c) for c in pt.candidates]
+        elif target_share is not None:
             with console.status("choosing the platform speed on the planner's model of the row"):
                 sp = choose_speed(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
             speed = sp.speed_mps
             info["tuning"] = [asdict(c) for c in sp.candidates]
-        with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m at {speed:g} m/s with {planner}"):
+        with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m with {planner}"):
             res = run_continuous(rb, rw, pl, speed, seed=seed, lead_m=lead * (window_m(rb)[1] - window_m(rb)[0]))
     elif target_share is not None:
         with console.status("choosing the advance rule on the planner's model of the row"):
@@ -114,7 +124,8 @@ def row(
     else:
         out_console.print(res.summary())
         if mode == "continuous":
-            out_console.print(f"platform speed {res.rule['speed_mps']:.4g} m/s")
+            out_console.print(f"platform speed {res.rule['speed_mps']:.4g} m/s" + (
+                f" on average ({res.rule['profile_min_mps']:.4g}-{res.rule['profile_max_mps']:.4g})" if speed_plan == "profile" else ""))
         else:
             out_console.print(f"advance rule: step {res.rule['step_fraction']:g} window, dwell cap {res.rule['dwell_cap_s']:g} s")
         out_console.print(f"written to {out}/ (row_result.json, stops.csv, row.png)")
@@ -134,8 +145,10 @@ def sweep(
     planners: Annotated[str, typer.Option(help="Planners (a learned one runs where its policy fits the design).")] = "greedy",
     seeds: Annotated[int, typer.Option(help="Row layouts per combination.")] = 1,
     target_share: Annotated[float, typer.Option(help="Share of reachable fruit each design must pick.")] = 0.9,
+    speed_plan: Annotated[str, typer.Option(help="Continuous motion: 'constant' (one speed) or 'profile' (the speed varies along the row with its work).")] = "constant",
     workers: Annotated[int | None, typer.Option(help="Parallel processes (default: all cores).")] = None,
     ray: Annotated[str | None, typer.Option("--ray", help="Run jobs on an existing Ray cluster at this address.")] = None,
+    finished_only: Annotated[bool, typer.Option(help="Run nothing: write the table and plots from the jobs already in OUT/jobs.jsonl.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the table as JSON on stdout.")] = False,
 ) -> None:
     """Run a grid of designs over orchard densities; resumable (finished jobs stay in OUT/jobs.jsonl)."""
@@ -146,11 +159,11 @@ def sweep(
 
     grid = SweepGrid(names(designs), _floats(densities, "--densities"), _floats(v_x, "--v-x"), _floats(v_y, "--v-y"), _floats(d_x, "--d-x"),
                      _floats(d_z, "--d-z"), names(modes), _floats(platform_v, "--platform-v"), names(planners),
-                     float(length_m), tuple(range(seeds)), float(target_share))
+                     float(length_m), tuple(range(seeds)), float(target_share), speed_plan)
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=console, transient=True) as progress:
         task = progress.add_task("row jobs", total=None)
-        rows = run_sweep(grid, out, workers=workers, ray_address=ray,
+        rows = run_sweep(grid, out, workers=workers, ray_address=ray, finished_only=finished_only,
                          progress=lambda done, total: progress.update(task, completed=done, total=total))
     if json_out:
         emit_json("sweep-table", {"rows": rows})

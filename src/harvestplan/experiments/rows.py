@@ -31,6 +31,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.util.files import atomic_write_text
 
 MODES = ("stop-and-go", "continuous")
+SPEED_PLANS = ("constant", "profile")  # continuous: one speed, or a speed that varies along the row
 ROW_SEED_SALT = 16  # the row layouts' seed stream (issue 16)
 
 
@@ -52,11 +53,15 @@ class RowJob:
     platform_v_mps: float = 0.5
     target_share: float = 0.9
     time_budget_s: float | None = None
+    speed_plan: str = "constant"
 
     @property
     def key(self) -> str:
-        """A stable identifier (the resume cache's key)."""
-        return json.dumps(asdict(self), sort_keys=True)
+        """A stable identifier (the resume cache's key; ``speed_plan`` only when not constant, as in older caches)."""
+        d = asdict(self)
+        if d["speed_plan"] == "constant":
+            del d["speed_plan"]
+        return json.dumps(d, sort_keys=True)
 
 
 def job_robot(job: RowJob) -> Robot:
@@ -93,6 +98,8 @@ def run_row_job(job: RowJob) -> dict[str, Any]:
 
     if job.mode not in MODES:
         raise HarvestPlanError(f"unknown platform mode {job.mode!r}; choose one of {list(MODES)}")
+    if job.speed_plan not in SPEED_PLANS:
+        raise HarvestPlanError(f"unknown speed plan {job.speed_plan!r}; choose one of {list(SPEED_PLANS)}")
     row = job_row(job)
     rec: dict[str, Any] = {"job": asdict(job), "key": job.key, "num_arms": 0, "num_groups": 0,
                            "num_fruits": row.num_fruits, "skipped": ""}
@@ -121,9 +128,15 @@ def run_row_job(job: RowJob) -> dict[str, Any]:
 def _run_mode(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any, dict[str, float], list[dict[str, float]]]:
     """Tune the advance rule (stop-and-go) or the speed (continuous) on the public row, then run the row."""
     from harvestplan.rows.continuous import run_continuous
-    from harvestplan.rows.tuning import choose_rule, choose_speed
+    from harvestplan.rows.tuning import choose_profile, choose_rule, choose_speed
     from harvestplan.rows.windows import run_stop_and_go
 
+    if job.mode == "continuous" and job.speed_plan == "profile":
+        pt = choose_profile(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed)
+        result = run_continuous(robot, row, planner, pt.profile, seed=job.planner_seed, lead_m=pt.lead_m)
+        cands = [{"speed_mps": c.speed_mps, "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable,
+                  "scale": c.scale} for c in pt.candidates]
+        return result, {**result.rule, "scale": pt.scale}, cands
     if job.mode == "continuous":
         sp = choose_speed(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed)
         result = run_continuous(robot, row, planner, sp.speed_mps, seed=job.planner_seed, lead_m=sp.lead_m)
@@ -154,12 +167,18 @@ class SweepGrid:
     length_m: float = 10.0
     layout_seeds: tuple[int, ...] = (0,)
     target_share: float = 0.9
+    speed_plan: str = "constant"  # of the continuous jobs (SPEED_PLANS)
+
+    def __post_init__(self) -> None:
+        if self.speed_plan not in SPEED_PLANS:
+            raise HarvestPlanError(f"unknown speed plan {self.speed_plan!r}; choose one of {list(SPEED_PLANS)}")
 
     def jobs(self) -> list[RowJob]:
         """Every combination, in a fixed order."""
         combos = itertools.product(self.designs, self.fruits_per_m, self.v_x_mps, self.v_y_mps, self.d_x_m, self.d_z_m,
                                    self.modes, self.platform_v_mps, self.planners, self.layout_seeds)
-        return [RowJob(d, f, self.length_m, s, p, 0, vx, vy, dx, dz, m, pv, self.target_share)
+        return [RowJob(d, f, self.length_m, s, p, 0, vx, vy, dx, dz, m, pv, self.target_share,
+                       speed_plan=self.speed_plan if m == "continuous" else "constant")
                 for d, f, vx, vy, dx, dz, m, pv, p, s in combos]
 
 
@@ -203,7 +222,7 @@ MODE_COLUMNS = ("design", "num_arms", "density_per_m", "layout_seed", "planner",
 
 def _design_key(rec: dict[str, Any]) -> tuple[Any, ...]:
     j = rec["job"]
-    return tuple(v for k, v in sorted(j.items()) if k not in ("mode", "target_share", "time_budget_s"))
+    return tuple(v for k, v in sorted(j.items()) if k not in ("mode", "target_share", "time_budget_s", "speed_plan"))
 
 
 def mode_comparison(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -237,8 +256,11 @@ def mode_comparison(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_address: str | None = None,
-              progress: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
-    """Run ``grid`` (resuming from ``out/jobs.jsonl``), write ``sweep.csv`` (and ``modes.csv``), the plot and the robot files."""
+              progress: Callable[[int, int], None] | None = None, finished_only: bool = False) -> list[dict[str, Any]]:
+    """Run ``grid`` (resuming from ``out/jobs.jsonl``), write ``sweep.csv`` (and ``modes.csv``), the plot and the robot files.
+
+    ``finished_only``: run nothing; write the table and plots from the grid's jobs already in the cache.
+    """
     from harvestplan.robot.io import save_robot
     from harvestplan.rows.plot import plot_mode_curves, plot_throughput_vs_arms
 
@@ -251,6 +273,11 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
                 save_robot(job_robot(job), path)
             except RobotDescriptionError:
                 continue  # the job records why the design is skipped
+    if finished_only:
+        from harvestplan.experiments.jobs import _read_cache
+
+        done = _read_cache(out / "jobs.jsonl")
+        jobs = [j for j in jobs if j.key in done]
     records = run_jobs(jobs, workers=workers, cache=out / "jobs.jsonl", ray_address=ray_address, progress=progress,
                        runner=run_row_job)
     rows = table_rows(records)

@@ -7,6 +7,9 @@ moves at ``-v``; an arm intercepts its fruit and tracks it through extension and
 the row's first metre(s), as at stop-and-go's first stop; a fruit is detected when it enters
 the window (its appear time) and is missed once no arm could track it any more.
 
+The speed is one number, or a :class:`~harvestplan.sim.platform_profile.SpeedProfile` that
+changes it along the row (the planner's speed per stretch of row: :func:`harvestplan.rows.tuning.choose_profile`).
+
 The planner must decide online (an :class:`~harvestplan.planners.base.OnlinePlanner`: the
 window slides, and every decision is taken on the fruit in it); offline planners are not
 supported in this mode. A decision the kernel cannot carry out (the fruit would leave the
@@ -25,17 +28,18 @@ from harvestplan.rows.result import RowResult
 from harvestplan.rows.windows import window_m
 from harvestplan.scene.row import Row
 from harvestplan.scene.scene import Scene
+from harvestplan.sim.platform_profile import SpeedProfile
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import is_picked
 
 
-def moving_scene(robot: Robot, row: Row, speed_mps: float, lead_m: float = 0.0) -> tuple[Scene, float]:
+def moving_scene(robot: Robot, row: Row, speed_mps: float | SpeedProfile, lead_m: float = 0.0) -> tuple[Scene, float]:
     """The row in the platform frame at time 0, with each fruit's entry into the window as its appear time.
 
     Args:
         robot: The design.
         row: The row (world frame).
-        speed_mps: Platform speed.
+        speed_mps: Platform speed (one, or a profile).
         lead_m: Length of row already inside the window at time 0 (0: the window just before
             the row; the window's length: the window over the row's first metre(s), as at
             stop-and-go's first stop).
@@ -49,21 +53,27 @@ def moving_scene(robot: Robot, row: Row, speed_mps: float, lead_m: float = 0.0) 
     sc = row.scene
     off = np.array([p0, 0.0, 0.0])
     pos = sc.positions_m - off
-    appear = np.maximum(0.0, (pos[:, 0] - x_hi) / speed_mps)
-    return Scene(pos, sc.attempts_needed, sc.drop_attempt, appear, sc.observed_m - off, name=f"{row.name}@{speed_mps:g}mps"), p0
+    if isinstance(speed_mps, SpeedProfile):
+        appear = np.maximum(0.0, speed_mps.time_at_s(pos[:, 0] - x_hi))
+        name = f"{row.name}@profile{speed_mps.max_speed_mps:g}mps"
+    else:
+        appear = np.maximum(0.0, (pos[:, 0] - x_hi) / speed_mps)
+        name = f"{row.name}@{speed_mps:g}mps"
+    return Scene(pos, sc.attempts_needed, sc.drop_attempt, appear, sc.observed_m - off, name=name), p0
 
 
-def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *, seed: int = 0,
+def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | SpeedProfile, *, seed: int = 0,
                    lead_m: float = 0.0) -> RowResult:
-    """Drive ``row`` at ``speed_mps`` with ``planner`` deciding online (see the module docstring)."""
+    """Drive ``row`` at ``speed_mps`` (one speed or a profile) with ``planner`` deciding online (see the module docstring)."""
     if not isinstance(planner, OnlinePlanner):
         raise HarvestPlanError(f"planner {planner.name!r} plans offline; continuous motion needs an online planner "
                                "(greedy, nearest, random, ppo)")
-    if not 0.0 < speed_mps < robot.axis_x.v_max_mps:
+    top = speed_mps.max_speed_mps if isinstance(speed_mps, SpeedProfile) else speed_mps
+    if not 0.0 < top < robot.axis_x.v_max_mps:
         raise HarvestPlanError(f"platform speed must be > 0 and below the arms' x speed {robot.axis_x.v_max_mps} m/s, "
-                               f"got {speed_mps}")
-    if speed_mps > robot.platform_or_default.v_max_mps:
-        raise HarvestPlanError(f"platform speed {speed_mps} m/s exceeds the platform's v_max_mps "
+                               f"got {top}")
+    if top > robot.platform_or_default.v_max_mps:
+        raise HarvestPlanError(f"platform speed {top} m/s exceeds the platform's v_max_mps "
                                f"{robot.platform_or_default.v_max_mps}")
     scene, p0 = moving_scene(robot, row, speed_mps, lead_m)
     sim = Simulator(robot, scene, k_max=4 * scene.num_fruits + 2000, platform_speed_mps=speed_mps)
@@ -73,6 +83,10 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float, *
     picked = is_picked(status, robot.num_arms)
     assert res.trace is not None
     dropped = int(sum(1 for a in res.trace.attempts if a.dropped))
-    return RowResult("continuous", planner.name, {"speed_mps": float(speed_mps), "lead_m": float(lead_m), "start_x_m": float(p0)}, row.num_fruits, reachable,
+    rule = {"speed_mps": float(speed_mps) if not isinstance(speed_mps, SpeedProfile) else float(speed_mps.travel_m(res.makespan_s)) / max(res.makespan_s, 1e-9),
+            "lead_m": float(lead_m), "start_x_m": float(p0)}
+    if isinstance(speed_mps, SpeedProfile):
+        rule.update(profile_min_mps=min(speed_mps.speeds_mps), profile_max_mps=speed_mps.max_speed_mps)
+    return RowResult("continuous", planner.name, rule, row.num_fruits, reachable,
                      int(picked.sum()), dropped, res.attempts, res.makespan_s, res.makespan_s,
                      tuple(float(b) for b in res.arm_busy_s), res.planning_time_s, (), row.scene.positions_m[picked, 0].copy())

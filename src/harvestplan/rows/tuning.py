@@ -11,7 +11,7 @@ dwell cap at a few fractions of the uncapped median dwell (plus no cap).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +22,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.rows.result import RowResult
 from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
 from harvestplan.scene.row import Row
+from harvestplan.sim.platform_profile import SpeedProfile
 
 STEP_FRACTIONS = (1.0, 0.5)
 CAP_FRACTIONS = (0.6, 0.8, 0.9)
@@ -119,6 +120,12 @@ class SpeedCandidate:
     speed_mps: float
     fruit_per_s: float
     share_of_reachable: float
+    slowest_mps: float = -1.0  # a profile's slowest segment (-1: the speed itself); the walk stops at the cap
+    scale: float = 1.0  # a profile's pace scale
+
+    def __post_init__(self) -> None:
+        if self.slowest_mps < 0:
+            object.__setattr__(self, "slowest_mps", self.speed_mps)
 
 
 @dataclass(frozen=True)
@@ -126,6 +133,18 @@ class SpeedTuning:
     """The chosen continuous speed and every candidate tried (ascending speed)."""
 
     speed_mps: float
+    lead_m: float
+    target_share: float
+    segment_m: float
+    candidates: tuple[SpeedCandidate, ...]
+
+
+@dataclass(frozen=True)
+class ProfileTuning:
+    """The chosen speed profile, its pace scale, and every scale tried (``speed_mps``: the run's mean speed)."""
+
+    profile: SpeedProfile
+    scale: float
     lead_m: float
     target_share: float
     segment_m: float
@@ -156,39 +175,126 @@ def choose_speed(robot: Robot, row: Row, planner: Planner, *, target_share: floa
     """
     from harvestplan.rows.continuous import run_continuous
 
+    seg, lead_m, cap = _speed_setup(robot, row, target_share, segment_m, lead_fraction)
+    guess = min(cap, _first_guess_mps(robot, seg, planner, seed))
+
+    def trial(k: int) -> SpeedCandidate:
+        v = min(cap, guess * SPEED_STEP**k)
+        r = run_continuous(robot, seg, planner, v, seed=seed, lead_m=lead_m)
+        return SpeedCandidate(v, r.fruit_per_s, r.share_of_reachable)
+
+    cands = _walk(trial, target_share, cap)
+    return SpeedTuning(best_speed(cands, target_share), lead_m, target_share, seg.length_m, tuple(cands))
+
+
+def _speed_setup(robot: Robot, row: Row, target_share: float, segment_m: float | None,
+                 lead_fraction: float) -> tuple[Row, float, float]:
+    """The tuning row, the lead-in and the speed cap of a continuous tuning (arguments checked)."""
     if not 0.0 < target_share <= 1.0:
         raise HarvestPlanError(f"target share must be in (0, 1], got {target_share}")
     if not 0.0 <= lead_fraction <= 1.0:
         raise HarvestPlanError(f"lead_fraction must be in [0, 1], got {lead_fraction}")
     x_lo, x_hi = window_m(robot)
     seg = row if segment_m is None else row_prefix(row, segment_m)
-    lead_m = lead_fraction * (x_hi - x_lo)
     cap = min(0.95 * robot.axis_x.v_max_mps, robot.platform_or_default.v_max_mps)
-    guess = min(cap, _first_guess_mps(robot, seg, planner, seed))
+    return seg, lead_fraction * (x_hi - x_lo), cap
+
+
+def _walk(trial: Callable[[int], SpeedCandidate], target_share: float, cap: float) -> list[SpeedCandidate]:
+    """Walk grid steps ``k`` (faster for larger k) from 0 as :func:`choose_speed` says; candidates by ascending speed."""
     tried: dict[int, SpeedCandidate] = {}
 
-    def trial(k: int) -> SpeedCandidate:
+    def at(k: int) -> SpeedCandidate:
         if k not in tried:
-            v = min(cap, guess * SPEED_STEP**k)
-            r = run_continuous(robot, seg, planner, v, seed=seed, lead_m=lead_m)
-            tried[k] = SpeedCandidate(v, r.fruit_per_s, r.share_of_reachable)
+            tried[k] = trial(k)
         return tried[k]
 
     lo_share, hi_share = min(CURVE_SHARES[0], target_share), max(CURVE_SHARES[1], target_share)
     k, walked = 0, 0
-    while trial(k).share_of_reachable >= lo_share and walked < MAX_WALK and tried[k].speed_mps < cap and k < MAX_STEPS:
+    while at(k).share_of_reachable >= lo_share and walked < MAX_WALK and tried[k].slowest_mps < cap and k < MAX_STEPS:
         k += 1
         walked += 1 if tried[k - 1].share_of_reachable < target_share else 0
     k, walked = 0, 0
-    while trial(k).share_of_reachable < hi_share and walked < MAX_WALK and k > -MAX_STEPS:
+    while at(k).share_of_reachable < hi_share and walked < MAX_WALK and k > -MAX_STEPS:
         k -= 1
         walked += 1 if tried[k + 1].share_of_reachable >= target_share else 0
-    cands = sorted(tried.values(), key=lambda c: c.speed_mps)
-    return SpeedTuning(best_speed(cands, target_share), lead_m, target_share, seg.length_m, tuple(cands))
+    return [tried[k] for k in sorted(tried)]
+
+
+PACE_STEP_FRACTION = 0.25  # a speed profile changes speed every quarter window of travel
+
+
+def work_profile(robot: Robot, row: Row, planner: Planner, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The row's work along it: ``(platform_x_m [S], pace_s_per_m [S])`` at each stop of an uncapped stop-and-go run.
+
+    Every window of the planner's model of the row is planned and run standing still
+    (:func:`run_stop_and_go`, whole windows, no dwell cap); a window that took ``T`` seconds
+    to clear asks for a pace of ``T / W`` seconds per metre of platform travel (``W`` the
+    window's length): the time the robot needs for that stretch of row, clumps and their
+    heights included (a clump that only one beam reaches takes longer than its count says).
+    """
+    x_lo, x_hi = window_m(robot)
+    sg = run_stop_and_go(robot, row, planner, AdvanceRule(), seed=seed)
+    x = np.array([s.platform_x_m for s in sg.stops])
+    pace = np.array([s.dwell_s for s in sg.stops]) / (x_hi - x_lo)
+    return x, pace
+
+
+def pace_profile(robot: Robot, stops_x_m: np.ndarray, pace_s_per_m: np.ndarray, scale: float, start_x_m: float,
+                 length_m: float, cap_mps: float) -> SpeedProfile:
+    """The speed profile that drives at ``pace / scale`` (interpolated between stops) from ``start_x_m`` over ``length_m``.
+
+    Segments are :data:`PACE_STEP_FRACTION` of a window long; a stretch with no work (pace 0)
+    and every segment faster than ``cap_mps`` drives at ``cap_mps``; the last speed holds
+    beyond ``length_m``.
+    """
+    x_lo, x_hi = window_m(robot)
+    step = PACE_STEP_FRACTION * (x_hi - x_lo)
+    edges = np.arange(0.0, length_m + step, step)
+    mid = start_x_m + 0.5 * (edges[:-1] + edges[1:])
+    if stops_x_m.size:
+        pace = np.interp(mid, stops_x_m, pace_s_per_m) / scale
+    else:
+        pace = np.zeros(mid.size)
+    speed = np.where(pace > 0, 1.0 / np.maximum(pace, 1e-12), cap_mps)
+    return SpeedProfile.from_pace(edges, np.minimum(speed, cap_mps))
+
+
+def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9, seed: int = 0,
+                   lead_fraction: float = LEAD_FRACTION) -> ProfileTuning:
+    """Pick a continuous speed that varies along ``row``: slow where the work is, fast where there is little.
+
+    The pace (seconds per metre of travel) follows the work the planner's model of the row
+    asks for (:func:`work_profile`), so every stretch of row gets time in proportion to what
+    picking it takes; one scale on that pace is walked on the grid and with the rule of
+    :func:`choose_speed` (scale 1: the platform spends at each stretch what standing there
+    took), and the fastest scale meeting ``target_share`` is kept.
+    """
+    from harvestplan.rows.continuous import run_continuous
+
+    seg, lead_m, cap = _speed_setup(robot, row, target_share, None, lead_fraction)
+    stops_x, pace = work_profile(robot, seg, planner, seed)
+    x_lo, x_hi = window_m(robot)
+    p0 = -x_hi + lead_m  # the platform at time 0 (rows/continuous.py::moving_scene)
+    travel_m = seg.length_m + (x_hi - x_lo) + x_hi - lead_m  # until the window has left the row
+    profiles: dict[int, SpeedProfile] = {}
+
+    def trial(k: int) -> SpeedCandidate:
+        prof = profiles.setdefault(k, pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap))
+        r = run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m)
+        return SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps), SPEED_STEP**k)
+
+    cands = _walk(trial, target_share, cap)
+    best = _best(cands, target_share)
+    k = int(round(np.log(best.scale) / np.log(SPEED_STEP)))
+    return ProfileTuning(profiles[k], best.scale, lead_m, target_share, seg.length_m, tuple(cands))
+
+
+def _best(cands: Sequence[SpeedCandidate], target_share: float) -> SpeedCandidate:
+    ok = [c for c in cands if c.share_of_reachable >= target_share - 1e-12]
+    return max(ok, key=lambda c: c.fruit_per_s) if ok else max(cands, key=lambda c: (c.share_of_reachable, c.fruit_per_s))
 
 
 def best_speed(cands: Sequence[SpeedCandidate], target_share: float) -> float:
     """The speed of the most fruit/s among candidates meeting ``target_share`` (the highest share when none does)."""
-    ok = [c for c in cands if c.share_of_reachable >= target_share - 1e-12]
-    best = max(ok, key=lambda c: c.fruit_per_s) if ok else max(cands, key=lambda c: (c.share_of_reachable, c.fruit_per_s))
-    return best.speed_mps
+    return _best(cands, target_share).speed_mps

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from harvestplan.robot.kinematics import axis_time
+from harvestplan.sim.platform_profile import has_profile, intercept_profile_s, plat_dx, plat_t, plat_x
 from harvestplan.sim.tracking import intercept_s
 from harvestplan.sim.state import (
     AF_AVAIL, AF_MOVE_OK, AF_X, AF_X_PREV, EPS, FI_ATTEMPTS, FI_INFLIGHT, FI_STATUS, GF_FREE, GF_HELD,
@@ -369,7 +370,8 @@ def _moving_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, pos: np.
                   v: float, out: np.ndarray) -> tuple[float, int, int, float, float, float]:
     """Start, cause, pushes, approach time, intercept x and x after tracking of a pick of a moving fruit.
 
-    The fruit's platform-frame x is ``pos[f, 0] - v t``. The approach meets it
+    The fruit's platform-frame x is ``pos[f, 0] - v t`` (``pos[f, 0] - P(t)`` under a speed
+    profile, :mod:`harvestplan.sim.platform_profile`). The approach meets it
     (:func:`harvestplan.sim.tracking.intercept_s`, not before the fruit enters the arm's reach);
     during extension and grasp the arm tracks it, sweeping ``[x_rest, x_int]``, and the
     siblings' push chains are computed from that sweep. The sweep depends on the start and the
@@ -380,13 +382,20 @@ def _moving_start(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, pos: np.
     fx = pos[f, 0]
     x_min = rp[RP_ARM_X0 + 2 * arm]
     x_max = rp[RP_ARM_X0 + 2 * arm + 1]
+    base = RP_ARM_X0 + 2 * arm_f.shape[0]  # a speed profile follows the arms' ranges (sim/platform_profile.py)
+    prof = has_profile(rp, base)
     track = v * (t_ext + rp[RP_TGRASP])
     start, cause = t, CAUSE_NONE
     npush, t_app, x_int = 0, 0.0, fx
     for _ in range(8 + 2 * (arm_f.shape[0] + grp_f.shape[0])):
-        t_enter = max(0.0, (fx - x_max) / v - start)
-        t_app = intercept_s(fx - v * start - x0, v, max(t_z, t_enter), rp[RP_VX], rp[RP_AX])
-        x_int = fx - v * (start + t_app)
+        t_enter = max(0.0, plat_t(rp, base, fx - x_max) - start)
+        if prof:
+            t_app = intercept_profile_s(rp, base, fx - plat_x(rp, base, start) - x0, start, max(t_z, t_enter),
+                                        rp[RP_VX], rp[RP_AX])
+            track = plat_dx(rp, base, start + t_app, t_ext + rp[RP_TGRASP])
+        else:
+            t_app = intercept_s(fx - v * start - x0, v, max(t_z, t_enter), rp[RP_VX], rp[RP_AX])
+        x_int = fx - plat_x(rp, base, start + t_app)
         s2, c2, npush = _earliest_start(rp, arm_f, grp_f, pos, grp_off, g, f, arm, t, out, x_int, x_int - track, start, cause)
         if s2 <= start + EPS:
             if x_int - track < x_min - EPS:

@@ -27,6 +27,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.platform_profile import SpeedProfile
 from harvestplan.sim.state import EPS, KernelState
 from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
 from harvestplan.util.validate import is_exact_int
@@ -45,17 +46,19 @@ def step_limit(scene: Scene) -> int:
     return max(K_MAX, 4 * (scene.num_fruits + int(np.sum(scene.attempts_needed))))
 
 
-def robot_params(robot: Robot, platform_speed_mps: float = 0.0) -> np.ndarray:
+def robot_params(robot: Robot, platform_speed_mps: float = 0.0, profile: SpeedProfile | None = None) -> np.ndarray:
     """The kernel's robot parameter vector ``rp`` (layout ``state.RP_*``).
 
     With a platform speed > 0 (continuous motion) the vector goes on with the speed and each
-    arm's x range (``state.RP_VPLAT``, ``state.RP_ARM_X0``); the stationary vector has 10 entries.
+    arm's x range (``state.RP_VPLAT``, ``state.RP_ARM_X0``), then ``profile``'s segments if the
+    speed varies (:mod:`harvestplan.sim.platform_profile`); the stationary vector has 10 entries.
     """
     base = [robot.axis_x.v_max_mps, robot.axis_y.v_max_mps, robot.axis_z.v_max_mps,
             robot.axis_x.a_max_mps2, robot.axis_y.a_max_mps2, robot.axis_z.a_max_mps2,
             robot.d_x_m, robot.d_z_m, robot.t_grasp_s, robot.t_place_s]
     if platform_speed_mps > 0.0:
         base += [float(platform_speed_mps)] + [v for a in robot.arms for v in (a.x_min_m, a.x_max_m)]
+        base += profile.params() if profile is not None else []
     return np.array(base, dtype=np.float64)
 
 
@@ -69,16 +72,21 @@ def _moving_reach(robot: Robot, pos: np.ndarray) -> np.ndarray:
     return reach
 
 
-def leave_times_s(robot: Robot, pos: np.ndarray, reach: np.ndarray, v_mps: float) -> np.ndarray:
+def leave_times_s(robot: Robot, pos: np.ndarray, reach: np.ndarray, v_mps: float,
+                  profile: SpeedProfile | None = None) -> np.ndarray:
     """Continuous motion: per fruit, the last decision time at which some arm could still track it, ``[n]``.
 
     A fruit at platform-frame x ``X - v t`` can be tracked by arm ``a`` through extension and
-    grasp only while ``X - v t - v (t_ext + t_grasp) >= x_min(a)``.
+    grasp only while ``X - v t - v (t_ext + t_grasp) >= x_min(a)`` (under a speed profile:
+    while ``X - P(t + t_ext + t_grasp) >= x_min(a)``).
     """
     leave = np.full(len(pos), -np.inf)
     for a, arm in enumerate(robot.arms):
         for f in np.flatnonzero(reach[:, a]):
             t_ext = axis_time(pos[f, 1], robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
+            if profile is not None:
+                leave[f] = max(leave[f], float(profile.time_at_s(pos[f, 0] - arm.x_min_m)) - (t_ext + robot.t_grasp_s))
+                continue
             track_m = v_mps * (t_ext + robot.t_grasp_s)
             leave[f] = max(leave[f], (pos[f, 0] - arm.x_min_m - track_m) / v_mps)
     return leave
@@ -124,13 +132,14 @@ class Simulator:
             makespan, plots and plan export); off for fast training rollouts.
         platform_speed_mps: Continuous platform motion (docs/model.md sec. 9): the scene's
             x is the platform frame at time 0 and every fruit's x moves at ``-v``; a fruit
-            that has passed the arms' reach is invalid (missed). 0: the stationary model.
+            that has passed the arms' reach is invalid (missed). 0: the stationary model. A
+            :class:`~harvestplan.sim.platform_profile.SpeedProfile`: the speed varies.
     """
 
     _decide_kernel = staticmethod(core.decide)  # commit and advance (see ClockedSimulator for the other)
 
     def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True,
-                 platform_speed_mps: float = 0.0) -> None:
+                 platform_speed_mps: float | SpeedProfile = 0.0) -> None:
         if not isinstance(robot, Robot) or not isinstance(scene, Scene):
             raise InvalidDecisionError(f"Simulator(robot, scene) needs a Robot and a Scene, got {type(robot).__name__} "
                                        f"and {type(scene).__name__}; load them with load_robot() and load_scene()")
@@ -141,12 +150,14 @@ class Simulator:
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms
         self.num_groups = robot.num_groups
-        v = float(platform_speed_mps)
+        profile = platform_speed_mps if isinstance(platform_speed_mps, SpeedProfile) else None
+        v = profile.max_speed_mps if profile is not None else float(platform_speed_mps)
         if not (0.0 <= v < robot.axis_x.v_max_mps):
             raise InvalidDecisionError(f"platform speed {v} m/s must be >= 0 and below the arms' x speed "
                                        f"{robot.axis_x.v_max_mps} m/s (the arms could not track the fruit)")
-        self.platform_speed_mps = v
-        self.rp = robot_params(robot, v)
+        self.platform_speed_mps = v  # the top speed under a profile
+        self.platform_profile = profile
+        self.rp = robot_params(robot, v, profile)
         self.pos = ks.kernel_array(scene.positions_m, np.float64)
         self.need = ks.kernel_array(scene.attempts_needed, np.int64)
         self.drop = ks.kernel_array(scene.drop_attempt, np.int64)
@@ -154,7 +165,7 @@ class Simulator:
         reach = robot.reach_matrix(self.pos) if v == 0 else _moving_reach(robot, self.pos)
         self.reach = ks.kernel_array(reach, np.bool_)
         self.unreachable = ~self.reach.any(axis=1)
-        self.leave = leave_times_s(robot, self.pos, self.reach, v) if v > 0 else None
+        self.leave = leave_times_s(robot, self.pos, self.reach, v, profile) if v > 0 else None
         self.grp_off = ks.kernel_array(robot.group_arm_offsets, np.int64)
         self.arm_group = ks.kernel_array(robot.arm_group, np.int64)
         self._home_x = np.array([a.home_x for a in robot.arms])
