@@ -90,7 +90,7 @@ def row(
     rule = AdvanceRule(step, dwell_cap)
     info: dict = {}
     if mode == "continuous":
-        if speed_plan == "profile":
+        if speed_plan == "profile" and target_share is not None:
             with console.status("choosing the speed along the row on the planner's model of the row"):
                 pt = choose_profile(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
             speed = pt.profile  # type: ignore[assignment]

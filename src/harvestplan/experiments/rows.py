@@ -276,8 +276,8 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
     if finished_only:
         from harvestplan.experiments.jobs import _read_cache
 
-        done = _read_cache(out / "jobs.jsonl")
-        jobs = [j for j in jobs if j.key in done]
+        cached = _read_cache(out / "jobs.jsonl")
+        jobs = [j for j in jobs if j.key in cached]
     records = run_jobs(jobs, workers=workers, cache=out / "jobs.jsonl", ray_address=ray_address, progress=progress,
                        runner=run_row_job)
     rows = table_rows(records)
@@ -285,7 +285,8 @@ def run_sweep(grid: SweepGrid, out: Path, *, workers: int | None = None, ray_add
     modes = mode_comparison(records)
     if modes:
         write_table(modes, out / "modes.csv", MODE_COLUMNS)
-        plot_mode_curves(records, out / "modes.png", f"{grid.length_m:g} m rows: continuous speeds tried and stop-and-go")
+        plot_mode_curves(records, out / "modes.png", f"{grid.length_m:g} m rows: continuous "
+                         f"{'speed profiles (scales)' if grid.speed_plan == 'profile' else 'speeds'} tried and stop-and-go")
     done = [r for r in rows if not r["skipped"]]
     if done:
         plot_throughput_vs_arms(done, out / "throughput_vs_arms.png",

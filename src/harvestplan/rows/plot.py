@@ -143,7 +143,7 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
         ax.set_ylabel("fruit/s", fontsize=8)
     handles = [plt.Line2D([], [], color=colour(d), lw=4, label=f"{d:g} fruit/m") for d in densities]
     for i, p in enumerate(planners):
-        handles += [plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds tried)"),
+        handles += [plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds or profile scales tried)"),
                     plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {p}")]
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), fontsize=7)
     fig.suptitle(title or "fruit/s against share picked: continuous speeds and stop-and-go", fontsize=10)
