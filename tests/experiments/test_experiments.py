@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from harvestplan.experiments.jobs import Job, run_jobs
+from harvestplan.experiments.jobs import Job, rewrite_cache, run_job, run_jobs
 from harvestplan.experiments.reproduce import reproduce
 from harvestplan.experiments.suite import SuiteConfig
 
@@ -36,6 +36,32 @@ def test_resume_skips_finished_jobs(tmp_path):
     assert len(lines) == 4
 
 
+def _never(job):  # noqa: ANN001, ANN202 - a runner that must not be called
+    raise AssertionError(f"{job} ran although it was cached")
+
+
+def test_a_cache_with_the_old_budget_field_is_reused(tmp_path):
+    """A record keyed by ``time_budget_s`` (before the stop rules) serves the same job with ``stop = runtime=S``."""
+    cache = tmp_path / "jobs.jsonl"
+    job = Job("paper", 12, 0, "nearest", 0, stop="runtime=5")
+    rec = run_jobs([job], workers=1)[0]
+    old_job = {k: v for k, v in rec["job"].items() if k != "stop"} | {"time_budget_s": 5.0}
+    cache.write_text(json.dumps(rec | {"job": old_job, "key": json.dumps(old_job, sort_keys=True)}) + "\n")
+    again = run_jobs([job], workers=1, cache=cache, runner=_never)
+    assert again[0]["metrics"]["makespan_s"] == rec["metrics"]["makespan_s"] and again[0]["key"] == job.key
+    assert rewrite_cache(cache) == (1, 0) and json.loads(cache.read_text())["key"] == job.key  # migrated in place
+
+
+def test_rewrite_cache_drops_the_chosen_planners(tmp_path):
+    """Dropped records (a planner whose code changed) run again; the others stay cached."""
+    cache = tmp_path / "jobs.jsonl"
+    run_jobs(JOBS, workers=1, cache=cache)
+    assert rewrite_cache(cache, lambda r: r["job"]["planner"] == "random") == (2, 2)
+    ran = []
+    run_jobs(JOBS, workers=1, cache=cache, runner=lambda j: ran.append(j.planner) or run_job(j))
+    assert ran == ["random", "random"]
+
+
 def test_tiny_suite_writes_report(tmp_path):
     """A tiny suite writes report.md with the paper's numbers beside ours, CSVs and figures."""
     cfg = SuiteConfig(paper_sizes=(25,), runs=2, rounds=2, paper_planners=("random", "nearest"), extra_planners=(),
@@ -49,3 +75,12 @@ def test_tiny_suite_writes_report(tmp_path):
     for name in ("table2_static.csv", "table3_dynamic.csv", "beyond_scale.png", "beyond_failure_makespan.png",
                  "beyond_noise.csv", "beyond_many_arm.csv"):
         assert (tmp_path / name).is_file(), name
+
+
+def test_four_layouts_paired_comparison():
+    """The arms compare layout by layout: mean difference, its standard error, and the wins of the first arm."""
+    from harvestplan.experiments.four_layouts import paired
+
+    d = paired([10.0, 12.0, 9.0, 11.0], [11.0, 12.5, 10.0, 10.0])
+    assert d["mean_s"] == -0.375 and d["a_better"] == 3 and d["layouts"] == 4
+    assert abs(d["se_s"] - 0.4732) < 1e-3
