@@ -15,7 +15,7 @@ import logging
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -122,6 +122,8 @@ def migrate_record(rec: dict[str, Any]) -> dict[str, Any]:
     job = rec.get("job")
     if not isinstance(job, dict) or "time_budget_s" not in job or "stop" in job:
         return rec
+    if not set(job) - {"time_budget_s"} <= {f.name for f in fields(Job)}:
+        return rec  # another kind of job (a row sweep's RowJob keeps its time_budget_s): not this migration's
     job = dict(job)
     budget = job.pop("time_budget_s")
     job["stop"] = None if budget is None else f"runtime={float(budget):g}"
