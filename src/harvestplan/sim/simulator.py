@@ -27,6 +27,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
+from harvestplan.sim.platform_profile import SpeedProfile
 from harvestplan.sim.setup import (  # noqa: F401 - K_MAX, robot_params, step_limit re-exported (their old home)
     K_MAX,
     leave_times_s,
@@ -84,13 +85,14 @@ class Simulator:
             makespan, plots and plan export); off for fast training rollouts.
         platform_speed_mps: Continuous platform motion (docs/model.md sec. 9): the scene's
             x is the platform frame at time 0 and every fruit's x moves at ``-v``; a fruit
-            that has passed the arms' reach is invalid (missed). 0: the stationary model.
+            that has passed the arms' reach is invalid (missed). 0: the stationary model. A
+            :class:`~harvestplan.sim.platform_profile.SpeedProfile`: the speed varies.
     """
 
     _advances = True  # a decision advances to the next deciding group (ClockedSimulator: an outside clock does)
 
     def __init__(self, robot: Robot, scene: Scene, *, k_max: int | None = None, record_trace: bool = True,
-                 platform_speed_mps: float = 0.0) -> None:
+                 platform_speed_mps: float | SpeedProfile = 0.0) -> None:
         if not isinstance(robot, Robot) or not isinstance(scene, Scene):
             raise InvalidDecisionError(f"Simulator(robot, scene) needs a Robot and a Scene, got {type(robot).__name__} "
                                        f"and {type(scene).__name__}; load them with load_robot() and load_scene()")
@@ -101,12 +103,14 @@ class Simulator:
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms
         self.num_groups = robot.num_groups
-        v = float(platform_speed_mps)
+        profile = platform_speed_mps if isinstance(platform_speed_mps, SpeedProfile) else None
+        v = profile.max_speed_mps if profile is not None else float(platform_speed_mps)
         if not (0.0 <= v < robot.axis_x.v_max_mps):
             raise InvalidDecisionError(f"platform speed {v} m/s must be >= 0 and below the arms' x speed "
                                        f"{robot.axis_x.v_max_mps} m/s (the arms could not track the fruit)")
-        self.platform_speed_mps = v
-        self.rp, self.grp_off, self.arm_group, self._start = robot_arrays(robot, v)
+        self.platform_speed_mps = v  # the top speed under a profile
+        self.platform_profile = profile
+        self.rp, self.grp_off, self.arm_group, self._start = robot_arrays(robot, v, profile)
         self._xz_limits = tuple(self.rp[[ks.RP_VX, ks.RP_AX, ks.RP_VZ, ks.RP_AZ]].tolist())  # the trace's move times
         self.pos = ks.kernel_array(scene.positions_m, np.float64)
         self.need = ks.kernel_array(scene.attempts_needed, np.int64)
@@ -115,7 +119,7 @@ class Simulator:
         reach = robot.reach_matrix(self.pos) if v == 0 else moving_reach(robot, self.pos)
         self.reach = ks.kernel_array(reach, np.bool_)
         self.unreachable = ~self.reach.any(axis=1)
-        self.leave = leave_times_s(robot, self.pos, self.reach, v) if v > 0 else None
+        self.leave = leave_times_s(robot, self.pos, self.reach, v, profile) if v > 0 else None
         self._out = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (self.num_arms + self.num_groups))
         self.reset()
 
