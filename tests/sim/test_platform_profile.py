@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from harvestplan.errors import InvalidDecisionError
@@ -49,6 +49,7 @@ def test_intercept_under_a_profile_is_feasible(gap, t0, t_min):
 
 
 @given(st.floats(-1.2, 1.2), st.floats(0.001, 0.2), st.floats(0.0, 5.0))
+@example(1.571519452163335e-86, 0.003, 0.0)  # a gap below one ulp of the clock (found by hypothesis)
 @settings(max_examples=200, deadline=None)
 def test_one_speed_profile_intercepts_as_the_constant_speed(gap, v, t_min):
     """A profile of one speed gives the constant-speed intercept (to bisection precision)."""

@@ -180,6 +180,8 @@ def intercept_profile_s(rp: np.ndarray, base: int, gap_m: float, t0: float, t_mi
         return lo
     if gap_m - plat_dx(rp, base, t0, lo) > 0.0:
         hi = plat_dt(rp, base, t0, gap_m)  # approaching: until the fruit reaches the arm
+        if t0 + hi == t0:  # it gets there within one ulp of the clock: no later time can be told apart
+            return max(lo, hi)
     else:
         v = plat_v_max(rp, base)
         e = plat_dx(rp, base, t0, lo) - gap_m
