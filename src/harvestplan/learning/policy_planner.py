@@ -30,7 +30,8 @@ import numpy as np
 from harvestplan.errors import PolicyFileError
 from harvestplan.learning.fast_net import CompiledFruitNet, compiled_available
 from harvestplan.learning.features import FeatureLayout, ObservationEncoder, transfer_problem
-from harvestplan.planners.base import OnlinePlanner
+from harvestplan.planners.base import OnlinePlanner, run_online
+from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
@@ -402,3 +403,20 @@ class PPOBestOfKPlanner(PPOPlanner):
         step = self._plan[self._ptr]
         self._ptr += 1
         return step[4]
+
+
+@register_warm_up
+def _warm_up(robot: Robot, scene: Scene) -> None:
+    """Compile the network's forward and the feature kernels: one ``ppo`` run on the warm-up scene.
+
+    numba compiles per argument types, not per weights, so this serves every per-fruit
+    policy file (ppo, ppo-best-of-k, ppo-search): their first plan no longer counts about
+    20 s of compilation as calculation time (:mod:`harvestplan.planners.warmup`).
+    """
+    if not compiled_available():
+        return
+    try:
+        run_online(PPOPlanner(), robot, scene)
+    except PolicyFileError as exc:  # no usable shipped policy: nothing to compile for it
+        log.debug("ppo warm-up skipped: %s", exc)
+
