@@ -1,4 +1,4 @@
-"""The learned planners' kernels are compiled by the registered warm-up, before any clock starts."""
+"""The learned planners' kernels are compiled by their warm-up, before any clock starts."""
 
 from __future__ import annotations
 

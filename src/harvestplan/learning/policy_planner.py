@@ -31,7 +31,7 @@ from harvestplan.errors import PolicyFileError
 from harvestplan.learning.fast_net import CompiledFruitNet, compiled_available
 from harvestplan.learning.features import FeatureLayout, ObservationEncoder, transfer_problem
 from harvestplan.planners.base import OnlinePlanner, run_online
-from harvestplan.planners.warmup import register_warm_up
+from harvestplan.planners.warmup import warm_up_problem
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
@@ -318,6 +318,11 @@ class PPOPlanner(OnlinePlanner):
 
     name = "ppo"
 
+    def warm_up(self) -> None:
+        """Compile the simulator's kernels and the network's (:func:`warm_network`) before the clock starts."""
+        super().warm_up()
+        warm_network()
+
     def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None) -> None:
         self.policy_path, self._given = policy, runner
@@ -405,18 +410,24 @@ class PPOBestOfKPlanner(PPOPlanner):
         return step[4]
 
 
-@register_warm_up
-def _warm_up(robot: Robot, scene: Scene) -> None:
+
+_NETWORK_WARM = False  # the per-fruit forward and the feature kernels are compiled in this process
+
+
+def warm_network() -> None:
     """Compile the network's forward and the feature kernels: one ``ppo`` run on the warm-up scene.
 
-    numba compiles per argument types, not per weights, so this serves every per-fruit
-    policy file (ppo, ppo-best-of-k, ppo-search): their first plan no longer counts about
-    20 s of compilation as calculation time (:mod:`harvestplan.planners.warmup`).
+    Called by the learned planners' ``warm_up`` (before their clock starts), not registered with
+    :mod:`harvestplan.planners.warmup`, so planners that warm every registered kernel (best, the
+    GAs, exact) do not load a policy. numba compiles per argument types, not weights, so one run
+    serves every per-fruit policy file (ppo, ppo-best-of-k, ppo-search).
     """
-    if not compiled_available():
+    global _NETWORK_WARM
+    if _NETWORK_WARM or not compiled_available():
         return
+    _NETWORK_WARM = True  # set first: the warm-up run calls warm_up() again
+    robot, scene = warm_up_problem()
     try:
         run_online(PPOPlanner(), robot, scene)
     except PolicyFileError as exc:  # no usable shipped policy: nothing to compile for it
         log.debug("ppo warm-up skipped: %s", exc)
-

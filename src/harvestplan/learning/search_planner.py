@@ -33,7 +33,14 @@ from typing import Any
 import numpy as np
 
 from harvestplan.errors import ConfigError
-from harvestplan.learning.policy_planner import PolicyRunner, check_robot, load_policy, shipped_policy_path, token_limit
+from harvestplan.learning.policy_planner import (
+    PolicyRunner,
+    check_robot,
+    load_policy,
+    shipped_policy_path,
+    token_limit,
+    warm_network,
+)
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import LNSParams, improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
@@ -96,6 +103,11 @@ class PPOSearchPlanner(StatePlanner):
     """
 
     name = "ppo-search"
+
+    def warm_up(self) -> None:
+        """Compile the kernels this planner runs, the policy network's included, before the clock starts."""
+        super().warm_up()
+        warm_network()
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),

@@ -42,6 +42,11 @@ _ACTIVE = False  # warm-ups are running (in the thread holding _LOCK)
 _POSITIONS_M = ((0.3, 0.1, 0.4), (0.8, 0.15, 1.0), (0.5, 0.2, 1.6))
 
 
+def warm_up_problem() -> tuple[Robot, Scene]:
+    """The paper robot and the three-fruit scene every warm-up runs on."""
+    return paper_robot(), Scene(np.array(_POSITIONS_M), name="warm-up")
+
+
 def register_warm_up(fn: WarmUp) -> WarmUp:
     """Add ``fn(robot, scene)`` to the warm-ups the next :func:`warm_up` runs (usable as a decorator)."""
     with _LOCK:
@@ -72,7 +77,7 @@ def warm_up(*modules: str) -> None:
         _ACTIVE = True
         try:
             t0, count = time.perf_counter(), 0
-            robot, scene = paper_robot(), Scene(np.array(_POSITIONS_M), name="warm-up")
+            robot, scene = warm_up_problem()
             while True:
                 i = next((i for i, (m, _) in enumerate(_PENDING) if wanted is None or m in wanted), -1)
                 if i < 0:
