@@ -90,3 +90,25 @@ def test_too_fast_platform_is_refused(paper):
     """A platform faster than the arms' x axis cannot be tracked: a clear error."""
     with pytest.raises(InvalidDecisionError, match="platform speed"):
         Simulator(paper, Scene(np.zeros((1, 3))), platform_speed_mps=0.3)
+
+
+@pytest.mark.parametrize("profile", [False, True])
+def test_add_fruit_under_motion_is_a_fruit_of_the_scene(profile):
+    """A fruit added during a moving run gets the reach along the travel and the leave time a scene fruit has."""
+    from harvestplan.sim.platform_profile import SpeedProfile
+
+    robot = load_robot("paper")
+    speed = SpeedProfile((0.0, 40.0), (0.01, 0.004)) if profile else 0.01
+    pos = np.array([[0.4, 0.1, 1.0], [1.9, 0.2, 1.1]])  # both beams reach z 1.0-1.1; the second still ahead (x > 1.2)
+    appear = np.array([0.0, 60.0])
+    whole = Simulator(robot, Scene(pos, appear_time_s=appear), platform_speed_mps=speed)
+    grown = Simulator(robot, Scene(pos[:1], appear_time_s=appear[:1]), platform_speed_mps=speed)
+    assert grown.add_fruit(pos[1], appear_s=60.0) == 1
+    assert np.array_equal(grown.reach, whole.reach) and grown.reach[1].any() and not grown.unreachable[1]
+    assert np.array_equal(grown.leave, whole.leave) and np.isfinite(grown.leave[1])
+    for sim in (whole, grown):
+        while not sim.done:
+            choices = np.argwhere(sim.available_mask())
+            if not len(choices) or sim.decide(int(choices[0][0]), int(choices[0][1])).passed:
+                sim.yield_turn()
+    assert np.array_equal(grown.status, whole.status) and grown.makespan_s == whole.makespan_s

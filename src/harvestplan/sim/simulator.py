@@ -149,7 +149,9 @@ class Simulator:
         """A fruit detected during the run (an online session): append it; returns its fruit id.
 
         The fruit can be assigned from ``appear_s`` on; one that no arm reaches is invalid
-        (status 9). The fruit arrays grow by one row (new arrays, so copies and snapshots
+        (status 9). Under continuous motion ``position_m`` is in the platform frame at time 0, as
+        the scene's, its reach is along the platform's travel and it is missed once no arm could
+        track it any more, exactly as a fruit of the scene. The fruit arrays grow by one row (new arrays, so copies and snapshots
         made before keep theirs; a snapshot restores only into a simulator of its size).
         Several fruits at once: :meth:`add_fruits` (one copy of the arrays for all).
         """
@@ -180,7 +182,11 @@ class Simulator:
 
     def _append(self, p: np.ndarray, appear: np.ndarray, need: np.ndarray, drop: np.ndarray) -> np.ndarray:
         """Append checked fruits ``p [k, 3]`` to the state (one copy of each array); their ids ``[k]``."""
-        reach = self.robot.reach_matrix(p)
+        moving = self.leave is not None  # continuous motion: the reach along the platform's travel, and leave times
+        reach = moving_reach(self.robot, p) if moving else self.robot.reach_matrix(p)
+        if moving:
+            self.leave = np.concatenate([self.leave, leave_times_s(self.robot, p, reach, self.platform_speed_mps,
+                                                                   self.platform_profile)])
         st = self.state = ks.with_fruits(self.state, p, need, drop, appear, reach)
         self.pos, self.need, self.drop, self.appear, self.reach = st.pos, st.need, st.drop, st.appear, st.reach
         self.unreachable = np.concatenate([self.unreachable, ~reach.any(axis=1)])
