@@ -32,7 +32,8 @@ GOAL_S = 60.0
 
 def _profile_run(robot, row, planner, scale: float, seed: int):  # noqa: ANN001, ANN202
     """The row's work profile on the planner's model (one stop-and-go run), then one continuous run on it."""
-    from harvestplan.rows.tuning import LEAD_FRACTION, pace_profile, work_profile
+    from harvestplan.rows.profiles import pace_profile, work_profile
+    from harvestplan.rows.tuning import LEAD_FRACTION
     from harvestplan.rows.windows import window_m
 
     x_lo, x_hi = window_m(robot)

@@ -9,7 +9,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.experiments.rows import RowJob, SweepGrid
 from harvestplan.planners.registry import get_planner
 from harvestplan.rows.continuous import moving_scene, run_continuous
-from harvestplan.rows.tuning import choose_profile, pace_profile, work_profile
+from harvestplan.rows.profiles import choose_profile, pace_profile, work_profile
 from harvestplan.scene.row import orchard_row
 from harvestplan.sim.platform_profile import SpeedProfile
 

@@ -61,7 +61,8 @@ def row(
     from harvestplan.planners.registry import get_planner
     from harvestplan.rows.continuous import run_continuous
     from harvestplan.rows.plot import plot_row
-    from harvestplan.rows.tuning import choose_profile, choose_rule, choose_speed
+    from harvestplan.rows.profiles import choose_profile
+    from harvestplan.rows.tuning import choose_rule, choose_speed
     from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
     from harvestplan.scene.row import orchard_row
     from harvestplan.scene.row_io import load_row

@@ -32,7 +32,9 @@ from harvestplan.util.files import atomic_write_text
 
 MODES = ("stop-and-go", "continuous")
 SPEED_PLANS = ("constant", "profile")  # continuous: one speed, or a speed that varies along the row
+PROFILE_CHOOSER = 2  # the speed-profile chooser of profile jobs: 1 session 4 (pace only), 2 rows/profiles.py (pace and dwell)
 ROW_SEED_SALT = 16  # the row layouts' seed stream (issue 16)
+SLOW_MPS = 1e-3  # a profile's "creep": below 1 mm/s (the record's slow_time_share)
 
 
 @dataclass(frozen=True)
@@ -54,13 +56,17 @@ class RowJob:
     target_share: float = 0.9
     time_budget_s: float | None = None
     speed_plan: str = "constant"
+    profile_chooser: int = 1  # of profile jobs (PROFILE_CHOOSER); 1 for the others
 
     @property
     def key(self) -> str:
-        """A stable identifier (the resume cache's key; ``speed_plan`` only when not constant, as in older caches)."""
+        """A stable identifier (the resume cache's key; ``speed_plan`` only when not constant and
+        ``profile_chooser`` only when not 1, as in older caches)."""
         d = asdict(self)
         if d["speed_plan"] == "constant":
             del d["speed_plan"]
+        if d["profile_chooser"] == 1:
+            del d["profile_chooser"]
         return json.dumps(d, sort_keys=True)
 
 
@@ -125,18 +131,42 @@ def run_row_job(job: RowJob) -> dict[str, Any]:
     return rec
 
 
+def _run_profile(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any, dict[str, Any], list[dict[str, Any]]]:
+    """Choose the speed profile on the public row (rows/profiles.py) and run the row with it.
+
+    When the planner's model is the row itself, the chosen candidate's run is the row's run
+    (the same simulator inputs, so the same result) and is not repeated.
+    """
+    from harvestplan.rows.continuous import run_continuous
+    from harvestplan.rows.profiles import choose_profile
+
+    public = row.public()
+    pt = choose_profile(robot, public, planner, target_share=job.target_share, seed=job.planner_seed)
+    same = bool(public.scene == row.scene) and public.length_m == row.length_m
+    result = pt.result if same else run_continuous(robot, row, planner, pt.profile, seed=job.planner_seed, lead_m=pt.lead_m)
+    prof = pt.profile
+    t, v = np.asarray(prof.start_s), np.asarray(prof.speeds_mps)
+    dur = np.diff(np.append(t, max(result.total_time_s, t[-1])))
+    slow = float(dur[v < SLOW_MPS].sum() / max(dur.sum(), 1e-9))
+    cands = [{"speed_mps": c.speed_mps, "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable,
+              "scale": c.scale, "family": c.family, "crawl_fraction": c.crawl_fraction} for c in pt.candidates]
+    rule = {**result.rule, "scale": pt.scale, "family": pt.family, "crawl_fraction": pt.crawl_fraction,
+            "floor_share": pt.floor_share, "slow_time_share": slow, "profile_segments": len(t),
+            "profile": {"start_s": list(prof.start_s), "speeds_mps": list(prof.speeds_mps)}}
+    return result, rule, cands
+
+
 def _run_mode(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any, dict[str, float], list[dict[str, float]]]:
     """Tune the advance rule (stop-and-go) or the speed (continuous) on the public row, then run the row."""
     from harvestplan.rows.continuous import run_continuous
-    from harvestplan.rows.tuning import choose_profile, choose_rule, choose_speed
+    from harvestplan.rows.tuning import choose_rule, choose_speed
     from harvestplan.rows.windows import run_stop_and_go
 
     if job.mode == "continuous" and job.speed_plan == "profile":
-        pt = choose_profile(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed)
-        result = run_continuous(robot, row, planner, pt.profile, seed=job.planner_seed, lead_m=pt.lead_m)
-        cands = [{"speed_mps": c.speed_mps, "fruit_per_s": c.fruit_per_s, "share_of_reachable": c.share_of_reachable,
-                  "scale": c.scale} for c in pt.candidates]
-        return result, {**result.rule, "scale": pt.scale}, cands
+        if job.profile_chooser != PROFILE_CHOOSER:
+            raise HarvestPlanError(f"profile chooser {job.profile_chooser} is not this version's ({PROFILE_CHOOSER}); "
+                                   "its records stay in the cache, rerun with today's chooser")
+        return _run_profile(job, robot, row, planner)
     if job.mode == "continuous":
         sp = choose_speed(robot, row.public(), planner, target_share=job.target_share, seed=job.planner_seed)
         result = run_continuous(robot, row, planner, sp.speed_mps, seed=job.planner_seed, lead_m=sp.lead_m)
@@ -177,8 +207,12 @@ class SweepGrid:
         """Every combination, in a fixed order."""
         combos = itertools.product(self.designs, self.fruits_per_m, self.v_x_mps, self.v_y_mps, self.d_x_m, self.d_z_m,
                                    self.modes, self.platform_v_mps, self.planners, self.layout_seeds)
-        return [RowJob(d, f, self.length_m, s, p, 0, vx, vy, dx, dz, m, pv, self.target_share,
-                       speed_plan=self.speed_plan if m == "continuous" else "constant")
+        def plan(m: str) -> dict[str, Any]:
+            if m != "continuous" or self.speed_plan == "constant":
+                return {}
+            return {"speed_plan": self.speed_plan, "profile_chooser": PROFILE_CHOOSER}
+
+        return [RowJob(d, f, self.length_m, s, p, 0, vx, vy, dx, dz, m, pv, self.target_share, **plan(m))
                 for d, f, vx, vy, dx, dz, m, pv, p, s in combos]
 
 
@@ -217,12 +251,12 @@ def write_table(rows: list[dict[str, Any]], path: Path, columns: tuple[str, ...]
 
 MODE_COLUMNS = ("design", "num_arms", "density_per_m", "layout_seed", "planner", "sg_fruit_per_s", "sg_share_of_reachable",
                 "c_speed_mps", "c_fruit_per_s", "c_share_of_reachable", "matched_speed_mps", "matched_fruit_per_s",
-                "matched_share_of_reachable", "matched_over_sg")
+                "matched_share_of_reachable", "matched_over_sg", "c_family", "c_floor_share", "c_over_sg")
 
 
 def _design_key(rec: dict[str, Any]) -> tuple[Any, ...]:
     j = rec["job"]
-    return tuple(v for k, v in sorted(j.items()) if k not in ("mode", "target_share", "time_budget_s", "speed_plan"))
+    return tuple(v for k, v in sorted(j.items()) if k not in ("mode", "target_share", "time_budget_s", "speed_plan", "profile_chooser"))
 
 
 def mode_comparison(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -232,7 +266,9 @@ def mode_comparison(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     speed is the fastest tried by the twin's tuning whose share of reachable fruit is at least
     the share stop-and-go reached on the row (the tuning's runs are of the whole row when the
     planner's model is the row: ``model_is_row``); ``c_*`` is the twin's run at its own target.
-    Empty ``matched_*`` when no tried speed reaches that share.
+    Empty ``matched_*`` when no tried speed reaches that share. ``c_over_sg``: the twin's own run
+    over stop-and-go, where its share is at least stop-and-go's (a speed profile of chooser 2 is
+    planned for that share on the model: ``c_floor_share``); ``c_family`` the chosen profile's kind.
     """
     cont = {_design_key(r): r for r in records if r["job"]["mode"] == "continuous" and "metrics" in r}
     rows = []
@@ -251,7 +287,10 @@ def mode_comparison(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
                      "matched_speed_mps": best["speed_mps"] if best else "",
                      "matched_fruit_per_s": best["fruit_per_s"] if best else "",
                      "matched_share_of_reachable": best["share_of_reachable"] if best else "",
-                     "matched_over_sg": best["fruit_per_s"] / sg["fruit_per_s"] if best and sg["fruit_per_s"] > 0 else ""})
+                     "matched_over_sg": best["fruit_per_s"] / sg["fruit_per_s"] if best and sg["fruit_per_s"] > 0 else "",
+                     "c_family": twin["rule"].get("family", ""), "c_floor_share": twin["rule"].get("floor_share", ""),
+                     "c_over_sg": c["fruit_per_s"] / sg["fruit_per_s"]
+                     if sg["fruit_per_s"] > 0 and c["share_of_reachable"] >= sg["share_of_reachable"] - 1e-12 else ""})
     return rows
 
 

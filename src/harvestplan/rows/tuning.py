@@ -22,7 +22,6 @@ from harvestplan.robot.description import Robot
 from harvestplan.rows.result import RowResult
 from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
 from harvestplan.scene.row import Row
-from harvestplan.sim.platform_profile import SpeedProfile
 
 STEP_FRACTIONS = (1.0, 0.5)
 CAP_FRACTIONS = (0.6, 0.8, 0.9)
@@ -121,7 +120,9 @@ class SpeedCandidate:
     fruit_per_s: float
     share_of_reachable: float
     slowest_mps: float = -1.0  # a profile's slowest segment (-1: the speed itself); the walk stops at the cap
-    scale: float = 1.0  # a profile's pace scale
+    scale: float = 1.0  # a profile's pace scale (larger: faster)
+    family: str = "speed"  # one speed, or a profile family of rows/profiles.py ("pace", "dwell")
+    crawl_fraction: float = -1.0  # a dwell profile's creep over each stop's step (-1: not a dwell profile)
 
     def __post_init__(self) -> None:
         if self.slowest_mps < 0:
@@ -133,18 +134,6 @@ class SpeedTuning:
     """The chosen continuous speed and every candidate tried (ascending speed)."""
 
     speed_mps: float
-    lead_m: float
-    target_share: float
-    segment_m: float
-    candidates: tuple[SpeedCandidate, ...]
-
-
-@dataclass(frozen=True)
-class ProfileTuning:
-    """The chosen speed profile, its pace scale, and every scale tried (``speed_mps``: the run's mean speed)."""
-
-    profile: SpeedProfile
-    scale: float
     lead_m: float
     target_share: float
     segment_m: float
@@ -200,8 +189,14 @@ def _speed_setup(robot: Robot, row: Row, target_share: float, segment_m: float |
     return seg, lead_fraction * (x_hi - x_lo), cap
 
 
-def _walk(trial: Callable[[int], SpeedCandidate], target_share: float, cap: float) -> list[SpeedCandidate]:
-    """Walk grid steps ``k`` (faster for larger k) from 0 as :func:`choose_speed` says; candidates by ascending speed."""
+def _walk(trial: Callable[[int], SpeedCandidate], target_share: float, cap: float,
+          shares: tuple[float, float] = CURVE_SHARES, max_walk: int = MAX_WALK) -> list[SpeedCandidate]:
+    """Walk grid steps ``k`` (faster for larger k) from 0 as :func:`choose_speed` says; candidates by ascending speed.
+
+    Faster until the share falls below ``min(shares[0], target)`` and slower until it reaches
+    ``max(shares[1], target)``, at most ``max_walk`` steps beyond the target each way
+    (``shares == (target, target)``: the two candidates that bracket the target).
+    """
     tried: dict[int, SpeedCandidate] = {}
 
     def at(k: int) -> SpeedCandidate:
@@ -209,85 +204,16 @@ def _walk(trial: Callable[[int], SpeedCandidate], target_share: float, cap: floa
             tried[k] = trial(k)
         return tried[k]
 
-    lo_share, hi_share = min(CURVE_SHARES[0], target_share), max(CURVE_SHARES[1], target_share)
+    lo_share, hi_share = min(shares[0], target_share), max(shares[1], target_share)
     k, walked = 0, 0
-    while at(k).share_of_reachable >= lo_share and walked < MAX_WALK and tried[k].slowest_mps < cap and k < MAX_STEPS:
+    while at(k).share_of_reachable >= lo_share and walked < max_walk and tried[k].slowest_mps < cap and k < MAX_STEPS:
         k += 1
         walked += 1 if tried[k - 1].share_of_reachable < target_share else 0
     k, walked = 0, 0
-    while at(k).share_of_reachable < hi_share and walked < MAX_WALK and k > -MAX_STEPS:
+    while at(k).share_of_reachable < hi_share and walked < max_walk and k > -MAX_STEPS:
         k -= 1
         walked += 1 if tried[k + 1].share_of_reachable >= target_share else 0
     return [tried[k] for k in sorted(tried)]
-
-
-PACE_STEP_FRACTION = 0.25  # a speed profile changes speed every quarter window of travel
-
-
-def work_profile(robot: Robot, row: Row, planner: Planner, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """The row's work along it: ``(platform_x_m [S], pace_s_per_m [S])`` at each stop of an uncapped stop-and-go run.
-
-    Every window of the planner's model of the row is planned and run standing still
-    (:func:`run_stop_and_go`, whole windows, no dwell cap); a window that took ``T`` seconds
-    to clear asks for a pace of ``T / W`` seconds per metre of platform travel (``W`` the
-    window's length): the time the robot needs for that stretch of row, clumps and their
-    heights included (a clump that only one beam reaches takes longer than its count says).
-    """
-    x_lo, x_hi = window_m(robot)
-    sg = run_stop_and_go(robot, row, planner, AdvanceRule(), seed=seed)
-    x = np.array([s.platform_x_m for s in sg.stops])
-    pace = np.array([s.dwell_s for s in sg.stops]) / (x_hi - x_lo)
-    return x, pace
-
-
-def pace_profile(robot: Robot, stops_x_m: np.ndarray, pace_s_per_m: np.ndarray, scale: float, start_x_m: float,
-                 length_m: float, cap_mps: float) -> SpeedProfile:
-    """The speed profile that drives at ``pace / scale`` (interpolated between stops) from ``start_x_m`` over ``length_m``.
-
-    Segments are :data:`PACE_STEP_FRACTION` of a window long; a stretch with no work (pace 0)
-    and every segment faster than ``cap_mps`` drives at ``cap_mps``; the last speed holds
-    beyond ``length_m``.
-    """
-    x_lo, x_hi = window_m(robot)
-    step = PACE_STEP_FRACTION * (x_hi - x_lo)
-    edges = np.arange(0.0, length_m + step, step)
-    mid = start_x_m + 0.5 * (edges[:-1] + edges[1:])
-    if stops_x_m.size:
-        pace = np.interp(mid, stops_x_m, pace_s_per_m) / scale
-    else:
-        pace = np.zeros(mid.size)
-    speed = np.where(pace > 0, 1.0 / np.maximum(pace, 1e-12), cap_mps)
-    return SpeedProfile.from_pace(edges, np.minimum(speed, cap_mps))
-
-
-def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9, seed: int = 0,
-                   lead_fraction: float = LEAD_FRACTION) -> ProfileTuning:
-    """Pick a continuous speed that varies along ``row``: slow where the work is, fast where there is little.
-
-    The pace (seconds per metre of travel) follows the work the planner's model of the row
-    asks for (:func:`work_profile`), so every stretch of row gets time in proportion to what
-    picking it takes; one scale on that pace is walked on the grid and with the rule of
-    :func:`choose_speed` (scale 1: the platform spends at each stretch what standing there
-    took), and the fastest scale meeting ``target_share`` is kept.
-    """
-    from harvestplan.rows.continuous import run_continuous
-
-    seg, lead_m, cap = _speed_setup(robot, row, target_share, None, lead_fraction)
-    stops_x, pace = work_profile(robot, seg, planner, seed)
-    x_lo, x_hi = window_m(robot)
-    p0 = -x_hi + lead_m  # the platform at time 0 (rows/continuous.py::moving_scene)
-    travel_m = seg.length_m + (x_hi - x_lo) + x_hi - lead_m  # until the window has left the row
-    profiles: dict[int, SpeedProfile] = {}
-
-    def trial(k: int) -> SpeedCandidate:
-        prof = profiles.setdefault(k, pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap))
-        r = run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m)
-        return SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps), SPEED_STEP**k)
-
-    cands = _walk(trial, target_share, cap)
-    best = _best(cands, target_share)
-    k = int(round(np.log(best.scale) / np.log(SPEED_STEP)))
-    return ProfileTuning(profiles[k], best.scale, lead_m, target_share, seg.length_m, tuple(cands))
 
 
 def _best(cands: Sequence[SpeedCandidate], target_share: float) -> SpeedCandidate:

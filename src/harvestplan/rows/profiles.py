@@ -1,0 +1,216 @@
+"""Choosing a platform speed that varies along the row (continuous motion), on the planner's model of the row.
+
+A :class:`~harvestplan.sim.platform_profile.SpeedProfile` is a plan variable: the speed per
+stretch of row (as Zhu and Vougioukas, arXiv 2505.10028, treat the vehicle speed). Every
+candidate is one run of the planner's model of the row in the one simulator
+(:func:`harvestplan.rows.continuous.run_continuous`); two families are tried:
+
+* **pace** (session 4): the pace (seconds per metre of travel) follows the time each window of
+  the model took to clear standing still (one uncapped stop-and-go pass, :func:`work_profile`),
+  interpolated between windows and changed every quarter window (:func:`pace_profile`); one
+  scale on that pace is walked.
+* **dwell** (session 5): the platform follows the plan stop-and-go's own chooser makes for the
+  model (:func:`harvestplan.rows.tuning.choose_rule`, then that rule over the model row): at
+  each of its stops it creeps over ``crawl_fraction`` of the step (at least a millimetre) in
+  that stop's dwell divided by the scale, and drives at the speed cap between stops
+  (:func:`dwell_profile`). At scale 1 and no creep this is stop-and-go's own schedule, driven
+  without stopping: the arms work each window as they would standing there, and they may also
+  pick while the platform creeps and place while it drives on. A scale above 1 shortens every
+  dwell; creeping brings the next window's fruit in while the arms finish the last picks.
+
+The **share floor** is the share of reachable fruit stop-and-go's plan reaches on the model;
+the chosen profile is the fastest candidate whose share reaches ``max(target, floor)`` (the
+highest share when none does), so continuous motion is planned for at least the share
+stop-and-go picks. Both families walk the scale only until the needed share is bracketed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.planners.base import Planner
+from harvestplan.robot.description import Robot
+from harvestplan.rows.result import RowResult, StopRecord
+from harvestplan.rows.tuning import LEAD_FRACTION, SPEED_STEP, SpeedCandidate, _best, _speed_setup, _walk, choose_rule
+from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
+from harvestplan.scene.row import Row
+from harvestplan.sim.platform_profile import SpeedProfile
+
+PACE_STEP_FRACTION = 0.25  # a pace profile changes speed every quarter window of travel
+DWELL_STEP = 1.02  # dwell profiles: neighbouring scales differ by 2 %
+CRAWL_FRACTIONS = (0.0, 0.5)  # dwell profiles: creep over none (1 mm) or half of each stop's step
+CRAWL_MIN_M = 1e-3
+FAMILIES = ("pace", "dwell")
+REFINE = 2  # halvings of the bracket around the needed share, per family
+
+
+@dataclass(frozen=True)
+class ProfileTuning:
+    """The chosen speed profile and every candidate tried (``speed_mps``: a run's mean speed).
+
+    Attributes:
+        profile: The chosen profile.
+        scale: Its scale (larger: faster); ``family`` and ``crawl_fraction`` say which kind.
+        lead_m: Row inside the window at time 0.
+        target_share: The target share of reachable fruit.
+        floor_share: The share stop-and-go's plan reaches on the model (0 when not matched).
+        segment_m: Length of the model row the candidates ran.
+        candidates: Every candidate (per family and creep, by ascending scale).
+        family: ``pace`` or ``dwell``.
+        crawl_fraction: A dwell profile's creep (-1 for a pace profile).
+        result: The chosen candidate's run on the model (the run of the row itself when the
+            model is the row).
+    """
+
+    profile: SpeedProfile
+    scale: float
+    lead_m: float
+    target_share: float
+    floor_share: float
+    segment_m: float
+    candidates: tuple[SpeedCandidate, ...]
+    family: str
+    crawl_fraction: float
+    result: RowResult
+
+
+def work_profile(robot: Robot, row: Row, planner: Planner, seed: int = 0,
+                 uncapped: RowResult | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The row's work along it: ``(platform_x_m [S], pace_s_per_m [S])`` at each stop of an uncapped stop-and-go run.
+
+    Every window of the planner's model of the row is planned and run standing still
+    (:func:`run_stop_and_go`, whole windows, no dwell cap; or ``uncapped``, that run done
+    already); a window that took ``T`` seconds to clear asks for a pace of ``T / W`` seconds
+    per metre of platform travel (``W`` the window's length): the time the robot needs for that
+    stretch of row, clumps and their heights included.
+    """
+    x_lo, x_hi = window_m(robot)
+    sg = uncapped if uncapped is not None else run_stop_and_go(robot, row, planner, AdvanceRule(), seed=seed)
+    x = np.array([s.platform_x_m for s in sg.stops])
+    pace = np.array([s.dwell_s for s in sg.stops]) / (x_hi - x_lo)
+    return x, pace
+
+
+def pace_profile(robot: Robot, stops_x_m: np.ndarray, pace_s_per_m: np.ndarray, scale: float, start_x_m: float,
+                 length_m: float, cap_mps: float) -> SpeedProfile:
+    """The speed profile that drives at ``pace / scale`` (interpolated between stops) from ``start_x_m`` over ``length_m``.
+
+    Segments are :data:`PACE_STEP_FRACTION` of a window long; a stretch with no work (pace 0)
+    and every segment faster than ``cap_mps`` drives at ``cap_mps``; the last speed holds
+    beyond ``length_m``.
+    """
+    x_lo, x_hi = window_m(robot)
+    step = PACE_STEP_FRACTION * (x_hi - x_lo)
+    edges = np.arange(0.0, length_m + step, step)
+    mid = start_x_m + 0.5 * (edges[:-1] + edges[1:])
+    if stops_x_m.size:
+        pace = np.interp(mid, stops_x_m, pace_s_per_m) / scale
+    else:
+        pace = np.zeros(mid.size)
+    speed = np.where(pace > 0, 1.0 / np.maximum(pace, 1e-12), cap_mps)
+    return SpeedProfile.from_pace(edges, np.minimum(speed, cap_mps))
+
+
+def dwell_profile(stops: Sequence[StopRecord], scale: float, crawl_m: float, start_x_m: float, length_m: float,
+                  cap_mps: float) -> SpeedProfile:
+    """Stop-and-go's ``stops`` driven without stopping: creep ``crawl_m`` at each stop in its dwell / ``scale``.
+
+    From ``start_x_m`` the platform drives at ``cap_mps`` to each stop's position, creeps
+    ``crawl_m`` there at ``crawl_m * scale / dwell_s`` (at most ``cap_mps``), and drives on;
+    after the last stop at ``cap_mps`` to ``length_m`` of travel (and beyond).
+    """
+    edges, speeds = [0.0], []
+    for s in stops:
+        a = s.platform_x_m - start_x_m
+        if a > edges[-1] + 1e-9:
+            edges.append(a)
+            speeds.append(cap_mps)
+        edges.append(max(a, edges[-1]) + crawl_m)
+        speeds.append(min(cap_mps, crawl_m * scale / s.dwell_s) if s.dwell_s > 0 else cap_mps)
+    if length_m > edges[-1] + 1e-9 or not speeds:
+        edges.append(max(length_m, edges[-1] + crawl_m))
+        speeds.append(cap_mps)
+    return SpeedProfile.from_pace(np.array(edges), np.array(speeds))
+
+
+def _family_walk(make: Callable[[float], SpeedProfile], run: Callable[[SpeedProfile], RowResult], step: float,
+                 need: float, cap: float, family: str, crawl: float,
+                 store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]]) -> list[SpeedCandidate]:
+    """Walk one family's scale on the grid ``step**k`` until ``need`` is bracketed (tuning.py::_walk), then
+    halve the bracket :data:`REFINE` times (the fastest scale meeting ``need`` to ``step**(1/2**REFINE)``)."""
+    tried: dict[float, SpeedCandidate] = {}
+
+    def trial(k: float) -> SpeedCandidate:
+        prof = make(k)
+        r = run(prof)
+        store[(family, crawl, step**k)] = (prof, r)
+        tried[k] = SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps),
+                                  step**k, family, crawl)
+        return tried[k]
+
+    _walk(trial, need, cap, shares=(need, need), max_walk=1)
+    for _ in range(REFINE):
+        ok = [k for k, c in tried.items() if c.share_of_reachable >= need - 1e-12]
+        short = [k for k, c in tried.items() if c.share_of_reachable < need - 1e-12 and (not ok or k > max(ok))]
+        if not ok or not short:
+            break
+        trial(0.5 * (max(ok) + min(short)))
+    return [tried[k] for k in sorted(tried)]
+
+
+def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9, seed: int = 0,
+                   lead_fraction: float = LEAD_FRACTION, match_stop_and_go: bool = True,
+                   families: Sequence[str] = FAMILIES, crawl_fractions: Sequence[float] = CRAWL_FRACTIONS) -> ProfileTuning:
+    """Pick a continuous speed that varies along ``row`` (see the module docstring).
+
+    Args:
+        robot: The design.
+        row: The row as the planner knows it (pass ``row.public()``).
+        planner: An online planner (decides every pick).
+        target_share: Share of reachable fruit that must be picked.
+        seed: Seed of the planner runs.
+        lead_fraction: Share of the window over the row at time 0.
+        match_stop_and_go: Raise the needed share to what stop-and-go's plan reaches on the model.
+        families: Candidate families tried (:data:`FAMILIES`); ``dwell`` needs nothing more,
+            ``pace`` one uncapped stop-and-go pass of the model (shared with the floor when
+            stop-and-go's rule is uncapped).
+        crawl_fractions: Creeps tried for the dwell family.
+    """
+    from harvestplan.rows.continuous import run_continuous
+
+    seg, lead_m, cap = _speed_setup(robot, row, target_share, None, lead_fraction)
+    if not families or any(f not in FAMILIES for f in families):
+        raise HarvestPlanError(f"profile families must be some of {list(FAMILIES)}, got {list(families)}")
+    x_lo, x_hi = window_m(robot)
+    p0 = -x_hi + lead_m  # the platform at time 0 (rows/continuous.py::moving_scene)
+    travel_m = seg.length_m + (x_hi - x_lo) + x_hi - lead_m  # until the window has left the row
+    sg_rule = choose_rule(robot, seg, planner, target_share=target_share, seed=seed).rule
+    sg = run_stop_and_go(robot, seg, planner, sg_rule, seed=seed) if match_stop_and_go or "dwell" in families else None
+    floor = sg.share_of_reachable if match_stop_and_go and sg is not None else 0.0
+    need = max(target_share, floor)
+    store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]] = {}
+
+    def run(prof: SpeedProfile) -> RowResult:
+        return run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m)
+
+    cands: list[SpeedCandidate] = []
+    if "dwell" in families:
+        assert sg is not None
+        step_m = sg_rule.step_fraction * (x_hi - x_lo)
+        for f in crawl_fractions:
+            crawl = max(CRAWL_MIN_M, f * step_m)
+            cands += _family_walk(lambda k, c=crawl: dwell_profile(sg.stops, DWELL_STEP**k, c, p0, travel_m, cap), run,
+                                  DWELL_STEP, need, cap, "dwell", float(f), store)
+    if "pace" in families:
+        uncapped = sg if sg is not None and sg_rule == AdvanceRule() else None
+        stops_x, pace = work_profile(robot, seg, planner, seed, uncapped)
+        cands += _family_walk(lambda k: pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap), run,
+                              SPEED_STEP, need, cap, "pace", -1.0, store)
+    best = _best(cands, need)
+    prof, res = store[(best.family, best.crawl_fraction, best.scale)]
+    return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, tuple(cands), best.family,
+                         best.crawl_fraction, res)
