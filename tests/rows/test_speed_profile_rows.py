@@ -9,7 +9,9 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.experiments.rows import RowJob, SweepGrid
 from harvestplan.planners.registry import get_planner
 from harvestplan.rows.continuous import moving_scene, run_continuous
-from harvestplan.rows.profiles import choose_profile, pace_profile, work_profile
+from harvestplan.rows.profiles import choose_profile, dwell_profile, pace_profile, work_profile
+from harvestplan.rows.tuning import choose_rule
+from harvestplan.rows.windows import run_stop_and_go
 from harvestplan.scene.row import orchard_row
 from harvestplan.sim.platform_profile import SpeedProfile
 
@@ -48,14 +50,49 @@ def test_pace_follows_the_work(paper, row):
     assert slow.speeds_mps[0] > 0 and (i == j or 1.0 / pace[i] < 1.0 / pace[j])
 
 
-def test_choose_profile_meets_the_target_on_the_model(paper, row):
-    """The chosen scale is the fastest candidate meeting the target; candidates are ordered and bracket it."""
-    pt = choose_profile(paper, row.public(), get_planner("nearest"), target_share=0.8)
-    ok = [c for c in pt.candidates if c.share_of_reachable >= 0.8]
-    assert ok and pt.scale == max(ok, key=lambda c: c.fruit_per_s).scale
-    scales = [c.scale for c in pt.candidates]
-    assert scales == sorted(scales)
+def test_choose_profile_meets_stop_and_gos_share_on_the_model(paper, row):
+    """The chosen profile is the fastest candidate reaching max(target, stop-and-go's share on the model)."""
+    planner = get_planner("greedy")
+    pt = choose_profile(paper, row.public(), planner, target_share=0.8)
+    sg = run_stop_and_go(paper, row.public(), planner, choose_rule(paper, row.public(), planner, target_share=0.8).rule)
+    assert pt.floor_share == sg.share_of_reachable
+    need = max(0.8, pt.floor_share)
+    ok = [c for c in pt.candidates if c.share_of_reachable >= need]
+    assert ok and pt.result.fruit_per_s == max(c.fruit_per_s for c in ok)
+    assert pt.result.share_of_reachable >= need and {c.family for c in pt.candidates} == {"pace", "dwell"}
+    for fam in {(c.family, c.crawl_fraction) for c in pt.candidates}:
+        scales = [c.scale for c in pt.candidates if (c.family, c.crawl_fraction) == fam]
+        assert scales == sorted(scales)
     assert pt.profile.max_speed_mps < paper.axis_x.v_max_mps
+
+
+def test_dwell_profile_creeps_at_each_stop_for_its_dwell(paper, row):
+    """A dwell profile at scale 1 is at each stop's position for that stop's dwell, and drives at the cap between."""
+    sg = run_stop_and_go(paper, row.public(), get_planner("greedy"))
+    prof = dwell_profile(sg.stops, 1.0, 1e-3, -0.6, 6.0, 0.2)
+    start = np.asarray(prof.start_s)
+    for s in sg.stops:
+        t0 = float(prof.time_at_s(s.platform_x_m + 0.6))
+        t1 = float(prof.time_at_s(s.platform_x_m + 0.6 + 1e-3))
+        assert t1 - t0 == pytest.approx(s.dwell_s, rel=1e-9) and np.any(np.isclose(start, t0))
+    assert max(prof.speeds_mps) == 0.2 and min(prof.speeds_mps) < 1e-3 / sg.stops[0].dwell_s * 1.001
+    faster = dwell_profile(sg.stops, 2.0, 1e-3, -0.6, 6.0, 0.2)
+    assert float(faster.time_at_s(6.0)) < float(prof.time_at_s(6.0))
+
+
+def test_row_result_carries_the_real_platform_path(paper, row):
+    """A profile run records the platform's position at every speed change; the row plot draws that path."""
+    from harvestplan.rows.plot import plot_row
+
+    prof = SpeedProfile.from_pace(np.array([0.0, 1.0, 10.0]), np.array([0.02, 0.005]))
+    res = run_continuous(paper, row, get_planner("greedy"), prof, lead_m=0.6)
+    path = res.platform_path
+    assert path[0].tolist() == [0.0, -0.6] and path[-1, 0] == res.total_time_s
+    assert np.allclose(path[:, 1], -0.6 + prof.travel_m(path[:, 0]))
+    assert path[1, 0] == pytest.approx(50.0) and path[1, 1] == pytest.approx(0.4)
+    fig = plot_row(res, row)
+    line = fig.axes[1].lines[0]
+    assert np.allclose(line.get_xdata(), path[:, 1]) and np.allclose(line.get_ydata(), path[:, 0])
 
 
 def test_speed_plan_keys_and_checks():

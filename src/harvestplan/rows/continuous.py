@@ -89,4 +89,13 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | 
         rule.update(profile_min_mps=min(speed_mps.speeds_mps), profile_max_mps=speed_mps.max_speed_mps)
     return RowResult("continuous", planner.name, rule, row.num_fruits, reachable,
                      int(picked.sum()), dropped, res.attempts, res.makespan_s, res.makespan_s,
-                     tuple(float(b) for b in res.arm_busy_s), res.planning_time_s, (), row.scene.positions_m[picked, 0].copy())
+                     tuple(float(b) for b in res.arm_busy_s), res.planning_time_s, (), row.scene.positions_m[picked, 0].copy(),
+                     platform_path(speed_mps, p0, res.makespan_s))
+
+
+def platform_path(speed_mps: float | SpeedProfile, start_x_m: float, end_s: float) -> np.ndarray:
+    """The platform's world x over ``[0, end_s]``: ``[P, 2]`` rows ``(t_s, x_m)`` at each speed change and at the end."""
+    if isinstance(speed_mps, SpeedProfile):
+        t = np.array([x for x in speed_mps.start_s if x < end_s] + [end_s])
+        return np.column_stack([t, start_x_m + np.asarray(speed_mps.travel_m(t), float)])
+    return np.array([[0.0, start_x_m], [end_s, start_x_m + speed_mps * end_s]])

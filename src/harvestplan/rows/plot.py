@@ -29,7 +29,9 @@ def plot_row(result: RowResult, row: Row, path: str | Path | None = None, title:
     ax1.legend(loc="upper right")
     ax1.set_title(title or result.summary(), fontsize=9)
     xs, ts = [], []
-    if result.mode == "continuous":
+    if result.mode == "continuous" and len(result.platform_path):
+        ts, xs = result.platform_path[:, 0].tolist(), result.platform_path[:, 1].tolist()  # the real path
+    elif result.mode == "continuous":  # a result without its path (older records): the mean speed
         v = result.rule["speed_mps"]
         ts = [0.0, result.total_time_s]
         x0 = result.rule.get("start_x_m", 0.0)
@@ -98,6 +100,19 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
     return fig
 
 
+FAMILY_STYLES = {("pace", -1.0): "-", ("dwell", 0.0): ":", ("dwell", 0.5): "--"}  # speed-profile families (rows/profiles.py)
+FAMILY_LABELS = {("pace", -1.0): "continuous: pace profiles tried", ("dwell", 0.0): "continuous: dwell profiles, 1 mm creep",
+                 ("dwell", 0.5): "continuous: dwell profiles, creep half a step"}
+
+
+def _families(cands: Sequence[dict[str, Any]]) -> dict[tuple[str, float], list[dict[str, Any]]]:
+    """Candidates per (family, creep), each by ascending scale (one speed: by speed)."""
+    out: dict[tuple[str, float], list[dict[str, Any]]] = {}
+    for x in cands:
+        out.setdefault((str(x.get("family", "speed")), float(x.get("crawl_fraction", -1.0))), []).append(x)
+    return {k: sorted(v, key=lambda x: (x.get("scale", 1.0), x["speed_mps"])) for k, v in out.items()}
+
+
 def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None = None, title: str = ""):  # noqa: ANN201
     """Per design, fruit/s against the share of reachable fruit picked: continuous motion's speed walk
     (lines, one per orchard and layout) and stop-and-go's tuned rule (markers), coloured by density.
@@ -127,8 +142,9 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
         for r in (r for r in done if r["job"]["design"] == design):
             c, p = colour(float(r["job"]["fruits_per_m"])), planners.index(str(r["job"]["planner"])) % 4
             if r["job"]["mode"] == "continuous":
-                cs = sorted(r.get("candidates", []), key=lambda x: x["speed_mps"])
-                ax.plot([x["share_of_reachable"] for x in cs], [x["fruit_per_s"] for x in cs], lines[p], color=c, lw=1, alpha=0.8)
+                for fam, cs in _families(r.get("candidates", [])).items():
+                    ax.plot([x["share_of_reachable"] for x in cs], [x["fruit_per_s"] for x in cs],
+                            FAMILY_STYLES.get(fam, lines[p]), color=c, lw=1, alpha=0.8, marker=".", ms=2)
             else:
                 m = r["metrics"]
                 ax.plot(m["share_of_reachable"], m["fruit_per_s"], marks[p], color=c, ms=5, mec="black", mew=0.5)
@@ -142,9 +158,12 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
     for ax in axes[:, 0]:
         ax.set_ylabel("fruit/s", fontsize=8)
     handles = [plt.Line2D([], [], color=colour(d), lw=4, label=f"{d:g} fruit/m") for d in densities]
+    fams = sorted({f for r in done for f in _families(r.get("candidates", [])) if f in FAMILY_STYLES})
+    handles += [plt.Line2D([], [], color="grey", ls=FAMILY_STYLES[f], label=FAMILY_LABELS[f]) for f in fams]
     for i, p in enumerate(planners):
-        handles += [plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds or profile scales tried)"),
-                    plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {p}")]
+        if any(f not in FAMILY_STYLES for r in done for f in _families(r.get("candidates", []))):
+            handles.append(plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds tried)"))
+        handles.append(plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {p}"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), fontsize=7)
     fig.suptitle(title or "fruit/s against share picked: continuous speeds and stop-and-go", fontsize=10)
     fig.tight_layout(rect=(0, 0.6 / (2.9 * rows + 0.6) + 0.02, 1, 1))

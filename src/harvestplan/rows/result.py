@@ -51,6 +51,9 @@ class RowResult:
         planning_time_s: Planner calculation time over all windows.
         stops: Per stop, :class:`StopRecord` (none under continuous motion).
         picked_x_m: World x of every picked fruit (for the plot along the row).
+        platform_path: Continuous motion: the platform's world x over time, ``[P, 2]`` rows of
+            ``(t_s, x_m)`` at every speed change and at the end (linear between them); empty
+            for stop-and-go (its path is the stops).
     """
 
     mode: str
@@ -67,6 +70,7 @@ class RowResult:
     planning_time_s: float
     stops: tuple[StopRecord, ...] = ()
     picked_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    platform_path: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
 
     @property
     def fruit_per_s(self) -> float:
@@ -99,7 +103,7 @@ class RowResult:
 
     def to_dict(self, *, with_stops: bool = True) -> dict[str, Any]:
         """JSON-ready metrics (derived figures included)."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("stops", "picked_x_m")}
+        d = {k: v for k, v in asdict(self).items() if k not in ("stops", "picked_x_m", "platform_path")}
         d.update(fruit_per_s=self.fruit_per_s, share_picked=self.share_picked,
                  share_of_reachable=self.share_of_reachable, arm_utilisation=self.arm_utilisation,
                  num_stops=len(self.stops))

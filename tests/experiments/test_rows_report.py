@@ -1,0 +1,51 @@
+"""The per-pair table of a row sweep, written from its cache (experiments.rows_report)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+
+import pytest
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.experiments.rows import PROFILE_CHOOSER, RowJob
+from harvestplan.experiments.rows_report import BEGIN, END, main, pairs_markdown, write_between_markers
+
+
+def _rec(mode: str, fps: float, share: float, chooser: int = 1, **extra: object) -> dict:
+    plan = {"speed_plan": "profile", "profile_chooser": chooser} if mode == "continuous" else {}
+    job = RowJob("2x2", 30.0, 20.0, 0, mode=mode, **plan)
+    return {"job": asdict(job), "key": job.key, "num_arms": 4, "metrics": {"fruit_per_s": fps, "share_of_reachable": share},
+            "model_is_row": True, **extra}
+
+
+def _records() -> list[dict]:
+    rule = {"speed_mps": 0.005, "profile_min_mps": 1e-6, "profile_max_mps": 0.2, "family": "dwell", "crawl_fraction": 0.0,
+            "scale": 1.02, "floor_share": 0.94, "slow_time_share": 0.97}
+    new = _rec("continuous", 0.26, 0.95, PROFILE_CHOOSER, rule=rule,
+               candidates=[{"speed_mps": 0.005, "fruit_per_s": 0.26, "share_of_reachable": 0.95}])
+    old = _rec("continuous", 0.27, 0.90, 1, rule={"speed_mps": 0.006},
+               candidates=[{"speed_mps": 0.004, "fruit_per_s": 0.24, "share_of_reachable": 0.95}])
+    return [_rec("stop-and-go", 0.25, 0.94, rule={"step_fraction": 1.0, "dwell_cap_s": 120.0}), new, old]
+
+
+def test_pairs_table_reads_the_planned_run_and_chooser_one():
+    """Each pair shows the planned profile's run over stop-and-go, and session 4's match beside it."""
+    text = pairs_markdown(_records())
+    line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
+    assert "dwell, creep 0 step, scale 1.020" in line and "| 1.040 |" in line and line.endswith("| 0.960 |")
+    assert "1 pairs" in text and "mean 1.040" in text and "1 of 1 at least 1.0" in text
+
+
+def test_table_is_written_between_the_markers(tmp_path):
+    """The command writes the table between the page's markers and refuses a page without them."""
+    out = tmp_path / "sweep"
+    out.mkdir()
+    (out / "jobs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in _records()))
+    doc = tmp_path / "rows.md"
+    doc.write_text(f"before\n{BEGIN}\nold table\n{END}\nafter\n")
+    text = main([str(out), "--write", str(doc)])
+    assert doc.read_text() == f"before\n{BEGIN}\n{text}\n{END}\nafter\n"
+    (tmp_path / "bare.md").write_text("no markers\n")
+    with pytest.raises(HarvestPlanError, match="markers"):
+        write_between_markers(tmp_path / "bare.md", text)
