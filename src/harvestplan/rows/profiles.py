@@ -139,18 +139,19 @@ def dwell_profile(stops: Sequence[StopRecord], scale: float, crawl_m: float, sta
 
 def _family_walk(make: Callable[[float], SpeedProfile], run: Callable[[SpeedProfile], RowResult], step: float,
                  need: float, cap: float, family: str, crawl: float,
-                 store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]]) -> list[SpeedCandidate]:
-    """Walk one family's scale on the grid ``step**k`` until ``need`` is bracketed (tuning.py::_walk), then
-    halve the bracket :data:`REFINE` times (the fastest scale meeting ``need`` to ``step**(1/2**REFINE)``)."""
+                 store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]], k0: int = 0) -> list[SpeedCandidate]:
+    """Walk one family's scale on the grid ``step**k`` from ``k0`` until ``need`` is bracketed (tuning.py::_walk),
+    then halve the bracket :data:`REFINE` times (the fastest scale meeting ``need`` to ``step**(1/2**REFINE)``)."""
     tried: dict[float, SpeedCandidate] = {}
 
-    def trial(k: float) -> SpeedCandidate:
+    def trial(j: float) -> SpeedCandidate:
+        k = j + k0
         prof = make(k)
         r = run(prof)
         store[(family, crawl, step**k)] = (prof, r)
-        tried[k] = SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps),
+        tried[j] = SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps),
                                   step**k, family, crawl)
-        return tried[k]
+        return tried[j]
 
     _walk(trial, need, cap, shares=(need, need), max_walk=1)
     for _ in range(REFINE):
@@ -160,6 +161,17 @@ def _family_walk(make: Callable[[float], SpeedProfile], run: Callable[[SpeedProf
             break
         trial(0.5 * (max(ok) + min(short)))
     return [tried[k] for k in sorted(tried)]
+
+
+def _pace_start(uncapped: RowResult, tried: Sequence[SpeedCandidate], need: float) -> int:
+    """The pace walk's first grid step: the scale at which the pace run (about the uncapped pass's time at scale 1)
+    takes as long as the fastest candidate tried so far that reaches ``need`` (0 when none does)."""
+    ok = [c for c in tried if c.share_of_reachable >= need - 1e-12]
+    if not ok or uncapped.total_time_s <= 0:
+        return 0
+    best = max(ok, key=lambda c: c.fruit_per_s)
+    time_s = uncapped.picked / max(best.fruit_per_s, 1e-12) * best.share_of_reachable / max(uncapped.share_of_reachable, 1e-12)
+    return int(round(np.log(uncapped.total_time_s / time_s) / np.log(SPEED_STEP)))
 
 
 def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9, seed: int = 0,
@@ -206,10 +218,11 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
             cands += _family_walk(lambda k, c=crawl: dwell_profile(sg.stops, DWELL_STEP**k, c, p0, travel_m, cap), run,
                                   DWELL_STEP, need, cap, "dwell", float(f), store)
     if "pace" in families:
-        uncapped = sg if sg is not None and sg_rule == AdvanceRule() else None
+        uncapped = sg if sg is not None and sg_rule == AdvanceRule() else run_stop_and_go(robot, seg, planner, seed=seed)
         stops_x, pace = work_profile(robot, seg, planner, seed, uncapped)
+        k0 = _pace_start(uncapped, cands, need)
         cands += _family_walk(lambda k: pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap), run,
-                              SPEED_STEP, need, cap, "pace", -1.0, store)
+                              SPEED_STEP, need, cap, "pace", -1.0, store, k0)
     best = _best(cands, need)
     prof, res = store[(best.family, best.crawl_fraction, best.scale)]
     return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, tuple(cands), best.family,
