@@ -49,3 +49,18 @@ def test_table_is_written_between_the_markers(tmp_path):
     (tmp_path / "bare.md").write_text("no markers\n")
     with pytest.raises(HarvestPlanError, match="markers"):
         write_between_markers(tmp_path / "bare.md", text)
+
+
+def test_main_table_lists_every_stop_and_go_job_with_its_continuous_runs():
+    """The main table has one line per stop-and-go job, the planned profile's run and chooser 1's beside it."""
+    from harvestplan.experiments.rows_report import main_markdown
+
+    recs = _records()
+    for r in recs:
+        r["metrics"].update(share_picked=r["metrics"]["share_of_reachable"], arm_utilisation=0.5)
+        r["job"].update(v_x_mps=0.25, v_y_mps=0.1)
+    (line,) = [x for x in main_markdown(recs).splitlines() if x.startswith("| 2x2")]
+    assert line.startswith("| 2x2 | 4 | 30 | 0 | 0.250 | 94.0 % (94.0 %) | 50 % | 0.260 | 95.0 % (95.0 %) | 50 % | 5.00 |")
+    assert line.endswith("| 0.270, 90.0 % | - |")
+    (line,) = [x for x in main_markdown(recs[:1] + recs[2:]).splitlines() if x.startswith("| 2x2")]
+    assert "not run" in line

@@ -5,7 +5,9 @@
 (speed-profile chooser :data:`~harvestplan.experiments.rows.PROFILE_CHOOSER`, and chooser 1's
 record where the cache still holds it), and prints a Markdown table with a summary line; with
 ``--write`` it replaces the text between ``<!-- pairs:begin -->`` and ``<!-- pairs:end -->``
-in ``DOC`` (atomically), so the page's table is the sweep's output, not typed in.
+in ``DOC`` (atomically), and the main table (:func:`main_markdown`: every design, density and
+layout, both modes) between ``<!-- main:begin -->`` and ``<!-- main:end -->`` where the page has
+them, so the page's tables are the sweep's output, not typed in.
 """
 
 from __future__ import annotations
@@ -23,6 +25,10 @@ from harvestplan.experiments.rows import PROFILE_CHOOSER, SLOW_MPS, mode_compari
 from harvestplan.util.files import atomic_write_text
 
 BEGIN, END = "<!-- pairs:begin -->", "<!-- pairs:end -->"
+MAIN_BEGIN, MAIN_END = "<!-- main:begin -->", "<!-- main:end -->"
+MAIN_HEADER = ("| design | arms | fruit/m | layout | stop-and-go fruit/s | picked (of reachable) | arm util. "
+               "| continuous, planned profile: fruit/s | picked (of reachable) | arm util. | mean speed mm/s "
+               "| chooser 1 (session 4): fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
 HEADER = ("| design | fruit/m | layout | stop-and-go fruit/s | share | rule | continuous: profile | mean mm/s (range) "
           "| time creeping | fruit/s | share | over stop-and-go | chooser 1 (session 4) at that share |")
 
@@ -94,12 +100,43 @@ def pairs_markdown(records: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def write_between_markers(doc: Path, text: str) -> None:
-    """Replace what lies between :data:`BEGIN` and :data:`END` in ``doc`` with ``text`` (atomically)."""
+def _key(rec: dict[str, Any]) -> tuple[str, float, int]:
+    j = rec["job"]
+    return str(j["design"]), float(j["fruits_per_m"]), int(j["layout_seed"])
+
+
+def _share(m: dict[str, Any]) -> str:
+    return f"{100 * m['share_picked']:.1f} % ({100 * m['share_of_reachable']:.1f} %)"
+
+
+def main_markdown(records: list[dict[str, Any]]) -> str:
+    """Every design, density and layout of the main sweep: both modes, and the older continuous runs beside them."""
+    done = [r for r in records if "metrics" in r and r["job"]["v_x_mps"] == 0.25 and r["job"]["v_y_mps"] == 0.1]
+    sg = {_key(r): r for r in done if r["job"]["mode"] == "stop-and-go"}
+    cont = [r for r in done if r["job"]["mode"] == "continuous"]
+    new = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == PROFILE_CHOOSER}
+    old = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == 1}
+    one = {_key(r): r for r in cont if r["job"].get("speed_plan", "constant") == "constant"}
+    lines = [MAIN_HEADER, "|" + "---|" * (MAIN_HEADER.count("|") - 1)]
+    for k in sorted(sg, key=lambda k: (sg[k]["num_arms"], k)):
+        m, c = sg[k]["metrics"], new.get(k)
+        cs = (f"{c['metrics']['fruit_per_s']:.3f} | {_share(c['metrics'])} | {100 * c['metrics']['arm_utilisation']:.0f} % | "
+              f"{1000 * c['rule']['speed_mps']:.2f}") if c else "not run | - | - | -"
+
+        def short(r: dict[str, Any] | None) -> str:
+            return f"{r['metrics']['fruit_per_s']:.3f}, {100 * r['metrics']['share_of_reachable']:.1f} %" if r else "-"
+
+        lines.append(f"| {k[0]} | {sg[k]['num_arms']} | {k[1]:g} | {k[2]} | {m['fruit_per_s']:.3f} | {_share(m)} | "
+                     f"{100 * m['arm_utilisation']:.0f} % | {cs} | {short(old.get(k))} | {short(one.get(k))} |")
+    return "\n".join(lines)
+
+
+def write_between_markers(doc: Path, text: str, begin: str = BEGIN, end: str = END) -> None:
+    """Replace what lies between ``begin`` and ``end`` in ``doc`` with ``text`` (atomically)."""
     old = doc.read_text()
-    if BEGIN not in old or END not in old:
-        raise HarvestPlanError(f"{doc} has no {BEGIN} ... {END} markers; add them where the table goes")
-    new = re.sub(re.escape(BEGIN) + r".*?" + re.escape(END), lambda _: f"{BEGIN}\n{text}\n{END}", old, count=1, flags=re.S)
+    if begin not in old or end not in old:
+        raise HarvestPlanError(f"{doc} has no {begin} ... {end} markers; add them where the table goes")
+    new = re.sub(re.escape(begin) + r".*?" + re.escape(end), lambda _: f"{begin}\n{text}\n{end}", old, count=1, flags=re.S)
     atomic_write_text(doc, new)
 
 
@@ -112,9 +149,12 @@ def main(argv: list[str] | None = None) -> str:
     cache = a.out / "jobs.jsonl"
     if not cache.exists():
         raise SystemExit(f"error: {cache} does not exist; run harvestplan sweep --out {a.out} first")
-    text = pairs_markdown(list(_read_cache(cache).values()))
+    records = list(_read_cache(cache).values())
+    text = pairs_markdown(records)
     if a.write is not None:
         write_between_markers(a.write, text)
+        if MAIN_BEGIN in a.write.read_text():
+            write_between_markers(a.write, main_markdown(records), MAIN_BEGIN, MAIN_END)
     return text
 
 
