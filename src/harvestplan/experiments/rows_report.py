@@ -21,7 +21,7 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.experiments.jobs import _read_cache
-from harvestplan.experiments.rows import PROFILE_CHOOSER, SLOW_MPS, mode_comparison
+from harvestplan.experiments.rows import PROFILE_CHOOSER, mode_comparison
 from harvestplan.util.files import atomic_write_text
 
 BEGIN, END = "<!-- pairs:begin -->", "<!-- pairs:end -->"
@@ -29,8 +29,9 @@ MAIN_BEGIN, MAIN_END = "<!-- main:begin -->", "<!-- main:end -->"
 MAIN_HEADER = ("| design | arms | fruit/m | layout | stop-and-go fruit/s | picked (of reachable) | arm util. "
                "| continuous, planned profile: fruit/s | picked (of reachable) | arm util. | mean speed mm/s "
                "| chooser 1 (session 4): fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
-HEADER = ("| design | fruit/m | layout | stop-and-go fruit/s | share | rule | continuous: profile | mean mm/s (range) "
-          "| time creeping | fruit/s | share | over stop-and-go | chooser 1 (session 4) at that share |")
+HEADER = ("| design | fruit/m | layout | stop-and-go fruit/s | share | rule | planned profile | mean mm/s (range) "
+          "| at top speed: travel, time | fruit/s | share | planned / stop-and-go | best at that share / stop-and-go "
+          "| chooser 1 (session 4) at that share |")
 
 
 def _pair_key(row: dict[str, Any]) -> tuple[str, float, int]:
@@ -57,11 +58,25 @@ def pair_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _ratio(row: dict[str, Any]) -> float | None:
-    """The planned run over stop-and-go at stop-and-go's share (else the matched candidate's; None: no match)."""
-    for key in ("c_over_sg", "matched_over_sg"):
-        if row.get(key) not in ("", None):
-            return float(row[key])
-    return None
+    """The fastest candidate reaching stop-and-go's share over stop-and-go (None: no candidate reaches it)."""
+    return None if row.get("matched_over_sg") in ("", None) else float(row["matched_over_sg"])
+
+
+def _dash(rec: dict[str, Any]) -> str:
+    """Share of the run's travel and time at the top speed (the dashes of a dwell profile)."""
+    prof, j = rec["rule"].get("profile"), rec["job"]
+    if not prof:
+        return "-"
+    total_s = float(rec["metrics"]["total_time_s"])
+    t, v = np.asarray(prof["start_s"]), np.asarray(prof["speeds_mps"])
+    dur = np.clip(np.diff(np.append(t, max(total_s, t[-1]))), 0.0, None)
+    top = v >= 0.999 * min(0.95 * j["v_x_mps"], j["platform_v_mps"])
+    travel = dur * v
+    return f"{100 * travel[top].sum() / max(travel.sum(), 1e-12):.0f} %, {100 * dur[top].sum() / max(dur.sum(), 1e-12):.1f} %"
+
+
+def _fmt(x: float | None, missing: str) -> str:
+    return missing if x is None else (f"**{x:.3f}**" if x < 1.0 else f"{x:.3f}")
 
 
 def _line(r: dict[str, Any]) -> str:
@@ -70,17 +85,15 @@ def _line(r: dict[str, Any]) -> str:
     prof += f", scale {rule['scale']:.3f}"
     step, cap = r["sg_rule"]["step_fraction"], r["sg_rule"]["dwell_cap_s"]
     sgr = f"step {step:g}, " + ("no cap" if cap == float("inf") else f"cap {cap:.0f} s")
-    ratio = _ratio(r)
-    how = "" if r.get("c_over_sg") not in ("", None) else " (candidate)"
+    planned = None if r.get("c_over_sg") in ("", None) else float(r["c_over_sg"])
     old = r["old"]
-    olds = f"{float(old['matched_over_sg']):.3f}" if old and old["matched_over_sg"] != "" else ("none reaches it" if old else "-")
+    olds = _fmt(float(old["matched_over_sg"]), "") if old and old["matched_over_sg"] != "" else ("none reaches it" if old else "-")
     m = tw["metrics"]
     return (f"| {r['design']} | {r['density_per_m']:g} | {r['layout_seed']} | {r['sg_fruit_per_s']:.3f} | "
             f"{100 * r['sg_share_of_reachable']:.1f} % | {sgr} | {prof} | {1000 * rule['speed_mps']:.2f} "
-            f"({1000 * rule['profile_min_mps']:.3g}-{1000 * rule['profile_max_mps']:.3g}) | "
-            f"{100 * rule['slow_time_share']:.0f} % | {m['fruit_per_s']:.3f} | {100 * m['share_of_reachable']:.1f} % | "
-            + (f"**{ratio:.3f}**{how}" if ratio is not None and ratio < 1 else f"{ratio:.3f}{how}" if ratio is not None
-               else "none reaches it") + f" | {olds} |")
+            f"({1000 * rule['profile_min_mps']:.3g}-{1000 * rule['profile_max_mps']:.3g}) | {_dash(tw)} | "
+            f"{m['fruit_per_s']:.3f} | {100 * m['share_of_reachable']:.1f} % | {_fmt(planned, 'share below')} | "
+            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} |")
 
 
 def pairs_markdown(records: list[dict[str, Any]]) -> str:
@@ -95,8 +108,7 @@ def pairs_markdown(records: list[dict[str, Any]]) -> str:
         lines += ["", f"{len(rows)} pairs; continuous over stop-and-go at stop-and-go's share: mean {ratios.mean():.3f}, "
                       f"{ratios.min():.3f}-{ratios.max():.3f}, {int((ratios >= 1.0).sum())} of {ratios.size} at least 1.0"
                       + (f"; where stop-and-go picks at least 95 %: mean {high.mean():.3f} over {high.size} pairs, "
-                         f"min {high.min():.3f}" if high.size else "") + f"; {unmatched} pairs with no candidate at that share. "
-                      f"Time creeping: below {1000 * SLOW_MPS:g} mm/s."]
+                         f"min {high.min():.3f}" if high.size else "") + f"; {unmatched} pairs with no candidate at that share."]
     return "\n".join(lines)
 
 
