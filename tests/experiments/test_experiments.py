@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 
-from harvestplan.experiments.jobs import Job, rewrite_cache, run_job, run_jobs
+import pytest
+
+from harvestplan.experiments.jobs import Job, rewrite_cache, run_job, run_jobs, stale
 from harvestplan.experiments.reproduce import reproduce
 from harvestplan.experiments.suite import SuiteConfig
 
@@ -62,6 +64,28 @@ def test_rewrite_cache_drops_the_chosen_planners(tmp_path):
     assert ran == ["random", "random"]
 
 
+def test_records_say_what_made_them():
+    """A record names the code's version and, for a learned planner, its policy's checksum and step."""
+    pytest.importorskip("torch")
+    from harvestplan.learning.policy_planner import shipped_policy_path
+
+    meta = json.loads(shipped_policy_path().with_suffix(".json").read_text())
+    ppo = run_job(Job("paper", 12, 0, "ppo", 0))["made_by"]
+    assert ppo["policy_weights_sha256"] == meta["weights_sha256"][:16] and ppo["policy_step"] == meta["step"]
+    greedy = run_job(Job("paper", 12, 0, "greedy", 0))["made_by"]
+    assert "harvestplan" in greedy and "policy_weights_sha256" not in greedy
+
+
+def test_a_record_of_another_policy_is_stale():
+    """A cached record is stale when its planner's policy changed (or it predates provenance), never otherwise."""
+    now = {"ppo": {"policy_weights_sha256": "abc", "policy_step": 7}, "greedy": {}}
+    rec = {"job": {"planner": "ppo"}, "made_by": {"commit": "x", "policy_weights_sha256": "abc", "policy_step": 7}}
+    assert not stale(rec, now)
+    assert stale(rec | {"made_by": {"policy_weights_sha256": "old", "policy_step": 7}}, now)
+    assert stale({"job": {"planner": "ppo"}}, now)  # made before records named their policy
+    assert not stale({"job": {"planner": "greedy"}}, now) and not stale({"job": {"planner": "gone"}}, now)
+
+
 def test_tiny_suite_writes_report(tmp_path):
     """A tiny suite writes report.md with the paper's numbers beside ours, CSVs and figures."""
     cfg = SuiteConfig(paper_sizes=(25,), runs=2, rounds=2, paper_planners=("random", "nearest"), extra_planners=(),
@@ -72,6 +96,7 @@ def test_tiny_suite_writes_report(tmp_path):
     text = path.read_text()
     assert "Table 2" in text and "265.20" in text  # the paper's random mean beside ours
     assert "Table 3" in text and "Table 5" in text
+    assert "- made by: " in text and "records)" in text  # the commits (or version) behind the records
     for name in ("table2_static.csv", "table3_dynamic.csv", "beyond_scale.png", "beyond_failure_makespan.png",
                  "beyond_noise.csv", "beyond_many_arm.csv"):
         assert (tmp_path / name).is_file(), name

@@ -18,7 +18,7 @@ def reproduce(
     ray: Annotated[str | None, typer.Option("--ray", help="Run jobs on an existing Ray cluster at this address.")] = None,
     force: Annotated[bool, typer.Option(help="Overwrite an existing report.md in the folder.")] = False,
     rerun: Annotated[list[str] | None, typer.Option(help="Run this planner's jobs again although cached (its code "
-                                                    "or policy changed); repeat for several.")] = None,
+                                                    "changed; a changed policy reruns by itself); repeat for several.")] = None,
     json_out: JsonOption = False,
 ) -> None:
     """Run the reproduction suite and write a Markdown report with the paper's numbers beside ours.

@@ -6,13 +6,19 @@ budget. :func:`run_job` builds the scene and runs the planner in the one simulat
 :func:`run_jobs` runs many jobs over all cores (or on a Ray cluster), appends each finished
 job to a JSON-lines cache so an interrupted sweep resumes where it stopped, and returns the
 results in job order, so identical seeds give identical tables whatever the scheduling.
+
+The planner's code and learned policy are not in the key; each record says what made it
+(``made_by``: version, git commit, the policy's checksum and step), and
+:func:`harvestplan.experiments.reproduce.reproduce` reruns a record whose policy has changed.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import os
+import subprocess
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, fields
@@ -89,7 +95,8 @@ def run_job(job: Job) -> dict[str, Any]:
 
     robot, scene = make_job_scene(job)
     stop = None if job.stop is None else parse_stop(job.stop)
-    out = get_planner(job.planner).solve(robot, scene, seed=job.planner_seed, stop=stop)
+    planner = get_planner(job.planner)
+    out = planner.solve(robot, scene, seed=job.planner_seed, stop=stop)
     from harvestplan.sim.breakdown import concurrent_rp_s, pick_breakdown
     from harvestplan.sim.energy import motion_energy
 
@@ -100,7 +107,42 @@ def run_job(job: Job) -> dict[str, Any]:
             "pick_breakdown": pick_breakdown(tr) if tr is not None else [],
             "energy_motion_wh": motion_energy(tr, out.result.makespan_s) if tr is not None else {},
             "rp_rp_s": concurrent_rp_s(tr) if tr is not None else None, "fitness_s": out.info.get("fitness_s"),
-            "generations": out.info.get("generations")}
+            "generations": out.info.get("generations"), "made_by": made_by(planner)}
+
+
+@functools.lru_cache(maxsize=1)
+def _code_version() -> dict[str, Any]:
+    """harvestplan's version and, in a git checkout, its commit (with ``+dirty`` for local changes)."""
+    from harvestplan._version import __version__
+
+    root = Path(__file__).resolve().parents[3]
+    out: dict[str, Any] = {"harvestplan": __version__}
+    if (root / ".git").exists():
+        try:
+            head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                  text=True, timeout=10, check=True).stdout.strip()
+            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "src"],
+                                   capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+            out["commit"] = head + ("+dirty" if dirty else "")
+        except (OSError, subprocess.SubprocessError):
+            pass  # no git: the version alone
+    return out
+
+
+def made_by(planner: Any) -> dict[str, Any]:
+    """What made a job's result: the code's version and commit, and the planner's :meth:`provenance`."""
+    return {**_code_version(), **planner.provenance()}
+
+
+def stale(rec: dict[str, Any], current: dict[str, dict[str, Any]]) -> bool:
+    """Whether a cached record was made by another policy than its planner has now.
+
+    ``current`` maps planner names to today's :meth:`~harvestplan.planners.base.Planner.provenance`.
+    Code changes are not detected (the record names its commit; ``reproduce --rerun`` reruns them).
+    """
+    now = current.get(rec.get("job", {}).get("planner", ""), {})
+    had = rec.get("made_by") or {}
+    return any(had.get(k) != v for k, v in now.items())
 
 
 def _init_worker() -> None:

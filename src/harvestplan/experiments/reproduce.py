@@ -4,20 +4,24 @@
     reproduce(Path("docs/results"), SuiteConfig.full())
 
 Jobs are cached in ``jobs.jsonl`` inside the folder: run the same command again after an
-interruption and it continues where it stopped.
+interruption and it continues where it stopped. A cached record whose planner's learned policy
+has changed since (its ``made_by``) runs again; the report's header names the commits and
+policies that made its records.
 """
 
 from __future__ import annotations
 
 import platform
 import time
+from collections import Counter
 from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Any
 
 from harvestplan.errors import ConfigError
 from harvestplan.experiments import beyond, report, report_paper
-from harvestplan.experiments.jobs import run_jobs
+from harvestplan.experiments.jobs import run_jobs, stale
 from harvestplan.experiments.suite import SuiteConfig, missing_planners, suite_jobs
 
 
@@ -30,6 +34,28 @@ def _cached_keys(path: Path) -> set[str]:
 def _all_planner_names(cfg: SuiteConfig) -> tuple[str, ...]:
     return (cfg.paper_planners + cfg.extra_planners + cfg.dynamic_planners + cfg.scale_planners + cfg.many_arm_planners
             + cfg.fail_planners + cfg.noise_planners)
+
+
+def _provenance(names: set[str]) -> dict[str, dict[str, Any]]:
+    """Today's :meth:`provenance` of each planner (its policy's identity; {} for most)."""
+    from harvestplan.planners.registry import get_planner
+
+    return {name: get_planner(name).provenance() for name in sorted(names)}
+
+
+def _made_by_line(results: list[dict[str, Any]]) -> str:
+    """Which code made the report's records: commits with their record counts, policies per planner."""
+    made = [r["made_by"] for r in results if r.get("made_by")]
+    commits = Counter(f"commit {m['commit']}" if "commit" in m else f"version {m.get('harvestplan', '?')}" for m in made)
+    old = len(results) - len(made)
+    parts = [", ".join(f"{c} ({n} records)" for c, n in sorted(commits.items()))] if commits else []
+    if old:
+        parts.append(f"{old} records from before records named their commit")
+    pol = sorted({(r["job"]["planner"], (r.get("made_by") or {}).get("policy_step")) for r in results
+                  if (r.get("made_by") or {}).get("policy_weights_sha256")})
+    if pol:
+        parts.append("policies: " + ", ".join(f"{p} at step {s:,}" for p, s in pol if s is not None))
+    return "; ".join(parts) or "-"
 
 
 def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray_address: str | None = None,
@@ -48,9 +74,12 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
     if unknown:
         raise ConfigError(f"--rerun {', '.join(unknown)}: not a planner of this suite; use one of {', '.join(sorted(wanted))}")
     folder.mkdir(parents=True, exist_ok=True)
-    if (folder / "jobs.jsonl").exists():  # today's key format (an old cache is migrated in place), minus ``rerun``
-        rewrite_cache(folder / "jobs.jsonl", lambda r: r["job"]["planner"] in rerun)
     registered = set(usable_planners())
+    current = _provenance(wanted & registered)
+    dropped = 0
+    if (folder / "jobs.jsonl").exists():  # today's key format (an old cache is migrated in place), minus ``rerun``
+        kept, dropped = rewrite_cache(folder / "jobs.jsonl",
+                                      lambda r: r["job"]["planner"] in rerun or stale(r, current))
     sections = suite_jobs(cfg, registered)
     all_jobs = [j for js in sections.values() for j in js]
     cached = _cached_keys(folder / "jobs.jsonl")
@@ -88,7 +117,9 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
         f"- machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
         f"python {platform.python_version()}\n"
         f"- jobs: {len(results)} unique ({len(all_jobs)} across sections, which share some), of which "
-        f"{ran} ran in this invocation ({wall:.0f} s wall); the rest came from the folder's jobs.jsonl cache. "
+        f"{ran} ran in this invocation ({wall:.0f} s wall); the rest came from the folder's jobs.jsonl cache "
+        f"({dropped} cached records were dropped first: their planner's policy changed, or `--rerun`). "
         "Calc times were measured with jobs running in parallel on all cores.\n"
+        f"- made by: {_made_by_line(results)}\n"
     )
     return rep.write(header)

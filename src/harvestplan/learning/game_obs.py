@@ -98,6 +98,12 @@ class PaperMethodPlanner(Planner):
 
     name = "ppo-paper"
 
+    def provenance(self) -> dict[str, Any]:
+        """The policy file's identity (:func:`~harvestplan.learning.policy_planner.policy_provenance`)."""
+        from harvestplan.learning.policy_planner import policy_provenance
+
+        return policy_provenance(self.policy_path, paper_method_policy_path())
+
     def __init__(self, policy: str | Path | None = None, sample: bool = False) -> None:
         from harvestplan.learning.policy_planner import load_policy
 

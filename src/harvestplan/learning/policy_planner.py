@@ -51,6 +51,25 @@ def shipped_policy_path() -> Path:
     return Path(str(resources.files("harvestplan.learning").joinpath("policies", SHIPPED_POLICY)))
 
 
+def policy_provenance(policy: str | Path | None, default: Path | None = None) -> dict[str, Any]:
+    """A policy file's identity for the experiments' job cache: its weights' checksum and step.
+
+    Args:
+        policy: The planner's policy argument (None: ``default``, or the shipped policy).
+        default: The planner's own default policy stem.
+    """
+    import json
+
+    from harvestplan.learning.policy_io import stem_of
+
+    path = (default or shipped_policy_path()) if policy is None else Path(policy)
+    try:
+        meta = json.loads(stem_of(path).with_suffix(".json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {"policy_weights_sha256": None}  # unreadable: the planner itself says why when it runs
+    return {"policy_weights_sha256": str(meta.get("weights_sha256", ""))[:16], "policy_step": int(meta.get("step", 0))}
+
+
 def _module_from_file(pf: PolicyFile, where: str) -> th.nn.Module:
     """The network of a loaded policy file, weights in, in inference mode."""
     from harvestplan.learning.policy_io import load_state_into
@@ -322,6 +341,10 @@ class PPOPlanner(OnlinePlanner):
         """Compile the simulator's kernels and the network's (:func:`warm_network`) before the clock starts."""
         super().warm_up()
         warm_network()
+
+    def provenance(self) -> dict[str, Any]:
+        """The policy file's identity (:func:`policy_provenance`)."""
+        return policy_provenance(self.policy_path)
 
     def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None) -> None:

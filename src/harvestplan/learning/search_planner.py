@@ -37,6 +37,7 @@ from harvestplan.learning.policy_planner import (
     PolicyRunner,
     check_robot,
     load_policy,
+    policy_provenance,
     shipped_policy_path,
     token_limit,
     warm_network,
@@ -108,6 +109,10 @@ class PPOSearchPlanner(StatePlanner):
         """Compile the kernels this planner runs, the policy network's included, before the clock starts."""
         super().warm_up()
         warm_network()
+
+    def provenance(self) -> dict[str, Any]:
+        """The policy file's identity (:func:`policy_provenance`)."""
+        return policy_provenance(self.policy_path)
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),

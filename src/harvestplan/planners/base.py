@@ -89,6 +89,14 @@ class Planner(ABC):
         else:
             warm_up(ALWAYS, *self.warm_ups)
 
+    def provenance(self) -> dict[str, Any]:
+        """What besides the code decides this planner's plans (a learned policy's identity); {} for none.
+
+        The experiments' job cache records it with each result and reruns a cached job when it
+        changed (harvestplan.experiments.jobs).
+        """
+        return {}
+
     @abstractmethod
     def solve(self, robot: Robot, scene: Scene, *, seed: int = 0, stop: StoppingCriterion | None = None) -> PlanResult:
         """Plan for ``scene`` on ``robot`` and report the simulated outcome.
