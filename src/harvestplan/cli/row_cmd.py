@@ -96,6 +96,8 @@ def row(
                 pt = choose_profile(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
             speed = pt.profile  # type: ignore[assignment]
             info["tuning"] = [asdict(c) for c in pt.candidates]
+            info["profile_choice"] = {"family": pt.family, "crawl_fraction": pt.crawl_fraction, "scale": pt.scale,
+                                      "floor_share": pt.floor_share, "target_share": pt.target_share}
         elif target_share is not None:
             with console.status("choosing the platform speed on the planner's model of the row"):
                 sp = choose_speed(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
@@ -127,6 +129,11 @@ def row(
         if mode == "continuous":
             out_console.print(f"platform speed {res.rule['speed_mps']:.4g} m/s" + (
                 f" on average ({res.rule['profile_min_mps']:.4g}-{res.rule['profile_max_mps']:.4g})" if speed_plan == "profile" else ""))
+            if "profile_choice" in info:
+                pc = info["profile_choice"]
+                out_console.print(f"profile: {pc['family']}" + (f", creep {pc['crawl_fraction']:g} step" if pc["family"] == "dwell" else "")
+                                  + f", scale {pc['scale']:.3f}; planned for {100 * max(pc['target_share'], pc['floor_share']):.1f} % "
+                                  f"of reachable (stop-and-go's plan reaches {100 * pc['floor_share']:.1f} % on the model)")
         else:
             out_console.print(f"advance rule: step {res.rule['step_fraction']:g} window, dwell cap {res.rule['dwell_cap_s']:g} s")
         out_console.print(f"written to {out}/ (row_result.json, stops.csv, row.png)")
