@@ -35,7 +35,7 @@ def test_pairs_table_reads_the_planned_run_and_chooser_one():
     """Each pair shows the planned profile's run over stop-and-go, and session 4's match beside it."""
     text = pairs_markdown(_records())
     line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
-    assert "dwell, creep 0 step, scale 1.020" in line and line.endswith("| 1.040 | 1.040 | **0.960** |")
+    assert "dwell, creep 0 step, scale 1.020" in line and line.endswith("| 1.040 | 1.040 | **0.960** |  |")
     assert "| 100 %, 66.7 % |" in line  # the dashes: all the travel in two thirds of the time
     assert "1 pairs" in text and "mean 1.040" in text and "1 of 1 at least 1.0" in text
 

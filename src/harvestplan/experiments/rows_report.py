@@ -31,7 +31,7 @@ MAIN_HEADER = ("| design | arms | fruit/m | layout | stop-and-go fruit/s | picke
                "| chooser 1 (session 4): fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
 HEADER = ("| design | fruit/m | layout | stop-and-go fruit/s | share | rule | planned profile | mean mm/s (range) "
           "| at top speed: travel, time | fruit/s | share | planned / stop-and-go | best at that share / stop-and-go "
-          "| chooser 1 (session 4) at that share |")
+          "| chooser 1 (session 4) at that share | where below 1: stop-and-go's own times, creep 1 mm |")
 
 
 def _pair_key(row: dict[str, Any]) -> tuple[str, float, int]:
@@ -93,7 +93,21 @@ def _line(r: dict[str, Any]) -> str:
             f"{100 * r['sg_share_of_reachable']:.1f} % | {sgr} | {prof} | {1000 * rule['speed_mps']:.2f} "
             f"({1000 * rule['profile_min_mps']:.3g}-{1000 * rule['profile_max_mps']:.3g}) | {_dash(tw)} | "
             f"{m['fruit_per_s']:.3f} | {100 * m['share_of_reachable']:.1f} % | {_fmt(planned, 'share below')} | "
-            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} |")
+            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} | {_why(r)} |")
+
+
+def _why(r: dict[str, Any]) -> str:
+    """Below 1: the dwell profile at scale 1 (stop-and-go's own dwells, 1 mm creep): its share and fruit/s ratio."""
+    ratio = _ratio(r)
+    if ratio is not None and ratio >= 1.0:
+        return ""
+    at1 = [c for c in r["twin"].get("candidates", []) if c.get("family") == "dwell" and c.get("crawl_fraction") == 0.0
+           and abs(c.get("scale", 0.0) - 1.0) < 1e-9]
+    if not at1:
+        return "-"
+    c = at1[0]
+    return (f"{100 * c['share_of_reachable']:.1f} % at {c['fruit_per_s'] / r['sg_fruit_per_s']:.3f}x; "
+            f"{'share short' if c['share_of_reachable'] < r['sg_share_of_reachable'] - 1e-12 else 'slower'}")
 
 
 def pairs_markdown(records: list[dict[str, Any]]) -> str:
