@@ -42,6 +42,10 @@ def test_mode_curves_plot(tmp_path):
 
     cands = [{"speed_mps": 0.004, "fruit_per_s": 0.20, "share_of_reachable": 0.99},
              {"speed_mps": 0.005, "fruit_per_s": 0.24, "share_of_reachable": 0.95}]
-    recs = [_rec("stop-and-go", 0.25, 0.94), _rec("continuous", 0.24, 0.95, rule={"speed_mps": 0.005}, candidates=cands)]
+    sg_cands = [{"step_fraction": 1.0, "dwell_cap_s": 100.0, "fruit_per_s": 0.25, "share_of_reachable": 0.94}]
+    prof = [{**c, "family": f, "crawl_fraction": k, "scale": 1.0 + i / 10} for i, c in enumerate(cands)
+            for f, k in (("pace", -1.0), ("dwell", 0.0))]
+    recs = [_rec("stop-and-go", 0.25, 0.94, candidates=sg_cands),
+            _rec("continuous", 0.24, 0.95, rule={"speed_mps": 0.005}, candidates=cands + prof)]
     plot_mode_curves(recs, tmp_path / "modes.png")
     assert (tmp_path / "modes.png").stat().st_size > 0

@@ -158,10 +158,11 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
     for ax in axes[:, 0]:
         ax.set_ylabel("fruit/s", fontsize=8)
     handles = [plt.Line2D([], [], color=colour(d), lw=4, label=f"{d:g} fruit/m") for d in densities]
-    fams = sorted({f for r in done for f in _families(r.get("candidates", [])) if f in FAMILY_STYLES})
+    cont = [_families(r.get("candidates", [])) for r in done if r["job"]["mode"] == "continuous"]
+    fams = sorted({f for c in cont for f in c if f in FAMILY_STYLES})
     handles += [plt.Line2D([], [], color="grey", ls=FAMILY_STYLES[f], label=FAMILY_LABELS[f]) for f in fams]
     for i, p in enumerate(planners):
-        if any(f not in FAMILY_STYLES for r in done for f in _families(r.get("candidates", []))):
+        if any(f not in FAMILY_STYLES for c in cont for f in c):
             handles.append(plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds tried)"))
         handles.append(plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {p}"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), fontsize=7)
