@@ -26,6 +26,8 @@ stream                      derived from                        used for
 :func:`job_draw_rng`        ``[layout_seed, num_fruits, 99, d]``  that job's failure draw ``d``
 :func:`detections_rng`      ``[seed, 2]``                       a robot scene's late detections
 :func:`noise_rng`           ``[seed, 3]``                       a robot scene's position noise
+:func:`expert_rng`          ``[seed, 31, round, chunk]``        an expert-iteration chunk's tasks
+:func:`validation_rng`      ``[5_000_000 + i, n, 31]``          expert iteration's validation scenes
 ==========================  ==================================  ================================
 
 Planners and the game take their generator from the caller (``solve(seed=...)``,
@@ -47,6 +49,8 @@ JOB_DYNAMICS_SALT = 99
 DEMO_OFFSET = 77
 DAGGER_DEMO_OFFSET = 100
 ENV_COPY_STRIDE = 1000
+EXPERT_SALT = 31
+VALIDATION_FIRST_SEED = 5_000_000
 
 
 def layout_rng(seed: int) -> np.random.Generator:
@@ -132,3 +136,13 @@ def detections_rng(seed: int) -> np.random.Generator:
 def noise_rng(seed: int) -> np.random.Generator:
     """The position noise of an online robot's scene."""
     return np.random.default_rng([seed, NOISE_SALT])
+
+
+def expert_rng(seed: int, round_no: int, chunk: int) -> np.random.Generator:
+    """Robots, scenes and labelled states of one expert-iteration chunk (:mod:`harvestplan.learning.expert`)."""
+    return np.random.default_rng([seed, EXPERT_SALT, round_no, chunk])
+
+
+def validation_rng(i: int, num_fruits: int) -> np.random.Generator:
+    """Expert iteration's validation scene ``i`` of ``num_fruits`` (disjoint from training and bench seeds)."""
+    return np.random.default_rng([VALIDATION_FIRST_SEED + i, num_fruits, EXPERT_SALT])

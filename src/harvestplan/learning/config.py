@@ -35,9 +35,10 @@ from pathlib import Path
 from typing import Any
 
 from harvestplan.errors import ConfigError
+from harvestplan.learning.expert_config import ExpertConfig
 
 STAGE_MODES = ("fixed", "counts", "random", "layouts")
-PRESETS = ("cpu", "paper", "cpu-expert", "paper-method")
+PRESETS = ("cpu", "paper", "cpu-expert", "cpu-pilot", "paper-method")
 OBSERVATIONS = ("features", "game")  # learning/features.py's encoder, or the game env's S_k (Sec. 3.2.1)
 VEC_ENVS = ("dummy", "subproc")
 TRAIN_FAMILIES = ("uniform", "clustered", "clumps", "top-heavy", "branches", "sparse")
@@ -234,7 +235,8 @@ class TrainConfig:
         checkpoint_every_steps: Write a checkpoint every this many env steps.
         init_policy: Start from this policy file's weights ("shipped": the package's policy)
             instead of a fresh network; cloning and PPO then fine-tune it.
-        ppo, net, bc: Sub-configs.
+        ppo, net, bc, expert: Sub-configs (``expert.rounds > 0``: rollout expert iteration,
+            :mod:`harvestplan.learning.expert`, instead of behaviour cloning).
         stages: The curriculum, in order.
     """
 
@@ -255,6 +257,7 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     net: NetConfig = field(default_factory=NetConfig)
     bc: BCConfig = field(default_factory=BCConfig)
+    expert: ExpertConfig = field(default_factory=ExpertConfig)
     stages: tuple[StageConfig, ...] = ()
 
     def __post_init__(self) -> None:
@@ -354,7 +357,24 @@ def _preset_dict(name: str) -> dict[str, Any]:
                     {"name": "families", "mode": "random", "steps": 60_000, "min_fruits": 10, "max_fruits": 50,
                      "families": list(TRAIN_FAMILIES), "p_two_attempts": 0.1},
                 ]}
+    if name == "cpu-pilot":
+        return _cpu_pilot_dict()
     raise ConfigError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
+
+
+def _cpu_pilot_dict() -> dict[str, Any]:
+    """Rollout expert iteration with DAgger from a policy (issue 11, session 5; docs/learning.md).
+
+    The student drives scenes of the training families (10-200 fruits; the paper robot, apple12
+    and random 2-6 beam x 1-2 arm robots); states are labelled by a one-step lookahead whose
+    candidates are completed by greedy and by the student; the labels of all rounds refit the
+    network. No PPO (it never improved on a cloned policy here, docs/learning.md).
+    """
+    return {"preset": "cpu-pilot", "init_policy": "shipped", "eval_scenes": 16,
+            "expert": {"rounds": 4, "episodes": 72, "chunk": 6, "top_k": 3, "label_states": 40, "tie_s": 0.02, "epochs": 3,
+                       "learning_rate": 1e-4, "val_scenes": 2},
+            "stages": [{"name": "families", "mode": "random", "steps": 0, "min_fruits": 10, "max_fruits": 50,
+                        "families": list(TRAIN_FAMILIES)}]}
 
 
 def _paper_method_dict() -> dict[str, Any]:
@@ -392,10 +412,11 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
     train = dict(data.pop("train", {}))
     preset = str(data.get("preset", train.get("preset", "cpu")))
     base = _preset_dict(preset)
-    merged: dict[str, Any] = {k: v for k, v in base.items() if k not in ("ppo", "net", "bc", "stages")}
-    merged.update({k: v for k, v in data.items() if k not in ("ppo", "net", "bc", "stages")})
+    subs = ("ppo", "net", "bc", "expert", "stages")
+    merged: dict[str, Any] = {k: v for k, v in base.items() if k not in subs}
+    merged.update({k: v for k, v in data.items() if k not in subs})
     merged.update(train)
-    top = {f.name for f in fields(TrainConfig)} - {"ppo", "net", "bc", "stages"}
+    top = {f.name for f in fields(TrainConfig)} - set(subs)
     unknown = sorted(set(merged) - top)
     if unknown:
         raise ConfigError(f"unknown training keys {unknown}; known keys are {sorted(top)}")
@@ -403,8 +424,9 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
         ppo = _take(PPOConfig, {**base.get("ppo", {}), **data.get("ppo", {})}, "ppo")
         net = _take(NetConfig, {**base.get("net", {}), **data.get("net", {})}, "net")
         bc = _take(BCConfig, {**base.get("bc", {}), **data.get("bc", {})}, "bc")
+        expert = _take(ExpertConfig, {**base.get("expert", {}), **data.get("expert", {})}, "expert")
         stages = tuple(_take(StageConfig, dict(s), "stages") for s in data.get("stages", base["stages"]))
-        return TrainConfig(**merged, ppo=ppo, net=net, bc=bc, stages=stages)
+        return TrainConfig(**merged, ppo=ppo, net=net, bc=bc, expert=expert, stages=stages)
     except TypeError as exc:
         raise ConfigError(f"bad training config: {exc}") from exc
 

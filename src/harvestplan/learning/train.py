@@ -294,10 +294,14 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         load_optimizer_state(model.policy.optimizer, pf)
         model.num_timesteps = start
         log.info("resumed %s at step %d", last, start)
+        if cfg.expert.rounds:
+            _expert_phase(model, cfg, robot, cb, int(pf.meta.get("expert_round", 0)), max_wall_s)
     else:
         if cfg.init_policy:
             init_from(model, cfg.init_policy, robot)
-        if cfg.bc.teacher:
+        if cfg.expert.rounds:
+            _expert_phase(model, cfg, robot, cb, 0, max_wall_s)
+        elif cfg.bc.teacher:
             try:
                 warm_start(model, cfg, robot, cb)
             except KeyboardInterrupt:  # recorded demonstration chunks are kept; --resume is not possible yet
@@ -322,6 +326,25 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         cb.save("best", with_optimizer=False)
     cb.ledger.mark("final-eval", int(model.num_timesteps))
     return TrainResult(last, out / "checkpoints" / "best", int(model.num_timesteps), res["eval_score"], cb.best_score)
+
+
+def _expert_phase(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback, start_round: int,
+                  max_wall_s: float | None) -> None:
+    """Rollout expert iteration (:mod:`harvestplan.learning.expert`); Ctrl-C, SIGTERM or ``max_wall_s`` stop it resumably."""
+    from harvestplan.learning.expert import run_expert
+
+    t0 = time.perf_counter()
+    prev = _sigterm_as_interrupt()
+    try:
+        run_expert(model, cfg, robot, cb, start_round,
+                   deadline=lambda: max_wall_s is not None and time.perf_counter() - t0 > max_wall_s)
+    except KeyboardInterrupt:
+        cb.ledger.mark("expert-interrupted", 0)
+        log.info("expert iteration stopped; finished chunks and rounds are kept, continue with --resume")
+        raise
+    finally:
+        if prev is not None:
+            signal.signal(signal.SIGTERM, prev)
 
 
 def _sigterm_as_interrupt() -> Any:

@@ -1,0 +1,308 @@
+"""Expert iteration by rollouts: the pilot method as teacher, DAgger aggregation (issue 11).
+
+Each round (``[expert]``, :class:`harvestplan.learning.expert_config.ExpertConfig`):
+
+1. **The student drives.** Scenes of the training families, counts ``min_fruits..max_fruits``
+   (log-uniform), on the paper's robot, ``apple12`` and random robots of 2-6 beams x 1-2 arms;
+   at every decision the student's argmax is executed (DAgger: the labels are for the states
+   the student itself reaches).
+2. **Rollouts label.** On about ``label_states`` of those states per episode, each candidate
+   decision (the student's ``top_k`` and greedy's choice, among the fruits the network sees)
+   is committed on a copy of the simulator and completed twice, by the greedy rule and by the
+   student itself (greedy decoding); its value is the shorter of the two makespans (a one-step
+   lookahead over two base policies, the pilot method). The label is the best candidate; the
+   student's own choice keeps the label unless another candidate is shorter by ``tie_s``.
+   The teacher is the student plus search, so the student can pass it.
+3. **Refit** the same network by cross-entropy on every label of every round so far.
+4. **Validate** on seeded scenes of the training families (25-200 fruits, paper robot and
+   ``apple12``): the mean ``ppo / greedy`` makespan. The round with the lowest is the result.
+
+Timing is the one simulator's (``Simulator.decide`` and the greedy rule's kernels). Labels are
+saved in chunks (``OUT/expert/rNN/partKKK.npz``), the weights after each round as
+``checkpoints/expert_rNN`` and ``last`` (whose ``expert_round`` lets ``--resume`` continue), the
+scores in ``OUT/expert/state.json``. Same seed, same labels.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from harvestplan import seeds
+from harvestplan.learning.expert_config import ExpertConfig
+from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
+from harvestplan.planners.base import run_online
+from harvestplan.planners.greedy import GreedyPlanner, greedy_plan
+from harvestplan.planners.state import PlanningState
+from harvestplan.robot.description import Robot
+from harvestplan.robot.generators import random_robot
+from harvestplan.robot.io import load_robot
+from harvestplan.scene.generators import draw_reachable, make_scene
+from harvestplan.scene.scene import Scene
+from harvestplan.sim.simulator import Simulator
+from harvestplan.util.files import atomic_write_bytes, atomic_write_text
+
+log = logging.getLogger(__name__)
+VAL_SIZES = (25, 50, 100, 200)
+VAL_APPLE12_SIZES = (50, 100)
+_ROBOTS: dict[str, Robot] = {}
+
+
+def _builtin(name: str) -> Robot:
+    if name not in _ROBOTS:
+        _ROBOTS[name] = load_robot(name)
+    return _ROBOTS[name]
+
+
+def draw_task(rng: np.random.Generator, ecfg: ExpertConfig, families: tuple[str, ...]) -> tuple[Robot, Scene]:
+    """One episode's robot and static scene (see the module docstring)."""
+    u = rng.random()
+    if u < ecfg.paper_share:
+        robot = _builtin("paper")
+    elif u < ecfg.paper_share + ecfg.apple12_share:
+        robot = _builtin("apple12")
+    else:
+        robot = random_robot(rng, max_arms=2)
+    lo, hi = math.log(ecfg.min_fruits), math.log(ecfg.max_fruits + 1)
+    n = min(max(int(math.exp(rng.uniform(lo, hi))), ecfg.min_fruits), ecfg.max_fruits)
+    kind = families[int(rng.integers(len(families)))]
+    return robot, draw_reachable(robot, lambda: make_scene(robot, n, rng, kind))
+
+
+def student_view(runner: PolicyRunner, sim: Simulator, observed_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(obs [D], mask [n_max*M], rows)``: the flat training observation of what the network sees now.
+
+    ``rows`` are the scene's fruits in the order of the observation's token slots (at most
+    ``n_max``: the planner's token limit); the other slots are padding.
+    """
+    n = sim.num_fruits
+    enc = runner.encoder(n)
+    tok, glob = enc.encode_parts(sim, observed_m)
+    rows = runner._rows(tok, n, enc.layout.num_groups)
+    lay = runner._layout
+    flat = np.zeros((lay.n_max, lay.fruit_feat), dtype=np.float32)
+    flat[: len(rows)] = tok[rows]
+    m = sim.available_mask()
+    mask = np.zeros((lay.n_max, runner.M), dtype=bool)
+    mask[: len(rows), : m.shape[1]] = m[rows]
+    return np.concatenate([flat.ravel(), glob.astype(np.float32)]), mask.ravel(), rows
+
+
+def completion_values(runner: PolicyRunner, sim: Simulator, public: Scene, cands: list[tuple[int, int]]) -> np.ndarray:
+    """Makespan after each candidate decision, completed by greedy and by the student: the shorter, ``[len(cands)]``."""
+    sims = []
+    for f, a in cands:
+        s = sim.copy(record_trace=False)
+        s.decide(f, a)
+        sims.append(s)
+    greedy_v = np.array([s.makespan_s if s.done else greedy_plan(PlanningState.from_simulator(s, public))[3]
+                         for s in sims])
+    live = [i for i, s in enumerate(sims) if not s.done]
+    no_sample = np.zeros(len(sims), dtype=bool)
+    while live:
+        for i, (f, a) in zip(live, runner.choose([sims[i] for i in live], public.observed_m, no_sample[live], None)):
+            sims[i].decide(f, a)
+        live = [i for i in live if not sims[i].done]
+    student_v = np.array([s.makespan_s + 1e3 * s.result().remaining for s in sims])
+    return np.minimum(greedy_v, student_v)
+
+
+def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: ExpertConfig,
+                  rng: np.random.Generator) -> dict[str, Any]:
+    """Drive one episode with the student, labelling some states by rollouts; the samples and statistics."""
+    sim = Simulator(robot, scene, record_trace=False)
+    public = scene.public()
+    greedy, M = GreedyPlanner(), runner.M
+    p_label = min(1.0, ecfg.label_states / max(scene.num_fruits, 1))
+    obs, masks, labels, changed, gain_s = [], [], [], 0, 0.0
+    while not sim.done:
+        lg = runner.logits([sim], public.observed_m)[0]
+        top = int(np.argmax(lg))
+        if rng.random() < p_label:
+            order = [int(a) for a in np.argsort(-lg, kind="stable")[: ecfg.top_k] if np.isfinite(lg[a])]
+            gf, ga = greedy.decide(sim, public, rng)
+            g_act = int(gf) * M + int(ga)
+            if np.isfinite(lg[g_act]) and g_act not in order:
+                order.append(g_act)
+            vals = completion_values(runner, sim, public, [divmod(a, M) for a in order])
+            best = int(np.argmin(vals))
+            label = order[best] if vals[best] < vals[0] - ecfg.tie_s else top
+            o, m, rows = student_view(runner, sim, public.observed_m)
+            f, a = divmod(label, M)
+            labels.append(int(np.flatnonzero(rows == f)[0]) * M + a)
+            obs.append(o)
+            masks.append(m)
+            changed += label != top
+            gain_s += float(vals[0] - vals[best])
+        sim.decide(*divmod(top, M))
+    return {"obs": obs, "masks": masks, "labels": labels, "changed": changed, "gain_s": gain_s,
+            "makespan_s": sim.makespan_s}
+
+
+def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, ...], rng: np.random.Generator,
+                 episodes: int, dim: tuple[int, int]) -> dict[str, np.ndarray]:
+    """Label ``episodes`` student episodes; arrays ready for :func:`save_chunk`."""
+    obs, masks, labels, changed, gain = [], [], [], 0, 0.0
+    for _ in range(episodes):
+        robot, scene = draw_task(rng, ecfg, families)
+        r = PolicyRunner(runner.policy, runner.meta, robot, max_tokens=runner.n_max)
+        ep = pilot_episode(r, robot, scene, ecfg, rng)
+        obs += ep["obs"]
+        masks += ep["masks"]
+        labels += ep["labels"]
+        changed += ep["changed"]
+        gain += ep["gain_s"]
+    return {"obs": np.asarray(obs, np.float32).reshape(-1, dim[0]), "masks": np.asarray(masks, bool).reshape(-1, dim[1]),
+            "labels": np.asarray(labels, np.int64), "changed": np.int64(changed), "gain_s": np.float64(gain)}
+
+
+def save_chunk(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Write a chunk of labels as a compressed ``.npz`` (atomically; read back without pickle)."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_chunks(paths: list[Path]) -> dict[str, np.ndarray]:
+    """Concatenate saved chunks (``allow_pickle=False``)."""
+    parts = []
+    for p in paths:
+        with np.load(p, allow_pickle=False) as z:
+            parts.append({k: z[k] for k in ("obs", "masks", "labels")})
+    return {k: np.concatenate([p[k] for p in parts]) for k in ("obs", "masks", "labels")}
+
+
+def _changed(path: Path) -> int:
+    with np.load(path, allow_pickle=False) as z:
+        return int(z["changed"])
+
+
+def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int) -> dict[str, float]:
+    """Cross-entropy of the policy's masked logits on the labels (its own Adam); final-epoch metrics."""
+    from harvestplan.learning.bc import _forward
+
+    gen = th.Generator().manual_seed(seed)
+    opt = th.optim.Adam(policy.parameters(), lr=ecfg.learning_rate)
+    obs, masks, acts = (th.as_tensor(data[k]) for k in ("obs", "masks", "labels"))
+    n = len(acts)
+    policy.set_training_mode(True)
+    stats: dict[str, float] = {}
+    for epoch in range(ecfg.epochs):
+        perm = th.randperm(n, generator=gen)
+        tot_nll = tot_acc = 0.0
+        for i in range(0, n, ecfg.batch_size):
+            idx = perm[i:i + ecfg.batch_size]
+            _, logits = _forward(policy, obs[idx], masks[idx])
+            nll = -th.log_softmax(logits, dim=1).gather(1, acts[idx, None]).mean()
+            opt.zero_grad()
+            nll.backward()
+            th.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+            opt.step()
+            tot_nll += float(nll.detach()) * len(idx)
+            tot_acc += float((logits.detach().argmax(dim=1) == acts[idx]).float().sum())
+        stats = {"nll": tot_nll / n, "accuracy": tot_acc / n, "epoch": epoch + 1}
+        log.info("expert fit epoch %d: nll %.3f, accuracy %.3f (%d labels)", epoch + 1, stats["nll"], stats["accuracy"], n)
+    policy.set_training_mode(False)
+    return stats
+
+
+def validation_tasks(families: tuple[str, ...], ecfg: ExpertConfig) -> list[tuple[str, Robot, Scene]]:
+    """Seeded validation scenes of the training families (never the benchmark's held-out ones or seeds)."""
+    out = []
+    for name, sizes in (("paper", VAL_SIZES), ("apple12", VAL_APPLE12_SIZES)):
+        robot = _builtin(name)
+        for n in sizes:
+            for fam in families:
+                for i in range(ecfg.val_scenes):
+                    rng = seeds.validation_rng(i, n)
+                    out.append((f"{name}/{fam}/{n}/{i}", robot, make_scene(robot, n, rng, fam)))
+    return out
+
+
+def validate(policy: th.nn.Module, meta: dict[str, Any], tasks: list[tuple[str, Robot, Scene]],
+             greedy_s: dict[str, float]) -> float:
+    """Mean ``ppo / greedy`` makespan over the tasks (greedy's makespans cached in ``greedy_s``)."""
+    ratios = []
+    for key, robot, scene in tasks:
+        if key not in greedy_s:
+            greedy_s[key] = run_online(GreedyPlanner(), robot, scene, seed=0).result.makespan_s
+        runner = PolicyRunner(policy, meta, robot, max_tokens=int(meta["layout"]["n_max"]))
+        span = run_online(PPOPlanner(runner=runner), robot, scene, seed=0).result.makespan_s
+        ratios.append(span / greedy_s[key])
+    return float(np.mean(ratios))
+
+
+def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
+               deadline: Callable[[], bool] = lambda: False) -> None:
+    """The rounds of the module docstring, from ``start_round`` (the weights in ``model`` are that round's).
+
+    ``deadline()`` is checked between chunks: when True the run stops (KeyboardInterrupt) with
+    every finished chunk saved, so ``--resume`` continues the round.
+    """
+    from harvestplan.learning.config import TRAIN_FAMILIES
+    from harvestplan.learning.policy_io import load_policy_file, load_state_into
+
+    ecfg: ExpertConfig = cfg.expert
+    folder = cb.out_dir / "expert"
+    folder.mkdir(parents=True, exist_ok=True)
+    state_path = folder / "state.json"
+    state = json.loads(state_path.read_text(encoding="utf-8")) if state_path.is_file() else {"scores": {}, "greedy_s": {}}
+    families = tuple(cfg.stages[-1].families) or TRAIN_FAMILIES
+    tasks = validation_tasks(families, ecfg)
+    policy, meta = model.policy, cb.meta
+    lay = meta["layout"]
+    dim = (int(lay["n_max"]) * int(lay["fruit_feat"]) + int(lay["global_feat"]), int(lay["n_max"]) * int(lay["max_arms"]))
+
+    def finish_round(r: int, extra: dict[str, Any]) -> None:
+        score = validate(policy, meta, tasks, state["greedy_s"])
+        state["scores"][str(r)] = {"val_ppo_over_greedy": score, **extra}
+        cb.meta = {**cb.meta, "expert_round": r, "expert_scores": {k: v["val_ppo_over_greedy"]
+                                                                    for k, v in state["scores"].items()}}
+        cb.save(f"expert_r{r:02d}", with_optimizer=False)
+        cb.save("last", with_optimizer=True)
+        atomic_write_text(state_path, json.dumps(state, indent=1, sort_keys=True))
+        log.info("expert round %d: validation ppo/greedy %.4f %s", r, score, extra)
+        model.logger.record("expert/val_ppo_over_greedy", score)
+        model.logger.dump(r)
+
+    if str(start_round) not in state["scores"]:
+        finish_round(start_round, {})
+    for r in range(start_round + 1, ecfg.rounds + 1):
+        t0 = time.process_time()
+        paths = []
+        for k, first in enumerate(range(0, ecfg.episodes, ecfg.chunk)):
+            path = folder / f"r{r:02d}" / f"part{k:03d}.npz"
+            if not path.exists():
+                if deadline():
+                    raise KeyboardInterrupt
+                runner = PolicyRunner(policy, meta, robot, max_tokens=int(lay["n_max"]))
+                arrays = record_chunk(runner, ecfg, families, seeds.expert_rng(cfg.seed, r, k),
+                                      min(ecfg.chunk, ecfg.episodes - first), dim)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                save_chunk(path, arrays)
+                log.info("expert round %d: %d/%d episodes labelled (%d labels, %d changed, mean gain %.2f s)", r,
+                         min(first + ecfg.chunk, ecfg.episodes), ecfg.episodes, len(arrays["labels"]),
+                         int(arrays["changed"]), float(arrays["gain_s"]) / max(len(arrays["labels"]), 1))
+            paths.append(path)
+        cb.ledger.mark(f"expert-record-r{r}", 0)
+        everything = sorted(folder.glob("r*/part*.npz"))
+        data = load_chunks([p for p in everything if int(p.parent.name[1:]) <= r])
+        stats = fit(policy, data, ecfg, seed=cfg.seed + r)
+        changed = sum(_changed(p) for p in paths)
+        finish_round(r, {"labels": int(len(data["labels"])), "changed_this_round": changed,
+                         "fit_accuracy": stats["accuracy"], "record_fit_cpu_s": time.process_time() - t0})
+        cb.ledger.mark(f"expert-fit-r{r}", 0)
+    best = min(state["scores"], key=lambda k: (state["scores"][k]["val_ppo_over_greedy"], int(k)))
+    load_state_into(policy, load_policy_file(cb.out_dir / "checkpoints" / f"expert_r{int(best):02d}"))
+    cb.meta = {**cb.meta, "expert_best_round": int(best)}
+    log.info("expert iteration: best round %s (validation ppo/greedy %.4f)", best,
+             state["scores"][best]["val_ppo_over_greedy"])

@@ -1,0 +1,64 @@
+"""Settings of rollout-based expert iteration (``[expert]`` of a training config, issue 11).
+
+Kept apart from :mod:`harvestplan.learning.config` (which embeds it) so that module stays
+small; see :mod:`harvestplan.learning.expert` for the method.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from harvestplan.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """Expert iteration by one-step rollout lookahead (the pilot method) with DAgger aggregation.
+
+    Attributes:
+        rounds: Rounds of (student drives, rollouts label, refit on every label so far); 0: off.
+        episodes: Episodes recorded per round.
+        chunk: Episodes per saved chunk (an interrupted round reuses the chunks already saved).
+        top_k: Candidate decisions per labelled state: the student's ``top_k`` best, plus greedy's choice.
+        min_fruits, max_fruits: Fruit counts of the scenes, drawn log-uniformly in this range.
+        paper_share, apple12_share: Shares of episodes on the paper's robot and on ``apple12``; the
+            rest use a random robot of 2-6 beams with 1-2 arms each.
+        label_states: At most about this many labelled states per episode (each state is labelled
+            with probability ``min(1, label_states / fruits)``); the student drives every state.
+        tie_s: A candidate must beat the student's own choice by more than this to become the label.
+        epochs, learning_rate, batch_size: The refit after each round (cross-entropy on the labels).
+        val_scenes: Validation scenes per (family, size) on the training families (seeds 5,000,000 + i):
+            the round with the lowest mean ``ppo / greedy`` is the run's result.
+    """
+
+    rounds: int = 0
+    episodes: int = 60
+    chunk: int = 6
+    top_k: int = 3
+    min_fruits: int = 10
+    max_fruits: int = 200
+    paper_share: float = 0.6
+    apple12_share: float = 0.15
+    label_states: int = 40
+    tie_s: float = 0.01
+    epochs: int = 3
+    learning_rate: float = 1e-4
+    batch_size: int = 256
+    val_scenes: int = 1
+
+    def __post_init__(self) -> None:
+        for k in ("rounds", "episodes", "chunk", "top_k", "min_fruits", "max_fruits", "label_states", "epochs",
+                  "batch_size", "val_scenes"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "rounds" else 1):
+                raise ConfigError(f"expert.{k} must be a whole number >= {0 if k == 'rounds' else 1}, got {v!r}")
+        if self.min_fruits > self.max_fruits or self.max_fruits > 4096:
+            raise ConfigError(f"expert: need 1 <= min_fruits <= max_fruits <= 4096, got {self.min_fruits}, "
+                              f"{self.max_fruits}")
+        shares = (self.paper_share, self.apple12_share)
+        if any(not math.isfinite(s) or s < 0 for s in shares) or sum(shares) > 1.0 + 1e-9:
+            raise ConfigError(f"expert: paper_share and apple12_share must be >= 0 with a sum <= 1, got {shares}")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0 and math.isfinite(self.tie_s)
+                and self.tie_s >= 0):
+            raise ConfigError("expert: learning_rate must be > 0 and tie_s >= 0")
