@@ -16,7 +16,8 @@ def train(
     config: Annotated[Path | None, typer.Option(help="Training TOML (see docs/learning.md); default: --preset.")] = None,
     preset: Annotated[str, typer.Option(help="Preset when no --config: cpu (<= 90 min on 2 cores), paper (1e8, 1e6, "
                                              "1e8 steps), cpu-expert (expert iteration from a policy, on the scene "
-                                             "families) or paper-method (the paper's method as written, 2e7 steps; "
+                                             "families), cpu-pilot (rollout expert iteration with DAgger from a "
+                                             "policy, 10-200 fruits, any robot) or paper-method (the paper's method as written, 2e7 steps; "
                                              "docs/learning.md).")] = "cpu",
     init_policy: Annotated[str | None, typer.Option(help="Start from this policy file ('shipped': the package's).")] = None,
     resume: Annotated[bool, typer.Option(help="Continue from OUT/checkpoints/last (the step count continues).")] = False,
@@ -50,6 +51,10 @@ def train(
         from harvestplan.cli.common import OutputExistsError
 
         raise OutputExistsError(f"{out} already holds a training run; pass --resume to continue it or choose another --out")
+    if not progress:  # a run logged to a file: its progress as log lines (rounds, chunks, evaluations)
+        import logging
+
+        logging.getLogger("harvestplan.learning").setLevel(logging.INFO)
     cfg = load_config(config) if config else make_preset(preset)
     if network:
         cfg = cfg.with_(network=network)

@@ -149,8 +149,8 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
 
 
 def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, ...], rng: np.random.Generator,
-                 episodes: int, dim: tuple[int, int]) -> dict[str, np.ndarray]:
-    """Label ``episodes`` student episodes; arrays ready for :func:`save_chunk`."""
+                 episodes: int, dim: tuple[int, int], bar: Any = None) -> dict[str, np.ndarray]:
+    """Label ``episodes`` student episodes (``bar``: a progress bar to advance); arrays ready for :func:`save_chunk`."""
     obs, masks, labels, changed, gain = [], [], [], 0, 0.0
     for _ in range(episodes):
         robot, scene = draw_task(rng, ecfg, families)
@@ -161,6 +161,8 @@ def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, 
         labels += ep["labels"]
         changed += ep["changed"]
         gain += ep["gain_s"]
+        if bar is not None:
+            bar.update(1)
     return {"obs": np.asarray(obs, np.float32).reshape(-1, dim[0]), "masks": np.asarray(masks, bool).reshape(-1, dim[1]),
             "labels": np.asarray(labels, np.int64), "changed": np.int64(changed), "gain_s": np.float64(gain)}
 
@@ -220,7 +222,7 @@ def validation_tasks(families: tuple[str, ...], ecfg: ExpertConfig) -> list[tupl
     out = []
     for name, sizes in (("paper", VAL_SIZES), ("apple12", VAL_APPLE12_SIZES)):
         robot = _builtin(name)
-        for n in sizes:
+        for n in (n for n in sizes if n <= ecfg.val_max_fruits):
             for fam in families:
                 for i in range(ecfg.val_scenes):
                     rng = seeds.validation_rng(i, n)
@@ -279,6 +281,11 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
     for r in range(start_round + 1, ecfg.rounds + 1):
         t0 = time.process_time()
         paths = []
+        bar = None
+        if cb.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=ecfg.episodes, desc=f"expert round {r}/{ecfg.rounds}", unit="episode", dynamic_ncols=True)
         for k, first in enumerate(range(0, ecfg.episodes, ecfg.chunk)):
             path = folder / f"r{r:02d}" / f"part{k:03d}.npz"
             if not path.exists():
@@ -286,13 +293,17 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
                     raise KeyboardInterrupt
                 runner = PolicyRunner(policy, meta, robot, max_tokens=int(lay["n_max"]))
                 arrays = record_chunk(runner, ecfg, families, seeds.expert_rng(cfg.seed, r, k),
-                                      min(ecfg.chunk, ecfg.episodes - first), dim)
+                                      min(ecfg.chunk, ecfg.episodes - first), dim, bar)
                 path.parent.mkdir(parents=True, exist_ok=True)
                 save_chunk(path, arrays)
                 log.info("expert round %d: %d/%d episodes labelled (%d labels, %d changed, mean gain %.2f s)", r,
                          min(first + ecfg.chunk, ecfg.episodes), ecfg.episodes, len(arrays["labels"]),
                          int(arrays["changed"]), float(arrays["gain_s"]) / max(len(arrays["labels"]), 1))
+            elif bar is not None:
+                bar.update(min(ecfg.chunk, ecfg.episodes - first))
             paths.append(path)
+        if bar is not None:
+            bar.close()
         cb.ledger.mark(f"expert-record-r{r}", 0)
         everything = sorted(folder.glob("r*/part*.npz"))
         data = load_chunks([p for p in everything if int(p.parent.name[1:]) <= r])

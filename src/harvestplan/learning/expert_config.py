@@ -30,6 +30,7 @@ class ExpertConfig:
         epochs, learning_rate, batch_size: The refit after each round (cross-entropy on the labels).
         val_scenes: Validation scenes per (family, size) on the training families (seeds 5,000,000 + i):
             the round with the lowest mean ``ppo / greedy`` is the run's result.
+        val_max_fruits: Largest validation size (of 25, 50, 100, 200; apple12: 50, 100).
     """
 
     rounds: int = 0
@@ -46,10 +47,11 @@ class ExpertConfig:
     learning_rate: float = 1e-4
     batch_size: int = 256
     val_scenes: int = 1
+    val_max_fruits: int = 200
 
     def __post_init__(self) -> None:
         for k in ("rounds", "episodes", "chunk", "top_k", "min_fruits", "max_fruits", "label_states", "epochs",
-                  "batch_size", "val_scenes"):
+                  "batch_size", "val_scenes", "val_max_fruits"):
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "rounds" else 1):
                 raise ConfigError(f"expert.{k} must be a whole number >= {0 if k == 'rounds' else 1}, got {v!r}")

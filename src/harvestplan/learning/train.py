@@ -294,11 +294,13 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         load_optimizer_state(model.policy.optimizer, pf)
         model.num_timesteps = start
         log.info("resumed %s at step %d", last, start)
+        if pf.meta.get("parent"):
+            cb.meta = {**cb.meta, "parent": pf.meta["parent"]}
         if cfg.expert.rounds:
             _expert_phase(model, cfg, robot, cb, int(pf.meta.get("expert_round", 0)), max_wall_s)
     else:
         if cfg.init_policy:
-            init_from(model, cfg.init_policy, robot)
+            cb.meta = {**cb.meta, "parent": init_from(model, cfg.init_policy, robot)}
         if cfg.expert.rounds:
             _expert_phase(model, cfg, robot, cb, 0, max_wall_s)
         elif cfg.bc.teacher:
@@ -338,6 +340,7 @@ def _expert_phase(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: Harves
     try:
         run_expert(model, cfg, robot, cb, start_round,
                    deadline=lambda: max_wall_s is not None and time.perf_counter() - t0 > max_wall_s)
+        cb.best_score = float("inf")  # the rounds were chosen by validation: the final evaluation writes `best`
     except KeyboardInterrupt:
         cb.ledger.mark("expert-interrupted", 0)
         log.info("expert iteration stopped; finished chunks and rounds are kept, continue with --resume")
@@ -361,13 +364,28 @@ def _sigterm_as_interrupt() -> Any:
     return signal.signal(signal.SIGTERM, _interrupt)
 
 
-def init_from(model: MaskablePPO, policy: str, robot: Robot) -> None:
-    """Load the weights of a policy file (``shipped``: the package's policy) into a new model."""
+def init_from(model: MaskablePPO, policy: str, robot: Robot) -> dict[str, Any]:
+    """Load the weights of a policy file (``shipped``: the package's policy) into a new model.
+
+    Returns the file's lineage (:func:`lineage`), which the new run's checkpoints carry as ``parent``.
+    """
     from harvestplan.learning.policy_planner import shipped_policy_path
 
     stem = shipped_policy_path() if policy == "shipped" else Path(policy)
-    load_state_into(model.policy, load_policy_file(stem, robot=robot))
+    pf = load_policy_file(stem, robot=robot)
+    load_state_into(model.policy, pf)
     log.info("initialised from %s", stem)
+    return lineage(pf.meta)
+
+
+def lineage(meta: dict[str, Any]) -> dict[str, Any]:
+    """What made a policy, compactly: its preset, teacher, PPO steps, expert rounds, and its own parent."""
+    cfg = meta.get("config", {})
+    out = {"preset": cfg.get("preset"), "teacher": cfg.get("bc", {}).get("teacher", ""), "step": int(meta.get("step", 0)),
+           "expert_round": meta.get("expert_best_round", meta.get("expert_round"))}
+    if meta.get("parent"):
+        out["parent"] = meta["parent"]
+    return out
 
 
 DEMO_CHUNK = 60

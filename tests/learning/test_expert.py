@@ -1,0 +1,106 @@
+"""Rollout expert iteration: the training view matches the planner, labels, rounds, resume."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch as th
+
+from harvestplan.learning.config import config_from_dict
+
+
+def _tiny_expert(rounds: int) -> object:
+    return config_from_dict({
+        "preset": "cpu-pilot", "init_policy": "", "n_max": 30, "eval_scenes": 2,
+        "net": {"d_model": 16, "num_layers": 1, "num_heads": 2},
+        "expert": {"rounds": rounds, "episodes": 2, "chunk": 1, "min_fruits": 5, "max_fruits": 40, "label_states": 6,
+                   "epochs": 1, "val_scenes": 1, "val_max_fruits": 25},
+        "stages": [{"name": "families", "mode": "random", "steps": 0, "min_fruits": 5, "max_fruits": 30,
+                    "families": ["uniform", "sparse"]}],
+    })
+
+
+@pytest.mark.parametrize("robot_name", ["paper", "apple12"])
+def test_student_view_gives_the_planners_decision(robot_name):
+    """The flat observation a label is stored with makes the network choose what the planner chose (token limit included)."""
+    from harvestplan.learning.bc import _forward
+    from harvestplan.learning.expert import student_view
+    from harvestplan.learning.policy_planner import PolicyRunner, load_policy
+    from harvestplan.robot.io import load_robot
+    from harvestplan.scene.generators import make_scene
+    from harvestplan.sim.simulator import Simulator
+
+    policy, meta = load_policy(None)
+    robot = load_robot(robot_name)
+    scene = make_scene(robot, 70, np.random.default_rng(1), "clumps")
+    runner = PolicyRunner(policy, meta, robot, max_tokens=50)
+    sim = Simulator(robot, scene, record_trace=False)
+    for _ in range(15):
+        top = int(np.argmax(runner.logits([sim], scene.observed_m)[0]))
+        obs, mask, rows = student_view(runner, sim, scene.observed_m)
+        with th.no_grad():
+            _, logits = _forward(policy, th.as_tensor(obs[None]), th.as_tensor(mask[None]))
+        f, a = divmod(int(logits.argmax()), runner.M)
+        assert int(rows[f]) * runner.M + a == top
+        sim.decide(*divmod(top, runner.M))
+
+
+def test_completion_value_is_the_shorter_of_greedy_and_student_completions():
+    """A candidate's value is min(greedy completion, the student's own rollout), both timed by the simulator."""
+    from harvestplan.learning.expert import completion_values
+    from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner, load_policy
+    from harvestplan.planners.base import run_online
+    from harvestplan.planners.greedy import greedy_plan
+    from harvestplan.planners.state import PlanningState
+    from harvestplan.robot.io import paper_robot
+    from harvestplan.scene.generators import make_scene
+    from harvestplan.sim.simulator import Simulator
+
+    policy, meta = load_policy(None)
+    robot = paper_robot()
+    scene = make_scene(robot, 20, np.random.default_rng(4), "uniform")
+    runner = PolicyRunner(policy, meta, robot, max_tokens=50)
+    sim = Simulator(robot, scene, record_trace=False)
+    top = divmod(int(np.argmax(runner.logits([sim], scene.observed_m)[0])), runner.M)
+    value = completion_values(runner, sim, scene.public(), [top])[0]
+    student = run_online(PPOPlanner(runner=runner), robot, scene, seed=0).result.makespan_s
+    after = sim.copy(record_trace=False)
+    after.decide(*top)
+    greedy = greedy_plan(PlanningState.from_simulator(after, scene.public()))[3]
+    assert value == pytest.approx(min(student, greedy))
+
+
+def test_rounds_resume_reuse_labels_and_pick_the_best_round(tmp_path):
+    """A 1-round run continued to 2 rounds records only round 2, keeps round 1's chunks and ships the best round."""
+    from harvestplan.learning.policy_io import load_policy_file
+    from harvestplan.learning.train import train
+
+    train(_tiny_expert(1), tmp_path, progress=False)
+    part = tmp_path / "expert" / "r01" / "part000.npz"
+    stamp = part.stat().st_mtime_ns
+    train(_tiny_expert(2), tmp_path, resume=True, progress=False)
+    assert part.stat().st_mtime_ns == stamp and (tmp_path / "expert" / "r02" / "part001.npz").exists()
+    state = json.loads((tmp_path / "expert" / "state.json").read_text())
+    assert sorted(state["scores"]) == ["0", "1", "2"]
+    best = min(state["scores"], key=lambda k: (state["scores"][k]["val_ppo_over_greedy"], int(k)))
+    meta = load_policy_file(tmp_path / "checkpoints" / "best").meta
+    assert meta["expert_best_round"] == int(best) and set(meta["expert_scores"]) == {"0", "1", "2"}
+    with np.load(part) as z:
+        assert z["obs"].shape[0] == z["labels"].shape[0] > 0 and z["masks"][np.arange(len(z["labels"])), z["labels"]].all()
+
+
+def test_cpu_pilot_preset_trains_on_training_families_and_checks_its_keys():
+    """The cpu-pilot preset holds the benchmark's families out, spans 10-200 fruits, and rejects unknown keys."""
+    from harvestplan.errors import ConfigError
+    from harvestplan.learning.config import preset
+
+    cfg = preset("cpu-pilot")
+    assert cfg.expert.rounds > 0 and (cfg.expert.min_fruits, cfg.expert.max_fruits) == (10, 200)
+    assert not {"overlap", "one-side", "bottom-heavy", "dense"} & set(cfg.stages[-1].families)
+    assert cfg.total_steps == 0 and not cfg.bc.teacher
+    with pytest.raises(ConfigError, match="unknown keys"):
+        config_from_dict({"preset": "cpu-pilot", "expert": {"round": 2}})
+    with pytest.raises(ConfigError, match="paper_share"):
+        config_from_dict({"preset": "cpu-pilot", "expert": {"paper_share": 0.9, "apple12_share": 0.5}})
