@@ -32,8 +32,7 @@ METHODS = {
     "ppo-paper": "PPO, paper's method ({steps} steps): Fig. 4 net on the game's S_k, pure PPO, Table 1, eq. 12, "
                  "curriculum; argmax",
     "ppo-paper-sampled": "PPO, paper's method ({steps} steps), actions sampled (seed = run)",
-    "ppo": "PPO, harvestplan's policy (per-fruit attention on exact simulator timings, LNS cloning, gamma 1, "
-           "lr 5e-5, 620 k PPO steps): not the paper's method",
+    "ppo": "harvestplan's policy (per-fruit attention on exact simulator timings; {recipe}): not the paper's method",
     "ppo-best-of-k": "harvestplan's policy, best of 8 rollouts",
     "greedy": "earliest grasp end, simulator-timed (ours)",
     "tao-ga-replan": "tao-ga replanning after failures (ours)",
@@ -53,10 +52,42 @@ def paper_method_steps() -> int | None:
     return int(json.loads(js.read_text(encoding="utf-8")).get("step", 0)) if js.exists() else None
 
 
+def policy_recipe(meta: dict[str, Any]) -> str:
+    """How a policy file was made, oldest step first, read from its metadata (``config`` and ``parent`` lineage)."""
+    chain, node = [], {"config": meta.get("config", {}), "step": meta.get("step", 0),
+                       "expert_round": meta.get("expert_best_round", meta.get("expert_round")),
+                       "parent": meta.get("parent")}
+    while node:
+        cfg = node.get("config") or {}
+        preset = cfg.get("preset", node.get("preset"))
+        teacher = cfg.get("bc", {}).get("teacher", node.get("teacher", ""))
+        if preset == "cpu-pilot" or node.get("expert_round") is not None:
+            chain.append(f"{node.get('expert_round') or 0} rounds of rollout expert iteration (DAgger, 10-200 fruits, "
+                         "several robots)")
+        else:
+            ppo = cfg.get("ppo", {})
+            head = f"{teacher.upper()} cloning, " if teacher else ""
+            tail = f", gamma {ppo['gamma']:g}, lr {ppo['learning_rate']:g}" if ppo else ""
+            chain.append(f"{head}{int(node.get('step', 0)) / 1000:g} k PPO steps{tail}")
+        node = node.get("parent")
+    return ", then ".join(reversed(chain))
+
+
+def shipped_policy_recipe() -> str:
+    """:func:`policy_recipe` of the shipped ``ppo`` policy (``?`` when none ships)."""
+    import json
+
+    from harvestplan.learning.policy_planner import shipped_policy_path
+
+    js = shipped_policy_path().with_suffix(".json")
+    return policy_recipe(json.loads(js.read_text(encoding="utf-8"))) if js.exists() else "?"
+
+
 def method_label(planner: str) -> str:
-    """What made a row: the planner's method, with the paper's-method step count filled in."""
+    """What made a row: the planner's method, with the policies' step counts and recipe read from their files."""
     steps = paper_method_steps() if planner.startswith("ppo-paper") else None
-    return METHODS.get(planner, planner).format(steps=f"{steps:,}" if steps is not None else "?")
+    recipe = shipped_policy_recipe() if planner == "ppo" else ""
+    return METHODS.get(planner, planner).format(steps=f"{steps:,}" if steps is not None else "?", recipe=recipe)
 
 
 def _fmt(v: Any, nd: int = 1) -> str:
