@@ -64,7 +64,7 @@ def test_completion_value_is_the_shorter_of_greedy_and_student_completions():
     runner = PolicyRunner(policy, meta, robot, max_tokens=50)
     sim = Simulator(robot, scene, record_trace=False)
     top = divmod(int(np.argmax(runner.logits([sim], scene.observed_m)[0])), runner.M)
-    value = completion_values(runner, sim, scene.public(), [top])[0]
+    value = completion_values(runner, sim, scene.public(), [top], "both")[0]
     student = run_online(PPOPlanner(runner=runner), robot, scene, seed=0).result.makespan_s
     after = sim.copy(record_trace=False)
     after.decide(*top)
@@ -73,11 +73,15 @@ def test_completion_value_is_the_shorter_of_greedy_and_student_completions():
 
 
 def test_rounds_resume_reuse_labels_and_pick_the_best_round(tmp_path):
-    """A 1-round run continued to 2 rounds records only round 2, keeps round 1's chunks and ships the best round."""
+    """A stopped run resumes; a 1-round run continued to 2 rounds records only round 2, keeps round 1's chunks and ships the best round."""
     from harvestplan.learning.policy_io import load_policy_file
     from harvestplan.learning.train import train
 
-    train(_tiny_expert(1), tmp_path, progress=False)
+    with pytest.raises(KeyboardInterrupt):  # stopped before its first episode: round 0 kept, nothing recorded
+        train(_tiny_expert(1), tmp_path, progress=False, max_wall_s=0.0)
+    assert not (tmp_path / "expert" / "r01").exists()
+    assert "expert-interrupted" in (tmp_path / "timing.csv").read_text()
+    train(_tiny_expert(1), tmp_path, resume=True, progress=False)
     part = tmp_path / "expert" / "r01" / "part000.npz"
     stamp = part.stat().st_mtime_ns
     train(_tiny_expert(2), tmp_path, resume=True, progress=False)
@@ -104,3 +108,20 @@ def test_cpu_pilot_preset_trains_on_training_families_and_checks_its_keys():
         config_from_dict({"preset": "cpu-pilot", "expert": {"round": 2}})
     with pytest.raises(ConfigError, match="paper_share"):
         config_from_dict({"preset": "cpu-pilot", "expert": {"paper_share": 0.9, "apple12_share": 0.5}})
+
+
+def test_signals_only_raise_a_flag_during_expert_iteration():
+    """SIGTERM during the rounds sets the stop flag (read between episodes) instead of raising inside a kernel."""
+    import os
+    import signal
+
+    from harvestplan.learning.train import _signals_to_flag
+
+    flag: list[int] = []
+    prev = _signals_to_flag(flag)
+    try:
+        os.kill(os.getpid(), signal.SIGTERM)
+    finally:
+        for sig, handler in prev.items():
+            signal.signal(sig, handler)
+    assert flag == [signal.SIGTERM] and signal.getsignal(signal.SIGTERM) == prev[signal.SIGTERM]

@@ -367,12 +367,12 @@ def _cpu_pilot_dict() -> dict[str, Any]:
 
     The student drives scenes of the training families (10-200 fruits; the paper robot, apple12
     and random 2-6 beam x 1-2 arm robots); states are labelled by a one-step lookahead whose
-    candidates are completed by greedy and by the student; the labels of all rounds refit the
-    network. No PPO (it never improved on a cloned policy here, docs/learning.md).
+    candidates (the student's top 3 and greedy's choice) are completed by the student itself (one
+    step of policy improvement; a label must gain 0.25 s); the labels of all rounds refit the network. No PPO (it never improved on a cloned policy here, docs/learning.md).
     """
     return {"preset": "cpu-pilot", "init_policy": "shipped", "eval_scenes": 16,
-            "expert": {"rounds": 4, "episodes": 72, "chunk": 6, "top_k": 3, "label_states": 40, "tie_s": 0.02, "epochs": 3,
-                       "learning_rate": 1e-4, "val_scenes": 2},
+            "expert": {"rounds": 4, "episodes": 72, "chunk": 6, "top_k": 3, "label_states": 40, "tie_s": 0.25,
+                       "completion": "student", "epochs": 4, "learning_rate": 2e-4, "val_scenes": 2},
             "stages": [{"name": "families", "mode": "random", "steps": 0, "min_fruits": 10, "max_fruits": 50,
                         "families": list(TRAIN_FAMILIES)}]}
 

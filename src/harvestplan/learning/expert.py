@@ -8,10 +8,11 @@ Each round (``[expert]``, :class:`harvestplan.learning.expert_config.ExpertConfi
    the student itself reaches).
 2. **Rollouts label.** On about ``label_states`` of those states per episode, each candidate
    decision (the student's ``top_k`` and greedy's choice, among the fruits the network sees)
-   is committed on a copy of the simulator and completed twice, by the greedy rule and by the
-   student itself (greedy decoding); its value is the shorter of the two makespans (a one-step
-   lookahead over two base policies, the pilot method). The label is the best candidate; the
-   student's own choice keeps the label unless another candidate is shorter by ``tie_s``.
+   is committed on a copy of the simulator and completed by the student itself (greedy
+   decoding; ``completion``: or by the greedy rule, or the shorter of the two); its value is the
+   makespan (a one-step lookahead, the pilot method: with student completions, one step of
+   policy improvement). The label is the best candidate; the student's own choice keeps the
+   label unless another candidate is shorter by ``tie_s``.
    The teacher is the student plus search, so the student can pass it.
 3. **Refit** the same network by cross-entropy on every label of every round so far.
 4. **Validate** on seeded scenes of the training families (25-200 fruits, paper robot and
@@ -97,23 +98,33 @@ def student_view(runner: PolicyRunner, sim: Simulator, observed_m: np.ndarray) -
     return np.concatenate([flat.ravel(), glob.astype(np.float32)]), mask.ravel(), rows
 
 
-def completion_values(runner: PolicyRunner, sim: Simulator, public: Scene, cands: list[tuple[int, int]]) -> np.ndarray:
-    """Makespan after each candidate decision, completed by greedy and by the student: the shorter, ``[len(cands)]``."""
+def completion_values(runner: PolicyRunner, sim: Simulator, public: Scene, cands: list[tuple[int, int]],
+                      completion: str = "both") -> np.ndarray:
+    """Makespan after each candidate decision, ``[len(cands)]``, completed as ``completion`` says.
+
+    ``student``: the student's greedy decoding to the end; ``greedy``: the greedy rule's plan from
+    that state; ``both``: the shorter of the two. Both are timed by the one simulator.
+    """
     sims = []
     for f, a in cands:
         s = sim.copy(record_trace=False)
         s.decide(f, a)
         sims.append(s)
-    greedy_v = np.array([s.makespan_s if s.done else greedy_plan(PlanningState.from_simulator(s, public))[3]
-                         for s in sims])
+    if completion == "greedy":
+        return _greedy_values(sims, public)
     live = [i for i, s in enumerate(sims) if not s.done]
     no_sample = np.zeros(len(sims), dtype=bool)
+    greedy_v = _greedy_values(sims, public) if completion == "both" else None
     while live:
         for i, (f, a) in zip(live, runner.choose([sims[i] for i in live], public.observed_m, no_sample[live], None)):
             sims[i].decide(f, a)
         live = [i for i in live if not sims[i].done]
     student_v = np.array([s.makespan_s + 1e3 * s.result().remaining for s in sims])
-    return np.minimum(greedy_v, student_v)
+    return student_v if greedy_v is None else np.minimum(greedy_v, student_v)
+
+
+def _greedy_values(sims: list[Simulator], public: Scene) -> np.ndarray:
+    return np.array([s.makespan_s if s.done else greedy_plan(PlanningState.from_simulator(s, public))[3] for s in sims])
 
 
 def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: ExpertConfig,
@@ -133,7 +144,7 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
             g_act = int(gf) * M + int(ga)
             if np.isfinite(lg[g_act]) and g_act not in order:
                 order.append(g_act)
-            vals = completion_values(runner, sim, public, [divmod(a, M) for a in order])
+            vals = completion_values(runner, sim, public, [divmod(a, M) for a in order], ecfg.completion)
             best = int(np.argmin(vals))
             label = order[best] if vals[best] < vals[0] - ecfg.tie_s else top
             o, m, rows = student_view(runner, sim, public.observed_m)
@@ -149,10 +160,17 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
 
 
 def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, ...], rng: np.random.Generator,
-                 episodes: int, dim: tuple[int, int], bar: Any = None) -> dict[str, np.ndarray]:
-    """Label ``episodes`` student episodes (``bar``: a progress bar to advance); arrays ready for :func:`save_chunk`."""
+                 episodes: int, dim: tuple[int, int], bar: Any = None,
+                 should_stop: Callable[[], bool] = lambda: False) -> dict[str, np.ndarray]:
+    """Label ``episodes`` student episodes; arrays ready for :func:`save_chunk`.
+
+    ``bar``: a progress bar to advance. ``should_stop`` is asked before each episode; when True
+    the chunk is dropped (KeyboardInterrupt): its seeded episodes are redone on resume.
+    """
     obs, masks, labels, changed, gain = [], [], [], 0, 0.0
     for _ in range(episodes):
+        if should_stop():
+            raise KeyboardInterrupt
         robot, scene = draw_task(rng, ecfg, families)
         r = PolicyRunner(runner.policy, runner.meta, robot, max_tokens=runner.n_max)
         ep = pilot_episode(r, robot, scene, ecfg, rng)
@@ -247,8 +265,8 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
                deadline: Callable[[], bool] = lambda: False) -> None:
     """The rounds of the module docstring, from ``start_round`` (the weights in ``model`` are that round's).
 
-    ``deadline()`` is checked between chunks: when True the run stops (KeyboardInterrupt) with
-    every finished chunk saved, so ``--resume`` continues the round.
+    ``deadline()`` is checked before each episode: when True the run stops (KeyboardInterrupt)
+    with every finished chunk saved, so ``--resume`` continues the round.
     """
     from harvestplan.learning.config import TRAIN_FAMILIES
     from harvestplan.learning.policy_io import load_policy_file, load_state_into
@@ -289,13 +307,12 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
         for k, first in enumerate(range(0, ecfg.episodes, ecfg.chunk)):
             path = folder / f"r{r:02d}" / f"part{k:03d}.npz"
             if not path.exists():
-                if deadline():
-                    raise KeyboardInterrupt
                 runner = PolicyRunner(policy, meta, robot, max_tokens=int(lay["n_max"]))
                 arrays = record_chunk(runner, ecfg, families, seeds.expert_rng(cfg.seed, r, k),
-                                      min(ecfg.chunk, ecfg.episodes - first), dim, bar)
+                                      min(ecfg.chunk, ecfg.episodes - first), dim, bar, deadline)
                 path.parent.mkdir(parents=True, exist_ok=True)
                 save_chunk(path, arrays)
+                cb.ledger.mark(f"expert-record-r{r}", 0)  # one row per chunk: a killed run loses at most one
                 log.info("expert round %d: %d/%d episodes labelled (%d labels, %d changed, mean gain %.2f s)", r,
                          min(first + ecfg.chunk, ecfg.episodes), ecfg.episodes, len(arrays["labels"]),
                          int(arrays["changed"]), float(arrays["gain_s"]) / max(len(arrays["labels"]), 1))
@@ -304,7 +321,6 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
             paths.append(path)
         if bar is not None:
             bar.close()
-        cb.ledger.mark(f"expert-record-r{r}", 0)
         everything = sorted(folder.glob("r*/part*.npz"))
         data = load_chunks([p for p in everything if int(p.parent.name[1:]) <= r])
         stats = fit(policy, data, ecfg, seed=cfg.seed + r)

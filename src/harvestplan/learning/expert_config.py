@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 from harvestplan.errors import ConfigError
 
+COMPLETIONS = ("student", "greedy", "both")
+
 
 @dataclass(frozen=True)
 class ExpertConfig:
@@ -27,6 +29,9 @@ class ExpertConfig:
         label_states: At most about this many labelled states per episode (each state is labelled
             with probability ``min(1, label_states / fruits)``); the student drives every state.
         tie_s: A candidate must beat the student's own choice by more than this to become the label.
+        completion: How a candidate is completed: ``student`` (the student's greedy decoding: the
+            label is then a policy-improvement step of the student itself), ``greedy`` (the greedy
+            rule), or ``both`` (the shorter of the two).
         epochs, learning_rate, batch_size: The refit after each round (cross-entropy on the labels).
         val_scenes: Validation scenes per (family, size) on the training families (seeds 5,000,000 + i):
             the round with the lowest mean ``ppo / greedy`` is the run's result.
@@ -43,6 +48,7 @@ class ExpertConfig:
     apple12_share: float = 0.15
     label_states: int = 40
     tie_s: float = 0.01
+    completion: str = "student"
     epochs: int = 3
     learning_rate: float = 1e-4
     batch_size: int = 256
@@ -58,6 +64,8 @@ class ExpertConfig:
         if self.min_fruits > self.max_fruits or self.max_fruits > 4096:
             raise ConfigError(f"expert: need 1 <= min_fruits <= max_fruits <= 4096, got {self.min_fruits}, "
                               f"{self.max_fruits}")
+        if self.completion not in COMPLETIONS:
+            raise ConfigError(f"expert.completion {self.completion!r} unknown; choose one of {list(COMPLETIONS)}")
         shares = (self.paper_share, self.apple12_share)
         if any(not math.isfinite(s) or s < 0 for s in shares) or sum(shares) > 1.0 + 1e-9:
             raise ConfigError(f"expert: paper_share and apple12_share must be >= 0 with a sum <= 1, got {shares}")

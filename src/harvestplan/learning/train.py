@@ -332,22 +332,34 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
 
 def _expert_phase(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback, start_round: int,
                   max_wall_s: float | None) -> None:
-    """Rollout expert iteration (:mod:`harvestplan.learning.expert`); Ctrl-C, SIGTERM or ``max_wall_s`` stop it resumably."""
+    """Rollout expert iteration (:mod:`harvestplan.learning.expert`), stopped resumably by Ctrl-C, SIGTERM or ``max_wall_s``.
+
+    The signals only raise a flag, read before each episode: raised inside a numba kernel, an
+    interrupt would surface as a SystemError instead of a clean stop.
+    """
     from harvestplan.learning.expert import run_expert
 
     t0 = time.perf_counter()
-    prev = _sigterm_as_interrupt()
+    asked: list[int] = []
+    prev = _signals_to_flag(asked)
     try:
         run_expert(model, cfg, robot, cb, start_round,
-                   deadline=lambda: max_wall_s is not None and time.perf_counter() - t0 > max_wall_s)
+                   deadline=lambda: bool(asked) or (max_wall_s is not None and time.perf_counter() - t0 > max_wall_s))
         cb.best_score = float("inf")  # the rounds were chosen by validation: the final evaluation writes `best`
     except KeyboardInterrupt:
         cb.ledger.mark("expert-interrupted", 0)
         log.info("expert iteration stopped; finished chunks and rounds are kept, continue with --resume")
         raise
     finally:
-        if prev is not None:
-            signal.signal(signal.SIGTERM, prev)
+        for sig, handler in prev.items():
+            signal.signal(sig, handler)
+
+
+def _signals_to_flag(flag: list[int]) -> dict[int, Any]:
+    """Make SIGINT and SIGTERM append to ``flag`` (main thread only); returns the previous handlers."""
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {sig: signal.signal(sig, lambda signum, frame: flag.append(signum)) for sig in (signal.SIGINT, signal.SIGTERM)}
 
 
 def _sigterm_as_interrupt() -> Any:
