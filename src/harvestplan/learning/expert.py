@@ -206,14 +206,25 @@ def _changed(path: Path) -> int:
         return int(z["changed"])
 
 
-def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int) -> dict[str, float]:
-    """Cross-entropy of the policy's masked logits on the labels (its own Adam); final-epoch metrics."""
+def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int,
+        reference: th.nn.Module | None = None) -> dict[str, float]:
+    """Cross-entropy of the policy's masked logits on the labels (its own Adam); final-epoch metrics.
+
+    With ``reference`` and ``ecfg.kl_coef > 0`` the loss adds ``kl_coef * KL(reference || policy)``
+    on the same states: an anchor to the starting policy where the labels are few or noisy.
+    """
     from harvestplan.learning.bc import _forward
 
     gen = th.Generator().manual_seed(seed)
     opt = th.optim.Adam(policy.parameters(), lr=ecfg.learning_rate)
     obs, masks, acts = (th.as_tensor(data[k]) for k in ("obs", "masks", "labels"))
     n = len(acts)
+    ref_logp = None
+    if reference is not None and ecfg.kl_coef > 0:
+        reference.set_training_mode(False)
+        with th.no_grad():
+            ref_logp = th.cat([th.log_softmax(_forward(reference, obs[i:i + 1024], masks[i:i + 1024])[1], dim=1)
+                               for i in range(0, n, 1024)])
     policy.set_training_mode(True)
     stats: dict[str, float] = {}
     for epoch in range(ecfg.epochs):
@@ -222,9 +233,14 @@ def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *
         for i in range(0, n, ecfg.batch_size):
             idx = perm[i:i + ecfg.batch_size]
             _, logits = _forward(policy, obs[idx], masks[idx])
-            nll = -th.log_softmax(logits, dim=1).gather(1, acts[idx, None]).mean()
+            logp = th.log_softmax(logits, dim=1)
+            nll = -logp.gather(1, acts[idx, None]).mean()
+            loss = nll
+            if ref_logp is not None:
+                loss = nll + ecfg.kl_coef * th.nn.functional.kl_div(logp, ref_logp[idx], log_target=True,
+                                                                    reduction="batchmean")
             opt.zero_grad()
-            nll.backward()
+            loss.backward()
             th.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
             opt.step()
             tot_nll += float(nll.detach()) * len(idx)
@@ -233,6 +249,17 @@ def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *
         log.info("expert fit epoch %d: nll %.3f, accuracy %.3f (%d labels)", epoch + 1, stats["nll"], stats["accuracy"], n)
     policy.set_training_mode(False)
     return stats
+
+
+def _reference(policy: th.nn.Module, out_dir: Path) -> th.nn.Module:
+    """The run's starting weights (``checkpoints/expert_r00``) in a copy of ``policy``: the KL anchor."""
+    import copy
+
+    from harvestplan.learning.policy_io import load_policy_file, load_state_into
+
+    ref = copy.deepcopy(policy)
+    load_state_into(ref, load_policy_file(out_dir / "checkpoints" / "expert_r00"))
+    return ref
 
 
 def validation_tasks(families: tuple[str, ...], ecfg: ExpertConfig) -> list[tuple[str, Robot, Scene]]:
@@ -323,7 +350,7 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
             bar.close()
         everything = sorted(folder.glob("r*/part*.npz"))
         data = load_chunks([p for p in everything if int(p.parent.name[1:]) <= r])
-        stats = fit(policy, data, ecfg, seed=cfg.seed + r)
+        stats = fit(policy, data, ecfg, seed=cfg.seed + r, reference=_reference(policy, cb.out_dir) if ecfg.kl_coef else None)
         changed = sum(_changed(p) for p in paths)
         finish_round(r, {"labels": int(len(data["labels"])), "changed_this_round": changed,
                          "fit_accuracy": stats["accuracy"], "record_fit_cpu_s": time.process_time() - t0})

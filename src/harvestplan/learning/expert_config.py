@@ -33,6 +33,8 @@ class ExpertConfig:
             label is then a policy-improvement step of the student itself), ``greedy`` (the greedy
             rule), or ``both`` (the shorter of the two).
         epochs, learning_rate, batch_size: The refit after each round (cross-entropy on the labels).
+        kl_coef: Weight of ``KL(start || policy)`` in the refit, the starting policy (round 0) as an
+            anchor on the labelled states; 0: none.
         val_scenes: Validation scenes per (family, size) on the training families (seeds 5,000,000 + i):
             the round with the lowest mean ``ppo / greedy`` is the run's result.
         val_max_fruits: Largest validation size (of 25, 50, 100, 200; apple12: 50, 100).
@@ -52,6 +54,7 @@ class ExpertConfig:
     epochs: int = 3
     learning_rate: float = 1e-4
     batch_size: int = 256
+    kl_coef: float = 0.0
     val_scenes: int = 1
     val_max_fruits: int = 200
 
@@ -70,5 +73,5 @@ class ExpertConfig:
         if any(not math.isfinite(s) or s < 0 for s in shares) or sum(shares) > 1.0 + 1e-9:
             raise ConfigError(f"expert: paper_share and apple12_share must be >= 0 with a sum <= 1, got {shares}")
         if not (math.isfinite(self.learning_rate) and self.learning_rate > 0 and math.isfinite(self.tie_s)
-                and self.tie_s >= 0):
-            raise ConfigError("expert: learning_rate must be > 0 and tie_s >= 0")
+                and self.tie_s >= 0 and math.isfinite(self.kl_coef) and self.kl_coef >= 0):
+            raise ConfigError("expert: learning_rate must be > 0, tie_s and kl_coef >= 0")
