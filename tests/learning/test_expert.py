@@ -16,7 +16,7 @@ def _tiny_expert(rounds: int) -> object:
         "preset": "cpu-pilot", "init_policy": "", "n_max": 30, "eval_scenes": 2,
         "net": {"d_model": 16, "num_layers": 1, "num_heads": 2},
         "expert": {"rounds": rounds, "episodes": 2, "chunk": 1, "min_fruits": 5, "max_fruits": 40, "label_states": 6,
-                   "epochs": 1, "val_scenes": 1, "val_max_fruits": 25},
+                   "epochs": 1, "val_scenes": 1, "val_max_fruits": 25, "kl_coef": 1.0},
         "stages": [{"name": "families", "mode": "random", "steps": 0, "min_fruits": 5, "max_fruits": 30,
                     "families": ["uniform", "sparse"]}],
     })

@@ -233,7 +233,7 @@ class TrainConfig:
         eval_scenes: Held-out scenes per evaluation (fruit counts 25 and 50, alternating).
         eval_seed: First seed of the held-out evaluation scenes.
         checkpoint_every_steps: Write a checkpoint every this many env steps.
-        init_policy: Start from this policy file's weights ("shipped": the package's policy)
+        init_policy: Start from this policy file's weights ("shipped": the package's policy; "lns": its previous one)
             instead of a fresh network; cloning and PPO then fine-tune it.
         ppo, net, bc, expert: Sub-configs (``expert.rounds > 0``: rollout expert iteration,
             :mod:`harvestplan.learning.expert`, instead of behaviour cloning).
@@ -365,14 +365,19 @@ def _preset_dict(name: str) -> dict[str, Any]:
 def _cpu_pilot_dict() -> dict[str, Any]:
     """Rollout expert iteration with DAgger from a policy (issue 11, session 5; docs/learning.md).
 
-    The student drives scenes of the training families (10-200 fruits; the paper robot, apple12
-    and random 2-6 beam x 1-2 arm robots); states are labelled by a one-step lookahead whose
+    From ``lns`` (the package's previous policy, ``policies/fruit_attention_lns``: LNS cloning and
+    180 k PPO steps, what ``--preset cpu`` makes) the student drives scenes of the training
+    families (10-200 fruits; the paper robot and apple12); states are labelled by a one-step lookahead whose
     candidates (the student's top 3 and greedy's choice) are completed by the student itself (one
     step of policy improvement; a label must gain 0.25 s); the labels of all rounds refit the network. No PPO (it never improved on a cloned policy here, docs/learning.md).
     """
-    return {"preset": "cpu-pilot", "init_policy": "shipped", "eval_scenes": 16,
-            "expert": {"rounds": 4, "episodes": 72, "chunk": 6, "top_k": 3, "label_states": 40, "tie_s": 0.25,
-                       "completion": "student", "epochs": 4, "learning_rate": 2e-4, "val_scenes": 2},
+    return {"preset": "cpu-pilot", "init_policy": "lns", "eval_scenes": 16,
+            # the shipped policy's run (session 5, /work/runs/learn-pilot5c): 3 rounds of 60 episodes, the paper
+            # robot and apple12 only, a KL anchor to the starting policy (runs with random robots and no anchor
+            # did not beat the starting policy on the held-out benchmark, docs/learning.md)
+            "expert": {"rounds": 3, "episodes": 60, "chunk": 6, "top_k": 3, "label_states": 40, "tie_s": 0.25,
+                       "completion": "student", "paper_share": 0.85, "apple12_share": 0.15, "kl_coef": 1.0,
+                       "epochs": 4, "learning_rate": 1e-4, "val_scenes": 2},
             "stages": [{"name": "families", "mode": "random", "steps": 0, "min_fruits": 10, "max_fruits": 50,
                         "families": list(TRAIN_FAMILIES)}]}
 

@@ -46,9 +46,20 @@ log = logging.getLogger(__name__)
 SHIPPED_POLICY = "fruit_attention_cpu"
 
 
+PACKAGED_POLICIES = {"lns": "fruit_attention_lns"}
+"""Other policies inside the package, by the name a config's ``init_policy`` may use: ``lns`` is the
+policy shipped until session 4 (LNS cloning + 180 k PPO steps), the start of ``--preset cpu-pilot``."""
+
+
 def shipped_policy_path() -> Path:
     """Stem of the policy shipped inside the package (``learning/policies/``)."""
     return Path(str(resources.files("harvestplan.learning").joinpath("policies", SHIPPED_POLICY)))
+
+
+def packaged_policy_path(name: str) -> Path | None:
+    """Stem of a named policy of :data:`PACKAGED_POLICIES` (None for any other name)."""
+    stem = PACKAGED_POLICIES.get(name)
+    return None if stem is None else Path(str(resources.files("harvestplan.learning").joinpath("policies", stem)))
 
 
 def _module_from_file(pf: PolicyFile, where: str) -> th.nn.Module:

@@ -381,9 +381,9 @@ def init_from(model: MaskablePPO, policy: str, robot: Robot) -> dict[str, Any]:
 
     Returns the file's lineage (:func:`lineage`), which the new run's checkpoints carry as ``parent``.
     """
-    from harvestplan.learning.policy_planner import shipped_policy_path
+    from harvestplan.learning.policy_planner import packaged_policy_path, shipped_policy_path
 
-    stem = shipped_policy_path() if policy == "shipped" else Path(policy)
+    stem = shipped_policy_path() if policy == "shipped" else packaged_policy_path(policy) or Path(policy)
     pf = load_policy_file(stem, robot=robot)
     load_state_into(model.policy, pf)
     log.info("initialised from %s", stem)
