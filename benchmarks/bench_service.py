@@ -90,20 +90,65 @@ class TimingClient(LocalClient):
         return a
 
 
-def start_server(folder: Path, *extra: str) -> tuple[subprocess.Popen, str]:
-    """``harvestplan serve`` on a free loopback port in a child process."""
+def start_server(folder: Path, *extra: str, autogroup: int | None = None) -> tuple[subprocess.Popen, str, int]:
+    """``harvestplan serve`` on a free loopback port in a child process; with ``autogroup``, in a session (and so
+    a scheduling group) of its own at that nice value (see :func:`own_autogroup`)."""
     ready = folder / "ready.json"
     ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
                              "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "0",
                              "--ready-file", str(ready), "--rate", "100000", *extra],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=autogroup is not None)
+    if autogroup is not None:
+        own_autogroup(proc.pid, autogroup)
     while not ready.exists():
         if proc.poll() is not None:
             raise RuntimeError("server failed to start")
         time.sleep(0.05)
     ports = json.loads(ready.read_text())
+    wait_warm(int(ports["http_port"]))
     return proc, f"127.0.0.1:{ports['grpc_port']}", int(ports["http_port"])
+
+
+def own_autogroup(pid: int, nice: int) -> None:
+    """Give process ``pid`` (the leader of a session of its own) the autogroup nice value ``nice``.
+
+    With the kernel's autogroups (``/proc/sys/kernel/sched_autogroup_enabled``) CPU time is shared between
+    sessions first, then between the threads of one; in one session the server's interpreter thread gets
+    1/21 of the cores while 20 robot processes run, as if it were one more robot. Real robots are other
+    machines, so the load test puts the server in a session of its own: the robots, however many, then
+    share the cores with it as one group (both groups at the same value: an even split when both want
+    more than a core). Setting a value below 0 needs root; refused, the server just keeps 0 (printed)."""
+    try:
+        Path(f"/proc/{pid}/autogroup").write_text(str(nice))
+    except OSError as exc:
+        print(f"(could not set the server's autogroup to {nice}: {exc}; it runs at its default)", flush=True)
+
+
+def wait_warm(http_port: int, timeout_s: float = 600.0) -> None:
+    """Until the server's start-up warm-up (and its garbage-collector freeze) is over: nothing timed runs
+    beside it."""
+    from urllib.request import urlopen
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with urlopen(f"http://127.0.0.1:{http_port}/api/server?token={TOKEN}", timeout=60) as r:  # noqa: S310
+            if json.loads(r.read())["warm_done"]:
+                return
+        time.sleep(0.2)
+    raise RuntimeError(f"the server's warm-up did not finish in {timeout_s:g} s")
+
+
+def stop_server(proc: subprocess.Popen, timeout_s: float = 180.0) -> None:
+    """SIGTERM, then wait: a server under load (or still loading PyTorch) can take tens of seconds to stop
+    (its gRPC grace, the journal's last checkpoint, the interpreter's exit); killed only after ``timeout_s``."""
+    proc.terminate()
+    try:
+        proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        print(f"(the server did not stop {timeout_s:g} s after SIGTERM; killed)", flush=True)
+        proc.kill()
+        proc.wait()
 
 
 def server_view(http_port: int, prefix: str) -> list[dict]:
@@ -216,8 +261,7 @@ def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
         run = play(c, robot, scene_for(robot, n, 77))
         c.close_channel()
     finally:
-        proc.terminate()
-        proc.wait(10)
+        stop_server(proc)
     first, rest = run.latencies_s[0] * 1e3, pct(run.latencies_s[1:])
     return ["| server start to ready (s) | CreateSession (s) | first Next (ms) | later Next p50 / p99 (ms) |",
             "|---|---|---|---|",
@@ -233,18 +277,27 @@ def main() -> None:
                     choices=["latency", "repair", "load", "first"])
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
-    ap.add_argument("--load-fruits", type=int, default=25)
-    ap.add_argument("--alone", type=int, default=5, help="robots run one at a time for the baseline")
+    ap.add_argument("--load-fruits", type=int, default=50)
+    ap.add_argument("--alone", type=int, default=17,
+                    help="robots run one at a time for the baseline (17 at 50 fruits: over 1000 decisions)")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
     ap.add_argument("--starts", nargs="+", default=["together", "staggered"], choices=["together", "staggered"],
                     help="load runs: robots released at the same instant, and/or spread over one decision interval")
     ap.add_argument("--concurrent-events", type=int, default=1, help="the server's --concurrent-events (0: no bound)")
+    ap.add_argument("--server-autogroup", type=int, default=None,
+                    help="run the server in a session of its own at this autogroup nice value (see own_autogroup; "
+                         "set it to the benchmark's own, e.g. -15 when the benchmark runs at -15)")
+    ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
+    ap.add_argument("--detect-slack-ms", type=float, default=50.0,
+                    help="the server's --detect-slack-ms (0: events first come first served)")
     args = ap.parse_args()
     robot = paper_robot()
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
     with tempfile.TemporaryDirectory() as tmp:
-        proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events))
+        proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events),
+                                                "--detect-slack-ms", str(args.detect_slack_ms), "--threads", str(args.threads),
+                                                autogroup=args.server_autogroup)
         try:
             if "latency" in args.parts:
                 latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
@@ -256,8 +309,7 @@ def main() -> None:
                 print("\n" + "\n".join(load_report(address, http_port, TOKEN, args.load, args.load_fruits, args.speed,
                                                    args.alone, args.starts)), flush=True)
         finally:
-            proc.terminate()
-            proc.wait(10)
+            stop_server(proc)
         if "first" in args.parts:
             print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
 

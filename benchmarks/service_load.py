@@ -46,20 +46,31 @@ from harvestplan.robot.io import paper_robot
 from harvestplan.service.client import ServiceClient
 
 STAGES = ("request", "queue", "plan", "journal", "response")
+BURST_S = 0.25  # the server's CPU time is read at the start and this long after it
 DECISION_S = 4.0  # a real robot asks for about one decision per group every 4 s (a pick takes 5-8 s, Table 4)
 
 
 class MarkingClient(ServiceClient):
-    """A service client that notes ``(seq, sent, answered)`` (``perf_counter``) of every ``next``."""
+    """A service client that notes ``(seq, sent, answered)`` (``perf_counter``) of every ``next`` and
+    ``detect``."""
 
     def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003
         super().__init__(*args, **kwargs)
         self.marks: list[tuple[int, float, float]] = []
+        self.detect_marks: list[tuple[int, float, float]] = []
+        self.cpu_marks: list[float] = []  # this process's CPU time (s) when each next was answered
+
+    def detect(self, positions_m, time_s):  # noqa: ANN001, ANN201
+        t0 = time.perf_counter()
+        ids = super().detect(positions_m, time_s)
+        self.detect_marks.append((self.seq, t0, time.perf_counter()))
+        return ids
 
     def next(self, group: int, time_s: float):  # noqa: ANN201
         t0 = time.perf_counter()
         a = super().next(group, time_s)
         self.marks.append((self.seq, t0, time.perf_counter()))
+        self.cpu_marks.append(time.process_time())
         return a
 
 
@@ -71,26 +82,38 @@ def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]],
 
     robot = paper_robot()
     play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
-    clients = []
-    for sid, seed, _ in runs:
+    clients, scenes = [], []
+    for sid, seed, _ in runs:  # the robot's world and its connection exist before it starts
         c = MarkingClient(address, sid, token=token, retry_s=60)
         c.create(planner="greedy", seed=seed)
+        c.state()  # the channel is connected
         clients.append(c)
+        scenes.append(scene_for(robot, n, seed))
     ready.put(len(runs))
     go.wait()
     t0 = time.perf_counter()
-    for c, (sid, seed, delay_s) in zip(clients, runs):
+    for c, sc, (sid, seed, delay_s) in zip(clients, scenes, runs):
         time.sleep(max(0.0, t0 + delay_s - time.perf_counter()))
-        play(c, robot, scene_for(robot, n, seed), speed=speed)
+        t_start, cpu_start = time.perf_counter(), time.process_time()
+        play(c, robot, sc, speed=speed)
         c.close()
         c.close_channel()
-        results.put((sid, c.marks))
+        results.put((sid, {"next": c.marks, "detect": c.detect_marks, "start": t_start,
+                           "start_cpu_s": c.cpu_marks[1] - cpu_start if len(c.cpu_marks) > 1 else 0.0}))
+
+
+def process_cpu_s(pid: int) -> float:
+    """CPU time (user + system, s) of process ``pid`` so far (``/proc``; Linux)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float]]], n: int,
-               speed: float) -> tuple[dict[str, list], float]:
+               speed: float, server_pid: int) -> tuple[dict[str, list], float, float]:
     """One process per group of robots (each group's robots one after another), all released together;
-    the marks of every robot and the run's wall time (s)."""
+    the marks of every robot, the run's wall time (s) and the server's CPU time in its first
+    :data:`BURST_S` (s)."""
     ctx = mp.get_context("spawn")
     ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
     workers = [ctx.Process(target=_robot_process, args=(address, token, g, n, speed, ready, go, results))
@@ -99,13 +122,15 @@ def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float
         p.start()
     for _ in workers:
         ready.get(timeout=900)
-    t0 = time.perf_counter()
+    cpu0, t0 = process_cpu_s(server_pid), time.perf_counter()
     go.set()
+    time.sleep(BURST_S)
+    burst_cpu_s = process_cpu_s(server_pid) - cpu0
     marks = dict(results.get(timeout=3600) for g in groups for _ in g)
     wall_s = time.perf_counter() - t0
     for p in workers:
         p.join()
-    return marks, wall_s
+    return marks, wall_s, burst_cpu_s
 
 
 def server_marks(http_port: int, token: str) -> dict[str, list]:
@@ -117,9 +142,9 @@ def server_marks(http_port: int, token: str) -> dict[str, list]:
 def split(client: dict[str, list], server: dict[str, list]) -> dict[str, np.ndarray]:
     """Per Next (joined on session and seq): total, each stage and the server's CPU, in ms."""
     rows = []
-    for sid, marks in client.items():
+    for sid, robot in client.items():
         srv = {int(m[0]): m for m in server.get(sid, [])}
-        for seq, sent, got in marks:
+        for seq, sent, got in robot["next"]:
             m = srv.get(int(seq))
             if m is None:
                 continue
@@ -142,10 +167,27 @@ def stage_rows(label: str, s: dict[str, np.ndarray]) -> list[str]:
                             ("slowest 1 %, mean", lambda v: v[slow].mean()))]
 
 
-def _stats(label: str, s: dict[str, np.ndarray], finished: int, base_p99: float) -> str:
+def _stats(label: str, s: dict[str, np.ndarray], robots: dict[str, dict], base_p99: float) -> str:
     p50, p99 = np.percentile(s["total"], [50, 99])
-    return (f"| {label} | {finished} | {s['total'].size} | {p50:.2f} | {p99:.2f} | {p99 / base_p99:.2f} | "
-            f"{np.percentile(s['cpu'], 50):.2f} / {np.percentile(s['cpu'], 99):.2f} |")
+    detect_ms = np.array([got - sent for r in robots.values() for _, sent, got in r["detect"]]) * 1e3
+    first_ms = np.array([r["next"][0][2] - r["start"] for r in robots.values() if r["next"]]) * 1e3
+    return (f"| {label} | {len(robots)} | {s['total'].size} | {p50:.2f} | {p99:.2f} | {p99 / base_p99:.2f} | "
+            f"{np.percentile(s['cpu'], 50):.2f} / {np.percentile(s['cpu'], 99):.2f} | "
+            f"{np.percentile(detect_ms, 50):.2f} / {np.percentile(detect_ms, 99):.2f} | "
+            f"{np.percentile(first_ms, 50):.1f} / {first_ms.max():.1f} |")
+
+
+def server_pid(http_port: int, token: str) -> int:
+    """The server's process id (``/api/server``)."""
+    with urlopen(f"http://127.0.0.1:{http_port}/api/server?token={token}", timeout=60) as r:  # noqa: S310 - loopback
+        return int(json.loads(r.read())["pid"])
+
+
+def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: float) -> str:
+    """The CPU the start of a run costs: the server's in its first BURST_S, the robots' up to their second answer."""
+    cpu_ms = np.array([r["start_cpu_s"] for r in robots.values()]) * 1e3
+    return (f"{name}: server CPU in the run's first {BURST_S:g} s {burst_cpu_s * 1e3:.0f} ms; the robots' own CPU from "
+            f"their start to their second assignment {cpu_ms.sum():.0f} ms in all ({np.median(cpu_ms):.1f} ms each, median)")
 
 
 def load_report(address: str, http_port: int, token: str, robots: int, n: int, speed: float, alone: int,
@@ -157,9 +199,9 @@ def load_report(address: str, http_port: int, token: str, robots: int, n: int, s
     for start in starts:
         delays = rng.uniform(0.0, spread_s, robots) if start == "staggered" else np.zeros(robots)
         runs[start] = [[(f"{start}-{i}", 500 + i, float(delays[i]))] for i in range(robots)]
-    marks, walls, loads = {}, {}, [os.getloadavg()[0]]
+    marks, walls, bursts, loads, pid = {}, {}, {}, [os.getloadavg()[0]], server_pid(http_port, token)
     for name, groups in runs.items():
-        marks[name], walls[name] = run_robots(address, token, groups, n, speed)
+        marks[name], walls[name], bursts[name] = run_robots(address, token, groups, n, speed, pid)
         loads.append(os.getloadavg()[0])
     srv = server_marks(http_port, token)
     splits = {name: split(m, srv) for name, m in marks.items()}
@@ -169,12 +211,19 @@ def load_report(address: str, http_port: int, token: str, robots: int, n: int, s
     lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
              + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(runs)})", "",
              f"Greedy, {n} fruits per robot, {speed:g}x real time, one process per robot:", "",
-             "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) |",
-             "|---|---|---|---|---|---|---|"]
-    lines += [_stats(labels[k], v, len(marks[k]), base) for k, v in splits.items()]
-    lines += ["", "Wall time of each run (s): " + ", ".join(f"{k} {w:.1f}" for k, w in walls.items()), "",
-              "Where a Next's time goes (ms; the stages in benchmarks/service_load.py's docstring):", "",
-              "| run | statistic | total | " + " | ".join(STAGES) + " | server CPU |", "|---|---|" + "---|" * 7]
+             "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) "
+             "| Detect p50 / p99 (ms) | start to first assignment p50 / max (ms) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    lines += [_stats(labels[k], v, marks[k], base) for k, v in splits.items()]
+    lines += ["", "Wall time of each run (s): " + ", ".join(f"{k} {w:.1f}" for k, w in walls.items()), ""]
+    lines += [burst_line(k, marks[k], bursts[k]) for k in runs] + [""]
+    return lines + stage_lines(splits)
+
+
+def stage_lines(splits: dict[str, dict[str, np.ndarray]]) -> list[str]:
+    """The stage split of every run, and when its slowest 1 % of Nexts were sent."""
+    lines = ["Where a Next's time goes (ms; the stages in benchmarks/service_load.py's docstring):", "",
+             "| run | statistic | total | " + " | ".join(STAGES) + " | server CPU |", "|---|---|" + "---|" * 7]
     for k, v in splits.items():
         lines += stage_rows(k, v)
     for k, v in splits.items():

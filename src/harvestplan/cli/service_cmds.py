@@ -65,7 +65,10 @@ def serve(
     max_events: Annotated[int, typer.Option(help="Events per session at most.")] = 200_000,
     rate: Annotated[float, typer.Option(help="Events per second per session (sustained).")] = 2000.0,
     concurrent_events: Annotated[int, typer.Option(help="Events of all sessions applied at once; the others queue, "
-                                                        "first come first served (0: no bound).")] = 1,
+                                                        "decisions first (0: no bound).")] = 1,
+    detect_slack_ms: Annotated[float, typer.Option(help="How long a queued Detect may wait behind decisions (Next, "
+                                                       "Report) that came after it (0: first come first served).")] = 50.0,
+    threads: Annotated[int, typer.Option(help="gRPC threads serving calls (0: one per session allowed, plus 4).")] = 0,
     ready_file: Annotated[Path | None, typer.Option(help="Write {grpc_port, http_port} JSON here once serving.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the bound ports as one JSON record once serving.")] = False,
     warm: Annotated[str | None, typer.Option(help="Planners to warm up in the background from the start (comma-separated, "
@@ -88,15 +91,18 @@ def serve(
         console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
     if concurrent_events < 0:
         raise HarvestPlanError(f"--concurrent-events must be 0 (no bound) or more, not {concurrent_events}")
+    if detect_slack_ms < 0:
+        raise HarvestPlanError(f"--detect-slack-ms must be 0 or more, not {detect_slack_ms:g}")
     limits = Limits(max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events, rate_per_s=rate,
-                    burst=int(max(rate * 2, 1)), concurrent_events=concurrent_events)
+                    burst=int(max(rate * 2, 1)), concurrent_events=concurrent_events,
+                    detect_slack_s=detect_slack_ms / 1e3)
     try:
         jr = Journal(journal)
     except sqlite3.Error as exc:
         raise HarvestPlanError(f"cannot open the journal {journal}: {exc}; check the path and its folder") from None
     try:
         server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits,
-                                             warm=warm_planners)
+                                             max_workers=threads or None, warm=warm_planners, settle=True)
     except RuntimeError as exc:
         raise HarvestPlanError(f"cannot listen on {address}: {exc}; choose another --address") from None
     view_port = -1

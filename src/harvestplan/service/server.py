@@ -34,10 +34,11 @@ Durability: an event is committed (in the log) before it is answered, never afte
 
 from __future__ import annotations
 
-import contextlib
+import gc
 import hmac
 import logging
 import sqlite3
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -52,10 +53,15 @@ from harvestplan.online.session import OnlineSession
 from harvestplan.robot.io import load_robot
 from harvestplan.service.convert import OUTCOME_NAMES, assignment_from_pb, assignment_to_pb, camera_of, session_config
 from harvestplan.service.journal import Journal
+from harvestplan.service.scheduling import EventSlots
 from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
 
 log = logging.getLogger(__name__)
+
+SWITCH_INTERVAL_S = 0.001
+"""The server process's thread switch interval (Python's default is 5 ms): a handler that gave up the
+interpreter in a SQLite commit waits at most this long to get it back from gRPC's threads."""
 
 
 @dataclass(frozen=True)
@@ -70,7 +76,9 @@ class Limits:
         rate_per_s: Sustained events per second per session.
         burst: Events a session may send at once above the rate.
         concurrent_events: Events (of all sessions) applied and journalled at once; the others wait
-            their turn, first come first served (0: no bound). See the module docstring.
+            their turn (0: no bound). See the module docstring.
+        detect_slack_s: How long a queued Detect or Close may wait behind decisions (Next, Report) that
+            arrived after it (:class:`~harvestplan.service.scheduling.EventSlots`).
     """
 
     max_sessions: int = 64
@@ -80,6 +88,7 @@ class Limits:
     rate_per_s: float = 2000.0
     burst: int = 4000
     concurrent_events: int = 1
+    detect_slack_s: float = 0.05
 
 
 @dataclass
@@ -129,10 +138,16 @@ class PlannerService(pb_grpc.PlannerServicer):
         self.hosted: dict[str, Hosted] = {}
         self._lock = threading.Lock()
         self._warm_lock = threading.Lock()
-        n = self.limits.concurrent_events
-        self._slots: threading.Semaphore | contextlib.nullcontext = threading.Semaphore(n) if n > 0 else contextlib.nullcontext()
+        slack_s = {"detect": self.limits.detect_slack_s, "close": self.limits.detect_slack_s}
+        self._slots = EventSlots(self.limits.concurrent_events, slack_s)
         self.warmed: dict[str, float] = {}  # planner -> seconds its warm-up took
+        self.warm_done = threading.Event()  # set once the start's warm-up (and the settling) is over
         available_planners()  # load the registry once here: it is not safe to load from many threads at once
+
+    @property
+    def queued_events(self) -> int:
+        """Events waiting for a slot now."""
+        return self._slots.waiting
 
     # ----- warm-up ---------------------------------------------------------------------------
     def warm(self, planners: tuple[str, ...] | list[str]) -> None:
@@ -280,7 +295,7 @@ class PlannerService(pb_grpc.PlannerServicer):
             if h.closed:
                 context.abort(grpc.StatusCode.FAILED_PRECONDITION, f"session {h.session_id} is closed")
             self._check_limits(h, context)
-            with self._slots:
+            with self._slots.turn(kind):
                 t_locked = time.perf_counter()
                 try:
                     reply, extra = apply(h)
@@ -309,6 +324,19 @@ class PlannerService(pb_grpc.PlannerServicer):
             context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
                           f"more than {lim.rate_per_s:g} events/s on session {h.session_id}; slow down and resend")
         h.tokens -= 1.0
+
+
+def _warm_then_freeze(service: PlannerService, planners: tuple[str, ...], freeze: bool) -> None:
+    """Warm ``planners``; then (``freeze``) collect once and move every object alive into the collector's
+    permanent generation (``gc.freeze``): a full collection then no longer walks the ~400 000 objects of
+    PyTorch, numba and the planners (213 ms, measured: a stall of every session at once), only what
+    sessions made since."""
+    service.warm(planners)
+    if freeze:
+        gc.collect()
+        gc.freeze()
+        log.info("garbage collector: %d objects frozen", gc.get_freeze_count())
+    service.warm_done.set()
 
 
 def _warm_planner(name: str) -> None:
@@ -359,7 +387,7 @@ class TokenInterceptor(grpc.ServerInterceptor):
 
 def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
                  limits: Limits | None = None, max_workers: int | None = None,
-                 warm: tuple[str, ...] = ()) -> tuple[grpc.Server, PlannerService, int]:
+                 warm: tuple[str, ...] = (), settle: bool = False) -> tuple[grpc.Server, PlannerService, int]:
     """A started-ready gRPC server (call ``.start()``); returns it, its servicer and the bound port.
 
     Args:
@@ -370,13 +398,21 @@ def build_server(address: str, journal: Journal, *, token: str | None = None, tl
         limits: Session limits.
         max_workers: Threads serving calls (default: one per open session allowed, plus 4).
         warm: Planners to warm up in a background thread from now on (see the module docstring).
+        settle: This process is the server's own (``harvestplan serve``): shorten the interpreter's thread
+            switch interval and, after the warm-up, freeze the garbage collector's view of what is loaded
+            (see :func:`_warm_then_freeze`). Process-wide, so off for a server inside another program.
     """
     from concurrent.futures import ThreadPoolExecutor
 
     service = PlannerService(journal, limits)
     service.resume()
-    if warm:
-        threading.Thread(target=service.warm, args=(tuple(warm),), name="warm-up", daemon=True).start()
+    if settle:
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+    if warm or settle:
+        threading.Thread(target=_warm_then_freeze, args=(service, tuple(warm), settle), name="warm-up",
+                         daemon=True).start()
+    else:
+        service.warm_done.set()
     max_workers = service.limits.max_sessions + 4 if max_workers is None else max_workers
     interceptors = [TokenInterceptor(token)] if token else []
     server = grpc.server(ThreadPoolExecutor(max_workers=max_workers), interceptors=interceptors,

@@ -4,7 +4,7 @@
 coloured by status), the Gantt chart of the stages so far, and picked/remaining counts. The
 page refreshes its SVG every second from ``GET /fragment``; ``GET /api/sessions`` gives the
 same as JSON, ``GET /api/timings`` the per-stage timestamps of every Next
-(:data:`~harvestplan.service.server.MARKS`). With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
+(:data:`~harvestplan.service.server.MARKS`), ``GET /api/server`` the warm-up and the events queued now. With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
 so the page needs no script library and shows the same in any browser.
 """
 
@@ -13,6 +13,7 @@ from __future__ import annotations
 import hmac
 import html
 import json
+import os
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
@@ -157,6 +158,10 @@ def make_handler(service: PlannerService, token: str | None) -> type[BaseHTTPReq
                 marks = {h.session_id: {"fields": MARKS, "marks": list(h.next_marks)}
                          for h in list(service.hosted.values())}
                 return self._send(200, "application/json", json.dumps(marks))
+            if url.path == "/api/server":  # the warm-up (planner -> seconds; done) and the events queued now
+                return self._send(200, "application/json", json.dumps(
+                    {"warmed_s": service.warmed, "warm_done": service.warm_done.is_set(),
+                     "queued_events": service.queued_events, "pid": os.getpid()}))
             return self._send(404, "text/plain", "not found")
 
         def _send(self, code: int, ctype: str, body: str) -> None:
