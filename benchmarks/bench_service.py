@@ -278,6 +278,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
     ap.add_argument("--load-fruits", type=int, default=50)
+    ap.add_argument("--load-planner", default="greedy", help="the planner of the load test's sessions")
     ap.add_argument("--alone", type=int, default=17,
                     help="robots run one at a time for the baseline (17 at 50 fruits: over 1000 decisions)")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
@@ -305,9 +306,9 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
+                remote_run(address, "warm-load", args.load_planner, robot, scene_for(robot, 15, 999), 0)
                 print("\n" + "\n".join(load_report(address, http_port, TOKEN, args.load, args.load_fruits, args.speed,
-                                                   args.alone, args.starts)), flush=True)
+                                                   args.alone, args.starts, args.load_planner)), flush=True)
         finally:
             stop_server(proc)
         if "first" in args.parts:

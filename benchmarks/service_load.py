@@ -75,9 +75,10 @@ class MarkingClient(ServiceClient):
 
 
 def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]], n: int, speed: float,  # noqa: ANN001
-                   ready, go, results) -> None:
+                   planner: str, ready, go, results, finish) -> None:
     """Robots ``runs`` (session id, seed, start delay in s) one after another in this process: warm up, wait
-    for the start, play each, send its marks."""
+    for the start, play each, send its marks; then wait for every robot of the run to be done before exiting
+    (an interpreter's exit is CPU the robots still at work would share)."""
     from bench_service import scene_for
 
     robot = paper_robot()
@@ -85,7 +86,7 @@ def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]],
     clients, scenes = [], []
     for sid, seed, _ in runs:  # the robot's world and its connection exist before it starts
         c = MarkingClient(address, sid, token=token, retry_s=60)
-        c.create(planner="greedy", seed=seed)
+        c.create(planner=planner, seed=seed)
         c.state()  # the channel is connected
         clients.append(c)
         scenes.append(scene_for(robot, n, seed))
@@ -100,6 +101,7 @@ def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]],
         c.close_channel()
         results.put((sid, {"next": c.marks, "detect": c.detect_marks, "start": t_start,
                            "start_cpu_s": c.cpu_marks[1] - cpu_start if len(c.cpu_marks) > 1 else 0.0}))
+    finish.wait()
 
 
 def process_cpu_s(pid: int) -> float:
@@ -110,13 +112,14 @@ def process_cpu_s(pid: int) -> float:
 
 
 def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float]]], n: int,
-               speed: float, server_pid: int) -> tuple[dict[str, list], float, float]:
+               speed: float, server_pid: int, planner: str = "greedy") -> tuple[dict[str, list], float, float]:
     """One process per group of robots (each group's robots one after another), all released together;
     the marks of every robot, the run's wall time (s) and the server's CPU time in its first
     :data:`BURST_S` (s)."""
     ctx = mp.get_context("spawn")
-    ready, results, go = ctx.Queue(), ctx.Queue(), ctx.Event()
-    workers = [ctx.Process(target=_robot_process, args=(address, token, g, n, speed, ready, go, results))
+    ready, results, go, finish = ctx.Queue(), ctx.Queue(), ctx.Event(), ctx.Event()
+    workers = [ctx.Process(target=_robot_process, args=(address, token, g, n, speed, planner, ready, go, results,
+                                                        finish))
                for g in groups]
     for p in workers:
         p.start()
@@ -128,6 +131,7 @@ def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float
     burst_cpu_s = process_cpu_s(server_pid) - cpu0
     marks = dict(results.get(timeout=3600) for g in groups for _ in g)
     wall_s = time.perf_counter() - t0
+    finish.set()
     for p in workers:
         p.join()
     return marks, wall_s, burst_cpu_s
@@ -191,7 +195,7 @@ def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: float) -> str:
 
 
 def load_report(address: str, http_port: int, token: str, robots: int, n: int, speed: float, alone: int,
-                starts: list[str]) -> list[str]:
+                starts: list[str], planner: str = "greedy") -> list[str]:
     """Run single, then each start of the load (see the module docstring); markdown tables and the load average."""
     spread_s = DECISION_S / speed
     rng = np.random.default_rng(7)
@@ -201,7 +205,7 @@ def load_report(address: str, http_port: int, token: str, robots: int, n: int, s
         runs[start] = [[(f"{start}-{i}", 500 + i, float(delays[i]))] for i in range(robots)]
     marks, walls, bursts, loads, pid = {}, {}, {}, [os.getloadavg()[0]], server_pid(http_port, token)
     for name, groups in runs.items():
-        marks[name], walls[name], bursts[name] = run_robots(address, token, groups, n, speed, pid)
+        marks[name], walls[name], bursts[name] = run_robots(address, token, groups, n, speed, pid, planner)
         loads.append(os.getloadavg()[0])
     srv = server_marks(http_port, token)
     splits = {name: split(m, srv) for name, m in marks.items()}
@@ -210,7 +214,7 @@ def load_report(address: str, http_port: int, token: str, robots: int, n: int, s
               "staggered": f"{robots} at once, starts spread over {spread_s:.2f} s"}
     lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
              + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(runs)})", "",
-             f"Greedy, {n} fruits per robot, {speed:g}x real time, one process per robot:", "",
+             f"{planner}, {n} fruits per robot, {speed:g}x real time, one process per robot:", "",
              "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) "
              "| Detect p50 / p99 (ms) | start to first assignment p50 / max (ms) |",
              "|---|---|---|---|---|---|---|---|---|"]

@@ -83,3 +83,18 @@ def test_timings_mark_every_next_in_order(served, paper):
     assert len(marks) == len(run.assignments)
     assert np.all(np.diff(marks[:, 0]) > 0) and marks[-1, 0] <= c.seq
     assert np.all(np.diff(marks[:, 1:5], axis=1) >= 0) and np.all(marks[:, 5] >= 0)
+
+
+def test_server_status_reports_the_warm_up(served):
+    """``/api/server`` says the warm-up is over (none was asked for), with no event queued and this process's id."""
+    import json
+    import os
+
+    view = start_view(served.service, "127.0.0.1", 0, TOKEN)
+    try:
+        url = f"http://127.0.0.1:{view.server_address[1]}/api/server?token={TOKEN}"
+        with urllib.request.urlopen(url, timeout=30) as r:  # noqa: S310 - loopback
+            got = json.loads(r.read())
+    finally:
+        view.shutdown()
+    assert got == {"warmed_s": {}, "warm_done": True, "queued_events": 0, "pid": os.getpid()}

@@ -22,12 +22,14 @@ waits for the background one), so the cost is paid once, before any decision.
 Concurrency: gRPC's thread pool runs calls (one thread per call in flight; the pool has room
 for one call of every open session, so a slow ``CreateSession`` never queues a ``Next``);
 events of one session are serialised by its lock, and events of all sessions are applied and
-journalled at most ``Limits.concurrent_events`` at a time (default 1), first come first
-served. Python runs one thread at a time anyway; unbounded, a burst of events (20 robots
-starting at once) ran as 20 threads that each planned a little, released the interpreter in
-the SQLite commit and then waited for every other thread to get it back, so all of them
-finished late (in a 20-robot start burst the journal stage of a Next grew from 0.08 ms to
-13-82 ms at p99; bounded, 1.9 ms: docs/benchmarks.md, session 4).
+journalled at most ``Limits.concurrent_events`` at a time (default 1): unbounded, 20 threads
+each planned a little, released the interpreter in the SQLite commit and waited for all the
+others to get it back (docs/benchmarks.md, session 4). Queued events go earliest deadline
+first (:mod:`harvestplan.service.scheduling`): decisions and outcomes at once, a Detect after
+at most ``Limits.detect_slack_s`` behind them, so a robot's start burst of detections does not
+hold up the decisions of robots already at work. ``build_server(settle=True)`` (``serve``)
+also shortens the interpreter's switch interval and freezes the garbage collector's view of
+the loaded libraries after the warm-up (a full collection was a 213 ms stall of every session).
 Durability: an event is committed (in the log) before it is answered, never after (see
 :mod:`harvestplan.service.journal`).
 """
@@ -35,7 +37,6 @@ Durability: an event is committed (in the log) before it is answered, never afte
 from __future__ import annotations
 
 import gc
-import hmac
 import logging
 import sqlite3
 import sys
@@ -52,6 +53,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.online.session import OnlineSession
 from harvestplan.robot.io import load_robot
 from harvestplan.service.convert import OUTCOME_NAMES, assignment_from_pb, assignment_to_pb, camera_of, session_config
+from harvestplan.service.auth import TokenInterceptor
 from harvestplan.service.journal import Journal
 from harvestplan.service.scheduling import EventSlots
 from harvestplan.service.proto import harvestplan_pb2 as pb
@@ -365,24 +367,6 @@ def _replay(h: Hosted, kind: str, req: bytes, rep: bytes, extra: dict[str, Any] 
         s.replay_next(r.group, r.time_s, a.fruit_id, a.arm_id, (extra or {}).get("rng"))
     elif kind == "close":
         h.closed = True
-
-
-class TokenInterceptor(grpc.ServerInterceptor):
-    """Refuse calls without ``authorization: Bearer <token>`` metadata (UNAUTHENTICATED)."""
-
-    def __init__(self, token: str) -> None:
-        self._expected = f"Bearer {token}".encode()
-
-        def deny(request: Any, context: grpc.ServicerContext) -> None:
-            context.abort(grpc.StatusCode.UNAUTHENTICATED, "missing or wrong token (metadata authorization: Bearer ...)")
-
-        self._deny = grpc.unary_unary_rpc_method_handler(deny)
-
-    def intercept_service(self, continuation: Callable, handler_call_details: grpc.HandlerCallDetails) -> Any:
-        got = dict(handler_call_details.invocation_metadata or ()).get("authorization", "")
-        if hmac.compare_digest(str(got).encode(), self._expected):
-            return continuation(handler_call_details)
-        return self._deny
 
 
 def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
