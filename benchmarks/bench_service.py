@@ -12,15 +12,20 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     after every Next: the floor this machine puts under any call;
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
-(c) load (benchmarks/service_load.py): ``--alone`` robots one at a time, then ``--load`` robots
-    at once, back to back against one server, each paced at ``--speed`` times real time and
-    each in a process of its own (started and warmed up before the run, released together):
-    p50/p99 of a Next and the ratio, the load average, and each Next split into stages
-    (request, session lock, plan, journal, response) from the robot's and the server's marks;
+(c) load (benchmarks/service_load.py): ``--alone`` robots one at a time (17 at 50 fruits: over
+    1000 decisions), then ``--load`` robots at once (started together, and with spread starts),
+    back to back against one server, each paced at ``--speed`` times real time and each in a
+    process of its own (started, warmed up and connected before the run, released together,
+    alive until the run's end): p50/p99 of a Next and the ratio, the Detect latency, the start
+    to the first assignment, the CPU of the start burst, the load average, and each Next split
+    into stages (request, queue, plan, journal, response) from the robot's and the server's
+    marks. ``--server-autogroup -15`` puts the server in a scheduling group of its own (see
+    :func:`own_autogroup`; run the benchmark itself at the same value, docs/benchmarks.md);
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
-caches, the policy file) so the first call's loading is not counted in (a)-(c).
+caches, the policy file; the benchmark waits for its warm-up to end) so the first call's
+loading is not counted in (a)-(c). A server is given 180 s to stop after SIGTERM.
 """
 
 from __future__ import annotations

@@ -93,7 +93,7 @@ def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]],
     ready.put(len(runs))
     go.wait()
     t0 = time.perf_counter()
-    for c, sc, (sid, seed, delay_s) in zip(clients, scenes, runs):
+    for c, sc, (sid, _, delay_s) in zip(clients, scenes, runs):
         time.sleep(max(0.0, t0 + delay_s - time.perf_counter()))
         t_start, cpu_start = time.perf_counter(), time.process_time()
         play(c, robot, sc, speed=speed)

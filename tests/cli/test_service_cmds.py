@@ -28,6 +28,8 @@ def test_robot_sim_in_process_writes_the_run(tmp_path, capsys):
     (["serve", "--tls-cert", "x.pem"], "--tls-key"),
     (["serve", "--journal", "/nonexistent/dir/j.sqlite"], "journal"),
     (["serve", "--warm", "greedy,nosuch"], "--warm"),
+    (["serve", "--detect-slack-ms", "-1"], "--detect-slack-ms"),
+    (["serve", "--threads", "-2"], "--threads"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, words, capsys):
     """Bad options: exit 2 and one `error:` line naming the problem."""

@@ -91,6 +91,8 @@ def serve(
         console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
     if concurrent_events < 0:
         raise HarvestPlanError(f"--concurrent-events must be 0 (no bound) or more, not {concurrent_events}")
+    if threads < 0:
+        raise HarvestPlanError(f"--threads must be 0 (one per session allowed, plus 4) or more, not {threads}")
     if detect_slack_ms < 0:
         raise HarvestPlanError(f"--detect-slack-ms must be 0 or more, not {detect_slack_ms:g}")
     limits = Limits(max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events, rate_per_s=rate,

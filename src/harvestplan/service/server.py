@@ -52,12 +52,12 @@ import numpy as np
 from harvestplan.errors import HarvestPlanError
 from harvestplan.online.session import OnlineSession
 from harvestplan.robot.io import load_robot
-from harvestplan.service.convert import OUTCOME_NAMES, assignment_from_pb, assignment_to_pb, camera_of, session_config
 from harvestplan.service.auth import TokenInterceptor
+from harvestplan.service.convert import OUTCOME_NAMES, assignment_from_pb, assignment_to_pb, camera_of, session_config
 from harvestplan.service.journal import Journal
-from harvestplan.service.scheduling import EventSlots
 from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
+from harvestplan.service.scheduling import EventSlots
 
 log = logging.getLogger(__name__)
 
@@ -333,12 +333,14 @@ def _warm_then_freeze(service: PlannerService, planners: tuple[str, ...], freeze
     permanent generation (``gc.freeze``): a full collection then no longer walks the ~400 000 objects of
     PyTorch, numba and the planners (213 ms, measured: a stall of every session at once), only what
     sessions made since."""
-    service.warm(planners)
-    if freeze:
-        gc.collect()
-        gc.freeze()
-        log.info("garbage collector: %d objects frozen", gc.get_freeze_count())
-    service.warm_done.set()
+    try:
+        service.warm(planners)
+        if freeze:
+            gc.collect()
+            gc.freeze()
+            log.info("garbage collector: %d objects frozen", gc.get_freeze_count())
+    finally:
+        service.warm_done.set()
 
 
 def _warm_planner(name: str) -> None:
