@@ -1,21 +1,13 @@
 """Simulator-in-the-loop local search: improve any plan within a time budget.
 
 The search works on plans in kernel form (one queue of (fruit, arm) per group) and scores
-every candidate with the simulator kernel (:func:`harvestplan.sim.core.run_plan_from`,
-the same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`). Moves:
-
-* **relocate** (remove and reinsert): one pick moves to a random position of any queue,
-  with a random arm that can reach the fruit (between arms, between groups);
-* **swap**: two picks exchange places (arms are kept when they reach the new fruit);
-* **2-opt**: a segment of one queue is reversed;
-* **arm change**: one pick moves to another arm of its group;
-* **or-opt**: a segment of 1-3 picks moves elsewhere in its queue;
-* **destroy and repair** (large neighbourhood): 2-4 picks close to a random one are
-  removed and reinserted one by one, each at the best of a few sampled (arm, position)
-  pairs, half of them next to a near neighbour;
-* **near relocate** and **near swap**: a pick moves next to, or swaps with, one of the 8
-  fruits quickest to approach from its fruit (:func:`harvestplan.planners.queue_ops.near_table`);
-  these keep large scenes improving, where a random position is almost always worse.
+every candidate with the simulator kernel (:func:`harvestplan.sim.core.run_plan_resume`: the
+same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`, simulated only from the first
+changed decision, from a snapshot of the current plan's run). The moves (relocate, swap,
+2-opt, arm change, or-opt, destroy and repair, near relocate, near swap) are in
+:mod:`harvestplan.planners.lns_moves`; each is drawn with an adaptive weight (ALNS): its prior
+(:data:`harvestplan.planners.lns_moves.MOVE_PRIOR`) times its recent makespan gain per
+evaluation, with a floor (:class:`LNSParams`).
 
 Acceptance is simulated annealing in cycles (:class:`LNSParams`): each cycle restarts from
 the best plan seen with the temperature ``t0_frac`` of the start makespan, falling linearly
@@ -26,7 +18,8 @@ stop the same seed gives the same plan on any machine.
 
 :class:`LNSPlanner` starts from the best greedy plan over three lookaheads;
 :class:`BestPlanner` (registry name ``best``) starts from the best of greedy over eight
-lookaheads, tao-ga and sim-ga and is the anytime best-known reference used in experiments.
+lookaheads, tao-ga and sim-ga (the GAs on scenes of at most 60 fruits) and is the anytime
+best-known reference used in experiments.
 Under a runtime stop the greedy starts get at most a quarter (lns) or half (best) of the time.
 """
 
@@ -41,179 +34,55 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
-from harvestplan.planners.queue_ops import (
-    _arm_in_group,
-    _entry,
-    _insert,
-    _random_arm,
-    _remove,
-    locate,
-    near_relocate,
-    near_swap,
-    near_table,
-)
+from harvestplan.planners.lns_moves import MOVE_PRIOR, NUM_MOVES, draw, move, score
+from harvestplan.planners.queue_ops import near_table
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
 from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
-from harvestplan.sim.core import run_plan_from
+from harvestplan.sim.checkpoints import adopt, new_checkpoints, no_record
+from harvestplan.sim.core import run_plan_resume
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import krandom, njit
 
-NUM_MOVES = 8
-REPAIR_SAMPLES = 6
+CHECKPOINTS = 32  # snapshots of the current plan's run per evaluation (planning-time memory: 32 states)
 LNS_LOOKAHEADS = (6, 3, 0)  # greedy starts of lns (the first is the greedy planner's own)
 BEST_LOOKAHEADS = (6, 3, 0, 1, 2, 4, 9, 12)  # greedy starts of best
 
 
 @njit(cache=True)
-def _swap(qf, qa, ql, arms, count, arm_group, reach) -> bool:  # noqa: ANN001
-    total = ql.sum()
-    g1, i1 = _entry(ql, krandom.randint(total))
-    g2, i2 = _entry(ql, krandom.randint(total))
-    f1, f2 = qf[g1, i1], qf[g2, i2]
-    a1 = qa[g1, i1] if reach[f2, qa[g1, i1]] else _arm_in_group(f2, g1, arms, count, arm_group)
-    a2 = qa[g2, i2] if reach[f1, qa[g2, i2]] else _arm_in_group(f1, g2, arms, count, arm_group)
-    if a1 < 0 or a2 < 0 or f1 == f2:
-        return False
-    qf[g1, i1], qa[g1, i1] = f2, a1
-    qf[g2, i2], qa[g2, i2] = f1, a2
-    return True
-
-
-@njit(cache=True)
-def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
-    g = krandom.randint(ql.shape[0])
-    if ql[g] < 2:
-        return False
-    i, j = krandom.randint(ql[g]), krandom.randint(ql[g])
-    if i == j:
-        return False
-    if i > j:
-        i, j = j, i
-    if not or_opt:
-        qf[g, i:j + 1] = qf[g, i:j + 1][::-1].copy()
-        qa[g, i:j + 1] = qa[g, i:j + 1][::-1].copy()
-        return True
-    seg = min(1 + krandom.randint(3), ql[g] - i)
-    sf, sa = qf[g, i:i + seg].copy(), qa[g, i:i + seg].copy()
-    for _ in range(seg):
-        _remove(qf, qa, ql, g, i)
-    pos = krandom.randint(ql[g] + 1)
-    for s in range(seg):
-        _insert(qf, qa, ql, g, pos + s, sf[s], sa[s])
-    return True
-
-
-@njit(cache=True)
-def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s: KernelState, k_max: int,  # noqa: ANN001
-            near) -> None:
-    """Reinsert removed fruits one by one, each at the best of ``samples`` (arm, position) pairs.
-
-    Half the samples are random; the other half sit next to a near neighbour of the fruit.
-    """
-    for r in range(num_removed):
-        f = removed[r]
-        best, bg, bi, ba = np.inf, -1, -1, -1
-        for k in range(samples):
-            a, g, i = -1, -1, -1
-            if k % 2 == 1:
-                f2 = near[f, krandom.randint(near.shape[1])]
-                g, i = locate(qf, ql, f2) if f2 >= 0 else (-1, -1)
-                a = _arm_in_group(f, g, arms, count, arm_group) if g >= 0 else -1
-                i += krandom.randint(2)
-            if a < 0:
-                a = _random_arm(f, arms, count)
-                g = arm_group[a]
-                i = krandom.randint(ql[g] + 1)
-            _insert(qf, qa, ql, g, i, f, a)
-            ms = run_plan_from(s, qf, qa, ql, k_max)
-            _remove(qf, qa, ql, g, i)
-            if ms < best:
-                best, bg, bi, ba = ms, g, i, a
-        _insert(qf, qa, ql, bg, bi, f, ba)
-
-
-@njit(cache=True)
-def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near) -> int:  # noqa: ANN001
-    pos = s.pos
-    total = ql.sum()
-    k = min(2 + krandom.randint(3), total)
-    g0, i0 = _entry(ql, krandom.randint(total))
-    f0 = qf[g0, i0]
-    fr = np.empty(total, dtype=np.int64)
-    dist = np.empty(total)
-    j = 0
-    for g in range(ql.shape[0]):
-        for i in range(ql[g]):
-            f = qf[g, i]
-            fr[j] = f
-            dist[j] = abs(pos[f, 0] - pos[f0, 0]) + abs(pos[f, 2] - pos[f0, 2]) + 0.3 * krandom.random()
-            j += 1
-    removed = fr[np.argsort(dist, kind="mergesort")[:k]]  # stable: compiled and interpreted break ties alike
-    for r in range(k):
-        for g in range(ql.shape[0]):
-            for i in range(ql[g]):
-                if qf[g, i] == removed[r]:
-                    _remove(qf, qa, ql, g, i)
-                    break
-    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, s, k_max, near)
-    return k * REPAIR_SAMPLES
-
-
-@njit(cache=True)
-def _move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near) -> int:  # noqa: ANN001
-    """Apply one random move of ``kind`` in place; -1 when it did nothing, else the evaluations it made."""
-    reach = s.reach
-    total = ql.sum()
-    if total == 0:
-        return -1
-    if kind == 0 or kind == 3:
-        g, i = _entry(ql, krandom.randint(total))
-        f, a = qf[g, i], qa[g, i]
-        if kind == 3:
-            b = _arm_in_group(f, g, arms, count, arm_group)
-            if b == a:
-                return -1
-            qa[g, i] = b
-            return 0
-        _remove(qf, qa, ql, g, i)
-        b = _random_arm(f, arms, count)
-        h = arm_group[b]
-        _insert(qf, qa, ql, h, krandom.randint(ql[h] + 1), f, b)
-        return 0
-    if kind == 1:
-        return 0 if _swap(qf, qa, ql, arms, count, arm_group, reach) else -1
-    if kind == 2 or kind == 4:
-        return 0 if _two_opt(qf, qa, ql, kind == 4) else -1
-    if kind == 6:
-        return 0 if near_relocate(qf, qa, ql, near, arms, count, arm_group) else -1
-    if kind == 7:
-        return 0 if near_swap(qf, qa, ql, near, reach) else -1
-    return _destroy_repair(qf, qa, ql, arms, count, arm_group, s, k_max, near)
-
-
-@njit(cache=True)
 def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
-              s: KernelState, k_max: int, near) -> tuple[float, float, int]:
+              s: KernelState, k_max: int, near, ck, rec, weights, stats) -> tuple[float, float, int]:
     """``num_moves`` annealing steps on the current plan (in place); updates the best plan in place.
 
-    Returns ``(current makespan, best makespan, kernel evaluations made)``.
+    ``ck`` and ``rec`` (:class:`harvestplan.sim.checkpoints.PlanCheckpoints`): the current plan's
+    snapshots and a store for a candidate's; each candidate is simulated from its first change
+    (:func:`harvestplan.planners.lns_moves.score`), which gives the makespan of a full run. Returns ``(current makespan, best
+    makespan, kernel evaluations made)``. ``weights [NUM_MOVES]``: how often each move kind is drawn
+    (relative); ``stats [NUM_MOVES, 2]`` gets, per kind, the evaluations spent and the makespan
+    it took off the current plan.
     """
     krandom.seed(seed)
     evals = 0
+    run_plan_resume(s, ck, -1, ck, qf, qa, ql, k_max)  # the current plan's snapshots
+    scratch = no_record(s)
+    base = (qf, qa, ql, ck)
     for _ in range(num_moves):
         cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
-        inner = _move(krandom.randint(NUM_MOVES), cf, ca, cl, arms, count, arm_group, s, k_max, near)
+        kind = draw(weights)
+        inner = move(kind, cf, ca, cl, arms, count, arm_group, s, k_max, near, base, scratch)
         if inner < 0:
             continue
-        ms = run_plan_from(s, cf, ca, cl, k_max)
+        ms, c = score(s, k_max, base, cf, ca, cl, rec)
         evals += inner + 1
+        stats[kind, 0] += inner + 1
+        stats[kind, 1] += max(0.0, cur - ms)
         if ms <= cur or (temp > 0 and krandom.random() < math.exp(-(ms - cur) / temp)):
             qf[:], qa[:], ql[:] = cf, ca, cl
+            adopt(ck, rec, c)
             cur = ms
             if ms < best - 1e-9:
                 bqf[:], bqa[:], bql[:] = cf, ca, cl
@@ -235,20 +104,41 @@ class LNSParams:
             this many in a row have not lowered the best makespan (0: anneal from the start).
             On large scenes a hot start wanders off for the whole default budget; descent
             first gets the easy gains (docs/benchmarks.md, issue 10).
+        descent_patience_per_fruit: The patience is at least this many batches per fruit of the
+            plan (0.1: 10 batches at 100 fruits): on large scenes improving moves are rarer, and
+            3 idle batches ended the descent long before it was done (docs/benchmarks.md).
+        move_weights: Prior weight of each move kind (the order of :func:`harvestplan.planners.lns_moves.move`'s kinds).
+        adapt_decay, adapt_floor: Adaptive move weights (:func:`_adapt`; ``adapt_decay = 0``:
+            the prior weights throughout).
+        resume: Simulate each candidate only from its first changed decision, from a snapshot of
+            the current plan's run (:mod:`harvestplan.sim.checkpoints`); the makespans, hence the
+            search, are the same as without, only cheaper (False: every run from the start).
     """
 
     t0_frac: float = 0.005
     batch: int = 100
     cycle: int = 100
     descent_patience: int = 3
+    descent_patience_per_fruit: float = 0.1
+    resume: bool = True
+    move_weights: tuple[float, ...] = MOVE_PRIOR
+    adapt_decay: float = 0.9
+    adapt_floor: float = 0.1
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.t0_frac) and self.t0_frac >= 0):
             raise HarvestPlanError(f"t0_frac must be a finite number >= 0, got {self.t0_frac!r}")
         if self.batch < 1 or self.cycle < 1:
             raise HarvestPlanError("batch and cycle must be >= 1")
-        if self.descent_patience < 0:
-            raise HarvestPlanError(f"descent_patience must be >= 0, got {self.descent_patience!r}")
+        if self.descent_patience < 0 or not self.descent_patience_per_fruit >= 0:
+            raise HarvestPlanError("descent_patience and descent_patience_per_fruit must be >= 0, got "
+                                   f"{self.descent_patience!r}, {self.descent_patience_per_fruit!r}")
+        if len(self.move_weights) != NUM_MOVES or not all(w >= 0 for w in self.move_weights) \
+                or sum(self.move_weights) <= 0:
+            raise HarvestPlanError(f"move_weights must be {NUM_MOVES} numbers >= 0, not all 0, got {self.move_weights!r}")
+        if not (0.0 <= self.adapt_decay < 1.0 and 0.0 < self.adapt_floor <= 1.0):
+            raise HarvestPlanError("adapt_decay must be in [0, 1) and adapt_floor in (0, 1], got "
+                                   f"{self.adapt_decay!r}, {self.adapt_floor!r}")
 
 
 def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray, rng: np.random.Generator,
@@ -274,8 +164,12 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     near = near_table(state.pos, fruits, (float(vx), float(vz)))
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
+    ck, rec = _checkpoint_stores(state, cap, p.resume)
+    weights = np.array(p.move_weights, dtype=np.float64)
+    stats, score = np.zeros((NUM_MOVES, 2)), np.zeros((NUM_MOVES, 2))
     it, evals, temp0 = 0, 1, p.t0_frac * cur
     descent, phase, idle = p.descent_patience > 0, 0, 0
+    patience = max(p.descent_patience, math.ceil(p.descent_patience_per_fruit * int(ql.sum())))
     while cq_l.sum() > 1 and not stop(best, evals):
         if not descent and phase % p.cycle == 0 and phase > 0:  # restart the cycle from the best plan
             cq_f[:], cq_a[:], cq_l[:], cur = bqf, bqa, bql, best
@@ -283,14 +177,42 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
         before = best
         temp = 0.0 if descent else temp0 * (1.0 - (phase % p.cycle) / p.cycle)
         cur, best, evals = lns_batch(cq_f, cq_a, cq_l, cur, bqf, bqa, bql, best, size, temp, seed, arms, count,
-                                     state.arm_group, state.kernel, int(state.k_max), near)
+                                     state.arm_group, state.kernel, int(state.k_max), near, ck, rec,
+                                     weights, stats)
         it += 1
+        if p.adapt_decay > 0:
+            weights = _adapt(p, score, stats)
         if descent:  # descend until descent_patience batches in a row gain nothing; then anneal in cycles
             idle = 0 if best < before - 1e-9 else idle + 1
-            descent = idle < p.descent_patience
+            descent = idle < patience
         else:
             phase += 1
     return bqf, bqa, bql, float(best), it * size
+
+
+def _adapt(p: LNSParams, score: np.ndarray, stats: np.ndarray) -> np.ndarray:
+    """Adaptive move weights (ALNS): each kind's makespan gain per evaluation, decayed over batches.
+
+    ``score [NUM_MOVES, 2]`` (decayed evaluations, decayed gain) is updated in place from the
+    batch's ``stats`` (which is reset); a kind's weight is its prior times ``adapt_floor`` plus
+    the rest in proportion to its rate over the best kind's. Deterministic: no clock.
+    """
+    score *= p.adapt_decay
+    score += stats
+    stats[:] = 0.0
+    rate = score[:, 1] / np.maximum(score[:, 0], 1.0)
+    prior = np.array(p.move_weights, dtype=np.float64)
+    if rate.max() <= 0:
+        return prior
+    return prior * (p.adapt_floor + (1.0 - p.adapt_floor) * rate / rate.max())
+
+
+def _checkpoint_stores(state: PlanningState, num_entries: int, resume: bool) -> tuple[Any, Any]:
+    """The current plan's snapshot store and a candidate's (about 32 snapshots a run; none without ``resume``)."""
+    steps = num_entries + state.num_groups + 2  # a fixed plan's run makes at most this many loop steps
+    every = max(1, steps // CHECKPOINTS)
+    slots = steps // every + 2 if resume else 0
+    return new_checkpoints(state.kernel, slots, every), new_checkpoints(state.kernel, slots, every)
 
 
 def within(stop: StoppingCriterion, budget_s: float | None) -> StoppingCriterion:
@@ -341,20 +263,27 @@ class BestPlanner(LNSPlanner):
     """The anytime best-known reference: the best of greedy, tao-ga and sim-ga, then LNS.
 
     The greedy starts (eight lookaheads) get at most half of a runtime stop; the GA starts
-    run for at most ``ga_generations`` generations each (and 5 % and 15 % of a runtime stop); ``stop`` then bounds the LNS (its iterations are LNS
-    batches), and a runtime term bounds the whole call.
+    run for at most ``ga_generations`` generations each (and 5 % and 15 % of a runtime stop),
+    on scenes of at most ``ga_max_fruits`` fruits; ``stop`` then bounds the LNS (its iterations
+    are LNS batches), and a runtime term bounds the whole call.
 
     Args:
         time_limit_s: Total planning time when the caller gives no ``stop``.
         ga_generations: Generation cap of each GA start.
+        ga_max_fruits: Largest scene (open fruits) that gets the GA starts. On larger ones they
+            did not beat the greedy start on the tuning scenes (sim-ga at 200 fruits returned
+            the greedy plan, tao-ga a plan 20 % longer) and their share of the budget goes to
+            the LNS instead (docs/benchmarks.md, issue 10).
     """
 
     name = "best"
     warm_ups = None  # greedy, both GAs and the LNS
 
-    def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, **lns: Any) -> None:
+    def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, ga_max_fruits: int = 60,
+                 **lns: Any) -> None:
         super().__init__(time_limit_s, **lns)
         self.ga_generations = int(ga_generations)
+        self.ga_max_fruits = int(ga_max_fruits)
 
     def start(self, state: PlanningState, rng: np.random.Generator,
               stop: StoppingCriterion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -364,6 +293,8 @@ class BestPlanner(LNSPlanner):
         budget = time_left_s(stop)
         deadline = None if budget is None else time.perf_counter() + 0.5 * budget
         cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
+        if len(state.open_fruits()) > self.ga_max_fruits:
+            return cands[0]
         for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.05),
                                (SimGAPlanner(iterations=self.ga_generations), 0.15)):
             sub = MaxIterations(self.ga_generations) if budget is None else MaxRuntime(share * budget)
