@@ -142,7 +142,7 @@ def analytic_bound(rel: Relaxation) -> float:
     for g in range(num_groups):
         mine = only[g] & (count == 1)
         if mine.any():
-            bound = max(bound, rel.release_s[g] + float(rel.dur_s[mine].sum()) + float(rel.tail_s[mine].min()))
+            bound = max(bound, rel.release_s[g] + float(rel.dur_s[mine].sum()) + last_tail_s(rel, g, mine))
     return bound
 
 
@@ -172,8 +172,23 @@ def setup_load_bound(rel: Relaxation) -> float:
     for g in range(num_groups):
         mine = only & np.isfinite(cost[g])
         if mine.any():
-            bound = max(bound, float(rel.release_s[g]) + float(cost[g, mine].sum()) + float(rel.tail_s[mine].min()))
+            bound = max(bound, float(rel.release_s[g]) + float(cost[g, mine].sum()) + last_tail_s(rel, g, mine))
     return bound
+
+
+def last_tail_s(rel: Relaxation, g: int, mine: np.ndarray) -> float:
+    """Least time after the work of ``mine`` (a mask of fruits only group ``g`` reaches) to the makespan.
+
+    ``g``'s last pick is one of ``mine`` (its tail) or another fruit ``g`` reaches, whose
+    extend + grasp and tail both come after ``mine``'s work (docs/lower_bound.md item 22).
+    """
+    others = np.zeros(len(rel.fruits), dtype=bool)
+    others[rel.groups[g]] = True
+    others &= ~mine
+    best = float(rel.tail_s[mine].min())
+    if others.any():
+        best = min(best, float((rel.dur_s[others] + rel.tail_s[others]).min()))
+    return best
 
 
 def height_windows(rel: Relaxation) -> list[np.ndarray]:

@@ -13,6 +13,7 @@ from harvestplan.planners.cpsat_model import (
     analytic_bound,
     height_windows,
     jackson_window_bound,
+    last_tail_s,
     setup_load_bound,
     window_heads,
 )
@@ -28,7 +29,7 @@ def exclusive_chain_bound(rel: Relaxation) -> float:
     pick's predecessor is ``g``'s previous pick (any fruit ``g`` reaches) or ``g``'s start, and no
     two picks share one; so ``g``'s last grasp end is at least its release plus the least
     assignment of distinct predecessors to ``X_g`` with costs extend + grasp + beam gap (item 19)
-    or + first-pick setup, and the makespan at least that plus the shortest tail of ``g``'s fruits.
+    or + first-pick setup, and the makespan at least that plus :func:`last_tail_s`.
     """
     from harvestplan.planners.assignment import min_cost_assignment
 
@@ -48,7 +49,9 @@ def exclusive_chain_bound(rel: Relaxation) -> float:
         rows, cols = min_cost_assignment(mat)
         value = float(mat[rows, cols].sum())
         if value < BIG_S:
-            bound = max(bound, float(rel.release_s[g]) + value + float(rel.tail_s[reach].min()))
+            mask = np.zeros(len(rel.fruits), dtype=bool)
+            mask[mine] = True
+            bound = max(bound, float(rel.release_s[g]) + value + last_tail_s(rel, g, mask))
     return bound
 
 
