@@ -294,7 +294,7 @@ def main() -> None:
                     help="run the server in a session of its own at this autogroup nice value (see own_autogroup; "
                          "set it to the benchmark's own, e.g. -15 when the benchmark runs at -15)")
     ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
-    ap.add_argument("--detect-slack-ms", type=float, default=50.0,
+    ap.add_argument("--detect-slack-ms", type=float, default=200.0,
                     help="the server's --detect-slack-ms (0: events first come first served)")
     args = ap.parse_args()
     robot = paper_robot()

@@ -67,7 +67,7 @@ def serve(
     concurrent_events: Annotated[int, typer.Option(help="Events of all sessions applied at once; the others queue, "
                                                         "decisions first (0: no bound).")] = 1,
     detect_slack_ms: Annotated[float, typer.Option(help="How long a queued Detect may wait behind decisions (Next, "
-                                                       "Report) that came after it (0: first come first served).")] = 50.0,
+                                                       "Report) that came after it (0: first come first served).")] = 200.0,
     threads: Annotated[int, typer.Option(help="gRPC threads serving calls (0: one per session allowed, plus 4).")] = 0,
     ready_file: Annotated[Path | None, typer.Option(help="Write {grpc_port, http_port} JSON here once serving.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the bound ports as one JSON record once serving.")] = False,

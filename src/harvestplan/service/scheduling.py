@@ -5,7 +5,7 @@ one thread at a time anyway; see :mod:`harvestplan.service.server`). When events
 slot goes to the one with the earliest *deadline*: its arrival time plus the slack of its
 kind. A decision (``next``) and an outcome (``report``, which the robot sends just before
 asking that group's next decision) have no slack: an arm waits for them. A detection or a
-close may wait its slack (the server's default: 50 ms, ``serve --detect-slack-ms``) behind
+close may wait its slack (the server's default: 200 ms, ``serve --detect-slack-ms``) behind
 decisions that arrive after it, never longer: once its deadline is the earliest, it goes
 first, so nothing starves. Without a queue (the usual case: a server far from saturated)
 every event goes at once, in arrival order.

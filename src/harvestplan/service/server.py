@@ -90,7 +90,7 @@ class Limits:
     rate_per_s: float = 2000.0
     burst: int = 4000
     concurrent_events: int = 1
-    detect_slack_s: float = 0.05
+    detect_slack_s: float = 0.2
 
 
 @dataclass
