@@ -36,9 +36,9 @@ METHODS = {
     "ppo-best-of-k": "harvestplan's policy, best of 8 rollouts",
     "greedy": "earliest grasp end, simulator-timed (ours)",
     "tao-ga-replan": "tao-ga replanning after failures (ours)",
-    "best": "best-known plan: greedy/GA/LNS search, 4 s (ours)",
+    "best": "best-known plan: greedy/GA/LNS search at the suite's stop (ours)",
     "best-replan": "best, replanning after failures (ours)",
-    "cpsat": "CP-SAT on a relaxation, 5 s (ours)",
+    "cpsat": "CP-SAT on a relaxation, its deterministic time at the suite's stop (ours)",
 }
 
 
@@ -198,8 +198,9 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
              "policy's actions); deterministic planners (argmax policies, greedy, cpsat) repeat the same makespan, "
              "so their variance is 0. Makespan (s); var (n-1) is the sample variance, var (n) the population "
              "variance (the paper does not say which it used; both fit its tao-ga and ppo rows, neither fits its "
-             "random rows, see the departures below); calc = median planning time (s; a worker's first run of a "
-             "planner includes numba's compile or cache load; anytime planners stop at the suite's 5 s budget); gap = % above the CP-SAT lower "
+             "random rows, see the departures below); calc = median planning time (s; kernels are compiled before "
+             f"the clock starts; anytime planners stop at the suite's `{cfg.stop}`, a work budget, so the makespans do "
+             "not depend on the machine or its load); gap = % above the CP-SAT lower "
              "bound of the layout; ratio = mean / tao-ga's mean; paper row = the paper's row compared against.")
     rep.table("table2_static", ["fruits", "planner", "method", "max", "min", "mean", "var (n-1)", "var (n)", "calc s",
                                 "gap to LB %", "ratio to tao-ga", "paper row", "paper mean", "paper var",

@@ -251,9 +251,9 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
         "the argmax (deterministic, so its five runs repeat: variance 0), `ppo-paper-sampled` samples (seed = run). "
         f"Effect on Table 2's mean, sampled vs argmax: {_pct(_mean(t2, 25, 'ppo-paper-sampled'), _mean(t2, 25, 'ppo-paper'))}"
         f" (25 fruits), {_pct(_mean(t2, 50, 'ppo-paper-sampled'), _mean(t2, 50, 'ppo-paper'))} (50).",
-        "**Anytime planners under load.** best, cpsat and best-replan (ours, not the paper's) stop at 5 s of wall "
-        "time; the jobs ran on a 2-core machine shared with other work, so their search got a fraction of a core "
-        "and their rows are what that gave, not what 5 s of a free core gives (docs/benchmarks.md, issue 12).",
+        "**Anytime planners stop on work.** best, cpsat and best-replan (ours, not the paper's) stop at the suite's "
+        "evaluation budget (the demo's), so their rows are the same on any machine and under any load; their calc "
+        "times are what that work took on the machine of the run.",
         "**Robot and scenes.** Geometry, accelerations and the fruit generator are assumptions (docs/model.md); "
         "absolute seconds differ (ours are 40-50 % shorter), so compare ratios.",
         "**Energy.** Both models are assumptions; the paper measured its robot (Table 5 above).",

@@ -51,10 +51,10 @@ def _made_by_line(results: list[dict[str, Any]]) -> str:
     parts = [", ".join(f"{c} ({n} records)" for c, n in sorted(commits.items()))] if commits else []
     if old:
         parts.append(f"{old} records from before records named their commit")
-    pol = sorted({(r["job"]["planner"], (r.get("made_by") or {}).get("policy_step")) for r in results
+    pol = sorted({(r["job"]["planner"], r["made_by"]["policy_weights_sha256"]) for r in results
                   if (r.get("made_by") or {}).get("policy_weights_sha256")})
     if pol:
-        parts.append("policies: " + ", ".join(f"{p} at step {s:,}" for p, s in pol if s is not None))
+        parts.append("policies (weights' SHA-256): " + ", ".join(f"{p} {h[:12]}" for p, h in pol))
     return "; ".join(parts) or "-"
 
 

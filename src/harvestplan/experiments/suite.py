@@ -56,7 +56,7 @@ class SuiteConfig:
     noise_sigmas_m: tuple[float, ...] = (0.0, 0.01, 0.02, 0.05)
     noise_size: int = 50
     noise_planners: tuple[str, ...] = ("tao-ga", "greedy", "ppo")
-    stop: str = "runtime=5"
+    stop: str = "evaluations=60000"  # the demo's stop: work, not wall time, so the tables do not depend on the machine
 
     @classmethod
     def full(cls) -> SuiteConfig:
@@ -70,7 +70,7 @@ class SuiteConfig:
                    dynamic_planners=("tao-ga", "ppo-paper", "ppo", "greedy", "tao-ga-replan"), scale_sizes=(25, 50, 100),
                    scale_layouts=1, scale_planners=("random", "greedy", "tao-ga", "ppo"), many_arm_sizes=(50,),
                    many_arm_planners=("greedy", "tao-ga"), fail_rates=(0.0, 0.2, 0.4), fail_size=25,
-                   noise_sigmas_m=(0.0, 0.02), noise_size=25, stop="runtime=1")
+                   noise_sigmas_m=(0.0, 0.02), noise_size=25, stop="evaluations=12000")
 
 
 def _jobs(cfg: SuiteConfig, planners, robot, sizes, layouts, setting, registered) -> list[Job]:  # noqa: ANN001
