@@ -12,15 +12,20 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     after every Next: the floor this machine puts under any call;
 (b) repair after a failure, in process with greedy: the wall time of the failure ``report``
     plus the ``next`` of that group that follows it (the new assignment);
-(c) load (benchmarks/service_load.py): ``--alone`` robots one at a time, then ``--load`` robots
-    at once, back to back against one server, each paced at ``--speed`` times real time and
-    each in a process of its own (started and warmed up before the run, released together):
-    p50/p99 of a Next and the ratio, the load average, and each Next split into stages
-    (request, session lock, plan, journal, response) from the robot's and the server's marks;
+(c) load (benchmarks/service_load.py): ``--alone`` robots one at a time (17 at 50 fruits: over
+    1000 decisions), then ``--load`` robots at once (started together, and with spread starts),
+    back to back against one server, each paced at ``--speed`` times real time and each in a
+    process of its own (started, warmed up and connected before the run, released together,
+    alive until the run's end): p50/p99 of a Next and the ratio, the Detect latency, the start
+    to the first assignment, the CPU of the start burst, the load average, and each Next split
+    into stages (request, queue, plan, journal, response) from the robot's and the server's
+    marks. ``--server-autogroup -15`` puts the server in a scheduling group of its own (see
+    :func:`own_autogroup`; run the benchmark itself at the same value, docs/benchmarks.md);
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
-caches, the policy file) so the first call's loading is not counted in (a)-(c).
+caches, the policy file; the benchmark waits for its warm-up to end) so the first call's
+loading is not counted in (a)-(c). A server is given 180 s to stop after SIGTERM.
 """
 
 from __future__ import annotations
@@ -90,20 +95,65 @@ class TimingClient(LocalClient):
         return a
 
 
-def start_server(folder: Path, *extra: str) -> tuple[subprocess.Popen, str]:
-    """``harvestplan serve`` on a free loopback port in a child process."""
+def start_server(folder: Path, *extra: str, autogroup: int | None = None) -> tuple[subprocess.Popen, str, int]:
+    """``harvestplan serve`` on a free loopback port in a child process; with ``autogroup``, in a session (and so
+    a scheduling group) of its own at that nice value (see :func:`own_autogroup`)."""
     ready = folder / "ready.json"
     ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
                              "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "0",
                              "--ready-file", str(ready), "--rate", "100000", *extra],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=autogroup is not None)
+    if autogroup is not None:
+        own_autogroup(proc.pid, autogroup)
     while not ready.exists():
         if proc.poll() is not None:
             raise RuntimeError("server failed to start")
         time.sleep(0.05)
     ports = json.loads(ready.read_text())
+    wait_warm(int(ports["http_port"]))
     return proc, f"127.0.0.1:{ports['grpc_port']}", int(ports["http_port"])
+
+
+def own_autogroup(pid: int, nice: int) -> None:
+    """Give process ``pid`` (the leader of a session of its own) the autogroup nice value ``nice``.
+
+    With the kernel's autogroups (``/proc/sys/kernel/sched_autogroup_enabled``) CPU time is shared between
+    sessions first, then between the threads of one; in one session the server's interpreter thread gets
+    1/21 of the cores while 20 robot processes run, as if it were one more robot. Real robots are other
+    machines, so the load test puts the server in a session of its own: the robots, however many, then
+    share the cores with it as one group (both groups at the same value: an even split when both want
+    more than a core). Setting a value below 0 needs root; refused, the server just keeps 0 (printed)."""
+    try:
+        Path(f"/proc/{pid}/autogroup").write_text(str(nice))
+    except OSError as exc:
+        print(f"(could not set the server's autogroup to {nice}: {exc}; it runs at its default)", flush=True)
+
+
+def wait_warm(http_port: int, timeout_s: float = 600.0) -> None:
+    """Until the server's start-up warm-up (and its garbage-collector freeze) is over: nothing timed runs
+    beside it."""
+    from urllib.request import urlopen
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with urlopen(f"http://127.0.0.1:{http_port}/api/server?token={TOKEN}", timeout=60) as r:  # noqa: S310
+            if json.loads(r.read())["warm_done"]:
+                return
+        time.sleep(0.2)
+    raise RuntimeError(f"the server's warm-up did not finish in {timeout_s:g} s")
+
+
+def stop_server(proc: subprocess.Popen, timeout_s: float = 180.0) -> None:
+    """SIGTERM, then wait: a server under load (or still loading PyTorch) can take tens of seconds to stop
+    (its gRPC grace, the journal's last checkpoint, the interpreter's exit); killed only after ``timeout_s``."""
+    proc.terminate()
+    try:
+        proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        print(f"(the server did not stop {timeout_s:g} s after SIGTERM; killed)", flush=True)
+        proc.kill()
+        proc.wait()
 
 
 def server_view(http_port: int, prefix: str) -> list[dict]:
@@ -216,8 +266,7 @@ def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
         run = play(c, robot, scene_for(robot, n, 77))
         c.close_channel()
     finally:
-        proc.terminate()
-        proc.wait(10)
+        stop_server(proc)
     first, rest = run.latencies_s[0] * 1e3, pct(run.latencies_s[1:])
     return ["| server start to ready (s) | CreateSession (s) | first Next (ms) | later Next p50 / p99 (ms) |",
             "|---|---|---|---|",
@@ -233,18 +282,28 @@ def main() -> None:
                     choices=["latency", "repair", "load", "first"])
     ap.add_argument("--runs", type=int, default=3, help="seeded scenes per size")
     ap.add_argument("--load", type=int, default=20, help="concurrent robots (0: skip)")
-    ap.add_argument("--load-fruits", type=int, default=25)
-    ap.add_argument("--alone", type=int, default=5, help="robots run one at a time for the baseline")
+    ap.add_argument("--load-fruits", type=int, default=50)
+    ap.add_argument("--load-planner", default="greedy", help="the planner of the load test's sessions")
+    ap.add_argument("--alone", type=int, default=17,
+                    help="robots run one at a time for the baseline (17 at 50 fruits: over 1000 decisions)")
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
     ap.add_argument("--starts", nargs="+", default=["together", "staggered"], choices=["together", "staggered"],
                     help="load runs: robots released at the same instant, and/or spread over one decision interval")
     ap.add_argument("--concurrent-events", type=int, default=1, help="the server's --concurrent-events (0: no bound)")
+    ap.add_argument("--server-autogroup", type=int, default=None,
+                    help="run the server in a session of its own at this autogroup nice value (see own_autogroup; "
+                         "set it to the benchmark's own, e.g. -15 when the benchmark runs at -15)")
+    ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
+    ap.add_argument("--detect-slack-ms", type=float, default=200.0,
+                    help="the server's --detect-slack-ms (0: events first come first served)")
     args = ap.parse_args()
     robot = paper_robot()
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
     with tempfile.TemporaryDirectory() as tmp:
-        proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events))
+        proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events),
+                                                "--detect-slack-ms", str(args.detect_slack_ms), "--threads", str(args.threads),
+                                                autogroup=args.server_autogroup)
         try:
             if "latency" in args.parts:
                 latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
@@ -252,12 +311,11 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                remote_run(address, "warm-load", "greedy", robot, scene_for(robot, 15, 999), 0)
+                remote_run(address, "warm-load", args.load_planner, robot, scene_for(robot, 15, 999), 0)
                 print("\n" + "\n".join(load_report(address, http_port, TOKEN, args.load, args.load_fruits, args.speed,
-                                                   args.alone, args.starts)), flush=True)
+                                                   args.alone, args.starts, args.load_planner)), flush=True)
         finally:
-            proc.terminate()
-            proc.wait(10)
+            stop_server(proc)
         if "first" in args.parts:
             print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
 

@@ -32,14 +32,13 @@ METHODS = {
     "ppo-paper": "PPO, paper's method ({steps} steps): Fig. 4 net on the game's S_k, pure PPO, Table 1, eq. 12, "
                  "curriculum; argmax",
     "ppo-paper-sampled": "PPO, paper's method ({steps} steps), actions sampled (seed = run)",
-    "ppo": "PPO, harvestplan's policy (per-fruit attention on exact simulator timings, LNS cloning, gamma 1, "
-           "lr 5e-5, 620 k PPO steps): not the paper's method",
+    "ppo": "harvestplan's policy (per-fruit attention on exact simulator timings; {recipe}): not the paper's method",
     "ppo-best-of-k": "harvestplan's policy, best of 8 rollouts",
     "greedy": "earliest grasp end, simulator-timed (ours)",
     "tao-ga-replan": "tao-ga replanning after failures (ours)",
-    "best": "best-known plan: greedy/GA/LNS search, 4 s (ours)",
+    "best": "best-known plan: greedy/GA/LNS search at the suite's stop (ours)",
     "best-replan": "best, replanning after failures (ours)",
-    "cpsat": "CP-SAT on a relaxation, 5 s (ours)",
+    "cpsat": "CP-SAT on a relaxation, its deterministic time at the suite's stop (ours)",
 }
 
 
@@ -53,10 +52,42 @@ def paper_method_steps() -> int | None:
     return int(json.loads(js.read_text(encoding="utf-8")).get("step", 0)) if js.exists() else None
 
 
+def policy_recipe(meta: dict[str, Any]) -> str:
+    """How a policy file was made, oldest step first, read from its metadata (``config`` and ``parent`` lineage)."""
+    chain, node = [], {"config": meta.get("config", {}), "step": meta.get("step", 0),
+                       "expert_round": meta.get("expert_best_round", meta.get("expert_round")),
+                       "parent": meta.get("parent")}
+    while node:
+        cfg = node.get("config") or {}
+        preset = cfg.get("preset", node.get("preset"))
+        teacher = cfg.get("bc", {}).get("teacher", node.get("teacher", ""))
+        if preset == "cpu-pilot" or node.get("expert_round") is not None:
+            chain.append(f"{node.get('expert_round') or 0} rounds of rollout expert iteration (DAgger, 10-200 fruits, "
+                         "several robots)")
+        else:
+            ppo = cfg.get("ppo", {})
+            head = f"{teacher.upper()} cloning, " if teacher else ""
+            tail = f", gamma {ppo['gamma']:g}, lr {ppo['learning_rate']:g}" if ppo else ""
+            chain.append(f"{head}{int(node.get('step', 0)) / 1000:g} k PPO steps{tail}")
+        node = node.get("parent")
+    return ", then ".join(reversed(chain))
+
+
+def shipped_policy_recipe() -> str:
+    """:func:`policy_recipe` of the shipped ``ppo`` policy (``?`` when none ships)."""
+    import json
+
+    from harvestplan.learning.policy_planner import shipped_policy_path
+
+    js = shipped_policy_path().with_suffix(".json")
+    return policy_recipe(json.loads(js.read_text(encoding="utf-8"))) if js.exists() else "?"
+
+
 def method_label(planner: str) -> str:
-    """What made a row: the planner's method, with the paper's-method step count filled in."""
+    """What made a row: the planner's method, with the policies' step counts and recipe read from their files."""
     steps = paper_method_steps() if planner.startswith("ppo-paper") else None
-    return METHODS.get(planner, planner).format(steps=f"{steps:,}" if steps is not None else "?")
+    recipe = shipped_policy_recipe() if planner == "ppo" else ""
+    return METHODS.get(planner, planner).format(steps=f"{steps:,}" if steps is not None else "?", recipe=recipe)
 
 
 def _fmt(v: Any, nd: int = 1) -> str:
@@ -167,8 +198,9 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
              "policy's actions); deterministic planners (argmax policies, greedy, cpsat) repeat the same makespan, "
              "so their variance is 0. Makespan (s); var (n-1) is the sample variance, var (n) the population "
              "variance (the paper does not say which it used; both fit its tao-ga and ppo rows, neither fits its "
-             "random rows, see the departures below); calc = median planning time (s; a worker's first run of a "
-             "planner includes numba's compile or cache load; anytime planners stop at the suite's 5 s budget); gap = % above the CP-SAT lower "
+             "random rows, see the departures below); calc = median planning time (s; kernels are compiled before "
+             f"the clock starts; anytime planners stop at the suite's `{cfg.stop}`, a work budget, so the makespans do "
+             "not depend on the machine or its load); gap = % above the CP-SAT lower "
              "bound of the layout; ratio = mean / tao-ga's mean; paper row = the paper's row compared against.")
     rep.table("table2_static", ["fruits", "planner", "method", "max", "min", "mean", "var (n-1)", "var (n)", "calc s",
                                 "gap to LB %", "ratio to tao-ga", "paper row", "paper mean", "paper var",

@@ -35,9 +35,10 @@ from pathlib import Path
 from typing import Any
 
 from harvestplan.errors import ConfigError
+from harvestplan.learning.expert_config import ExpertConfig
 
 STAGE_MODES = ("fixed", "counts", "random", "layouts")
-PRESETS = ("cpu", "paper", "cpu-expert", "paper-method")
+PRESETS = ("cpu", "paper", "cpu-expert", "cpu-pilot", "paper-method")
 OBSERVATIONS = ("features", "game")  # learning/features.py's encoder, or the game env's S_k (Sec. 3.2.1)
 VEC_ENVS = ("dummy", "subproc")
 TRAIN_FAMILIES = ("uniform", "clustered", "clumps", "top-heavy", "branches", "sparse")
@@ -232,9 +233,10 @@ class TrainConfig:
         eval_scenes: Held-out scenes per evaluation (fruit counts 25 and 50, alternating).
         eval_seed: First seed of the held-out evaluation scenes.
         checkpoint_every_steps: Write a checkpoint every this many env steps.
-        init_policy: Start from this policy file's weights ("shipped": the package's policy)
+        init_policy: Start from this policy file's weights ("shipped": the package's policy; "lns": its previous one)
             instead of a fresh network; cloning and PPO then fine-tune it.
-        ppo, net, bc: Sub-configs.
+        ppo, net, bc, expert: Sub-configs (``expert.rounds > 0``: rollout expert iteration,
+            :mod:`harvestplan.learning.expert`, instead of behaviour cloning).
         stages: The curriculum, in order.
     """
 
@@ -255,6 +257,7 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     net: NetConfig = field(default_factory=NetConfig)
     bc: BCConfig = field(default_factory=BCConfig)
+    expert: ExpertConfig = field(default_factory=ExpertConfig)
     stages: tuple[StageConfig, ...] = ()
 
     def __post_init__(self) -> None:
@@ -354,7 +357,29 @@ def _preset_dict(name: str) -> dict[str, Any]:
                     {"name": "families", "mode": "random", "steps": 60_000, "min_fruits": 10, "max_fruits": 50,
                      "families": list(TRAIN_FAMILIES), "p_two_attempts": 0.1},
                 ]}
+    if name == "cpu-pilot":
+        return _cpu_pilot_dict()
     raise ConfigError(f"unknown preset {name!r}; choose one of {list(PRESETS)}")
+
+
+def _cpu_pilot_dict() -> dict[str, Any]:
+    """Rollout expert iteration with DAgger from a policy (issue 11, session 5; docs/learning.md).
+
+    From ``lns`` (the package's previous policy, ``policies/fruit_attention_lns``: LNS cloning and
+    180 k PPO steps, what ``--preset cpu`` makes) the student drives scenes of the training
+    families (10-200 fruits; the paper robot and apple12); states are labelled by a one-step lookahead whose
+    candidates (the student's top 3 and greedy's choice) are completed by the student itself (one
+    step of policy improvement; a label must gain 0.25 s); the labels of all rounds refit the network. No PPO (it never improved on a cloned policy here, docs/learning.md).
+    """
+    return {"preset": "cpu-pilot", "init_policy": "lns", "eval_scenes": 16,
+            # the shipped policy's run (session 5, /work/runs/learn-pilot5c): 3 rounds of 60 episodes, the paper
+            # robot and apple12 only, a KL anchor to the starting policy (runs with random robots and no anchor
+            # did not beat the starting policy on the held-out benchmark, docs/learning.md)
+            "expert": {"rounds": 3, "episodes": 60, "chunk": 6, "top_k": 3, "label_states": 40, "tie_s": 0.25,
+                       "completion": "student", "paper_share": 0.85, "apple12_share": 0.15, "kl_coef": 1.0,
+                       "epochs": 4, "learning_rate": 1e-4, "val_scenes": 2},
+            "stages": [{"name": "families", "mode": "random", "steps": 0, "min_fruits": 10, "max_fruits": 50,
+                        "families": list(TRAIN_FAMILIES)}]}
 
 
 def _paper_method_dict() -> dict[str, Any]:
@@ -392,10 +417,11 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
     train = dict(data.pop("train", {}))
     preset = str(data.get("preset", train.get("preset", "cpu")))
     base = _preset_dict(preset)
-    merged: dict[str, Any] = {k: v for k, v in base.items() if k not in ("ppo", "net", "bc", "stages")}
-    merged.update({k: v for k, v in data.items() if k not in ("ppo", "net", "bc", "stages")})
+    subs = ("ppo", "net", "bc", "expert", "stages")
+    merged: dict[str, Any] = {k: v for k, v in base.items() if k not in subs}
+    merged.update({k: v for k, v in data.items() if k not in subs})
     merged.update(train)
-    top = {f.name for f in fields(TrainConfig)} - {"ppo", "net", "bc", "stages"}
+    top = {f.name for f in fields(TrainConfig)} - set(subs)
     unknown = sorted(set(merged) - top)
     if unknown:
         raise ConfigError(f"unknown training keys {unknown}; known keys are {sorted(top)}")
@@ -403,8 +429,9 @@ def config_from_dict(data: dict[str, Any]) -> TrainConfig:
         ppo = _take(PPOConfig, {**base.get("ppo", {}), **data.get("ppo", {})}, "ppo")
         net = _take(NetConfig, {**base.get("net", {}), **data.get("net", {})}, "net")
         bc = _take(BCConfig, {**base.get("bc", {}), **data.get("bc", {})}, "bc")
+        expert = _take(ExpertConfig, {**base.get("expert", {}), **data.get("expert", {})}, "expert")
         stages = tuple(_take(StageConfig, dict(s), "stages") for s in data.get("stages", base["stages"]))
-        return TrainConfig(**merged, ppo=ppo, net=net, bc=bc, stages=stages)
+        return TrainConfig(**merged, ppo=ppo, net=net, bc=bc, expert=expert, stages=stages)
     except TypeError as exc:
         raise ConfigError(f"bad training config: {exc}") from exc
 
