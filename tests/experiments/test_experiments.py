@@ -109,3 +109,14 @@ def test_four_layouts_paired_comparison():
     d = paired([10.0, 12.0, 9.0, 11.0], [11.0, 12.5, 10.0, 10.0])
     assert d["mean_s"] == -0.375 and d["a_better"] == 3 and d["layouts"] == 4
     assert abs(d["se_s"] - 0.4732) < 1e-3
+
+
+def test_pool_workers_start_without_torch():
+    """A job worker's start-up sets one torch thread through OMP_NUM_THREADS and does not import torch."""
+    import subprocess
+    import sys
+
+    code = ("import os, sys; os.environ.pop('OMP_NUM_THREADS', None); from harvestplan.experiments.jobs import "
+            "_init_worker; _init_worker(); print('torch' in sys.modules, os.environ['OMP_NUM_THREADS'])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["False", "1"]

@@ -19,6 +19,7 @@ import json
 import logging
 import os
 import subprocess
+import sys
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, fields
@@ -146,12 +147,15 @@ def stale(rec: dict[str, Any], current: dict[str, dict[str, Any]]) -> bool:
 
 
 def _init_worker() -> None:
-    try:
-        import torch
+    """One torch thread per worker process (the pool already uses every core), without importing torch.
 
+    PyTorch reads ``OMP_NUM_THREADS`` when it is first imported, so a worker whose jobs never run a
+    learned planner (a row sweep, the GAs) does not pay for loading it.
+    """
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    torch = sys.modules.get("torch")
+    if torch is not None:  # pragma: no cover - a fresh spawned worker has not imported it
         torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover
-        pass
 
 
 def migrate_record(rec: dict[str, Any]) -> dict[str, Any]:
