@@ -22,12 +22,12 @@ import numpy as np
 
 from harvestplan.errors import InvalidDecisionError
 from harvestplan.robot.description import Robot
-from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.platform_profile import SpeedProfile
+from harvestplan.sim.recording import record_pick
 from harvestplan.sim.setup import (  # noqa: F401 - K_MAX, robot_params, step_limit re-exported (their old home)
     K_MAX,
     leave_times_s,
@@ -37,10 +37,8 @@ from harvestplan.sim.setup import (  # noqa: F401 - K_MAX, robot_params, step_li
     step_limit,
 )
 from harvestplan.sim.state import EPS, KernelState
-from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment, Trace
+from harvestplan.sim.trace import WAIT_CAUSES, Trace
 from harvestplan.util.validate import is_exact_int
-
-_axis_time = getattr(axis_time, "py_func", axis_time)  # from Python: the plain function (same floats, no dispatch)
 
 YIELD_BUMP_S = 1e-6  # a group that yields while another decides at the same instant wakes this much later
 
@@ -155,12 +153,8 @@ class Simulator:
         made before keep theirs; a snapshot restores only into a simulator of its size).
         Several fruits at once: :meth:`add_fruits` (one copy of the arrays for all).
         """
-        p = np.asarray(position_m, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(p)) or not np.isfinite(appear_s) or appear_s < 0 or attempts_needed < 1:
-            raise InvalidDecisionError(f"fruit {p.tolist()} (appear {appear_s} s): needs a finite position, a "
-                                       "finite time >= 0 and attempts_needed >= 1")
-        return int(self._append(p[None, :], np.array([appear_s], np.float64), np.array([attempts_needed]),
-                                np.array([drop_attempt]))[0])
+        p = np.asarray(position_m, dtype=np.float64).reshape(1, 3)  # one fruit: exactly three coordinates
+        return int(self.add_fruits(p, appear_s=appear_s, attempts_needed=attempts_needed, drop_attempt=drop_attempt)[0])
 
     def add_fruits(self, positions_m: np.ndarray, *, appear_s: float | np.ndarray = 0.0,
                    attempts_needed: int | np.ndarray = 1, drop_attempt: int | np.ndarray = 0) -> np.ndarray:
@@ -341,45 +335,8 @@ class Simulator:
         self._deciding = self._advance()
 
     def _record(self, g: int, f: int, arm: int, t: float, out: np.ndarray, attempt_no: int) -> None:
-        """Append the committed pick in ``out`` to the trace: its stages, its moves and its pushes, and the attempt."""
-        tr = self.trace
-        assert tr is not None
-        o = out.tolist()  # Python floats at once (indexing the array costs a NumPy scalar per read)
-        s, wf, app, ext = o[core.OUT_START], o[core.OUT_WAIT_FROM], o[core.OUT_APP_END], o[core.OUT_EXT_END]
-        grasp, ret, place = o[core.OUT_GRASP_END], o[core.OUT_RET_END], o[core.OUT_PLACE_END]
-        cause = WAIT_CAUSES[int(o[core.OUT_CAUSE])]
-        seg, mov = tr.segments.append, tr.moves.append
-        if s > wf + EPS:
-            seg(Segment(arm, "wait", wf, s, f, cause))
-        seg(Segment(arm, "approach", s, app, f))
-        seg(Segment(arm, "extend", app, ext, f))
-        seg(Segment(arm, "grasp", ext, grasp, f))
-        seg(Segment(arm, "retract", grasp, ret, f))
-        seg(Segment(arm, "place", ret, place, f))
-        _, fy, fz = self.pos[f].tolist()
-        fx, x_rest, x0, z0 = o[core.OUT_X_INT], o[core.OUT_X_REST], o[core.OUT_X0], o[core.OUT_Z0]
-        vx, ax, vz, az = self._xz_limits
-        if abs(fx - x0) > 0:
-            mov(Move("x", arm, s, _axis_time(fx - x0, vx, ax), x0, fx))
-        if abs(fz - z0) > 0:
-            mov(Move("z", g, s, _axis_time(fz - z0, vz, az), z0, fz))
-        if x_rest != fx:  # continuous motion: the arm tracks the fruit through extension and grasp
-            mov(Move("x", arm, app, grasp - app, fx, x_rest, linear=True))
-        mov(Move("y", arm, app, ext - app, 0.0, fy))
-        mov(Move("y", arm, grasp, ret - grasp, fy, 0.0))
-        for i in range(int(o[core.OUT_NPUSH])):
-            k = core.OUT_PUSH0 + core.PUSH_STRIDE * i
-            ent, p0, p1, dur = int(o[k + 1]), o[k + 2], o[k + 3], o[k + 4]
-            if o[k] == core.PUSH_ARM_X:
-                mov(Move("x", ent, s, dur, p0, p1))
-                seg(Segment(ent, "avoid", s, s + dur, -1, "sibling"))
-            else:
-                mov(Move("z", ent, s, dur, p0, p1))
-                for b in self.group_arms(ent):
-                    seg(Segment(b, "avoid", s, s + dur, -1, "other_group"))
-        success = attempt_no >= self.need[f]
-        dropped = (not success) and self.drop[f] == attempt_no
-        tr.attempts.append(Attempt(f, arm, attempt_no, t, s, grasp, place, bool(success), bool(dropped), s - wf, cause))
+        """Append the committed pick in ``out`` to the trace (:func:`harvestplan.sim.recording.record_pick`)."""
+        record_pick(self, g, f, arm, t, out, attempt_no)
 
     # ----- snapshots ---------------------------------------------------------------------
     def snapshot(self) -> Snapshot:
