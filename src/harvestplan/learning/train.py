@@ -39,7 +39,14 @@ from harvestplan.learning.curriculum import LearningEnv, held_out_scenes
 from harvestplan.learning.extractors import policy_spec
 from harvestplan.learning.features import FeatureLayout
 from harvestplan.learning.ledger import CpuLedger
-from harvestplan.learning.policy_io import load_optimizer_state, load_policy_file, load_state_into, robot_hash, save_policy
+from harvestplan.learning.policy_io import (
+    PolicyFile,
+    load_optimizer_state,
+    load_policy_file,
+    load_state_into,
+    robot_hash,
+    save_policy,
+)
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
 from harvestplan.planners.base import run_online
 from harvestplan.robot.description import Robot
@@ -290,25 +297,10 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
                          max_wall_s=max_wall_s)
     cb.init_callback(model)
     if pf is not None:
-        load_state_into(model.policy, pf)
-        load_optimizer_state(model.policy.optimizer, pf)
-        model.num_timesteps = start
+        _resume_into(model, cfg, robot, cb, pf, max_wall_s)
         log.info("resumed %s at step %d", last, start)
-        if pf.meta.get("parent"):
-            cb.meta = {**cb.meta, "parent": pf.meta["parent"]}
-        if cfg.expert.rounds:
-            _expert_phase(model, cfg, robot, cb, int(pf.meta.get("expert_round", 0)), max_wall_s)
     else:
-        if cfg.init_policy:
-            cb.meta = {**cb.meta, "parent": init_from(model, cfg.init_policy, robot)}
-        if cfg.expert.rounds:
-            _expert_phase(model, cfg, robot, cb, 0, max_wall_s)
-        elif cfg.bc.teacher:
-            try:
-                warm_start(model, cfg, robot, cb)
-            except KeyboardInterrupt:  # recorded demonstration chunks are kept; --resume is not possible yet
-                cb.ledger.mark("bc-interrupted", 0)
-                raise
+        _start_fresh(model, cfg, robot, cb, max_wall_s)
     remaining = cfg.total_steps - start
     if remaining > 0:
         prev = _sigterm_as_interrupt()
@@ -328,6 +320,33 @@ def train(cfg: TrainConfig, out_dir: str | Path, *, resume: bool = False, thread
         cb.save("best", with_optimizer=False)
     cb.ledger.mark("final-eval", int(model.num_timesteps))
     return TrainResult(last, out / "checkpoints" / "best", int(model.num_timesteps), res["eval_score"], cb.best_score)
+
+
+def _resume_into(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback, pf: PolicyFile,
+                 max_wall_s: float | None) -> None:
+    """A resumed run: the checkpoint's weights, optimizer state, step and parent; an unfinished expert phase goes on."""
+    load_state_into(model.policy, pf)
+    load_optimizer_state(model.policy.optimizer, pf)
+    model.num_timesteps = pf.step
+    if pf.meta.get("parent"):
+        cb.meta = {**cb.meta, "parent": pf.meta["parent"]}
+    if cfg.expert.rounds:
+        _expert_phase(model, cfg, robot, cb, int(pf.meta.get("expert_round", 0)), max_wall_s)
+
+
+def _start_fresh(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback,
+                 max_wall_s: float | None) -> None:
+    """A new run: its starting policy (``init_policy``), then expert iteration or behaviour cloning if configured."""
+    if cfg.init_policy:
+        cb.meta = {**cb.meta, "parent": init_from(model, cfg.init_policy, robot)}
+    if cfg.expert.rounds:
+        _expert_phase(model, cfg, robot, cb, 0, max_wall_s)
+    elif cfg.bc.teacher:
+        try:
+            warm_start(model, cfg, robot, cb)
+        except KeyboardInterrupt:  # recorded demonstration chunks are kept; --resume is not possible yet
+            cb.ledger.mark("bc-interrupted", 0)
+            raise
 
 
 def _expert_phase(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCallback, start_round: int,
