@@ -19,6 +19,13 @@ run, simulator included, which does not count waiting for a shared core) at ever
 against ``greedy`` on ``apple12`` (50, 100 fruits) and on random robots of 2-6 beams with
 1-2 arms (``harvestplan.robot.generators.random_robot``), on the same held-out families.
 
+Budgets are work, not wall time (``--wall-clock`` for the old seconds): ``best`` stops after the
+iterations one core does in 4 s (``long``: 30 s) and ``ppo-search`` after the evaluations of 1 s,
+from the per-size rates measured on the project's machine (``BEST_ITERS_PER_CPU_S``,
+``PPO_SEARCH_EVALS_PER_CPU_S``, docs/benchmarks.md), so the static table is the same on any
+machine and under any load; the CPU each plan took is printed beside it. The dynamic rows'
+replanning planners keep their own (wall-clock) replan budgets.
+
 Results are cached per (row, family, scene, planner) in ``--cache`` (JSON), so an
 interrupted run resumes; ``--write-docs`` replaces the ``## Plan quality on held-out
 families`` section of docs/benchmarks.md.
@@ -40,6 +47,7 @@ from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
 from harvestplan import seeds  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
+from harvestplan.planners.stop import MaxIterations  # noqa: E402
 from harvestplan.robot.description import Robot  # noqa: E402
 from harvestplan.robot.generators import random_robot  # noqa: E402
 from harvestplan.robot.io import (
@@ -54,6 +62,32 @@ FIRST_SEED = 3_000_000
 HELD_OUT = ("overlap", "one-side", "bottom-heavy", "dense")
 STATIC = ("ppo", "ppo-search", "greedy", "best", "long", "lb")
 DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", "best": "best-replan"}
+# Work per CPU second on the project's 2-core VM (one core): best's LNS iterations (session 5, one
+# overlap scene per size) and ppo-search's local-search evaluations (session 4: 12,000 in 1.0 s at
+# 25 fruits, 4,500 in 1.2 s at 50). Between and beyond the sizes: log-log interpolation.
+BEST_ITERS_PER_CPU_S = {25: 141.0, 50: 64.0, 100: 23.0, 200: 5.8}
+PPO_SEARCH_EVALS_PER_CPU_S = {25: 12000.0, 50: 3750.0}
+
+
+def per_cpu_s(table: dict[int, float], n: int) -> float:
+    """The table's rate at ``n`` fruits (log-log interpolation; the end slopes beyond it)."""
+    xs = sorted(table)
+    i = min(max(int(np.searchsorted(xs, n)), 1), len(xs) - 1)
+    x0, x1 = xs[i - 1], xs[i]
+    slope = np.log(table[x1] / table[x0]) / np.log(x1 / x0)
+    return float(table[x0] * (n / x0) ** slope)
+
+
+def work_budget(col: str, n: int, args: argparse.Namespace) -> tuple[dict, int | None]:
+    """Planner options and stop iterations of a static column at ``n`` fruits (work stops)."""
+    if col == "best":
+        return {}, max(1, round(args.best_s * per_cpu_s(BEST_ITERS_PER_CPU_S, n)))
+    if col == "long":
+        return {}, max(1, round(args.long_s * per_cpu_s(BEST_ITERS_PER_CPU_S, n)))
+    if col == "ppo-search":
+        return {"max_evaluations": max(1, round(args.search_s * per_cpu_s(PPO_SEARCH_EVALS_PER_CPU_S, n))),
+                "sample_batches": 2}, None
+    return {}, None
 
 
 def trained_families(meta: dict) -> set[str]:
@@ -86,7 +120,8 @@ class Runner:
         self.pol = {"policy": policy} if policy else {}
         self.warmed: set[str] = set()
 
-    def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None) -> dict:  # noqa: ANN001
+    def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None,  # noqa: ANN001
+            iterations: int | None = None) -> dict:
         if key in self.data:
             return self.data[key]
         learned = planner.startswith("ppo")
@@ -100,15 +135,15 @@ class Runner:
                 p.solve(robot, make_scene(robot, 10, np.random.default_rng(0)), seed=0)
                 self.warmed.add(planner)
             c0 = time.process_time()
-            res = p.solve(robot, scene, seed=0).result
+            res = p.solve(robot, scene, seed=0, stop=None if iterations is None else MaxIterations(iterations)).result
             out = {"makespan_s": res.makespan_s, "remaining": res.remaining, "calc_s": res.planning_time_s,
-                   "cpu_s": time.process_time() - c0}
+                   "cpu_s": time.process_time() - c0, "iterations": iterations, "options": opts or {}}
         self.data[key] = out
         if self.path:
             tmp = self.path.with_suffix(".tmp")
             tmp.write_text(json.dumps(self.data, indent=0))
             tmp.replace(self.path)
-        print(key, {k: round(v, 3) for k, v in out.items()}, flush=True)
+        print(key, {k: round(v, 3) if isinstance(v, float) else v for k, v in out.items()}, flush=True)
         return out
 
 
@@ -126,12 +161,14 @@ def quality_rows(run: Runner, args: argparse.Namespace) -> dict:
                     base = f"{key}/{fam}/{i}"
                     names = list(DYNAMIC.items()) if dyn else [(c, c) for c in STATIC]
                     for col, planner in names:
-                        opts = None
+                        opts, iters = (None, None) if dyn or args.wall_clock else work_budget(col, n, args)
                         if col == "long":
-                            planner, opts = "best", {"budget_s": args.long_s}
+                            planner = "best"
+                            if args.wall_clock:
+                                opts = {"budget_s": args.long_s}
                         if col == "lb":
                             opts = {"lb_s": args.lb_s}
-                        cols.setdefault(col, []).append(run.run(f"{base}/{col}", robot, sc, planner, opts))
+                        cols.setdefault(col, []).append(run.run(f"{base}/{col}", robot, sc, planner, opts or None, iters))
                     if not dyn:  # the best-known reference is at least the best plan seen
                         seen = min(cols[c][-1]["makespan_s"] for c in STATIC if c != "lb")
                         cols["long"][-1] = {**cols["long"][-1], "makespan_s": seen}
@@ -160,14 +197,19 @@ def _mean(xs: list[dict], k: str = "makespan_s") -> float:
 
 def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) -> str:
     """The docs section."""
-    lines = [SECTION, "", *measured_header("**shared: measured under load by other jobs**, so wall-clock budgets buy "
-                                           "fewer moves and planning times are inflated"),
+    how = ("wall-clock budgets (a loaded machine buys fewer moves)" if args.wall_clock else
+           f"work stops: best = the LNS iterations of {args.best_s:g} CPU-s, long = of {args.long_s:g} CPU-s, "
+           f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at this machine's measured rates (the static "
+           "makespans do not depend on the load; CPU s = what the plans took here)")
+    lines = [SECTION, "", *measured_header("shared with other jobs; planning times may be inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
-             f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. long = `best` with {args.long_s:g} s "
-             f"(at least the best plan seen); LB = CP-SAT's proven bound ({args.lb_s:g} s). Means over scenes.", "",
-             "| row (mixed over held-out families) | ppo | ppo-search 1 s | greedy | best 4 s | long | LB | "
-             "ppo/greedy | ppo/long | ppo-search/best | ppo calc wall / CPU (ms) | remaining ppo / greedy |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. Budgets: {how}. long = `best` at "
+             f"its long budget (at least the best plan seen); LB = CP-SAT's proven bound ({args.lb_s:g} s). Dynamic "
+             "rows: the replanning planners at their own replan budgets. Means over scenes.", "",
+             "| row (mixed over held-out families) | ppo | ppo-search | greedy | best | long | LB | "
+             "ppo/greedy | ppo/long | ppo-search/best | CPU s ppo-search / best | ppo calc wall / CPU (ms) | "
+             "remaining ppo / greedy |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key, fams in rows.items():
         allc = {c: [x for f in fams.values() for x in f[c]] for c in next(iter(fams.values()))}
         m = {c: _mean(v) for c, v in allc.items()}
@@ -175,6 +217,7 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
         r_long = f"{m['ppo'] / m['long']:.3f}" if "long" in m else "-"
         lines.append(f"| {key} | {m['ppo']:.1f} | {m['ppo-search']:.1f} | {m['greedy']:.1f} | {m['best']:.1f} | "
                      f"{long_} | {lb} | {m['ppo'] / m['greedy']:.3f} | {r_long} | {m['ppo-search'] / m['best']:.3f} | "
+                     f"{_mean(allc['ppo-search'], 'cpu_s'):.2f} / {_mean(allc['best'], 'cpu_s'):.2f} | "
                      f"{1e3 * _mean(allc['ppo'], 'calc_s'):.0f} / {1e3 * _mean(allc['ppo'], 'cpu_s'):.0f} | "
                      f"{_mean(allc['ppo'], 'remaining'):.2f} / "
                      f"{_mean(allc['greedy'], 'remaining'):.2f} |")
@@ -203,7 +246,10 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="25 and 50 fruits, 1 scene per family, short budgets")
     ap.add_argument("--sizes", default="25,50,100,200")
     ap.add_argument("--scenes", type=int, default=2, help="scenes per held-out family and row")
-    ap.add_argument("--long-s", type=float, default=30.0)
+    ap.add_argument("--long-s", type=float, default=30.0, help="long reference: best's work of this many CPU-s")
+    ap.add_argument("--best-s", type=float, default=4.0, help="best column: its work of this many CPU-s")
+    ap.add_argument("--search-s", type=float, default=1.0, help="ppo-search column: its work of this many CPU-s")
+    ap.add_argument("--wall-clock", action="store_true", help="the planners' wall-clock budgets instead of work stops")
     ap.add_argument("--lb-s", type=float, default=5.0)
     ap.add_argument("--random-robots", type=int, default=4)
     ap.add_argument("--robot-scenes", type=int, default=1)
