@@ -8,7 +8,7 @@ axis-time model (:func:`harvestplan.robot.kinematics.axis_time`).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
@@ -17,14 +17,15 @@ from harvestplan.sim import core
 from harvestplan.sim.state import EPS
 from harvestplan.sim.trace import WAIT_CAUSES, Attempt, Move, Segment
 
-if TYPE_CHECKING:
-    from harvestplan.sim.simulator import Simulator
-
 _axis_time = getattr(axis_time, "py_func", axis_time)  # from Python: the plain function (same floats, no dispatch)
 
 
-def record_pick(sim: Simulator, g: int, f: int, arm: int, t: float, out: np.ndarray, attempt_no: int) -> None:
-    """Append the committed pick in ``out`` to the trace: its stages, its moves and its pushes, and the attempt."""
+def record_pick(sim: Any, g: int, f: int, arm: int, t: float, out: np.ndarray, attempt_no: int) -> None:
+    """Append the committed pick in ``out`` to the trace: its stages, its moves and its pushes, and the attempt.
+
+    ``sim`` is the :class:`~harvestplan.sim.simulator.Simulator` that committed it (typed ``Any``: this
+    module must not import the simulator, which imports it).
+    """
     tr = sim.trace
     assert tr is not None
     o = out.tolist()  # Python floats at once (indexing the array costs a NumPy scalar per read)
