@@ -199,8 +199,9 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     """The docs section."""
     how = ("wall-clock budgets (a loaded machine buys fewer moves)" if args.wall_clock else
            f"work stops: best = the LNS iterations of {args.best_s:g} CPU-s, long = of {args.long_s:g} CPU-s, "
-           f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at this machine's measured rates (the static "
-           "makespans do not depend on the load; CPU s = what the plans took here)")
+           f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at the per-size rates measured on this machine "
+           "under load (BEST_ITERS_PER_CPU_S, PPO_SEARCH_EVALS_PER_CPU_S; the static makespans do not depend on the "
+           "load). A quieter core does that work in less CPU time: the CPU s column is what the plans took in this run")
     lines = [SECTION, "", *measured_header("shared with other jobs; planning times may be inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
              f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. Budgets: {how}. long = `best` at "
