@@ -78,7 +78,7 @@ def reproduce(folder: Path, cfg: SuiteConfig, *, workers: int | None = None, ray
     current = _provenance(wanted & registered)
     dropped = 0
     if (folder / "jobs.jsonl").exists():  # today's key format (an old cache is migrated in place), minus ``rerun``
-        kept, dropped = rewrite_cache(folder / "jobs.jsonl",
+        _, dropped = rewrite_cache(folder / "jobs.jsonl",
                                       lambda r: r["job"]["planner"] in rerun or stale(r, current))
     sections = suite_jobs(cfg, registered)
     all_jobs = [j for js in sections.values() for j in js]

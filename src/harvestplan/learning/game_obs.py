@@ -102,7 +102,7 @@ class PaperMethodPlanner(Planner):
         """The policy file's identity (:func:`~harvestplan.learning.policy_planner.policy_provenance`)."""
         from harvestplan.learning.policy_planner import policy_provenance
 
-        return policy_provenance(self.policy_path, paper_method_policy_path())
+        return policy_provenance(None if self._loaded is None else self._loaded[1])
 
     def __init__(self, policy: str | Path | None = None, sample: bool = False) -> None:
         from harvestplan.learning.policy_planner import load_policy

@@ -62,22 +62,14 @@ def packaged_policy_path(name: str) -> Path | None:
     return None if stem is None else Path(str(resources.files("harvestplan.learning").joinpath("policies", stem)))
 
 
-def policy_provenance(policy: str | Path | None, default: Path | None = None) -> dict[str, Any]:
-    """A policy file's identity for the experiments' job cache: its weights' checksum and step.
+def policy_provenance(meta: dict[str, Any] | None) -> dict[str, Any]:
+    """A loaded policy's identity for the experiments' job cache: its weights' checksum and step.
 
     Args:
-        policy: The planner's policy argument (None: ``default``, or the shipped policy).
-        default: The planner's own default policy stem.
+        meta: The metadata the planner loaded with its policy (None: the file could not be loaded).
     """
-    import json
-
-    from harvestplan.learning.policy_io import stem_of
-
-    path = (default or shipped_policy_path()) if policy is None else Path(policy)
-    try:
-        meta = json.loads(stem_of(path).with_suffix(".json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {"policy_weights_sha256": None}  # unreadable: the planner itself says why when it runs
+    if meta is None:
+        return {"policy_weights_sha256": None}  # not loadable: the planner itself says why when it runs
     return {"policy_weights_sha256": str(meta.get("weights_sha256", ""))[:16], "policy_step": int(meta.get("step", 0))}
 
 
@@ -355,7 +347,9 @@ class PPOPlanner(OnlinePlanner):
 
     def provenance(self) -> dict[str, Any]:
         """The policy file's identity (:func:`policy_provenance`)."""
-        return policy_provenance(self.policy_path)
+        if self._given is not None:
+            return policy_provenance(self._given.meta)
+        return policy_provenance(None if self._loaded is None else self._loaded[1])
 
     def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None) -> None:

@@ -112,7 +112,7 @@ class PPOSearchPlanner(StatePlanner):
 
     def provenance(self) -> dict[str, Any]:
         """The policy file's identity (:func:`policy_provenance`)."""
-        return policy_provenance(self.policy_path)
+        return policy_provenance(self._runner.meta if self._loaded is None else self._loaded[1])
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
