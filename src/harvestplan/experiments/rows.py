@@ -32,7 +32,8 @@ from harvestplan.util.files import atomic_write_text
 
 MODES = ("stop-and-go", "continuous")
 SPEED_PLANS = ("constant", "profile")  # continuous: one speed, or a speed that varies along the row
-PROFILE_CHOOSER = 2  # the speed-profile chooser of profile jobs: 1 session 4 (pace only), 2 rows/profiles.py (pace and dwell)
+PROFILE_CHOOSER = 3  # the speed-profile chooser of profile jobs: 1 session 4 (pace only), 2 session 5 (pace and dwell),
+# 3 rows/profiles.py (pace, dwell and release)
 ROW_SEED_SALT = 16  # the row layouts' seed stream (issue 16)
 SLOW_MPS = 1e-3  # a profile's "creep": below 1 mm/s (the record's slow_time_share)
 
@@ -143,7 +144,8 @@ def _run_profile(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any
     public = row.public()
     pt = choose_profile(robot, public, planner, target_share=job.target_share, seed=job.planner_seed)
     same = bool(public.scene == row.scene) and public.length_m == row.length_m
-    result = pt.result if same else run_continuous(robot, row, planner, pt.profile, seed=job.planner_seed, lead_m=pt.lead_m)
+    result = pt.result if same else run_continuous(robot, row, planner, pt.profile, seed=job.planner_seed, lead_m=pt.lead_m,
+                                                   replay=pt.replay)
     prof = pt.profile
     t, v = np.asarray(prof.start_s), np.asarray(prof.speeds_mps)
     dur = np.diff(np.append(t, max(result.total_time_s, t[-1])))

@@ -19,12 +19,14 @@ arm's reach during tracking) is a pass, after which the group waits for its next
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import OnlinePlanner, Planner, run_online
 from harvestplan.robot.description import Robot
-from harvestplan.rows.result import RowResult
+from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.rows.windows import window_m
 from harvestplan.scene.row import Row
 from harvestplan.scene.scene import Scene
@@ -63,9 +65,13 @@ def moving_scene(robot: Robot, row: Row, speed_mps: float | SpeedProfile, lead_m
 
 
 def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | SpeedProfile, *, seed: int = 0,
-                   lead_m: float = 0.0) -> RowResult:
-    """Drive ``row`` at ``speed_mps`` (one speed or a profile) with ``planner`` deciding online (see the module docstring)."""
-    if not isinstance(planner, OnlinePlanner):
+                   lead_m: float = 0.0, replay: Sequence[StopRecord] | None = None) -> RowResult:
+    """Drive ``row`` at ``speed_mps`` (one speed or a profile) with ``planner`` deciding online (see the module docstring).
+
+    With ``replay`` (a stop-and-go run's stops, by ``planner``), the arms follow those stops'
+    window plans instead of deciding online (rows/replay.py; ``speed_mps`` a profile).
+    """
+    if replay is None and not isinstance(planner, OnlinePlanner):
         raise HarvestPlanError(f"planner {planner.name!r} plans offline; continuous motion needs an online planner "
                                "(greedy, nearest, random, ppo)")
     top = speed_mps.max_speed_mps if isinstance(speed_mps, SpeedProfile) else speed_mps
@@ -78,7 +84,15 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | 
     scene, p0 = moving_scene(robot, row, speed_mps, lead_m)
     sim = Simulator(robot, scene, k_max=4 * scene.num_fruits + 2000, platform_speed_mps=speed_mps)
     reachable = int((~sim.unreachable).sum())
-    res = run_online(planner, robot, scene, seed=seed, sim=sim, yield_on_pass=True).result
+    if replay is None:
+        res = run_online(planner, robot, scene, seed=seed, sim=sim, yield_on_pass=True).result
+    else:
+        from harvestplan.rows.replay import drive_replay, replay_queues
+
+        if not isinstance(speed_mps, SpeedProfile):
+            raise HarvestPlanError("replaying stop-and-go's window plans needs a speed profile (rows/replay.py)")
+        drive_replay(sim, replay_queues(robot, replay, speed_mps, p0))
+        res = sim.result()
     status = sim.status
     picked = is_picked(status, robot.num_arms)
     assert res.trace is not None

@@ -18,10 +18,15 @@ candidate is one run of the planner's model of the row in the one simulator
   pick while the platform creeps and place while it drives on. A scale above 1 shortens every
   dwell; creeping brings the next window's fruit in while the arms finish the last picks.
 
+* **release** (session 6): stop-and-go's plan replayed (rows/replay.py): the platform creeps
+  the last :data:`RELEASE_CRAWL_M` into each of its stops and leaves when the window's last grasp
+  ended standing still (divided by the scale), and the arms follow stop-and-go's window plans in
+  the one simulator instead of deciding online; retraction and placement overlap the drive on.
+
 The **share floor** is the share of reachable fruit stop-and-go's plan reaches on the model;
 the chosen profile is the fastest candidate whose share reaches ``max(target, floor)`` (the
 highest share when none does), so continuous motion is planned for at least the share
-stop-and-go picks. Both families walk the scale only until the needed share is bracketed.
+stop-and-go picks. Every family walks the scale only until the needed share is bracketed.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ import numpy as np
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import Planner
 from harvestplan.robot.description import Robot
+from harvestplan.rows.replay import release_profile
 from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.rows.tuning import LEAD_FRACTION, SPEED_STEP, SpeedCandidate, _best, _speed_setup, _walk, choose_rule
 from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
@@ -44,7 +50,8 @@ PACE_STEP_FRACTION = 0.25  # a pace profile changes speed every quarter window o
 DWELL_STEP = 1.02  # dwell profiles: neighbouring scales differ by 2 %
 CRAWL_FRACTIONS = (0.0, 0.5)  # dwell profiles: creep over none (1 mm) or half of each stop's step
 CRAWL_MIN_M = 1e-3
-FAMILIES = ("pace", "dwell")
+RELEASE_CRAWL_M = 1e-6  # release profiles: creep a micrometre into each stop (1 mm let fruit leave the window's ends)
+FAMILIES = ("pace", "dwell", "release")
 REFINE = 2  # halvings of the bracket around the needed share, per family
 
 
@@ -60,10 +67,12 @@ class ProfileTuning:
         floor_share: The share stop-and-go's plan reaches on the model (0 when not matched).
         segment_m: Length of the model row the candidates ran.
         candidates: Every candidate (per family and creep, by ascending scale).
-        family: ``pace`` or ``dwell``.
-        crawl_fraction: A dwell profile's creep (-1 for a pace profile).
+        family: ``pace``, ``dwell`` or ``release``.
+        crawl_fraction: A dwell profile's creep (-1 for a pace profile, 0 for release).
         result: The chosen candidate's run on the model (the run of the row itself when the
             model is the row).
+        replay: A release profile's stops, whose window plans the arms follow
+            (``run_continuous(..., replay=...)``); None for the other families.
     """
 
     profile: SpeedProfile
@@ -76,6 +85,7 @@ class ProfileTuning:
     family: str
     crawl_fraction: float
     result: RowResult
+    replay: tuple[StopRecord, ...] | None = None
 
 
 def work_profile(robot: Robot, row: Row, planner: Planner, seed: int = 0,
@@ -187,7 +197,7 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
         seed: Seed of the planner runs.
         lead_fraction: Share of the window over the row at time 0.
         match_stop_and_go: Raise the needed share to what stop-and-go's plan reaches on the model.
-        families: Candidate families tried (:data:`FAMILIES`); ``dwell`` needs nothing more,
+        families: Candidate families tried (:data:`FAMILIES`); ``dwell`` and ``release`` need nothing more,
             ``pace`` one uncapped stop-and-go pass of the model (shared with the floor when
             stop-and-go's rule is uncapped).
         crawl_fractions: Creeps tried for the dwell family.
@@ -201,7 +211,8 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
     p0 = -x_hi + lead_m  # the platform at time 0 (rows/continuous.py::moving_scene)
     travel_m = seg.length_m + (x_hi - x_lo) + x_hi - lead_m  # until the window has left the row
     sg_rule = choose_rule(robot, seg, planner, target_share=target_share, seed=seed).rule
-    sg = run_stop_and_go(robot, seg, planner, sg_rule, seed=seed) if match_stop_and_go or "dwell" in families else None
+    sg = (run_stop_and_go(robot, seg, planner, sg_rule, seed=seed)
+          if match_stop_and_go or "dwell" in families or "release" in families else None)
     floor = sg.share_of_reachable if match_stop_and_go and sg is not None else 0.0
     need = max(target_share, floor)
     store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]] = {}
@@ -223,7 +234,12 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
         k0 = _pace_start(uncapped, cands, need)
         cands += _family_walk(lambda k: pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap), run,
                               SPEED_STEP, need, cap, "pace", -1.0, store, k0)
+    if "release" in families:
+        assert sg is not None
+        cands += _family_walk(lambda k: release_profile(sg.stops, DWELL_STEP**k, RELEASE_CRAWL_M, p0, travel_m, cap),
+                              lambda prof: run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m, replay=sg.stops),
+                              DWELL_STEP, need, cap, "release", 0.0, store)
     best = _best(cands, need)
     prof, res = store[(best.family, best.crawl_fraction, best.scale)]
     return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, tuple(cands), best.family,
-                         best.crawl_fraction, res)
+                         best.crawl_fraction, res, sg.stops if best.family == "release" and sg is not None else None)

@@ -20,6 +20,10 @@ class StopRecord:
         num_fruits: Open fruits in the window when the platform arrived.
         picked: Fruits picked at this stop.
         attempts: Pick attempts made here.
+        grasp_end_s: When the window's last grasp ended, from the arrival (-1: no attempt; the
+            fruit is off the tree then, and only retraction and placement are left).
+        picks: The window's attempts in the order decided, ``(row fruit id, global arm id)``
+            (what continuous motion replays, rows/replay.py; not in :meth:`RowResult.to_dict`).
     """
 
     platform_x_m: float
@@ -29,6 +33,8 @@ class StopRecord:
     num_fruits: int
     picked: int
     attempts: int
+    grasp_end_s: float = -1.0
+    picks: tuple[tuple[int, int], ...] = field(default=(), repr=False)
 
 
 @dataclass(frozen=True)
@@ -108,5 +114,5 @@ class RowResult:
                  share_of_reachable=self.share_of_reachable, arm_utilisation=self.arm_utilisation,
                  num_stops=len(self.stops))
         if with_stops:
-            d["stops"] = [asdict(s) for s in self.stops]
+            d["stops"] = [{k: v for k, v in asdict(s).items() if k != "picks"} for s in self.stops]
         return d

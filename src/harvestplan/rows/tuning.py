@@ -121,7 +121,7 @@ class SpeedCandidate:
     share_of_reachable: float
     slowest_mps: float = -1.0  # a profile's slowest segment (-1: the speed itself); the walk stops at the cap
     scale: float = 1.0  # a profile's pace scale (larger: faster)
-    family: str = "speed"  # one speed, or a profile family of rows/profiles.py ("pace", "dwell")
+    family: str = "speed"  # one speed, or a profile family of rows/profiles.py ("pace", "dwell", "release")
     crawl_fraction: float = -1.0  # a dwell profile's creep over each stop's step (-1: not a dwell profile)
 
     def __post_init__(self) -> None:

@@ -1,0 +1,95 @@
+"""Continuous motion that replays stop-and-go's window plans: the platform leaves each stop at its last grasp.
+
+Stop-and-go (rows/windows.py) plans every window standing still and records, per stop, the
+attempts its arms made there in the order decided (:attr:`StopRecord.picks`). A *release*
+profile (:func:`release_profile`) drives that schedule without stopping: the platform dashes
+at the top speed to each stop, creeps its last ``crawl_m`` into the stop's position while the
+arms work the window, and leaves when the window's last grasp ended standing still (divided
+by a scale). Once a fruit is grasped it is off the tree; retraction and placement need no
+fruit in reach, so they overlap the drive to the next stop, where stop-and-go waits for them.
+
+:func:`drive_replay` is the execution rule, the one of a fixed plan (sim/plan.py) under
+motion: a group that waits takes its next queue entry the simulator can carry out now; an
+entry whose fruit is not in reach yet (the next window, entering during the dash) makes the
+group wait for its next event (:meth:`Simulator.yield_turn`); an entry whose fruit is
+finished, or whose stop's creep is over, is skipped; a group whose queue runs out is finished.
+The timing is the one simulator's: only the order and the arms come from the window plans.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from harvestplan.robot.description import Robot
+from harvestplan.rows.result import StopRecord
+from harvestplan.sim.platform_profile import SpeedProfile
+from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.state import is_finished
+
+EPS_S = 1e-9
+
+
+def release_profile(stops: Sequence[StopRecord], scale: float, crawl_m: float, start_x_m: float, length_m: float,
+                    cap_mps: float) -> SpeedProfile:
+    """Stop-and-go's ``stops`` driven without stopping, leaving each at its last grasp (see the module docstring).
+
+    From ``start_x_m`` the platform drives at ``cap_mps`` to ``crawl_m`` before each stop,
+    creeps the ``crawl_m`` into it in ``grasp_end_s / scale`` (a stop with no attempt: at
+    ``cap_mps``), and drives on; after the last stop at ``cap_mps`` to ``length_m`` of travel.
+    """
+    edges, speeds = [0.0], []
+    for s in stops:
+        b = max(s.platform_x_m - start_x_m - crawl_m, edges[-1])
+        if b > edges[-1] + 1e-12:
+            edges.append(b)
+            speeds.append(cap_mps)
+        edges.append(b + crawl_m)
+        speeds.append(min(cap_mps, crawl_m * scale / s.grasp_end_s) if s.grasp_end_s > 0 else cap_mps)
+    if length_m > edges[-1] + 1e-9 or not speeds:
+        edges.append(max(length_m, edges[-1] + crawl_m))
+        speeds.append(cap_mps)
+    return SpeedProfile.from_pace(np.array(edges), np.array(speeds))
+
+
+def replay_queues(robot: Robot, stops: Sequence[StopRecord], profile: SpeedProfile,
+                  start_x_m: float) -> list[list[tuple[int, int, float]]]:
+    """Per group, the stops' picks in order as ``(fruit id, global arm id, leave_s)``: ``leave_s`` when that stop's creep ends."""
+    queues: list[list[tuple[int, int, float]]] = [[] for _ in range(robot.num_groups)]
+    for s in stops:
+        leave_s = float(profile.time_at_s(s.platform_x_m - start_x_m))
+        for f, a in s.picks:
+            queues[int(robot.arm_group[a])].append((f, a, leave_s))
+    return queues
+
+
+def drive_replay(sim: Simulator, queues: Sequence[Sequence[tuple[int, int, float]]]) -> None:
+    """Run ``sim`` to the end by the execution rule of the module docstring."""
+    ptr = [0] * len(queues)
+    n_arms = sim.num_arms
+    while not sim.done:
+        g = sim.deciding_group
+        q, i, now = queues[g], ptr[g], sim.now_s
+        lo = sim.group_arms(g).start
+        mask = sim.available_mask(g)
+        status = sim.status
+        chosen = None
+        while i < len(q):
+            f, a, leave_s = q[i]
+            if mask[f, a - lo]:
+                chosen = (f, a - lo)
+                i += 1
+                break
+            if is_finished(status[f:f + 1], n_arms)[0] or now > leave_s + EPS_S:
+                i += 1
+                continue
+            break
+        ptr[g] = i
+        if chosen is not None:
+            if sim.decide(*chosen).passed and not sim.done:
+                sim.yield_turn()
+        elif i >= len(q):
+            sim.finish_group()
+        else:
+            sim.yield_turn()
