@@ -24,18 +24,20 @@ def _records() -> list[dict]:
             "scale": 1.02, "floor_share": 0.94, "slow_time_share": 0.97,
             "profile": {"start_s": [0.0, 10.0, 20.0], "speeds_mps": [0.2375, 1e-5, 0.2375]}}
     new = _rec("continuous", 0.26, 0.95, PROFILE_CHOOSER, rule=rule,
-               candidates=[{"speed_mps": 0.005, "fruit_per_s": 0.26, "share_of_reachable": 0.95}])
-    old = _rec("continuous", 0.27, 0.90, 1, rule={"speed_mps": 0.006},
+               candidates=[{"speed_mps": 0.005, "fruit_per_s": 0.26, "share_of_reachable": 0.95},
+                           {"speed_mps": 0.004, "fruit_per_s": 0.255, "share_of_reachable": 0.93, "family": "release", "scale": 1.0,
+                            "crawl_fraction": 0.0}])
+    old = _rec("continuous", 0.27, 0.90, PROFILE_CHOOSER - 1, rule={"speed_mps": 0.006},
                candidates=[{"speed_mps": 0.004, "fruit_per_s": 0.24, "share_of_reachable": 0.95}])
     new["metrics"]["total_time_s"] = 30.0
     return [_rec("stop-and-go", 0.25, 0.94, rule={"step_fraction": 1.0, "dwell_cap_s": 120.0}), new, old]
 
 
-def test_pairs_table_reads_the_planned_run_and_chooser_one():
-    """Each pair shows the planned profile's run over stop-and-go, and session 4's match beside it."""
+def test_pairs_table_reads_the_planned_run_and_the_previous_chooser():
+    """Each pair shows the planned profile's run over stop-and-go, the previous chooser's match and release at scale 1."""
     text = pairs_markdown(_records())
     line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
-    assert "dwell, creep 0 step, scale 1.020" in line and line.endswith("| 1.040 | 1.040 | **0.960** |  |")
+    assert "dwell, creep 0 step, scale 1.020" in line and line.endswith("| 1.040 | 1.040 | **0.960** | 93.0 %, 1.020 |")
     assert "| 100 %, 66.7 % |" in line  # the dashes: all the travel in two thirds of the time
     assert "1 pairs" in text and "mean 1.040" in text and "1 of 1 at least 1.0" in text
 
@@ -55,7 +57,7 @@ def test_table_is_written_between_the_markers(tmp_path):
 
 
 def test_main_table_lists_every_stop_and_go_job_with_its_continuous_runs():
-    """The main table has one line per stop-and-go job, the planned profile's run and chooser 1's beside it."""
+    """The main table has one line per stop-and-go job, the planned profile's run and the previous chooser's beside it."""
     from harvestplan.experiments.rows_report import main_markdown
 
     recs = _records()

@@ -2,8 +2,8 @@
 
 ``python -m harvestplan.experiments.rows_report OUT [--write DOC]`` reads ``OUT/jobs.jsonl``
 (``harvestplan sweep``'s resume cache), pairs every stop-and-go job with its continuous twin
-(speed-profile chooser :data:`~harvestplan.experiments.rows.PROFILE_CHOOSER`, and chooser 1's
-record where the cache still holds it), and prints a Markdown table with a summary line; with
+(speed-profile chooser :data:`~harvestplan.experiments.rows.PROFILE_CHOOSER`, and the previous
+chooser's record, :data:`PREVIOUS_CHOOSER`, where the cache still holds it), and prints a Markdown table with a summary line; with
 ``--write`` it replaces the text between ``<!-- pairs:begin -->`` and ``<!-- pairs:end -->``
 in ``DOC`` (atomically), and the main table (:func:`main_markdown`: every design, density and
 layout, both modes) between ``<!-- main:begin -->`` and ``<!-- main:end -->`` where the page has
@@ -26,12 +26,13 @@ from harvestplan.util.files import atomic_write_text
 
 BEGIN, END = "<!-- pairs:begin -->", "<!-- pairs:end -->"
 MAIN_BEGIN, MAIN_END = "<!-- main:begin -->", "<!-- main:end -->"
+PREVIOUS_CHOOSER = PROFILE_CHOOSER - 1  # the column beside today's chooser (session 5's chooser 2)
 MAIN_HEADER = ("| design | arms | fruit/m | layout | stop-and-go fruit/s | picked (of reachable) | arm util. "
                "| continuous, planned profile: fruit/s | picked (of reachable) | arm util. | mean speed mm/s "
-               "| chooser 1 (session 4): fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
+               "| chooser 2 (session 5): fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
 HEADER = ("| design | fruit/m | layout | stop-and-go fruit/s | share | rule | planned profile | mean mm/s (range) "
           "| at top speed: travel, time | fruit/s | share | planned / stop-and-go | best at that share / stop-and-go "
-          "| chooser 1 (session 4) at that share | where below 1: stop-and-go's own times, creep 1 mm |")
+          "| chooser 2 (session 5) at that share | release at scale 1: share, over stop-and-go |")
 
 
 def _pair_key(row: dict[str, Any]) -> tuple[str, float, int]:
@@ -43,11 +44,11 @@ def _chooser(rec: dict[str, Any]) -> int:
 
 
 def pair_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One dict per stop-and-go job with a chooser-2 twin: the comparison row plus the twin's profile and chooser 1's match."""
+    """One dict per stop-and-go job with a twin of today's chooser: the comparison row, the twin's profile and the previous chooser's match."""
     sg = [r for r in records if r["job"]["mode"] == "stop-and-go" and "metrics" in r]
     prof = [r for r in records if r["job"]["mode"] == "continuous" and r["job"].get("speed_plan") == "profile" and "metrics" in r]
     new = [r for r in prof if _chooser(r) == PROFILE_CHOOSER]
-    old = {_pair_key(m): m for m in mode_comparison(sg + [r for r in prof if _chooser(r) == 1])}
+    old = {_pair_key(m): m for m in mode_comparison(sg + [r for r in prof if _chooser(r) == PREVIOUS_CHOOSER])}
     twins = {(r["job"]["design"], float(r["job"]["fruits_per_m"]), int(r["job"]["layout_seed"])): r for r in new}
     sg_rule = {(r["job"]["design"], float(r["job"]["fruits_per_m"]), int(r["job"]["layout_seed"])): r["rule"] for r in sg}
     out = []
@@ -63,7 +64,7 @@ def _ratio(row: dict[str, Any]) -> float | None:
 
 
 def _dash(rec: dict[str, Any]) -> str:
-    """Share of the run's travel and time at the top speed (the dashes of a dwell profile)."""
+    """Share of the run's travel and time at the top speed (the dashes of a dwell or release profile)."""
     prof, j = rec["rule"].get("profile"), rec["job"]
     if not prof:
         return "-"
@@ -93,21 +94,16 @@ def _line(r: dict[str, Any]) -> str:
             f"{100 * r['sg_share_of_reachable']:.1f} % | {sgr} | {prof} | {1000 * rule['speed_mps']:.2f} "
             f"({1000 * rule['profile_min_mps']:.3g}-{1000 * rule['profile_max_mps']:.3g}) | {_dash(tw)} | "
             f"{m['fruit_per_s']:.3f} | {100 * m['share_of_reachable']:.1f} % | {_fmt(planned, 'share below')} | "
-            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} | {_why(r)} |")
+            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} | {_release_at_1(r)} |")
 
 
-def _why(r: dict[str, Any]) -> str:
-    """Below 1: the dwell profile at scale 1 (stop-and-go's own dwells, 1 mm creep): its share and fruit/s ratio."""
-    ratio = _ratio(r)
-    if ratio is not None and ratio >= 1.0:
-        return ""
-    at1 = [c for c in r["twin"].get("candidates", []) if c.get("family") == "dwell" and c.get("crawl_fraction") == 0.0
-           and abs(c.get("scale", 0.0) - 1.0) < 1e-9]
+def _release_at_1(r: dict[str, Any]) -> str:
+    """The release profile at scale 1 (stop-and-go's window plans, leaving each stop at its last grasp): share, fruit/s ratio."""
+    at1 = [c for c in r["twin"].get("candidates", []) if c.get("family") == "release" and abs(c.get("scale", 0.0) - 1.0) < 1e-9]
     if not at1:
         return "-"
     c = at1[0]
-    return (f"{100 * c['share_of_reachable']:.1f} % at {c['fruit_per_s'] / r['sg_fruit_per_s']:.3f}x; "
-            f"{'share short' if c['share_of_reachable'] < r['sg_share_of_reachable'] - 1e-12 else 'slower'}")
+    return f"{100 * c['share_of_reachable']:.1f} %, {c['fruit_per_s'] / r['sg_fruit_per_s']:.3f}"
 
 
 def pairs_markdown(records: list[dict[str, Any]]) -> str:
@@ -141,7 +137,7 @@ def main_markdown(records: list[dict[str, Any]]) -> str:
     sg = {_key(r): r for r in done if r["job"]["mode"] == "stop-and-go"}
     cont = [r for r in done if r["job"]["mode"] == "continuous"]
     new = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == PROFILE_CHOOSER}
-    old = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == 1}
+    old = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == PREVIOUS_CHOOSER}
     one = {_key(r): r for r in cont if r["job"].get("speed_plan", "constant") == "constant"}
     lines = [MAIN_HEADER, "|" + "---|" * (MAIN_HEADER.count("|") - 1)]
     for k in sorted(sg, key=lambda k: (sg[k]["num_arms"], k)):

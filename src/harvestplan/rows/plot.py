@@ -49,6 +49,30 @@ def plot_row(result: RowResult, row: Row, path: str | Path | None = None, title:
     return fig
 
 
+LABEL_GAP = 0.035  # design labels: this share of the y axis apart
+
+
+def stack_above(ys: Sequence[float], gap: float, clear: float) -> np.ndarray:
+    """Label heights for points at ``ys``: in the points' order from the lowest up, ``gap`` apart, the lowest
+    ``clear`` above the highest point (so that the labels of one arm count never overlap each other or the lines)."""
+    y = np.asarray(ys, float)
+    out = np.empty_like(y)
+    if y.size:
+        out[np.argsort(y, kind="stable")] = float(y.max()) + clear + gap * np.arange(y.size)
+    return out
+
+
+def _label_designs(ax: Any, labels: Sequence[tuple[int, float, str, Any]]) -> None:
+    """Each best design's name in a column above its arm count's points (lowest point, lowest label), with a leader line."""
+    lo, hi = ax.get_ylim()
+    for arms in sorted({a for a, *_ in labels}):
+        here = [lab for lab in labels if lab[0] == arms]
+        ys = stack_above([y for _, y, _, _ in here], LABEL_GAP * (hi - lo), 1.5 * LABEL_GAP * (hi - lo))
+        for (a, y, name, colour), y_text in zip(here, ys, strict=True):
+            ax.annotate(name, (a, y), xytext=(a, y_text), fontsize=7, color=colour, ha="center", va="bottom",
+                        arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.5, "alpha": 0.5})
+
+
 def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path | None = None, title: str = ""):  # noqa: ANN201
     """Fruit per second against the number of arms: each design (dots, mean over row layouts) and,
     per (density, planner, mode), a line through the best design at each arm count (labelled).
@@ -61,12 +85,13 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
     """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = plt.subplots(figsize=(10, 5))
     keys = sorted({(r["density_per_m"], r["planner"], r["mode"]) for r in records})
     cmap = plt.get_cmap("viridis")
     densities = sorted({k[0] for k in keys})
     styles = {"stop-and-go": ("-", "o"), "continuous": ("--", "s")}
     planners = sorted({k[1] for k in keys})
+    labels: list[tuple[int, float, str, Any]] = []
     for key in keys:
         runs: dict[tuple[int, str], list[float]] = {}
         for r in records:
@@ -85,14 +110,15 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
         xs = sorted(best)
         ax.plot(xs, [best[a][0] for a in xs], line, marker=marker, color=colour,
                 label=f"{key[0]:g} fruit/m, {key[1]}, {key[2]} (best layout)")
-        for a in xs:
-            ax.annotate(best[a][1], (a, best[a][0]), textcoords="offset points", xytext=(4, 4), fontsize=7, color=colour)
+        short = {"stop-and-go": "stop-go", "continuous": "cont."}.get(key[2], key[2])
+        labels += [(a, best[a][0], f"{best[a][1]} {short}", colour) for a in xs]
     ax.axhline(HUMAN_FRUIT_PER_S, color="#e15759", ls="--", label="human picker 0.83/s")
     ax.axhline(COMMERCIAL_FRUIT_PER_S, color="#f28e2b", ls=":", label="6-arm commercial ~0.7/s")
+    _label_designs(ax, labels)  # after the anchors: the gap is a share of the final y axis
     ax.set_xlabel("number of arms")
     ax.set_ylabel("fruit picked per second")
     ax.set_title(title or "throughput against the number of arms", fontsize=10)
-    ax.legend(fontsize=7, loc="center left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
     fig.tight_layout()
     if path is not None:
@@ -100,9 +126,11 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
     return fig
 
 
-FAMILY_STYLES = {("pace", -1.0): "-", ("dwell", 0.0): ":", ("dwell", 0.5): "--"}  # speed-profile families (rows/profiles.py)
+FAMILY_STYLES = {("pace", -1.0): "-", ("dwell", 0.0): ":", ("dwell", 0.5): "--",  # speed-profile families (rows/profiles.py)
+                 ("release", 0.0): "-."}
 FAMILY_LABELS = {("pace", -1.0): "continuous: pace profiles tried", ("dwell", 0.0): "continuous: dwell profiles, 1 mm creep",
-                 ("dwell", 0.5): "continuous: dwell profiles, creep half a step"}
+                 ("dwell", 0.5): "continuous: dwell profiles, creep half a step",
+                 ("release", 0.0): "continuous: release (stop-and-go's plans replayed)"}
 
 
 def _families(cands: Sequence[dict[str, Any]]) -> dict[tuple[str, float], list[dict[str, Any]]]:

@@ -234,11 +234,11 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
         k0 = _pace_start(uncapped, cands, need)
         cands += _family_walk(lambda k: pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap), run,
                               SPEED_STEP, need, cap, "pace", -1.0, store, k0)
-    if "release" in families:
+    if "release" in families:  # it picks at most the fruit stop-and-go's plan picks: its walk brackets that share
         assert sg is not None
         cands += _family_walk(lambda k: release_profile(sg.stops, DWELL_STEP**k, RELEASE_CRAWL_M, p0, travel_m, cap),
                               lambda prof: run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m, replay=sg.stops),
-                              DWELL_STEP, need, cap, "release", 0.0, store)
+                              DWELL_STEP, min(need, sg.share_of_reachable), cap, "release", 0.0, store)
     best = _best(cands, need)
     prof, res = store[(best.family, best.crawl_fraction, best.scale)]
     return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, tuple(cands), best.family,

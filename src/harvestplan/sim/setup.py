@@ -88,11 +88,13 @@ def leave_times_s(robot: Robot, pos: np.ndarray, reach: np.ndarray, v_mps: float
     """
     leave = np.full(len(pos), -np.inf)
     for a, arm in enumerate(robot.arms):
-        for f in np.flatnonzero(reach[:, a]):
-            t_ext = axis_time(pos[f, 1], robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
-            if profile is not None:
-                leave[f] = max(leave[f], float(profile.time_at_s(pos[f, 0] - arm.x_min_m)) - (t_ext + robot.t_grasp_s))
-                continue
-            track_m = v_mps * (t_ext + robot.t_grasp_s)
-            leave[f] = max(leave[f], (pos[f, 0] - arm.x_min_m - track_m) / v_mps)
+        fs = np.flatnonzero(reach[:, a])
+        if fs.size == 0:
+            continue
+        t_ext = np.array([axis_time(y, robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2) for y in pos[fs, 1]])
+        if profile is not None:  # one call per arm: the profile's arrays are built once, not per fruit
+            last = np.asarray(profile.time_at_s(pos[fs, 0] - arm.x_min_m), np.float64) - (t_ext + robot.t_grasp_s)
+        else:
+            last = (pos[fs, 0] - arm.x_min_m - v_mps * (t_ext + robot.t_grasp_s)) / v_mps
+        leave[fs] = np.maximum(leave[fs], last)
     return leave
