@@ -18,10 +18,11 @@ candidate is one run of the planner's model of the row in the one simulator
   pick while the platform creeps and place while it drives on. A scale above 1 shortens every
   dwell; creeping brings the next window's fruit in while the arms finish the last picks.
 
-* **release** (session 6): stop-and-go's plan replayed (rows/replay.py): the platform creeps
-  the last :data:`RELEASE_CRAWL_M` into each of its stops and leaves when the window's last grasp
-  ended standing still (divided by the scale), and the arms follow stop-and-go's window plans in
-  the one simulator instead of deciding online; retraction and placement overlap the drive on.
+* **release** (session 6): stop-and-go's plan replayed (rows/replay.py): the platform creeps a
+  micrometre at each of its stops and leaves when the window's last grasp ended standing still,
+  and the arms follow stop-and-go's window plans in the one simulator instead of deciding online;
+  retraction and placement overlap the drive on. Where a run loses fruit of a stop's plan, that
+  stop is held a few seconds longer in the next round (:func:`_release_rounds`).
 
 The **share floor** is the share of reachable fruit stop-and-go's plan reaches on the model;
 the chosen profile is the fastest candidate whose share reaches ``max(target, floor)`` (the
@@ -39,7 +40,7 @@ import numpy as np
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import Planner
 from harvestplan.robot.description import Robot
-from harvestplan.rows.replay import release_profile
+from harvestplan.rows.replay import CRAWL_M, EXTEND_ROUNDS, EXTEND_S, creep_after, lost_per_stop, release_profile
 from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.rows.tuning import LEAD_FRACTION, SPEED_STEP, SpeedCandidate, _best, _speed_setup, _walk, choose_rule
 from harvestplan.rows.windows import AdvanceRule, run_stop_and_go, window_m
@@ -50,7 +51,6 @@ PACE_STEP_FRACTION = 0.25  # a pace profile changes speed every quarter window o
 DWELL_STEP = 1.02  # dwell profiles: neighbouring scales differ by 2 %
 CRAWL_FRACTIONS = (0.0, 0.5)  # dwell profiles: creep over none (1 mm) or half of each stop's step
 CRAWL_MIN_M = 1e-3
-RELEASE_CRAWL_M = 1e-6  # release profiles: creep a micrometre into each stop (1 mm let fruit leave the window's ends)
 FAMILIES = ("pace", "dwell", "release")
 REFINE = 2  # halvings of the bracket around the needed share, per family
 
@@ -173,6 +173,31 @@ def _family_walk(make: Callable[[float], SpeedProfile], run: Callable[[SpeedProf
     return [tried[k] for k in sorted(tried)]
 
 
+def _release_rounds(robot: Robot, seg: Row, sg: RowResult, need: float,
+                    store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]],
+                    run: Callable[[SpeedProfile], RowResult], p0: float, travel_m: float, cap: float) -> list[SpeedCandidate]:
+    """The release family: stop-and-go's plan left at each last grasp, then up to :data:`EXTEND_ROUNDS` rounds in
+    which every stop that lost fruit of its plan stays :data:`EXTEND_S` longer, until the run reaches ``need``.
+    A candidate's ``scale`` is the plan's grasp time over the time the stops are held (1 before any extension)."""
+    x_m = seg.scene.positions_m[:, 0]
+    after = creep_after(sg.stops, x_m, window_m(robot))
+    extra = np.zeros(len(sg.stops))
+    held = sum(max(st.grasp_end_s, 0.0) for st in sg.stops)
+    out: list[SpeedCandidate] = []
+    for _ in range(EXTEND_ROUNDS + 1):
+        prof = release_profile(sg.stops, 1.0, CRAWL_M, p0, travel_m, cap, after, extra)
+        r = run(prof)
+        scale = held / max(held + float(extra.sum()), 1e-12)
+        store[("release", 0.0, scale)] = (prof, r)
+        out.append(SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps), scale,
+                                  "release", 0.0))
+        lost = lost_per_stop(sg.stops, x_m, r.picked_x_m)
+        if r.share_of_reachable >= need - 1e-12 or not lost.any():
+            break
+        extra = extra + EXTEND_S * (lost > 0)
+    return sorted(out, key=lambda c: c.scale)
+
+
 def _pace_start(uncapped: RowResult, tried: Sequence[SpeedCandidate], need: float) -> int:
     """The pace walk's first grid step: the scale at which the pace run (about the uncapped pass's time at scale 1)
     takes as long as the fastest candidate tried so far that reaches ``need`` (0 when none does)."""
@@ -234,11 +259,11 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
         k0 = _pace_start(uncapped, cands, need)
         cands += _family_walk(lambda k: pace_profile(robot, stops_x, pace, SPEED_STEP**k, p0, travel_m, cap), run,
                               SPEED_STEP, need, cap, "pace", -1.0, store, k0)
-    if "release" in families:  # it picks at most the fruit stop-and-go's plan picks: its walk brackets that share
+    if "release" in families:  # it picks at most the fruit stop-and-go's plan picks: it aims at that share
         assert sg is not None
-        cands += _family_walk(lambda k: release_profile(sg.stops, DWELL_STEP**k, RELEASE_CRAWL_M, p0, travel_m, cap),
-                              lambda prof: run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m, replay=sg.stops),
-                              DWELL_STEP, min(need, sg.share_of_reachable), cap, "release", 0.0, store)
+        cands += _release_rounds(robot, seg, sg, min(need, sg.share_of_reachable), store,
+                                 lambda prof: run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m,
+                                                             replay=sg.stops), p0, travel_m, cap)
     best = _best(cands, need)
     prof, res = store[(best.family, best.crawl_fraction, best.scale)]
     return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, tuple(cands), best.family,

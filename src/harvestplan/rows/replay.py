@@ -18,6 +18,7 @@ The timing is the one simulator's: only the order and the arms come from the win
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
@@ -31,34 +32,76 @@ from harvestplan.sim.state import is_finished
 EPS_S = 1e-9
 
 
+CRAWL_M = 1e-6  # a release profile creeps a micrometre at each stop (1 mm let fruit leave at the window's ends)
+EXTEND_S = 3.0  # the tuning's step: a stop that lost fruit of its plan stays this much longer
+EXTEND_ROUNDS = 6  # and at most this many rounds
+
+
+def creep_after(stops: Sequence[StopRecord], x_m: np.ndarray, window: tuple[float, float],
+                crawl_m: float = CRAWL_M) -> list[bool]:
+    """Per stop, whether the creep goes just past the stop (else just into it, the default).
+
+    A fruit exactly at the window's far end (trees' fruit is clipped to their box, so a
+    window edge on a box edge has several) enters reach only once the platform is at the
+    stop: creeping into the stop, it would come as the creep ends. Creeping past it keeps
+    that fruit in reach and loses one exactly at the near end instead; so past only where the
+    stop's plan has a fruit at the far end and none at the near end.
+    """
+    x_lo, x_hi = window
+    out = []
+    for s in stops:
+        xs = x_m[[f for f, _ in s.picks]] - s.platform_x_m
+        far, near = bool(np.any(xs >= x_hi - 2 * crawl_m)), bool(np.any(xs <= x_lo + 2 * crawl_m))
+        out.append(far and not near)
+    return out
+
+
 def release_profile(stops: Sequence[StopRecord], scale: float, crawl_m: float, start_x_m: float, length_m: float,
-                    cap_mps: float) -> SpeedProfile:
+                    cap_mps: float, after: Sequence[bool] | None = None,
+                    extra_s: Sequence[float] | None = None) -> SpeedProfile:
     """Stop-and-go's ``stops`` driven without stopping, leaving each at its last grasp (see the module docstring).
 
-    From ``start_x_m`` the platform drives at ``cap_mps`` to ``crawl_m`` before each stop,
-    creeps the ``crawl_m`` into it in ``grasp_end_s / scale`` (a stop with no attempt: at
-    ``cap_mps``), and drives on; after the last stop at ``cap_mps`` to ``length_m`` of travel.
+    From ``start_x_m`` the platform drives at ``cap_mps`` to ``crawl_m`` before each stop (or
+    to the stop, where ``after``), creeps ``crawl_m`` in ``grasp_end_s / scale`` plus that
+    stop's ``extra_s`` (a stop with no attempt: at ``cap_mps``), and drives on; after the last
+    stop at ``cap_mps`` to ``length_m`` of travel.
     """
     edges, speeds = [0.0], []
-    for s in stops:
-        b = max(s.platform_x_m - start_x_m - crawl_m, edges[-1])
+    for k, s in enumerate(stops):
+        past = bool(after[k]) if after is not None else False
+        b = max(s.platform_x_m - start_x_m - (0.0 if past else crawl_m), edges[-1])
         if b > edges[-1] + 1e-12:
             edges.append(b)
             speeds.append(cap_mps)
         edges.append(b + crawl_m)
-        speeds.append(min(cap_mps, crawl_m * scale / s.grasp_end_s) if s.grasp_end_s > 0 else cap_mps)
+        dwell_s = s.grasp_end_s / scale + (float(extra_s[k]) if extra_s is not None else 0.0)
+        speeds.append(min(cap_mps, crawl_m / dwell_s) if s.grasp_end_s > 0 else cap_mps)
     if length_m > edges[-1] + 1e-9 or not speeds:
         edges.append(max(length_m, edges[-1] + crawl_m))
         speeds.append(cap_mps)
     return SpeedProfile.from_pace(np.array(edges), np.array(speeds))
 
 
+def lost_per_stop(stops: Sequence[StopRecord], x_m: np.ndarray, picked_x_m: np.ndarray) -> np.ndarray:
+    """Per stop, how many fruit of its plan a run did not pick (fruit told apart by their x, counted with repeats)."""
+    left = Counter(np.asarray(picked_x_m, float).tolist())
+    out = np.zeros(len(stops), np.int64)
+    for k, s in enumerate(stops):
+        for f in dict.fromkeys(f for f, _ in s.picks):
+            x = float(x_m[f])
+            if left[x] > 0:
+                left[x] -= 1
+            else:
+                out[k] += 1
+    return out
+
+
 def replay_queues(robot: Robot, stops: Sequence[StopRecord], profile: SpeedProfile,
-                  start_x_m: float) -> list[list[tuple[int, int, float]]]:
+                  start_x_m: float, crawl_m: float = CRAWL_M) -> list[list[tuple[int, int, float]]]:
     """Per group, the stops' picks in order as ``(fruit id, global arm id, leave_s)``: ``leave_s`` when that stop's creep ends."""
     queues: list[list[tuple[int, int, float]]] = [[] for _ in range(robot.num_groups)]
     for s in stops:
-        leave_s = float(profile.time_at_s(s.platform_x_m - start_x_m))
+        leave_s = float(profile.time_at_s(s.platform_x_m - start_x_m + crawl_m))
         for f, a in s.picks:
             queues[int(robot.arm_group[a])].append((f, a, leave_s))
     return queues
