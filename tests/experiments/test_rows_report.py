@@ -39,7 +39,17 @@ def test_pairs_table_reads_the_planned_run_and_the_previous_chooser():
     line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
     assert "dwell, creep 0 step, scale 1.020" in line and line.endswith("| 1.040 | 1.040 | **0.960** | 93.0 %, 1.020 |")
     assert "| 100 %, 66.7 % |" in line  # the dashes: all the travel in two thirds of the time
-    assert "1 pairs" in text and "mean 1.040" in text and "1 of 1 at least 1.0" in text
+    assert "1 pairs (1 with chooser" in text and "mean 1.040" in text and "1 of 1 at least 1.0" in text
+
+
+def test_pairs_not_rerun_fall_back_to_the_previous_chooser_marked():
+    """A pair without today's chooser's run shows the previous chooser's, marked, and the summary counts it."""
+    recs = _records()
+    recs[2]["rule"] = {**recs[1]["rule"], "family": "pace", "crawl_fraction": -1.0, "scale": 1.2}
+    recs[2]["metrics"]["total_time_s"] = 30.0
+    text = pairs_markdown([recs[0], recs[2]])
+    line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
+    assert "pace, scale 1.200 (chooser 2: not rerun)" in line and "(0 with chooser" in text
 
 
 def test_table_is_written_between_the_markers(tmp_path):
@@ -68,4 +78,6 @@ def test_main_table_lists_every_stop_and_go_job_with_its_continuous_runs():
     assert line.startswith("| 2x2 | 4 | 30 | 0 | 0.250 | 94.0 % (94.0 %) | 50 % | 0.260 | 95.0 % (95.0 %) | 50 % | 5.00 |")
     assert line.endswith("| 0.270, 90.0 % | - |")
     (line,) = [x for x in main_markdown(recs[:1] + recs[2:]).splitlines() if x.startswith("| 2x2")]
+    assert "| 0.270 (chooser 2) | 90.0 % (90.0 %) |" in line  # not rerun yet: the previous chooser's run, marked
+    (line,) = [x for x in main_markdown(recs[:1]).splitlines() if x.startswith("| 2x2")]
     assert "not run" in line

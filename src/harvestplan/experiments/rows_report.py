@@ -47,8 +47,10 @@ def pair_rows(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One dict per stop-and-go job with a twin of today's chooser: the comparison row, the twin's profile and the previous chooser's match."""
     sg = [r for r in records if r["job"]["mode"] == "stop-and-go" and "metrics" in r]
     prof = [r for r in records if r["job"]["mode"] == "continuous" and r["job"].get("speed_plan") == "profile" and "metrics" in r]
-    new = [r for r in prof if _chooser(r) == PROFILE_CHOOSER]
-    old = {_pair_key(m): m for m in mode_comparison(sg + [r for r in prof if _chooser(r) == PREVIOUS_CHOOSER])}
+    prev = [r for r in prof if _chooser(r) == PREVIOUS_CHOOSER]
+    today = {_key(r) for r in prof if _chooser(r) == PROFILE_CHOOSER}
+    new = [r for r in prof if _chooser(r) == PROFILE_CHOOSER] + [r for r in prev if _key(r) not in today]  # not rerun yet
+    old = {_pair_key(m): m for m in mode_comparison(sg + prev)}
     twins = {(r["job"]["design"], float(r["job"]["fruits_per_m"]), int(r["job"]["layout_seed"])): r for r in new}
     sg_rule = {(r["job"]["design"], float(r["job"]["fruits_per_m"]), int(r["job"]["layout_seed"])): r["rule"] for r in sg}
     out = []
@@ -83,7 +85,7 @@ def _fmt(x: float | None, missing: str) -> str:
 def _line(r: dict[str, Any]) -> str:
     tw, rule = r["twin"], r["twin"]["rule"]
     prof = f"{rule['family']}" + (f", creep {rule['crawl_fraction']:g} step" if rule["family"] == "dwell" else "")
-    prof += f", scale {rule['scale']:.3f}"
+    prof += f", scale {rule['scale']:.3f}" + ("" if _chooser(tw) == PROFILE_CHOOSER else f" (chooser {_chooser(tw)}: not rerun)")
     step, cap = r["sg_rule"]["step_fraction"], r["sg_rule"]["dwell_cap_s"]
     sgr = f"step {step:g}, " + ("no cap" if cap == float("inf") else f"cap {cap:.0f} s")
     planned = None if r.get("c_over_sg") in ("", None) else float(r["c_over_sg"])
@@ -114,8 +116,10 @@ def pairs_markdown(records: list[dict[str, Any]]) -> str:
     ratios = np.array([x for x in (_ratio(r) for r in rows) if x is not None])
     high = np.array([x for r in rows if (x := _ratio(r)) is not None and r["sg_share_of_reachable"] >= 0.95])
     unmatched = sum(1 for r in rows if _ratio(r) is None)
+    n_today = sum(1 for r in rows if _chooser(r["twin"]) == PROFILE_CHOOSER)
     if ratios.size:
-        lines += ["", f"{len(rows)} pairs; continuous over stop-and-go at stop-and-go's share: mean {ratios.mean():.3f}, "
+        lines += ["", f"{len(rows)} pairs ({n_today} with chooser {PROFILE_CHOOSER}, {len(rows) - n_today} with chooser "
+                      f"{PREVIOUS_CHOOSER}'s runs, not rerun yet); continuous over stop-and-go at stop-and-go's share: mean {ratios.mean():.3f}, "
                       f"{ratios.min():.3f}-{ratios.max():.3f}, {int((ratios >= 1.0).sum())} of {ratios.size} at least 1.0"
                       + (f"; where stop-and-go picks at least 95 %: mean {high.mean():.3f} over {high.size} pairs, "
                          f"min {high.min():.3f}" if high.size else "") + f"; {unmatched} pairs with no candidate at that share."]
@@ -136,13 +140,14 @@ def main_markdown(records: list[dict[str, Any]]) -> str:
     done = [r for r in records if "metrics" in r and r["job"]["v_x_mps"] == 0.25 and r["job"]["v_y_mps"] == 0.1]
     sg = {_key(r): r for r in done if r["job"]["mode"] == "stop-and-go"}
     cont = [r for r in done if r["job"]["mode"] == "continuous"]
-    new = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == PROFILE_CHOOSER}
     old = {_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == PREVIOUS_CHOOSER}
+    new = {**old, **{_key(r): r for r in cont if r["job"].get("speed_plan") == "profile" and _chooser(r) == PROFILE_CHOOSER}}
     one = {_key(r): r for r in cont if r["job"].get("speed_plan", "constant") == "constant"}
     lines = [MAIN_HEADER, "|" + "---|" * (MAIN_HEADER.count("|") - 1)]
     for k in sorted(sg, key=lambda k: (sg[k]["num_arms"], k)):
         m, c = sg[k]["metrics"], new.get(k)
-        cs = (f"{c['metrics']['fruit_per_s']:.3f} | {_share(c['metrics'])} | {100 * c['metrics']['arm_utilisation']:.0f} % | "
+        mark = "" if c is None or _chooser(c) == PROFILE_CHOOSER else f" (chooser {_chooser(c)})"
+        cs = (f"{c['metrics']['fruit_per_s']:.3f}{mark} | {_share(c['metrics'])} | {100 * c['metrics']['arm_utilisation']:.0f} % | "
               f"{1000 * c['rule']['speed_mps']:.2f}") if c else "not run | - | - | -"
 
         def short(r: dict[str, Any] | None) -> str:
