@@ -73,7 +73,7 @@ def test_row_and_sweep_with_a_speed_profile(tmp_path, capsys):
                  "--speed-plan", "profile", "--target-share", "0.8", "--out", str(tmp_path / "p"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["rule"]["profile_min_mps"] <= data["rule"]["speed_mps"] <= data["rule"]["profile_max_mps"]
-    assert data["profile_choice"]["family"] in ("pace", "dwell") and data["profile_choice"]["floor_share"] > 0
+    assert data["profile_choice"]["family"] in ("pace", "dwell", "release") and data["profile_choice"]["floor_share"] > 0
     assert main(["row", "--length-m", "2", "--density", "10", "--speed-plan", "profile", "--out", str(tmp_path / "q")]) == 2
     assert capsys.readouterr().err.startswith("error: --speed-plan profile")
     out = tmp_path / "s"
