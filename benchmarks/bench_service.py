@@ -48,7 +48,7 @@ from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
 
 sys.path.insert(0, str(Path(__file__).parent))
-from service_load import load_report  # noqa: E402
+from service_load import load_report, pin  # noqa: E402
 
 TOKEN = "bench"
 
@@ -293,6 +293,10 @@ def main() -> None:
     ap.add_argument("--server-autogroup", type=int, default=None,
                     help="run the server in a session of its own at this autogroup nice value (see own_autogroup; "
                          "set it to the benchmark's own, e.g. -15 when the benchmark runs at -15)")
+    ap.add_argument("--server-cpus", type=int, nargs="+", default=[],
+                    help="pin the server's threads to these cores (default: any); with --robot-cpus, a model of robots "
+                         "that are other machines on a small box (service_load.pin)")
+    ap.add_argument("--robot-cpus", type=int, nargs="+", default=[], help="pin the load test's robot processes to these cores")
     ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
     ap.add_argument("--detect-slack-ms", type=float, default=200.0,
                     help="the server's --detect-slack-ms (0: events first come first served)")
@@ -304,6 +308,9 @@ def main() -> None:
         proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events),
                                                 "--detect-slack-ms", str(args.detect_slack_ms), "--threads", str(args.threads),
                                                 autogroup=args.server_autogroup)
+        if args.server_cpus:
+            pin(proc.pid, tuple(args.server_cpus))
+        print(f"server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
         try:
             if "latency" in args.parts:
                 latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
@@ -313,7 +320,8 @@ def main() -> None:
             if args.load and "load" in args.parts:
                 remote_run(address, "warm-load", args.load_planner, robot, scene_for(robot, 15, 999), 0)
                 print("\n" + "\n".join(load_report(address, http_port, TOKEN, args.load, args.load_fruits, args.speed,
-                                                   args.alone, args.starts, args.load_planner)), flush=True)
+                                                   args.alone, args.starts, args.load_planner,
+                                                   tuple(args.robot_cpus))), flush=True)
         finally:
             stop_server(proc)
         if "first" in args.parts:

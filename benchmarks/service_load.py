@@ -75,11 +75,15 @@ class MarkingClient(ServiceClient):
 
 
 def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]], n: int, speed: float,  # noqa: ANN001
-                   planner: str, ready, go, results, finish) -> None:
+                   planner: str, ready, go, results, finish, cpus: tuple[int, ...] = ()) -> None:
     """Robots ``runs`` (session id, seed, start delay in s) one after another in this process: warm up, wait
     for the start, play each, send its marks; then wait for every robot of the run to be done before exiting
-    (an interpreter's exit is CPU the robots still at work would share)."""
+    (an interpreter's exit is CPU the robots still at work would share). ``cpus``: the cores this process may
+    run on (empty: any; see :func:`pin`)."""
     from bench_service import scene_for
+
+    if cpus:
+        pin(os.getpid(), cpus)
 
     robot = paper_robot()
     play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
@@ -104,6 +108,16 @@ def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]],
     finish.wait()
 
 
+def pin(pid: int, cpus: tuple[int, ...]) -> None:
+    """Let every thread of process ``pid`` run only on ``cpus`` (``sched_setaffinity``; threads made later inherit it).
+
+    The load test's way to model robots that are other machines on a 2-core box: the server on one core, the
+    robot processes on the other (``bench_service.py --server-cpus 0 --robot-cpus 1``), so the robots' own CPU
+    in the start burst is not taken from the server's core. Other jobs on the machine still use both."""
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        os.sched_setaffinity(int(tid), set(cpus))
+
+
 def process_cpu_s(pid: int) -> float:
     """CPU time (user + system, s) of process ``pid`` so far (``/proc``; Linux)."""
     with open(f"/proc/{pid}/stat") as f:
@@ -112,14 +126,15 @@ def process_cpu_s(pid: int) -> float:
 
 
 def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float]]], n: int,
-               speed: float, server_pid: int, planner: str = "greedy") -> tuple[dict[str, list], float, float]:
+               speed: float, server_pid: int, planner: str = "greedy", cpus: tuple[int, ...] = ()
+               ) -> tuple[dict[str, list], float, float]:
     """One process per group of robots (each group's robots one after another), all released together;
     the marks of every robot, the run's wall time (s) and the server's CPU time in its first
-    :data:`BURST_S` (s)."""
+    :data:`BURST_S` (s). ``cpus``: the cores of the robot processes (empty: any)."""
     ctx = mp.get_context("spawn")
     ready, results, go, finish = ctx.Queue(), ctx.Queue(), ctx.Event(), ctx.Event()
     workers = [ctx.Process(target=_robot_process, args=(address, token, g, n, speed, planner, ready, go, results,
-                                                        finish))
+                                                        finish, cpus))
                for g in groups]
     for p in workers:
         p.start()
@@ -195,8 +210,9 @@ def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: float) -> str:
 
 
 def load_report(address: str, http_port: int, token: str, robots: int, n: int, speed: float, alone: int,
-                starts: list[str], planner: str = "greedy") -> list[str]:
-    """Run single, then each start of the load (see the module docstring); markdown tables and the load average."""
+                starts: list[str], planner: str = "greedy", robot_cpus: tuple[int, ...] = ()) -> list[str]:
+    """Run single, then each start of the load (see the module docstring); markdown tables and the load average.
+    ``robot_cpus``: the cores every robot process (the single baseline's too) may run on (empty: any)."""
     spread_s = DECISION_S / speed
     rng = np.random.default_rng(7)
     runs = {"single": [[(f"alone-{i}", 500 + i, 0.0) for i in range(alone)]]}
@@ -205,7 +221,8 @@ def load_report(address: str, http_port: int, token: str, robots: int, n: int, s
         runs[start] = [[(f"{start}-{i}", 500 + i, float(delays[i]))] for i in range(robots)]
     marks, walls, bursts, loads, pid = {}, {}, {}, [os.getloadavg()[0]], server_pid(http_port, token)
     for name, groups in runs.items():
-        marks[name], walls[name], bursts[name] = run_robots(address, token, groups, n, speed, pid, planner)
+        marks[name], walls[name], bursts[name] = run_robots(address, token, groups, n, speed, pid, planner,
+                                                                       robot_cpus)
         loads.append(os.getloadavg()[0])
     srv = server_marks(http_port, token)
     splits = {name: split(m, srv) for name, m in marks.items()}
@@ -214,7 +231,8 @@ def load_report(address: str, http_port: int, token: str, robots: int, n: int, s
               "staggered": f"{robots} at once, starts spread over {spread_s:.2f} s"}
     lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
              + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(runs)})", "",
-             f"{planner}, {n} fruits per robot, {speed:g}x real time, one process per robot:", "",
+             f"{planner}, {n} fruits per robot, {speed:g}x real time, one process per robot"
+             + (f", robots pinned to cores {list(robot_cpus)}" if robot_cpus else ", robots on any core") + ":", "",
              "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) "
              "| Detect p50 / p99 (ms) | start to first assignment p50 / max (ms) |",
              "|---|---|---|---|---|---|---|---|---|"]

@@ -6,6 +6,8 @@ import json
 import re
 from typing import Any
 
+import numpy as np
+
 from harvestplan.errors import SessionError
 from harvestplan.online.session import CameraExtrinsics
 from harvestplan.online.targets import ArmTargets, Assignment, Waypoint
@@ -50,14 +52,24 @@ def camera_of(config: dict[str, Any]) -> CameraExtrinsics | None:
 
 
 def assignment_to_pb(a: Assignment) -> pb.Assignment:
-    """An :class:`Assignment` as its message."""
+    """An :class:`Assignment` as its message.
+
+    Filled in place (``targets.add``, ``waypoints.add``): a third less CPU than building a message per waypoint
+    and copying it into the list (docs/benchmarks.md, session 6)."""
     msg = pb.Assignment(kind=pb.PICK if a.kind == "pick" else pb.WAIT, group=a.group, fruit_id=a.fruit_id,
                         arm_id=a.arm_id, decided_s=a.decided_s, start_s=a.start_s, grasp_end_s=a.grasp_end_s,
                         place_end_s=a.place_end_s)
     for t in a.targets:
-        msg.targets.add(arm_id=t.arm_id, waypoints=[pb.Waypoint(t_s=w.t_s, x_m=w.x_m, y_m=w.y_m, z_m=w.z_m)
-                                                    for w in t.waypoints])
+        add = msg.targets.add(arm_id=t.arm_id).waypoints.add
+        for w in t.waypoints:
+            add(t_s=w.t_s, x_m=w.x_m, y_m=w.y_m, z_m=w.z_m)
     return msg
+
+
+def detect_points(req: pb.DetectRequest) -> np.ndarray:
+    """The positions of a Detect as an array ``[k, 3]`` (one flat pass over the points)."""
+    ps = req.positions
+    return np.fromiter([v for p in ps for v in (p.x, p.y, p.z)], np.float64, 3 * len(ps)).reshape(-1, 3)
 
 
 def assignment_from_pb(msg: pb.Assignment) -> Assignment:

@@ -53,7 +53,14 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.online.session import OnlineSession
 from harvestplan.robot.io import load_robot
 from harvestplan.service.auth import TokenInterceptor
-from harvestplan.service.convert import OUTCOME_NAMES, assignment_from_pb, assignment_to_pb, camera_of, session_config
+from harvestplan.service.convert import (
+    OUTCOME_NAMES,
+    assignment_from_pb,
+    assignment_to_pb,
+    camera_of,
+    detect_points,
+    session_config,
+)
 from harvestplan.service.journal import Journal
 from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
@@ -61,9 +68,12 @@ from harvestplan.service.scheduling import EventSlots
 
 log = logging.getLogger(__name__)
 
-SWITCH_INTERVAL_S = 0.001
-"""The server process's thread switch interval (Python's default is 5 ms): a handler that gave up the
-interpreter in a SQLite commit waits at most this long to get it back from gRPC's threads."""
+SWITCH_INTERVAL_S = 0.0002
+"""The server process's thread switch interval (Python's default is 5 ms): a thread that wants the interpreter
+(gRPC's poll thread with a new call, a handler back from its SQLite commit) waits at most this long for the
+thread that holds it. A unary call passes the interpreter between gRPC's threads and a handler several times,
+so in a burst of calls each hand-over's wait adds up: 0.2 ms instead of 1 ms took the start burst's p99 from
+13 to 9-10 ms (docs/benchmarks.md, session 6)."""
 
 
 @dataclass(frozen=True)
@@ -222,7 +232,7 @@ class PlannerService(pb_grpc.PlannerServicer):
     def Detect(self, request: pb.DetectRequest, context: grpc.ServicerContext) -> pb.DetectReply:  # noqa: N802
         """Add detected fruits."""
         def apply(h: Hosted) -> tuple[pb.DetectReply, None]:
-            pts = np.array([[p.x, p.y, p.z] for p in request.positions], dtype=np.float64).reshape(-1, 3)
+            pts = detect_points(request)
             frame = "camera" if request.frame == pb.CAMERA else "base"
             ids = h.session.detect(pts, time_s=request.time_s, frame=frame)
             return pb.DetectReply(fruit_ids=ids), None
@@ -359,7 +369,7 @@ def _replay(h: Hosted, kind: str, req: bytes, rep: bytes, extra: dict[str, Any] 
     s = h.session
     if kind == "detect":
         r = pb.DetectRequest.FromString(req)
-        s.detect(np.array([[p.x, p.y, p.z] for p in r.positions]).reshape(-1, 3), time_s=r.time_s,
+        s.detect(detect_points(r), time_s=r.time_s,
                  frame="camera" if r.frame == pb.CAMERA else "base")
     elif kind == "report":
         r = pb.ReportRequest.FromString(req)
