@@ -91,3 +91,17 @@ def test_offline_planner_is_refused(paper):
     """A fixed-plan planner cannot follow a robot: a clear error."""
     with pytest.raises(HarvestPlanError, match="cannot follow a robot"):
         OnlineSession(paper, "tao-ga")
+
+
+def test_session_start_prepares_the_planner_without_changing_decisions(paper):
+    """A ppo session builds its policy runner at its start (prepare), and decides exactly as one that skips it."""
+    from harvestplan.online.robot import robot_scene
+
+    scene = robot_scene(with_retries(uniform_scene(paper, 20, np.random.default_rng(5)), np.random.default_rng(6), 0.3),
+                        5, late_fraction=0.3, late_horizon_s=40.0)
+    prepared = OnlineSession(paper, "ppo", seed=3)
+    assert prepared.planner._runner is not None  # built before any fruit is known
+    lazy = OnlineSession(paper, "ppo", seed=3)
+    lazy.planner._runner = None  # as before prepare existed: built by begin in the first decision
+    a, b = play(LocalClient(prepared), paper, scene), play(LocalClient(lazy), paper, scene)
+    assert a.picks == b.picks and a.result.makespan_s == b.result.makespan_s

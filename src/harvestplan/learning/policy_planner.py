@@ -365,20 +365,30 @@ class PPOPlanner(OnlinePlanner):
                 self._error = exc
 
     def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator) -> None:
-        import torch as th
-
         if self._error is not None:
             raise self._error
+        self._runner_for(robot)
+
+    def prepare(self, robot: Robot) -> None:
+        """Build the runner and its compiled network at the session's start (the first decision took 3 ms
+        instead of 1 with them built inside it); a policy that failed to load is reported by :meth:`begin`."""
+        if self._error is None:
+            self._runner_for(robot)._compiled_net()
+
+    def _runner_for(self, robot: Robot) -> PolicyRunner:
+        import torch as th
+
         if self._given is not None:
             check_robot(self._given.meta, robot, "the given policy")
             if self._given.robot is not robot:
                 self._runner = PolicyRunner(self._given.policy, self._given.meta, robot)
-            return
+            return self._runner
         th.set_num_threads(1)  # planning runs on one core (the 50 ms target of issue 5)
         module, meta = self._loaded
-        check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
         if self._runner is None or self._runner.robot is not robot:
+            check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
             self._runner = PolicyRunner(module, meta, robot, max_tokens=token_limit(meta, self.max_tokens))
+        return self._runner
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         assert self._runner is not None, "begin() was not called"

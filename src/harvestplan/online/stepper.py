@@ -46,6 +46,8 @@ class Stepper:
         self._begun_for = -1  # number of known fruits when begin last ran
         if isinstance(planner, ReplanPlanner):
             planner.reset_plan()
+        else:  # the session's start: per-robot setup now, not in the first decision
+            planner.prepare(robot)
 
     def invalidate(self) -> None:
         """The session changed outside the planner (a replayed decision): it starts afresh at the next one."""

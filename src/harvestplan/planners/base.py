@@ -135,6 +135,11 @@ class OnlinePlanner(Planner):
     def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator) -> None:  # noqa: B027
         """Called once before the run (precompute from the public scene here)."""
 
+    def prepare(self, robot: Robot) -> None:  # noqa: B027
+        """Called once when an online session starts, before any fruit is known: per-robot setup that does not
+        depend on the scene (building a network's runner, say), so that the first decision does not pay for it.
+        Must not change any decision and must not draw random numbers; :meth:`begin` still runs before the first."""
+
     @abstractmethod
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         """Return ``(fruit_id, arm_local)`` for ``sim.deciding_group``.
