@@ -61,3 +61,40 @@ def test_best_skips_the_ga_starts_on_large_scenes(robot: Robot, monkeypatch: pyt
     qf, qa, ql = lns.BestPlanner(ga_max_fruits=10).start(state, np.random.default_rng(0), MaxIterations(3))
     portfolio = lns.greedy_portfolio(state, lns.BEST_LOOKAHEADS)
     assert state.makespan(qf, qa, ql) == portfolio[3]  # the greedy portfolio's plan, no GA start
+
+
+def test_best_races_its_starts_within_one_evaluation_budget(robot: Robot, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With several starts each gets a share of the stop and the winner the rest: one budget, no more."""
+    from harvestplan.planners.stop import MaxEvaluations
+
+    calls: list[int] = []
+    real = lns.improve
+
+    def counting(*args: object, **kwargs: object) -> object:
+        out = real(*args, **kwargs)
+        calls.append(out[4])
+        return out
+
+    monkeypatch.setattr(lns, "improve", counting)
+    state = PlanningState.from_scene(robot, make_scene(robot, 14, np.random.default_rng(4), "overlap"))
+    stop = MaxEvaluations(3000)
+    plan, info = lns.BestPlanner(ga_generations=5).plan_state(state, np.random.default_rng(0), stop)
+    assert len(calls) == info["starts"] + 1 and info["starts"] > 1  # one race run per start, then the winner's
+    assert 3000 <= stop.evaluations < 3000 + len(calls) * 100 * 20  # one budget (each phase may overshoot by a batch)
+    assert info["predicted_makespan_s"] <= info["start_makespan_s"] + 1e-9
+    assert state.makespan(*plan.to_arrays()) == pytest.approx(info["predicted_makespan_s"])
+
+
+def test_best_with_one_start_is_the_plain_search(robot: Robot) -> None:
+    """Without the race (race_share 0) and with one start, best is its start plus one LNS run: same plan both ways."""
+    state = PlanningState.from_scene(robot, make_scene(robot, 12, np.random.default_rng(2), "uniform"))
+    plans = [lns.BestPlanner(ga_max_fruits=10, race_share=r).plan_state(state, np.random.default_rng(1), MaxIterations(4))[0]
+             for r in (0.0, 0.3)]
+    assert plans[0].to_arrays()[2].tolist() == plans[1].to_arrays()[2].tolist()
+    assert all(np.array_equal(a, b) for a, b in zip(plans[0].to_arrays(), plans[1].to_arrays(), strict=True))
+
+
+def test_best_rejects_a_bad_race_share() -> None:
+    """A race share outside [0, 1) raises a HarvestPlanError naming it."""
+    with pytest.raises(HarvestPlanError, match="race_share"):
+        lns.BestPlanner(race_share=1.0)

@@ -101,3 +101,18 @@ def test_is_deterministic():
     """Only rules without a runtime term are deterministic."""
     assert is_deterministic(parse_stop("iterations=5,no-improvement=3"))
     assert not is_deterministic(parse_stop("iterations=5,runtime=3"))
+
+
+def test_share_takes_a_fraction_of_what_the_parent_has_left_and_counts_in_it() -> None:
+    """A Share of an evaluation budget stops at its fraction, and the parent counts the phase's evaluations."""
+    from harvestplan.planners.stop import Share, evaluations_left, iterations_left
+
+    parent = MultipleCriteria([MaxEvaluations(100), MaxIterations(40)])
+    part = Share(parent, 0.25)
+    assert part.counted and _calls_until_stop(part, [1.0] * 100, evaluations=5) == 4  # the 5th call reaches ceil(0.25 * 100) = 25
+    assert evaluations_left(parent) == 75 and iterations_left(parent) == 35
+    rest = Share(parent, 1.0)
+    assert _calls_until_stop(rest, [1.0] * 100, evaluations=5) == 14  # the parent's 100 evaluations end it
+    assert not Share(NoImprovement(3), 0.5).counted
+    with pytest.raises(HarvestPlanError, match="share"):
+        Share(parent, 0.0)

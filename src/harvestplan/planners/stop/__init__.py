@@ -18,7 +18,15 @@ from harvestplan.planners.stop.max_iterations import MaxIterations
 from harvestplan.planners.stop.max_runtime import MaxRuntime
 from harvestplan.planners.stop.multiple_criteria import MultipleCriteria
 from harvestplan.planners.stop.no_improvement import NoImprovement
-from harvestplan.planners.stop.spec import StopSpecError, evaluations_left, is_deterministic, parse_stop, time_left_s
+from harvestplan.planners.stop.share import Share
+from harvestplan.planners.stop.spec import (
+    StopSpecError,
+    evaluations_left,
+    is_deterministic,
+    iterations_left,
+    parse_stop,
+    time_left_s,
+)
 
-__all__ = ["MaxEvaluations", "MaxIterations", "MaxRuntime", "MultipleCriteria", "NoImprovement",
-           "StopSpecError", "StoppingCriterion", "evaluations_left", "fresh", "is_deterministic", "parse_stop", "time_left_s"]
+__all__ = ["MaxEvaluations", "MaxIterations", "MaxRuntime", "MultipleCriteria", "NoImprovement", "Share",
+           "StopSpecError", "StoppingCriterion", "evaluations_left", "fresh", "is_deterministic", "iterations_left", "parse_stop", "time_left_s"]

@@ -22,5 +22,10 @@ class MaxIterations:
         self._calls += 1
         return self._calls > self.max_iterations
 
+    @property
+    def calls(self) -> int:
+        """Iterations counted so far."""
+        return self._calls
+
     def __repr__(self) -> str:
         return f"MaxIterations({self.max_iterations})"

@@ -89,6 +89,12 @@ def time_left_s(stop: StoppingCriterion) -> float | None:
     return min(left) if left else None
 
 
+def iterations_left(stop: StoppingCriterion) -> int | None:
+    """Iterations an iteration term of ``stop`` still allows (None when it has none)."""
+    left = [max(0, c.max_iterations - c.calls) for c in _leaves(stop) if isinstance(c, MaxIterations)]
+    return min(left) if left else None
+
+
 def evaluations_left(stop: StoppingCriterion) -> int | None:
     """Evaluations an evaluation term of ``stop`` still allows (None when it has none)."""
     left = [max(0, c.max_evaluations - c.evaluations) for c in _leaves(stop) if isinstance(c, MaxEvaluations)]
