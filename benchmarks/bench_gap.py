@@ -2,7 +2,7 @@
 
 Run:  python benchmarks/bench_gap.py [--families uniform,clumps,overlap] [--seed0 5000]
           [--exact-sizes 8,10,12,14] [--exact-s 60] [--long-sizes 25,50,100] [--long-s 60]
-          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--scale-sizes 100,200] [--bound-sizes 25,50,100]
+          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--lb-model arms|windows] [--scale-sizes 100,200] [--bound-sizes 25,50,100]
           [--json out.json]
 
 Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1003 and
@@ -44,6 +44,9 @@ def _scene(robot, kind: str, n: int, seed0: int):  # noqa: ANN001, ANN202
     return make_scene(robot, n, np.random.default_rng(seed0 + n), kind)
 
 
+LB_MODEL = ["arms"]  # the CP-SAT model of the bound (--lb-model; "windows" adds the window chains)
+
+
 def _bound(robot, sc, lb_s: float, lb_dtime: float | None) -> float:  # noqa: ANN001
     """The proven root bound: CP-SAT for ``lb_s`` s, or ``lb_dtime`` deterministic units on one worker.
 
@@ -54,8 +57,9 @@ def _bound(robot, sc, lb_s: float, lb_dtime: float | None) -> float:  # noqa: AN
 
         return root_bound(PlanningState.from_scene(robot, sc))
     if lb_dtime is None:
-        return lower_bound(robot, sc, time_limit_s=lb_s).lower_bound_s
-    return solve_relaxation(PlanningState.from_scene(robot, sc), None, 1, 0, deterministic_time=lb_dtime).lower_bound_s
+        return lower_bound(robot, sc, time_limit_s=lb_s, model=LB_MODEL[0]).lower_bound_s
+    return solve_relaxation(PlanningState.from_scene(robot, sc), None, 1, 0, model=LB_MODEL[0],
+                            deterministic_time=lb_dtime).lower_bound_s
 
 
 def exact_section(robot, families, sizes, limit_s: float, seed0: int, lb_s: float,  # noqa: ANN001
@@ -158,10 +162,12 @@ def main() -> None:
     ap.add_argument("--long-iters", type=int, default=0, help="best-known with MaxIterations (0: --long-s)")
     ap.add_argument("--lb-s", type=float, default=10.0)
     ap.add_argument("--lb-dtime", type=float, default=None, help="CP-SAT deterministic time (1 worker)")
+    ap.add_argument("--lb-model", default="arms", help="CP-SAT model of the bound: arms or windows (window chains)")
     ap.add_argument("--scale-sizes", default="100,200")
     ap.add_argument("--bound-sizes", default="", help="sizes of the lower-bound section (analytic and CP-SAT)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
+    LB_MODEL[0] = args.lb_model
     robot = paper_robot()
     families = [f for f in args.families.split(",") if f]
     warm_up()

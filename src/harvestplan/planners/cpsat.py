@@ -51,7 +51,7 @@ from harvestplan.sim.plan import Plan
 __all__ = ["CPSATOutcome", "CPSATPlanner", "Relaxation", "analytic_bound", "lower_bound", "orders_to_plan",
            "relaxation", "solve_relaxation"]
 
-MODELS = ("arms", "beam")
+MODELS = ("arms", "beam", "windows")  # windows: arms plus the window chains (lower_bound.md item 23)
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
     if model not in MODELS:
         raise HarvestPlanError(f"unknown cpsat model {model!r}; choose one of {MODELS}")
     rel = relaxation(state)
-    analytic = relaxation_bound(rel) if model == "arms" else analytic_bound(rel)
+    analytic = relaxation_bound(rel) if model != "beam" else analytic_bound(rel)
     if len(rel.fruits) == 0:
         return CPSATOutcome(analytic, 0.0, analytic, 0.0, "EMPTY", tuple(() for _ in rel.groups),
                             tuple(() for _ in rel.groups))
@@ -121,7 +121,7 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
     else:
         from harvestplan.planners.cpsat_arms import ArmsModel
 
-        am = ArmsModel(rel, analytic)
+        am = ArmsModel(rel, analytic, window_chains=model == "windows")
         cp, makespan = am.model, am.makespan
     solver, status = _solve(cp, time_limit_s, num_workers, seed, 1 if model == "beam" else 2, deterministic_time)
     name = solver.status_name(status)
@@ -202,7 +202,8 @@ class CPSATPlanner(StatePlanner):
     Args:
         time_limit_s: Total planning time when the caller gives no ``stop``.
         num_workers: CP-SAT search workers (one under a deterministic stop).
-        model: ``"arms"`` (default) or ``"beam"`` (the first relaxation, for comparison).
+        model: ``"arms"`` (default), ``"windows"`` (arms plus the height windows' chains, a tighter
+            bound and a larger model) or ``"beam"`` (the first relaxation, for comparison).
         lns_share: Share of the time given to the LNS polish of the decoded plan (0: none).
         deterministic_time: CP-SAT's work limit under a stop without a runtime term.
     """

@@ -53,7 +53,7 @@ class ArmsModel:
         arm_present: ``(arm, i) -> literal``.
     """
 
-    def __init__(self, rel: Relaxation, lower_s: float) -> None:
+    def __init__(self, rel: Relaxation, lower_s: float, window_chains: bool = False) -> None:
         from ortools.sat.python import cp_model
 
         self.rel = rel
@@ -99,6 +99,8 @@ class ArmsModel:
         for a in range(rel.reach.shape[1]):
             self._arm(a)
         self._interference()
+        if window_chains:
+            self._window_chains()
         self._loads()
         model.minimize(self.makespan)
 
@@ -227,6 +229,44 @@ class ArmsModel:
                     # f on the upper beam at least d_z below h on the lower one (not already in a window)
                     if f != h and z[h] - z[f] >= rel.d_z_m - Z_EPS_M:
                         model.add_no_overlap([self.beam_iv[g, f], self.beam_iv[g + 1, h]])
+
+    def _window_chains(self) -> None:
+        """Each height window's picks as a chain with the window gaps (docs/lower_bound.md, item 23).
+
+        A circuit over the window's fruits (extension-start order) whose arc ``i -> j`` means
+        ``j`` is the window's next pick after ``i``: then ``S_j >= S_i + D_i + gap``, the least
+        gap over the group cases (item 21), and each case's own gap when both picks' group
+        literals say that case.
+        """
+        from harvestplan.planners.window_bound import window_gap_cases
+
+        rel, model = self.rel, self.model
+        if len(rel.groups) < 2:
+            return
+        for k, win in enumerate(height_windows(rel)):
+            w = win.tolist()
+            if len(w) < 2:
+                continue
+            same, cross, mem = window_gap_cases(rel, win)
+            arcs = []
+            for a, i in enumerate(w):
+                arcs += [(0, a + 1, model.new_bool_var(f"win{k}_first_{a}")), (a + 1, 0, model.new_bool_var(f"win{k}_last_{a}"))]
+                for b, j in enumerate(w):
+                    raw = [(same[g, a, b] if g == h else cross[a, b], g, h) for g in range(len(rel.groups))
+                           for h in range(len(rel.groups)) if a != b and mem[g, a] and mem[h, b]]
+                    cases = [(floor_ms(v), g, h) for v, g, h in raw if np.isfinite(v)]
+                    if not cases:
+                        continue
+                    lit = model.new_bool_var(f"win{k}_arc_{a}_{b}")
+                    arcs.append((a + 1, b + 1, lit))
+                    least = min(c[0] for c in cases)
+                    gain = self.ext_start[i] + self.dur[i]
+                    model.add(self.ext_start[j] >= gain + least).only_enforce_if(lit)
+                    for value, g, h in cases:
+                        if value > least:
+                            model.add(self.ext_start[j] >= gain + value).only_enforce_if(
+                                [lit, self.grp_present[g, i], self.grp_present[h, j]])
+            model.add_circuit(arcs)
 
     def _loads(self) -> None:
         """Redundant load cuts: each beam's picks, with the setup before each, end before ``C``.

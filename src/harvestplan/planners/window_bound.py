@@ -41,14 +41,15 @@ def travel_from_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.nda
     return np.where(d <= ramp_m, np.sqrt(2.0 * d / a_max), v_max / (2.0 * a_max) + d / v_max)
 
 
-def window_gaps_s(rel: Relaxation, win: np.ndarray) -> np.ndarray:
-    """``gap [n, n]``: least time from ``win[i]``'s grasp end to ``win[j]``'s extension start.
+def window_gap_cases(rel: Relaxation, win: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The gaps of :func:`window_gaps_s` per case of the two picks' groups.
 
-    When ``j`` is the window's next pick after ``i`` (module docstring); ``inf`` on the
-    diagonal and where no group assignment allows the pair.
+    Returns ``(same [G, n, n], cross [n, n], member [G, n])``: ``same[g]`` when group ``g``
+    makes both picks (``inf`` where ``g`` misses one), ``cross`` when different groups make
+    them (any two groups that reach them), ``member[g]`` which picks of the window ``g`` reaches.
     """
-    m, n = len(rel.fruits), len(win)
-    member = np.zeros((len(rel.groups), m), dtype=bool)
+    m, n, num_groups = len(rel.fruits), len(win), len(rel.groups)
+    member = np.zeros((num_groups, m), dtype=bool)
     for g, idx in enumerate(rel.groups):
         member[g, idx] = True
     inside = np.zeros(m, dtype=bool)
@@ -57,14 +58,25 @@ def window_gaps_s(rel: Relaxation, win: np.ndarray) -> np.ndarray:
     tz = rel.setup_s[np.ix_(win, win)]
     _vx, _ax, vz, az = rel.axes
     cross = travel_from_rest_s(rel.d_z_m - np.abs(z[:, None] - z[None, :]), vz, az)
-    gap = np.full((n, n), np.inf)
     mem = member[:, win]  # [G, n]
-    for g in range(len(rel.groups)):
+    same = np.full((num_groups, n, n), np.inf)
+    for g in range(num_groups):
         outside = member[g] & ~inside
         d_out = float(rel.dur_s[outside].min()) if outside.any() else math.inf
         both = mem[g][:, None] & mem[g][None, :]
-        same = np.minimum(rel.beam_gap_s[g][np.ix_(win, win)], tz + d_out)
-        gap = np.where(both, np.minimum(gap, same), gap)
+        same[g] = np.where(both, np.minimum(rel.beam_gap_s[g][np.ix_(win, win)], tz + d_out), np.inf)
+    return same, cross, mem
+
+
+def window_gaps_s(rel: Relaxation, win: np.ndarray) -> np.ndarray:
+    """``gap [n, n]``: least time from ``win[i]``'s grasp end to ``win[j]``'s extension start.
+
+    When ``j`` is the window's next pick after ``i`` (module docstring); ``inf`` on the
+    diagonal and where no group assignment allows the pair.
+    """
+    same, cross, mem = window_gap_cases(rel, win)
+    gap = same.min(axis=0)
+    for g in range(len(rel.groups)):
         for h in range(len(rel.groups)):
             if h != g:
                 pair = mem[g][:, None] & mem[h][None, :]

@@ -1,0 +1,68 @@
+"""The CP-SAT model's height-window chains (model="windows", docs/lower_bound.md item 23)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from harvestplan.planners.cpsat import solve_relaxation
+from harvestplan.planners.cpsat_model import relaxation
+from harvestplan.planners.registry import get_planner
+from harvestplan.planners.state import PlanningState
+from harvestplan.planners.stop import MaxIterations
+from harvestplan.scene.generators import make_scene
+from harvestplan.scene.scene import Scene
+
+
+def _fix_run(robot, scene, result) -> str:  # noqa: ANN001
+    """The windows model with every approach start, extension start and arm fixed to a simulated run's."""
+    from ortools.sat.python import cp_model
+
+    from harvestplan.planners.cpsat_arms import ArmsModel
+
+    rel = relaxation(PlanningState.from_scene(robot, scene))
+    am = ArmsModel(rel, 0.0, window_chains=True)
+    index = {int(f): i for i, f in enumerate(rel.fruits)}
+    for at in result.trace.attempts:
+        i = index[at.fruit_id]
+        ext_start = at.grasp_end_s - robot.t_grasp_s - rel.ext_s[i]
+        am.model.add(am.app_start[i] == int(math.floor(at.start_s / 1e-3 + 1e-6)))
+        am.model.add(am.ext_start[i] == int(math.floor(ext_start / 1e-3 + 1e-6)))
+        am.model.add(am.arm_present[at.arm_id, i] == 1)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.max_time_in_seconds = 10.0
+    return solver.status_name(solver.solve(am.model))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_simulated_runs_satisfy_the_window_chains(robot, seed):
+    """Random, greedy and LNS runs on band-heavy scenes, fixed into the windows model, keep it feasible."""
+    rng = np.random.default_rng(7100 + seed)
+    scene = make_scene(robot, int(rng.integers(6, 13)), rng, ("overlap", "clumps", "uniform")[seed % 3])
+    for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
+        res = get_planner(name).solve(robot, scene, seed=seed, stop=stop).result
+        assert _fix_run(robot, scene, res) in ("OPTIMAL", "FEASIBLE"), (seed, name)
+
+
+band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))
+fruit = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 2.0))
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.one_of(band, band, fruit), min_size=2, max_size=6))
+def test_windows_bound_between_the_arms_relaxation_and_the_optimum(robot, points):
+    """Up to 6 fruits, most in the shared band: arms relaxation <= windows relaxation <= exact's proven optimum."""
+    scene = Scene(np.array(points))
+    state = PlanningState.from_scene(robot, scene)
+    opt = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
+    assert opt.info["optimal"]
+    arms = solve_relaxation(state, 10.0, model="arms")
+    wins = solve_relaxation(state, 10.0, model="windows")
+    assert wins.lower_bound_s <= opt.info["optimum_s"] + 1e-6
+    if arms.status == "OPTIMAL" and wins.status == "OPTIMAL":
+        assert wins.relaxed_s >= arms.relaxed_s - 1e-6
