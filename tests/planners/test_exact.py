@@ -12,7 +12,7 @@ from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxEvaluations, MaxIterations, MaxRuntime, MultipleCriteria
 from harvestplan.scene.scene import Scene
-from harvestplan.sim.core import run_plan_from
+from harvestplan.sim.plan_run import run_plan_from
 from harvestplan.util.jit import njit
 
 from planner_helpers import static_scene

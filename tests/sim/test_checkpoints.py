@@ -12,7 +12,7 @@ from harvestplan.planners.state import PlanningState
 from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 from harvestplan.sim import checkpoints as ckp
-from harvestplan.sim import core
+from harvestplan.sim import plan_run
 
 ROBOT = paper_robot()
 
@@ -53,14 +53,14 @@ def test_resume_equals_full_run_on_random_edits(family: str) -> None:
     bf[:, : qf.shape[1]], ba[:, : qa.shape[1]] = qf, qa
     s = state.kernel
     base, rec = ckp.new_checkpoints(s, 64, 3), ckp.new_checkpoints(s, 64, 3)
-    assert core.run_plan_resume(s, base, -1, base, bf, ba, ql, state.k_max) == ms
+    assert plan_run.run_plan_resume(s, base, -1, base, bf, ba, ql, state.k_max) == ms
     rng = np.random.default_rng(0)
     resumed = 0
     for _ in range(150):
         cf, ca, cl = _edit(rng, bf, ba, ql)
         c = ckp.latest_valid(base, ckp.first_changes(bf, ba, ql, cf, ca, cl))
-        got = core.run_plan_resume(s, base, c, rec, cf, ca, cl, state.k_max)
-        assert got == core.run_plan_from(s, cf, ca, cl, state.k_max)
+        got = plan_run.run_plan_resume(s, base, c, rec, cf, ca, cl, state.k_max)
+        assert got == plan_run.run_plan_from(s, cf, ca, cl, state.k_max)
         resumed += c > 0
         if rng.random() < 0.3:  # adopt the edit as the new base, as the local search does on acceptance
             bf, ba, ql = cf, ca, cl
@@ -84,13 +84,13 @@ def test_resume_after_queue_ran_out(seed: int, n: int, cut: int) -> None:
     bl[g] -= moved
     s = state.kernel
     base, rec = ckp.new_checkpoints(s, 32, 1), ckp.new_checkpoints(s, 32, 1)
-    core.run_plan_resume(s, base, -1, base, bf, ba, bl, state.k_max)
+    plan_run.run_plan_resume(s, base, -1, base, bf, ba, bl, state.k_max)
     cf, ca, cl = bf.copy(), ba.copy(), bl.copy()
     for k in range(moved):  # append g's old tail back to g (after it had run out)
         cf[g, cl[g]], ca[g, cl[g]] = tail_f[k], tail_a[k]
         cl[g] += 1
     c = ckp.latest_valid(base, ckp.first_changes(bf, ba, bl, cf, ca, cl))
-    assert core.run_plan_resume(s, base, c, rec, cf, ca, cl, state.k_max) == core.run_plan_from(s, cf, ca, cl, state.k_max)
+    assert plan_run.run_plan_resume(s, base, c, rec, cf, ca, cl, state.k_max) == plan_run.run_plan_from(s, cf, ca, cl, state.k_max)
 
 
 def test_first_changes_reports_each_group() -> None:

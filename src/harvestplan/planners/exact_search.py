@@ -10,7 +10,7 @@ the simulator's own rule. The options of the deciding group ``g`` are
   another unfinished group.
 
 A complete path is exactly a plan in kernel form run by
-:func:`harvestplan.sim.core.run_plan_kernel` (each group's queue is its picks in path order;
+:func:`harvestplan.sim.plan_run.run_plan_kernel` (each group's queue is its picks in path order;
 a queue that runs out is a finished group) and every such plan is one path, so the tree
 holds every plan the simulator can execute: the smallest makespan at its leaves is the
 optimum of the simulator itself, not of a relaxation.

@@ -1,7 +1,7 @@
 """Simulator-in-the-loop local search: improve any plan within a time budget.
 
 The search works on plans in kernel form (one queue of (fruit, arm) per group) and scores
-every candidate with the simulator kernel (:func:`harvestplan.sim.core.run_plan_resume`: the
+every candidate with the simulator kernel (:func:`harvestplan.sim.plan_run.run_plan_resume`: the
 same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`, simulated only from the first
 changed decision, from a snapshot of the current plan's run). The moves (relocate, swap,
 2-opt, arm change, or-opt, destroy and repair, near relocate, near swap) are in
@@ -43,8 +43,8 @@ from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
 from harvestplan.sim.checkpoints import adopt, new_checkpoints, no_record
-from harvestplan.sim.core import run_plan_resume
 from harvestplan.sim.plan import Plan
+from harvestplan.sim.plan_run import run_plan_resume
 from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import krandom, njit
 

@@ -35,7 +35,7 @@ from harvestplan.planners.queue_ops import (
     near_swap,
 )
 from harvestplan.sim.checkpoints import first_changes, latest_valid
-from harvestplan.sim.core import run_plan_resume
+from harvestplan.sim.plan_run import run_plan_resume
 from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import krandom, njit
 

@@ -2,7 +2,7 @@
 
 Chromosomes, decoding and operators are those of :mod:`harvestplan.planners.genetic`
 (and :mod:`harvestplan.planners.tao_ga`); only the fitness differs: each individual's plan
-is run by :func:`harvestplan.sim.core.run_plan_from` from the planning state (what
+is run by :func:`harvestplan.sim.plan_run.run_plan_from` from the planning state (what
 :class:`harvestplan.sim.plan.FastPlanEvaluator` does), so waits, sibling avoidance and
 the other beam's blocking are all counted. One individual of the first generation is the
 greedy plan (:mod:`harvestplan.planners.greedy`), so the GA never ends worse than greedy
@@ -23,8 +23,8 @@ from harvestplan.planners.tao_ga import GAPlanner, ga_plan
 from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim.core import run_plan_from
 from harvestplan.sim.plan import Plan
+from harvestplan.sim.plan_run import run_plan_from
 from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import njit
 

@@ -8,7 +8,7 @@ attempt that has not failed yet assumed to succeed. Every offline planner plans 
 * at the start of a run (:meth:`PlanningState.from_scene`): the robot at its ready pose,
 * in the middle of a run (:meth:`PlanningState.from_simulator`): what replanning needs.
 
-Plans are evaluated with :func:`harvestplan.sim.core.run_plan_from` on the state's
+Plans are evaluated with :func:`harvestplan.sim.plan_run.run_plan_from` on the state's
 :class:`harvestplan.sim.state.KernelState`, i.e. the one simulator kernel: no planner holds a
 second copy of the time model. Plans in kernel form are ``q_fruit [G, L]``, ``q_arm [G, L]``
 (global arm ids) and ``q_len [G]`` (see :meth:`harvestplan.sim.plan.Plan.to_arrays`).
@@ -26,7 +26,7 @@ from harvestplan.planners.base import OfflinePlanner
 from harvestplan.planners.stop import StoppingCriterion
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
+from harvestplan.sim import plan_run
 from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
@@ -126,7 +126,7 @@ class PlanningState:
 
     def makespan(self, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> float:
         """Simulated makespan of a plan in kernel form, run from this state."""
-        return float(ks.call(core.run_plan_from, self.kernel, qf, qa, ql, self.k_max))
+        return float(ks.call(plan_run.run_plan_from, self.kernel, qf, qa, ql, self.k_max))
 
 
 def plan_from_arrays(qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> Plan:

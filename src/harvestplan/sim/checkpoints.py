@@ -1,7 +1,7 @@
 """Snapshots of a fixed plan's run, so that a changed plan is simulated only from its first change.
 
 A local search scores thousands of plans that differ from the current one in a few queue
-entries. The run of a fixed plan (:func:`harvestplan.sim.core.run_plan_kernel`) is a sequence
+entries. The run of a fixed plan (:func:`harvestplan.sim.plan_run.run_plan_kernel`) is a sequence
 of decision steps; the state before a step depends only on the queue entries consumed so
 far (each group's pointer ``ptr``), and on whether a group has already found its queue empty.
 So when the current plan's run is recorded every ``every`` steps (:class:`PlanCheckpoints`),

@@ -2,9 +2,9 @@
 
 This module is the one place where picks are timed and conflicts between arms are resolved.
 The step-by-step :class:`harvestplan.sim.simulator.Simulator` (used by the Markov game and the
-online planners) and the whole-plan executor :func:`run_plan_kernel` (used by search
-planners, tens of thousands of times) both call :func:`commit` and :func:`resolve`,
-so they cannot disagree. Numba compiles it; with ``NUMBA_DISABLE_JIT=1`` the same source runs
+online planners) and the whole-plan executor :func:`harvestplan.sim.plan_run.run_plan_kernel`
+(used by search planners, tens of thousands of times) both call :func:`commit` and
+:func:`resolve`, so they cannot disagree. Numba compiles it; with ``NUMBA_DISABLE_JIT=1`` the same source runs
 as plain Python (the readable reference path that tests compare against).
 
 State is one :class:`harvestplan.sim.state.KernelState` (its fields and status codes are
@@ -38,7 +38,6 @@ from harvestplan.sim.avoidance import (  # noqa: F401 - the commit vector's layo
     OUT_RET_END, OUT_START, OUT_WAIT_FROM, OUT_X0, OUT_X_INT, OUT_X_REST, OUT_Z0, PUSH_ARM_X, PUSH_BEAM_Z, PUSH_STRIDE,
     _apply_pushes, _earliest_start, _move_beam,
 )
-from harvestplan.sim.checkpoints import PlanCheckpoints, no_record, save
 from harvestplan.sim.tracking import intercept_s
 from harvestplan.sim.state import (
     AF_AVAIL, AF_MOVE_OK, AF_X, AF_X_PREV, EPS, FI_ATTEMPTS, FI_INFLIGHT, FI_STATUS, GF_FREE, GF_HELD,
@@ -372,93 +371,3 @@ def decide_arrays(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.nd
     if nxt < 0:
         _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, np.inf)
     return nxt
-
-
-@njit(cache=True)
-def run_plan_kernel(s: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
-    """Execute a fixed plan (one queue of (fruit, arm) per group) to the end; returns the makespan.
-
-    Whenever group ``g`` waits for a decision (:func:`next_decision`), it takes the next
-    entry of its queue whose fruit is available and reachable by the entry's arm; entries
-    that are not are dropped (a fixed plan does not react to failures). A group whose queue
-    runs out is finished. ``q_fruit`` and ``q_arm`` have shape ``[G, L]``; ``q_len [G]``
-    gives each queue's length.
-    """
-    num_groups = s.grp_f.shape[0]
-    return _run_plan(s.rp, s.arm_f, s.grp_f, s.grp_i, s.fruit_i, s.misc, s.pos, s.need, s.drop, s.appear, s.reach,
-                     s.grp_off, s.arm_group, q_fruit, q_arm, q_len, k_max, np.zeros(num_groups, dtype=np.int64),
-                     np.zeros(num_groups, dtype=np.int64), 0, no_record(s))
-
-
-@njit(cache=True)
-def _run_plan(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
-              misc: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
-              reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, q_fruit: np.ndarray, q_arm: np.ndarray,
-              q_len: np.ndarray, k_max: int, ptr: np.ndarray, ran_out: np.ndarray, step: int,
-              rec: PlanCheckpoints) -> float:
-    """:func:`run_plan_kernel` on the state's arrays (unpacked once: the loop reads no state field).
-
-    ``ptr [G]`` (entries consumed), ``ran_out [G]`` and ``step`` (loop steps made) say where the
-    run stands (zeros: the start); ``rec`` records snapshots (:mod:`harvestplan.sim.checkpoints`).
-    """
-    num_groups = grp_f.shape[0]
-    num_arms = reach.shape[1]
-    n = pos.shape[0]
-    hint = np.full(num_groups, -1, dtype=np.int64)  # each group's next queue entry (saves a scan when it is open)
-    for h in range(num_groups):
-        if ptr[h] < q_len[h]:
-            hint[h] = q_fruit[h, ptr[h]]
-    out = np.zeros(OUT_PUSH0 + PUSH_STRIDE * (num_arms + num_groups))
-    while misc[MI_STEPS] < k_max:
-        save(rec, step, arm_f, grp_f, grp_i, fruit_i, misc, ptr, ran_out)
-        step += 1
-        g = _next_decision(grp_f, grp_i, fruit_i, need, drop, appear, reach, grp_off, hint)
-        if g < 0:
-            break
-        t = grp_f[g, GF_FREE]
-        chosen = False
-        while ptr[g] < q_len[g]:
-            f = q_fruit[g, ptr[g]]
-            a = q_arm[g, ptr[g]]
-            ptr[g] += 1
-            if 0 <= f < n and 0 <= a < num_arms and arm_group[a] == g and reach[f, a] \
-                    and fruit_available(fruit_i, appear, num_arms, f, t):
-                _commit(rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, grp_off, g, f, a, t, out)
-                chosen = True
-                break
-        hint[g] = q_fruit[g, ptr[g]] if ptr[g] < q_len[g] else -1
-        if not chosen:
-            grp_i[g, GI_DONE] = 1
-            ran_out[g] = 1
-    _resolve(grp_f, grp_i, fruit_i, need, drop, num_arms, np.inf)
-    return misc[MI_MAKESPAN]
-
-
-@njit(cache=True)
-def run_plan_from(s0: KernelState, q_fruit: np.ndarray, q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
-    """Makespan of a plan run by :func:`run_plan_kernel` from a copy of ``s0`` (``s0`` is not changed)."""
-    num_groups = s0.grp_f.shape[0]
-    return _run_plan(s0.rp, s0.arm_f.copy(), s0.grp_f.copy(), s0.grp_i.copy(), s0.fruit_i.copy(), s0.misc.copy(),
-                     s0.pos, s0.need, s0.drop, s0.appear, s0.reach, s0.grp_off, s0.arm_group, q_fruit, q_arm, q_len,
-                     k_max, np.zeros(num_groups, dtype=np.int64), np.zeros(num_groups, dtype=np.int64), 0,
-                     no_record(s0))
-
-
-@njit(cache=True)
-def run_plan_resume(s0: KernelState, base: PlanCheckpoints, c: int, rec: PlanCheckpoints, q_fruit: np.ndarray,
-                    q_arm: np.ndarray, q_len: np.ndarray, k_max: int) -> float:
-    """:func:`run_plan_from`, resumed from slot ``c`` of ``base`` (-1: from ``s0``); records into ``rec``.
-
-    ``c`` must be valid for the plan (:func:`harvestplan.sim.checkpoints.latest_valid`); the
-    makespan is then the one of a run from the start, bit for bit.
-    """
-    rec.meta[1] = 0
-    num_groups = s0.grp_f.shape[0]
-    if c < 0:
-        return _run_plan(s0.rp, s0.arm_f.copy(), s0.grp_f.copy(), s0.grp_i.copy(), s0.fruit_i.copy(),
-                         s0.misc.copy(), s0.pos, s0.need, s0.drop, s0.appear, s0.reach, s0.grp_off, s0.arm_group,
-                         q_fruit, q_arm, q_len, k_max, np.zeros(num_groups, dtype=np.int64),
-                         np.zeros(num_groups, dtype=np.int64), 0, rec)
-    return _run_plan(s0.rp, base.arm_f[c].copy(), base.grp_f[c].copy(), base.grp_i[c].copy(), base.fruit_i[c].copy(),
-                     base.misc[c].copy(), s0.pos, s0.need, s0.drop, s0.appear, s0.reach, s0.grp_off, s0.arm_group,
-                     q_fruit, q_arm, q_len, k_max, base.ptr[c].copy(), base.ran_out[c].copy(), c * base.meta[0], rec)

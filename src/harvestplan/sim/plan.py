@@ -1,7 +1,7 @@
 """Fixed plans: one ordered queue of (fruit, arm) per group, executed by the simulator.
 
 A plan is what an offline planner produces and what a controller replays. Execution follows
-one rule (see :func:`harvestplan.sim.core.run_plan_kernel`): whenever a group waits, it
+one rule (see :func:`harvestplan.sim.plan_run.run_plan_kernel`): whenever a group waits, it
 takes its next queue entry whose fruit is still available; a group whose queue runs out is
 finished. :func:`execute_plan` runs it through the step-by-step :class:`Simulator` and keeps
 the trace; :class:`FastPlanEvaluator` runs the same rule in one compiled call (makespan only),
@@ -18,7 +18,7 @@ import numpy as np
 from harvestplan.errors import PlanError
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
-from harvestplan.sim import core
+from harvestplan.sim import core, plan_run
 from harvestplan.sim import state as ks
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import Simulator
@@ -160,7 +160,7 @@ class FastPlanEvaluator:
     def _run(self, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray) -> Simulator:
         s = self._sim
         s.restore(self._init)
-        ks.call(core.run_plan_kernel, s.state, qf, qa, ql, self.k_max)
+        ks.call(plan_run.run_plan_kernel, s.state, qf, qa, ql, self.k_max)
         return s
 
     def makespan(self, plan: Plan) -> float:
@@ -194,7 +194,7 @@ class FastPlanEvaluator:
         lengths = q_len.tolist()  # a few groups: Python's min/max on a list cost far less than np.any
         if lengths and (min(lengths) < 0 or max(lengths) > q_fruit.shape[1]):
             raise PlanError(f"q_len must be in [0, {q_fruit.shape[1]}]")
-        return float(ks.call(core.run_plan_from, self._init_state, q_fruit, q_arm, q_len, self.k_max))
+        return float(ks.call(plan_run.run_plan_from, self._init_state, q_fruit, q_arm, q_len, self.k_max))
 
     def evaluate(self, plan: Plan) -> tuple[float, int]:
         """``(makespan_s, remaining fruits)`` of ``plan``."""
