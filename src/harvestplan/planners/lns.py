@@ -336,7 +336,7 @@ class BestPlanner(LNSPlanner):
         whole = within(stop, left)
         moves, best = 0, starts[0]
         if len(starts) > 1 and self.race_share > 0 and Share(whole, 1.0).counted:
-            raced = []
+            raced: list[tuple[float, int, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
             for q in starts:
                 qf, qa, ql, ms, m = improve(state, *q, rng, Share(whole, self.race_share / len(starts)), self.params)
                 raced.append((ms, len(raced), (qf, qa, ql)))
