@@ -52,6 +52,27 @@ def test_several_starts_split_an_evaluation_budget(paper) -> None:
     assert r.info["predicted_makespan_s"] <= r.info["start_makespan_s"] + 1e-9
 
 
+def test_a_race_between_starts_is_repeatable_and_spends_the_whole_budget(paper) -> None:
+    """race_share: the starts race on part of the evaluations, the leader gets the rest; same seed, same plan."""
+    scene = make_scene(paper, 14, np.random.default_rng(7), "clumps")
+    p = get_planner("ppo-search", max_evaluations=800, batch=4, sample_batches=1, starts=3, race_share=0.5)
+    a, b = p.solve(paper, scene, seed=3), p.solve(paper, scene, seed=3)
+    assert a.plan == b.plan and a.info["starts"] == 3
+    assert a.info["moves"] == 100 * (3 * 2 + 4)  # 3 starts x ceil(800 * 0.5 / 3 / 100), then 4 batches
+    assert a.info["predicted_makespan_s"] <= a.info["start_makespan_s"] + 1e-9
+    with pytest.raises(ConfigError, match="race_share"):
+        get_planner("ppo-search", race_share=1.0)
+
+
+def test_a_sampled_batch_that_would_overrun_the_time_share_is_not_started(paper) -> None:
+    """Under a time budget far below one batch's predicted cost, only the greedy rollouts run."""
+    scene = make_scene(paper, 30, np.random.default_rng(8), "uniform")
+    p = get_planner("ppo-search", budget_s=0.5, batch=64, sample_share=0.2)
+    p.solve(paper, scene, seed=0)  # measures the rollout time per pick
+    r = p.solve(paper, scene, seed=0)
+    assert r.info["rollouts"] == 2 and r.result.remaining == 0  # greedy and mirrored greedy
+
+
 def test_replanning_search_leaves_nothing_in_dynamic_scenes(paper) -> None:
     """ppo-search-replan picks every fruit of a scene with retries."""
     scene = with_retries(make_scene(paper, 12, np.random.default_rng(1), "dense"), np.random.default_rng(2), 0.5)

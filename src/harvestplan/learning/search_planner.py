@@ -26,6 +26,7 @@ The planner is a :class:`harvestplan.planners.state.StatePlanner`, so ``ppo-sear
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -98,7 +99,9 @@ class PPOSearchPlanner(StatePlanner):
         runner: An already built :class:`PolicyRunner`.
         max_tokens: As for ``ppo`` (None: the policy's ``n_max``; 0: all fruits).
         starts: Local searches, each from one of the best rollouts (distinct makespans), the
-            budget split evenly; the best result is returned.
+            budget split evenly (or raced, ``race_share``); the best result is returned.
+        race_share: With ``starts > 1``: the share of the budget the starts get together in a
+            race; the leader then continues with the rest (0: an even split, no race).
         lns_cycle, lns_t0_frac: The local search's annealing schedule (:class:`LNSParams`:
             batches of 100 moves per cycle, start temperature as a share of the makespan).
     """
@@ -118,10 +121,13 @@ class PPOSearchPlanner(StatePlanner):
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
                  mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
-                 lns_t0_frac: float = 0.005) -> None:
+                 lns_t0_frac: float = 0.005, race_share: float = 0.0) -> None:
         if int(starts) < 1:
             raise ConfigError(f"ppo-search needs starts >= 1 (rollouts polished by the local search), got {starts}")
         self.starts = int(starts)
+        if not 0.0 <= float(race_share) < 1.0:
+            raise ConfigError(f"ppo-search needs 0 <= race_share < 1 (the starts' share of a race), got {race_share}")
+        self.race_share = float(race_share)
         self.lns_params = LNSParams(t0_frac=float(lns_t0_frac), batch=100, cycle=int(lns_cycle))
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
@@ -193,6 +199,11 @@ class PPOSearchPlanner(StatePlanner):
             sim0, p0, flip = sims[k % len(sims)]
             temps = np.zeros(1) if k < len(sims) else np.array(
                 [self.temperatures[(j + k) % len(self.temperatures)] for j in range(self.batch)])
+            if not fixed_work and k >= len(sims) and self._s_per_pick is not None and (
+                    time.perf_counter() - t0 + len(temps) * num_open * self._s_per_pick > self.sample_share * budget):
+                # the next batch would overrun the sampling share: a batch of b rollouts costs about b greedy
+                # ones (measured: 7.3-7.4 at 50 and 100 fruits for b = 8), so it is not started
+                return found, len(found)
             t_batch = time.perf_counter()
             for q in self._rollouts(runner, sim0, p0, temps, rng, flip):
                 if k == 0:
@@ -215,22 +226,34 @@ class PPOSearchPlanner(StatePlanner):
 
     def _polish(self, state: PlanningState, starts: list[tuple[float, Any]], rng: np.random.Generator,
                 stop: StoppingCriterion | None, caller_s: float | None, left: float) -> tuple[Any, float, int, int]:
-        """Local search from each start (the budget split evenly); the best result, the moves and searches made."""
+        """Local search from the starts; the best result, the moves and searches made.
+
+        With ``race_share = 0`` the budget is split evenly between the starts. Otherwise a race:
+        each start first gets ``race_share / starts`` of the budget, then the start that has reached
+        the shortest makespan continues with the rest (its search resumes from its plan).
+        """
         best, best_ms = starts[0][1], starts[0][0]
         if self.max_evaluations == 0 or left <= 0:
             return best, best_ms, 0, 0
         if stop is not None and caller_s is None and self.max_evaluations is None:
             starts = starts[:1]  # the caller's deterministic stop bounds one search
-        moves, t0 = 0, time.perf_counter()
-        for i, (_, q) in enumerate(starts):
+        shares = [1.0 / len(starts)] * len(starts)
+        if self.race_share > 0 and len(starts) > 1:
+            shares = [self.race_share / len(starts)] * len(starts) + [1.0 - self.race_share]
+        moves, t0, done = 0, time.perf_counter(), 0.0
+        results: list[tuple[float, Any]] = []
+        for i, share in enumerate(shares):
+            q = starts[i][1] if i < len(starts) else min(results, key=lambda c: c[0])[1]
             if self.max_evaluations is not None:
-                lns_stop: StoppingCriterion = MaxIterations(-(-self.max_evaluations // (100 * len(starts))))
+                lns_stop: StoppingCriterion = MaxIterations(max(1, math.ceil(self.max_evaluations * share / 100 - 1e-9)))
             elif stop is not None and caller_s is None:
                 lns_stop = stop
             else:
-                lns_stop = MaxRuntime(max(0.0, (left - (time.perf_counter() - t0)) / (len(starts) - i)))
+                lns_stop = MaxRuntime(max(0.0, (left - (time.perf_counter() - t0)) * share / (1.0 - done)))
             qf, qa, ql, ms, m = improve(state, *q, rng, lns_stop, self.lns_params)
+            done += share
             moves += m
+            results.append((ms, (qf, qa, ql)))
             if ms < best_ms - 1e-9:
                 best, best_ms = (qf, qa, ql), ms
         return best, best_ms, moves, len(starts)
