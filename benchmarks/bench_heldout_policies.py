@@ -74,8 +74,12 @@ class Cache:
         return self.data[key]
 
 
-def measure(cache: Cache, policies: list[tuple[str, str | None]], args: argparse.Namespace) -> dict:
-    """``out[row][column]`` = per-scene result dicts; columns are the policy labels and ``greedy``."""
+def measure(cache: Cache, policies: list[tuple[str, str | None, str]], args: argparse.Namespace) -> dict:
+    """``out[row][column]`` = per-scene result dicts; columns are the policy labels and ``greedy``.
+
+    A policy's results are cached under its weights' checksum, not its label: a label that names
+    another file later (``shipped`` after a new policy ships) cannot return the old file's results.
+    """
     out: dict = {}
     for row, robot, n, dyn in tasks(args.scenes, args.random_robots):
         cols: dict[str, list] = {}
@@ -83,9 +87,9 @@ def measure(cache: Cache, policies: list[tuple[str, str | None]], args: argparse
             for i, sc in enumerate(scenes_for(robot, fam, n, args.scenes, dyn)):
                 base = f"{row}/{fam}/{i}"
                 cols.setdefault("greedy", []).append(cache.run(f"{base}/greedy", robot, sc, "greedy", {}))
-                for label, stem in policies:
+                for label, stem, sha in policies:
                     opts = {"policy": stem} if stem else {}
-                    cols.setdefault(label, []).append(cache.run(f"{base}/ppo[{label}]", robot, sc, "ppo", opts))
+                    cols.setdefault(label, []).append(cache.run(f"{base}/ppo@{sha}", robot, sc, "ppo", opts))
         out[row] = cols
     return out
 
@@ -94,9 +98,9 @@ def _m(xs: list[dict], k: str = "makespan_s") -> float:
     return float(np.mean([x[k] for x in xs]))
 
 
-def markdown(out: dict, policies: list[tuple[str, str | None]], args: argparse.Namespace) -> str:
+def markdown(out: dict, policies: list[tuple[str, str | None, str]], args: argparse.Namespace) -> str:
     """The docs section: one line per row, ppo / greedy of each policy and their CPU per plan."""
-    labels = [lab for lab, _ in policies]
+    labels = [lab for lab, _, _ in policies]
     lines = [SECTION, "", *measured_header("shared with other jobs: the makespans are deterministic, the CPU times "
                                            "are per plan on one thread"),
              f"Held-out families {', '.join(HELD_OUT)}, {args.scenes} scene(s) each per row (seeds 3,000,000 + i, "
@@ -133,7 +137,7 @@ def main() -> None:
         path, meta = policy_meta(stem)
         if trained_families(meta) & set(HELD_OUT):
             sys.exit(f"error: policy {path} trained on {sorted(trained_families(meta) & set(HELD_OUT))}: not held out")
-        policies.append((lab, stem))
+        policies.append((lab, stem, str(meta.get("weights_sha256", path))[:16]))
     out = measure(Cache(Path(a.cache) if a.cache else None), policies, a)
     text = markdown(out, policies, a)
     print(text)

@@ -28,6 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
+from harvestplan.experiments.report import policy_recipe  # noqa: E402
 from harvestplan.learning.curriculum import held_out_scenes  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
 from harvestplan.robot.io import paper_robot  # noqa: E402
@@ -117,7 +118,7 @@ def markdown(rows: dict, lat: dict, thr: dict, args: argparse.Namespace, meta: d
     """The ``## PPO policy`` section."""
     names = list(next(iter(rows.values())))
     lines = [SECTION, "", *measured_header(),
-             f"Policy: `{meta.get('policy')}` ({meta.get('network')}, trained {meta.get('step')} PPO steps; "
+             f"Policy: `{meta.get('policy')}` ({meta.get('network')}: {policy_recipe(meta)}; "
              "docs/learning.md). Held-out uniform scenes, seeds 2,000,000 + i; dynamic = the same layouts with "
              "`with_retries(p=0.2)`. Means over the scenes; calc = planning time per scene.", ""]
     for key, res in rows.items():

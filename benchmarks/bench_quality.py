@@ -22,7 +22,7 @@ against ``greedy`` on ``apple12`` (50, 100 fruits) and on random robots of 2-6 b
 Budgets are work, not wall time (``--wall-clock`` for the old seconds): ``best`` stops after the
 iterations one core does in 4 s (``long``: 30 s) and ``ppo-search`` after the evaluations of 1 s,
 from the per-size rates measured on the project's machine (``BEST_ITERS_PER_CPU_S``,
-``PPO_SEARCH_EVALS_PER_CPU_S``, docs/benchmarks.md), so the static table is the same on any
+``PPO_SEARCH_WORK_1S``: ppo-search's options at 1 CPU-s, docs/benchmarks.md), so the static table is the same on any
 machine and under any load; the CPU each plan took is printed beside it. The dynamic rows'
 replanning planners keep their own (wall-clock) replan budgets.
 
@@ -62,11 +62,26 @@ FIRST_SEED = 3_000_000
 HELD_OUT = ("overlap", "one-side", "bottom-heavy", "dense")
 STATIC = ("ppo", "ppo-search", "greedy", "best", "long", "lb")
 DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", "best": "best-replan"}
-# Work per CPU second on the project's 2-core VM (one core): best's LNS iterations (session 5, one
-# overlap scene per size) and ppo-search's local-search evaluations (session 4: 12,000 in 1.0 s at
-# 25 fruits, 4,500 in 1.2 s at 50). Between and beyond the sizes: log-log interpolation.
-BEST_ITERS_PER_CPU_S = {25: 141.0, 50: 64.0, 100: 23.0, 200: 5.8}
-PPO_SEARCH_EVALS_PER_CPU_S = {25: 12000.0, 50: 3750.0}
+# Work per CPU second on the project's 2-core VM (one core), re-measured in session 6 (04:30-04:55 UTC,
+# benchmarks/bench_search_work.py, the benchmark's own held-out scenes, load average 1-6; docs/benchmarks.md):
+# best's LNS iterations such that the whole call (its greedy and GA starts included) takes 4 CPU-s
+# (25: 1460 iterations took 3.80 CPU-s, 50: 750 took 3.91, 100: 450 took 3.97; 200: 17.7 ms per
+# iteration after 0.8 s of greedy starts, so 180 iterations). The session-5 table
+# (141 / 64 / 23 / 5.8) was measured under heavy load: its "4 s" took 1.0-1.6 CPU-s on a quiet core.
+# Between and beyond the sizes: log-log interpolation.
+BEST_ITERS_PER_CPU_S = {25: 365.0, 50: 188.0, 100: 113.0, 200: 45.0}
+# ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (each costs
+# about as much as 8 greedy rollouts: 0.15 s at 25 fruits, 0.26 s at 50, 0.8 s at 100, so none at 100
+# and above), a race of the best distinct rollouts (race_share), then local-search evaluations at the
+# measured rate after the rollouts (25: 39,000 per CPU-s, 50: 20,000, 100: 12,500, 200: 6,250 after
+# 0.5 s of greedy and mirrored rollouts). Measured CPU per
+# plan: 1.01 / 1.00 / 1.02 s at 25 / 50 / 100.
+PPO_SEARCH_WORK_1S = {
+    25: {"max_evaluations": 32000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
+    50: {"max_evaluations": 13400, "sample_batches": 1, "starts": 4, "race_share": 0.4},
+    100: {"max_evaluations": 9700, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+    200: {"max_evaluations": 3000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+}
 
 
 def per_cpu_s(table: dict[int, float], n: int) -> float:
@@ -85,8 +100,8 @@ def work_budget(col: str, n: int, args: argparse.Namespace) -> tuple[dict, int |
     if col == "long":
         return {}, max(1, round(args.long_s * per_cpu_s(BEST_ITERS_PER_CPU_S, n)))
     if col == "ppo-search":
-        return {"max_evaluations": max(1, round(args.search_s * per_cpu_s(PPO_SEARCH_EVALS_PER_CPU_S, n))),
-                "sample_batches": 2}, None
+        work = PPO_SEARCH_WORK_1S[min(PPO_SEARCH_WORK_1S, key=lambda m: abs(np.log(m / n)))]
+        return {**work, "max_evaluations": max(1, round(args.search_s * work["max_evaluations"]))}, None
     return {}, None
 
 
@@ -200,7 +215,7 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     how = ("wall-clock budgets (a loaded machine buys fewer moves)" if args.wall_clock else
            f"work stops: best = the LNS iterations of {args.best_s:g} CPU-s, long = of {args.long_s:g} CPU-s, "
            f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at the per-size rates measured on this machine "
-           "under load (BEST_ITERS_PER_CPU_S, PPO_SEARCH_EVALS_PER_CPU_S; the static makespans do not depend on the "
+           "(session 6, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the static makespans do not depend on the "
            "load). A quieter core does that work in less CPU time: the CPU s column is what the plans took in this run")
     lines = [SECTION, "", *measured_header("shared with other jobs; planning times may be inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
