@@ -69,7 +69,7 @@ DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", 
 # iteration after 0.8 s of greedy starts, so 180 iterations). The session-5 table
 # (141 / 64 / 23 / 5.8) was measured under heavy load: its "4 s" took 1.0-1.6 CPU-s on a quiet core.
 # Between and beyond the sizes: log-log interpolation.
-BEST_ITERS_PER_CPU_S = {25: 365.0, 50: 188.0, 100: 113.0, 200: 45.0}
+BEST_ITERS_PER_CPU_S = {25: 365.0, 50: 187.5, 100: 112.5, 200: 45.0}
 # ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (each costs
 # about as much as 8 greedy rollouts: 0.15 s at 25 fruits, 0.26 s at 50, 0.8 s at 100, so none at 100
 # and above), a race of the best distinct rollouts (race_share), then local-search evaluations at the
