@@ -10,7 +10,7 @@ seeds 900,000 + i, so these layouts are unseen). Records mean makespan, mean rem
 fruits and mean calculation time; gaps of ``ppo`` to tao-ga and to best; the greedy-plan
 latency of ``ppo`` for 50 fruits on one thread; and PPO training throughput (env steps/s)
 of both networks. ``--write-docs`` replaces the ``## PPO policy`` section of
-docs/benchmarks.md (other sections are kept). ``--baselines-json`` caches the baseline
+docs/benchmarks.md up to its first ``###`` subsection (the rest is kept). ``--baselines-json`` caches the baseline
 rows (they do not depend on the policy).
 """
 
@@ -176,13 +176,14 @@ def main() -> None:
     lat = latency_50(a.policy, a.scenes)
     thr = throughput()
     stem, m = policy_meta(a.policy)
-    meta = {"policy": str(stem.name), "network": m.get("network"), "step": m.get("step")}
+    meta = {**m, "policy": str(stem.name)}
     text = markdown(rows, lat, thr, a, meta)
     print(text)
     if a.json:
-        Path(a.json).write_text(json.dumps({"rows": rows, "latency": lat, "throughput": thr, "meta": meta}, indent=1))
+        short = {k: meta.get(k) for k in ("policy", "network", "step", "weights_sha256")}
+        Path(a.json).write_text(json.dumps({"rows": rows, "latency": lat, "throughput": thr, "meta": short}, indent=1))
     if a.write_docs:
-        write_section(SECTION, text)
+        write_section(SECTION, text, keep_subsections=True)
 
 
 if __name__ == "__main__":

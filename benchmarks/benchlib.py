@@ -31,12 +31,19 @@ def measured_header(note: str = "shared") -> list[str]:
             "Command: `python " + " ".join(sys.argv) + "`."]
 
 
-def write_section(section: str, text: str, path: Path = DOCS) -> None:
-    """Replace the section headed ``section`` of ``path`` with ``text`` in place (append it when absent), others kept."""
+def write_section(section: str, text: str, path: Path = DOCS, *, keep_subsections: bool = False) -> None:
+    """Replace the section headed ``section`` of ``path`` with ``text`` in place (append it when absent), others kept.
+
+    ``keep_subsections``: replace only the text before the section's first ``###`` heading (the
+    sessions' notes that follow a generated table stay).
+    """
     old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n"
     if section in old:  # in place: the sections keep their order
         head, _, rest = old.partition(section)
         nxt = rest.find("\n## ")
+        sub = rest.find("\n### ")
+        if keep_subsections and sub >= 0 and (nxt < 0 or sub < nxt):
+            nxt = sub
         tail = rest[nxt + 1:] if nxt >= 0 else ""
         new = head.rstrip("\n") + "\n\n" + text.rstrip("\n") + "\n" + ("\n" + tail if tail else "")
     else:
