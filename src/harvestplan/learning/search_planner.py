@@ -10,14 +10,17 @@ From any planning state (the start of a run, or the middle of one when it replan
    augmentation that shows the policy a different but equivalent problem; its plan is mapped
    back and scored on the real one.
 2. **Local search** (:func:`harvestplan.planners.lns.improve`) from the best rollout for the
-   rest of the budget.
+   rest of the budget; with ``starts > 1`` from each of the best distinct rollouts, the budget
+   split evenly or, with ``race_share``, raced: the starts share that part of the budget and the
+   one that got furthest continues with the rest (the allocation measured in docs/benchmarks.md,
+   "Session 6 (issue 11, learn)").
 
 When the budget cannot hold even one greedy rollout (measured on the planner's previous
 call: a short replan of a large scene), the local search starts from the greedy rule's plan.
 
 Every candidate is timed by the one simulator kernel. Stopping: the time budget
 (``budget_s``, or the runtime term of the caller's ``stop``: ``sample_share`` of it for sampling, at
-least the greedy rollouts) or, for runs that repeat exactly across machines, work:
+least the greedy rollouts; a sampled batch predicted to overrun the share is not started) or, for runs that repeat exactly across machines, work:
 ``sample_batches`` sampled batches and ``max_evaluations`` local-search moves.
 
 The planner is a :class:`harvestplan.planners.state.StatePlanner`, so ``ppo-search-replan``
