@@ -10,7 +10,7 @@ seeds 900,000 + i, so these layouts are unseen). Records mean makespan, mean rem
 fruits and mean calculation time; gaps of ``ppo`` to tao-ga and to best; the greedy-plan
 latency of ``ppo`` for 50 fruits on one thread; and PPO training throughput (env steps/s)
 of both networks. ``--write-docs`` replaces the ``## PPO policy`` section of
-docs/benchmarks.md (other sections are kept). ``--baselines-json`` caches the baseline
+docs/benchmarks.md up to its first ``###`` subsection (the rest is kept). ``--baselines-json`` caches the baseline
 rows (they do not depend on the policy).
 """
 
@@ -28,6 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
+from harvestplan.experiments.report import policy_recipe  # noqa: E402
 from harvestplan.learning.curriculum import held_out_scenes  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
 from harvestplan.robot.io import paper_robot  # noqa: E402
@@ -117,7 +118,7 @@ def markdown(rows: dict, lat: dict, thr: dict, args: argparse.Namespace, meta: d
     """The ``## PPO policy`` section."""
     names = list(next(iter(rows.values())))
     lines = [SECTION, "", *measured_header(),
-             f"Policy: `{meta.get('policy')}` ({meta.get('network')}, trained {meta.get('step')} PPO steps; "
+             f"Policy: `{meta.get('policy')}` ({meta.get('network')}: {policy_recipe(meta)}; "
              "docs/learning.md). Held-out uniform scenes, seeds 2,000,000 + i; dynamic = the same layouts with "
              "`with_retries(p=0.2)`. Means over the scenes; calc = planning time per scene.", ""]
     for key, res in rows.items():
@@ -175,13 +176,14 @@ def main() -> None:
     lat = latency_50(a.policy, a.scenes)
     thr = throughput()
     stem, m = policy_meta(a.policy)
-    meta = {"policy": str(stem.name), "network": m.get("network"), "step": m.get("step")}
+    meta = {**m, "policy": str(stem.name)}
     text = markdown(rows, lat, thr, a, meta)
     print(text)
     if a.json:
-        Path(a.json).write_text(json.dumps({"rows": rows, "latency": lat, "throughput": thr, "meta": meta}, indent=1))
+        short = {k: meta.get(k) for k in ("policy", "network", "step", "weights_sha256")}
+        Path(a.json).write_text(json.dumps({"rows": rows, "latency": lat, "throughput": thr, "meta": short}, indent=1))
     if a.write_docs:
-        write_section(SECTION, text)
+        write_section(SECTION, text, keep_subsections=True)
 
 
 if __name__ == "__main__":
