@@ -124,3 +124,17 @@ def test_docs_show_the_same_floors() -> None:
             for part in re.findall(r"`([^`]+)`", row.group(2)):
                 documented["" if part == "harvestplan/__init__.py" else part] = int(row.group(1))
     assert documented == {part: int(floor) for part, floor in FLOORS.items()}
+
+
+def test_test_modules_have_unique_basenames() -> None:
+    """No two test files outside a package share a basename (pytest's default import mode stops on a clash)."""
+    tests = Path(__file__).parent
+    seen: dict[str, Path] = {}
+    clashes = []
+    for path in sorted(tests.rglob("test_*.py")):
+        if (path.parent / "__init__.py").exists():
+            continue
+        if path.name in seen:
+            clashes.append(f"{seen[path.name].relative_to(tests)} and {path.relative_to(tests)}")
+        seen.setdefault(path.name, path)
+    assert not clashes, f"rename one of each pair: {clashes}"
