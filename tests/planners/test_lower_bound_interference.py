@@ -59,8 +59,8 @@ def test_push_directions():
     assert not _unshortened(True, True, 0.0 + 1e-3)
 
 
-def _fix_run(robot, scene, result):  # noqa: ANN001, ANN202
-    """The v2 model with every start, extension start and arm fixed to those of a simulated run."""
+def _fix_run(robot, scene, result, **model_options):  # noqa: ANN001, ANN202, ANN003
+    """The v2 model (``ArmsModel`` options: ``model_options``) with every start, extension start and arm fixed to a run's."""
     import math
 
     from ortools.sat.python import cp_model
@@ -68,7 +68,7 @@ def _fix_run(robot, scene, result):  # noqa: ANN001, ANN202
     from harvestplan.planners.cpsat_arms import ArmsModel
 
     rel = relaxation(PlanningState.from_scene(robot, scene))
-    am = ArmsModel(rel, 0.0)
+    am = ArmsModel(rel, 0.0, **model_options)
     index = {int(f): i for i, f in enumerate(rel.fruits)}
     for at in result.trace.attempts:
         i = index[at.fruit_id]

@@ -2,41 +2,18 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_lower_bound_interference import _fix_run
 
 from harvestplan.planners.cpsat import solve_relaxation
-from harvestplan.planners.cpsat_model import relaxation
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
-
-
-def _fix_run(robot, scene, result) -> str:  # noqa: ANN001
-    """The windows model with every approach start, extension start and arm fixed to a simulated run's."""
-    from ortools.sat.python import cp_model
-
-    from harvestplan.planners.cpsat_arms import ArmsModel
-
-    rel = relaxation(PlanningState.from_scene(robot, scene))
-    am = ArmsModel(rel, 0.0, window_chains=True)
-    index = {int(f): i for i, f in enumerate(rel.fruits)}
-    for at in result.trace.attempts:
-        i = index[at.fruit_id]
-        ext_start = at.grasp_end_s - robot.t_grasp_s - rel.ext_s[i]
-        am.model.add(am.app_start[i] == int(math.floor(at.start_s / 1e-3 + 1e-6)))
-        am.model.add(am.ext_start[i] == int(math.floor(ext_start / 1e-3 + 1e-6)))
-        am.model.add(am.arm_present[at.arm_id, i] == 1)
-    solver = cp_model.CpSolver()
-    solver.parameters.num_workers = 1
-    solver.parameters.max_time_in_seconds = 10.0
-    return solver.status_name(solver.solve(am.model))
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -46,7 +23,7 @@ def test_simulated_runs_satisfy_the_window_chains(robot, seed):
     scene = make_scene(robot, int(rng.integers(6, 13)), rng, ("overlap", "clumps", "uniform")[seed % 3])
     for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
         res = get_planner(name).solve(robot, scene, seed=seed, stop=stop).result
-        assert _fix_run(robot, scene, res) in ("OPTIMAL", "FEASIBLE"), (seed, name)
+        assert _fix_run(robot, scene, res, window_chains=True) in ("OPTIMAL", "FEASIBLE"), (seed, name)
 
 
 band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))
