@@ -7,6 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_lower_bound_interference import _fix_run
+from test_window_bound import band, fruit  # the same band-heavy scenes as the window bound's test
 
 from harvestplan.planners.cpsat import solve_relaxation
 from harvestplan.planners.registry import get_planner
@@ -24,10 +25,6 @@ def test_simulated_runs_satisfy_the_window_chains(robot, seed):
     for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
         res = get_planner(name).solve(robot, scene, seed=seed, stop=stop).result
         assert _fix_run(robot, scene, res, window_chains=True) in ("OPTIMAL", "FEASIBLE"), (seed, name)
-
-
-band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))
-fruit = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 2.0))
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
