@@ -14,7 +14,9 @@ Each round (``[expert]``, :class:`harvestplan.learning.expert_config.ExpertConfi
    policy improvement). The label is the best candidate; the student's own choice keeps the
    label unless another candidate is shorter by ``tie_s``.
    The teacher is the student plus search, so the student can pass it.
-3. **Refit** the same network by cross-entropy on every label of every round so far.
+3. **Refit** the same network on every labelled state of every round so far
+   (:mod:`harvestplan.learning.expert_fit`: cross-entropy on the label, or on a soft target
+   over the candidates from their makespans).
 4. **Validate** on seeded scenes of the training families (25-200 fruits, paper robot and
    ``apple12``): the mean ``ppo / greedy`` makespan. The round with the lowest is the result.
 
@@ -40,6 +42,7 @@ import torch as th
 
 from harvestplan import seeds
 from harvestplan.learning.expert_config import ExpertConfig
+from harvestplan.learning.expert_fit import fit
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
 from harvestplan.planners.base import run_online
 from harvestplan.planners.greedy import GreedyPlanner, greedy_plan
@@ -134,7 +137,7 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
     public = scene.public()
     greedy, M = GreedyPlanner(), runner.M
     p_label = min(1.0, ecfg.label_states / max(scene.num_fruits, 1))
-    obs, masks, labels, changed, gain_s = [], [], [], 0, 0.0
+    obs, masks, labels, cands, vals_out, changed, gain_s = [], [], [], [], [], 0, 0.0
     while not sim.done:
         lg = runner.logits([sim], public.observed_m)[0]
         top = int(np.argmax(lg))
@@ -150,13 +153,16 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
             o, m, rows = student_view(runner, sim, public.observed_m)
             f, a = divmod(label, M)
             labels.append(int(np.flatnonzero(rows == f)[0]) * M + a)
+            view = [int(np.flatnonzero(rows == c // M)[0]) * M + c % M for c in order]
+            cands.append(view + [-1] * (ecfg.top_k + 1 - len(view)))
+            vals_out.append(list(vals) + [np.nan] * (ecfg.top_k + 1 - len(view)))
             obs.append(o)
             masks.append(m)
             changed += label != top
             gain_s += float(vals[0] - vals[best])
         sim.decide(*divmod(top, M))
-    return {"obs": obs, "masks": masks, "labels": labels, "changed": changed, "gain_s": gain_s,
-            "makespan_s": sim.makespan_s}
+    return {"obs": obs, "masks": masks, "labels": labels, "cands": cands, "vals": vals_out, "changed": changed,
+            "gain_s": gain_s, "makespan_s": sim.makespan_s}
 
 
 def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, ...], rng: np.random.Generator,
@@ -167,7 +173,7 @@ def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, 
     ``bar``: a progress bar to advance. ``should_stop`` is asked before each episode; when True
     the chunk is dropped (KeyboardInterrupt): its seeded episodes are redone on resume.
     """
-    obs, masks, labels, changed, gain = [], [], [], 0, 0.0
+    obs, masks, labels, cands, vals, changed, gain = [], [], [], [], [], 0, 0.0
     for _ in range(episodes):
         if should_stop():
             raise KeyboardInterrupt
@@ -177,12 +183,15 @@ def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, 
         obs += ep["obs"]
         masks += ep["masks"]
         labels += ep["labels"]
+        cands += ep["cands"]
+        vals += ep["vals"]
         changed += ep["changed"]
         gain += ep["gain_s"]
         if bar is not None:
             bar.update(1)
     return {"obs": np.asarray(obs, np.float32).reshape(-1, dim[0]), "masks": np.asarray(masks, bool).reshape(-1, dim[1]),
-            "labels": np.asarray(labels, np.int64), "changed": np.int64(changed), "gain_s": np.float64(gain)}
+            "labels": np.asarray(labels, np.int64), "cands": np.asarray(cands, np.int64).reshape(-1, ecfg.top_k + 1),
+            "vals": np.asarray(vals, np.float32).reshape(-1, ecfg.top_k + 1), "changed": np.int64(changed), "gain_s": np.float64(gain)}
 
 
 def save_chunk(path: Path, arrays: dict[str, np.ndarray]) -> None:
@@ -193,62 +202,31 @@ def save_chunk(path: Path, arrays: dict[str, np.ndarray]) -> None:
 
 
 def load_chunks(paths: list[Path]) -> dict[str, np.ndarray]:
-    """Concatenate saved chunks (``allow_pickle=False``)."""
+    """Concatenate saved chunks (``allow_pickle=False``), candidates padded to the widest chunk's.
+
+    A chunk saved before candidates were stored gets its label as the only candidate (value 0).
+    """
     parts = []
     for p in paths:
         with np.load(p, allow_pickle=False) as z:
-            parts.append({k: z[k] for k in ("obs", "masks", "labels")})
-    return {k: np.concatenate([p[k] for p in parts]) for k in ("obs", "masks", "labels")}
+            part = {k: z[k] for k in ("obs", "masks", "labels")}
+            if "cands" in z:
+                part["cands"], part["vals"] = z["cands"], z["vals"]
+            else:
+                part["cands"], part["vals"] = part["labels"][:, None], np.zeros((len(part["labels"]), 1), np.float32)
+            parts.append(part)
+    width = max((p["cands"].shape[1] for p in parts), default=1)
+    for p in parts:
+        pad = width - p["cands"].shape[1]
+        p["cands"] = np.pad(p["cands"], ((0, 0), (0, pad)), constant_values=-1)
+        p["vals"] = np.pad(p["vals"], ((0, 0), (0, pad)), constant_values=np.nan)
+    keys = ("obs", "masks", "labels", "cands", "vals")
+    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
 
 
 def _changed(path: Path) -> int:
     with np.load(path, allow_pickle=False) as z:
         return int(z["changed"])
-
-
-def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int,
-        reference: th.nn.Module | None = None) -> dict[str, float]:
-    """Cross-entropy of the policy's masked logits on the labels (its own Adam); final-epoch metrics.
-
-    With ``reference`` and ``ecfg.kl_coef > 0`` the loss adds ``kl_coef * KL(reference || policy)``
-    on the same states: an anchor to the starting policy where the labels are few or noisy.
-    """
-    from harvestplan.learning.bc import _forward
-
-    gen = th.Generator().manual_seed(seed)
-    opt = th.optim.Adam(policy.parameters(), lr=ecfg.learning_rate)
-    obs, masks, acts = (th.as_tensor(data[k]) for k in ("obs", "masks", "labels"))
-    n = len(acts)
-    ref_logp = None
-    if reference is not None and ecfg.kl_coef > 0:
-        reference.set_training_mode(False)
-        with th.no_grad():
-            ref_logp = th.cat([th.log_softmax(_forward(reference, obs[i:i + 1024], masks[i:i + 1024])[1], dim=1)
-                               for i in range(0, n, 1024)])
-    policy.set_training_mode(True)
-    stats: dict[str, float] = {}
-    for epoch in range(ecfg.epochs):
-        perm = th.randperm(n, generator=gen)
-        tot_nll = tot_acc = 0.0
-        for i in range(0, n, ecfg.batch_size):
-            idx = perm[i:i + ecfg.batch_size]
-            _, logits = _forward(policy, obs[idx], masks[idx])
-            logp = th.log_softmax(logits, dim=1)
-            nll = -logp.gather(1, acts[idx, None]).mean()
-            loss = nll
-            if ref_logp is not None:
-                loss = nll + ecfg.kl_coef * th.nn.functional.kl_div(logp, ref_logp[idx], log_target=True,
-                                                                    reduction="batchmean")
-            opt.zero_grad()
-            loss.backward()
-            th.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
-            opt.step()
-            tot_nll += float(nll.detach()) * len(idx)
-            tot_acc += float((logits.detach().argmax(dim=1) == acts[idx]).float().sum())
-        stats = {"nll": tot_nll / n, "accuracy": tot_acc / n, "epoch": epoch + 1}
-        log.info("expert fit epoch %d: nll %.3f, accuracy %.3f (%d labels)", epoch + 1, stats["nll"], stats["accuracy"], n)
-    policy.set_training_mode(False)
-    return stats
 
 
 def _reference(policy: th.nn.Module, out_dir: Path) -> th.nn.Module:
@@ -353,7 +331,8 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
         stats = fit(policy, data, ecfg, seed=cfg.seed + r, reference=_reference(policy, cb.out_dir) if ecfg.kl_coef else None)
         changed = sum(_changed(p) for p in paths)
         finish_round(r, {"labels": int(len(data["labels"])), "changed_this_round": changed,
-                         "fit_accuracy": stats["accuracy"], "record_fit_cpu_s": time.process_time() - t0})
+                         "fit_accuracy": stats["accuracy"],
+                         **{k: v for k, v in stats.items() if k.startswith("holdout_")}, "record_fit_cpu_s": time.process_time() - t0})
         cb.ledger.mark(f"expert-fit-r{r}", 0)
     best = min(state["scores"], key=lambda k: (state["scores"][k]["val_ppo_over_greedy"], int(k)))
     load_state_into(policy, load_policy_file(cb.out_dir / "checkpoints" / f"expert_r{int(best):02d}"))

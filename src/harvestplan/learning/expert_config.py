@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from harvestplan.errors import ConfigError
 
 COMPLETIONS = ("student", "greedy", "both")
+TARGETS = ("label", "soft")
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,14 @@ class ExpertConfig:
             label is then a policy-improvement step of the student itself), ``greedy`` (the greedy
             rule), or ``both`` (the shorter of the two).
         epochs, learning_rate, batch_size: The refit after each round (cross-entropy on the labels).
+        target: What the refit fits (:mod:`harvestplan.learning.expert_fit`): ``label`` (the best
+            candidate, the student's own choice kept within ``tie_s``) or ``soft`` (a distribution
+            over the candidates, ``exp(-(makespan - best) / soft_temp_s)``).
+        soft_temp_s: Temperature of the ``soft`` target, seconds of makespan.
+        weight_scale_s: When > 0, each state weighs ``min(1, spread / weight_scale_s)``, spread =
+            the candidates' makespan range (near-ties weigh little); 0: all states weigh 1.
+        holdout_share: Share of the labelled states held out of the refit (seeded); the epoch with
+            the lowest held-out loss is kept (early stopping); 0: none, the last epoch is kept.
         kl_coef: Weight of ``KL(start || policy)`` in the refit, the starting policy (round 0) as an
             anchor on the labelled states; 0: none.
         val_scenes: Validation scenes per (family, size) on the training families (seeds 5,000,000 + i):
@@ -55,6 +64,10 @@ class ExpertConfig:
     learning_rate: float = 1e-4
     batch_size: int = 256
     kl_coef: float = 0.0
+    target: str = "label"
+    soft_temp_s: float = 1.0
+    weight_scale_s: float = 0.0
+    holdout_share: float = 0.0
     val_scenes: int = 1
     val_max_fruits: int = 200
 
@@ -69,6 +82,12 @@ class ExpertConfig:
                               f"{self.max_fruits}")
         if self.completion not in COMPLETIONS:
             raise ConfigError(f"expert.completion {self.completion!r} unknown; choose one of {list(COMPLETIONS)}")
+        if self.target not in TARGETS:
+            raise ConfigError(f"expert.target {self.target!r} unknown; choose one of {list(TARGETS)}")
+        if not (math.isfinite(self.soft_temp_s) and self.soft_temp_s > 0 and math.isfinite(self.weight_scale_s)
+                and self.weight_scale_s >= 0 and 0 <= self.holdout_share < 1):
+            raise ConfigError("expert: need soft_temp_s > 0, weight_scale_s >= 0 and 0 <= holdout_share < 1, got "
+                              f"{self.soft_temp_s}, {self.weight_scale_s}, {self.holdout_share}")
         shares = (self.paper_share, self.apple12_share)
         if any(not math.isfinite(s) or s < 0 for s in shares) or sum(shares) > 1.0 + 1e-9:
             raise ConfigError(f"expert: paper_share and apple12_share must be >= 0 with a sum <= 1, got {shares}")
