@@ -55,8 +55,8 @@ def write_section(section: str, text: str, path: Path = DOCS, *, keep_subsection
 
 def policy_meta(policy: str | None) -> tuple[Path, dict[str, Any]]:
     """The stem ``--policy`` names (None: the shipped policy) and its metadata."""
+    from harvestplan.learning.policy_files import shipped_policy_path
     from harvestplan.learning.policy_io import load_policy_file
-    from harvestplan.learning.policy_planner import shipped_policy_path
 
     stem = Path(policy) if policy else shipped_policy_path()
     return stem, load_policy_file(stem).meta

@@ -67,7 +67,7 @@ def test_rewrite_cache_drops_the_chosen_planners(tmp_path):
 def test_records_say_what_made_them():
     """A record names the code's version and, for a learned planner, its policy's checksum and step."""
     pytest.importorskip("torch")
-    from harvestplan.learning.policy_planner import shipped_policy_path
+    from harvestplan.learning.policy_files import shipped_policy_path
 
     meta = json.loads(shipped_policy_path().with_suffix(".json").read_text())
     ppo = run_job(Job("paper", 12, 0, "ppo", 0))["made_by"]

@@ -8,7 +8,7 @@ import json
 def test_shipped_label_is_the_shipped_files_recipe():
     """The ppo row names the shipped policy's teacher and PPO steps as its JSON records them."""
     from harvestplan.experiments.report import method_label
-    from harvestplan.learning.policy_planner import shipped_policy_path
+    from harvestplan.learning.policy_files import shipped_policy_path
 
     meta = json.loads(shipped_policy_path().with_suffix(".json").read_text(encoding="utf-8"))
     label = method_label("ppo")

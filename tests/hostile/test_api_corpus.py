@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import HarvestPlanError
+from harvestplan.learning.policy_files import shipped_policy_path
 from harvestplan.learning.policy_io import load_policy_file, meta_digest
-from harvestplan.learning.policy_planner import shipped_policy_path
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.stop import MaxRuntime
 from harvestplan.robot.io import load_robot

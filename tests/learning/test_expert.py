@@ -27,7 +27,8 @@ def test_student_view_gives_the_planners_decision(robot_name):
     """The flat observation a label is stored with makes the network choose what the planner chose (token limit included)."""
     from harvestplan.learning.bc import _forward
     from harvestplan.learning.expert import student_view
-    from harvestplan.learning.policy_planner import PolicyRunner, load_policy
+    from harvestplan.learning.policy_files import load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner
     from harvestplan.robot.io import load_robot
     from harvestplan.scene.generators import make_scene
     from harvestplan.sim.simulator import Simulator
@@ -50,7 +51,8 @@ def test_student_view_gives_the_planners_decision(robot_name):
 def test_completion_value_is_the_shorter_of_greedy_and_student_completions():
     """A candidate's value is min(greedy completion, the student's own rollout), both timed by the simulator."""
     from harvestplan.learning.expert import completion_values
-    from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner, load_policy
+    from harvestplan.learning.policy_files import load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
     from harvestplan.planners.base import run_online
     from harvestplan.planners.greedy import greedy_plan
     from harvestplan.planners.state import PlanningState

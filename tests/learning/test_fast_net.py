@@ -66,7 +66,8 @@ def test_ppo_plans_equal_the_pytorch_path(monkeypatch, paper, n, max_tokens):
 
 def test_runner_recompiles_after_the_weights_change(paper, scene25):
     """A runner whose policy is trained further scores with the new weights, not a stale copy."""
-    from harvestplan.learning.policy_planner import PolicyRunner, build_policy, load_policy
+    from harvestplan.learning.policy_files import build_policy, load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner
     from harvestplan.sim.simulator import Simulator
 
     module, meta = load_policy(None)

@@ -106,7 +106,7 @@ def test_edited_settings_fail_the_checksum(tiny_run, tmp_path):
 
 def test_oversized_network_refused_before_allocation(tiny_run, tmp_path, monkeypatch):
     """A file asking for d_model 2048 x 24 layers is refused before any network is built, even with a valid checksum."""
-    from harvestplan.learning import policy_io, policy_planner
+    from harvestplan.learning import policy_files, policy_io
 
     _, out, _ = tiny_run
     stem = _copy(out / "checkpoints" / "best", tmp_path / "p")
@@ -116,7 +116,7 @@ def test_oversized_network_refused_before_allocation(tiny_run, tmp_path, monkeyp
         m["meta_sha256"] = policy_io.meta_digest(m)
 
     _edit(stem, big)
-    monkeypatch.setattr(policy_planner, "build_policy", lambda meta: (_ for _ in ()).throw(AssertionError("built")))
+    monkeypatch.setattr(policy_files, "build_policy", lambda meta: (_ for _ in ()).throw(AssertionError("built")))
     with pytest.raises(PolicyFileError, match="d_model = 2048 is out of bounds"):
         load_policy_file(stem)
 

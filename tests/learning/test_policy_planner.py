@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from harvestplan.errors import PolicyFileError
-from harvestplan.learning.policy_planner import shipped_policy_path
+from harvestplan.learning.policy_files import shipped_policy_path
 from harvestplan.planners.registry import available_planners, get_planner
 
 

@@ -66,13 +66,13 @@ def evaluate_arm(stem: Path) -> dict[str, Any]:
     """
     from harvestplan.learning.curriculum import held_out_scenes
     from harvestplan.learning.game_obs import run_episode
+    from harvestplan.learning.policy_files import module_from_file
     from harvestplan.learning.policy_io import load_policy_file
-    from harvestplan.learning.policy_planner import _module_from_file
     from harvestplan.robot.io import paper_robot
 
     robot = paper_robot()
     pf = load_policy_file(stem, robot=robot)
-    module = _module_from_file(pf, str(stem))
+    module = module_from_file(pf, str(stem))
     n_max = int(pf.meta["n_max"])
     res = {tag: [run_episode(module, robot, sc, n_max) for n in (25, 50)
                  for sc in held_out_scenes(robot, n, EVAL_LAYOUTS, first_seed=EVAL_SEED, dynamic=dyn)]

@@ -277,8 +277,8 @@ def ship_checkpoint(run_dir: str | Path, which: str = "last", dst_stem: str | Pa
     import tempfile
 
     from harvestplan.learning.game_obs import paper_method_policy_path
+    from harvestplan.learning.policy_files import build_policy
     from harvestplan.learning.policy_io import load_policy_file, load_state_into, save_policy
-    from harvestplan.learning.policy_planner import build_policy
 
     with tempfile.TemporaryDirectory() as tmp:
         pf = load_policy_file(_copy_checkpoint(Path(run_dir), which, Path(tmp)))

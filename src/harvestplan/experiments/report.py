@@ -77,7 +77,7 @@ def shipped_policy_recipe() -> str:
     """:func:`policy_recipe` of the shipped ``ppo`` policy (``?`` when none ships)."""
     import json
 
-    from harvestplan.learning.policy_planner import shipped_policy_path
+    from harvestplan.learning.policy_files import shipped_policy_path
 
     js = shipped_policy_path().with_suffix(".json")
     return policy_recipe(json.loads(js.read_text(encoding="utf-8"))) if js.exists() else "?"

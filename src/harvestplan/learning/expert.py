@@ -295,8 +295,8 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
     ``deadline()`` is checked before each episode: when True the run stops (KeyboardInterrupt)
     with every finished chunk saved, so ``--resume`` continues the round.
     """
-    from harvestplan.learning.config import TRAIN_FAMILIES
     from harvestplan.learning.policy_io import load_policy_file, load_state_into
+    from harvestplan.learning.presets import TRAIN_FAMILIES
 
     ecfg: ExpertConfig = cfg.expert
     folder = cb.out_dir / "expert"

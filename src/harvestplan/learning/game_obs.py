@@ -99,13 +99,13 @@ class PaperMethodPlanner(Planner):
     name = "ppo-paper"
 
     def provenance(self) -> dict[str, Any]:
-        """The policy file's identity (:func:`~harvestplan.learning.policy_planner.policy_provenance`)."""
-        from harvestplan.learning.policy_planner import policy_provenance
+        """The policy file's identity (:func:`~harvestplan.learning.policy_files.policy_provenance`)."""
+        from harvestplan.learning.policy_files import policy_provenance
 
         return policy_provenance(None if self._loaded is None else self._loaded[1])
 
     def __init__(self, policy: str | Path | None = None, sample: bool = False) -> None:
-        from harvestplan.learning.policy_planner import load_policy
+        from harvestplan.learning.policy_files import load_policy
 
         self.policy_path, self.sample = policy, bool(sample)
         self._loaded: tuple[th.nn.Module, dict[str, Any]] | None = None

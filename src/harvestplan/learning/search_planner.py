@@ -37,15 +37,8 @@ from typing import Any
 import numpy as np
 
 from harvestplan.errors import ConfigError
-from harvestplan.learning.policy_planner import (
-    PolicyRunner,
-    check_robot,
-    load_policy,
-    policy_provenance,
-    shipped_policy_path,
-    token_limit,
-    warm_network,
-)
+from harvestplan.learning.policy_files import check_robot, load_policy, policy_provenance, shipped_policy_path, token_limit
+from harvestplan.learning.policy_planner import PolicyRunner, warm_network
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import LNSParams, improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
