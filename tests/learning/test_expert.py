@@ -95,6 +95,8 @@ def test_rounds_resume_reuse_labels_and_pick_the_best_round(tmp_path):
     assert meta["expert_best_round"] == int(best) and set(meta["expert_scores"]) == {"0", "1", "2"}
     with np.load(part) as z:
         assert z["obs"].shape[0] == z["labels"].shape[0] > 0 and z["masks"][np.arange(len(z["labels"])), z["labels"]].all()
+        assert (z["cands"] == z["labels"][:, None]).any(axis=1).all()  # the label is one of its candidates
+        assert np.isfinite(z["vals"][z["cands"] >= 0]).all() and z["cands"].shape == z["vals"].shape
 
 
 def test_cpu_pilot_preset_trains_on_training_families_and_checks_its_keys():

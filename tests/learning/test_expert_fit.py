@@ -37,14 +37,15 @@ def test_fit_moves_probability_to_the_shorter_candidate_and_keeps_the_best_held_
     """A soft refit raises the shorter candidate's probability; with a held-out share it reports held-out metrics."""
     from harvestplan.learning.bc import _forward
     from harvestplan.learning.expert import student_view
-    from harvestplan.learning.policy_planner import PolicyRunner, _module_from_file, shipped_policy_path
+    from harvestplan.learning.policy_files import module_from_file, shipped_policy_path
     from harvestplan.learning.policy_io import load_policy_file
+    from harvestplan.learning.policy_planner import PolicyRunner
     from harvestplan.robot.io import paper_robot
     from harvestplan.scene.generators import make_scene
     from harvestplan.sim.simulator import Simulator
 
     pf = load_policy_file(shipped_policy_path())
-    policy = _module_from_file(pf, "shipped")  # a fresh copy: the planners' cached module stays untouched
+    policy = module_from_file(pf, "shipped")  # a fresh copy: the planners' cached module stays untouched
     robot = paper_robot()
     runner = PolicyRunner(policy, pf.meta, robot, max_tokens=50)
     obs, masks, cands = [], [], []
