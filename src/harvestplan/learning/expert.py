@@ -331,7 +331,7 @@ def run_expert(model: Any, cfg: Any, robot: Robot, cb: Any, start_round: int,
         stats = fit(policy, data, ecfg, seed=cfg.seed + r, reference=_reference(policy, cb.out_dir) if ecfg.kl_coef else None)
         changed = sum(_changed(p) for p in paths)
         finish_round(r, {"labels": int(len(data["labels"])), "changed_this_round": changed,
-                         "fit_accuracy": stats["accuracy"],
+                         "fit_accuracy": stats["label_accuracy"], "fit_best_accuracy": stats["accuracy"],
                          **{k: v for k, v in stats.items() if k.startswith("holdout_")}, "record_fit_cpu_s": time.process_time() - t0})
         cb.ledger.mark(f"expert-fit-r{r}", 0)
     best = min(state["scores"], key=lambda k: (state["scores"][k]["val_ppo_over_greedy"], int(k)))
