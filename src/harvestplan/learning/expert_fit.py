@@ -75,6 +75,7 @@ def _metrics(policy: th.nn.Module, d: dict[str, th.Tensor]) -> dict[str, float]:
         reg = (th.where(hit, vals, th.zeros_like(vals)).sum(1) - v.min(1).values)[inside]
     return {"loss": loss, "accuracy": acc, "label_accuracy": float((d["labels"] == arg[:, 0]).float().mean()),
             "regret_s": float(reg.mean()) if len(reg) else 0.0,
+            "regret_se_s": float(reg.std() / np.sqrt(len(reg))) if len(reg) > 1 else 0.0,
             "in_candidates": float(inside.float().mean())}
 
 
