@@ -15,7 +15,7 @@ from harvestplan.planners.exact import root_bound
 from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxIterations
-from harvestplan.planners.window_bound import travel_from_rest_s, window_gaps_s, window_setup_bound
+from harvestplan.planners.window_bound import travel_from_rest_s, window_gap_cases, window_gaps_s, window_setup_bound
 from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.io import load_scene
@@ -29,17 +29,24 @@ def _check_windows(robot, scene, result) -> tuple[int, int]:  # noqa: ANN001
     rel = relaxation(PlanningState.from_scene(robot, scene))
     index = {int(f): i for i, f in enumerate(rel.fruits)}
     pos = np.asarray(scene.positions_m)
-    ext_start, grasp_end = {}, {}
+    ext_start, grasp_end, group = {}, {}, {}
+    arm_group = robot.arm_group
     for a in result.trace.attempts:
         e = axis_time(float(pos[a.fruit_id, 1]), robot.axis_y.v_max_mps, robot.axis_y.a_max_mps2)
         ext_start[index[a.fruit_id]] = a.grasp_end_s - robot.t_grasp_s - e
         grasp_end[index[a.fruit_id]] = a.grasp_end_s
+        group[index[a.fruit_id]] = int(arm_group[a.arm_id])
     checked, binding = 0, 0
     for win in height_windows(rel):
         gap = window_gaps_s(rel, win)
+        _same, cross, _mem = window_gap_cases(rel, win)
         order = sorted((k for k in range(len(win)) if int(win[k]) in ext_start), key=lambda k: ext_start[int(win[k])])
         for i, j in zip(order, order[1:]):
-            assert ext_start[int(win[j])] - grasp_end[int(win[i])] >= gap[i, j] - 1e-6, (win[i], win[j], gap[i, j])
+            took = ext_start[int(win[j])] - grasp_end[int(win[i])]
+            assert took >= gap[i, j] - 1e-6, (win[i], win[j], gap[i, j])
+            g, h = group[int(win[i])], group[int(win[j])]
+            if g != h:  # the side-aware cross gap of the groups that made the picks (item 24)
+                assert took >= cross[g, h, i, j] - 1e-6, (win[i], win[j], g, h, cross[g, h, i, j])
             checked += 1
             binding += int(gap[i, j] > 0.5)
     return checked, binding

@@ -252,7 +252,7 @@ class ArmsModel:
             for a, i in enumerate(w):
                 arcs += [(0, a + 1, model.new_bool_var(f"win{k}_first_{a}")), (a + 1, 0, model.new_bool_var(f"win{k}_last_{a}"))]
                 for b, j in enumerate(w):
-                    raw = [(same[g, a, b] if g == h else cross[a, b], g, h) for g in range(len(rel.groups))
+                    raw = [(same[g, a, b] if g == h else cross[g, h, a, b], g, h) for g in range(len(rel.groups))
                            for h in range(len(rel.groups)) if a != b and mem[g, a] and mem[h, b]]
                     cases = [(floor_ms(v), g, h) for v, g, h in raw if np.isfinite(v)]
                     if not cases:

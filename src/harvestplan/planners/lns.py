@@ -4,7 +4,8 @@ The search works on plans in kernel form (one queue of (fruit, arm) per group) a
 every candidate with the simulator kernel (:func:`harvestplan.sim.plan_run.run_plan_resume`: the
 same rule as :class:`harvestplan.sim.plan.FastPlanEvaluator`, simulated only from the first
 changed decision, from a snapshot of the current plan's run). The moves (relocate, swap,
-2-opt, arm change, or-opt, destroy and repair, near relocate, near swap) are in
+2-opt, arm change, or-opt, destroy and repair, near relocate, near swap, and on large scenes the
+time-aligned transfer and swap between groups) are in
 :mod:`harvestplan.planners.lns_moves`; each is drawn with an adaptive weight (ALNS): its prior
 (:data:`harvestplan.planners.lns_moves.MOVE_PRIOR`) times its recent makespan gain per
 evaluation, with a floor (:class:`LNSParams`).
@@ -17,7 +18,7 @@ batches. Nothing reads the clock except a runtime stop, so with an iteration or 
 stop the same seed gives the same plan on any machine.
 
 :class:`LNSPlanner` starts from the best greedy plan over three lookaheads;
-:class:`BestPlanner` (registry name ``best``) starts from the best of greedy over eight
+:class:`BestPlanner` (registry name ``best``) starts from the best of greedy over seven
 lookaheads, tao-ga and sim-ga (the GAs on scenes of at most 60 fruits) and is the anytime
 best-known reference used in experiments. With several distinct starts, ``best`` races them
 (each gets an LNS of a share of the stop) and continues the winner with the rest of the stop.
@@ -35,7 +36,7 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
-from harvestplan.planners.lns_moves import MOVE_PRIOR, NUM_MOVES, draw, move, score
+from harvestplan.planners.lns_moves import ALIGNED_KINDS, MOVE_PRIOR, NUM_MOVES, draw, move, score
 from harvestplan.planners.queue_ops import near_table
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, Share, StoppingCriterion, time_left_s
@@ -51,7 +52,9 @@ from harvestplan.util.jit import krandom, njit
 
 CHECKPOINTS = 32  # snapshots of the current plan's run per evaluation (planning-time memory: 32 states)
 LNS_LOOKAHEADS = (6, 3, 0)  # greedy starts of lns (the first is the greedy planner's own)
-BEST_LOOKAHEADS = (6, 3, 0, 1, 2, 4, 9, 12)  # greedy starts of best
+# greedy starts of best; lookahead 1 is left out: it makes the decisions of lookahead 0 (greedy.choose
+# follows up only the one best candidate, which cannot change the pick), so it only cost time
+BEST_LOOKAHEADS = (6, 3, 0, 2, 4, 9, 12)
 
 
 @njit(cache=True)
@@ -114,6 +117,12 @@ class LNSParams:
         resume: Simulate each candidate only from its first changed decision, from a snapshot of
             the current plan's run (:mod:`harvestplan.sim.checkpoints`); the makespans, hence the
             search, are the same as without, only cheaper (False: every run from the start).
+        aligned_min_fruits: The time-aligned moves between groups
+            (:mod:`harvestplan.planners.aligned_moves`) are drawn only on plans of at least this
+            many picks, with their prior scaled by the share of open fruits more than one group
+            reaches (:func:`scene_prior`). On the 100-200-fruit tuning scenes of the overlap
+            family they gained 0.2-0.7 %; smaller scenes were not measured enough to change
+            their search (and the demo's plans) (docs/benchmarks.md, issue 10, session 7).
     """
 
     t0_frac: float = 0.005
@@ -125,12 +134,15 @@ class LNSParams:
     move_weights: tuple[float, ...] = MOVE_PRIOR
     adapt_decay: float = 0.9
     adapt_floor: float = 0.1
+    aligned_min_fruits: int = 61
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.t0_frac) and self.t0_frac >= 0):
             raise HarvestPlanError(f"t0_frac must be a finite number >= 0, got {self.t0_frac!r}")
         if self.batch < 1 or self.cycle < 1:
             raise HarvestPlanError("batch and cycle must be >= 1")
+        if self.aligned_min_fruits < 0:
+            raise HarvestPlanError(f"aligned_min_fruits must be >= 0, got {self.aligned_min_fruits!r}")
         if self.descent_patience < 0 or not self.descent_patience_per_fruit >= 0:
             raise HarvestPlanError("descent_patience and descent_patience_per_fruit must be >= 0, got "
                                    f"{self.descent_patience!r}, {self.descent_patience_per_fruit!r}")
@@ -166,7 +178,8 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
     ck, rec = _checkpoint_stores(state, cap, p.resume)
-    weights = np.array(p.move_weights, dtype=np.float64)
+    prior = scene_prior(p, state, fruits, int(ql.sum()))
+    weights = prior.copy()
     stats, score = np.zeros((NUM_MOVES, 2)), np.zeros((NUM_MOVES, 2))
     it, evals, temp0 = 0, 1, p.t0_frac * cur
     descent, phase, idle = p.descent_patience > 0, 0, 0
@@ -182,7 +195,7 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
                                      weights, stats)
         it += 1
         if p.adapt_decay > 0:
-            weights = _adapt(p, score, stats)
+            weights = _adapt(p, score, stats, prior)
         if descent:  # descend until descent_patience batches in a row gain nothing; then anneal in cycles
             idle = 0 if best < before - 1e-9 else idle + 1
             descent = idle < patience
@@ -191,29 +204,55 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     return bqf, bqa, bql, float(best), it * size
 
 
-def _adapt(p: LNSParams, score: np.ndarray, stats: np.ndarray) -> np.ndarray:
+def scene_prior(p: LNSParams, state: PlanningState, fruits: np.ndarray, picks: int) -> np.ndarray:
+    """The move kinds' prior weights on this scene: ``p.move_weights``, the time-aligned moves scaled.
+
+    The aligned moves (:data:`harvestplan.planners.lns_moves.ALIGNED_KINDS`) get their weight
+    times the share of ``fruits`` that arms of more than one group reach (the moves have nothing
+    to do where one group alone reaches a fruit), and 0 on plans of fewer than
+    ``p.aligned_min_fruits`` picks.
+    """
+    prior = np.array(p.move_weights, dtype=np.float64)
+    shared = 0.0
+    if picks >= p.aligned_min_fruits and len(fruits) > 0:
+        groups = state.reach[fruits].astype(np.int64) @ np.eye(state.num_groups, dtype=np.int64)[state.arm_group]
+        shared = float(((groups > 0).sum(axis=1) > 1).mean())
+    for k in ALIGNED_KINDS:
+        prior[k] *= shared
+    if prior.sum() <= 0:  # only aligned moves were asked for, on a scene without them
+        raise HarvestPlanError("move_weights leave no move kind for this scene (the aligned moves need "
+                               f"{p.aligned_min_fruits}+ picks and shared fruits); give another kind a weight > 0")
+    return prior
+
+
+def _adapt(p: LNSParams, score: np.ndarray, stats: np.ndarray, prior: np.ndarray | None = None) -> np.ndarray:
     """Adaptive move weights (ALNS): each kind's makespan gain per evaluation, decayed over batches.
 
     ``score [NUM_MOVES, 2]`` (decayed evaluations, decayed gain) is updated in place from the
-    batch's ``stats`` (which is reset); a kind's weight is its prior times ``adapt_floor`` plus
-    the rest in proportion to its rate over the best kind's. Deterministic: no clock.
+    batch's ``stats`` (which is reset); a kind's weight is its prior (:func:`scene_prior`;
+    None: ``p.move_weights``) times ``adapt_floor`` plus the rest in proportion to its rate over
+    the best kind's. Deterministic: no clock.
     """
     score *= p.adapt_decay
     score += stats
     stats[:] = 0.0
     rate = score[:, 1] / np.maximum(score[:, 0], 1.0)
-    prior = np.array(p.move_weights, dtype=np.float64)
+    prior = np.array(p.move_weights, dtype=np.float64) if prior is None else prior
     if rate.max() <= 0:
         return prior
     return prior * (p.adapt_floor + (1.0 - p.adapt_floor) * rate / rate.max())
 
 
 def _checkpoint_stores(state: PlanningState, num_entries: int, resume: bool) -> tuple[Any, Any]:
-    """The current plan's snapshot store and a candidate's (about 32 snapshots a run; none without ``resume``)."""
+    """The current plan's snapshot store and a candidate's (about 32 snapshots a run).
+
+    Without ``resume`` the snapshots are still recorded (the time-aligned moves read them as the
+    current plan's timeline, :mod:`harvestplan.planners.aligned_moves`), but no run resumes from them.
+    """
     steps = num_entries + state.num_groups + 2  # a fixed plan's run makes at most this many loop steps
     every = max(1, steps // CHECKPOINTS)
-    slots = steps // every + 2 if resume else 0
-    return new_checkpoints(state.kernel, slots, every), new_checkpoints(state.kernel, slots, every)
+    slots = steps // every + 2
+    return new_checkpoints(state.kernel, slots, every, resume), new_checkpoints(state.kernel, slots, every, resume)
 
 
 def within(stop: StoppingCriterion, budget_s: float | None) -> StoppingCriterion:
@@ -263,7 +302,7 @@ class LNSPlanner(StatePlanner):
 class BestPlanner(LNSPlanner):
     """The anytime best-known reference: greedy, tao-ga and sim-ga starts raced by LNS, then LNS.
 
-    The greedy starts (eight lookaheads) get at most half of a runtime stop; the GA starts
+    The greedy starts (seven lookaheads) get at most half of a runtime stop; the GA starts
     run for at most ``ga_generations`` generations each (and 5 % and 15 % of a runtime stop),
     on scenes of at most ``ga_max_fruits`` fruits; ``stop`` then bounds the LNS (its iterations
     are LNS batches), and a runtime term bounds the whole call.
@@ -299,9 +338,10 @@ class BestPlanner(LNSPlanner):
         from harvestplan.planners.tao_ga import TaoGAPlanner
 
         budget = time_left_s(stop)
+        small = len(state.open_fruits()) <= self.ga_max_fruits
         deadline = None if budget is None else time.perf_counter() + 0.5 * budget
         cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
-        if len(state.open_fruits()) <= self.ga_max_fruits:
+        if small:
             for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.05),
                                    (SimGAPlanner(iterations=self.ga_generations), 0.15)):
                 sub = MaxIterations(self.ga_generations) if budget is None else MaxRuntime(share * budget)

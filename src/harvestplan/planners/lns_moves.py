@@ -14,6 +14,10 @@ Each move edits a kernel-form plan (``qf, qa [G, L]``, ``ql [G]``) in place:
 * **near relocate** and **near swap**: a pick moves next to, or swaps with, one of the 8
   fruits quickest to approach from its fruit (:func:`harvestplan.planners.queue_ops.near_table`);
   these keep large scenes improving, where a random position is almost always worse.
+* **aligned transfer** and **aligned swap** (:mod:`harvestplan.planners.aligned_moves`): a pick
+  moves to, or swaps with, another group's queue at the position that group reaches at the
+  pick's time in the current plan's run (read from its snapshots); drawn on large scenes, in
+  proportion to the share of fruits both groups reach (:func:`harvestplan.planners.lns.scene_prior`).
 
 Every evaluation goes through :func:`score`: the simulator's own run of a fixed plan, resumed
 from the latest snapshot of the current plan's run before the first changed entry
@@ -24,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from harvestplan.planners.aligned_moves import aligned_swap, aligned_transfer
 from harvestplan.planners.queue_ops import (
     _arm_in_group,
     _entry,
@@ -39,11 +44,14 @@ from harvestplan.sim.plan_run import run_plan_resume
 from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import krandom, njit
 
-NUM_MOVES = 8
-# prior weights of relocate, swap, 2-opt, arm change, or-opt, destroy-repair, near relocate, near swap:
-# on the tuning scenes the swaps gained the most per evaluation at 100-200 fruits, destroy-repair the least
-# (it makes about 18 evaluations a move); docs/benchmarks.md, issue 10, session 5
-MOVE_PRIOR = (1.0, 3.0, 1.0, 1.0, 1.0, 0.5, 1.0, 3.0)
+NUM_MOVES = 10
+# prior weights of relocate, swap, 2-opt, arm change, or-opt, destroy-repair, near relocate, near swap,
+# aligned transfer, aligned swap: on the tuning scenes the swaps gained the most per evaluation at 100-200
+# fruits, destroy-repair the least (it makes about 18 evaluations a move); docs/benchmarks.md, issue 10, session 5.
+# The aligned moves' weights are further scaled per scene (lns.scene_prior: the share of shared fruits, and
+# none on small scenes); docs/benchmarks.md, issue 10, session 7
+MOVE_PRIOR = (1.0, 3.0, 1.0, 1.0, 1.0, 0.5, 1.0, 3.0, 3.0, 3.0)
+ALIGNED_KINDS = (8, 9)
 REPAIR_SAMPLES = 6
 
 
@@ -189,15 +197,22 @@ def move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: i
         return 0 if near_relocate(qf, qa, ql, near, arms, count, arm_group) else -1
     if kind == 7:
         return 0 if near_swap(qf, qa, ql, near, reach) else -1
+    if kind == 8:
+        return 0 if aligned_transfer(qf, qa, ql, arms, count, arm_group, base[3]) else -1
+    if kind == 9:
+        return 0 if aligned_swap(qf, qa, ql, arms, count, arm_group, reach, base[3]) else -1
     return _destroy_repair(qf, qa, ql, arms, count, arm_group, s, k_max, near, base, scratch)
 
 
 @njit(cache=True)
 def draw(weights: np.ndarray) -> int:
-    """A move kind drawn with probability proportional to ``weights [NUM_MOVES]``."""
+    """A move kind drawn with probability proportional to ``weights [NUM_MOVES]`` (never one of weight 0)."""
     r = krandom.random() * weights.sum()
-    for k in range(weights.shape[0] - 1):
-        r -= weights[k]
-        if r < 0:
-            return k
-    return weights.shape[0] - 1
+    last = 0
+    for k in range(weights.shape[0]):
+        if weights[k] > 0:
+            last = k
+            r -= weights[k]
+            if r < 0:
+                return k
+    return last  # rounding left r >= 0: the last kind with a weight

@@ -7,9 +7,11 @@ its heads, work and tails, but nothing between two consecutive picks of the wind
 module charges that gap. For ``i`` then ``j`` consecutive in a window:
 
 * **different groups** (``i`` on beam ``g``, ``j`` on beam ``h``): beam ``g`` rests at
-  ``z_i`` at ``i``'s grasp end and must be at least ``d_z`` from ``z_j`` when ``j`` extends,
-  so it moves at least ``d_z - |z_i - z_j|`` in between, from rest: at least
-  :func:`travel_from_rest_s` of that distance;
+  ``z_i`` at ``i``'s grasp end and must be at least ``|g - h| d_z`` from ``z_j``, on its own
+  side (above when ``g < h``), when ``j`` extends, so it moves at least
+  ``|g - h| d_z + z_j - z_i`` (``g`` above) or ``|g - h| d_z + z_i - z_j`` (``g`` below) in
+  between, from rest: at least :func:`travel_from_rest_s` of that distance (item 24; the
+  least over both sides, ``d_z - |z_i - z_j|``, is item 21's);
 * **the same group** ``g``: either ``j`` is ``g``'s next pick after ``i`` (the beam gap of
   :func:`harvestplan.planners.beam_arcs.beam_arc_costs`), or another pick ``k`` of ``g``
   lies between, outside the window (inside it, ``i`` and ``j`` would not be consecutive): at
@@ -44,9 +46,10 @@ def travel_from_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.nda
 def window_gap_cases(rel: Relaxation, win: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The gaps of :func:`window_gaps_s` per case of the two picks' groups.
 
-    Returns ``(same [G, n, n], cross [n, n], member [G, n])``: ``same[g]`` when group ``g``
-    makes both picks (``inf`` where ``g`` misses one), ``cross`` when different groups make
-    them (any two groups that reach them), ``member[g]`` which picks of the window ``g`` reaches.
+    Returns ``(same [G, n, n], cross [G, G, n, n], member [G, n])``: ``same[g]`` when group ``g``
+    makes both picks (``inf`` where ``g`` misses one), ``cross[g, h]`` when ``g != h`` makes the
+    first and ``h`` the second (the side-aware distance of docs/lower_bound.md item 24; ``inf``
+    on ``g == h``), ``member[g]`` which picks of the window ``g`` reaches.
     """
     m, n, num_groups = len(rel.fruits), len(win), len(rel.groups)
     member = np.zeros((num_groups, m), dtype=bool)
@@ -57,7 +60,13 @@ def window_gap_cases(rel: Relaxation, win: np.ndarray) -> tuple[np.ndarray, np.n
     z = rel.pos[win, 2]
     tz = rel.setup_s[np.ix_(win, win)]
     _vx, _ax, vz, az = rel.axes
-    cross = travel_from_rest_s(rel.d_z_m - np.abs(z[:, None] - z[None, :]), vz, az)
+    cross = np.full((num_groups, num_groups, n, n), np.inf)
+    rise = z[None, :] - z[:, None]  # [first i, second j]: z_j - z_i
+    for g in range(num_groups):
+        for h in range(num_groups):
+            if h != g:  # beam g leaves z_i for |g - h| d_z beyond z_j, on its side (g < h: above)
+                side = 1.0 if g < h else -1.0
+                cross[g, h] = travel_from_rest_s(abs(g - h) * rel.d_z_m + side * rise, vz, az)
     mem = member[:, win]  # [G, n]
     same = np.full((num_groups, n, n), np.inf)
     for g in range(num_groups):
@@ -80,7 +89,7 @@ def window_gaps_s(rel: Relaxation, win: np.ndarray) -> np.ndarray:
         for h in range(len(rel.groups)):
             if h != g:
                 pair = mem[g][:, None] & mem[h][None, :]
-                gap = np.where(pair, np.minimum(gap, cross), gap)
+                gap = np.where(pair, np.minimum(gap, cross[g, h]), gap)
     np.fill_diagonal(gap, np.inf)
     return gap
 

@@ -36,7 +36,10 @@ class PlanCheckpoints(NamedTuple):
         arm_f, grp_f, grp_i, fruit_i, misc: ``[C, ...]`` copies of the state's dynamic fields.
         ptr: ``[C, G]`` entries each group had consumed.
         ran_out: ``[C, G]`` 1 where the group had found its queue empty (finished by the plan).
-        meta: ``[2]``: the step interval ``every`` (0: record nothing) and the slots filled.
+        meta: ``[3]``: the step interval ``every`` (0: record nothing), the slots filled, and 1
+            when a run may resume from the slots (0: the slots are a record only, e.g. the
+            current plan's timeline for the local search's time-aligned moves, and every
+            candidate is simulated from the start).
     """
 
     arm_f: np.ndarray
@@ -49,15 +52,18 @@ class PlanCheckpoints(NamedTuple):
     meta: np.ndarray
 
 
-def new_checkpoints(s: KernelState, num_slots: int, every: int) -> PlanCheckpoints:
-    """Empty snapshot store for runs from ``s`` (``every = 0`` or ``num_slots = 0``: records nothing)."""
+def new_checkpoints(s: KernelState, num_slots: int, every: int, resume: bool = True) -> PlanCheckpoints:
+    """Empty snapshot store for runs from ``s`` (``every = 0`` or ``num_slots = 0``: records nothing).
+
+    ``resume = False``: the store records, but :func:`latest_valid` never offers a slot.
+    """
     c = max(0, int(num_slots))
     g = s.grp_f.shape[0]
     return PlanCheckpoints(np.zeros((c, *s.arm_f.shape)), np.zeros((c, *s.grp_f.shape)),
                            np.zeros((c, *s.grp_i.shape), dtype=np.int64),
                            np.zeros((c, *s.fruit_i.shape), dtype=np.int64), np.zeros((c, *s.misc.shape)),
                            np.zeros((c, g), dtype=np.int64), np.zeros((c, g), dtype=np.int64),
-                           np.array([int(every) if c > 0 else 0, 0], dtype=np.int64))
+                           np.array([int(every) if c > 0 else 0, 0, int(bool(resume))], dtype=np.int64))
 
 
 @njit(cache=True)
@@ -69,7 +75,7 @@ def no_record(s: KernelState) -> PlanCheckpoints:
                            np.zeros((0, g, s.grp_i.shape[1]), dtype=np.int64),
                            np.zeros((0, s.fruit_i.shape[0], s.fruit_i.shape[1]), dtype=np.int64),
                            np.zeros((0, s.misc.shape[0])), np.zeros((0, g), dtype=np.int64),
-                           np.zeros((0, g), dtype=np.int64), np.zeros(2, dtype=np.int64))
+                           np.zeros((0, g), dtype=np.int64), np.zeros(3, dtype=np.int64))
 
 
 @njit(cache=True, inline="always")
@@ -115,6 +121,8 @@ def first_changes(base_f: np.ndarray, base_a: np.ndarray, base_l: np.ndarray, qf
 @njit(cache=True)
 def latest_valid(ck: PlanCheckpoints, first: np.ndarray) -> int:
     """The latest slot a plan with first changes ``first [G]`` may resume from; -1 when none (run from the start)."""
+    if ck.meta[2] == 0:
+        return -1
     for c in range(ck.meta[1] - 1, -1, -1):
         ok = True
         for h in range(first.shape[0]):
