@@ -12,8 +12,8 @@ from harvestplan.planners.lns import _checkpoint_stores
 from harvestplan.planners.state import PlanningState
 from harvestplan.robot.description import Robot
 from harvestplan.scene.generators import make_scene
+from harvestplan.sim.checkpoints import slot_decision_time
 from harvestplan.sim.plan_run import run_plan_resume
-from harvestplan.sim.state import GF_FREE
 from harvestplan.util.jit import krandom, njit
 
 
@@ -45,7 +45,7 @@ def test_timeline_follows_the_snapshots(robot: Robot) -> None:
         for c in range(1, int(ck.meta[1]) - 1):
             p = int(ck.ptr[c, g])
             if int(ck.ptr[c + 1, g]) > p > int(ck.ptr[c - 1, g]):  # the entry is consumed right after slot c
-                assert am.entry_time(ck, g, p) == pytest.approx(ck.grp_f[c, g, GF_FREE])
+                assert am.entry_time(ck, g, p) == pytest.approx(slot_decision_time(ck, c, g))
                 assert abs(am.index_at(ck, g, am.entry_time(ck, g, p) + 1e-9, int(ql[g])) - p) <= 1
 
 

@@ -6,7 +6,7 @@ other group has to go where that group is working at about the same time. A rand
 position in the other queue is almost always far off in time (at 100 fruits), and a near
 neighbour in space may be picked at another time. These moves use the current plan's run
 snapshots (:class:`harvestplan.sim.checkpoints.PlanCheckpoints`: per slot, each group's
-consumed entries ``ptr`` and its next decision time ``GF_FREE``) as a timeline, and move or
+consumed entries ``ptr`` and its next decision time, :func:`harvestplan.sim.checkpoints.slot_decision_time`) as a timeline, and move or
 swap a pick to the position of another group's queue at the same estimated time:
 
 * **aligned transfer**: a pick moves to another group that reaches its fruit, at the position
@@ -22,17 +22,16 @@ from __future__ import annotations
 import numpy as np
 
 from harvestplan.planners.queue_ops import _arm_in_group, _entry, _insert, _remove
-from harvestplan.sim.checkpoints import PlanCheckpoints
-from harvestplan.sim.state import GF_FREE
+from harvestplan.sim.checkpoints import PlanCheckpoints, slot_decision_time
 from harvestplan.util.jit import krandom, njit
 
 
 @njit(cache=True)
 def entry_time(ck: PlanCheckpoints, g: int, i: int) -> float:
     """Estimated decision time of entry ``i`` of group ``g``'s queue (interpolated between snapshots)."""
-    t_lo, p_lo = ck.grp_f[0, g, GF_FREE], ck.ptr[0, g]
+    t_lo, p_lo = slot_decision_time(ck, 0, g), ck.ptr[0, g]
     for c in range(1, ck.meta[1]):
-        p, t = ck.ptr[c, g], ck.grp_f[c, g, GF_FREE]
+        p, t = ck.ptr[c, g], slot_decision_time(ck, c, g)
         if p > i:
             return t_lo + (t - t_lo) * (i - p_lo) / (p - p_lo) if p > p_lo else t_lo
         t_lo, p_lo = t, p
@@ -42,9 +41,9 @@ def entry_time(ck: PlanCheckpoints, g: int, i: int) -> float:
 @njit(cache=True)
 def index_at(ck: PlanCheckpoints, h: int, t: float, length: int) -> int:
     """Estimated queue index group ``h`` reaches at time ``t`` (random in the tail after the last snapshot)."""
-    p_lo, t_lo = ck.ptr[0, h], ck.grp_f[0, h, GF_FREE]
+    p_lo, t_lo = ck.ptr[0, h], slot_decision_time(ck, 0, h)
     for c in range(1, ck.meta[1]):
-        p, tt = ck.ptr[c, h], ck.grp_f[c, h, GF_FREE]
+        p, tt = ck.ptr[c, h], slot_decision_time(ck, c, h)
         if tt > t:
             return min(length, p_lo + int((p - p_lo) * (t - t_lo) / (tt - t_lo) + 0.5))
         p_lo, t_lo = p, tt

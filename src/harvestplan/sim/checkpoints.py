@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from harvestplan.sim.state import KernelState
+from harvestplan.sim.state import GF_FREE, KernelState
 from harvestplan.util.jit import njit
 
 UNCHANGED = 1 << 40  # first[h] of a group whose queue did not change
@@ -96,6 +96,12 @@ def save(ck: PlanCheckpoints, step: int, arm_f: np.ndarray, grp_f: np.ndarray, g
     ck.ptr[c] = ptr
     ck.ran_out[c] = ran_out
     ck.meta[1] = c + 1
+
+
+@njit(cache=True, inline="always")
+def slot_decision_time(ck: PlanCheckpoints, c: int, g: int) -> float:
+    """Group ``g``'s next decision time in slot ``c`` (it then takes entry ``ck.ptr[c, g]``)."""
+    return ck.grp_f[c, g, GF_FREE]
 
 
 @njit(cache=True)
