@@ -129,3 +129,43 @@ def test_signals_only_raise_a_flag_during_expert_iteration():
         for sig, handler in prev.items():
             signal.signal(sig, handler)
     assert flag == [signal.SIGTERM] and signal.getsignal(signal.SIGTERM) == prev[signal.SIGTERM]
+
+
+def test_completion_matrix_columns_and_the_seeded_mean():
+    """completion_matrix's columns are the student's and greedy's values then seeded samples; 'mean' averages them."""
+    from harvestplan.learning.expert import completion_matrix, completion_values
+    from harvestplan.learning.policy_files import load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner
+    from harvestplan.robot.io import paper_robot
+    from harvestplan.scene.generators import make_scene
+    from harvestplan.sim.simulator import Simulator
+
+    policy, meta = load_policy(None)
+    robot = paper_robot()
+    scene = make_scene(robot, 15, np.random.default_rng(3), "clumps")
+    runner = PolicyRunner(policy, meta, robot, max_tokens=50)
+    sim, pub = Simulator(robot, scene, record_trace=False), scene.public()
+    lg = runner.logits([sim], scene.observed_m)[0]
+    cands = [divmod(int(a), runner.M) for a in np.argsort(-lg, kind="stable")[:3]]
+    before = sim.available_mask().copy()
+    mat = completion_matrix(runner, sim, pub, cands, 3, 1.0, np.random.default_rng(9))
+    assert mat.shape == (3, 5) and np.all(np.isfinite(mat))
+    np.testing.assert_array_equal(mat[:, 0], completion_values(runner, sim, pub, cands, "student"))
+    np.testing.assert_array_equal(mat[:, 1], completion_values(runner, sim, pub, cands, "greedy"))
+    np.testing.assert_array_equal(mat.mean(axis=1), completion_values(runner, sim, pub, cands, "mean", 3, 1.0,
+                                                                      np.random.default_rng(9)))
+    cold = completion_matrix(runner, sim, pub, cands, 2, 1e-6, np.random.default_rng(1))
+    np.testing.assert_array_equal(cold[:, 2], cold[:, 0])  # a cold sample is the greedy decoding
+    np.testing.assert_array_equal(sim.available_mask(), before)  # the state itself is untouched
+
+
+def test_mean_completion_settings_are_checked():
+    """expert.completion 'mean' is accepted; a negative sample count or temperature is a one-line ConfigError."""
+    from harvestplan.errors import ConfigError
+    from harvestplan.learning.expert_config import ExpertConfig
+
+    assert ExpertConfig(completion="mean", samples=4, sample_temp=0.5).samples == 4
+    with pytest.raises(ConfigError, match="expert.samples"):
+        ExpertConfig(samples=-1)
+    with pytest.raises(ConfigError, match="expert.sample_temp"):
+        ExpertConfig(sample_temp=0.0)

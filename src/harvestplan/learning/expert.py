@@ -9,8 +9,8 @@ Each round (``[expert]``, :class:`harvestplan.learning.expert_config.ExpertConfi
 2. **Rollouts label.** On about ``label_states`` of those states per episode, each candidate
    decision (the student's ``top_k`` and greedy's choice, among the fruits the network sees)
    is committed on a copy of the simulator and completed by the student itself (greedy
-   decoding; ``completion``: or by the greedy rule, or the shorter of the two); its value is the
-   makespan (a one-step lookahead, the pilot method: with student completions, one step of
+   decoding; ``completion``: or by the greedy rule, the shorter of the two, or the mean of both
+   and ``samples`` sampled student completions); its value is the makespan (a one-step lookahead, the pilot method: with student completions, one step of
    policy improvement). The label is the best candidate; the student's own choice keeps the
    label unless another candidate is shorter by ``tie_s``.
    The teacher is the student plus search, so the student can pass it.
@@ -41,6 +41,7 @@ import numpy as np
 import torch as th
 
 from harvestplan import seeds
+from harvestplan.errors import ConfigError
 from harvestplan.learning.expert_config import ExpertConfig
 from harvestplan.learning.expert_fit import fit
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
@@ -102,28 +103,76 @@ def student_view(runner: PolicyRunner, sim: Simulator, observed_m: np.ndarray) -
 
 
 def completion_values(runner: PolicyRunner, sim: Simulator, public: Scene, cands: list[tuple[int, int]],
-                      completion: str = "both") -> np.ndarray:
+                      completion: str = "both", samples: int = 0, sample_temp: float = 1.0,
+                      rng: np.random.Generator | None = None) -> np.ndarray:
     """Makespan after each candidate decision, ``[len(cands)]``, completed as ``completion`` says.
 
     ``student``: the student's greedy decoding to the end; ``greedy``: the greedy rule's plan from
-    that state; ``both``: the shorter of the two. Both are timed by the one simulator.
+    that state; ``both``: the shorter of the two; ``mean``: the mean of the student's greedy
+    decoding, the greedy rule and ``samples`` student completions sampled at ``sample_temp``
+    (``rng`` draws them). All are timed by the one simulator.
     """
+    if completion == "mean":
+        return completion_matrix(runner, sim, public, cands, samples, sample_temp, rng).mean(axis=1)
+    sims = _after(sim, cands)
+    if completion == "greedy":
+        return _greedy_values(sims, public)
+    greedy_v = _greedy_values(sims, public) if completion == "both" else None
+    student_v = _student_values(runner, sims, public)
+    return student_v if greedy_v is None else np.minimum(greedy_v, student_v)
+
+
+def completion_matrix(runner: PolicyRunner, sim: Simulator, public: Scene, cands: list[tuple[int, int]],
+                      samples: int, sample_temp: float, rng: np.random.Generator | None) -> np.ndarray:
+    """Every completion's makespan, ``[len(cands), 2 + samples]``.
+
+    Columns: the student's greedy decoding, the greedy rule's plan, then ``samples`` student
+    completions sampled at ``sample_temp`` (softmax of logits / temperature, drawn by ``rng``),
+    all of one candidate's completions and every candidate's rolled out as one batch.
+    """
+    n = len(cands)
+    if samples and rng is None:
+        raise ConfigError("completion_matrix: sampled completions need a seeded rng; pass rng=")
+    after = _after(sim, cands)
+    rolled = after + [s.copy(record_trace=False) for s in after for _ in range(samples)]
+    sample = np.zeros(len(rolled), dtype=bool)
+    sample[n:] = True
+    greedy = _greedy_values(after, public)  # before the student's rollouts advance ``after``
+    student = _student_values(runner, rolled, public, sample, sample_temp, rng)
+    cols = [student[:n], greedy]
+    return np.column_stack(cols + ([student[n:].reshape(n, samples)] if samples else []))
+
+
+def _after(sim: Simulator, cands: list[tuple[int, int]]) -> list[Simulator]:
     sims = []
     for f, a in cands:
         s = sim.copy(record_trace=False)
         s.decide(f, a)
         sims.append(s)
-    if completion == "greedy":
-        return _greedy_values(sims, public)
+    return sims
+
+
+def _student_values(runner: PolicyRunner, sims: list[Simulator], public: Scene, sample: np.ndarray | None = None,
+                    temp: float = 1.0, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Makespans of the sims completed by the student (argmax, or sampled at ``temp`` where ``sample``)."""
+    sample = np.zeros(len(sims), dtype=bool) if sample is None else sample
     live = [i for i, s in enumerate(sims) if not s.done]
-    no_sample = np.zeros(len(sims), dtype=bool)
-    greedy_v = _greedy_values(sims, public) if completion == "both" else None
     while live:
-        for i, (f, a) in zip(live, runner.choose([sims[i] for i in live], public.observed_m, no_sample[live], None)):
-            sims[i].decide(f, a)
+        if sample[live].any():
+            lg = runner.logits([sims[i] for i in live], public.observed_m)
+            for i, row in zip(live, lg):
+                sims[i].decide(*divmod(_draw(row, temp, rng) if sample[i] else int(np.argmax(row)), runner.M))
+        else:
+            for i, (f, a) in zip(live, runner.choose([sims[i] for i in live], public.observed_m, sample[live], None)):
+                sims[i].decide(f, a)
         live = [i for i in live if not sims[i].done]
-    student_v = np.array([s.makespan_s + 1e3 * s.result().remaining for s in sims])
-    return student_v if greedy_v is None else np.minimum(greedy_v, student_v)
+    return np.array([s.makespan_s + 1e3 * s.result().remaining for s in sims])
+
+
+def _draw(logits: np.ndarray, temp: float, rng: np.random.Generator) -> int:
+    p = np.exp((logits - logits.max()) / temp)
+    c = np.cumsum(p)
+    return int(min(np.searchsorted(c, rng.random() * c[-1], side="right"), len(c) - 1))
 
 
 def _greedy_values(sims: list[Simulator], public: Scene) -> np.ndarray:
@@ -137,6 +186,7 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
     public = scene.public()
     greedy, M = GreedyPlanner(), runner.M
     p_label = min(1.0, ecfg.label_states / max(scene.num_fruits, 1))
+    sample_rng = np.random.default_rng(int(rng.integers(2**63))) if ecfg.completion == "mean" else None
     obs, masks, labels, cands, vals_out, changed, gain_s = [], [], [], [], [], 0, 0.0
     while not sim.done:
         lg = runner.logits([sim], public.observed_m)[0]
@@ -147,7 +197,8 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
             g_act = int(gf) * M + int(ga)
             if np.isfinite(lg[g_act]) and g_act not in order:
                 order.append(g_act)
-            vals = completion_values(runner, sim, public, [divmod(a, M) for a in order], ecfg.completion)
+            vals = completion_values(runner, sim, public, [divmod(a, M) for a in order], ecfg.completion,
+                                     ecfg.samples, ecfg.sample_temp, sample_rng)
             best = int(np.argmin(vals))
             label = order[best] if vals[best] < vals[0] - ecfg.tie_s else top
             o, m, rows = student_view(runner, sim, public.observed_m)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from harvestplan.errors import ConfigError
 
-COMPLETIONS = ("student", "greedy", "both")
+COMPLETIONS = ("student", "greedy", "both", "mean")
 TARGETS = ("label", "soft")
 
 
@@ -32,7 +32,10 @@ class ExpertConfig:
         tie_s: A candidate must beat the student's own choice by more than this to become the label.
         completion: How a candidate is completed: ``student`` (the student's greedy decoding: the
             label is then a policy-improvement step of the student itself), ``greedy`` (the greedy
-            rule), or ``both`` (the shorter of the two).
+            rule), ``both`` (the shorter of the two) or ``mean`` (the mean of the student's greedy
+            decoding, the greedy rule and ``samples`` sampled student completions: a less noisy value).
+        samples, sample_temp: With ``completion = "mean"``, the sampled student completions per
+            candidate and their temperature (softmax of logits / ``sample_temp``); seeded by the round.
         epochs, learning_rate, batch_size: The refit after each round (cross-entropy on the labels).
         target: What the refit fits (:mod:`harvestplan.learning.expert_fit`): ``label`` (the best
             candidate, the student's own choice kept within ``tie_s``) or ``soft`` (a distribution
@@ -60,6 +63,8 @@ class ExpertConfig:
     label_states: int = 40
     tie_s: float = 0.01
     completion: str = "student"
+    samples: int = 0
+    sample_temp: float = 1.0
     epochs: int = 3
     learning_rate: float = 1e-4
     batch_size: int = 256
@@ -82,6 +87,10 @@ class ExpertConfig:
                               f"{self.max_fruits}")
         if self.completion not in COMPLETIONS:
             raise ConfigError(f"expert.completion {self.completion!r} unknown; choose one of {list(COMPLETIONS)}")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 0:
+            raise ConfigError(f"expert.samples must be a whole number >= 0, got {self.samples!r}")
+        if not (math.isfinite(self.sample_temp) and self.sample_temp > 0):
+            raise ConfigError(f"expert.sample_temp must be > 0, got {self.sample_temp!r}")
         if self.target not in TARGETS:
             raise ConfigError(f"expert.target {self.target!r} unknown; choose one of {list(TARGETS)}")
         if not (math.isfinite(self.soft_temp_s) and self.soft_temp_s > 0 and math.isfinite(self.weight_scale_s)
