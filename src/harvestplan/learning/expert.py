@@ -186,7 +186,8 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
     public = scene.public()
     greedy, M = GreedyPlanner(), runner.M
     p_label = min(1.0, ecfg.label_states / max(scene.num_fruits, 1))
-    sample_rng = np.random.default_rng(int(rng.integers(2**63))) if ecfg.completion == "mean" else None
+    # spawned, not drawn: the episode's own stream (its states) is the same under every completion
+    sample_rng = rng.spawn(1)[0] if ecfg.completion == "mean" else None
     obs, masks, labels, cands, vals_out, changed, gain_s = [], [], [], [], [], 0, 0.0
     while not sim.done:
         lg = runner.logits([sim], public.observed_m)[0]
