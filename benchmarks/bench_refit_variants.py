@@ -1,6 +1,6 @@
 """Refit variants of expert iteration scored on held-out labelled states (issue 11, session 7).
 
-    python benchmarks/bench_refit_variants.py RUN '{"label-kl1": {"epochs": 10, "kl_coef": 1.0}, ...}'
+    python benchmarks/bench_refit_variants.py RUN '{"label-kl1": {"epochs": 10, "kl_coef": 1.0}, ...}' [SCORE_RUN]
 
 ``RUN`` is an expert-iteration run folder (its ``expert/r*/part*.npz`` chunks, saved with their
 candidates and rollout makespans, and ``checkpoints/expert_r00``, the weights the labels were
@@ -8,7 +8,9 @@ recorded with). Each variant (``[expert]`` settings, plus ``relabel_tie``: relab
 tie in seconds first) refits those starting weights on 75 % of the states and is scored on the
 other 25 % (``holdout_share``, seeded) at its epoch of lowest held-out loss: accuracy (argmax =
 the shortest candidate) and regret (seconds of rollout makespan of the argmax's candidate over the
-shortest; its standard error over the held-out states in brackets). Deterministic; CPU time printed.
+shortest; its standard error over the held-out states in brackets). ``SCORE_RUN``: score (and
+fit soft targets) with that run's makespans instead, a run recorded on the same states and
+candidates (for example by another ``completion``); refused otherwise. Deterministic; CPU time printed.
 """
 
 from __future__ import annotations
@@ -47,6 +49,11 @@ def main() -> None:
     th.set_num_threads(1)
     run, variants = Path(sys.argv[1]), json.loads(sys.argv[2])
     data = load_chunks(sorted((run / "expert").glob("r*/part*.npz")))
+    if len(sys.argv) > 3:
+        other = load_chunks(sorted((Path(sys.argv[3]) / "expert").glob("r*/part*.npz")))
+        if not (np.array_equal(other["obs"], data["obs"]) and np.array_equal(other["cands"], data["cands"])):
+            sys.exit(f"error: {sys.argv[3]} was not recorded on the states and candidates of {run}")
+        data = {**data, "vals": other["vals"]}
     pf = load_policy_file(run / "checkpoints" / "expert_r00")
     print(f"{len(data['labels'])} labelled states, {HOLDOUT:.0%} held out", flush=True)
     for name, kw in {"start": {"epochs": 1, "learning_rate": 1e-12}, **variants}.items():
