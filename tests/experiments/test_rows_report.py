@@ -25,7 +25,7 @@ def _records() -> list[dict]:
             "profile": {"start_s": [0.0, 10.0, 20.0], "speeds_mps": [0.2375, 1e-5, 0.2375]}}
     new = _rec("continuous", 0.26, 0.95, PROFILE_CHOOSER, rule=rule,
                candidates=[{"speed_mps": 0.005, "fruit_per_s": 0.26, "share_of_reachable": 0.95},
-                           {"speed_mps": 0.004, "fruit_per_s": 0.255, "share_of_reachable": 0.93, "family": "release", "scale": 1.0,
+                           {"speed_mps": 0.004, "fruit_per_s": 0.255, "share_of_reachable": 0.93, "family": "clocked", "scale": 1.0,
                             "crawl_fraction": 0.0}])
     old = _rec("continuous", 0.27, 0.90, PROFILE_CHOOSER - 1, rule={"speed_mps": 0.006},
                candidates=[{"speed_mps": 0.004, "fruit_per_s": 0.24, "share_of_reachable": 0.95}])
@@ -34,7 +34,7 @@ def _records() -> list[dict]:
 
 
 def test_pairs_table_reads_the_planned_run_and_the_previous_chooser():
-    """Each pair shows the planned profile's run over stop-and-go, the previous chooser's match and release at scale 1."""
+    """Each pair shows the planned profile's run over stop-and-go, the previous chooser's match and clocked at scale 1."""
     text = pairs_markdown(_records())
     line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
     assert "dwell, creep 0 step, scale 1.020" in line and line.endswith("| 1.040 | 1.040 | **0.960** | 93.0 %, 1.020 |")
@@ -49,7 +49,7 @@ def test_pairs_not_rerun_fall_back_to_the_previous_chooser_marked():
     recs[2]["metrics"]["total_time_s"] = 30.0
     text = pairs_markdown([recs[0], recs[2]])
     line = [x for x in text.splitlines() if x.startswith("| 2x2")][0]
-    assert "pace, scale 1.200 (chooser 2: not rerun)" in line and "(0 with chooser" in text
+    assert f"pace, scale 1.200 (chooser {PROFILE_CHOOSER - 1}: not rerun)" in line and "(0 with chooser" in text
 
 
 def test_table_is_written_between_the_markers(tmp_path):
@@ -78,6 +78,6 @@ def test_main_table_lists_every_stop_and_go_job_with_its_continuous_runs():
     assert line.startswith("| 2x2 | 4 | 30 | 0 | 0.250 | 94.0 % (94.0 %) | 50 % | 0.260 | 95.0 % (95.0 %) | 50 % | 5.00 |")
     assert line.endswith("| 0.270, 90.0 % | - |")
     (line,) = [x for x in main_markdown(recs[:1] + recs[2:]).splitlines() if x.startswith("| 2x2")]
-    assert "| 0.270 (chooser 2) | 90.0 % (90.0 %) |" in line  # not rerun yet: the previous chooser's run, marked
+    assert f"| 0.270 (chooser {PROFILE_CHOOSER - 1}) | 90.0 % (90.0 %) |" in line  # not rerun yet: the previous chooser's run, marked
     (line,) = [x for x in main_markdown(recs[:1]).splitlines() if x.startswith("| 2x2")]
     assert "not run" in line

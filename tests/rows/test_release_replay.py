@@ -32,7 +32,7 @@ def test_stops_record_their_picks_and_last_grasp(paper, row, sg):
     for s in sg.stops:
         assert all(0 <= a < paper.num_arms for _, a in s.picks)
         assert (s.grasp_end_s < 0) == (not s.picks) and s.grasp_end_s <= s.dwell_s
-    assert "picks" not in sg.to_dict()["stops"][0]
+    assert not {"picks", "pick_decided_s", "pick_grasp_end_s"} & set(sg.to_dict()["stops"][0])
 
 
 def test_release_profile_leaves_each_stop_at_its_last_grasp(sg):
@@ -53,7 +53,7 @@ def test_replay_follows_the_window_plans_in_order(paper, row, sg):
     assert np.array_equal(np.sort(res.picked_x_m), np.sort(sg.picked_x_m))
     queues = replay_queues(paper, sg.stops, prof, -0.6)
     assert sum(len(q) for q in queues) == sg.attempts
-    assert all(int(paper.arm_group[a]) == g for g, q in enumerate(queues) for _, a, _ in q)
+    assert all(int(paper.arm_group[a]) == g for g, q in enumerate(queues) for _, a, *_ in q)
 
 
 def test_replay_needs_a_profile(paper, row, sg):

@@ -59,8 +59,8 @@ def test_choose_profile_meets_stop_and_gos_share_on_the_model(paper, row):
     need = max(0.8, pt.floor_share)
     ok = [c for c in pt.candidates if c.share_of_reachable >= need]
     assert ok and pt.result.fruit_per_s == max(c.fruit_per_s for c in ok)
-    assert pt.result.share_of_reachable >= need and {c.family for c in pt.candidates} == {"pace", "dwell", "release"}
-    assert (pt.replay is not None) == (pt.family == "release")
+    assert pt.result.share_of_reachable >= need and {c.family for c in pt.candidates} == {"pace", "dwell", "release", "clocked"}
+    assert (pt.replay is not None) == (pt.family in ("release", "clocked")) and pt.replay_clock == (pt.family == "clocked")
     for fam in {(c.family, c.crawl_fraction) for c in pt.candidates}:
         scales = [c.scale for c in pt.candidates if (c.family, c.crawl_fraction) == fam]
         assert scales == sorted(scales)

@@ -32,8 +32,8 @@ from harvestplan.util.files import atomic_write_text
 
 MODES = ("stop-and-go", "continuous")
 SPEED_PLANS = ("constant", "profile")  # continuous: one speed, or a speed that varies along the row
-PROFILE_CHOOSER = 3  # the speed-profile chooser of profile jobs: 1 session 4 (pace only), 2 session 5 (pace and dwell),
-# 3 rows/profiles.py (pace, dwell and release)
+PROFILE_CHOOSER = 4  # the speed-profile chooser of profile jobs: 1 session 4 (pace only), 2 session 5 (pace and dwell),
+# 3 session 6 (pace, dwell and release), 4 rows/profiles.py (pace, dwell, release and clocked)
 ROW_SEED_SALT = 16  # the row layouts' seed stream (issue 16)
 SLOW_MPS = 1e-3  # a profile's "creep": below 1 mm/s (the record's slow_time_share)
 
@@ -138,14 +138,23 @@ def _run_profile(job: RowJob, robot: Robot, row: Any, planner: Any) -> tuple[Any
     When the planner's model is the row itself, the chosen candidate's run is the row's run
     (the same simulator inputs, so the same result) and is not repeated.
     """
-    from harvestplan.rows.continuous import run_continuous
     from harvestplan.rows.profiles import choose_profile
 
     public = row.public()
     pt = choose_profile(robot, public, planner, target_share=job.target_share, seed=job.planner_seed)
+    return profile_outcome(robot, row, planner, pt, job.planner_seed)
+
+
+def profile_outcome(robot: Robot, row: Any, planner: Any, pt: Any, seed: int) -> tuple[Any, dict[str, Any], list[dict[str, Any]]]:
+    """The row's run with the chosen profile of ``pt`` (a :class:`~harvestplan.rows.profiles.ProfileTuning`),
+    its rule and every candidate, as a sweep record holds them (see :func:`_run_profile`)."""
+    from harvestplan.rows.continuous import run_continuous
+
+    public = row.public()
     same = bool(public.scene == row.scene) and public.length_m == row.length_m
-    result = pt.result if same else run_continuous(robot, row, planner, pt.profile, seed=job.planner_seed, lead_m=pt.lead_m,
-                                                   replay=pt.replay)
+    result = pt.result if same else run_continuous(robot, row, planner, pt.profile, seed=seed, lead_m=pt.lead_m,
+                                                   replay=pt.replay, replay_clock=pt.replay_clock,
+                                                   replay_defer=pt.replay_defer)
     prof = pt.profile
     t, v = np.asarray(prof.start_s), np.asarray(prof.speeds_mps)
     dur = np.diff(np.append(t, max(result.total_time_s, t[-1])))

@@ -26,13 +26,15 @@ from harvestplan.util.files import atomic_write_text
 
 BEGIN, END = "<!-- pairs:begin -->", "<!-- pairs:end -->"
 MAIN_BEGIN, MAIN_END = "<!-- main:begin -->", "<!-- main:end -->"
-PREVIOUS_CHOOSER = PROFILE_CHOOSER - 1  # the column beside today's chooser (session 5's chooser 2)
+PREVIOUS_CHOOSER = PROFILE_CHOOSER - 1  # the column beside today's chooser (session 6's chooser 3)
+PREVIOUS = f"chooser {PREVIOUS_CHOOSER} (session {PREVIOUS_CHOOSER + 3})"  # chooser k came with session k + 3
+AT_1 = "clocked"  # the family whose first candidate the last column shows (rows/clocked_replay.py)
 MAIN_HEADER = ("| design | arms | fruit/m | layout | stop-and-go fruit/s | picked (of reachable) | arm util. "
                "| continuous, planned profile: fruit/s | picked (of reachable) | arm util. | mean speed mm/s "
-               "| chooser 2 (session 5): fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
+               f"| {PREVIOUS}: fruit/s, of reachable | one speed (session 3): fruit/s, of reachable |")
 HEADER = ("| design | fruit/m | layout | stop-and-go fruit/s | share | rule | planned profile | mean mm/s (range) "
           "| at top speed: travel, time | fruit/s | share | planned / stop-and-go | best at that share / stop-and-go "
-          "| chooser 2 (session 5) at that share | release at scale 1: share, over stop-and-go |")
+          f"| {PREVIOUS} at that share | {AT_1} at scale 1: share, over stop-and-go |")
 
 
 def _pair_key(row: dict[str, Any]) -> tuple[str, float, int]:
@@ -96,12 +98,13 @@ def _line(r: dict[str, Any]) -> str:
             f"{100 * r['sg_share_of_reachable']:.1f} % | {sgr} | {prof} | {1000 * rule['speed_mps']:.2f} "
             f"({1000 * rule['profile_min_mps']:.3g}-{1000 * rule['profile_max_mps']:.3g}) | {_dash(tw)} | "
             f"{m['fruit_per_s']:.3f} | {100 * m['share_of_reachable']:.1f} % | {_fmt(planned, 'share below')} | "
-            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} | {_release_at_1(r)} |")
+            f"{_fmt(_ratio(r), 'none reaches it')} | {olds} | {_first_of(r)} |")
 
 
-def _release_at_1(r: dict[str, Any]) -> str:
-    """The release profile at scale 1 (stop-and-go's window plans, leaving each stop at its last grasp): share, fruit/s ratio."""
-    at1 = [c for c in r["twin"].get("candidates", []) if c.get("family") == "release" and abs(c.get("scale", 0.0) - 1.0) < 1e-9]
+def _first_of(r: dict[str, Any], family: str = AT_1) -> str:
+    """The first candidate (scale 1) of ``family``: for the clocked family stop-and-go's plan replayed on its clock,
+    leaving each stop at its last grasp, before any round of holding stops longer: share, fruit/s ratio."""
+    at1 = [c for c in r["twin"].get("candidates", []) if c.get("family") == family and abs(c.get("scale", 0.0) - 1.0) < 1e-9]
     if not at1:
         return "-"
     c = at1[0]

@@ -65,11 +65,15 @@ def moving_scene(robot: Robot, row: Row, speed_mps: float | SpeedProfile, lead_m
 
 
 def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | SpeedProfile, *, seed: int = 0,
-                   lead_m: float = 0.0, replay: Sequence[StopRecord] | None = None) -> RowResult:
+                   lead_m: float = 0.0, replay: Sequence[StopRecord] | None = None, replay_clock: bool = False,
+                   replay_defer: Sequence[tuple[float, tuple[int, ...]]] | None = None) -> RowResult:
     """Drive ``row`` at ``speed_mps`` (one speed or a profile) with ``planner`` deciding online (see the module docstring).
 
     With ``replay`` (a stop-and-go run's stops, by ``planner``), the arms follow those stops'
-    window plans instead of deciding online (rows/replay.py; ``speed_mps`` a profile).
+    window plans instead of deciding online (rows/replay.py; ``speed_mps`` a profile); with
+    ``replay_clock`` no pick is decided before its window plan decided it, counted from the
+    stop's arrival, and ``replay_defer`` are its deferred picks per stop
+    (:func:`harvestplan.rows.replay.replay_queues`).
     """
     if replay is None and not isinstance(planner, OnlinePlanner):
         raise HarvestPlanError(f"planner {planner.name!r} plans offline; continuous motion needs an online planner "
@@ -91,7 +95,7 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | 
 
         if not isinstance(speed_mps, SpeedProfile):
             raise HarvestPlanError("replaying stop-and-go's window plans needs a speed profile (rows/replay.py)")
-        drive_replay(sim, replay_queues(robot, replay, speed_mps, p0))
+        drive_replay(sim, replay_queues(robot, replay, speed_mps, p0, clock=replay_clock, defer=replay_defer))
         res = sim.result()
     status = sim.status
     picked = is_picked(status, robot.num_arms)

@@ -23,6 +23,11 @@ candidate is one run of the planner's model of the row in the one simulator
   and the arms follow stop-and-go's window plans in the one simulator instead of deciding online;
   retraction and placement overlap the drive on. Where a run loses fruit of a stop's plan, that
   stop is held a few seconds longer in the next round (:func:`_release_rounds`).
+* **clocked** (session 7, rows/clocked_replay.py): the release profile on stop-and-go's own clock: no
+  pick is decided before stop-and-go decided it, counted from the stop's arrival, so every
+  window runs as it ran standing still, and the hold creeps into or past each stop so that no
+  planned fruit sits on its arm's reach limit. It starts as stop-and-go does, with the window over
+  the row's first window (``lead_m``: the window's length less the creep).
 
 The **share floor** is the share of reachable fruit stop-and-go's plan reaches on the model;
 the chosen profile is the fastest candidate whose share reaches ``max(target, floor)`` (the
@@ -40,6 +45,7 @@ import numpy as np
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.base import Planner
 from harvestplan.robot.description import Robot
+from harvestplan.rows.clocked_replay import clocked_lead_m, clocked_rounds, hold_switch_s
 from harvestplan.rows.replay import CRAWL_M, EXTEND_ROUNDS, EXTEND_S, creep_after, lost_per_stop, release_profile
 from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.rows.tuning import LEAD_FRACTION, SPEED_STEP, SpeedCandidate, _best, _speed_setup, _walk, choose_rule
@@ -51,7 +57,7 @@ PACE_STEP_FRACTION = 0.25  # a pace profile changes speed every quarter window o
 DWELL_STEP = 1.02  # dwell profiles: neighbouring scales differ by 2 %
 CRAWL_FRACTIONS = (0.0, 0.5)  # dwell profiles: creep over none (1 mm) or half of each stop's step
 CRAWL_MIN_M = 1e-3
-FAMILIES = ("pace", "dwell", "release")
+FAMILIES = ("pace", "dwell", "release", "clocked")
 REFINE = 2  # halvings of the bracket around the needed share, per family
 
 
@@ -71,8 +77,10 @@ class ProfileTuning:
         crawl_fraction: A dwell profile's creep (-1 for a pace profile, 0 for release).
         result: The chosen candidate's run on the model (the run of the row itself when the
             model is the row).
-        replay: A release profile's stops, whose window plans the arms follow
+        replay: A release or clocked profile's stops, whose window plans the arms follow
             (``run_continuous(..., replay=...)``); None for the other families.
+        replay_clock: Whether the replay keeps the plans' clock (the clocked family).
+        replay_defer: The clocked replay's deferred picks per stop (rows/clocked_replay.py::hold_switch_s).
     """
 
     profile: SpeedProfile
@@ -86,6 +94,8 @@ class ProfileTuning:
     crawl_fraction: float
     result: RowResult
     replay: tuple[StopRecord, ...] | None = None
+    replay_clock: bool = False
+    replay_defer: tuple[tuple[float, tuple[int, ...]], ...] | None = None
 
 
 def work_profile(robot: Robot, row: Row, planner: Planner, seed: int = 0,
@@ -211,7 +221,8 @@ def _pace_start(uncapped: RowResult, tried: Sequence[SpeedCandidate], need: floa
 
 def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: float = 0.9, seed: int = 0,
                    lead_fraction: float = LEAD_FRACTION, match_stop_and_go: bool = True,
-                   families: Sequence[str] = FAMILIES, crawl_fractions: Sequence[float] = CRAWL_FRACTIONS) -> ProfileTuning:
+                   families: Sequence[str] = FAMILIES, crawl_fractions: Sequence[float] = CRAWL_FRACTIONS,
+                   prior: Sequence[SpeedCandidate] = ()) -> ProfileTuning:
     """Pick a continuous speed that varies along ``row`` (see the module docstring).
 
     Args:
@@ -226,6 +237,10 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
             ``pace`` one uncapped stop-and-go pass of the model (shared with the floor when
             stop-and-go's rule is uncapped).
         crawl_fractions: Creeps tried for the dwell family.
+        prior: Candidates of other families already run on this model with these arguments (an
+            earlier chooser's, read from a sweep's cache); they compete like the ones run here. When
+            one of them is chosen, the tuning's ``profile`` and ``result`` are None (the caller has
+            that run).
     """
     from harvestplan.rows.continuous import run_continuous
 
@@ -237,7 +252,7 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
     travel_m = seg.length_m + (x_hi - x_lo) + x_hi - lead_m  # until the window has left the row
     sg_rule = choose_rule(robot, seg, planner, target_share=target_share, seed=seed).rule
     sg = (run_stop_and_go(robot, seg, planner, sg_rule, seed=seed)
-          if match_stop_and_go or "dwell" in families or "release" in families else None)
+          if match_stop_and_go or any(f in families for f in ("dwell", "release", "clocked")) else None)
     floor = sg.share_of_reachable if match_stop_and_go and sg is not None else 0.0
     need = max(target_share, floor)
     store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]] = {}
@@ -264,7 +279,35 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
         cands += _release_rounds(robot, seg, sg, min(need, sg.share_of_reachable), store,
                                  lambda prof: run_continuous(robot, seg, planner, prof, seed=seed, lead_m=lead_m,
                                                              replay=sg.stops), p0, travel_m, cap)
-    best = _best(cands, need)
+    if "clocked" in families:
+        assert sg is not None
+        for c, prof, r in _clocked_family(robot, seg, planner, sg, need, seed, cap):
+            store[(c.family, c.crawl_fraction, c.scale)] = (prof, r)
+            cands.append(c)
+    best = _best([*prior, *cands], need)
+    if (best.family, best.crawl_fraction, best.scale) not in store or best not in cands:
+        return ProfileTuning(None, best.scale, lead_m, target_share, floor, seg.length_m, (*prior, *cands),  # type: ignore[arg-type]
+                             best.family, best.crawl_fraction, None)  # type: ignore[arg-type]
     prof, res = store[(best.family, best.crawl_fraction, best.scale)]
-    return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, tuple(cands), best.family,
-                         best.crawl_fraction, res, sg.stops if best.family == "release" and sg is not None else None)
+    if best.family == "clocked":
+        assert sg is not None
+        return ProfileTuning(prof, best.scale, clocked_lead_m(robot), target_share, floor, seg.length_m, (*prior, *cands),
+                             best.family, best.crawl_fraction, res, sg.stops, True,
+                             tuple(hold_switch_s(robot, sg.stops, seg.scene.positions_m)[1]))
+    replay = sg.stops if best.family == "release" and sg is not None else None
+    return ProfileTuning(prof, best.scale, lead_m, target_share, floor, seg.length_m, (*prior, *cands), best.family,
+                         best.crawl_fraction, res, replay)
+
+
+def _clocked_family(robot: Robot, seg: Row, planner: Planner, sg: RowResult, need: float, seed: int,
+                    cap: float) -> list[tuple[SpeedCandidate, SpeedProfile, RowResult]]:
+    """The clocked family (rows/clocked_replay.py): stop-and-go's plan ``sg`` replayed on its clock, with its rounds."""
+    from harvestplan.rows.continuous import run_continuous
+
+    lead = clocked_lead_m(robot)
+    x_lo, x_hi = window_m(robot)
+    p0, travel_m = -x_hi + lead, seg.length_m + (x_hi - x_lo) + x_hi - lead
+    return clocked_rounds(robot, sg.stops, seg.scene.positions_m, min(need, sg.share_of_reachable),
+                          lambda pr, defer: run_continuous(robot, seg, planner, pr, seed=seed, lead_m=lead, replay=sg.stops,
+                                                           replay_clock=True, replay_defer=defer),
+                          p0, travel_m, cap)

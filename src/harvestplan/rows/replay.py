@@ -33,6 +33,7 @@ EPS_S = 1e-9
 
 
 CRAWL_M = 1e-6  # a release profile creeps a micrometre at each stop (1 mm let fruit leave at the window's ends)
+CLOCK_CRAWL_M = 4e-10  # a clocked hold creeps less than the simulator's 1e-9 m reach tolerance (rows/clocked_replay.py)
 EXTEND_S = 3.0  # the tuning's step: a stop that lost fruit of its plan stays this much longer
 EXTEND_ROUNDS = 6  # and at most this many rounds
 
@@ -52,6 +53,28 @@ def creep_after(stops: Sequence[StopRecord], x_m: np.ndarray, window: tuple[floa
     for s in stops:
         xs = x_m[[f for f, _ in s.picks]] - s.platform_x_m
         far, near = bool(np.any(xs >= x_hi - 2 * crawl_m)), bool(np.any(xs <= x_lo + 2 * crawl_m))
+        out.append(far and not near)
+    return out
+
+
+def creep_after_arms(robot: Robot, stops: Sequence[StopRecord], x_m: np.ndarray, crawl_m: float = CRAWL_M) -> list[bool]:
+    """:func:`creep_after` with each planned pick's own arm's reach instead of the window's ends.
+
+    A fruit exactly at its arm's ``x_max`` (a left arm's right limit: 1.0 m on a 1.2 m beam, inside
+    the window) enters that arm's reach only at the end of a creep into the stop; one exactly at
+    its arm's ``x_min`` leaves as a creep past the stop begins. Past only where some pick of the
+    stop's plan is at its arm's ``x_max`` and none at its arm's ``x_min``.
+    """
+    lo = np.array([a.x_min_m for a in robot.arms])
+    hi = np.array([a.x_max_m for a in robot.arms])
+    out = []
+    for s in stops:
+        if not s.picks:
+            out.append(False)
+            continue
+        f, a = (np.array(v) for v in zip(*s.picks))
+        xs = x_m[f] - s.platform_x_m
+        far, near = bool(np.any(xs >= hi[a] - 2 * crawl_m)), bool(np.any(xs <= lo[a] + 2 * crawl_m))
         out.append(far and not near)
     return out
 
@@ -96,19 +119,43 @@ def lost_per_stop(stops: Sequence[StopRecord], x_m: np.ndarray, picked_x_m: np.n
     return out
 
 
-def replay_queues(robot: Robot, stops: Sequence[StopRecord], profile: SpeedProfile,
-                  start_x_m: float, crawl_m: float = CRAWL_M) -> list[list[tuple[int, int, float]]]:
-    """Per group, the stops' picks in order as ``(fruit id, global arm id, leave_s)``: ``leave_s`` when that stop's creep ends."""
-    queues: list[list[tuple[int, int, float]]] = [[] for _ in range(robot.num_groups)]
-    for s in stops:
+def replay_queues(robot: Robot, stops: Sequence[StopRecord], profile: SpeedProfile, start_x_m: float,
+                  crawl_m: float | None = None, clock: bool = False,
+                  defer: Sequence[tuple[float, tuple[int, ...]]] | None = None) -> list[list[tuple[int, int, float, float]]]:
+    """Per group, the stops' picks in order as ``(fruit id, global arm id, leave_s, not_before_s)``.
+
+    ``leave_s`` is just after that stop's creep ends; ``not_before_s`` is ``-inf``, or with ``clock``
+    the stop's arrival (``crawl_m`` before the stop, within microseconds of the creep's start) plus the
+    time the pick was decided standing still (:attr:`StopRecord.pick_decided_s`): the window
+    plan's own clock. ``defer`` (per stop, with ``clock``): ``(time_s, pick indices)``: those picks
+    come after the group's other picks of the stop, not before ``time_s`` from the arrival
+    (rows/clocked_replay.py). ``crawl_m`` defaults to :data:`CRAWL_M`, with ``clock`` to :data:`CLOCK_CRAWL_M`.
+    """
+    crawl_m = (CLOCK_CRAWL_M if clock else CRAWL_M) if crawl_m is None else crawl_m
+    queues: list[list[tuple[int, int, float, float]]] = [[] for _ in range(robot.num_groups)]
+    for k, s in enumerate(stops):
         leave_s = float(profile.time_at_s(s.platform_x_m - start_x_m + crawl_m))
-        for f, a in s.picks:
-            queues[int(robot.arm_group[a])].append((f, a, leave_s))
+        arrive_s = float(profile.time_at_s(max(s.platform_x_m - start_x_m - crawl_m, 0.0)))
+        decided = s.pick_decided_s if clock and len(s.pick_decided_s) == len(s.picks) else None
+        later_s, later = defer[k] if decided is not None and defer is not None else (np.inf, ())
+        tail: list[tuple[int, tuple[int, int, float, float]]] = []
+        for j, (f, a) in enumerate(s.picks):
+            g = int(robot.arm_group[a])
+            if j in later:
+                tail.append((g, (f, a, leave_s, arrive_s + later_s)))
+                continue
+            queues[g].append((f, a, leave_s, arrive_s + decided[j] if decided is not None else -np.inf))
+        for g, entry in tail:
+            queues[g].append(entry)
     return queues
 
 
-def drive_replay(sim: Simulator, queues: Sequence[Sequence[tuple[int, int, float]]]) -> None:
-    """Run ``sim`` to the end by the execution rule of the module docstring."""
+def drive_replay(sim: Simulator, queues: Sequence[Sequence[tuple[int, int, float, float]]]) -> None:
+    """Run ``sim`` to the end by the execution rule of the module docstring.
+
+    An entry is not decided before its ``not_before_s`` (the group waits until then,
+    :meth:`Simulator.wait_until`).
+    """
     ptr = [0] * len(queues)
     n_arms = sim.num_arms
     while not sim.done:
@@ -117,9 +164,12 @@ def drive_replay(sim: Simulator, queues: Sequence[Sequence[tuple[int, int, float
         lo = sim.group_arms(g).start
         mask = sim.available_mask(g)
         status = sim.status
-        chosen = None
+        chosen, wait_s = None, None
         while i < len(q):
-            f, a, leave_s = q[i]
+            f, a, leave_s, not_before_s = q[i]
+            if now < not_before_s - EPS_S:
+                wait_s = not_before_s
+                break
             if mask[f, a - lo]:
                 chosen = (f, a - lo)
                 i += 1
@@ -129,7 +179,9 @@ def drive_replay(sim: Simulator, queues: Sequence[Sequence[tuple[int, int, float
                 continue
             break
         ptr[g] = i
-        if chosen is not None:
+        if wait_s is not None:
+            sim.wait_until(wait_s)
+        elif chosen is not None:
             if sim.decide(*chosen).passed and not sim.done:
                 sim.yield_turn()
         elif i >= len(q):

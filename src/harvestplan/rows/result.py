@@ -24,6 +24,9 @@ class StopRecord:
             fruit is off the tree then, and only retraction and placement are left).
         picks: The window's attempts in the order decided, ``(row fruit id, global arm id)``
             (what continuous motion replays, rows/replay.py; not in :meth:`RowResult.to_dict`).
+        pick_decided_s: When each of ``picks`` was decided, from the arrival (the window plan's
+            clock, which a clocked replay keeps; not in :meth:`RowResult.to_dict`).
+        pick_grasp_end_s: When each of ``picks`` ended its grasp, from the arrival (likewise).
     """
 
     platform_x_m: float
@@ -35,6 +38,8 @@ class StopRecord:
     attempts: int
     grasp_end_s: float = -1.0
     picks: tuple[tuple[int, int], ...] = field(default=(), repr=False)
+    pick_decided_s: tuple[float, ...] = field(default=(), repr=False)
+    pick_grasp_end_s: tuple[float, ...] = field(default=(), repr=False)
 
 
 @dataclass(frozen=True)
@@ -114,5 +119,5 @@ class RowResult:
                  share_of_reachable=self.share_of_reachable, arm_utilisation=self.arm_utilisation,
                  num_stops=len(self.stops))
         if with_stops:
-            d["stops"] = [{k: v for k, v in asdict(s).items() if k != "picks"} for s in self.stops]
+            d["stops"] = [{k: v for k, v in asdict(s).items() if k not in ("picks", "pick_decided_s", "pick_grasp_end_s")} for s in self.stops]
         return d

@@ -159,8 +159,10 @@ def run_stop_and_go(robot: Robot, row: Row, planner: Planner, rule: AdvanceRule 
         attempts += res.attempts
         grasp_end = max((a.grasp_end_s for a in res.trace.attempts), default=-1.0)
         picks = tuple((int(idx[a.fruit_id]), int(a.arm_id)) for a in res.trace.attempts)
+        decided = tuple(float(a.decided_s) for a in res.trace.attempts)
+        grasps = tuple(float(a.grasp_end_s) for a in res.trace.attempts)
         stops.append(StopRecord(float(p), clock, res.makespan_s, move, int(idx.size), int(picked_here.sum()), res.attempts,
-                                float(grasp_end), picks))
+                                float(grasp_end), picks, decided, grasps))
         clock += res.makespan_s
     return RowResult("stop-and-go", planner.name, asdict(rule), n, int(st.reachable.sum()), int(st.picked.sum()),
                      int(st.dropped.sum()), attempts, clock, moving, tuple(float(b) for b in busy), calc, tuple(stops),

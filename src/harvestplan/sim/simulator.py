@@ -327,6 +327,19 @@ class Simulator:
             grp_i[g, ks.GI_DONE] = 1
         self._deciding = self._advance()
 
+    def wait_until(self, time_s: float) -> None:
+        """The waiting group takes nothing before ``time_s``: it becomes free again then (a plan's clock).
+
+        Not a decision step; a time not after now changes nothing but hands the turn on as the
+        kernel orders it (the replay of stop-and-go's window plans under motion, rows/replay.py).
+        """
+        if self.done:
+            raise InvalidDecisionError("the episode is over; call reset() first")
+        g = self._deciding
+        if time_s > self.now_s:
+            self.state.grp_f[g, ks.GF_FREE] = float(time_s)
+            self._deciding = self._advance()
+
     def finish_group(self) -> None:
         """The waiting group takes no further assignment (a plan ran out); not a decision step."""
         if self.done:
