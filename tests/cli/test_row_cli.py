@@ -73,7 +73,11 @@ def test_row_and_sweep_with_a_speed_profile(tmp_path, capsys):
                  "--speed-plan", "profile", "--target-share", "0.8", "--out", str(tmp_path / "p"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["rule"]["profile_min_mps"] <= data["rule"]["speed_mps"] <= data["rule"]["profile_max_mps"]
-    assert data["profile_choice"]["family"] in ("pace", "dwell", "release") and data["profile_choice"]["floor_share"] > 0
+    choice = data["profile_choice"]
+    assert choice["family"] in ("pace", "dwell", "release", "clocked") and choice["floor_share"] > 0
+    (chosen,) = [c for c in data["tuning"] if (c["family"], c["crawl_fraction"], c["scale"]) ==
+                 (choice["family"], choice["crawl_fraction"], choice["scale"])]
+    assert data["fruit_per_s"] == chosen["fruit_per_s"]  # the row is its own model: the row's run is the chosen candidate's
     assert main(["row", "--length-m", "2", "--density", "10", "--speed-plan", "profile", "--out", str(tmp_path / "q")]) == 2
     assert capsys.readouterr().err.startswith("error: --speed-plan profile")
     out = tmp_path / "s"

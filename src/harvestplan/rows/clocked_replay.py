@@ -83,7 +83,7 @@ def hold_switch_s(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
         group = robot.arm_group[a]
         need = [max(earliest, float(ge[group == g].max())) + float((ge - dec)[late & (group == g)].sum())
                 for g in np.unique(group[late])]
-        extra[k] = max(0.0, max(need) - s.grasp_end_s)
+        extra[k] = max(0.0, max(need) - s.grasp_end_s)  # added to the hold's base (at least the last grasp)
     return switch, defer, extra
 
 
@@ -94,12 +94,31 @@ def clocked_lead_m(robot: Robot) -> float:
     return (x_hi - x_lo) - CLOCK_CRAWL_M
 
 
+def hold_base_s(stops: Sequence[StopRecord], cap_mps: float) -> np.ndarray:
+    """Per stop, how long a clocked run holds it before any round: until its last grasp, or until its last placement
+    less the drive to the next stop at ``cap_mps``, whichever is later (0 for a stop with no attempt, driven through).
+
+    Leaving at the last grasp, the arms retract and place while the platform drives on; where that
+    takes longer than the drive (half-window steps: 2.5 s at 0.2375 m/s against up to 5 s), the next
+    window would start with an arm still placing, later than its plan. Leaving no earlier than the
+    last placement less the drive, every window starts with the arms at rest where stop-and-go's did.
+    """
+    worked = [k for k, s in enumerate(stops) if s.grasp_end_s > 0]
+    out = np.zeros(len(stops))
+    for i, k in enumerate(worked):
+        s = stops[k]
+        nxt = stops[worked[i + 1]] if i + 1 < len(worked) else None
+        drive_s = (nxt.platform_x_m - s.platform_x_m) / cap_mps if nxt is not None else np.inf
+        out[k] = max(s.grasp_end_s, s.dwell_s - drive_s)
+    return out
+
+
 def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: float, length_m: float, cap_mps: float,
                     switch_s: np.ndarray, extra_s: np.ndarray | None = None) -> SpeedProfile:
-    """Stop-and-go's ``stops`` driven without stopping, each held until its last grasp (plus ``extra_s``).
+    """Stop-and-go's ``stops`` driven without stopping, each held for :func:`hold_base_s` (plus ``extra_s``).
 
     From ``start_x_m`` the platform drives at ``cap_mps`` to ``crawl_m`` before each stop and holds
-    there for the stop's ``grasp_end_s + extra_s``: creeping ``crawl_m`` into the stop until
+    there for the stop's :func:`hold_base_s` plus ``extra_s``: creeping ``crawl_m`` into the stop until
     ``switch_s`` and ``crawl_m`` past it for the rest (:func:`hold_switch_s`; a switch at 0 skips
     the first creep at ``cap_mps``); a stop with no attempt is driven through; after the last stop
     at ``cap_mps`` to ``length_m`` of travel.
@@ -111,6 +130,7 @@ def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: floa
             edges.append(to_m)
             speeds.append(v_mps)
 
+    base = hold_base_s(stops, cap_mps)
     for k, s in enumerate(stops):
         if s.grasp_end_s <= 0:
             continue
@@ -118,7 +138,7 @@ def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: floa
         seg(b, cap_mps)
         b = max(b, edges[-1])
         sw = float(switch_s[k])
-        hold = s.grasp_end_s + (float(extra_s[k]) if extra_s is not None else 0.0)
+        hold = float(base[k]) + (float(extra_s[k]) if extra_s is not None else 0.0)
         if sw <= 0:
             seg(b + crawl_m, cap_mps)
             edges.append(edges[-1] + crawl_m)
@@ -147,7 +167,7 @@ def clocked_rounds(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
     """
     switch, defer, extra = hold_switch_s(robot, stops, pos_m)
     x_m = pos_m[:, 0]
-    held = sum(max(s.grasp_end_s, 0.0) for s in stops) + float(extra.sum())
+    held = float(hold_base_s(stops, cap_mps).sum() + extra.sum())
     base = float(extra.sum())
     out = []
     for _ in range(rounds + 1):
