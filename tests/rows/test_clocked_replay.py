@@ -42,15 +42,22 @@ def _clocked_run(robot, row, sg, extra=None):
 
 
 def test_clocked_replay_runs_every_window_as_standing_still(paper, row, sg):
-    """On stop-and-go's clock every window's picks are decided when stop-and-go decided them, and the same fruit is picked."""
+    """On stop-and-go's clock every pick is decided and grasped when stop-and-go's was (from each arrival), the same fruit."""
     res, prof, p0 = _clocked_run(paper, row, sg)
     assert res.picked == sg.picked
     assert Counter(res.picked_x_m.tolist()) == Counter(sg.picked_x_m.tolist())
     switch, defer, _ = hold_switch_s(paper, sg.stops, row.scene.positions_m)
     queues = replay_queues(paper, sg.stops, prof, p0, clock=True, defer=defer)
     planned = {(f, a): nb for q in queues for f, a, _, nb in q}
-    for att in _trace(paper, row, prof, queues).trace.attempts:
+    grasp = {}
+    for s in sg.stops:
+        arrive_s = float(prof.time_at_s(max(s.platform_x_m - p0 - CLOCK_CRAWL_M, 0.0)))
+        grasp.update({fa: arrive_s + g for fa, g in zip(s.picks, s.pick_grasp_end_s)})
+    attempts = _trace(paper, row, prof, queues).trace.attempts
+    assert len(attempts) == sg.attempts
+    for att in attempts:
         assert att.decided_s == pytest.approx(planned[(att.fruit_id, att.arm_id)], abs=1e-6)
+        assert att.grasp_end_s == pytest.approx(grasp[(att.fruit_id, att.arm_id)], abs=1e-6)
 
 
 def _trace(robot, row, prof, queues):
@@ -103,3 +110,18 @@ def test_hold_switch_keeps_fruit_on_reach_limits_in_reach(paper):
     assert 0.0 < sw[0] < 30.0 and defer[0][1] == () and extra[0] == 0.0  # x_min fruit done by 5 s, x_max one extends at ~26 s
     sw, defer, extra = hold_switch_s(paper, [_stop([(0, 0), (1, 1)], [0.0, 20.0], [5.0, 30.0])], pos)
     assert defer[0] == (pytest.approx(sw[0]), (0,)) and extra[0] > 0.0  # the x_max pick comes first: deferred
+
+
+def test_hold_lasts_until_the_drive_on_ends_after_the_last_placement():
+    """A stop is held until its last grasp, or longer where the drive to the next stop would end before its last
+    placement (the next window then starts with the arms at rest); the last stop until its last grasp."""
+    from dataclasses import replace
+
+    from harvestplan.rows.clocked_replay import hold_base_s
+
+    s = StopRecord(0.0, 0.0, 30.0, 0.0, 1, 1, 1, 25.0, ((0, 0),), (0.0,), (25.0,))
+    near, far = replace(s, platform_x_m=0.6), replace(s, platform_x_m=1.2)
+    assert hold_base_s([s, near], 0.2).tolist() == pytest.approx([27.0, 25.0])  # 3 s drive, placements end at 30 s
+    assert hold_base_s([s, far], 0.2).tolist() == pytest.approx([25.0, 25.0])  # a 6 s drive covers them
+    empty = replace(s, platform_x_m=0.6, grasp_end_s=-1.0, picks=())
+    assert hold_base_s([s, empty, far], 0.2).tolist() == pytest.approx([25.0, 0.0, 25.0])  # driven through
