@@ -127,10 +127,12 @@ def plot_throughput_vs_arms(records: Sequence[dict[str, Any]], path: str | Path 
 
 
 FAMILY_STYLES = {("pace", -1.0): "-", ("dwell", 0.0): ":", ("dwell", 0.5): "--",  # speed-profile families (rows/profiles.py)
-                 ("release", 0.0): "-."}
+                 ("release", 0.0): "-.", ("clocked", 0.0): "-"}
+FAMILY_MARKERS = {("clocked", 0.0): "x"}  # a family drawn with the style of another gets its own marker
 FAMILY_LABELS = {("pace", -1.0): "continuous: pace profiles tried", ("dwell", 0.0): "continuous: dwell profiles, 1 mm creep",
                  ("dwell", 0.5): "continuous: dwell profiles, creep half a step",
-                 ("release", 0.0): "continuous: release (stop-and-go's plans replayed)"}
+                 ("release", 0.0): "continuous: release (stop-and-go's plans replayed)",
+                 ("clocked", 0.0): "continuous: clocked (replayed on stop-and-go's clock)"}
 
 
 def _families(cands: Sequence[dict[str, Any]]) -> dict[tuple[str, float], list[dict[str, Any]]]:
@@ -172,7 +174,8 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
             if r["job"]["mode"] == "continuous":
                 for fam, cs in _families(r.get("candidates", [])).items():
                     ax.plot([x["share_of_reachable"] for x in cs], [x["fruit_per_s"] for x in cs],
-                            FAMILY_STYLES.get(fam, lines[p]), color=c, lw=1, alpha=0.8, marker=".", ms=2)
+                            FAMILY_STYLES.get(fam, lines[p]), color=c, lw=1, alpha=0.8, marker=FAMILY_MARKERS.get(fam, "."),
+                            ms=4 if fam in FAMILY_MARKERS else 2)
             else:
                 m = r["metrics"]
                 ax.plot(m["share_of_reachable"], m["fruit_per_s"], marks[p], color=c, ms=5, mec="black", mew=0.5)
@@ -188,7 +191,8 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
     handles = [plt.Line2D([], [], color=colour(d), lw=4, label=f"{d:g} fruit/m") for d in densities]
     cont = [_families(r.get("candidates", [])) for r in done if r["job"]["mode"] == "continuous"]
     fams = sorted({f for c in cont for f in c if f in FAMILY_STYLES})
-    handles += [plt.Line2D([], [], color="grey", ls=FAMILY_STYLES[f], label=FAMILY_LABELS[f]) for f in fams]
+    handles += [plt.Line2D([], [], color="grey", ls=FAMILY_STYLES[f], marker=FAMILY_MARKERS.get(f, ""), label=FAMILY_LABELS[f])
+                for f in fams]
     for i, p in enumerate(planners):
         if any(f not in FAMILY_STYLES for c in cont for f in c):
             handles.append(plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds tried)"))
