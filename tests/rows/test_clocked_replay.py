@@ -10,7 +10,7 @@ import pytest
 from harvestplan.planners.registry import get_planner
 from harvestplan.rows.clocked_replay import clocked_lead_m, clocked_profile, clocked_rounds, hold_switch_s
 from harvestplan.rows.continuous import run_continuous
-from harvestplan.rows.replay import CLOCK_CRAWL_M, replay_queues
+from harvestplan.rows.replay import CLOCK_CRAWL_M, CRAWL_M, replay_queues
 from harvestplan.rows.result import StopRecord
 from harvestplan.rows.windows import run_stop_and_go, window_m
 from harvestplan.scene.row import orchard_row
@@ -34,7 +34,7 @@ def _clocked_run(robot, row, sg, extra=None):
     lead = clocked_lead_m(robot)
     p0 = -x_hi + lead
     switch, defer, extra0 = hold_switch_s(robot, sg.stops, row.scene.positions_m)
-    prof = clocked_profile(sg.stops, CLOCK_CRAWL_M, p0, row.length_m + 2 * x_hi - x_lo - lead, 0.2, switch,
+    prof = clocked_profile(sg.stops, [h[2] for h in defer], p0, row.length_m + 2 * x_hi - x_lo - lead, 0.2, switch,
                            extra0 if extra is None else extra)
     res = run_continuous(robot, row, get_planner("greedy"), prof, lead_m=lead, replay=sg.stops, replay_clock=True,
                          replay_defer=defer)
@@ -50,14 +50,14 @@ def test_clocked_replay_runs_every_window_as_standing_still(paper, row, sg):
     queues = replay_queues(paper, sg.stops, prof, p0, clock=True, defer=defer)
     planned = {(f, a): nb for q in queues for f, a, _, nb in q}
     grasp = {}
-    for s in sg.stops:
-        arrive_s = float(prof.time_at_s(max(s.platform_x_m - p0 - CLOCK_CRAWL_M, 0.0)))
+    for s, (_, _, crawl_m) in zip(sg.stops, defer, strict=True):
+        arrive_s = float(prof.time_at_s(max(s.platform_x_m - p0 - crawl_m, 0.0)))
         grasp.update({fa: arrive_s + g for fa, g in zip(s.picks, s.pick_grasp_end_s)})
     attempts = _trace(paper, row, prof, queues).trace.attempts
     assert len(attempts) == sg.attempts
     for att in attempts:
-        assert att.decided_s == pytest.approx(planned[(att.fruit_id, att.arm_id)], abs=1e-6)
-        assert att.grasp_end_s == pytest.approx(grasp[(att.fruit_id, att.arm_id)], abs=1e-6)
+        assert att.decided_s == pytest.approx(planned[(att.fruit_id, att.arm_id)], abs=1e-4)  # the creep moves fruit by up to 1 µm
+        assert att.grasp_end_s == pytest.approx(grasp[(att.fruit_id, att.arm_id)], abs=1e-4)
 
 
 def _trace(robot, row, prof, queues):
@@ -105,11 +105,12 @@ def test_hold_switch_keeps_fruit_on_reach_limits_in_reach(paper):
     x_max0, x_min1 = paper.arms[0].x_max_m, paper.arms[1].x_min_m
     pos = np.array([[x_max0, 0.1, 1.5], [x_min1, 0.1, 1.5], [0.5, 0.1, 1.5]])
     sw, defer, extra = hold_switch_s(paper, [_stop([(0, 0), (2, 1)], [0.0, 6.0], [5.0, 11.0])], pos)
-    assert sw[0] == 0.0 and defer[0][1] == () and extra[0] == 0.0
+    assert sw[0] == 0.0 and defer[0][1] == () and extra[0] == 0.0 and defer[0][2] == CRAWL_M
     sw, defer, extra = hold_switch_s(paper, [_stop([(1, 1), (0, 0)], [0.0, 20.0], [5.0, 30.0])], pos)
     assert 0.0 < sw[0] < 30.0 and defer[0][1] == () and extra[0] == 0.0  # x_min fruit done by 5 s, x_max one extends at ~26 s
+    assert defer[0][2] == CLOCK_CRAWL_M < 1e-9  # a switching hold creeps within the simulator's reach tolerance
     sw, defer, extra = hold_switch_s(paper, [_stop([(0, 0), (1, 1)], [0.0, 20.0], [5.0, 30.0])], pos)
-    assert defer[0] == (pytest.approx(sw[0]), (0,)) and extra[0] > 0.0  # the x_max pick comes first: deferred
+    assert defer[0][:2] == (pytest.approx(sw[0]), (0,)) and extra[0] > 0.0  # the x_max pick comes first: deferred
 
 
 def test_hold_lasts_until_the_drive_on_ends_after_the_last_placement():

@@ -12,7 +12,7 @@ before the time stop-and-go decided it, counted from the stop's arrival
 and the platform still leaves at the window's last grasp, so retraction and placement overlap
 the drive on.
 
-The hold at each stop creeps a micrometre, into the stop or past it (:func:`hold_switch_s`): a
+The hold at each stop creeps a micrometre (0.4 nm where it switches), into the stop or past it (:func:`hold_switch_s`): a
 fruit exactly at its arm's ``x_max`` (fruit piles up on tree boxes' edges) enters that arm's
 reach only at the end of a creep into the stop, one exactly at its arm's ``x_min`` leaves reach as
 a creep past the stop begins. Where a stop's plan has both, the hold creeps into the stop until
@@ -27,7 +27,7 @@ import numpy as np
 
 from harvestplan.robot.description import Robot
 from harvestplan.robot.kinematics import axis_time
-from harvestplan.rows.replay import CLOCK_CRAWL_M, EXTEND_ROUNDS, EXTEND_S, lost_per_stop
+from harvestplan.rows.replay import CLOCK_CRAWL_M, CRAWL_M, EXTEND_ROUNDS, EXTEND_S, lost_per_stop
 from harvestplan.rows.result import RowResult, StopRecord
 from harvestplan.rows.tuning import SpeedCandidate
 from harvestplan.rows.windows import window_m
@@ -37,10 +37,13 @@ SWITCH_MARGIN_S = 1e-6  # the hold turns from into to past this long after the x
 
 
 def hold_switch_s(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
-                  crawl_m: float = CLOCK_CRAWL_M) -> tuple[np.ndarray, list[tuple[float, tuple[int, ...]]], np.ndarray]:
+                  crawl_m: float = CRAWL_M) -> tuple[np.ndarray, list[tuple[float, tuple[int, ...], float]], np.ndarray]:
     """Per stop, when the hold turns from creeping into the stop to creeping past it (from the arrival).
 
-    Returns ``(switch_s, defer, extra_s)``. ``switch_s``: ``inf``, into the stop throughout (the
+    Returns ``(switch_s, hold, extra_s)``; ``hold`` per stop ``(defer_s, deferred picks, crawl_m)`` for
+    :func:`harvestplan.rows.replay.replay_queues`: the creep is ``crawl_m`` (a micrometre) except
+    where the hold switches, where it is :data:`CLOCK_CRAWL_M`, below the simulator's 1e-9 m reach
+    tolerance (a creep that small reads times back from positions only to milliseconds). ``switch_s``: ``inf``, into the stop throughout (the
     default; also where the stop's plan has no fruit at its arm's ``x_max``); 0, past it throughout
     (some planned fruit at its arm's ``x_max``, none at its arm's ``x_min``). Where the plan has
     both: a fruit at its arm's ``x_max`` enters reach at the switch, so the switch should come before
@@ -48,14 +51,13 @@ def hold_switch_s(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
     its extension and grasp (it may still be tracked after the switch, within the simulator's reach
     tolerance, since the creep is below it). The switch is the middle of that interval; where there
     is none, its start, and the ``x_max`` fruit that come too early are picked after the group's
-    other picks of the stop, not before the switch (``defer``: per stop the switch and those picks'
-    indices, for :func:`harvestplan.rows.replay.replay_queues`), the hold lengthened by their pick
-    times standing still (``extra_s``).
+    other picks of the stop, not before the switch (``defer_s`` and those picks' indices), the hold
+    lengthened by their pick times standing still (``extra_s``).
     """
     lo = np.array([a.x_min_m for a in robot.arms])
     hi = np.array([a.x_max_m for a in robot.arms])
     switch, extra = np.full(len(stops), np.inf), np.zeros(len(stops))
-    defer: list[tuple[float, tuple[int, ...]]] = [(np.inf, ())] * len(stops)
+    defer: list[tuple[float, tuple[int, ...], float]] = [(np.inf, (), crawl_m)] * len(stops)
     for k, s in enumerate(stops):
         if not s.picks:
             continue
@@ -76,10 +78,11 @@ def hold_switch_s(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
         latest = float(np.min(ext_start[far])) - SWITCH_MARGIN_S
         if earliest <= latest:
             switch[k] = 0.5 * (earliest + latest)
+            defer[k] = (np.inf, (), CLOCK_CRAWL_M)
             continue
         switch[k] = earliest
         late = far & (ext_start < earliest)
-        defer[k] = (earliest, tuple(int(j) for j in np.flatnonzero(late)))
+        defer[k] = (earliest, tuple(int(j) for j in np.flatnonzero(late)), CLOCK_CRAWL_M)
         group = robot.arm_group[a]
         need = [max(earliest, float(ge[group == g].max())) + float((ge - dec)[late & (group == g)].sum())
                 for g in np.unique(group[late])]
@@ -91,7 +94,7 @@ def clocked_lead_m(robot: Robot) -> float:
     """Row inside the window at time 0 for a clocked run: the window's length less the creep, so that the platform
     starts where stop-and-go's first stop's creep starts (stop-and-go's clock starts at that stop too)."""
     x_lo, x_hi = window_m(robot)
-    return (x_hi - x_lo) - CLOCK_CRAWL_M
+    return (x_hi - x_lo) - CRAWL_M
 
 
 def hold_base_s(stops: Sequence[StopRecord], cap_mps: float) -> np.ndarray:
@@ -113,7 +116,8 @@ def hold_base_s(stops: Sequence[StopRecord], cap_mps: float) -> np.ndarray:
     return out
 
 
-def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: float, length_m: float, cap_mps: float,
+def clocked_profile(stops: Sequence[StopRecord], crawl_m: float | Sequence[float], start_x_m: float, length_m: float,
+                    cap_mps: float,
                     switch_s: np.ndarray, extra_s: np.ndarray | None = None) -> SpeedProfile:
     """Stop-and-go's ``stops`` driven without stopping, each held for :func:`hold_base_s` (plus ``extra_s``).
 
@@ -121,7 +125,7 @@ def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: floa
     there for the stop's :func:`hold_base_s` plus ``extra_s``: creeping ``crawl_m`` into the stop until
     ``switch_s`` and ``crawl_m`` past it for the rest (:func:`hold_switch_s`; a switch at 0 skips
     the first creep at ``cap_mps``); a stop with no attempt is driven through; after the last stop
-    at ``cap_mps`` to ``length_m`` of travel.
+    at ``cap_mps`` to ``length_m`` of travel. ``crawl_m``: one creep, or one per stop.
     """
     edges, speeds = [0.0], []
 
@@ -131,9 +135,11 @@ def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: floa
             speeds.append(v_mps)
 
     base = hold_base_s(stops, cap_mps)
+    crawls = np.broadcast_to(np.asarray(crawl_m, float), (len(stops),))
     for k, s in enumerate(stops):
         if s.grasp_end_s <= 0:
             continue
+        crawl_m = float(crawls[k])
         b = s.platform_x_m - start_x_m - crawl_m
         seg(b, cap_mps)
         b = max(b, edges[-1])
@@ -150,13 +156,13 @@ def clocked_profile(stops: Sequence[StopRecord], crawl_m: float, start_x_m: floa
             edges += [b + crawl_m, b + 2 * crawl_m]
             speeds += [min(cap_mps, crawl_m / sw), min(cap_mps, crawl_m / (hold - sw))]
     if length_m > edges[-1] + 1e-9 or not speeds:
-        edges.append(max(length_m, edges[-1] + crawl_m))
+        edges.append(max(length_m, edges[-1] + CRAWL_M))
         speeds.append(cap_mps)
     return SpeedProfile.from_pace(np.array(edges), np.array(speeds))
 
 
 def clocked_rounds(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray, need: float,
-                   run: Callable[[SpeedProfile, list[tuple[float, tuple[int, ...]]]], RowResult], start_x_m: float, travel_m: float,
+                   run: Callable[[SpeedProfile, list[tuple[float, tuple[int, ...], float]]], RowResult], start_x_m: float, travel_m: float,
                    cap_mps: float, rounds: int = EXTEND_ROUNDS) -> list[tuple[SpeedCandidate, SpeedProfile, RowResult]]:
     """The clocked family: stop-and-go's plan held to each last grasp, then up to ``rounds`` rounds in which
     every stop that lost fruit of its plan is held :data:`EXTEND_S` longer, until the run reaches ``need``.
@@ -171,7 +177,7 @@ def clocked_rounds(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
     base = float(extra.sum())
     out = []
     for _ in range(rounds + 1):
-        prof = clocked_profile(stops, CLOCK_CRAWL_M, start_x_m, travel_m, cap_mps, switch, extra)
+        prof = clocked_profile(stops, [h[2] for h in defer], start_x_m, travel_m, cap_mps, switch, extra)
         r = run(prof, defer)
         scale = held / max(held + float(extra.sum()) - base, 1e-12)
         out.append((SpeedCandidate(r.rule["speed_mps"], r.fruit_per_s, r.share_of_reachable, min(prof.speeds_mps), scale,

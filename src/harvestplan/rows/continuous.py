@@ -66,7 +66,7 @@ def moving_scene(robot: Robot, row: Row, speed_mps: float | SpeedProfile, lead_m
 
 def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | SpeedProfile, *, seed: int = 0,
                    lead_m: float = 0.0, replay: Sequence[StopRecord] | None = None, replay_clock: bool = False,
-                   replay_defer: Sequence[tuple[float, tuple[int, ...]]] | None = None) -> RowResult:
+                   replay_defer: Sequence[tuple[float, tuple[int, ...], float]] | None = None) -> RowResult:
     """Drive ``row`` at ``speed_mps`` (one speed or a profile) with ``planner`` deciding online (see the module docstring).
 
     With ``replay`` (a stop-and-go run's stops, by ``planner``), the arms follow those stops'

@@ -95,7 +95,7 @@ class ProfileTuning:
     result: RowResult
     replay: tuple[StopRecord, ...] | None = None
     replay_clock: bool = False
-    replay_defer: tuple[tuple[float, tuple[int, ...]], ...] | None = None
+    replay_defer: tuple[tuple[float, tuple[int, ...], float], ...] | None = None
 
 
 def work_profile(robot: Robot, row: Row, planner: Planner, seed: int = 0,

@@ -121,23 +121,24 @@ def lost_per_stop(stops: Sequence[StopRecord], x_m: np.ndarray, picked_x_m: np.n
 
 def replay_queues(robot: Robot, stops: Sequence[StopRecord], profile: SpeedProfile, start_x_m: float,
                   crawl_m: float | None = None, clock: bool = False,
-                  defer: Sequence[tuple[float, tuple[int, ...]]] | None = None) -> list[list[tuple[int, int, float, float]]]:
+                  defer: Sequence[tuple[float, tuple[int, ...], float]] | None = None) -> list[list[tuple[int, int, float, float]]]:
     """Per group, the stops' picks in order as ``(fruit id, global arm id, leave_s, not_before_s)``.
 
     ``leave_s`` is just after that stop's creep ends; ``not_before_s`` is ``-inf``, or with ``clock``
     the stop's arrival (``crawl_m`` before the stop, within microseconds of the creep's start) plus the
     time the pick was decided standing still (:attr:`StopRecord.pick_decided_s`): the window
-    plan's own clock. ``defer`` (per stop, with ``clock``): ``(time_s, pick indices)``: those picks
-    come after the group's other picks of the stop, not before ``time_s`` from the arrival
-    (rows/clocked_replay.py). ``crawl_m`` defaults to :data:`CRAWL_M`, with ``clock`` to :data:`CLOCK_CRAWL_M`.
+    plan's own clock. ``defer`` (per stop, with ``clock``): ``(time_s, pick indices, crawl_m)``: those
+    picks come after the group's other picks of the stop, not before ``time_s`` from the arrival, and
+    that stop's creep is ``crawl_m`` (rows/clocked_replay.py). ``crawl_m`` defaults to :data:`CRAWL_M`,
+    with ``clock`` and no ``defer`` to :data:`CLOCK_CRAWL_M`.
     """
     crawl_m = (CLOCK_CRAWL_M if clock else CRAWL_M) if crawl_m is None else crawl_m
     queues: list[list[tuple[int, int, float, float]]] = [[] for _ in range(robot.num_groups)]
     for k, s in enumerate(stops):
-        leave_s = float(profile.time_at_s(s.platform_x_m - start_x_m + crawl_m))
-        arrive_s = float(profile.time_at_s(max(s.platform_x_m - start_x_m - crawl_m, 0.0)))
         decided = s.pick_decided_s if clock and len(s.pick_decided_s) == len(s.picks) else None
-        later_s, later = defer[k] if decided is not None and defer is not None else (np.inf, ())
+        later_s, later, c_m = defer[k] if decided is not None and defer is not None else (np.inf, (), crawl_m)
+        leave_s = float(profile.time_at_s(s.platform_x_m - start_x_m + c_m))
+        arrive_s = float(profile.time_at_s(max(s.platform_x_m - start_x_m - c_m, 0.0)))
         tail: list[tuple[int, tuple[int, int, float, float]]] = []
         for j, (f, a) in enumerate(s.picks):
             g = int(robot.arm_group[a])
