@@ -12,11 +12,14 @@ before the time stop-and-go decided it, counted from the stop's arrival
 and the platform still leaves at the window's last grasp, so retraction and placement overlap
 the drive on.
 
-The hold at each stop creeps a micrometre (0.4 nm where it switches), into the stop or past it (:func:`hold_switch_s`): a
+The hold at each stop creeps a micrometre, into the stop or past it (:func:`hold_switch_s`): a
 fruit exactly at its arm's ``x_max`` (fruit piles up on tree boxes' edges) enters that arm's
 reach only at the end of a creep into the stop, one exactly at its arm's ``x_min`` leaves reach as
-a creep past the stop begins. Where a stop's plan has both, the hold creeps into the stop until
-the last grasp of the ``x_min`` fruit has ended, then past it.
+a creep past the stop begins. Where a stop's plan has both, the hold creeps 0.4 nm (within the
+simulator's reach tolerance) into the stop and then past it, switching between the two fruit's
+picks, or defers the ``x_max`` picks that come too early. The hold lasts until the window's last
+grasp, or its last placement less the drive on (:func:`hold_base_s`), so every window starts with
+the arms at rest as stop-and-go's did.
 """
 
 from __future__ import annotations
@@ -43,8 +46,8 @@ def hold_switch_s(robot: Robot, stops: Sequence[StopRecord], pos_m: np.ndarray,
     Returns ``(switch_s, hold, extra_s)``; ``hold`` per stop ``(defer_s, deferred picks, crawl_m)`` for
     :func:`harvestplan.rows.replay.replay_queues`: the creep is ``crawl_m`` (a micrometre) except
     where the hold switches, where it is :data:`CLOCK_CRAWL_M`, below the simulator's 1e-9 m reach
-    tolerance (a creep that small reads times back from positions only to milliseconds). ``switch_s``: ``inf``, into the stop throughout (the
-    default; also where the stop's plan has no fruit at its arm's ``x_max``); 0, past it throughout
+    tolerance (a creep that small reads times back from positions only to milliseconds).
+    ``switch_s``: ``inf``, into the stop throughout (the default; also where the stop's plan has no fruit at its arm's ``x_max``); 0, past it throughout
     (some planned fruit at its arm's ``x_max``, none at its arm's ``x_min``). Where the plan has
     both: a fruit at its arm's ``x_max`` enters reach at the switch, so the switch should come before
     its extension starts; a fruit at its arm's ``x_min`` can be decided only until the switch less
