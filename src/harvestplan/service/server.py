@@ -43,24 +43,14 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import grpc
-import numpy as np
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.online.session import OnlineSession
-from harvestplan.robot.io import load_robot
 from harvestplan.service.auth import TokenInterceptor
-from harvestplan.service.convert import (
-    OUTCOME_NAMES,
-    assignment_from_pb,
-    assignment_to_pb,
-    camera_of,
-    detect_points,
-    session_config,
-)
+from harvestplan.service.convert import OUTCOME_NAMES, assignment_to_pb, detect_points, session_config
+from harvestplan.service.hosting import MARKS, Hosted, Limits, new_session, replay_event, warm_planner
 from harvestplan.service.journal import Journal
 from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
@@ -68,70 +58,14 @@ from harvestplan.service.scheduling import EventSlots
 
 log = logging.getLogger(__name__)
 
+__all__ = ["MARKS", "Hosted", "Limits", "PlannerService", "build_server"]
+
 SWITCH_INTERVAL_S = 0.0002
 """The server process's thread switch interval (Python's default is 5 ms): a thread that wants the interpreter
 (gRPC's poll thread with a new call, a handler back from its SQLite commit) waits at most this long for the
 thread that holds it. A unary call passes the interpreter between gRPC's threads and a handler several times,
 so in a burst of calls each hand-over's wait adds up: 0.2 ms instead of 1 ms took the start burst's p99 from
 13 to 9-10 ms (docs/benchmarks.md, session 6)."""
-
-
-@dataclass(frozen=True)
-class Limits:
-    """What one server and each of its sessions may hold and do.
-
-    Attributes:
-        max_sessions: Open sessions per server.
-        default_max_fruits: Fruits per session when the client asks for none.
-        max_fruits: The most fruits a client may ask for.
-        max_events: Events per session.
-        rate_per_s: Sustained events per second per session.
-        burst: Events a session may send at once above the rate.
-        concurrent_events: Events (of all sessions) applied and journalled at once; the others wait
-            their turn (0: no bound). See the module docstring.
-        detect_slack_s: How long a queued Detect or Close may wait behind decisions (Next, Report) that
-            arrived after it (:class:`~harvestplan.service.scheduling.EventSlots`).
-    """
-
-    max_sessions: int = 64
-    default_max_fruits: int = 256
-    max_fruits: int = 1000
-    max_events: int = 200_000
-    rate_per_s: float = 2000.0
-    burst: int = 4000
-    concurrent_events: int = 1
-    detect_slack_s: float = 0.2
-
-
-@dataclass
-class Hosted:
-    """One session on the server."""
-
-    session_id: str
-    config: dict[str, Any]
-    session: OnlineSession
-    lock: threading.Lock = field(default_factory=threading.Lock)
-    last_seq: int = 0
-    closed: bool = False
-    tokens: float = 0.0
-    refill_t: float = field(default_factory=time.monotonic)
-    latencies_s: list[float] = field(default_factory=list)
-    handler_s: list[tuple[float, float]] = field(default_factory=list)  # Next: (wall, CPU) from arrival to commit
-    next_marks: list[tuple[float, ...]] = field(default_factory=list)  # Next: see :data:`MARKS`
-    rng_journalled: dict[str, Any] | None = None  # the planner's random state as last journalled
-
-
-MARKS = ("seq", "enter_s", "locked_s", "planned_s", "journalled_s", "cpu_s")
-"""What :attr:`Hosted.next_marks` holds per Next: its seq, then ``time.perf_counter()`` (the system-wide
-monotonic clock on Linux, comparable across processes) when the handler was entered, had the session's
-lock and an event slot (``Limits.concurrent_events``), had the decision, had the journal commit; then the handler's CPU time. The live view's
-``/api/timings`` serves them, for a per-stage split of a Next's time (benchmarks/profile_service.py)."""
-
-
-def _new_session(config: dict[str, Any]) -> OnlineSession:
-    robot = load_robot(config["robot"])
-    return OnlineSession(robot, config["planner"], seed=config["seed"], max_fruits=config["max_fruits"],
-                         camera=camera_of(config), planner_options=config["planner_options"])
 
 
 class PlannerService(pb_grpc.PlannerServicer):
@@ -175,7 +109,7 @@ class PlannerService(pb_grpc.PlannerServicer):
                 return
             t0 = time.perf_counter()
             try:
-                _warm_planner(name)
+                warm_planner(name)
             except (HarvestPlanError, ImportError) as exc:  # the session's own creation reports it
                 log.warning("warm-up of planner %s failed: %s", name, exc)
             self.warmed[name] = time.perf_counter() - t0
@@ -185,9 +119,9 @@ class PlannerService(pb_grpc.PlannerServicer):
     def resume(self) -> int:
         """Rebuild every open session from the journal; returns how many."""
         for sid, config, _ in self.journal.sessions(open_only=True):
-            h = Hosted(sid, config, _new_session(config), tokens=float(self.limits.burst))
+            h = Hosted(sid, config, new_session(config), tokens=float(self.limits.burst))
             for seq, kind, req, rep, extra in self.journal.events(sid):
-                _replay(h, kind, req, rep, extra)
+                replay_event(h, kind, req, rep, extra)
                 h.last_seq = seq
             h.rng_journalled = h.session.rng.bit_generator.state
             self.hosted[sid] = h
@@ -206,7 +140,7 @@ class PlannerService(pb_grpc.PlannerServicer):
         if h is None:  # built outside the lock: loading a policy must not hold up other sessions
             self._warm_one(config["planner"])
             try:
-                fresh = Hosted(request.session_id, config, _new_session(config), tokens=float(self.limits.burst))
+                fresh = Hosted(request.session_id, config, new_session(config), tokens=float(self.limits.burst))
             except (HarvestPlanError, TypeError) as exc:
                 context.abort(grpc.StatusCode.INVALID_ARGUMENT, f"cannot create the session: {exc}")
             with self._lock:
@@ -351,34 +285,6 @@ def _warm_then_freeze(service: PlannerService, planners: tuple[str, ...], freeze
             log.info("garbage collector: %d objects frozen", gc.get_freeze_count())
     finally:
         service.warm_done.set()
-
-
-def _warm_planner(name: str) -> None:
-    """Play a three-fruit scene (one retry, one late detection) through a throwaway session of ``name``."""
-    from harvestplan.online.robot import LocalClient, play
-    from harvestplan.robot.io import paper_robot
-    from harvestplan.scene.scene import Scene
-
-    robot = paper_robot()
-    pos = np.array([(0.3, 0.1, 0.4), (0.8, 0.15, 1.0), (0.5, 0.2, 1.6)])
-    scene = Scene(pos, attempts_needed=np.array([1, 2, 1]), appear_time_s=np.array([0.0, 0.0, 5.0]), name="warm-up")
-    play(LocalClient(OnlineSession(robot, name, seed=0, max_fruits=3)), robot, scene)
-
-
-def _replay(h: Hosted, kind: str, req: bytes, rep: bytes, extra: dict[str, Any] | None) -> None:
-    s = h.session
-    if kind == "detect":
-        r = pb.DetectRequest.FromString(req)
-        s.detect(detect_points(r), time_s=r.time_s,
-                 frame="camera" if r.frame == pb.CAMERA else "base")
-    elif kind == "report":
-        r = pb.ReportRequest.FromString(req)
-        s.report(r.fruit_id, r.arm_id, OUTCOME_NAMES[r.outcome], start_s=r.start_s, end_s=r.end_s)
-    elif kind == "next":
-        r, a = pb.NextRequest.FromString(req), assignment_from_pb(pb.Assignment.FromString(rep))
-        s.replay_next(r.group, r.time_s, a.fruit_id, a.arm_id, (extra or {}).get("rng"))
-    elif kind == "close":
-        h.closed = True
 
 
 def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
