@@ -273,6 +273,21 @@ def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
             f"| {t_ready - t_start:.2f} | {t_created - t_ready:.2f} | {first:.2f} | {rest[0]:.2f} / {rest[1]:.2f} |"]
 
 
+def start_servers(folder: Path, args: argparse.Namespace) -> list[tuple[subprocess.Popen, str, int]]:
+    """``args.servers`` servers (each with a journal of its own, in a subfolder), pinned as ``--server-cpus`` says:
+    one server gets all those cores, several get one each in turn."""
+    out = []
+    for k in range(args.servers):
+        sub = folder / f"server{k}"
+        sub.mkdir()
+        out.append(start_server(sub, "--concurrent-events", str(args.concurrent_events), "--detect-slack-ms",
+                                str(args.detect_slack_ms), "--threads", str(args.threads), autogroup=args.server_autogroup))
+        if args.server_cpus:
+            cpus = args.server_cpus if args.servers == 1 else [args.server_cpus[k % len(args.server_cpus)]]
+            pin(out[-1][0].pid, tuple(cpus))
+    return out
+
+
 def main() -> None:
     """Run (a)-(c) and print markdown."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -289,6 +304,14 @@ def main() -> None:
     ap.add_argument("--speed", type=float, default=20.0, help="pace of the load test (x real time)")
     ap.add_argument("--starts", nargs="+", default=["together", "staggered"], choices=["together", "staggered"],
                     help="load runs: robots released at the same instant, and/or spread over one decision interval")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="interleave the load runs: the single robots in this many blocks, each followed by one run of "
+                         "every --starts (service_load.plan_runs): baseline and burst under the same load")
+    ap.add_argument("--servers", type=int, default=1,
+                    help="servers (processes) the load runs' sessions are sharded over by the client, robot k on server "
+                         "k mod this: what a multi-process server would give (the single robots use the first)")
+    ap.add_argument("--same-scene", action="store_true",
+                    help="every load robot plays the same scene and seed: lock-step robots, the worst case")
     ap.add_argument("--concurrent-events", type=int, default=1, help="the server's --concurrent-events (0: no bound)")
     ap.add_argument("--server-autogroup", type=int, default=None,
                     help="run the server in a session of its own at this autogroup nice value (see own_autogroup; "
@@ -305,11 +328,8 @@ def main() -> None:
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
     with tempfile.TemporaryDirectory() as tmp:
-        proc, address, http_port = start_server(Path(tmp), "--concurrent-events", str(args.concurrent_events),
-                                                "--detect-slack-ms", str(args.detect_slack_ms), "--threads", str(args.threads),
-                                                autogroup=args.server_autogroup)
-        if args.server_cpus:
-            pin(proc.pid, tuple(args.server_cpus))
+        servers = start_servers(Path(tmp), args)
+        (_, address, http_port), procs = servers[0], [s[0] for s in servers]
         print(f"server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
         try:
             if "latency" in args.parts:
@@ -318,12 +338,15 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                remote_run(address, "warm-load", args.load_planner, robot, scene_for(robot, 15, 999), 0)
-                print("\n" + "\n".join(load_report(address, http_port, TOKEN, args.load, args.load_fruits, args.speed,
-                                                   args.alone, args.starts, args.load_planner,
-                                                   tuple(args.robot_cpus))), flush=True)
+                for _, addr, _ in servers:
+                    remote_run(addr, "warm-load", args.load_planner, robot, scene_for(robot, 15, 999), 0)
+                print("\n" + "\n".join(load_report([s[1] for s in servers], [s[2] for s in servers], TOKEN, args.load,
+                                                   args.load_fruits, args.speed, args.alone, args.starts,
+                                                   args.load_planner, tuple(args.robot_cpus), args.rounds,
+                                                   args.same_scene)), flush=True)
         finally:
-            stop_server(proc)
+            for proc in procs:
+                stop_server(proc)
         if "first" in args.parts:
             print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
 

@@ -125,25 +125,27 @@ def process_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def run_robots(address: str, token: str, groups: list[list[tuple[str, int, float]]], n: int,
-               speed: float, server_pid: int, planner: str = "greedy", cpus: tuple[int, ...] = ()
+def run_robots(addresses: list[str], token: str, groups: list[list[tuple[str, int, float]]], n: int,
+               speed: float, server_pids: list[int], planner: str = "greedy", cpus: tuple[int, ...] = ()
                ) -> tuple[dict[str, list], float, float]:
     """One process per group of robots (each group's robots one after another), all released together;
-    the marks of every robot, the run's wall time (s) and the server's CPU time in its first
-    :data:`BURST_S` (s). ``cpus``: the cores of the robot processes (empty: any)."""
+    the marks of every robot, the run's wall time (s) and the servers' CPU time in its first
+    :data:`BURST_S` (s). Group ``k`` plays against server ``k % len(addresses)`` (several servers: sessions
+    sharded over processes by the client, see ``bench_service.py --servers``). ``cpus``: the cores of the
+    robot processes (empty: any)."""
     ctx = mp.get_context("spawn")
     ready, results, go, finish = ctx.Queue(), ctx.Queue(), ctx.Event(), ctx.Event()
-    workers = [ctx.Process(target=_robot_process, args=(address, token, g, n, speed, planner, ready, go, results,
-                                                        finish, cpus))
-               for g in groups]
+    workers = [ctx.Process(target=_robot_process, args=(addresses[k % len(addresses)], token, g, n, speed, planner, ready,
+                                                        go, results, finish, cpus))
+               for k, g in enumerate(groups)]
     for p in workers:
         p.start()
     for _ in workers:
         ready.get(timeout=900)
-    cpu0, t0 = process_cpu_s(server_pid), time.perf_counter()
+    cpu0, t0 = sum(map(process_cpu_s, server_pids)), time.perf_counter()
     go.set()
     time.sleep(BURST_S)
-    burst_cpu_s = process_cpu_s(server_pid) - cpu0
+    burst_cpu_s = sum(map(process_cpu_s, server_pids)) - cpu0
     marks = dict(results.get(timeout=3600) for g in groups for _ in g)
     wall_s = time.perf_counter() - t0
     finish.set()
@@ -202,44 +204,93 @@ def server_pid(http_port: int, token: str) -> int:
         return int(json.loads(r.read())["pid"])
 
 
-def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: float) -> str:
-    """The CPU the start of a run costs: the server's in its first BURST_S, the robots' up to their second answer."""
+def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: list[float]) -> str:
+    """The CPU the start of a run costs: the server's in its first BURST_S, the robots' up to their second answer
+    (with several rounds: the server's per run, the robots' the sum over the runs)."""
     cpu_ms = np.array([r["start_cpu_s"] for r in robots.values()]) * 1e3
-    return (f"{name}: server CPU in the run's first {BURST_S:g} s {burst_cpu_s * 1e3:.0f} ms; the robots' own CPU from "
+    server = ", ".join(f"{x * 1e3:.0f}" for x in burst_cpu_s)
+    return (f"{name}: server CPU in the run's first {BURST_S:g} s {server} ms; the robots' own CPU from "
             f"their start to their second assignment {cpu_ms.sum():.0f} ms in all ({np.median(cpu_ms):.1f} ms each, median)")
 
 
-def load_report(address: str, http_port: int, token: str, robots: int, n: int, speed: float, alone: int,
-                starts: list[str], planner: str = "greedy", robot_cpus: tuple[int, ...] = ()) -> list[str]:
-    """Run single, then each start of the load (see the module docstring); markdown tables and the load average.
-    ``robot_cpus``: the cores every robot process (the single baseline's too) may run on (empty: any)."""
+def plan_runs(robots: int, alone: int, starts: list[str], speed: float, rounds: int = 1, same_scene: bool = False
+              ) -> list[tuple[str, list[list[tuple[str, int, float]]]]]:
+    """The runs of a load report, in order: ``(name, groups of (session id, seed, start delay))``.
+
+    ``rounds`` > 1 interleaves them: the single robots are cut into ``rounds`` blocks and each block is followed
+    by one run of every start, so the baseline and the runs at once sample the same stretch of a shared
+    machine's load (a baseline taken while the machine was quiet and a burst taken while it was not, or the
+    other way round, made the ratio a matter of luck: docs/benchmarks.md, session 6). ``same_scene``: every
+    robot plays the same scene and seed (seed 500), so 20 robots stay in lock-step for the whole run (every
+    robot asks at the same instant at every step: the worst case); otherwise robot ``i`` plays seed ``500 + i``."""
     spread_s = DECISION_S / speed
     rng = np.random.default_rng(7)
-    runs = {"single": [[(f"alone-{i}", 500 + i, 0.0) for i in range(alone)]]}
-    for start in starts:
-        delays = rng.uniform(0.0, spread_s, robots) if start == "staggered" else np.zeros(robots)
-        runs[start] = [[(f"{start}-{i}", 500 + i, float(delays[i]))] for i in range(robots)]
-    marks, walls, bursts, loads, pid = {}, {}, {}, [os.getloadavg()[0]], server_pid(http_port, token)
-    for name, groups in runs.items():
-        marks[name], walls[name], bursts[name] = run_robots(address, token, groups, n, speed, pid, planner,
-                                                                       robot_cpus)
+    seed = (lambda i: 500) if same_scene else (lambda i: 500 + i)
+    blocks = np.array_split(np.arange(alone), rounds)
+    runs: list[tuple[str, list[list[tuple[str, int, float]]]]] = []
+    for r, block in enumerate(blocks):
+        runs.append(("single", [[(f"alone-{i}", seed(int(i)), 0.0) for i in block]]))
+        for start in starts:
+            delays = rng.uniform(0.0, spread_s, robots) if start == "staggered" else np.zeros(robots)
+            runs.append((start, [[(f"{start}-r{r}-{i}", seed(i), float(delays[i]))] for i in range(robots)]))
+    return runs
+
+
+def load_report(addresses: list[str], http_ports: list[int], token: str, robots: int, n: int, speed: float, alone: int,
+                starts: list[str], planner: str = "greedy", robot_cpus: tuple[int, ...] = (), rounds: int = 1,
+                same_scene: bool = False) -> list[str]:
+    """Run single, then each start of the load (see the module docstring and :func:`plan_runs`); markdown tables
+    and the load average. ``robot_cpus``: the cores every robot process (the single baseline's too) may run on
+    (empty: any). Several ``addresses`` (and their live views' ``http_ports``): robot ``k`` of a run at once
+    plays against server ``k % len(addresses)``, the single robots against the first."""
+    spread_s = DECISION_S / speed
+    runs = plan_runs(robots, alone, starts, speed, rounds, same_scene)
+    marks: dict[str, dict] = {}
+    walls: dict[str, list[float]] = {}
+    bursts: dict[str, list[float]] = {}
+    loads, pids = [os.getloadavg()[0]], [server_pid(port, token) for port in http_ports]
+    srv: dict[str, list] = {}
+    for name, groups in runs:
+        m, wall_s, burst_s = run_robots(addresses, token, groups, n, speed, pids, planner, robot_cpus)
+        for port in http_ports:  # after each run: a server lets the oldest closed sessions go beyond its max_sessions
+            srv.update(server_marks(port, token))
+        marks.setdefault(name, {}).update(m)
+        walls.setdefault(name, []).append(wall_s)
+        bursts.setdefault(name, []).append(burst_s)
         loads.append(os.getloadavg()[0])
-    srv = server_marks(http_port, token)
     splits = {name: split(m, srv) for name, m in marks.items()}
     base = float(np.percentile(splits["single"]["total"], 99))
     labels = {"single": f"1 robot at a time (x{alone})", "together": f"{robots} at once, started together",
               "staggered": f"{robots} at once, starts spread over {spread_s:.2f} s"}
     lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
-             + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(runs)})", "",
-             f"{planner}, {n} fruits per robot, {speed:g}x real time, one process per robot"
+             + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(name for name, _ in runs)})", "",
+             f"{planner}, {n} fruits per robot, {speed:g}x real time, one process per robot, "
+             + ("every robot the same scene and seed (lock-step)" if same_scene else "robot i: seed 500 + i")
+             + (f", {rounds} interleaved rounds" if rounds > 1 else "")
+             + (f", sessions sharded over {len(addresses)} servers" if len(addresses) > 1 else "")
              + (f", robots pinned to cores {list(robot_cpus)}" if robot_cpus else ", robots on any core") + ":", "",
              "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) "
              "| Detect p50 / p99 (ms) | start to first assignment p50 / max (ms) |",
              "|---|---|---|---|---|---|---|---|---|"]
     lines += [_stats(labels[k], v, marks[k], base) for k, v in splits.items()]
-    lines += ["", "Wall time of each run (s): " + ", ".join(f"{k} {w:.1f}" for k, w in walls.items()), ""]
-    lines += [burst_line(k, marks[k], bursts[k]) for k in runs] + [""]
+    if rounds > 1:
+        lines += ["", "Per round (Next p99, ms): " + "; ".join(
+            f"round {r + 1}: " + ", ".join(f"{k} {round_p99(marks[k], srv, k, r, rounds):.2f}" for k in marks)
+            for r in range(rounds))]
+    lines += ["", "Wall time of each run (s): " + ", ".join(f"{k} " + " + ".join(f"{x:.1f}" for x in w)
+                                                          for k, w in walls.items()), ""]
+    lines += [burst_line(k, marks[k], bursts[k]) for k in marks] + [""]
     return lines + stage_lines(splits)
+
+
+def round_p99(robots: dict[str, dict], srv: dict[str, list], name: str, r: int, rounds: int) -> float:
+    """The Next p99 (ms) of round ``r`` of run ``name`` (session ids of :func:`plan_runs`)."""
+    if name == "single":
+        block = set(np.array_split(np.arange(len(robots)), rounds)[r].tolist())
+        ids = [sid for sid in robots if int(sid.split("-")[1]) in block]
+    else:
+        ids = [sid for sid in robots if sid.startswith(f"{name}-r{r}-")]
+    return float(np.percentile(split({sid: robots[sid] for sid in ids}, srv)["total"], 99))
 
 
 def stage_lines(splits: dict[str, dict[str, np.ndarray]]) -> list[str]:
