@@ -21,6 +21,9 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     into stages (request, queue, plan, journal, response) from the robot's and the server's
     marks. ``--server-autogroup -15`` puts the server in a scheduling group of its own (see
     :func:`own_autogroup`; run the benchmark itself at the same value, docs/benchmarks.md);
+    ``--rounds R`` interleaves the single robots (in R blocks) with the runs at once, so baseline and
+    burst share the machine's load; ``--same-scene`` gives every robot the same scene and seed
+    (lock-step robots, the worst case); ``--servers K`` shards the sessions over K server processes;
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba

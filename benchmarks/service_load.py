@@ -10,6 +10,9 @@ back on one server and under the same machine conditions:
 3. **staggered**: the same robots, each starting after a seeded delay drawn uniformly from one
    decision interval (``DECISION_S`` of real time, over the pace): independent robots.
 
+With ``rounds`` > 1 the single robots are cut into blocks, each followed by one run of every start
+(:func:`plan_runs`): the baseline and the runs at once then sample the same load.
+
 Every robot of 2 and 3 runs in a process of its own, started and warmed up before the run and
 released together: real robots are separate machines, so no robot waits for another robot's
 GIL, and none for the server's. Each robot paces itself at ``speed`` x real time. The load
