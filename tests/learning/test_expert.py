@@ -27,7 +27,8 @@ def test_student_view_gives_the_planners_decision(robot_name):
     """The flat observation a label is stored with makes the network choose what the planner chose (token limit included)."""
     from harvestplan.learning.bc import _forward
     from harvestplan.learning.expert import student_view
-    from harvestplan.learning.policy_planner import PolicyRunner, load_policy
+    from harvestplan.learning.policy_files import load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner
     from harvestplan.robot.io import load_robot
     from harvestplan.scene.generators import make_scene
     from harvestplan.sim.simulator import Simulator
@@ -50,7 +51,8 @@ def test_student_view_gives_the_planners_decision(robot_name):
 def test_completion_value_is_the_shorter_of_greedy_and_student_completions():
     """A candidate's value is min(greedy completion, the student's own rollout), both timed by the simulator."""
     from harvestplan.learning.expert import completion_values
-    from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner, load_policy
+    from harvestplan.learning.policy_files import load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
     from harvestplan.planners.base import run_online
     from harvestplan.planners.greedy import greedy_plan
     from harvestplan.planners.state import PlanningState
@@ -93,6 +95,8 @@ def test_rounds_resume_reuse_labels_and_pick_the_best_round(tmp_path):
     assert meta["expert_best_round"] == int(best) and set(meta["expert_scores"]) == {"0", "1", "2"}
     with np.load(part) as z:
         assert z["obs"].shape[0] == z["labels"].shape[0] > 0 and z["masks"][np.arange(len(z["labels"])), z["labels"]].all()
+        assert (z["cands"] == z["labels"][:, None]).any(axis=1).all()  # the label is one of its candidates
+        assert np.isfinite(z["vals"][z["cands"] >= 0]).all() and z["cands"].shape == z["vals"].shape
 
 
 def test_cpu_pilot_preset_trains_on_training_families_and_checks_its_keys():
