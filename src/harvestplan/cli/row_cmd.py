@@ -8,7 +8,7 @@ import json
 import math
 from dataclasses import asdict
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 import typer
@@ -90,14 +90,15 @@ def row(
         raise HarvestPlanError("--speed-plan profile is chosen for a share: use it with --mode continuous --target-share S")
     rule = AdvanceRule(step, dwell_cap)
     info: dict = {}
-    replay, clocked = None, {}
+    replay: Any = None
+    replay_clock, replay_defer = False, None
     lead_m = lead * (window_m(rb)[1] - window_m(rb)[0])
     if mode == "continuous":
         if speed_plan == "profile" and target_share is not None:
             with console.status("choosing the speed along the row on the planner's model of the row"):
                 pt = choose_profile(rb, rw.public(), pl, target_share=target_share, seed=seed, lead_fraction=lead)
             speed, replay, lead_m = pt.profile, pt.replay, pt.lead_m  # type: ignore[assignment]
-            clocked = {"replay_clock": pt.replay_clock, "replay_defer": pt.replay_defer}
+            replay_clock, replay_defer = pt.replay_clock, pt.replay_defer
             info["tuning"] = [asdict(c) for c in pt.candidates]
             info["profile_choice"] = {"family": pt.family, "crawl_fraction": pt.crawl_fraction, "scale": pt.scale,
                                       "floor_share": pt.floor_share, "target_share": pt.target_share}
@@ -107,7 +108,8 @@ def row(
             speed = sp.speed_mps
             info["tuning"] = [asdict(c) for c in sp.candidates]
         with console.status(f"{rw.num_fruits} fruits along {rw.length_m:g} m with {planner}"):
-            res = run_continuous(rb, rw, pl, speed, seed=seed, lead_m=lead_m, replay=replay, **clocked)
+            res = run_continuous(rb, rw, pl, speed, seed=seed, lead_m=lead_m, replay=replay,
+                                 replay_clock=replay_clock, replay_defer=replay_defer)
     elif target_share is not None:
         with console.status("choosing the advance rule on the planner's model of the row"):
             tuning = choose_rule(rb, rw.public(), pl, target_share=target_share, seed=seed, time_budget_s=time_budget)
