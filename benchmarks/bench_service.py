@@ -23,7 +23,10 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     :func:`own_autogroup`; run the benchmark itself at the same value, docs/benchmarks.md);
     ``--rounds R`` interleaves the single robots (in R blocks) with the runs at once, so baseline and
     burst share the machine's load; ``--same-scene`` gives every robot the same scene and seed
-    (lock-step robots, the worst case); ``--servers K`` shards the sessions over K server processes;
+    (lock-step robots, the worst case); ``--servers K`` shards the sessions over K server processes
+    (the client picks the server); ``--workers K`` starts one ``serve --workers K`` instead (robot k of a
+    run at once has a session id pinned to worker k mod K, ``.w<k mod K>``, and is redirected there by
+    worker 0; the single robots are on worker 0);
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
@@ -100,7 +103,9 @@ class TimingClient(LocalClient):
 
 def start_server(folder: Path, *extra: str, autogroup: int | None = None) -> tuple[subprocess.Popen, str, int]:
     """``harvestplan serve`` on a free loopback port in a child process; with ``autogroup``, in a session (and so
-    a scheduling group) of its own at that nice value (see :func:`own_autogroup`)."""
+    a scheduling group) of its own at that nice value (see :func:`own_autogroup`; with ``--workers`` in ``extra``,
+    every worker, each a session of its own). Returns worker 0's address and view port; the view ports of all
+    workers are in ``folder / "ready.json"``."""
     ready = folder / "ready.json"
     ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", "127.0.0.1:0",
@@ -114,6 +119,10 @@ def start_server(folder: Path, *extra: str, autogroup: int | None = None) -> tup
             raise RuntimeError("server failed to start")
         time.sleep(0.05)
     ports = json.loads(ready.read_text())
+    for w in ports.get("workers", []):
+        if autogroup is not None:
+            own_autogroup(int(w["pid"]), autogroup)
+        wait_warm(int(w["http_port"]))
     wait_warm(int(ports["http_port"]))
     return proc, f"127.0.0.1:{ports['grpc_port']}", int(ports["http_port"])
 
@@ -276,6 +285,19 @@ def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
             f"| {t_ready - t_start:.2f} | {t_created - t_ready:.2f} | {first:.2f} | {rest[0]:.2f} / {rest[1]:.2f} |"]
 
 
+def start_workers(folder: Path, args: argparse.Namespace) -> tuple[subprocess.Popen, str, list[int]]:
+    """One ``serve --workers K`` (worker k pinned to ``--server-cpus[k mod len]`` when given): the process, worker
+    0's address and every worker's view port."""
+    proc, address, _ = start_server(folder, "--workers", str(args.workers), "--concurrent-events",
+                                    str(args.concurrent_events), "--detect-slack-ms", str(args.detect_slack_ms),
+                                    "--threads", str(args.threads), autogroup=args.server_autogroup)
+    workers = json.loads((folder / "ready.json").read_text())["workers"]
+    if args.server_cpus:
+        for k, w in enumerate(workers):
+            pin(int(w["pid"]), (args.server_cpus[k % len(args.server_cpus)],))
+    return proc, address, [int(w["http_port"]) for w in workers]
+
+
 def start_servers(folder: Path, args: argparse.Namespace) -> list[tuple[subprocess.Popen, str, int]]:
     """``args.servers`` servers (each with a journal of its own, in a subfolder), pinned as ``--server-cpus`` says:
     one server gets all those cores, several get one each in turn."""
@@ -313,6 +335,9 @@ def main() -> None:
     ap.add_argument("--servers", type=int, default=1,
                     help="servers (processes) the load runs' sessions are sharded over by the client, robot k on server "
                          "k mod this: what a multi-process server would give (the single robots use the first)")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="start one server with serve --workers K (instead of --servers): robot k of a run at once is "
+                         "pinned to worker k mod K by its session id and redirected there by worker 0")
     ap.add_argument("--same-scene", action="store_true",
                     help="every load robot plays the same scene and seed: lock-step robots, the worst case")
     ap.add_argument("--concurrent-events", type=int, default=1, help="the server's --concurrent-events (0: no bound)")
@@ -330,9 +355,17 @@ def main() -> None:
     robot = paper_robot()
     print(f"{date.today()} on {platform.node()} ({platform.processor() or platform.machine()}), "
           f"python {platform.python_version()}\n")
+    if args.workers > 1 and args.servers > 1:
+        ap.error("give --servers (client-side shards) or --workers (one multi-process server), not both")
     with tempfile.TemporaryDirectory() as tmp:
-        servers = start_servers(Path(tmp), args)
-        (_, address, http_port), procs = servers[0], [s[0] for s in servers]
+        if args.workers > 1:
+            proc, address, views = start_workers(Path(tmp), args)
+            servers, procs = [(proc, address, views[0])], [proc]
+            http_port, load_addresses, load_views = views[0], [address], views
+        else:
+            servers = start_servers(Path(tmp), args)
+            (_, address, http_port), procs = servers[0], [s[0] for s in servers]
+            load_addresses, load_views = [s[1] for s in servers], [s[2] for s in servers]
         print(f"server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
         try:
             if "latency" in args.parts:
@@ -341,12 +374,14 @@ def main() -> None:
             if "repair" in args.parts:
                 repair_table(robot, args.sizes)
             if args.load and "load" in args.parts:
-                for _, addr, _ in servers:
-                    remote_run(addr, "warm-load", args.load_planner, robot, scene_for(robot, 15, 999), 0)
-                print("\n" + "\n".join(load_report([s[1] for s in servers], [s[2] for s in servers], TOKEN, args.load,
-                                                   args.load_fruits, args.speed, args.alone, args.starts,
-                                                   args.load_planner, tuple(args.robot_cpus), args.rounds,
-                                                   args.same_scene)), flush=True)
+                warm_ids = [f"warm-load.w{k}" for k in range(args.workers)] if args.workers > 1 else ["warm-load"]
+                for addr in load_addresses:
+                    for sid in warm_ids:
+                        remote_run(addr, sid, args.load_planner, robot, scene_for(robot, 15, 999), 0)
+                print("\n" + "\n".join(load_report(load_addresses, load_views, TOKEN, args.load, args.load_fruits,
+                                                   args.speed, args.alone, args.starts, args.load_planner,
+                                                   tuple(args.robot_cpus), args.rounds, args.same_scene,
+                                                   args.workers)), flush=True)
         finally:
             for proc in procs:
                 stop_server(proc)

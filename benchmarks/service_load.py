@@ -216,8 +216,8 @@ def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: list[float]) -> 
             f"their start to their second assignment {cpu_ms.sum():.0f} ms in all ({np.median(cpu_ms):.1f} ms each, median)")
 
 
-def plan_runs(robots: int, alone: int, starts: list[str], speed: float, rounds: int = 1, same_scene: bool = False
-              ) -> list[tuple[str, list[list[tuple[str, int, float]]]]]:
+def plan_runs(robots: int, alone: int, starts: list[str], speed: float, rounds: int = 1, same_scene: bool = False,
+              workers: int = 1) -> list[tuple[str, list[list[tuple[str, int, float]]]]]:
     """The runs of a load report, in order: ``(name, groups of (session id, seed, start delay))``.
 
     ``rounds`` > 1 interleaves them: the single robots are cut into ``rounds`` blocks and each block is followed
@@ -225,29 +225,33 @@ def plan_runs(robots: int, alone: int, starts: list[str], speed: float, rounds: 
     machine's load (a baseline taken while the machine was quiet and a burst taken while it was not, or the
     other way round, made the ratio a matter of luck: docs/benchmarks.md, session 6). ``same_scene``: every
     robot plays the same scene and seed (seed 500), so 20 robots stay in lock-step for the whole run (every
-    robot asks at the same instant at every step: the worst case); otherwise robot ``i`` plays seed ``500 + i``."""
+    robot asks at the same instant at every step: the worst case); otherwise robot ``i`` plays seed ``500 + i``.
+    ``workers`` > 1 (``serve --workers``): robot ``i`` of a run at once gets the session id suffix ``.w<i mod
+    workers>`` (pinned to that worker), a single robot ``.w0``."""
+    tag = (lambda i: f".w{i % workers}") if workers > 1 else (lambda i: "")
     spread_s = DECISION_S / speed
     rng = np.random.default_rng(7)
     seed = (lambda i: 500) if same_scene else (lambda i: 500 + i)
     blocks = np.array_split(np.arange(alone), rounds)
     runs: list[tuple[str, list[list[tuple[str, int, float]]]]] = []
     for r, block in enumerate(blocks):
-        runs.append(("single", [[(f"alone-{i}", seed(int(i)), 0.0) for i in block]]))
+        runs.append(("single", [[(f"alone-{i}{tag(0)}", seed(int(i)), 0.0) for i in block]]))
         for start in starts:
             delays = rng.uniform(0.0, spread_s, robots) if start == "staggered" else np.zeros(robots)
-            runs.append((start, [[(f"{start}-r{r}-{i}", seed(i), float(delays[i]))] for i in range(robots)]))
+            runs.append((start, [[(f"{start}-r{r}-{i}{tag(i)}", seed(i), float(delays[i]))] for i in range(robots)]))
     return runs
 
 
 def load_report(addresses: list[str], http_ports: list[int], token: str, robots: int, n: int, speed: float, alone: int,
                 starts: list[str], planner: str = "greedy", robot_cpus: tuple[int, ...] = (), rounds: int = 1,
-                same_scene: bool = False) -> list[str]:
+                same_scene: bool = False, workers: int = 1) -> list[str]:
     """Run single, then each start of the load (see the module docstring and :func:`plan_runs`); markdown tables
     and the load average. ``robot_cpus``: the cores every robot process (the single baseline's too) may run on
     (empty: any). Several ``addresses`` (and their live views' ``http_ports``): robot ``k`` of a run at once
-    plays against server ``k % len(addresses)``, the single robots against the first."""
+    plays against server ``k % len(addresses)``, the single robots against the first. ``workers`` > 1: one
+    ``serve --workers`` at ``addresses[0]``, ``http_ports`` its workers' views (see :func:`plan_runs`)."""
     spread_s = DECISION_S / speed
-    runs = plan_runs(robots, alone, starts, speed, rounds, same_scene)
+    runs = plan_runs(robots, alone, starts, speed, rounds, same_scene, workers)
     marks: dict[str, dict] = {}
     walls: dict[str, list[float]] = {}
     bursts: dict[str, list[float]] = {}
@@ -271,6 +275,7 @@ def load_report(addresses: list[str], http_ports: list[int], token: str, robots:
              + ("every robot the same scene and seed (lock-step)" if same_scene else "robot i: seed 500 + i")
              + (f", {rounds} interleaved rounds" if rounds > 1 else "")
              + (f", sessions sharded over {len(addresses)} servers" if len(addresses) > 1 else "")
+             + (f", one server of {workers} workers (robot k on worker k mod {workers})" if workers > 1 else "")
              + (f", robots pinned to cores {list(robot_cpus)}" if robot_cpus else ", robots on any core") + ":", "",
              "| run | robots finished | Nexts | Next p50 (ms) | Next p99 (ms) | p99 / single | server CPU p50 / p99 (ms) "
              "| Detect p50 / p99 (ms) | start to first assignment p50 / max (ms) |",
@@ -290,7 +295,7 @@ def round_p99(robots: dict[str, dict], srv: dict[str, list], name: str, r: int, 
     """The Next p99 (ms) of round ``r`` of run ``name`` (session ids of :func:`plan_runs`)."""
     if name == "single":
         block = set(np.array_split(np.arange(len(robots)), rounds)[r].tolist())
-        ids = [sid for sid in robots if int(sid.split("-")[1]) in block]
+        ids = [sid for sid in robots if int(sid.split("-")[1].split(".")[0]) in block]
     else:
         ids = [sid for sid in robots if sid.startswith(f"{name}-r{r}-")]
     return float(np.percentile(split({sid: robots[sid] for sid in ids}, srv)["total"], 99))

@@ -61,13 +61,30 @@ def served(tmp_path):
     s.stop()
 
 
-def spawn_server(journal: Path, port: int, ready: Path, *extra: str) -> subprocess.Popen:
-    """``harvestplan serve`` in a child process on 127.0.0.1:port; returns once it serves (60 s at most)."""
+def free_ports(n: int) -> int:
+    """The first of ``n`` consecutive free TCP ports on 127.0.0.1 (``serve --workers n`` from it)."""
+    for _ in range(100):
+        first = free_port()
+        try:
+            for k in range(1, n):
+                with socket.socket() as s:
+                    s.bind(("127.0.0.1", first + k))
+        except OSError:
+            continue
+        return first
+    raise RuntimeError(f"no {n} consecutive free ports")
+
+
+def spawn_server(journal: Path, port: int, ready: Path, *extra: str, new_group: bool = False) -> subprocess.Popen:
+    """``harvestplan serve`` in a child process on 127.0.0.1:port; returns once it serves (60 s at most).
+
+    ``new_group``: in a process group of its own (``os.killpg`` reaches its workers too).
+    """
     ready.unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "harvestplan.cli.main", "serve", "--address", f"127.0.0.1:{port}",
                              "--journal", str(journal), "--token", TOKEN, "--ready-file", str(ready), "--warm", "greedy",
                              *extra],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=new_group)
     deadline = time.monotonic() + 60
     while not ready.exists():
         if proc.poll() is not None or time.monotonic() > deadline:

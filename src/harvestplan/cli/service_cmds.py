@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
-import sqlite3
-import sys
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -54,13 +50,18 @@ def _warm_names(warm: str | None) -> tuple[str, ...]:
 
 
 def serve(
-    address: Annotated[str, typer.Option(help="gRPC host:port (port 0: any free one).")] = "127.0.0.1:50051",
-    journal: Annotated[Path, typer.Option(help="SQLite journal; open sessions in it are resumed.")] = Path("sessions.sqlite"),
+    address: Annotated[str, typer.Option(help="gRPC host:port (port 0: any free one); with --workers K, worker k "
+                                              "listens on port + k.")] = "127.0.0.1:50051",
+    journal: Annotated[Path, typer.Option(help="SQLite journal; open sessions in it are resumed (with --workers K: "
+                                               "one per worker, NAME.wK.sqlite).")] = Path("sessions.sqlite"),
     token: Annotated[str | None, typer.Option(help="Bearer token clients must send (default: $HARVESTPLAN_TOKEN).")] = None,
     tls_cert: Annotated[Path | None, typer.Option(help="TLS certificate chain (PEM); with --tls-key.")] = None,
     tls_key: Annotated[Path | None, typer.Option(help="TLS private key (PEM).")] = None,
-    http_port: Annotated[int, typer.Option(help="Port of the live web view on the gRPC host (0: any free, -1: off).")] = 8080,
-    max_sessions: Annotated[int, typer.Option(help="Open sessions at most.")] = 64,
+    http_port: Annotated[int, typer.Option(help="Port of the live web view on the gRPC host (0: any free, -1: off); "
+                                                "with --workers K, worker 0's (it shows every worker's sessions).")] = 8080,
+    workers: Annotated[int, typer.Option(help="Server processes; sessions are spread over them by id and a client "
+                                              "is redirected to its session's worker (docs/online.md).")] = 1,
+    max_sessions: Annotated[int, typer.Option(help="Open sessions at most (per worker).")] = 64,
     max_fruits: Annotated[int, typer.Option(help="Fruits per session at most.")] = 1000,
     max_events: Annotated[int, typer.Option(help="Events per session at most.")] = 200_000,
     rate: Annotated[float, typer.Option(help="Events per second per session (sustained).")] = 2000.0,
@@ -74,62 +75,30 @@ def serve(
     warm: Annotated[str | None, typer.Option(help="Planners to warm up in the background from the start (comma-separated, "
                                                   "or 'none'; default greedy and ppo): kernels and policy load before any "
                                                   "decision.")] = None,
+    worker_of: Annotated[str | None, typer.Option(hidden=True, help="Internal (--workers): 'k;grpc addresses;views'.")] = None,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
     _need_grpc()
-    from harvestplan.service.journal import Journal
-    from harvestplan.service.server import Limits, build_server
-    from harvestplan.service.web import start_view
+    from harvestplan.cli.serve_workers import ServeOptions, serve_one, supervise
 
     token = token or os.environ.get("HARVESTPLAN_TOKEN") or None
-    warm_planners = _warm_names(warm)
     if (tls_cert is None) != (tls_key is None):
         raise HarvestPlanError("TLS needs both --tls-cert and --tls-key")
-    tls = None if tls_cert is None or tls_key is None else (_read_bytes(tls_cert, "certificate"), _read_bytes(tls_key, "key"))
-    host = address.rsplit(":", 1)[0]
-    if host not in ("127.0.0.1", "localhost", "[::1]") and token is None:
-        console.print("warning: serving beyond loopback without --token; anyone who reaches the port can plan")
-    if concurrent_events < 0:
-        raise HarvestPlanError(f"--concurrent-events must be 0 (no bound) or more, not {concurrent_events}")
-    if threads < 0:
-        raise HarvestPlanError(f"--threads must be 0 (one per session allowed, plus 4) or more, not {threads}")
+    for name, value in (("--concurrent-events", concurrent_events), ("--threads", threads)):
+        if value < 0:
+            raise HarvestPlanError(f"{name} must be 0 (no bound / the default) or more, not {value}")
     if detect_slack_ms < 0:
         raise HarvestPlanError(f"--detect-slack-ms must be 0 or more, not {detect_slack_ms:g}")
-    limits = Limits(max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events, rate_per_s=rate,
-                    burst=int(max(rate * 2, 1)), concurrent_events=concurrent_events,
-                    detect_slack_s=detect_slack_ms / 1e3)
-    try:
-        jr = Journal(journal)
-    except sqlite3.Error as exc:
-        raise HarvestPlanError(f"cannot open the journal {journal}: {exc}; check the path and its folder") from None
-    try:
-        server, service, port = build_server(address, jr, token=token, tls=tls, limits=limits,
-                                             max_workers=threads or None, warm=warm_planners, settle=True)
-    except RuntimeError as exc:
-        raise HarvestPlanError(f"cannot listen on {address}: {exc}; choose another --address") from None
-    view_port = -1
-    if http_port >= 0:
-        try:
-            view = start_view(service, host.strip("[]"), http_port, token)
-        except OSError as exc:
-            raise HarvestPlanError(f"cannot serve the live view on port {http_port}: {exc}; choose another "
-                                   "--http-port (or -1 for none)") from None
-        view_port = int(view.server_address[1])
-    server.start()
-    if json_out:
-        emit_json("serve-ready", {"grpc_port": port, "http_port": view_port, "sessions_resumed": len(service.hosted)})
-        sys.stdout.flush()
-    console.print(f"serving gRPC on {host}:{port} ({len(service.hosted)} sessions resumed from {journal})"
-                  + (f", live view on http://{host}:{view_port}/" if view_port >= 0 else ""))
-    if ready_file is not None:
-        atomic_write_text(ready_file, json.dumps({"grpc_port": port, "http_port": view_port}))
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    stop.wait()
-    server.stop(grace=2).wait()
-    jr.close()
-    console.print("stopped")
+    if workers < 1:
+        raise HarvestPlanError(f"--workers must be 1 or more, not {workers}")
+    opts = ServeOptions(address=address, journal=journal, token=token, tls_cert=tls_cert, tls_key=tls_key,
+                        http_port=http_port, max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events,
+                        rate=rate, concurrent_events=concurrent_events, detect_slack_ms=detect_slack_ms,
+                        threads=threads, warm=_warm_names(warm), ready_file=ready_file, json_out=json_out)
+    if workers > 1 and worker_of is None:
+        supervise(opts, workers)
+    else:
+        serve_one(opts, worker_of)
 
 
 def robot_sim(

@@ -4,7 +4,10 @@
 server is unreachable (restarting after a crash, say) until ``retry_s`` runs out: the server
 answers a repeat with the reply it journalled, so nothing is lost or applied twice. It has
 the same methods as :class:`harvestplan.online.robot.LocalClient`, so
-:func:`harvestplan.online.robot.play` runs the same robot against either.
+:func:`harvestplan.online.robot.play` runs the same robot against either. Against a server of
+several workers (``serve --workers K``), :meth:`ServiceClient.create` follows the
+``SessionInfo.redirect`` to the worker that owns the session and talks to it from then on
+(:attr:`ServiceClient.address`).
 """
 
 from __future__ import annotations
@@ -42,14 +45,18 @@ class ServiceClient:
 
     def __init__(self, address: str, session_id: str, *, token: str | None = None, tls_ca: bytes | None = None,
                  retry_s: float = 60.0, call_timeout_s: float = 10.0) -> None:
-        self.address, self.session_id = address, session_id
-        self.channel = (grpc.insecure_channel(address) if tls_ca is None
-                        else grpc.secure_channel(address, grpc.ssl_channel_credentials(tls_ca)))
-        self.stub = pb_grpc.PlannerStub(self.channel)
+        self.session_id, self.tls_ca = session_id, tls_ca
+        self._connect(address)
         self.metadata = (("authorization", f"Bearer {token}"),) if token else ()
         self.retry_s, self.call_timeout_s = float(retry_s), float(call_timeout_s)
         self.seq = 0
         self.retries = 0
+
+    def _connect(self, address: str) -> None:
+        self.address = address
+        self.channel = (grpc.insecure_channel(address) if self.tls_ca is None
+                        else grpc.secure_channel(address, grpc.ssl_channel_credentials(self.tls_ca)))
+        self.stub = pb_grpc.PlannerStub(self.channel)
 
     def close_channel(self) -> None:
         """Close the connection (the session stays on the server)."""
@@ -74,10 +81,17 @@ class ServiceClient:
 
     def create(self, *, robot: str = "paper", planner: str = "greedy", seed: int = 0, max_fruits: int = 0,
                planner_options: dict[str, str] | None = None) -> pb.SessionInfo:
-        """Create (or resume) the session; later events continue after its ``last_seq``."""
-        info = self.call("CreateSession", pb.CreateSessionRequest(
-            session_id=self.session_id, robot=robot, planner=planner, seed=seed, max_fruits=max_fruits,
-            planner_options=planner_options or {}))
+        """Create (or resume) the session, on the worker that owns it; later events continue after its ``last_seq``."""
+        request = pb.CreateSessionRequest(session_id=self.session_id, robot=robot, planner=planner, seed=seed,
+                                          max_fruits=max_fruits, planner_options=planner_options or {})
+        info = self.call("CreateSession", request)
+        if info.redirect:  # another worker owns the session: from now on, talk to that one
+            self.channel.close()
+            self._connect(info.redirect)
+            info = self.call("CreateSession", request)
+            if info.redirect:
+                raise ServiceError(f"CreateSession: the worker at {self.address} redirects again, to {info.redirect}; "
+                                   "its workers disagree (restart the server)")
         self.seq = int(info.last_seq)
         return info
 

@@ -74,14 +74,18 @@ class PlannerService(pb_grpc.PlannerServicer):
     Args:
         journal: Where sessions are journalled.
         limits: Bounds on sessions, fruits, events and rate.
+        shard: ``(this worker's index, every worker's host:port)`` when the server runs several workers
+            (:mod:`harvestplan.service.workers`): sessions another worker owns are redirected there.
     """
 
-    def __init__(self, journal: Journal, limits: Limits | None = None) -> None:
+    def __init__(self, journal: Journal, limits: Limits | None = None,
+                 shard: tuple[int, tuple[str, ...]] | None = None) -> None:
         from harvestplan.planners.registry import available_planners
 
         self.journal = journal
         self.limits = limits or Limits()
         self.hosted: dict[str, Hosted] = {}
+        self.shard = shard if shard is not None and len(shard[1]) > 1 else None
         self._lock = threading.Lock()
         self._warm_lock = threading.Lock()
         slack_s = {"detect": self.limits.detect_slack_s, "close": self.limits.detect_slack_s}
@@ -115,10 +119,30 @@ class PlannerService(pb_grpc.PlannerServicer):
             self.warmed[name] = time.perf_counter() - t0
             log.info("planner %s warmed up in %.2f s", name, self.warmed[name])
 
+    # ----- workers ---------------------------------------------------------------------------
+    def elsewhere(self, session_id: str) -> str | None:
+        """host:port of the worker that owns ``session_id`` when that is not this one, else None."""
+        if self.shard is None:
+            return None
+        from harvestplan.service.workers import owner
+
+        k = owner(session_id, len(self.shard[1]))
+        return None if k == self.shard[0] else self.shard[1][k]
+
     # ----- restart ---------------------------------------------------------------------------
     def resume(self) -> int:
-        """Rebuild every open session from the journal; returns how many."""
-        for sid, config, _ in self.journal.sessions(open_only=True):
+        """Rebuild every open session from the journal; returns how many.
+
+        Raises:
+            HarvestPlanError: The journal holds an open session another worker owns (restarted with another
+                ``--workers``).
+        """
+        opened = self.journal.sessions(open_only=True)
+        for sid, _, _ in opened:
+            if self.elsewhere(sid) is not None:
+                raise HarvestPlanError(f"journal {self.journal.path} holds open session {sid!r} of another worker: "
+                                       "restart with the --workers it was served with")
+        for sid, config, _ in opened:
             h = Hosted(sid, config, new_session(config), tokens=float(self.limits.burst))
             for seq, kind, req, rep, extra in self.journal.events(sid):
                 replay_event(h, kind, req, rep, extra)
@@ -135,6 +159,9 @@ class PlannerService(pb_grpc.PlannerServicer):
             config = session_config(request, self.limits.default_max_fruits, self.limits.max_fruits)
         except HarvestPlanError as exc:
             context.abort(grpc.StatusCode.INVALID_ARGUMENT, str(exc))
+        other = self.elsewhere(request.session_id)
+        if other is not None:  # another worker owns it: create nothing, send the client there
+            return pb.SessionInfo(session_id=request.session_id, planner=config["planner"], redirect=other)
         h = self.hosted.get(request.session_id)
         resumed = h is not None
         if h is None:  # built outside the lock: loading a policy must not hold up other sessions
@@ -222,7 +249,9 @@ class PlannerService(pb_grpc.PlannerServicer):
     def _get(self, session_id: str, context: grpc.ServicerContext) -> Hosted:
         h = self.hosted.get(session_id)
         if h is None:
-            context.abort(grpc.StatusCode.NOT_FOUND, f"no session {session_id!r}; create it first")
+            other = self.elsewhere(session_id)
+            context.abort(grpc.StatusCode.NOT_FOUND, f"no session {session_id!r}; create it first" if other is None
+                          else f"session {session_id!r} lives on the worker at {other}; send its calls there")
         return h
 
     def _event(self, request: Any, context: grpc.ServicerContext, kind: str,
@@ -289,7 +318,8 @@ def _warm_then_freeze(service: PlannerService, planners: tuple[str, ...], freeze
 
 def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
                  limits: Limits | None = None, max_workers: int | None = None,
-                 warm: tuple[str, ...] = (), settle: bool = False) -> tuple[grpc.Server, PlannerService, int]:
+                 warm: tuple[str, ...] = (), settle: bool = False,
+                 shard: tuple[int, tuple[str, ...]] | None = None) -> tuple[grpc.Server, PlannerService, int]:
     """A started-ready gRPC server (call ``.start()``); returns it, its servicer and the bound port.
 
     Args:
@@ -303,10 +333,11 @@ def build_server(address: str, journal: Journal, *, token: str | None = None, tl
         settle: This process is the server's own (``harvestplan serve``): shorten the interpreter's thread
             switch interval and, after the warm-up, freeze the garbage collector's view of what is loaded
             (see :func:`_warm_then_freeze`). Process-wide, so off for a server inside another program.
+        shard: This server is one worker of several: see :class:`PlannerService`.
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    service = PlannerService(journal, limits)
+    service = PlannerService(journal, limits, shard)
     service.resume()
     if settle:
         sys.setswitchinterval(SWITCH_INTERVAL_S)

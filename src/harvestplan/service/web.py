@@ -6,6 +6,11 @@ page refreshes its SVG every second from ``GET /fragment``; ``GET /api/sessions`
 same as JSON, ``GET /api/timings`` the per-stage timestamps of every Next
 (:data:`~harvestplan.service.server.MARKS`), ``GET /api/server`` the warm-up and the events queued now. With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
 so the page needs no script library and shows the same in any browser.
+
+With several workers (``serve --workers K``), worker 0's view also shows every other worker's
+sessions: its ``/``, ``/fragment`` and ``/api/sessions`` add what the other workers' views
+answer (``?local=1`` asks one view for its own sessions only); a worker that does not answer
+within a second is shown as such, never waited for longer.
 """
 
 from __future__ import annotations
@@ -17,7 +22,9 @@ import os
 import threading
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
-from urllib.parse import parse_qs, urlparse
+from urllib.error import URLError
+from urllib.parse import parse_qs, quote, urlparse
+from urllib.request import urlopen
 
 import numpy as np
 
@@ -132,8 +139,44 @@ def render_sessions(service: PlannerService) -> str:
     return "".join(parts) or "<p>no sessions yet</p>"
 
 
-def make_handler(service: PlannerService, token: str | None) -> type[BaseHTTPRequestHandler]:
-    """The request handler class bound to a service."""
+def _from_peers(peers: list[str], path: str, token: str | None) -> list[tuple[str, str | None]]:
+    """``(url, body or None when it did not answer)`` of ``path?local=1`` on every other worker's view."""
+    out = []
+    for base in peers:
+        url = f"{base}{path}?local=1" + (f"&token={quote(token)}" if token else "")
+        try:
+            with urlopen(url, timeout=1.0) as r:  # noqa: S310 - our own workers' http:// views
+                out.append((base, r.read().decode()))
+        except (URLError, OSError):
+            out.append((base, None))
+    return out
+
+
+def _fragment(service: PlannerService, peers: list[str], token: str | None) -> str:
+    own = render_sessions(service)
+    if not peers:
+        return own
+    parts = [f'<div class="worker" data-worker="0">{own}</div>']
+    for k, (base, body) in enumerate(_from_peers(peers, "/fragment", token), start=1):
+        parts.append(f'<div class="worker" data-worker="{k}">' + (body if body is not None else
+                     f'<p class="down">worker {k} ({html.escape(base)}) does not answer</p>') + "</div>")
+    return "".join(parts)
+
+
+def _session_views(service: PlannerService, peers: list[str], token: str | None) -> list[dict[str, Any]]:
+    views = []
+    for h in list(service.hosted.values()):
+        with h.lock:
+            views.append(session_view(h))
+    for _, body in _from_peers(peers, "/api/sessions", token):
+        views.extend(json.loads(body) if body is not None else [])
+    return views
+
+
+def make_handler(service: PlannerService, token: str | None,
+                 peers: list[str] | None = None) -> type[BaseHTTPRequestHandler]:
+    """The request handler class bound to a service (``peers``: the other workers' view URLs, worker 0 only)."""
+    all_peers = list(peers or [])
 
     class Handler(BaseHTTPRequestHandler):
         def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 - the stdlib's name
@@ -141,19 +184,17 @@ def make_handler(service: PlannerService, token: str | None) -> type[BaseHTTPReq
 
         def do_GET(self) -> None:  # noqa: N802 - the stdlib's name
             url = urlparse(self.path)
-            given = parse_qs(url.query).get("token", [""])[0]
+            query = parse_qs(url.query)
+            given = query.get("token", [""])[0]
             if token and not hmac.compare_digest(given.encode(), token.encode()):
                 return self._send(403, "text/plain", "forbidden: add ?token=...")
+            peers = [] if query.get("local") else all_peers
             if url.path == "/":
-                return self._send(200, "text/html", _PAGE.format(body=render_sessions(service)))
+                return self._send(200, "text/html", _PAGE.format(body=_fragment(service, peers, token)))
             if url.path == "/fragment":
-                return self._send(200, "text/html", render_sessions(service))
+                return self._send(200, "text/html", _fragment(service, peers, token))
             if url.path == "/api/sessions":
-                views = []
-                for h in list(service.hosted.values()):
-                    with h.lock:
-                        views.append(session_view(h))
-                return self._send(200, "application/json", json.dumps(views))
+                return self._send(200, "application/json", json.dumps(_session_views(service, peers, token)))
             if url.path == "/api/timings":  # every session's Next marks (server.MARKS), for profiles
                 marks = {h.session_id: {"fields": MARKS, "marks": list(h.next_marks)}
                          for h in list(service.hosted.values())}
@@ -175,9 +216,14 @@ def make_handler(service: PlannerService, token: str | None) -> type[BaseHTTPReq
     return Handler
 
 
-def start_view(service: PlannerService, host: str, port: int, token: str | None) -> ThreadingHTTPServer:
-    """Serve the live view in a daemon thread; returns the server (``server_address`` has the port)."""
-    httpd = ThreadingHTTPServer((host, port), make_handler(service, token))
+def start_view(service: PlannerService, host: str, port: int, token: str | None,
+               peers: list[str] | None = None) -> ThreadingHTTPServer:
+    """Serve the live view in a daemon thread; returns the server (``server_address`` has the port).
+
+    Args:
+        peers: The other workers' view URLs (``http://host:port``), shown on this one's page too.
+    """
+    httpd = ThreadingHTTPServer((host, port), make_handler(service, token, peers))
     httpd.daemon_threads = True
     threading.Thread(target=httpd.serve_forever, name="harvestplan-view", daemon=True).start()
     return httpd

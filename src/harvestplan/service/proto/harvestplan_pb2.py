@@ -24,7 +24,7 @@ _sym_db = _symbol_database.Default()
 
 
 
-DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x11harvestplan.proto\x12\x0eharvestplan.v1\"(\n\x05Point\x12\t\n\x01x\x18\x01 \x01(\x01\x12\t\n\x01y\x18\x02 \x01(\x01\x12\t\n\x01z\x18\x03 \x01(\x01\"8\n\nQuaternion\x12\t\n\x01x\x18\x01 \x01(\x01\x12\t\n\x01y\x18\x02 \x01(\x01\x12\t\n\x01z\x18\x03 \x01(\x01\x12\t\n\x01w\x18\x04 \x01(\x01\"`\n\x04Pose\x12\'\n\x08position\x18\x01 \x01(\x0b\x32\x15.harvestplan.v1.Point\x12/\n\x0borientation\x18\x02 \x01(\x0b\x32\x1a.harvestplan.v1.Quaternion\"\x9c\x02\n\x14\x43reateSessionRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\r\n\x05robot\x18\x02 \x01(\t\x12\x0f\n\x07planner\x18\x03 \x01(\t\x12\x0c\n\x04seed\x18\x04 \x01(\x04\x12\x12\n\nmax_fruits\x18\x05 \x01(\r\x12$\n\x06\x63\x61mera\x18\x06 \x01(\x0b\x32\x14.harvestplan.v1.Pose\x12Q\n\x0fplanner_options\x18\x07 \x03(\x0b\x32\x38.harvestplan.v1.CreateSessionRequest.PlannerOptionsEntry\x1a\x35\n\x13PlannerOptionsEntry\x12\x0b\n\x03key\x18\x01 \x01(\t\x12\r\n\x05value\x18\x02 \x01(\t:\x02\x38\x01\"m\n\x0bSessionInfo\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0f\n\x07planner\x18\x02 \x01(\t\x12\x16\n\x0e\x61rms_per_group\x18\x03 \x03(\r\x12\x10\n\x08last_seq\x18\x04 \x01(\x04\x12\x0f\n\x07resumed\x18\x05 \x01(\x08\"\x90\x01\n\rDetectRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\x0e\n\x06time_s\x18\x03 \x01(\x01\x12$\n\x05\x66rame\x18\x04 \x01(\x0e\x32\x15.harvestplan.v1.Frame\x12(\n\tpositions\x18\x05 \x03(\x0b\x32\x15.harvestplan.v1.Point\"-\n\x0b\x44\x65tectReply\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x11\n\tfruit_ids\x18\x02 \x03(\r\"\x9c\x01\n\rReportRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\x10\n\x08\x66ruit_id\x18\x03 \x01(\r\x12\x0e\n\x06\x61rm_id\x18\x04 \x01(\r\x12(\n\x07outcome\x18\x05 \x01(\x0e\x32\x17.harvestplan.v1.Outcome\x12\x0f\n\x07start_s\x18\x06 \x01(\x01\x12\r\n\x05\x65nd_s\x18\x07 \x01(\x01\"+\n\x0bReportReply\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x0f\n\x07shift_s\x18\x02 \x01(\x01\"M\n\x0bNextRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\r\n\x05group\x18\x03 \x01(\r\x12\x0e\n\x06time_s\x18\x04 \x01(\x01\">\n\x08Waypoint\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12\x0b\n\x03x_m\x18\x02 \x01(\x01\x12\x0b\n\x03y_m\x18\x03 \x01(\x01\x12\x0b\n\x03z_m\x18\x04 \x01(\x01\"I\n\nArmTargets\x12\x0e\n\x06\x61rm_id\x18\x01 \x01(\r\x12+\n\twaypoints\x18\x02 \x03(\x0b\x32\x18.harvestplan.v1.Waypoint\"\xe9\x01\n\nAssignment\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\"\n\x04kind\x18\x02 \x01(\x0e\x32\x14.harvestplan.v1.Kind\x12\r\n\x05group\x18\x03 \x01(\r\x12\x10\n\x08\x66ruit_id\x18\x04 \x01(\x05\x12\x0e\n\x06\x61rm_id\x18\x05 \x01(\x05\x12\x11\n\tdecided_s\x18\x06 \x01(\x01\x12\x0f\n\x07start_s\x18\x07 \x01(\x01\x12\x13\n\x0bgrasp_end_s\x18\x08 \x01(\x01\x12\x13\n\x0bplace_end_s\x18\t \x01(\x01\x12+\n\x07targets\x18\n \x03(\x0b\x32\x1a.harvestplan.v1.ArmTargets\"\"\n\x0cStateRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\"w\n\x0cSessionState\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x10\n\x08last_seq\x18\x02 \x01(\x04\x12\x0e\n\x06\x66ruits\x18\x03 \x01(\r\x12\x0e\n\x06picked\x18\x04 \x01(\r\x12\x11\n\tremaining\x18\x05 \x01(\r\x12\x0e\n\x06\x63losed\x18\x06 \x01(\x08\"/\n\x0c\x43loseRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\"\x19\n\nCloseReply\x12\x0b\n\x03seq\x18\x01 \x01(\x04*\x1d\n\x05\x46rame\x12\x08\n\x04\x42\x41SE\x10\x00\x12\n\n\x06\x43\x41MERA\x10\x01*G\n\x07Outcome\x12\x17\n\x13OUTCOME_UNSPECIFIED\x10\x00\x12\n\n\x06PICKED\x10\x01\x12\n\n\x06\x46\x41ILED\x10\x02\x12\x0b\n\x07\x44ROPPED\x10\x03*0\n\x04Kind\x12\x14\n\x10KIND_UNSPECIFIED\x10\x00\x12\x08\n\x04PICK\x10\x01\x12\x08\n\x04WAIT\x10\x02\x32\xbc\x03\n\x07Planner\x12R\n\rCreateSession\x12$.harvestplan.v1.CreateSessionRequest\x1a\x1b.harvestplan.v1.SessionInfo\x12\x44\n\x06\x44\x65tect\x12\x1d.harvestplan.v1.DetectRequest\x1a\x1b.harvestplan.v1.DetectReply\x12\x44\n\x06Report\x12\x1d.harvestplan.v1.ReportRequest\x1a\x1b.harvestplan.v1.ReportReply\x12?\n\x04Next\x12\x1b.harvestplan.v1.NextRequest\x1a\x1a.harvestplan.v1.Assignment\x12\x46\n\x08GetState\x12\x1c.harvestplan.v1.StateRequest\x1a\x1c.harvestplan.v1.SessionState\x12H\n\x0c\x43loseSession\x12\x1c.harvestplan.v1.CloseRequest\x1a\x1a.harvestplan.v1.CloseReplyb\x06proto3')
+DESCRIPTOR = _descriptor_pool.Default().AddSerializedFile(b'\n\x11harvestplan.proto\x12\x0eharvestplan.v1\"(\n\x05Point\x12\t\n\x01x\x18\x01 \x01(\x01\x12\t\n\x01y\x18\x02 \x01(\x01\x12\t\n\x01z\x18\x03 \x01(\x01\"8\n\nQuaternion\x12\t\n\x01x\x18\x01 \x01(\x01\x12\t\n\x01y\x18\x02 \x01(\x01\x12\t\n\x01z\x18\x03 \x01(\x01\x12\t\n\x01w\x18\x04 \x01(\x01\"`\n\x04Pose\x12\'\n\x08position\x18\x01 \x01(\x0b\x32\x15.harvestplan.v1.Point\x12/\n\x0borientation\x18\x02 \x01(\x0b\x32\x1a.harvestplan.v1.Quaternion\"\x9c\x02\n\x14\x43reateSessionRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\r\n\x05robot\x18\x02 \x01(\t\x12\x0f\n\x07planner\x18\x03 \x01(\t\x12\x0c\n\x04seed\x18\x04 \x01(\x04\x12\x12\n\nmax_fruits\x18\x05 \x01(\r\x12$\n\x06\x63\x61mera\x18\x06 \x01(\x0b\x32\x14.harvestplan.v1.Pose\x12Q\n\x0fplanner_options\x18\x07 \x03(\x0b\x32\x38.harvestplan.v1.CreateSessionRequest.PlannerOptionsEntry\x1a\x35\n\x13PlannerOptionsEntry\x12\x0b\n\x03key\x18\x01 \x01(\t\x12\r\n\x05value\x18\x02 \x01(\t:\x02\x38\x01\"\x7f\n\x0bSessionInfo\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0f\n\x07planner\x18\x02 \x01(\t\x12\x16\n\x0e\x61rms_per_group\x18\x03 \x03(\r\x12\x10\n\x08last_seq\x18\x04 \x01(\x04\x12\x0f\n\x07resumed\x18\x05 \x01(\x08\x12\x10\n\x08redirect\x18\x06 \x01(\t\"\x90\x01\n\rDetectRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\x0e\n\x06time_s\x18\x03 \x01(\x01\x12$\n\x05\x66rame\x18\x04 \x01(\x0e\x32\x15.harvestplan.v1.Frame\x12(\n\tpositions\x18\x05 \x03(\x0b\x32\x15.harvestplan.v1.Point\"-\n\x0b\x44\x65tectReply\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x11\n\tfruit_ids\x18\x02 \x03(\r\"\x9c\x01\n\rReportRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\x10\n\x08\x66ruit_id\x18\x03 \x01(\r\x12\x0e\n\x06\x61rm_id\x18\x04 \x01(\r\x12(\n\x07outcome\x18\x05 \x01(\x0e\x32\x17.harvestplan.v1.Outcome\x12\x0f\n\x07start_s\x18\x06 \x01(\x01\x12\r\n\x05\x65nd_s\x18\x07 \x01(\x01\"+\n\x0bReportReply\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\x0f\n\x07shift_s\x18\x02 \x01(\x01\"M\n\x0bNextRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\x12\r\n\x05group\x18\x03 \x01(\r\x12\x0e\n\x06time_s\x18\x04 \x01(\x01\">\n\x08Waypoint\x12\x0b\n\x03t_s\x18\x01 \x01(\x01\x12\x0b\n\x03x_m\x18\x02 \x01(\x01\x12\x0b\n\x03y_m\x18\x03 \x01(\x01\x12\x0b\n\x03z_m\x18\x04 \x01(\x01\"I\n\nArmTargets\x12\x0e\n\x06\x61rm_id\x18\x01 \x01(\r\x12+\n\twaypoints\x18\x02 \x03(\x0b\x32\x18.harvestplan.v1.Waypoint\"\xe9\x01\n\nAssignment\x12\x0b\n\x03seq\x18\x01 \x01(\x04\x12\"\n\x04kind\x18\x02 \x01(\x0e\x32\x14.harvestplan.v1.Kind\x12\r\n\x05group\x18\x03 \x01(\r\x12\x10\n\x08\x66ruit_id\x18\x04 \x01(\x05\x12\x0e\n\x06\x61rm_id\x18\x05 \x01(\x05\x12\x11\n\tdecided_s\x18\x06 \x01(\x01\x12\x0f\n\x07start_s\x18\x07 \x01(\x01\x12\x13\n\x0bgrasp_end_s\x18\x08 \x01(\x01\x12\x13\n\x0bplace_end_s\x18\t \x01(\x01\x12+\n\x07targets\x18\n \x03(\x0b\x32\x1a.harvestplan.v1.ArmTargets\"\"\n\x0cStateRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\"w\n\x0cSessionState\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x10\n\x08last_seq\x18\x02 \x01(\x04\x12\x0e\n\x06\x66ruits\x18\x03 \x01(\r\x12\x0e\n\x06picked\x18\x04 \x01(\r\x12\x11\n\tremaining\x18\x05 \x01(\r\x12\x0e\n\x06\x63losed\x18\x06 \x01(\x08\"/\n\x0c\x43loseRequest\x12\x12\n\nsession_id\x18\x01 \x01(\t\x12\x0b\n\x03seq\x18\x02 \x01(\x04\"\x19\n\nCloseReply\x12\x0b\n\x03seq\x18\x01 \x01(\x04*\x1d\n\x05\x46rame\x12\x08\n\x04\x42\x41SE\x10\x00\x12\n\n\x06\x43\x41MERA\x10\x01*G\n\x07Outcome\x12\x17\n\x13OUTCOME_UNSPECIFIED\x10\x00\x12\n\n\x06PICKED\x10\x01\x12\n\n\x06\x46\x41ILED\x10\x02\x12\x0b\n\x07\x44ROPPED\x10\x03*0\n\x04Kind\x12\x14\n\x10KIND_UNSPECIFIED\x10\x00\x12\x08\n\x04PICK\x10\x01\x12\x08\n\x04WAIT\x10\x02\x32\xbc\x03\n\x07Planner\x12R\n\rCreateSession\x12$.harvestplan.v1.CreateSessionRequest\x1a\x1b.harvestplan.v1.SessionInfo\x12\x44\n\x06\x44\x65tect\x12\x1d.harvestplan.v1.DetectRequest\x1a\x1b.harvestplan.v1.DetectReply\x12\x44\n\x06Report\x12\x1d.harvestplan.v1.ReportRequest\x1a\x1b.harvestplan.v1.ReportReply\x12?\n\x04Next\x12\x1b.harvestplan.v1.NextRequest\x1a\x1a.harvestplan.v1.Assignment\x12\x46\n\x08GetState\x12\x1c.harvestplan.v1.StateRequest\x1a\x1c.harvestplan.v1.SessionState\x12H\n\x0c\x43loseSession\x12\x1c.harvestplan.v1.CloseRequest\x1a\x1a.harvestplan.v1.CloseReplyb\x06proto3')
 
 _globals = globals()
 _builder.BuildMessageAndEnumDescriptors(DESCRIPTOR, _globals)
@@ -33,12 +33,12 @@ if not _descriptor._USE_C_DESCRIPTORS:
   DESCRIPTOR._loaded_options = None
   _globals['_CREATESESSIONREQUEST_PLANNEROPTIONSENTRY']._loaded_options = None
   _globals['_CREATESESSIONREQUEST_PLANNEROPTIONSENTRY']._serialized_options = b'8\001'
-  _globals['_FRAME']._serialized_start=1718
-  _globals['_FRAME']._serialized_end=1747
-  _globals['_OUTCOME']._serialized_start=1749
-  _globals['_OUTCOME']._serialized_end=1820
-  _globals['_KIND']._serialized_start=1822
-  _globals['_KIND']._serialized_end=1870
+  _globals['_FRAME']._serialized_start=1736
+  _globals['_FRAME']._serialized_end=1765
+  _globals['_OUTCOME']._serialized_start=1767
+  _globals['_OUTCOME']._serialized_end=1838
+  _globals['_KIND']._serialized_start=1840
+  _globals['_KIND']._serialized_end=1888
   _globals['_POINT']._serialized_start=37
   _globals['_POINT']._serialized_end=77
   _globals['_QUATERNION']._serialized_start=79
@@ -50,31 +50,31 @@ if not _descriptor._USE_C_DESCRIPTORS:
   _globals['_CREATESESSIONREQUEST_PLANNEROPTIONSENTRY']._serialized_start=467
   _globals['_CREATESESSIONREQUEST_PLANNEROPTIONSENTRY']._serialized_end=520
   _globals['_SESSIONINFO']._serialized_start=522
-  _globals['_SESSIONINFO']._serialized_end=631
-  _globals['_DETECTREQUEST']._serialized_start=634
-  _globals['_DETECTREQUEST']._serialized_end=778
-  _globals['_DETECTREPLY']._serialized_start=780
-  _globals['_DETECTREPLY']._serialized_end=825
-  _globals['_REPORTREQUEST']._serialized_start=828
-  _globals['_REPORTREQUEST']._serialized_end=984
-  _globals['_REPORTREPLY']._serialized_start=986
-  _globals['_REPORTREPLY']._serialized_end=1029
-  _globals['_NEXTREQUEST']._serialized_start=1031
-  _globals['_NEXTREQUEST']._serialized_end=1108
-  _globals['_WAYPOINT']._serialized_start=1110
-  _globals['_WAYPOINT']._serialized_end=1172
-  _globals['_ARMTARGETS']._serialized_start=1174
-  _globals['_ARMTARGETS']._serialized_end=1247
-  _globals['_ASSIGNMENT']._serialized_start=1250
-  _globals['_ASSIGNMENT']._serialized_end=1483
-  _globals['_STATEREQUEST']._serialized_start=1485
-  _globals['_STATEREQUEST']._serialized_end=1519
-  _globals['_SESSIONSTATE']._serialized_start=1521
-  _globals['_SESSIONSTATE']._serialized_end=1640
-  _globals['_CLOSEREQUEST']._serialized_start=1642
-  _globals['_CLOSEREQUEST']._serialized_end=1689
-  _globals['_CLOSEREPLY']._serialized_start=1691
-  _globals['_CLOSEREPLY']._serialized_end=1716
-  _globals['_PLANNER']._serialized_start=1873
-  _globals['_PLANNER']._serialized_end=2317
+  _globals['_SESSIONINFO']._serialized_end=649
+  _globals['_DETECTREQUEST']._serialized_start=652
+  _globals['_DETECTREQUEST']._serialized_end=796
+  _globals['_DETECTREPLY']._serialized_start=798
+  _globals['_DETECTREPLY']._serialized_end=843
+  _globals['_REPORTREQUEST']._serialized_start=846
+  _globals['_REPORTREQUEST']._serialized_end=1002
+  _globals['_REPORTREPLY']._serialized_start=1004
+  _globals['_REPORTREPLY']._serialized_end=1047
+  _globals['_NEXTREQUEST']._serialized_start=1049
+  _globals['_NEXTREQUEST']._serialized_end=1126
+  _globals['_WAYPOINT']._serialized_start=1128
+  _globals['_WAYPOINT']._serialized_end=1190
+  _globals['_ARMTARGETS']._serialized_start=1192
+  _globals['_ARMTARGETS']._serialized_end=1265
+  _globals['_ASSIGNMENT']._serialized_start=1268
+  _globals['_ASSIGNMENT']._serialized_end=1501
+  _globals['_STATEREQUEST']._serialized_start=1503
+  _globals['_STATEREQUEST']._serialized_end=1537
+  _globals['_SESSIONSTATE']._serialized_start=1539
+  _globals['_SESSIONSTATE']._serialized_end=1658
+  _globals['_CLOSEREQUEST']._serialized_start=1660
+  _globals['_CLOSEREQUEST']._serialized_end=1707
+  _globals['_CLOSEREPLY']._serialized_start=1709
+  _globals['_CLOSEREPLY']._serialized_end=1734
+  _globals['_PLANNER']._serialized_start=1891
+  _globals['_PLANNER']._serialized_end=2335
 # @@protoc_insertion_point(module_scope)
