@@ -30,6 +30,9 @@ def test_robot_sim_in_process_writes_the_run(tmp_path, capsys):
     (["serve", "--warm", "greedy,nosuch"], "--warm"),
     (["serve", "--detect-slack-ms", "-1"], "--detect-slack-ms"),
     (["serve", "--threads", "-2"], "--threads"),
+    (["serve", "--workers", "0"], "--workers"),
+    (["serve", "--workers", "2", "--address", "0.0.0.0:0", "--token", "t"], "--advertise-host"),
+    (["serve", "--workers", "2", "--address", "nonsense"], "--address"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, words, capsys):
     """Bad options: exit 2 and one `error:` line naming the problem."""

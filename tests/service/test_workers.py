@@ -17,7 +17,7 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.online.robot import LocalClient, play, robot_scene
 from harvestplan.online.session import OnlineSession
 from harvestplan.scene.generators import uniform_scene, with_retries
-from harvestplan.service.client import ServiceClient
+from harvestplan.service.client import ServiceClient, ServiceError
 from harvestplan.service.journal import Journal
 from harvestplan.service.server import PlannerService
 from harvestplan.service.workers import owner, worker_journal
@@ -78,6 +78,8 @@ def test_two_workers_serve_sessions_like_in_process(tmp_path, paper):
         with urlopen(f"http://127.0.0.1:{http}/api/sessions?token={TOKEN}", timeout=10) as r:
             listed = {v["session_id"]: v["counts"]["picked"] for v in json.loads(r.read())}
         ready = json.loads((tmp_path / "ready.json").read_text())
+        with pytest.raises(ServiceError, match="UNAUTHENTICATED"):  # the token guards every worker
+            ServiceClient(f"127.0.0.1:{port + 1}", "e2e.w1", retry_s=0).state()
     finally:
         proc.terminate()
         proc.wait(30)

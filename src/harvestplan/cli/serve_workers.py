@@ -40,6 +40,7 @@ class ServeOptions:
     warm: tuple[str, ...]
     ready_file: Path | None
     json_out: bool
+    advertise_host: str | None = None
 
     def host_port(self) -> tuple[str, int]:
         host, _, port = self.address.rpartition(":")
@@ -145,10 +146,16 @@ def supervise(opts: ServeOptions, workers: int) -> None:
         _read_bytes(opts.tls_cert, "certificate")
     if opts.tls_key is not None:
         _read_bytes(opts.tls_key, "key")
-    grpc_ports = worker_ports(host, port, workers)
+    wildcard = host.strip("[]") in ("0.0.0.0", "::")
+    advertised = opts.advertise_host or host
+    if advertised.strip("[]") in ("0.0.0.0", "::"):
+        raise HarvestPlanError(f"--workers on {host} needs --advertise-host: the name or address clients reach this "
+                               "machine by (redirects name it)")
+    grpc_ports = worker_ports(host.strip("[]"), port, workers)
     http_ports = [-1] * workers if opts.http_port < 0 else worker_ports(host.strip("[]"), opts.http_port, workers)
-    addresses = ",".join(f"{host}:{p}" for p in grpc_ports)
-    views = ",".join(f"http://{host}:{p}" for p in http_ports if p >= 0)
+    addresses = ",".join(f"{advertised}:{p}" for p in grpc_ports)
+    view_host = "127.0.0.1" if wildcard else host  # worker 0 asks the other views on this machine
+    views = ",".join(f"http://{view_host}:{p}" for p in http_ports if p >= 0)
     if opts.token is not None:  # the token reaches the workers in their environment, not on their command line
         os.environ["HARVESTPLAN_TOKEN"] = opts.token
     stop = _stop_event()
@@ -161,8 +168,8 @@ def supervise(opts: ServeOptions, workers: int) -> None:
         _announce(opts, {"grpc_port": got[0]["grpc_port"], "http_port": got[0]["http_port"],
                          "sessions_resumed": sum(g["sessions_resumed"] for g in got), "pid": os.getpid(),
                          "workers": got})
-        console.print(f"serving {workers} workers on {host}:{addresses.replace(f'{host}:', '')} "
-                      f"(clients connect to {host}:{grpc_ports[0]} and are redirected)")
+        console.print(f"serving {workers} workers on {host}, ports {', '.join(map(str, grpc_ports))} "
+                      f"(clients connect to {advertised}:{grpc_ports[0]} and are redirected)")
         died = watch_workers(procs, stop)
         stop_workers(procs)
     if died is not None:

@@ -75,6 +75,9 @@ def serve(
     warm: Annotated[str | None, typer.Option(help="Planners to warm up in the background from the start (comma-separated, "
                                                   "or 'none'; default greedy and ppo): kernels and policy load before any "
                                                   "decision.")] = None,
+    advertise_host: Annotated[str | None, typer.Option(help="With --workers: the host clients reach the workers by, "
+                                                            "named in redirects (default: the --address host; needed "
+                                                            "for 0.0.0.0).")] = None,
     worker_of: Annotated[str | None, typer.Option(hidden=True, help="Internal (--workers): 'k;grpc addresses;views'.")] = None,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
@@ -94,7 +97,8 @@ def serve(
     opts = ServeOptions(address=address, journal=journal, token=token, tls_cert=tls_cert, tls_key=tls_key,
                         http_port=http_port, max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events,
                         rate=rate, concurrent_events=concurrent_events, detect_slack_ms=detect_slack_ms,
-                        threads=threads, warm=_warm_names(warm), ready_file=ready_file, json_out=json_out)
+                        threads=threads, warm=_warm_names(warm), ready_file=ready_file, json_out=json_out,
+                        advertise_host=advertise_host)
     if workers > 1 and worker_of is None:
         supervise(opts, workers)
     else:
