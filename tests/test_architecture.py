@@ -109,6 +109,8 @@ def test_packed_columns_stay_in_sim() -> None:
         if _part(name) == "sim":
             continue
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "socket":
+                continue  # the standard library's socket.AF_INET is not a kernel column
             ident = node.attr if isinstance(node, ast.Attribute) else node.id if isinstance(node, ast.Name) else None
             if ident is not None and PACKED_COLUMN.match(ident):
                 bad.append((name, ident))
