@@ -264,15 +264,51 @@ def run_jobs(jobs: Iterable[Any], *, workers: int | None = None, cache: Path | N
     return [done[j.key] for j in jobs]
 
 
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast with a clear error when a ``host:port`` Ray address does not answer (Ray itself retries for minutes)."""
+    import socket
+
+    host, sep, port = address.rpartition(":")
+    if "://" in address or not sep or not port.isdigit():
+        return  # "auto", "local", "ray://..." (client mode): left to Ray
+    try:
+        socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise HarvestPlanError(f"no Ray cluster answers at {address!r} ({exc.strerror or exc}); start one with "
+                               "`ray start --head` and pass the address it prints") from None
+
+
 def _run_on_ray(jobs: list[Any], address: str, record: Callable[[dict[str, Any]], None],
                 runner: Callable[[Any], dict[str, Any]] = run_job) -> None:
+    """Run ``jobs`` as Ray tasks on the cluster at ``address``, recording each as it finishes.
+
+    The driver's own ``harvestplan`` package is shipped to the workers (Ray's ``py_modules``
+    runtime environment), so every job runs the code that names itself in the record's
+    ``made_by``; the nodes need harvestplan's dependencies (``pip install 'harvestplan[ray]'``).
+    """
     try:
         import ray
     except ImportError:
         raise HarvestPlanError("--ray needs Ray: pip install 'harvestplan[ray]'") from None
-    ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    import harvestplan
+
+    _check_reachable(address)
+    try:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False,
+                 runtime_env={"py_modules": [str(Path(harvestplan.__file__).parent)],
+                              "excludes": ["__pycache__/", "*.nbi", "*.nbc"]})
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        raise HarvestPlanError(f"cannot connect to the Ray cluster at {address!r} ({exc}); start it with "
+                               "`ray start --head` and pass the address it prints") from None
     remote = ray.remote(runner)
     pending = [remote.remote(j) for j in jobs]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
-        record(ray.get(ready[0]))
+        try:
+            rec = ray.get(ready[0])
+        except ray.exceptions.RayError as exc:
+            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            raise HarvestPlanError(f"a job failed on the Ray cluster ({first}); the finished jobs are kept in the "
+                                   "cache: fix the cluster (every node needs harvestplan's dependencies) and "
+                                   "run the same command again") from None
+        record(rec)
