@@ -290,12 +290,10 @@ def _run_on_ray(jobs: list[Any], address: str, record: Callable[[dict[str, Any]]
         import ray
     except ImportError:
         raise HarvestPlanError("--ray needs Ray: pip install 'harvestplan[ray]'") from None
-    import harvestplan
-
     _check_reachable(address)
     try:
         ray.init(address=address, ignore_reinit_error=True, log_to_driver=False,
-                 runtime_env={"py_modules": [str(Path(harvestplan.__file__).parent)],
+                 runtime_env={"py_modules": [str(Path(__file__).resolve().parents[1])],
                               "excludes": ["__pycache__/", "*.nbi", "*.nbc"]})
     except (ConnectionError, RuntimeError, ValueError) as exc:
         raise HarvestPlanError(f"cannot connect to the Ray cluster at {address!r} ({exc}); start it with "
