@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Iterator
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -31,6 +32,7 @@ from harvestplan.learning.presets import TRAIN_FAMILIES  # noqa: E402
 from harvestplan.planners.greedy import GreedyPlanner  # noqa: E402
 from harvestplan.robot.io import paper_robot  # noqa: E402
 from harvestplan.scene.generators import make_scene  # noqa: E402
+from harvestplan.scene.scene import Scene  # noqa: E402
 from harvestplan.sim.simulator import Simulator  # noqa: E402
 
 TIE_S = 0.25
@@ -40,8 +42,24 @@ def _label(order: list[int], vals: np.ndarray) -> int:
     return order[int(np.argmin(vals))] if vals.min() < vals[0] - TIE_S else order[0]
 
 
-def episode(runner: PolicyRunner, scene, rng: np.random.Generator, out: dict[str, list]) -> None:  # noqa: ANN001
-    """Drive one episode with the student; at sampled states record both completions' values."""
+def runner_for(policy: str | None) -> PolicyRunner:
+    """The policy (default: the shipped one) on the paper's robot, one thread, every fruit a token."""
+    th.set_num_threads(1)
+    module, meta = load_policy(policy)
+    return PolicyRunner(module, meta, paper_robot(), max_tokens=int(meta["layout"]["n_max"]))
+
+
+def training_scenes(runner: PolicyRunner, rng: np.random.Generator, episodes: int) -> Iterator[Scene]:
+    """One seeded scene per episode, 20-60 fruits, cycling through the training families."""
+    for ep in range(episodes):
+        yield make_scene(runner.robot, int(rng.integers(20, 61)), rng, TRAIN_FAMILIES[ep % len(TRAIN_FAMILIES)])
+
+
+def labelled_states(runner: PolicyRunner, scene: Scene, rng: np.random.Generator) -> Iterator[tuple]:
+    """Drive one episode with the student; at about 8 sampled states yield ``(sim, public, order, cands)``.
+
+    ``order`` is the student's top 3 and greedy's choice (flat actions), ``cands`` the same as (fruit, arm).
+    """
     sim, pub, M = Simulator(runner.robot, scene, record_trace=False), scene.public(), runner.M
     greedy = GreedyPlanner()
     while not sim.done:
@@ -53,13 +71,18 @@ def episode(runner: PolicyRunner, scene, rng: np.random.Generator, out: dict[str
             if g not in order and np.isfinite(lg[g]):
                 order.append(g)
             if len(order) > 1:
-                cands = [divmod(a, M) for a in order]
-                vs = completion_values(runner, sim, pub, cands, "student")
-                vg = completion_values(runner, sim, pub, cands, "greedy")
-                out["agree"].append(_label(order, vs) == _label(order, vg))
-                out["d_student"] += list(vs[1:] - vs[0])
-                out["d_greedy"] += list(vg[1:] - vg[0])
+                yield sim, pub, order, [divmod(a, M) for a in order]
         sim.decide(*divmod(int(np.argmax(lg)), M))
+
+
+def episode(runner: PolicyRunner, scene: Scene, rng: np.random.Generator, out: dict[str, list]) -> None:
+    """At the labelled states of one episode record both completions' values."""
+    for sim, pub, order, cands in labelled_states(runner, scene, rng):
+        vs = completion_values(runner, sim, pub, cands, "student")
+        vg = completion_values(runner, sim, pub, cands, "greedy")
+        out["agree"].append(_label(order, vs) == _label(order, vg))
+        out["d_student"] += list(vs[1:] - vs[0])
+        out["d_greedy"] += list(vg[1:] - vg[0])
 
 
 def main() -> None:
@@ -69,15 +92,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=77)
     ap.add_argument("--policy", default=None, help="policy file (default: the shipped policy)")
     a = ap.parse_args()
-    th.set_num_threads(1)
-    policy, meta = load_policy(a.policy)
-    robot = paper_robot()
-    runner = PolicyRunner(policy, meta, robot, max_tokens=int(meta["layout"]["n_max"]))
+    runner = runner_for(a.policy)
     rng = np.random.default_rng(a.seed)
     out: dict[str, list] = {"agree": [], "d_student": [], "d_greedy": []}
     c0 = time.process_time()
-    for ep in range(a.episodes):
-        scene = make_scene(robot, int(rng.integers(20, 61)), rng, TRAIN_FAMILIES[ep % len(TRAIN_FAMILIES)])
+    for scene in training_scenes(runner, rng, a.episodes):
         episode(runner, scene, rng, out)
     ds, dg = np.array(out["d_student"]), np.array(out["d_greedy"])
     both = (np.abs(ds) > TIE_S) & (np.abs(dg) > TIE_S)

@@ -26,16 +26,10 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-import torch as th  # noqa: E402
+from bench_label_noise import labelled_states, runner_for, training_scenes  # noqa: E402
 
 from harvestplan.learning.expert import completion_matrix, completion_values  # noqa: E402
-from harvestplan.learning.policy_files import load_policy  # noqa: E402
 from harvestplan.learning.policy_planner import PolicyRunner  # noqa: E402
-from harvestplan.learning.presets import TRAIN_FAMILIES  # noqa: E402
-from harvestplan.planners.greedy import GreedyPlanner  # noqa: E402
-from harvestplan.robot.io import paper_robot  # noqa: E402
-from harvestplan.scene.generators import make_scene  # noqa: E402
-from harvestplan.sim.simulator import Simulator  # noqa: E402
 
 TIE_S = 0.25
 
@@ -56,26 +50,14 @@ def splits(mat: np.ndarray, k: int) -> dict[str, tuple[np.ndarray, np.ndarray]]:
 
 
 def episode(runner: PolicyRunner, scene, rng, srng, a, rec: list) -> None:  # noqa: ANN001
-    """Drive one episode as bench_label_noise does; record every labelled state's completion matrix and CPU times."""
-    sim, pub, M = Simulator(runner.robot, scene, record_trace=False), scene.public(), runner.M
-    greedy = GreedyPlanner()
-    while not sim.done:
-        lg = runner.logits([sim], pub.observed_m)[0]
-        if rng.random() < 8 / scene.num_fruits:
-            order = [int(x) for x in np.argsort(-lg, kind="stable")[:3] if np.isfinite(lg[x])]
-            gf, ga = greedy.decide(sim, pub, rng)
-            g = int(gf) * M + int(ga)
-            if g not in order and np.isfinite(lg[g]):
-                order.append(g)
-            if len(order) > 1:
-                cands = [divmod(x, M) for x in order]
-                mat = completion_matrix(runner, sim, pub, cands, 2 * a.samples, a.temp, srng)
-                c0 = time.process_time()
-                completion_values(runner, sim, pub, cands, "student")
-                c1 = time.process_time()
-                completion_values(runner, sim, pub, cands, "mean", a.samples, a.temp, srng)
-                rec.append((mat, c1 - c0, time.process_time() - c1))
-        sim.decide(*divmod(int(np.argmax(lg)), M))
+    """At bench_label_noise's labelled states of one episode record the completion matrix and CPU times."""
+    for sim, pub, _, cands in labelled_states(runner, scene, rng):
+        mat = completion_matrix(runner, sim, pub, cands, 2 * a.samples, a.temp, srng)
+        c0 = time.process_time()
+        completion_values(runner, sim, pub, cands, "student")
+        c1 = time.process_time()
+        completion_values(runner, sim, pub, cands, "mean", a.samples, a.temp, srng)
+        rec.append((mat, c1 - c0, time.process_time() - c1))
 
 
 def main() -> None:
@@ -87,15 +69,11 @@ def main() -> None:
     ap.add_argument("--temp", type=float, default=1.0)
     ap.add_argument("--policy", default=None, help="policy file (default: the shipped policy)")
     a = ap.parse_args()
-    th.set_num_threads(1)
-    policy, meta = load_policy(a.policy)
-    robot = paper_robot()
-    runner = PolicyRunner(policy, meta, robot, max_tokens=int(meta["layout"]["n_max"]))
+    runner = runner_for(a.policy)
     rng, srng = np.random.default_rng(a.seed), np.random.default_rng([a.seed, 1])
     rec: list = []
     c0 = time.process_time()
-    for ep in range(a.episodes):
-        scene = make_scene(robot, int(rng.integers(20, 61)), rng, TRAIN_FAMILIES[ep % len(TRAIN_FAMILIES)])
+    for scene in training_scenes(runner, rng, a.episodes):
         episode(runner, scene, rng, srng, a, rec)
     print(f"labelled states {len(rec)}, samples per half {a.samples}, temperature {a.temp}; "
           f"{time.process_time() - c0:.1f} CPU-s in all")
