@@ -169,3 +169,31 @@ def test_mean_completion_settings_are_checked():
         ExpertConfig(samples=-1)
     with pytest.raises(ConfigError, match="expert.sample_temp"):
         ExpertConfig(sample_temp=0.0)
+
+
+def test_teacher_driver_follows_the_labels_and_is_checked():
+    """driver 'teacher' executes every label (never worse than the student's plan here); an unknown driver is refused."""
+    from dataclasses import replace
+
+    from harvestplan.errors import ConfigError
+    from harvestplan.learning.expert import pilot_episode
+    from harvestplan.learning.expert_config import ExpertConfig
+    from harvestplan.learning.policy_files import load_policy
+    from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
+    from harvestplan.planners.base import run_online
+    from harvestplan.robot.io import load_robot
+    from harvestplan.scene.generators import make_scene
+
+    policy, meta = load_policy(None)
+    robot = load_robot("paper")
+    scene = make_scene(robot, 12, np.random.default_rng(4), "clumps")
+    runner = PolicyRunner(policy, meta, robot, max_tokens=50)
+    ecfg = ExpertConfig(label_states=12, tie_s=0.25, completion="student")
+    student = pilot_episode(runner, robot, scene, ecfg, np.random.default_rng(0))
+    teacher = pilot_episode(runner, robot, scene, replace(ecfg, driver="teacher"), np.random.default_rng(0))
+    own = run_online(PPOPlanner(runner=runner), robot, scene, seed=0).result.makespan_s
+    assert student["makespan_s"] == pytest.approx(own)  # the student drives: its own plan
+    assert len(teacher["labels"]) == scene.num_fruits  # every state labelled (label_states >= fruits)
+    assert teacher["makespan_s"] <= own + 1e-9  # each executed label is no worse than the student's completion
+    with pytest.raises(ConfigError, match="expert.driver"):
+        ExpertConfig(driver="random")

@@ -12,7 +12,9 @@ Each round (``[expert]``, :class:`harvestplan.learning.expert_config.ExpertConfi
    decoding; ``completion``: or by the greedy rule, the shorter of the two, or the mean of both
    and ``samples`` sampled student completions); its value is the makespan (a one-step lookahead, the pilot method: with student completions, one step of
    policy improvement). The label is the best candidate; the student's own choice keeps the
-   label unless another candidate is shorter by ``tie_s``.
+   label unless another candidate is shorter by ``tie_s``. With ``driver = "teacher"`` the
+   episode then executes the label instead of the student's choice (the labels are those of
+   the improved plan's own states, not DAgger's).
    The teacher is the student plus search, so the student can pass it.
 3. **Refit** the same network on every labelled state of every round so far
    (:mod:`harvestplan.learning.expert_fit`: cross-entropy on the label, or on a soft target
@@ -191,7 +193,7 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
     obs, masks, labels, cands, vals_out, changed, gain_s = [], [], [], [], [], 0, 0.0
     while not sim.done:
         lg = runner.logits([sim], public.observed_m)[0]
-        top = int(np.argmax(lg))
+        top = act = int(np.argmax(lg))
         if rng.random() < p_label:
             order = [int(a) for a in np.argsort(-lg, kind="stable")[: ecfg.top_k] if np.isfinite(lg[a])]
             gf, ga = greedy.decide(sim, public, rng)
@@ -202,6 +204,7 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
                                      ecfg.samples, ecfg.sample_temp, sample_rng)
             best = int(np.argmin(vals))
             label = order[best] if vals[best] < vals[0] - ecfg.tie_s else top
+            act = label if ecfg.driver == "teacher" else top
             o, m, rows = student_view(runner, sim, public.observed_m)
             f, a = divmod(label, M)
             labels.append(int(np.flatnonzero(rows == f)[0]) * M + a)
@@ -212,7 +215,7 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
             masks.append(m)
             changed += label != top
             gain_s += float(vals[0] - vals[best])
-        sim.decide(*divmod(top, M))
+        sim.decide(*divmod(act, M))
     return {"obs": obs, "masks": masks, "labels": labels, "cands": cands, "vals": vals_out, "changed": changed,
             "gain_s": gain_s, "makespan_s": sim.makespan_s}
 

@@ -13,6 +13,7 @@ from harvestplan.errors import ConfigError
 
 COMPLETIONS = ("student", "greedy", "both", "mean")
 TARGETS = ("label", "soft")
+DRIVERS = ("student", "teacher")
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,10 @@ class ExpertConfig:
         label_states: At most about this many labelled states per episode (each state is labelled
             with probability ``min(1, label_states / fruits)``); the student drives every state.
         tie_s: A candidate must beat the student's own choice by more than this to become the label.
+        driver: Who executes a labelled state's decision: ``student`` (its own argmax, DAgger: the
+            labels are for the states the student reaches) or ``teacher`` (the label: the episode
+            follows the improved plan, so the labels are those of the teacher's own trajectory;
+            unlabelled states still follow the student).
         completion: How a candidate is completed: ``student`` (the student's greedy decoding: the
             label is then a policy-improvement step of the student itself), ``greedy`` (the greedy
             rule), ``both`` (the shorter of the two) or ``mean`` (the mean of the student's greedy
@@ -63,6 +68,7 @@ class ExpertConfig:
     label_states: int = 40
     tie_s: float = 0.01
     completion: str = "student"
+    driver: str = "student"
     samples: int = 0
     sample_temp: float = 1.0
     epochs: int = 3
@@ -87,6 +93,8 @@ class ExpertConfig:
                               f"{self.max_fruits}")
         if self.completion not in COMPLETIONS:
             raise ConfigError(f"expert.completion {self.completion!r} unknown; choose one of {list(COMPLETIONS)}")
+        if self.driver not in DRIVERS:
+            raise ConfigError(f"expert.driver {self.driver!r} unknown; choose one of {list(DRIVERS)}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 0:
             raise ConfigError(f"expert.samples must be a whole number >= 0, got {self.samples!r}")
         if not (math.isfinite(self.sample_temp) and self.sample_temp > 0):
