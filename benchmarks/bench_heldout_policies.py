@@ -8,7 +8,8 @@ dense; seeds 3,000,000 + i), which neither policy trained on (refused otherwise)
 25 / 50 / 100 / 200 fruits and dynamic 25 / 50 (retries p = 0.2) on the paper's robot, apple12 at
 50 / 100 and random robots of 2-6 beams x 1-2 arms at 50 fruits. Columns: ``ppo`` (one greedy
 rollout) of each policy and ``greedy``, their ratio, fruits left, and each policy's CPU time
-per plan (``time.process_time`` of the whole run, simulator included, one thread). Everything
+per plan (``time.process_time`` of the whole run, simulator included, one thread); a last line
+gives each policy's mean of the rows' ratios (the gate's figure). Everything
 here is deterministic (no wall-clock budget), so the makespans repeat on any machine under any
 load; only the CPU times depend on the machine. Results are cached per (row, scene, planner).
 """
@@ -115,6 +116,9 @@ def markdown(out: dict, policies: list[tuple[str, str | None, str]], args: argpa
                      + " | ".join(f"{_m(c[lab]) / g:.3f}" for lab in labels) + " | "
                      + " | ".join(f"{1e3 * _m(c[lab], 'cpu_s'):.0f}" for lab in labels) + " | "
                      + " / ".join(f"{_m(c[lab], 'remaining'):.2f}" for lab in labels) + " |")
+    means = [np.mean([_m(c[lab]) / _m(c["greedy"]) for c in out.values()]) for lab in labels]
+    lines.append(f"| **mean of the {len(out)} rows** (of the unrounded ratios) | |" + " |" * len(labels)
+                 + "".join(f" {x:.4f} |" for x in means) + " |" * (len(labels) + 1))
     return "\n".join(lines) + "\n"
 
 

@@ -5,6 +5,7 @@
     python benchmarks/bench_size_gap.py hybrid  --sizes 100,200 --scenes 3 --spec tail:25,tail:50,head:25,head:50
     python benchmarks/bench_size_gap.py gate    --sizes 100,200 --scenes 3 --spec margin:0.25,rank:2,prob:0.3
     python benchmarks/bench_size_gap.py teacher --sizes 25,50,100 --scenes 2 --spec 1.0
+    python benchmarks/bench_size_gap.py labels  --sizes 25,50,100 --scenes 1 --spec student
 
 Every variant is a single run of the one simulator on seeded **validation** scenes of the
 training families (``seeds.validation_rng(i, n)``, the scenes expert iteration validates on, never
@@ -23,6 +24,12 @@ its standard error, and CPU per plan. ``--spec`` lists the variants of the exper
 - ``teacher``: expert iteration's labelling rule as a planner (the student's top 3 and greedy's
   choice, each completed by the student, the best taken if it beats the student's own choice by
   0.25 s) on a share ``P`` of the decisions: the teacher a refit could at best imitate.
+- ``labels``: not a planner: one expert-iteration episode (``expert.pilot_episode``, the
+  ``cpu-pilot`` preset's labelling) per scene with ``[expert] driver = D`` (``student``: DAgger,
+  the student's own trajectory; ``teacher``: each label executed); printed: the labelled states,
+  the share whose label differs from the student's choice, and the share where the network's
+  argmax on the stored training view (``student_view``) is the student's choice (1: the stored
+  observation is what the planner saw).
 Deterministic (seeded scenes, no wall-clock budget); only the CPU times depend on the load.
 """
 
@@ -41,11 +48,13 @@ import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
 
 from harvestplan import seeds  # noqa: E402
-from harvestplan.learning.expert import completion_values  # noqa: E402
+from harvestplan.learning.bc import _forward  # noqa: E402
+from harvestplan.learning.expert import completion_values, pilot_episode  # noqa: E402
+from harvestplan.learning.expert_config import ExpertConfig  # noqa: E402
 from harvestplan.learning.features import ObservationEncoder  # noqa: E402
 from harvestplan.learning.policy_files import load_policy  # noqa: E402
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner  # noqa: E402
-from harvestplan.learning.presets import TRAIN_FAMILIES  # noqa: E402
+from harvestplan.learning.presets import TRAIN_FAMILIES, preset_dict  # noqa: E402
 from harvestplan.planners.base import OnlinePlanner, run_online  # noqa: E402
 from harvestplan.planners.greedy import GreedyPlanner  # noqa: E402
 from harvestplan.robot.description import Robot  # noqa: E402
@@ -215,17 +224,46 @@ def measure(exp: str, specs: list[str], sizes: list[int], per_family: int,
     return out
 
 
+def label_shares(drivers: list[str], sizes: list[int], per_family: int,
+                 report: Callable[[str], None] = print) -> dict[str, Any]:
+    """The ``labels`` experiment (module docstring); ``out["n/driver"]`` = [states, changed, argmax == top]."""
+    robot, out = load_robot("paper"), {}
+    for driver in drivers:
+        ecfg = ExpertConfig(**{**preset_dict("cpu-pilot")["expert"], "driver": driver})
+        tot = np.zeros(3, dtype=int)
+        for n in sizes:
+            run, counts = runner(robot), np.zeros(3, dtype=int)
+            for i, sc in enumerate(validation_scenes(robot, n, per_family)):
+                ep = pilot_episode(run, robot, sc, ecfg, np.random.default_rng([n, i]))
+                if not ep["labels"]:
+                    continue
+                with th.no_grad():
+                    _, lg = _forward(run.policy, th.as_tensor(np.asarray(ep["obs"], np.float32)),
+                                     th.as_tensor(np.asarray(ep["masks"], bool)))
+                top = np.asarray(ep["cands"])[:, 0]
+                counts += [len(top), ep["changed"], int((lg.argmax(1).numpy() == top).sum())]
+            out[f"{n}/{driver}"], tot = counts.tolist(), tot + counts
+            report(f"{n} fruits, labels {driver}: {counts[0]} labelled states, changed {counts[1] / counts[0]:.3f}, "
+                   f"network argmax on the stored view == student's choice {counts[2] / counts[0]:.3f}")
+        report(f"all sizes, labels {driver}: {tot[0]} labelled states, changed {tot[1]} ({tot[1] / tot[0]:.3f}), "
+               f"argmax == student's choice {tot[2]} ({tot[2] / tot[0]:.3f})")
+    return out
+
+
 def main() -> None:
     """Command-line entry."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("experiment", choices=("tokens", "globals", "hybrid", "gate", "teacher"))
+    ap.add_argument("experiment", choices=("tokens", "globals", "hybrid", "gate", "teacher", "labels"))
     ap.add_argument("--sizes", default="100,200", help="fruit counts, comma-separated")
     ap.add_argument("--scenes", type=int, default=3, help="validation scenes per training family and size")
     ap.add_argument("--spec", required=True, help="the variants, comma-separated (module docstring)")
     ap.add_argument("--json", default=None, help="write every makespan here")
     a = ap.parse_args()
-    out = measure(a.experiment, a.spec.split(","), [int(x) for x in a.sizes.split(",")], a.scenes,
-                  lambda line: print(line, flush=True))
+    specs, sizes = a.spec.split(","), [int(x) for x in a.sizes.split(",")]
+    if a.experiment == "labels":
+        out = label_shares(specs, sizes, a.scenes, lambda line: print(line, flush=True))
+    else:
+        out = measure(a.experiment, specs, sizes, a.scenes, lambda line: print(line, flush=True))
     if a.json:
         with open(a.json, "w", encoding="utf-8") as fh:
             json.dump(out, fh, indent=1)
