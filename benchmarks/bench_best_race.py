@@ -15,7 +15,8 @@ import argparse
 
 import numpy as np
 
-from harvestplan.planners.lns import BestPlanner, LNSPlanner
+from harvestplan.planners.best import BestPlanner
+from harvestplan.planners.lns import LNSPlanner
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxEvaluations
 from harvestplan.robot.io import paper_robot

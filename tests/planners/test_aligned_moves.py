@@ -73,8 +73,9 @@ def test_aligned_moves_keep_a_valid_plan(robot: Robot, kind: int) -> None:
 
 def test_scene_prior_scales_the_aligned_moves_by_shared_fruits(robot: Robot) -> None:
     """Aligned moves get weight x shared share on large scenes, none on small ones; the other kinds keep theirs."""
-    from harvestplan.planners.lns import LNSParams, scene_prior
+    from harvestplan.planners.lns import LNSParams
     from harvestplan.planners.lns_moves import ALIGNED_KINDS, MOVE_PRIOR
+    from harvestplan.planners.move_weights import scene_prior
 
     p = LNSParams()
     for n, fam in ((70, "overlap"), (70, "uniform"), (30, "overlap")):

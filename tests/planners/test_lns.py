@@ -1,4 +1,4 @@
-"""The local search's evaluation from snapshots, adaptive move weights and best's starts (planners/lns.py)."""
+"""The local search's evaluation from snapshots, adaptive move weights and best's starts (planners/lns.py, move_weights.py, best.py)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners import lns
+from harvestplan.planners import best, lns
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import LNSParams, improve
+from harvestplan.planners.move_weights import adapt
 from harvestplan.planners.state import PlanningState
 from harvestplan.planners.stop import MaxIterations
 from harvestplan.robot.description import Robot
@@ -42,7 +43,7 @@ def test_adapt_favours_the_kind_with_more_gain_per_evaluation() -> None:
     score, stats = np.zeros((lns.NUM_MOVES, 2)), np.zeros((lns.NUM_MOVES, 2))
     stats[:, 0] = 10.0
     stats[1, 1], stats[5, 1] = 2.0, 1.0
-    w = lns._adapt(p, score, stats)
+    w = adapt(p, score, stats)
     assert w[1] == pytest.approx(1.0) and w[5] == pytest.approx(0.1 + 0.9 * 0.5)
     assert w[0] == pytest.approx(0.1) and not stats.any()  # the batch's stats are consumed
 
@@ -58,8 +59,8 @@ def test_best_skips_the_ga_starts_on_large_scenes(robot: Robot, monkeypatch: pyt
     monkeypatch.setattr(TaoGAPlanner, "plan_state", fail)
     monkeypatch.setattr(SimGAPlanner, "plan_state", fail)
     state = PlanningState.from_scene(robot, make_scene(robot, 12, np.random.default_rng(2), "uniform"))
-    qf, qa, ql = lns.BestPlanner(ga_max_fruits=10).start(state, np.random.default_rng(0), MaxIterations(3))
-    portfolio = lns.greedy_portfolio(state, lns.BEST_LOOKAHEADS)
+    qf, qa, ql = best.BestPlanner(ga_max_fruits=10).start(state, np.random.default_rng(0), MaxIterations(3))
+    portfolio = best.greedy_portfolio(state, best.BEST_LOOKAHEADS)
     assert state.makespan(qf, qa, ql) == portfolio[3]  # the greedy portfolio's plan, no GA start
 
 
@@ -68,17 +69,17 @@ def test_best_races_its_starts_within_one_evaluation_budget(robot: Robot, monkey
     from harvestplan.planners.stop import MaxEvaluations
 
     calls: list[int] = []
-    real = lns.improve
+    real = best.improve
 
     def counting(*args: object, **kwargs: object) -> object:
         out = real(*args, **kwargs)
         calls.append(out[4])
         return out
 
-    monkeypatch.setattr(lns, "improve", counting)
+    monkeypatch.setattr(best, "improve", counting)
     state = PlanningState.from_scene(robot, make_scene(robot, 14, np.random.default_rng(4), "overlap"))
     stop = MaxEvaluations(3000)
-    plan, info = lns.BestPlanner(ga_generations=5).plan_state(state, np.random.default_rng(0), stop)
+    plan, info = best.BestPlanner(ga_generations=5).plan_state(state, np.random.default_rng(0), stop)
     assert len(calls) == info["starts"] + 1 and info["starts"] > 1  # one race run per start, then the winner's
     assert 3000 <= stop.evaluations < 3000 + len(calls) * 100 * 20  # one budget (each phase may overshoot by a batch)
     assert info["predicted_makespan_s"] <= info["start_makespan_s"] + 1e-9
@@ -88,7 +89,7 @@ def test_best_races_its_starts_within_one_evaluation_budget(robot: Robot, monkey
 def test_best_with_one_start_is_the_plain_search(robot: Robot) -> None:
     """Without the race (race_share 0) and with one start, best is its start plus one LNS run: same plan both ways."""
     state = PlanningState.from_scene(robot, make_scene(robot, 12, np.random.default_rng(2), "uniform"))
-    plans = [lns.BestPlanner(ga_max_fruits=10, race_share=r).plan_state(state, np.random.default_rng(1), MaxIterations(4))[0]
+    plans = [best.BestPlanner(ga_max_fruits=10, race_share=r).plan_state(state, np.random.default_rng(1), MaxIterations(4))[0]
              for r in (0.0, 0.3)]
     assert plans[0].to_arrays()[2].tolist() == plans[1].to_arrays()[2].tolist()
     assert all(np.array_equal(a, b) for a, b in zip(plans[0].to_arrays(), plans[1].to_arrays(), strict=True))
@@ -97,4 +98,4 @@ def test_best_with_one_start_is_the_plain_search(robot: Robot) -> None:
 def test_best_rejects_a_bad_race_share() -> None:
     """A race share outside [0, 1) raises a HarvestPlanError naming it."""
     with pytest.raises(HarvestPlanError, match="race_share"):
-        lns.BestPlanner(race_share=1.0)
+        best.BestPlanner(race_share=1.0)

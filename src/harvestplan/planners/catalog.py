@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 def register(register_planner: Callable[..., None]) -> None:
     """Add the rule, greedy, GA, LNS and CP-SAT planners through ``register_planner(name, factory, description)``."""
-    from harvestplan.planners import cpsat, exact, greedy, lns, replan, rules, sim_ga, tao_ga
+    from harvestplan.planners import best, cpsat, exact, greedy, lns, replan, rules, sim_ga, tao_ga
     from harvestplan.planners.stop import MaxRuntime
 
     register_planner("random", rules.RandomPlanner, "uniformly random valid decisions (the paper's random row)")
@@ -27,10 +27,10 @@ def register(register_planner: Callable[..., None]) -> None:
                      "sim-ga, replanning after failures and new detections (0.5 s per replan)",
                      options_of=sim_ga.SimGAPlanner)
     register_planner("lns", lns.LNSPlanner, "greedy start + simulator-in-the-loop local search (default stop: 2 s)")
-    register_planner("best", lns.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (default stop: 4 s)")
-    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(lns.BestPlanner(**kw), replan_stop=MaxRuntime(0.5)),
+    register_planner("best", best.BestPlanner, "anytime best-known reference: best of greedy/tao-ga/sim-ga, then LNS (default stop: 4 s)")
+    register_planner("best-replan", lambda **kw: replan.ReplanPlanner(best.BestPlanner(**kw), replan_stop=MaxRuntime(0.5)),
                      "best, replanning after failures and new detections (0.5 s per replan)",
-                     options_of=lns.BestPlanner)
+                     options_of=best.BestPlanner)
     register_planner("cpsat", cpsat.CPSATPlanner,
                      "CP-SAT on a relaxation (beams as machines): a plan and a proven makespan lower bound "
                      "(default stop: 5 s)", extra="cpsat")

@@ -17,12 +17,10 @@ batches of ``batch`` (one iteration of the stopping rule); the rule is checked b
 batches. Nothing reads the clock except a runtime stop, so with an iteration or evaluation
 stop the same seed gives the same plan on any machine.
 
-:class:`LNSPlanner` starts from the best greedy plan over three lookaheads;
-:class:`BestPlanner` (registry name ``best``) starts from the best of greedy over seven
-lookaheads, tao-ga and sim-ga (the GAs on scenes of at most 60 fruits) and is the anytime
-best-known reference used in experiments. With several distinct starts, ``best`` races them
-(each gets an LNS of a share of the stop) and continues the winner with the rest of the stop.
-Under a runtime stop the greedy starts get at most a quarter (lns) or half (best) of the time.
+:class:`LNSPlanner` starts from the best greedy plan over three lookaheads (under a runtime
+stop they get at most a quarter of the time); ``best``
+(:class:`harvestplan.planners.best.BestPlanner`) races several starts with this search. The move
+kinds' weights are in :mod:`harvestplan.planners.move_weights`.
 """
 
 from __future__ import annotations
@@ -36,10 +34,11 @@ import numpy as np
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio
-from harvestplan.planners.lns_moves import ALIGNED_KINDS, MOVE_PRIOR, NUM_MOVES, draw, move, score
+from harvestplan.planners.lns_moves import MOVE_PRIOR, NUM_MOVES, draw, move, score
+from harvestplan.planners.move_weights import adapt, scene_prior
 from harvestplan.planners.queue_ops import near_table
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
-from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, Share, StoppingCriterion, time_left_s
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion, time_left_s
 from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
@@ -52,9 +51,6 @@ from harvestplan.util.jit import krandom, njit
 
 CHECKPOINTS = 32  # snapshots of the current plan's run per evaluation (planning-time memory: 32 states)
 LNS_LOOKAHEADS = (6, 3, 0)  # greedy starts of lns (the first is the greedy planner's own)
-# greedy starts of best; lookahead 1 is left out: it makes the decisions of lookahead 0 (greedy.choose
-# follows up only the one best candidate, which cannot change the pick), so it only cost time
-BEST_LOOKAHEADS = (6, 3, 0, 2, 4, 9, 12)
 
 
 @njit(cache=True)
@@ -112,7 +108,7 @@ class LNSParams:
             plan (0.1: 10 batches at 100 fruits): on large scenes improving moves are rarer, and
             3 idle batches ended the descent long before it was done (docs/benchmarks.md).
         move_weights: Prior weight of each move kind (the order of :func:`harvestplan.planners.lns_moves.move`'s kinds).
-        adapt_decay, adapt_floor: Adaptive move weights (:func:`_adapt`; ``adapt_decay = 0``:
+        adapt_decay, adapt_floor: Adaptive move weights (:func:`harvestplan.planners.move_weights.adapt`; ``adapt_decay = 0``:
             the prior weights throughout).
         resume: Simulate each candidate only from its first changed decision, from a snapshot of
             the current plan's run (:mod:`harvestplan.sim.checkpoints`); the makespans, hence the
@@ -120,7 +116,7 @@ class LNSParams:
         aligned_min_fruits: The time-aligned moves between groups
             (:mod:`harvestplan.planners.aligned_moves`) are drawn only on plans of at least this
             many picks, with their prior scaled by the share of open fruits more than one group
-            reaches (:func:`scene_prior`). On the 100-200-fruit tuning scenes of the overlap
+            reaches (:func:`harvestplan.planners.move_weights.scene_prior`). On the 100-200-fruit tuning scenes of the overlap
             family they gained 0.2-0.7 %; smaller scenes were not measured enough to change
             their search (and the demo's plans) (docs/benchmarks.md, issue 10, session 7).
     """
@@ -195,52 +191,13 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
                                      weights, stats)
         it += 1
         if p.adapt_decay > 0:
-            weights = _adapt(p, score, stats, prior)
+            weights = adapt(p, score, stats, prior)
         if descent:  # descend until descent_patience batches in a row gain nothing; then anneal in cycles
             idle = 0 if best < before - 1e-9 else idle + 1
             descent = idle < patience
         else:
             phase += 1
     return bqf, bqa, bql, float(best), it * size
-
-
-def scene_prior(p: LNSParams, state: PlanningState, fruits: np.ndarray, picks: int) -> np.ndarray:
-    """The move kinds' prior weights on this scene: ``p.move_weights``, the time-aligned moves scaled.
-
-    The aligned moves (:data:`harvestplan.planners.lns_moves.ALIGNED_KINDS`) get their weight
-    times the share of ``fruits`` that arms of more than one group reach (the moves have nothing
-    to do where one group alone reaches a fruit), and 0 on plans of fewer than
-    ``p.aligned_min_fruits`` picks.
-    """
-    prior = np.array(p.move_weights, dtype=np.float64)
-    shared = 0.0
-    if picks >= p.aligned_min_fruits and len(fruits) > 0:
-        groups = state.reach[fruits].astype(np.int64) @ np.eye(state.num_groups, dtype=np.int64)[state.arm_group]
-        shared = float(((groups > 0).sum(axis=1) > 1).mean())
-    for k in ALIGNED_KINDS:
-        prior[k] *= shared
-    if prior.sum() <= 0:  # only aligned moves were asked for, on a scene without them
-        raise HarvestPlanError("move_weights leave no move kind for this scene (the aligned moves need "
-                               f"{p.aligned_min_fruits}+ picks and shared fruits); give another kind a weight > 0")
-    return prior
-
-
-def _adapt(p: LNSParams, score: np.ndarray, stats: np.ndarray, prior: np.ndarray | None = None) -> np.ndarray:
-    """Adaptive move weights (ALNS): each kind's makespan gain per evaluation, decayed over batches.
-
-    ``score [NUM_MOVES, 2]`` (decayed evaluations, decayed gain) is updated in place from the
-    batch's ``stats`` (which is reset); a kind's weight is its prior (:func:`scene_prior`;
-    None: ``p.move_weights``) times ``adapt_floor`` plus the rest in proportion to its rate over
-    the best kind's. Deterministic: no clock.
-    """
-    score *= p.adapt_decay
-    score += stats
-    stats[:] = 0.0
-    rate = score[:, 1] / np.maximum(score[:, 0], 1.0)
-    prior = np.array(p.move_weights, dtype=np.float64) if prior is None else prior
-    if rate.max() <= 0:
-        return prior
-    return prior * (p.adapt_floor + (1.0 - p.adapt_floor) * rate / rate.max())
 
 
 def _checkpoint_stores(state: PlanningState, num_entries: int, resume: bool) -> tuple[Any, Any]:
@@ -297,94 +254,6 @@ class LNSPlanner(StatePlanner):
         qf, qa, ql, ms, moves = improve(state, qf, qa, ql, rng, within(stop, left), self.params)
         return plan_from_arrays(qf, qa, ql), {"start_makespan_s": start_ms, "predicted_makespan_s": ms,
                                               "moves": moves}
-
-
-class BestPlanner(LNSPlanner):
-    """The anytime best-known reference: greedy, tao-ga and sim-ga starts raced by LNS, then LNS.
-
-    The greedy starts (seven lookaheads) get at most half of a runtime stop; the GA starts
-    run for at most ``ga_generations`` generations each (and 5 % and 15 % of a runtime stop),
-    on scenes of at most ``ga_max_fruits`` fruits; ``stop`` then bounds the LNS (its iterations
-    are LNS batches), and a runtime term bounds the whole call.
-
-    Args:
-        time_limit_s: Total planning time when the caller gives no ``stop``.
-        ga_generations: Generation cap of each GA start.
-        ga_max_fruits: Largest scene (open fruits) that gets the GA starts. On larger ones they
-            did not beat the greedy start on the tuning scenes (sim-ga at 200 fruits returned
-            the greedy plan, tao-ga a plan 20 % longer) and their share of the budget goes to
-            the LNS instead (docs/benchmarks.md, issue 10).
-        race_share: Share of the stop the race between the distinct starts gets (split evenly);
-            the winner's LNS gets the rest (0: one LNS from the best start). A single LNS from
-            the best start lost to lns on the demo scene (docs/benchmarks.md, session 6).
-    """
-
-    name = "best"
-    warm_ups = None  # greedy, both GAs and the LNS
-
-    def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, ga_max_fruits: int = 60,
-                 race_share: float = 0.3, **lns: Any) -> None:
-        super().__init__(time_limit_s, **lns)
-        if not 0.0 <= race_share < 1.0:
-            raise HarvestPlanError(f"race_share must be in [0, 1), got {race_share!r}")
-        self.race_share = float(race_share)
-        self.ga_generations = int(ga_generations)
-        self.ga_max_fruits = int(ga_max_fruits)
-
-    def starts(self, state: PlanningState, rng: np.random.Generator,
-               stop: StoppingCriterion) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """The distinct starting plans, best first: greedy's best, then (small scenes) tao-ga's and sim-ga's."""
-        from harvestplan.planners.sim_ga import SimGAPlanner
-        from harvestplan.planners.tao_ga import TaoGAPlanner
-
-        budget = time_left_s(stop)
-        small = len(state.open_fruits()) <= self.ga_max_fruits
-        deadline = None if budget is None else time.perf_counter() + 0.5 * budget
-        cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
-        if small:
-            for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.05),
-                                   (SimGAPlanner(iterations=self.ga_generations), 0.15)):
-                sub = MaxIterations(self.ga_generations) if budget is None else MaxRuntime(share * budget)
-                plan, _ = planner.plan_state(state, rng, sub)
-                cands.append(plan.to_arrays())
-        scored = sorted(((state.makespan(*q), i) for i, q in enumerate(cands)))  # stable: greedy first on ties
-        out, seen = [], set()
-        for ms, i in scored:
-            if ms not in seen:
-                seen.add(ms)
-                out.append(cands[i])
-        return out
-
-    def start(self, state: PlanningState, rng: np.random.Generator,
-              stop: StoppingCriterion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The best of :meth:`starts`."""
-        return self.starts(state, rng, stop)[0]
-
-    def plan_state(self, state: PlanningState, rng: np.random.Generator,
-                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
-        """Race: each start gets ``race_share / len(starts)`` of the stop; the winner gets the rest.
-
-        With one start (large scenes) or a stop that counts nothing (``NoImprovement`` alone),
-        the whole stop goes to the LNS from the best start, as in :class:`LNSPlanner`.
-        """
-        stop = self.default_stop() if stop is None else stop
-        budget = time_left_s(stop)
-        t0 = time.perf_counter()
-        starts = self.starts(state, rng, stop)
-        start_ms = state.makespan(*starts[0])
-        left = None if budget is None else budget - (time.perf_counter() - t0)
-        whole = within(stop, left)
-        moves, best = 0, starts[0]
-        if len(starts) > 1 and self.race_share > 0 and Share(whole, 1.0).counted:
-            raced: list[tuple[float, int, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
-            for q in starts:
-                qf, qa, ql, ms, m = improve(state, *q, rng, Share(whole, self.race_share / len(starts)), self.params)
-                raced.append((ms, len(raced), (qf, qa, ql)))
-                moves += m
-            best = min(raced)[2]
-        qf, qa, ql, ms, m = improve(state, *best, rng, whole, self.params)
-        return plan_from_arrays(qf, qa, ql), {"start_makespan_s": start_ms, "predicted_makespan_s": ms,
-                                              "moves": moves + m, "starts": len(starts)}
 
 
 @register_warm_up

@@ -17,7 +17,7 @@ Each move edits a kernel-form plan (``qf, qa [G, L]``, ``ql [G]``) in place:
 * **aligned transfer** and **aligned swap** (:mod:`harvestplan.planners.aligned_moves`): a pick
   moves to, or swaps with, another group's queue at the position that group reaches at the
   pick's time in the current plan's run (read from its snapshots); drawn on large scenes, in
-  proportion to the share of fruits both groups reach (:func:`harvestplan.planners.lns.scene_prior`).
+  proportion to the share of fruits both groups reach (:func:`harvestplan.planners.move_weights.scene_prior`).
 
 Every evaluation goes through :func:`score`: the simulator's own run of a fixed plan, resumed
 from the latest snapshot of the current plan's run before the first changed entry
@@ -48,7 +48,7 @@ NUM_MOVES = 10
 # prior weights of relocate, swap, 2-opt, arm change, or-opt, destroy-repair, near relocate, near swap,
 # aligned transfer, aligned swap: on the tuning scenes the swaps gained the most per evaluation at 100-200
 # fruits, destroy-repair the least (it makes about 18 evaluations a move); docs/benchmarks.md, issue 10, session 5.
-# The aligned moves' weights are further scaled per scene (lns.scene_prior: the share of shared fruits, and
+# The aligned moves' weights are further scaled per scene (move_weights.scene_prior: the share of shared fruits, and
 # none on small scenes); docs/benchmarks.md, issue 10, session 7
 MOVE_PRIOR = (1.0, 3.0, 1.0, 1.0, 1.0, 0.5, 1.0, 3.0, 3.0, 3.0)
 ALIGNED_KINDS = (8, 9)

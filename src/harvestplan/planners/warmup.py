@@ -9,7 +9,7 @@ without ``[fast]``) there is nothing to compile and it does nothing.
 
 Each module with kernels registers its own warm-up when it is imported
 (:func:`register_warm_up`: ``planners/base.py`` the simulator's, ``greedy.py`` greedy's and
-the planning state's, ``lns.py``, ``tao_ga.py``, ``sim_ga.py``, ``exact_search.py`` theirs),
+the planning state's, ``lns.py`` (also ``best``'s), ``tao_ga.py``, ``sim_ga.py``, ``exact_search.py`` theirs),
 and :func:`warm_up` runs those not run yet. So this module imports no planner (the planners
 import it: no cycle). A planner names the modules whose kernels it runs (``Planner.warm_ups``)
 and its ``solve`` warms only those and the simulator's (:data:`ALWAYS`): a process that only

@@ -1,0 +1,114 @@
+"""``best``: the anytime best-known reference; several starts raced by the local search of :mod:`harvestplan.planners.lns`.
+
+:class:`BestPlanner` starts from the best of greedy over seven lookaheads, tao-ga and sim-ga
+(the GAs on scenes of at most 60 fruits). With several distinct starts it races them (each gets
+an LNS of a share of the stop) and continues the winner with the rest of the stop. Under a
+runtime stop the greedy starts get at most half of the time. It is the best-known reference used
+in experiments and benchmarks.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from harvestplan.errors import HarvestPlanError
+from harvestplan.planners.greedy import greedy_portfolio
+from harvestplan.planners.lns import LNSPlanner, improve, within
+from harvestplan.planners.state import PlanningState, plan_from_arrays
+from harvestplan.planners.stop import MaxIterations, MaxRuntime, Share, StoppingCriterion, time_left_s
+from harvestplan.sim.plan import Plan
+
+# greedy starts of best; lookahead 1 is left out: it makes the decisions of lookahead 0 (greedy.choose
+# follows up only the one best candidate, which cannot change the pick), so it only cost time
+BEST_LOOKAHEADS = (6, 3, 0, 2, 4, 9, 12)
+
+
+class BestPlanner(LNSPlanner):
+    """The anytime best-known reference: greedy, tao-ga and sim-ga starts raced by LNS, then LNS.
+
+    The greedy starts (seven lookaheads) get at most half of a runtime stop; the GA starts
+    run for at most ``ga_generations`` generations each (and 5 % and 15 % of a runtime stop),
+    on scenes of at most ``ga_max_fruits`` fruits; ``stop`` then bounds the LNS (its iterations
+    are LNS batches), and a runtime term bounds the whole call.
+
+    Args:
+        time_limit_s: Total planning time when the caller gives no ``stop``.
+        ga_generations: Generation cap of each GA start.
+        ga_max_fruits: Largest scene (open fruits) that gets the GA starts. On larger ones they
+            did not beat the greedy start on the tuning scenes (sim-ga at 200 fruits returned
+            the greedy plan, tao-ga a plan 20 % longer) and their share of the budget goes to
+            the LNS instead (docs/benchmarks.md, issue 10).
+        race_share: Share of the stop the race between the distinct starts gets (split evenly);
+            the winner's LNS gets the rest (0: one LNS from the best start). A single LNS from
+            the best start lost to lns on the demo scene (docs/benchmarks.md, session 6).
+    """
+
+    name = "best"
+    warm_ups = None  # greedy, both GAs and the LNS
+
+    def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, ga_max_fruits: int = 60,
+                 race_share: float = 0.3, **lns: Any) -> None:
+        super().__init__(time_limit_s, **lns)
+        if not 0.0 <= race_share < 1.0:
+            raise HarvestPlanError(f"race_share must be in [0, 1), got {race_share!r}")
+        self.race_share = float(race_share)
+        self.ga_generations = int(ga_generations)
+        self.ga_max_fruits = int(ga_max_fruits)
+
+    def starts(self, state: PlanningState, rng: np.random.Generator,
+               stop: StoppingCriterion) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The distinct starting plans, best first: greedy's best, then (small scenes) tao-ga's and sim-ga's."""
+        from harvestplan.planners.sim_ga import SimGAPlanner
+        from harvestplan.planners.tao_ga import TaoGAPlanner
+
+        budget = time_left_s(stop)
+        small = len(state.open_fruits()) <= self.ga_max_fruits
+        deadline = None if budget is None else time.perf_counter() + 0.5 * budget
+        cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
+        if small:
+            for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.05),
+                                   (SimGAPlanner(iterations=self.ga_generations), 0.15)):
+                sub = MaxIterations(self.ga_generations) if budget is None else MaxRuntime(share * budget)
+                plan, _ = planner.plan_state(state, rng, sub)
+                cands.append(plan.to_arrays())
+        scored = sorted(((state.makespan(*q), i) for i, q in enumerate(cands)))  # stable: greedy first on ties
+        out, seen = [], set()
+        for ms, i in scored:
+            if ms not in seen:
+                seen.add(ms)
+                out.append(cands[i])
+        return out
+
+    def start(self, state: PlanningState, rng: np.random.Generator,
+              stop: StoppingCriterion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The best of :meth:`starts`."""
+        return self.starts(state, rng, stop)[0]
+
+    def plan_state(self, state: PlanningState, rng: np.random.Generator,
+                   stop: StoppingCriterion | None) -> tuple[Plan, dict[str, Any]]:
+        """Race: each start gets ``race_share / len(starts)`` of the stop; the winner gets the rest.
+
+        With one start (large scenes) or a stop that counts nothing (``NoImprovement`` alone),
+        the whole stop goes to the LNS from the best start, as in :class:`LNSPlanner`.
+        """
+        stop = self.default_stop() if stop is None else stop
+        budget = time_left_s(stop)
+        t0 = time.perf_counter()
+        starts = self.starts(state, rng, stop)
+        start_ms = state.makespan(*starts[0])
+        left = None if budget is None else budget - (time.perf_counter() - t0)
+        whole = within(stop, left)
+        moves, best = 0, starts[0]
+        if len(starts) > 1 and self.race_share > 0 and Share(whole, 1.0).counted:
+            raced: list[tuple[float, int, tuple[np.ndarray, np.ndarray, np.ndarray]]] = []
+            for q in starts:
+                qf, qa, ql, ms, m = improve(state, *q, rng, Share(whole, self.race_share / len(starts)), self.params)
+                raced.append((ms, len(raced), (qf, qa, ql)))
+                moves += m
+            best = min(raced)[2]
+        qf, qa, ql, ms, m = improve(state, *best, rng, whole, self.params)
+        return plan_from_arrays(qf, qa, ql), {"start_makespan_s": start_ms, "predicted_makespan_s": ms,
+                                              "moves": moves + m, "starts": len(starts)}
