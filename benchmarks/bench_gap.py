@@ -2,7 +2,8 @@
 
 Run:  python benchmarks/bench_gap.py [--families uniform,clumps,overlap] [--seed0 5000]
           [--exact-sizes 8,10,12,14] [--exact-s 60] [--long-sizes 25,50,100] [--long-s 60]
-          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--lb-model arms|windows] [--scale-sizes 100,200] [--bound-sizes 25,50,100]
+          [--long-iters N] [--lb-s 10] [--lb-dtime D] [--lb-model arms|windows] [--lb-routes D]
+          [--scale-sizes 100,200] [--bound-sizes 25,50,100]
           [--json out.json]
 
 Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1003 and
@@ -15,7 +16,8 @@ Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1
    long-budget best-known reference; iterations make it the same on every machine), over the
    proven lower bound (max of CP-SAT's bound and the analytic bounds; CP-SAT runs ``--lb-s``
    s, or ``--lb-dtime`` deterministic units on one worker when given, or the analytic root
-   bound alone with ``--lb-s 0``; goal: <= 1.05 at 25,
+   bound alone with ``--lb-s 0``; ``--lb-routes D`` maxes in the routing relaxation, model
+   ``"routes"``, at ``D`` deterministic units; goal: <= 1.05 at 25,
    <= 1.08 at 50 and 100);
 3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95);
 4. (``--bound-sizes``) the analytic root bound and the CP-SAT bound alone (no search).
@@ -45,21 +47,26 @@ def _scene(robot, kind: str, n: int, seed0: int):  # noqa: ANN001, ANN202
 
 
 LB_MODEL = ["arms"]  # the CP-SAT model of the bound (--lb-model; "windows" adds the window chains)
+LB_ROUTES = [0.0]  # deterministic time of the routing relaxation maxed into the bound (--lb-routes; 0: none)
 
 
 def _bound(robot, sc, lb_s: float, lb_dtime: float | None) -> float:  # noqa: ANN001
     """The proven root bound: CP-SAT for ``lb_s`` s, or ``lb_dtime`` deterministic units on one worker.
 
-    ``lb_s = 0`` and no ``lb_dtime``: the analytic root bound alone (milliseconds; no CP-SAT).
+    ``lb_s = 0`` and no ``lb_dtime``: the analytic root bound alone (milliseconds; no CP-SAT). With
+    ``--lb-routes D`` also the routing relaxation (model "routes", ``D`` units, one worker), maxed in.
     """
+    state = PlanningState.from_scene(robot, sc)
+    routes = 0.0
+    if LB_ROUTES[0] > 0:
+        routes = solve_relaxation(state, None, 1, 0, model="routes", deterministic_time=LB_ROUTES[0]).lower_bound_s
     if lb_dtime is None and lb_s <= 0:
         from harvestplan.planners.exact import root_bound
 
-        return root_bound(PlanningState.from_scene(robot, sc))
+        return max(routes, root_bound(state))
     if lb_dtime is None:
-        return lower_bound(robot, sc, time_limit_s=lb_s, model=LB_MODEL[0]).lower_bound_s
-    return solve_relaxation(PlanningState.from_scene(robot, sc), None, 1, 0, model=LB_MODEL[0],
-                            deterministic_time=lb_dtime).lower_bound_s
+        return max(routes, lower_bound(robot, sc, time_limit_s=lb_s, model=LB_MODEL[0]).lower_bound_s)
+    return max(routes, solve_relaxation(state, None, 1, 0, model=LB_MODEL[0], deterministic_time=lb_dtime).lower_bound_s)
 
 
 def exact_section(robot, families, sizes, limit_s: float, seed0: int, lb_s: float,  # noqa: ANN001
@@ -163,11 +170,14 @@ def main() -> None:
     ap.add_argument("--lb-s", type=float, default=10.0)
     ap.add_argument("--lb-dtime", type=float, default=None, help="CP-SAT deterministic time (1 worker)")
     ap.add_argument("--lb-model", default="arms", help="CP-SAT model of the bound: arms or windows (window chains)")
+    ap.add_argument("--lb-routes", type=float, default=0.0,
+                    help="also the routing relaxation (model routes) for this deterministic time, maxed in (0: off)")
     ap.add_argument("--scale-sizes", default="100,200")
     ap.add_argument("--bound-sizes", default="", help="sizes of the lower-bound section (analytic and CP-SAT)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     LB_MODEL[0] = args.lb_model
+    LB_ROUTES[0] = args.lb_routes
     robot = paper_robot()
     families = [f for f in args.families.split(",") if f]
     warm_up()

@@ -10,6 +10,9 @@ live in :mod:`harvestplan.planners.cpsat_model` and :mod:`harvestplan.planners.c
   are picked one at a time (vertical interference between groups).
 * ``model="beam"``: the first model (beams only, extend + grasp intervals, z setups), kept
   for comparison.
+* ``model="routes"``: each group's picks as one route with the beam gaps between them
+  (:mod:`harvestplan.planners.cpsat_routes`): no intervals, much smaller, often solved to
+  optimality at 25-50 fruits; a bound for benchmarks (docs/lower_bound.md item 25).
 
 All durations are floored to milliseconds (so the integer model is still a relaxation).
 The bound reported is ``max(BestObjectiveBound, analytic bounds)``: never the incumbent;
@@ -51,7 +54,8 @@ from harvestplan.sim.plan import Plan
 __all__ = ["CPSATOutcome", "CPSATPlanner", "Relaxation", "analytic_bound", "lower_bound", "orders_to_plan",
            "relaxation", "solve_relaxation"]
 
-MODELS = ("arms", "beam", "windows")  # windows: arms plus the window chains (lower_bound.md item 23)
+MODELS = ("arms", "beam", "windows", "routes")  # windows: arms plus the window chains (lower_bound.md item 23);
+# routes: the beams' routing relaxation alone (item 25, planners/cpsat_routes.py)
 
 
 @dataclass(frozen=True)
@@ -118,6 +122,11 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
                             tuple(() for _ in rel.groups))
     if model == "beam":
         cp, makespan, starts, present = build_model_beam(rel, analytic)
+    elif model == "routes":
+        from harvestplan.planners.cpsat_routes import RoutesModel
+
+        am = RoutesModel(rel, analytic)
+        cp, makespan = am.model, am.makespan
     else:
         from harvestplan.planners.cpsat_arms import ArmsModel
 
@@ -137,6 +146,8 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
                 mine = sorted((i for i in idx if solver.boolean_value(present[g, i])),
                               key=lambda i: solver.value(starts[g, i]))
                 arms[g] = tuple(-1 for _ in mine)
+            elif model == "routes":
+                mine, arms[g] = am.read_group(solver, g)
             else:
                 mine, arms[g] = _read_group(solver, am, g, idx)
             orders[g] = tuple(int(rel.fruits[i]) for i in mine)

@@ -129,12 +129,12 @@ class ExactPlanner(StatePlanner):
         plan = plan_from_arrays(qf, qa, ql)
         if int(search.scalars[1]) > 0 and best_ms < start_ms:
             plan = path_to_plan(state, search.best_f, search.best_a, int(search.scalars[1]))
-        bound = best_ms if optimal else xs.frontier_bound(int(search.scalars[0]), search.opt_lb, search.opt_n,
-                                                          search.opt_ptr, best_ms)
-        bound = min(best_ms, max(bound, root_bound(state)))
+        tree = best_ms if optimal else xs.frontier_bound(int(search.scalars[0]), search.opt_lb, search.opt_n,
+                                                         search.opt_ptr, best_ms)
+        bound = min(best_ms, max(tree, root_bound(state)))
         info: dict[str, Any] = {"optimal": optimal, "status": "OPTIMAL" if optimal else "STOPPED",
                                 "nodes": int(search.scalars[3]), "start_makespan_s": start_ms,
-                                "predicted_makespan_s": best_ms, "proven_bound_s": bound,
+                                "predicted_makespan_s": best_ms, "proven_bound_s": bound, "tree_bound_s": tree,
                                 "search_time_s": time.perf_counter() - t0}
         if state.steps == 0 and state.now_s == 0.0:
             info["lower_bound_s"] = bound
