@@ -1,7 +1,7 @@
-"""Two ways to raise the proven bound, measured before either is built (issue 10, session 8).
+"""Ways to raise the proven bound, measured before building them (issue 10, session 8).
 
 Run:  python benchmarks/bench_bound_options.py [--sizes 25,50,100] [--families uniform,clumps,overlap]
-          [--seed0 5000] [--chunks 1,10,50] [--tree-sizes 25,50]
+          [--seed0 5000] [--chunks 1,10,50] [--tree-sizes 25,50] [--routes-dtime 20]
 
 For each scene (``make_scene(paper_robot(), n, default_rng(seed0 + n), family)``, the scenes of
 benchmarks/bench_gap.py) it prints:
@@ -15,16 +15,20 @@ benchmarks/bench_gap.py) it prints:
   any bound from heads, work and tails alone (energetic reasoning, or any one-machine schedule
   without setups) is at most ``max head + sum of D + max tail`` (the makespan of any order
   started at the latest head); the largest over the windows, against the window setup bound
-  (item 21, which also charges the gaps) and the root bound.
+  (item 21, which also charges the gaps) and the root bound;
+* **the routing relaxation** (``solve_relaxation(..., model="routes")``, item 25, one worker,
+  ``--routes-dtime`` deterministic units): its proven bound, CP-SAT's status and the CPU seconds.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
 from harvestplan.experiments.speed import machine_line
+from harvestplan.planners.cpsat import solve_relaxation
 from harvestplan.planners.cpsat_model import height_windows, jackson_window_bound, relaxation, window_heads
 from harvestplan.planners.exact import ExactPlanner, root_bound
 from harvestplan.planners.state import PlanningState
@@ -76,6 +80,7 @@ def main() -> None:
     ap.add_argument("--families", default="uniform,clumps,overlap")
     ap.add_argument("--seed0", type=int, default=5000)
     ap.add_argument("--chunks", default="1,10,50", help="chunks of 20000 nodes (iteration stops)")
+    ap.add_argument("--routes-dtime", type=float, default=20.0, help="CP-SAT deterministic time of the routes model")
     args = ap.parse_args()
     warm_up()
     robot = paper_robot()
@@ -83,15 +88,18 @@ def main() -> None:
     tree_sizes = {int(n) for n in args.tree_sizes.split(",") if n}
     print(f"machine: {machine_line()}\n")
     print("| family | fruits | root bound s | node bound at root s | tree bound s (nodes) | Jackson s | "
-          "window setup s | energetic ceiling s |")
-    print("|---|---|---|---|---|---|---|---|")
+          "window setup s | energetic ceiling s | routes bound s (status, CPU s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in (int(s) for s in args.sizes.split(",")):
         for kind in args.families.split(","):
             st = PlanningState.from_scene(robot, make_scene(robot, n, np.random.default_rng(args.seed0 + n), kind))
             trees = "; ".join(f"{b:.2f} ({k})" for k, b in tree_bounds(st, chunks)) if n in tree_sizes else "-"
             jackson, setups, ceiling = energetic_ceiling(st)
+            t0 = time.process_time()
+            routes = solve_relaxation(st, None, 1, 0, model="routes", deterministic_time=args.routes_dtime)
+            cpu = time.process_time() - t0
             print(f"| {kind} | {n} | {root_bound(st):.2f} | {node_root_bound(st):.2f} | {trees} | {jackson:.2f} | "
-                  f"{setups:.2f} | {ceiling:.2f} |", flush=True)
+                  f"{setups:.2f} | {ceiling:.2f} | {routes.lower_bound_s:.2f} ({routes.status}, {cpu:.1f}) |", flush=True)
 
 
 if __name__ == "__main__":

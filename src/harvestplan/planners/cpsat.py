@@ -125,8 +125,8 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
     elif model == "routes":
         from harvestplan.planners.cpsat_routes import RoutesModel
 
-        am = RoutesModel(rel, analytic)
-        cp, makespan = am.model, am.makespan
+        rm = RoutesModel(rel, analytic)
+        cp, makespan = rm.model, rm.makespan
     else:
         from harvestplan.planners.cpsat_arms import ArmsModel
 
@@ -147,7 +147,7 @@ def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num
                               key=lambda i: solver.value(starts[g, i]))
                 arms[g] = tuple(-1 for _ in mine)
             elif model == "routes":
-                mine, arms[g] = am.read_group(solver, g)
+                mine, arms[g] = rm.read_group(solver, g)
             else:
                 mine, arms[g] = _read_group(solver, am, g, idx)
             orders[g] = tuple(int(rel.fruits[i]) for i in mine)
