@@ -104,7 +104,7 @@ def _solve(model, time_limit_s: float | None, num_workers: int, seed: int, linea
 
 def solve_relaxation(state: PlanningState, time_limit_s: float | None = 5.0, num_workers: int = 1,
                      seed: int = 0, model: str = "arms", deterministic_time: float | None = None) -> CPSATOutcome:
-    """Build, solve and read the relaxation of ``state`` (``model``: ``"arms"`` or ``"beam"``).
+    """Build, solve and read the relaxation of ``state`` (``model``: one of :data:`MODELS`).
 
     ``time_limit_s`` is a wall-clock limit, ``deterministic_time`` one in CP-SAT's deterministic
     units (give at least one).
@@ -214,7 +214,8 @@ class CPSATPlanner(StatePlanner):
         time_limit_s: Total planning time when the caller gives no ``stop``.
         num_workers: CP-SAT search workers (one under a deterministic stop).
         model: ``"arms"`` (default), ``"windows"`` (arms plus the height windows' chains, a tighter
-            bound and a larger model) or ``"beam"`` (the first relaxation, for comparison).
+            bound and a larger model), ``"routes"`` (the beams' routes alone: small, often solved to
+            optimality, item 25 of docs/lower_bound.md) or ``"beam"`` (the first relaxation, for comparison).
         lns_share: Share of the time given to the LNS polish of the decoded plan (0: none).
         deterministic_time: CP-SAT's work limit under a stop without a runtime term.
     """
