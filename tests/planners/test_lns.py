@@ -30,11 +30,22 @@ def test_resumed_evaluation_gives_the_same_search(robot: Robot, family: str) -> 
 
 @pytest.mark.parametrize("bad", [{"move_weights": (1.0,) * 3}, {"move_weights": (0.0,) * lns.NUM_MOVES},
                                  {"move_weights": (-1.0,) + (1.0,) * (lns.NUM_MOVES - 1)}, {"adapt_decay": 1.0},
-                                 {"adapt_floor": 0.0}, {"descent_patience_per_fruit": -0.1}])
+                                 {"adapt_floor": 0.0}, {"descent_patience_per_fruit": -0.1}, {"near_k": 0},
+                                 {"near_k_large": 0}])
 def test_lns_params_reject_bad_values(bad: dict) -> None:
-    """Wrong weights, decay, floor or patience raise a HarvestPlanError naming the field."""
+    """Wrong weights, decay, floor, patience or near-neighbour counts raise a HarvestPlanError naming the field."""
     with pytest.raises(HarvestPlanError, match=next(iter(bad)).split("_")[0]):
         LNSParams(**bad)
+
+
+@pytest.mark.parametrize(("fruits", "same"), [(30, True), (70, False)])
+def test_near_k_large_acts_only_on_large_plans(robot: Robot, fruits: int, same: bool) -> None:
+    """Below aligned_min_fruits picks near_k_large does not change the search; above it, it does."""
+    state = PlanningState.from_scene(robot, make_scene(robot, fruits, np.random.default_rng(11), "overlap"))
+    qf, qa, ql, _ = greedy_plan(state)
+    runs = [improve(state, qf, qa, ql, np.random.default_rng(2), MaxIterations(4), LNSParams(near_k_large=k),
+                    batch=50) for k in (8, 16)]
+    assert all(np.array_equal(a, b) for a, b in zip(runs[0][:3], runs[1][:3], strict=True)) == same
 
 
 def test_adapt_favours_the_kind_with_more_gain_per_evaluation() -> None:

@@ -119,6 +119,11 @@ class LNSParams:
             reaches (:func:`harvestplan.planners.move_weights.scene_prior`). On the 100-200-fruit tuning scenes of the overlap
             family they gained 0.2-0.7 %; smaller scenes were not measured enough to change
             their search (and the demo's plans) (docs/benchmarks.md, issue 10, session 7).
+        near_k, near_k_large: How many near neighbours of each fruit the near moves and the repair
+            choose from (:func:`harvestplan.planners.queue_ops.near_table`): ``near_k`` on plans of
+            fewer than ``aligned_min_fruits`` picks, ``near_k_large`` on larger ones. 16 instead of 8
+            gained 0.2-0.4 % on the 100- and 200-fruit overlap tuning scenes at equal iterations
+            (docs/benchmarks.md, issue 10, session 8); small scenes (the demo) keep 8.
     """
 
     t0_frac: float = 0.005
@@ -131,12 +136,16 @@ class LNSParams:
     adapt_decay: float = 0.9
     adapt_floor: float = 0.1
     aligned_min_fruits: int = 61
+    near_k: int = 8
+    near_k_large: int = 16
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.t0_frac) and self.t0_frac >= 0):
             raise HarvestPlanError(f"t0_frac must be a finite number >= 0, got {self.t0_frac!r}")
         if self.batch < 1 or self.cycle < 1:
             raise HarvestPlanError("batch and cycle must be >= 1")
+        if self.near_k < 1 or self.near_k_large < 1:
+            raise HarvestPlanError(f"near_k and near_k_large must be >= 1, got {self.near_k!r}, {self.near_k_large!r}")
         if self.aligned_min_fruits < 0:
             raise HarvestPlanError(f"aligned_min_fruits must be >= 0, got {self.aligned_min_fruits!r}")
         if self.descent_patience < 0 or not self.descent_patience_per_fruit >= 0:
@@ -170,7 +179,8 @@ def improve(state: PlanningState, qf: np.ndarray, qa: np.ndarray, ql: np.ndarray
     fruits = state.open_fruits()
     arms, count = reach_table(state.reach, fruits)
     vx, _vy, vz = ks.speeds_mps(state.rp)
-    near = near_table(state.pos, fruits, (float(vx), float(vz)))
+    near_k = p.near_k_large if int(ql.sum()) >= p.aligned_min_fruits else p.near_k
+    near = near_table(state.pos, fruits, (float(vx), float(vz)), near_k)
     cur = state.makespan(cq_f, cq_a, cq_l)
     bqf, bqa, bql, best = cq_f.copy(), cq_a.copy(), cq_l.copy(), cur
     ck, rec = _checkpoint_stores(state, cap, p.resume)

@@ -12,7 +12,7 @@ Each move edits a kernel-form plan (``qf, qa [G, L]``, ``ql [G]``) in place:
   removed and reinserted one by one, each at the best of a few sampled (arm, position)
   pairs, half of them next to a near neighbour;
 * **near relocate** and **near swap**: a pick moves next to, or swaps with, one of the 8
-  fruits quickest to approach from its fruit (:func:`harvestplan.planners.queue_ops.near_table`);
+  (16 on large plans, :class:`harvestplan.planners.lns.LNSParams`) fruits quickest to approach from its fruit (:func:`harvestplan.planners.queue_ops.near_table`);
   these keep large scenes improving, where a random position is almost always worse.
 * **aligned transfer** and **aligned swap** (:mod:`harvestplan.planners.aligned_moves`): a pick
   moves to, or swaps with, another group's queue at the position that group reaches at the
