@@ -18,6 +18,13 @@ Shapes: tokens ``[k, F]`` (the rows of the state's active fruits), global ``[U]`
 ``[k, max_arms]``. Results equal the PyTorch net's to float32 rounding (about 1e-6 relative:
 the sums run in another order); ``tests/learning/test_fast_net.py`` checks the logits and that
 the ``ppo`` plans are the same.
+
+Every sum adds its terms one at a time, in a fixed order, in float32 (no fast-math, no fused
+multiply-add), so how the loops are blocked never changes a bit: :func:`_linear` works on four
+rows and four inputs per pass and the attention's value sums go through it (session 8: the
+forward at 40 tokens from 0.35 to 0.17 ms, the logits of 2283 ppo states unchanged bit for
+bit, docs/benchmarks.md "Planning service"); the tests check each kernel against its
+term-by-term form.
 """
 
 from __future__ import annotations
@@ -37,31 +44,40 @@ if TYPE_CHECKING:
 def _linear(x: np.ndarray, w_t: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """``out [k, J] = x [k, K] @ w_t [K, J] + b [J]``.
 
-    Four rows at a time share each load of a weight row; the inner loop runs along J
-    (vectorised).
+    Every output is ``b[j]`` plus its ``K`` terms added one at a time in the order of the inputs
+    (float32, rounded after each addition, no fused multiply-add; ``tests/learning/test_fast_net.py``
+    checks it bit for bit against that loop). The blocking does not change that: four rows and
+    four inputs per pass, each output's four terms as the chain ``((o + x_c w_c) + x_c+1 w_c+1) + ...``,
+    the inner loop along J vectorised; an output row is loaded and stored once per four terms
+    (the one-term loop was bound by those stores; 2-3x slower).
     """
     k, kk = x.shape
     jj = w_t.shape[1]
     for i in range(k):
         for j in range(jj):
             out[i, j] = b[j]
+    c4 = kk - kk % 4
     i0 = 0
     while i0 + 4 <= k:
         o0, o1, o2, o3 = out[i0], out[i0 + 1], out[i0 + 2], out[i0 + 3]
-        for c in range(kk):
-            x0, x1, x2, x3 = x[i0, c], x[i0 + 1, c], x[i0 + 2, c], x[i0 + 3, c]
-            wr = w_t[c]
+        x0, x1, x2, x3 = x[i0], x[i0 + 1], x[i0 + 2], x[i0 + 3]
+        for c in range(0, c4, 4):
+            wa, wb, wc, wd = w_t[c], w_t[c + 1], w_t[c + 2], w_t[c + 3]
+            a0, b0, c0, d0 = x0[c], x0[c + 1], x0[c + 2], x0[c + 3]
+            a1, b1, c1, d1 = x1[c], x1[c + 1], x1[c + 2], x1[c + 3]
+            a2, b2, c2, d2 = x2[c], x2[c + 1], x2[c + 2], x2[c + 3]
+            a3, b3, c3, d3 = x3[c], x3[c + 1], x3[c + 2], x3[c + 3]
             for j in range(jj):
-                w = wr[j]
-                o0[j] += x0 * w
-                o1[j] += x1 * w
-                o2[j] += x2 * w
-                o3[j] += x3 * w
+                p, q, r, s = wa[j], wb[j], wc[j], wd[j]
+                o0[j] = o0[j] + a0 * p + b0 * q + c0 * r + d0 * s
+                o1[j] = o1[j] + a1 * p + b1 * q + c1 * r + d1 * s
+                o2[j] = o2[j] + a2 * p + b2 * q + c2 * r + d2 * s
+                o3[j] = o3[j] + a3 * p + b3 * q + c3 * r + d3 * s
         i0 += 4
-    for i in range(i0, k):
-        oi = out[i]
-        for c in range(kk):
-            xc, wr = x[i, c], w_t[c]
+    for i in range(k):
+        oi, xi = out[i], x[i]
+        for c in range(0 if i >= i0 else c4, kk):  # the rows past the blocks, and every row's last K mod 4 inputs
+            xc, wr = xi[c], w_t[c]
             for j in range(jj):
                 oi[j] += xc * wr[j]
 
@@ -88,8 +104,10 @@ def _layer_norm(x: np.ndarray, w: np.ndarray, b: np.ndarray, eps: float, out: np
 def _attention(qkv: np.ndarray, heads: int, out: np.ndarray) -> None:
     """Multi-head scaled dot-product attention of ``qkv [k, 3d]`` (q | k | v) into ``out [k, d]`` (eq. 13-14).
 
-    Per head: scores ``S = (Q / sqrt(d_h)) K^T`` by :func:`_linear`, a softmax per row, then
-    each output as dot products of the row with ``V``'s columns.
+    Per head: scores ``S = (Q / sqrt(d_h)) K^T`` by :func:`_linear`, each row's softmax
+    numerator ``exp(S_ij - max_j S_ij)`` and its sum, then ``(E V) / sum`` with ``E V`` by
+    :func:`_linear` too (each output the sum over ``j`` in order, from 0: the same float32 steps
+    as a dot product of the row with a column of ``V``).
     """
     k = qkv.shape[0]
     d = out.shape[1]
@@ -97,17 +115,19 @@ def _attention(qkv: np.ndarray, heads: int, out: np.ndarray) -> None:
     scale = np.float32(1.0 / math.sqrt(dh))
     q = np.empty((k, dh), np.float32)
     kt = np.empty((dh, k), np.float32)
-    vt = np.empty((dh, k), np.float32)
-    zero = np.zeros(k, np.float32)
+    v = np.empty((k, dh), np.float32)
+    zero = np.zeros(max(k, dh), np.float32)
     s = np.empty((k, k), np.float32)
+    ev = np.empty((k, dh), np.float32)
+    inv = np.empty(k, np.float32)
     for h in range(heads):
         q0, k0, v0 = h * dh, d + h * dh, 2 * d + h * dh
         for j in range(k):
             for c in range(dh):
                 q[j, c] = qkv[j, q0 + c] * scale
                 kt[c, j] = qkv[j, k0 + c]
-                vt[c, j] = qkv[j, v0 + c]
-        _linear(q, kt, zero, s)
+                v[j, c] = qkv[j, v0 + c]
+        _linear(q, kt, zero[:k], s)
         for i in range(k):
             si = s[i]
             mx = si[0]
@@ -118,13 +138,11 @@ def _attention(qkv: np.ndarray, heads: int, out: np.ndarray) -> None:
                 e = np.exp(si[j] - mx)
                 si[j] = e
                 tot += e
-            inv = np.float32(1.0) / tot
+            inv[i] = np.float32(1.0) / tot
+        _linear(s, v, zero[:dh], ev)
+        for i in range(k):
             for c in range(dh):
-                vc = vt[c]
-                acc = np.float32(0.0)
-                for j in range(k):
-                    acc += si[j] * vc[j]
-                out[i, q0 + c] = acc * inv
+                out[i, q0 + c] = ev[i, c] * inv[i]
 
 
 @njit(cache=True)
@@ -169,16 +187,20 @@ def _pair_head(h: np.ndarray, t32: np.ndarray, p0: int, pf: int, hx_w: np.ndarra
     k = h.shape[0]
     dh = h_b.shape[0]
     base = np.empty((k, dh), np.float32)
+    z = np.empty(dh, np.float32)
     _linear(h, hx_w, h_b, base)
     for i in range(k):
         for a in range(ha_w.shape[0]):
+            for j in range(dh):  # the hidden layer along j (vectorised), each z_j summed in the order of c
+                z[j] = base[i, j] + ha_w[a, j]
+            for c in range(pf):
+                t = t32[i, p0 + a * pf + c]
+                for j in range(dh):
+                    z[j] += t * hp_w[c, j]
             acc = np.float32(out_b)
             for j in range(dh):
-                z = base[i, j] + ha_w[a, j]
-                for c in range(pf):
-                    z += t32[i, p0 + a * pf + c] * hp_w[c, j]
-                if z > 0.0:
-                    acc += z * out_w[j]
+                if z[j] > 0.0:
+                    acc += z[j] * out_w[j]
             logits[i, a] = acc
 
 
