@@ -39,6 +39,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import signal
 import subprocess
 import sys
 import tempfile
@@ -57,6 +58,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from service_load import load_report, pin  # noqa: E402
 
 TOKEN = "bench"
+_LIVE: list[subprocess.Popen] = []  # servers started and not yet stopped (stopped on any way out: see main)
 
 
 def scene_for(robot, n: int, seed: int):  # noqa: ANN001, ANN201
@@ -112,6 +114,7 @@ def start_server(folder: Path, *extra: str, autogroup: int | None = None) -> tup
                              "--journal", str(folder / "bench.sqlite"), "--token", TOKEN, "--http-port", "0",
                              "--ready-file", str(ready), "--rate", "100000", *extra],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=autogroup is not None)
+    _LIVE.append(proc)  # from here on stopped on every way out, a failed start included (main's finally)
     if autogroup is not None:
         own_autogroup(proc.pid, autogroup)
     while not ready.exists():
@@ -159,6 +162,10 @@ def wait_warm(http_port: int, timeout_s: float = 600.0) -> None:
 def stop_server(proc: subprocess.Popen, timeout_s: float = 180.0) -> None:
     """SIGTERM, then wait: a server under load (or still loading PyTorch) can take tens of seconds to stop
     (its gRPC grace, the journal's last checkpoint, the interpreter's exit); killed only after ``timeout_s``."""
+    if proc in _LIVE:
+        _LIVE.remove(proc)
+    if proc.poll() is not None:
+        return
     proc.terminate()
     try:
         proc.wait(timeout_s)
@@ -263,6 +270,24 @@ def repair_table(robot, sizes: list[int]) -> list[str]:  # noqa: ANN001
     return rows
 
 
+def _exit_on_signal(signum: int, frame: object) -> None:
+    """SIGTERM or SIGHUP: leave through the ``finally`` blocks (Python's default would end the process at once and
+    leave its servers running: each is a session of its own, which the signal to this one does not reach)."""
+    raise SystemExit(128 + signum)
+
+
+def stop_all() -> None:
+    """Stop every server still running (the benchmark's way out, however it ends); signals are ignored meanwhile
+    (a second Ctrl-C or SIGTERM does not cut the stopping short) and handled as before afterwards."""
+    before = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    try:
+        while _LIVE:
+            stop_server(_LIVE[-1])
+    finally:
+        for sig, handler in before.items():
+            signal.signal(sig, handler)
+
+
 def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
     """A fresh server, then at once a ppo session: its CreateSession and first Next (ms), and the rest."""
     from harvestplan.service.client import ServiceClient
@@ -357,17 +382,26 @@ def main() -> None:
           f"python {platform.python_version()}\n")
     if args.workers > 1 and args.servers > 1:
         ap.error("give --servers (client-side shards) or --workers (one multi-process server), not both")
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, _exit_on_signal)
+    try:
+        run(args, robot)
+    finally:
+        stop_all()
+
+
+def run(args: argparse.Namespace, robot) -> None:  # noqa: ANN001
+    """The parts ``args`` asks for, against servers started here (all stopped before their folder goes)."""
     with tempfile.TemporaryDirectory() as tmp:
-        if args.workers > 1:
-            proc, address, views = start_workers(Path(tmp), args)
-            servers, procs = [(proc, address, views[0])], [proc]
-            http_port, load_addresses, load_views = views[0], [address], views
-        else:
-            servers = start_servers(Path(tmp), args)
-            (_, address, http_port), procs = servers[0], [s[0] for s in servers]
-            load_addresses, load_views = [s[1] for s in servers], [s[2] for s in servers]
-        print(f"server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
         try:
+            if args.workers > 1:
+                _, address, load_views = start_workers(Path(tmp), args)
+                http_port, load_addresses = load_views[0], [address]
+            else:
+                servers = start_servers(Path(tmp), args)
+                _, address, http_port = servers[0]
+                load_addresses, load_views = [s[1] for s in servers], [s[2] for s in servers]
+            print(f"server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
             if "latency" in args.parts:
                 latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
                 print()
@@ -383,8 +417,7 @@ def main() -> None:
                                                    tuple(args.robot_cpus), args.rounds, args.same_scene,
                                                    args.workers)), flush=True)
         finally:
-            for proc in procs:
-                stop_server(proc)
+            stop_all()
         if "first" in args.parts:
             print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
 

@@ -139,21 +139,27 @@ def run_robots(addresses: list[str], token: str, groups: list[list[tuple[str, in
     ctx = mp.get_context("spawn")
     ready, results, go, finish = ctx.Queue(), ctx.Queue(), ctx.Event(), ctx.Event()
     workers = [ctx.Process(target=_robot_process, args=(addresses[k % len(addresses)], token, g, n, speed, planner, ready,
-                                                        go, results, finish, cpus))
+                                                        go, results, finish, cpus), daemon=True)
                for k, g in enumerate(groups)]
-    for p in workers:
-        p.start()
-    for _ in workers:
-        ready.get(timeout=900)
-    cpu0, t0 = sum(map(process_cpu_s, server_pids)), time.perf_counter()
-    go.set()
-    time.sleep(BURST_S)
-    burst_cpu_s = sum(map(process_cpu_s, server_pids)) - cpu0
-    marks = dict(results.get(timeout=3600) for g in groups for _ in g)
-    wall_s = time.perf_counter() - t0
-    finish.set()
-    for p in workers:
-        p.join()
+    try:
+        for p in workers:
+            p.start()
+        for _ in workers:
+            ready.get(timeout=900)
+        cpu0, t0 = sum(map(process_cpu_s, server_pids)), time.perf_counter()
+        go.set()
+        time.sleep(BURST_S)
+        burst_cpu_s = sum(map(process_cpu_s, server_pids)) - cpu0
+        marks = dict(results.get(timeout=3600) for g in groups for _ in g)
+        wall_s = time.perf_counter() - t0
+        finish.set()
+        for p in workers:
+            p.join()
+    finally:  # an error or a signal (bench_service.py turns SIGTERM into SystemExit): no robot is left behind
+        for p in workers:
+            if p.is_alive():
+                p.terminate()
+                p.join()
     return marks, wall_s, burst_cpu_s
 
 
