@@ -98,3 +98,33 @@ def test_server_status_reports_the_warm_up(served):
     finally:
         view.shutdown()
     assert got == {"warmed_s": {}, "warm_done": True, "queued_events": 0, "pid": os.getpid()}
+
+
+def test_closed_sessions_beyond_max_sessions_leave_the_view(tmp_path, paper):
+    """Open sessions and the latest ``max_sessions`` closed ones are in ``/api/timings``; older closed ones are let go."""
+    import json
+
+    from harvestplan.online.robot import play
+    from harvestplan.service.server import Limits
+
+    from .conftest import Served
+
+    s = Served(tmp_path / "held.sqlite", limits=Limits(max_sessions=2))
+    view = start_view(s.service, "127.0.0.1", 0, TOKEN)
+    try:
+        for k in range(4):
+            c = ServiceClient(s.address, f"done-{k}", token=TOKEN)
+            c.create()
+            play(c, paper, uniform_scene(paper, 3, np.random.default_rng(k)))
+            c.close()
+        still = ServiceClient(s.address, "open", token=TOKEN)
+        still.create()
+        still.next(0, 0.0)
+        url = f"http://127.0.0.1:{view.server_address[1]}/api/timings?token={TOKEN}"
+        with urllib.request.urlopen(url, timeout=30) as r:  # noqa: S310 - loopback
+            held = json.loads(r.read())
+    finally:
+        view.shutdown()
+        s.stop()
+    assert sorted(held) == ["done-2", "done-3", "open"]
+    assert len(held["open"]["marks"]) == 1 and all(held[k]["marks"] for k in ("done-2", "done-3"))

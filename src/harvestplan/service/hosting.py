@@ -26,7 +26,8 @@ class Limits:
     """What one server and each of its sessions may hold and do.
 
     Attributes:
-        max_sessions: Open sessions per server.
+        max_sessions: Open sessions per server, and closed ones it keeps for the live view (the oldest beyond
+            this are let go when another closes; :mod:`harvestplan.service.web`).
         default_max_fruits: Fruits per session when the client asks for none.
         max_fruits: The most fruits a client may ask for.
         max_events: Events per session.

@@ -7,6 +7,13 @@ same as JSON, ``GET /api/timings`` the per-stage timestamps of every Next
 (:data:`~harvestplan.service.server.MARKS`), ``GET /api/server`` the warm-up and the events queued now. With a token, every URL needs ``?token=...``. Drawn on the server (plain SVG),
 so the page needs no script library and shows the same in any browser.
 
+"Every session" is every session the server holds: each open one, and the latest
+``Limits.max_sessions`` closed ones (``--max-sessions``). Older closed sessions are let go when
+another one closes, so a server that runs for months keeps bounded memory; they, their marks
+included, leave the page and all three JSON answers (their events stay in the journal). A
+client that wants the marks of many short sessions reads ``/api/timings`` as they close (the load
+benchmark reads it after every run).
+
 With several workers (``serve --workers K``), worker 0's view also shows every other worker's
 sessions: its ``/``, ``/fragment`` and ``/api/sessions`` add what the other workers' views
 answer (``?local=1`` asks one view for its own sessions only); a worker that does not answer
