@@ -100,7 +100,10 @@ def test_sigkill_of_all_workers_and_restart_lose_and_repeat_no_pick(tmp_path, pa
              for i, (sid, sc) in enumerate(scenes.items())}
     port, journal, ready = free_ports(2), tmp_path / "k.sqlite", tmp_path / "ready.json"
     procs = [spawn_server(journal, port, ready, "--workers", "2", "--http-port", "-1", new_group=True)]
-    clients = {sid: ServiceClient(f"127.0.0.1:{port}", sid, token=TOKEN, retry_s=120) for sid in scenes}
+    # a call waits for a ready server up to call_timeout_s (wait_for_ready), then is resent: a short one makes
+    # the outage show in the client's retries whether or not a call was in flight at the kill
+    clients = {sid: ServiceClient(f"127.0.0.1:{port}", sid, token=TOKEN, retry_s=120, call_timeout_s=2.0)
+               for sid in scenes}
     for i, c in enumerate(clients.values()):
         c.create(seed=i)
     results: dict[str, object] = {}
@@ -117,10 +120,14 @@ def test_sigkill_of_all_workers_and_restart_lose_and_repeat_no_pick(tmp_path, pa
         while clients["kill.w1"].seq < 150 and time.monotonic() < deadline:
             time.sleep(0.001)
         killed_at.append(clients["kill.w1"].seq)
+        retries_at_kill = clients["kill.w1"].retries
         pids = [procs[0].pid] + [w["pid"] for w in json.loads(ready.read_text())["workers"]]
         for pid in pids:  # the supervisor and both workers (each in a session of its own)
             os.kill(pid, signal.SIGKILL)
         procs[0].wait(10)
+        deadline = time.monotonic() + 60
+        while clients["kill.w1"].retries == retries_at_kill and time.monotonic() < deadline:  # the robot saw it
+            time.sleep(0.01)
         procs.append(spawn_server(journal, port, ready, "--workers", "2", "--http-port", "-1", new_group=True))
         for th in threads:
             th.join(120)
@@ -132,7 +139,7 @@ def test_sigkill_of_all_workers_and_restart_lose_and_repeat_no_pick(tmp_path, pa
             p.wait(10)
         for w in json.loads(ready.read_text())["workers"]:  # the restarted ones die with their supervisor
             _wait_gone(w["pid"])
-    assert killed_at[0] < clients["kill.w1"].seq and clients["kill.w1"].retries > 0
+    assert killed_at[0] < clients["kill.w1"].seq and clients["kill.w1"].retries > retries_at_kill
     for k, (sid, c) in enumerate(clients.items()):
         remote = results[sid]
         assert remote.picks == local[sid].picks and remote.result.makespan_s == local[sid].result.makespan_s
