@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import strategies as st
 
 from harvestplan.robot.description import Robot
 from harvestplan.scene.generators import make_scene, with_retries
 from harvestplan.scene.scene import Scene
+
+# fruit positions (x, y, z) on the paper robot, for the bounds' hypothesis tests against exact optima
+upper = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(1.25, 2.0))  # only the upper group
+lower = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 0.75))  # only the lower group
+band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))  # both groups
 
 # cheap options per planner so the whole suite stays fast
 FAST_OPTIONS: dict[str, dict] = {

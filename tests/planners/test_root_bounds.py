@@ -15,9 +15,7 @@ from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
 
-upper = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(1.25, 2.0))  # only the upper group
-lower = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 0.75))  # only the lower group
-band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))  # both
+from planner_helpers import band, lower, upper
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])

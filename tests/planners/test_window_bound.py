@@ -21,6 +21,8 @@ from harvestplan.scene.generators import make_scene
 from harvestplan.scene.io import load_scene
 from harvestplan.scene.scene import Scene
 
+from planner_helpers import band
+
 FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
 
 
@@ -75,7 +77,6 @@ def test_travel_from_rest_below_rest_to_rest():
     assert np.all(t <= np.array([axis_time(x, 0.3, 1.0) for x in d]) + 1e-12)
 
 
-band = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.8, 1.2))
 fruit = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(0.0, 2.0))
 
 
