@@ -121,17 +121,21 @@ def long_section(robot, families, sizes, long_s: float, lb_s: float, seed0: int,
 def scale_section(robot, families, sizes, seed0: int) -> list[dict]:  # noqa: ANN001
     """Section 3: best and lns at their default stops over greedy."""
     rows = []
-    print("\n### default stops over greedy\n\n| family | fruits | greedy s | lns (2 s) / greedy | best (4 s) / greedy |")
-    print("|---|---|---|---|---|")
+    print("\n### default stops over greedy\n\n| family | fruits | greedy s | lns (2 s) / greedy | best (4 s) / greedy "
+          "| iterations lns / best |")
+    print("|---|---|---|---|---|---|")
     for kind in families:
         for n in sizes:
             sc = _scene(robot, kind, n, seed0)
             greedy = get_planner("greedy").solve(robot, sc, seed=0).result.makespan_s
-            lns = get_planner("lns").solve(robot, sc, seed=0).result.makespan_s
-            best = get_planner("best").solve(robot, sc, seed=0).result.makespan_s
-            rows.append({"family": kind, "fruits": n, "greedy_s": greedy, "lns_ratio": lns / greedy,
-                         "best_ratio": best / greedy})
-            print(f"| {kind} | {n} | {greedy:.1f} | {lns / greedy:.3f} | {best / greedy:.3f} |", flush=True)
+            lns = get_planner("lns").solve(robot, sc, seed=0)
+            best = get_planner("best").solve(robot, sc, seed=0)
+            ratios = lns.result.makespan_s / greedy, best.result.makespan_s / greedy
+            iters = lns.info["moves"] // 100, best.info["moves"] // 100  # one iteration: a batch of 100 moves
+            rows.append({"family": kind, "fruits": n, "greedy_s": greedy, "lns_ratio": ratios[0],
+                         "best_ratio": ratios[1], "lns_iterations": iters[0], "best_iterations": iters[1]})
+            print(f"| {kind} | {n} | {greedy:.1f} | {ratios[0]:.4f} | {ratios[1]:.4f} | {iters[0]} / {iters[1]} |",
+                  flush=True)
     return rows
 
 

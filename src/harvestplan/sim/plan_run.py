@@ -14,7 +14,7 @@ import numpy as np
 from harvestplan.sim.checkpoints import PlanCheckpoints, no_record, save
 from harvestplan.sim.core import OUT_PUSH0, PUSH_STRIDE, _commit, _next_decision, _resolve
 from harvestplan.sim.state import GF_FREE, GI_DONE, MI_MAKESPAN, MI_STEPS, KernelState, fruit_available
-from harvestplan.util.jit import njit
+from harvestplan.util.jit import borrow, njit
 
 
 @njit(cache=True)
@@ -43,7 +43,24 @@ def _run_plan(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.nd
 
     ``ptr [G]`` (entries consumed), ``ran_out [G]`` and ``step`` (loop steps made) say where the
     run stands (zeros: the start); ``rec`` records snapshots (:mod:`harvestplan.sim.checkpoints`).
+    The loop runs on :func:`harvestplan.util.jit.borrow`'s views of every array (alive for this
+    call): the same data without reference counting, which took about 90 % of its time.
     """
+    b = borrow
+    view = PlanCheckpoints(b(rec.arm_f), b(rec.grp_f), b(rec.grp_i), b(rec.fruit_i), b(rec.misc), b(rec.ptr),
+                           b(rec.ran_out), b(rec.meta))
+    return _plan_loop(b(rp), b(arm_f), b(grp_f), b(grp_i), b(fruit_i), b(misc), b(pos), b(need), b(drop), b(appear),
+                      b(reach), b(grp_off), b(arm_group), b(q_fruit), b(q_arm), b(q_len), k_max, b(ptr), b(ran_out),
+                      step, view)
+
+
+@njit(cache=True)
+def _plan_loop(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
+               misc: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
+               reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, q_fruit: np.ndarray, q_arm: np.ndarray,
+               q_len: np.ndarray, k_max: int, ptr: np.ndarray, ran_out: np.ndarray, step: int,
+               rec: PlanCheckpoints) -> float:
+    """The loop of :func:`_run_plan` (same arguments)."""
     num_groups = grp_f.shape[0]
     num_arms = reach.shape[1]
     n = pos.shape[0]

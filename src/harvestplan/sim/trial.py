@@ -18,7 +18,7 @@ import numpy as np
 
 from harvestplan.sim.core import OUT_GRASP_END, OUT_NPUSH, OUT_PLACE_END, OUT_PUSH0, PUSH_ARM_X, PUSH_STRIDE, _commit
 from harvestplan.sim.state import FI_INFLIGHT, KernelState, fruit_available
-from harvestplan.util.jit import njit
+from harvestplan.util.jit import borrow, njit
 
 
 @njit(cache=True)
@@ -44,8 +44,33 @@ def _trial_picks(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np
                  g: int, t: float, cf: np.ndarray, ca: np.ndarray, cg: np.ndarray, cp: np.ndarray,
                  out: np.ndarray) -> int:
     """:func:`trial_picks` on the state's arrays."""
+    return _trial_scratch(rp, arm_f, grp_f, grp_i, fruit_i, misc, pos, appear, reach, grp_off, g, t, cf, ca, cg, cp,
+                          out, arm_f.copy(), grp_f.copy(), grp_i.copy(), misc.copy())
+
+
+@njit(cache=True)
+def _trial_scratch(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
+                   misc: np.ndarray, pos: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray,
+                   g: int, t: float, cf: np.ndarray, ca: np.ndarray, cg: np.ndarray, cp: np.ndarray, out: np.ndarray,
+                   s_arm: np.ndarray, s_grp: np.ndarray, s_gi: np.ndarray, s_misc: np.ndarray) -> int:
+    """:func:`_trial_loop` on :func:`harvestplan.util.jit.borrow`'s views of the arguments (the scratch copies too).
+
+    The views live only during this call, whose caller holds the arrays (the scratch copies are
+    its call's temporaries): the same data without reference counting (docs/benchmarks.md, issue 10,
+    session 9).
+    """
+    b = borrow
+    return _trial_loop(b(rp), b(arm_f), b(grp_f), b(grp_i), b(fruit_i), b(misc), b(pos), b(appear), b(reach),
+                       b(grp_off), g, t, b(cf), b(ca), b(cg), b(cp), b(out), b(s_arm), b(s_grp), b(s_gi), b(s_misc))
+
+
+@njit(cache=True)
+def _trial_loop(rp: np.ndarray, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray, fruit_i: np.ndarray,
+                misc: np.ndarray, pos: np.ndarray, appear: np.ndarray, reach: np.ndarray, grp_off: np.ndarray,
+                g: int, t: float, cf: np.ndarray, ca: np.ndarray, cg: np.ndarray, cp: np.ndarray, out: np.ndarray,
+                s_arm: np.ndarray, s_grp: np.ndarray, s_gi: np.ndarray, s_misc: np.ndarray) -> int:
+    """The loop of :func:`_trial_picks` on scratch copies ``s_arm .. s_misc`` of the dynamic fields (equal to them)."""
     num_arms = reach.shape[1]
-    s_arm, s_grp, s_gi, s_misc = arm_f.copy(), grp_f.copy(), grp_i.copy(), misc.copy()
     lo, hi = grp_off[g], grp_off[g + 1]
     k = 0
     for f in range(fruit_i.shape[0]):

@@ -102,6 +102,44 @@ def compiled() -> bool:
     return _numba is not None and not _numba.config.DISABLE_JIT
 
 
+def borrow(a: np.ndarray) -> np.ndarray:
+    """A view of C-contiguous array ``a`` that numba does not reference-count (interpreted: ``a`` itself).
+
+    Compiled, every array variable a kernel binds (an argument, an inlined helper's parameter)
+    costs an atomic increment and decrement of its owner's count; in the plan executor's loop
+    that was about 90 % of the time (docs/benchmarks.md, issue 10, session 9). The view has no
+    owner (numba's ``carray`` on the data pointer), so those operations skip the atomic: same
+    data, same results, bit for bit. The caller must keep ``a`` alive while the view is in use:
+    borrow only inside the call that received ``a``, never return or store the view. Arrays of
+    another layout are returned unchanged.
+    """
+    return a
+
+
+if compiled():
+    from numba import carray, types
+    from numba.core import cgutils
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def _voidptr(typingctx: Any, addr: Any) -> Any:  # noqa: ANN401 - numba's typing protocol
+        """The integer address ``addr`` as a ``void *`` (what ``carray`` takes)."""
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:  # noqa: ANN401
+            return builder.inttoptr(args[0], cgutils.voidptr_t)
+        return types.voidptr(addr), codegen
+
+    @overload(borrow, inline="always")
+    def _borrow_compiled(a: Any) -> Any:  # noqa: ANN401 - numba's overload protocol
+        """Compiled :func:`borrow`: an unowned view of a C-contiguous array, anything else unchanged."""
+        def view(a: Any) -> Any:  # noqa: ANN401 - the parameters must match the typing function's
+            return carray(_voidptr(a.ctypes.data), a.shape, a.dtype)  # type: ignore[call-arg]  # the intrinsic binds typingctx
+
+        def same(a: Any) -> Any:  # noqa: ANN401
+            return a
+
+        return view if isinstance(a, types.Array) and a.layout == "C" else same
+
+
 class _PerThreadRandom:
     """``numpy.random``'s legacy ``seed``/``randint``/``random`` on one ``RandomState`` per thread.
 
