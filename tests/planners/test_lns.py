@@ -100,13 +100,26 @@ def test_best_races_its_starts_within_one_evaluation_budget(robot: Robot, monkey
 def test_best_with_one_start_is_the_plain_search(robot: Robot) -> None:
     """Without the race (race_share 0) and with one start, best is its start plus one LNS run: same plan both ways."""
     state = PlanningState.from_scene(robot, make_scene(robot, 12, np.random.default_rng(2), "uniform"))
-    plans = [best.BestPlanner(ga_max_fruits=10, race_share=r).plan_state(state, np.random.default_rng(1), MaxIterations(4))[0]
-             for r in (0.0, 0.3)]
+    plans = [best.BestPlanner(ga_max_fruits=10, race_share=r, large_starts=1).plan_state(
+        state, np.random.default_rng(1), MaxIterations(4))[0] for r in (0.0, 0.3)]
     assert plans[0].to_arrays()[2].tolist() == plans[1].to_arrays()[2].tolist()
     assert all(np.array_equal(a, b) for a, b in zip(plans[0].to_arrays(), plans[1].to_arrays(), strict=True))
 
 
 def test_best_rejects_a_bad_race_share() -> None:
-    """A race share outside [0, 1) raises a HarvestPlanError naming it."""
+    """A race share outside [0, 1) or fewer than one large-scene start raises a HarvestPlanError naming it."""
     with pytest.raises(HarvestPlanError, match="race_share"):
         best.BestPlanner(race_share=1.0)
+    with pytest.raises(HarvestPlanError, match="large_starts"):
+        best.BestPlanner(large_starts=0)
+
+
+def test_best_races_the_shortest_greedy_plans_on_large_scenes(robot: Robot) -> None:
+    """Above ga_max_fruits the starts are the large_starts shortest distinct greedy plans, shortest first."""
+    state = PlanningState.from_scene(robot, make_scene(robot, 12, np.random.default_rng(2), "uniform"))
+    greedy = sorted({greedy_plan(state, la)[3] for la in best.BEST_LOOKAHEADS})
+    for keep in (1, 3):
+        starts = best.BestPlanner(ga_max_fruits=10, large_starts=keep).starts(state, np.random.default_rng(0),
+                                                                              MaxIterations(3))
+        assert [state.makespan(*q) for q in starts] == greedy[:keep]
+    assert len(greedy) >= 3  # the scene has three distinct greedy plans, so the race has three starts

@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from harvestplan.util.jit import borrow
+
 # the comparisons need the compiled side (the [fast] extra); the core CI step runs the other alone
 needs_numba = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="needs numba ([fast] extra)")
 
@@ -161,3 +163,23 @@ def test_kernel_status_says_what_to_install(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.setattr(jit, "WHY_INTERPRETED", "numba is not installed")
     assert extras.kernel_status() == ("kernels interpreted (numba is not installed; "
                                       "pip install 'harvestplan[fast]' compiles them)")
+
+
+def _bump_borrowed(a: np.ndarray, b: np.ndarray) -> float:
+    """Write through borrowed views of ``a`` (C-contiguous) and ``b`` (strided); the first view's sum."""
+    v, w = borrow(a), borrow(b)
+    v[1, 0] += 1.0
+    w[0] += 2.0
+    return float(v.sum())
+
+
+@needs_numba
+def test_borrowed_views_share_the_data_compiled_and_interpreted() -> None:
+    """borrow() reads and writes its array's data, compiled (unowned view, or the array if strided) and interpreted."""
+    from harvestplan.util.jit import njit
+
+    for fn in (njit(_bump_borrowed), _bump_borrowed):
+        a, b = np.arange(6.0).reshape(3, 2), np.zeros(4)[::2]
+        assert fn(a, b) == 16.0 and a[1, 0] == 3.0 and b[0] == 2.0
+    flags = np.ones((2, 2), dtype=np.bool_)
+    assert borrow(flags) is flags  # interpreted (called from Python): the array itself

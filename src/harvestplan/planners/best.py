@@ -1,7 +1,8 @@
 """``best``: the anytime best-known reference; several starts raced by the local search of :mod:`harvestplan.planners.lns`.
 
 :class:`BestPlanner` starts from the best of greedy over seven lookaheads, tao-ga and sim-ga
-(the GAs on scenes of at most 60 fruits). With several distinct starts it races them (each gets
+on scenes of at most 60 fruits, and from the three shortest distinct greedy plans on larger
+ones. With several distinct starts it races them (each gets
 an LNS of a share of the stop) and continues the winner with the rest of the stop. Under a
 runtime stop the greedy starts get at most half of the time. It is the best-known reference used
 in experiments and benchmarks.
@@ -15,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners.greedy import greedy_portfolio
+from harvestplan.planners.greedy import greedy_portfolio, greedy_starts
 from harvestplan.planners.lns import LNSPlanner, improve, within
 from harvestplan.planners.state import PlanningState, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, Share, StoppingCriterion, time_left_s
@@ -44,30 +45,43 @@ class BestPlanner(LNSPlanner):
         race_share: Share of the stop the race between the distinct starts gets (split evenly);
             the winner's LNS gets the rest (0: one LNS from the best start). A single LNS from
             the best start lost to lns on the demo scene (docs/benchmarks.md, session 6).
+        large_starts: On scenes above ``ga_max_fruits`` (no GA starts) the race is between this
+            many shortest distinct greedy plans (1: the shortest alone, no race). There the LNS
+            stops improving after about 100 iterations, so the rest of the default stop gains
+            more as other starts' descents (docs/benchmarks.md, issue 10, session 9).
     """
 
     name = "best"
     warm_ups = None  # greedy, both GAs and the LNS
 
     def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, ga_max_fruits: int = 60,
-                 race_share: float = 0.3, **lns: Any) -> None:
+                 race_share: float = 0.3, large_starts: int = 3, **lns: Any) -> None:
         super().__init__(time_limit_s, **lns)
         if not 0.0 <= race_share < 1.0:
             raise HarvestPlanError(f"race_share must be in [0, 1), got {race_share!r}")
         self.race_share = float(race_share)
+        if int(large_starts) < 1:
+            raise HarvestPlanError(f"large_starts must be >= 1, got {large_starts!r}")
+        self.large_starts = int(large_starts)
         self.ga_generations = int(ga_generations)
         self.ga_max_fruits = int(ga_max_fruits)
 
     def starts(self, state: PlanningState, rng: np.random.Generator,
                stop: StoppingCriterion) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """The distinct starting plans, best first: greedy's best, then (small scenes) tao-ga's and sim-ga's."""
+        """The distinct starting plans, best first: greedy's best, then tao-ga's and sim-ga's (small scenes).
+
+        On larger scenes: the ``large_starts`` shortest distinct greedy plans.
+        """
         from harvestplan.planners.sim_ga import SimGAPlanner
         from harvestplan.planners.tao_ga import TaoGAPlanner
 
         budget = time_left_s(stop)
         small = len(state.open_fruits()) <= self.ga_max_fruits
         deadline = None if budget is None else time.perf_counter() + 0.5 * budget
-        cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
+        if small:
+            cands = [greedy_portfolio(state, BEST_LOOKAHEADS, deadline)[:3]]
+        else:
+            cands = [plan[:3] for plan in greedy_starts(state, BEST_LOOKAHEADS, deadline, self.large_starts)]
         if small:
             for planner, share in ((TaoGAPlanner(iterations=self.ga_generations), 0.05),
                                    (SimGAPlanner(iterations=self.ga_generations), 0.15)):

@@ -132,16 +132,39 @@ def greedy_portfolio(state: PlanningState, lookaheads: tuple[int, ...],
     (docs/benchmarks.md); trying a few is the cheapest start a search can have.
     ``deadline_s`` is a ``time.perf_counter()`` reading (None: run them all, deterministic).
     """
-    import time
-
-    best = greedy_plan(state, lookaheads[0])
-    for la in lookaheads[1:]:
-        if deadline_s is not None and time.perf_counter() >= deadline_s:
-            break
-        cand = greedy_plan(state, la)
+    plans = _greedy_plans(state, lookaheads, deadline_s)
+    best = plans[0]
+    for cand in plans[1:]:
         if cand[3] < best[3] - 1e-9:
             best = cand
     return best
+
+
+def greedy_starts(state: PlanningState, lookaheads: tuple[int, ...], deadline_s: float | None = None,
+                  keep: int = 1) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
+    """The ``keep`` shortest distinct greedy plans over several lookaheads, shortest first.
+
+    The lookaheads run as in :func:`greedy_portfolio`; plans whose makespans differ by at most
+    1e-9 s count once (the earlier lookahead's is kept); ties keep the lookaheads' order.
+    """
+    distinct: list[tuple[np.ndarray, np.ndarray, np.ndarray, float]] = []
+    for cand in _greedy_plans(state, lookaheads, deadline_s):
+        if all(abs(cand[3] - p[3]) > 1e-9 for p in distinct):
+            distinct.append(cand)
+    return sorted(distinct, key=lambda p: p[3])[:max(1, int(keep))]
+
+
+def _greedy_plans(state: PlanningState, lookaheads: tuple[int, ...],
+                  deadline_s: float | None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, float]]:
+    """The greedy plan of each lookahead in order: the first always, the others until ``deadline_s``."""
+    import time
+
+    plans = [greedy_plan(state, lookaheads[0])]
+    for la in lookaheads[1:]:
+        if deadline_s is not None and time.perf_counter() >= deadline_s:
+            break
+        plans.append(greedy_plan(state, la))
+    return plans
 
 
 class GreedyPlanner(OnlinePlanner):
