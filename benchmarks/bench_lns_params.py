@@ -2,12 +2,13 @@
 
 Run:  python benchmarks/bench_lns_params.py [--iters 180] [--params '{"t0_frac": 0.0}'] [--label base]
           [--seeds 3200,1001,1002,1003] [--fruits 200] [--family overlap] [--planner-seeds 0,1,2]
+          [--best '{"large_starts": 1}']
 
 Scenes ``make_scene(paper_robot(), fruits, default_rng(seed), family)`` for each ``--seeds``
 (tuning seeds: 3000 + n and 1001-1003; the held-out ones are 5000 + n); for each planner seed,
 ``BestPlanner`` with ``LNSParams`` replaced by ``--params`` (JSON, e.g. ``'{"move_weights":
 [1, 3, 1, 1, 1, 0, 1, 3, 3, 3]}'``) runs ``MaxIterations(--iters)`` (the same plan on every
-machine) and its makespan over greedy's (lookahead 6) is printed with the process CPU seconds
+machine; ``--best``: ``BestPlanner`` options, e.g. ``large_starts``) and its makespan over greedy's (lookahead 6) is printed with the process CPU seconds
 (which depend on the load). The last line is the mean over all runs.
 """
 
@@ -44,6 +45,7 @@ def main() -> None:
     ap.add_argument("--fruits", type=int, default=200)
     ap.add_argument("--family", default="overlap")
     ap.add_argument("--planner-seeds", default="0,1,2")
+    ap.add_argument("--best", default="{}", help="BestPlanner options (JSON object), e.g. large_starts")
     args = ap.parse_args()
     over = json.loads(args.params)
     if "move_weights" in over:
@@ -57,7 +59,7 @@ def main() -> None:
         greedy = greedy_plan(state, 6)[3]
         row = []
         for ps in _ints(args.planner_seeds):
-            planner = BestPlanner()
+            planner = BestPlanner(**json.loads(args.best))
             planner.params = replace(planner.params, **over)
             t0 = time.process_time()
             _plan, info = planner.plan_state(state, np.random.default_rng(ps), MaxIterations(args.iters))
