@@ -14,9 +14,10 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     plus the ``next`` of that group that follows it (the new assignment);
 (c) load (benchmarks/service_load.py): ``--alone`` robots one at a time (17 at 50 fruits: over
     1000 decisions), then ``--load`` robots at once (started together, and with spread starts),
-    back to back against one server, each paced at ``--speed`` times real time and each in a
-    process of its own (started, warmed up and connected before the run, released together,
-    alive until the run's end): p50/p99 of a Next and the ratio, the Detect latency, the start
+    back to back against one server, each paced at ``--speed`` times real time (started, warmed
+    up and connected before the run, released together, alive until the run's end; ``--generator
+    threads``, the default: the robots at once are threads of one process, ``processes``: each a
+    process of its own, both: each round runs both, benchmarks/load_robots.py): p50/p99 of a Next and the ratio, the Detect latency, the start
     to the first assignment, the CPU of the start burst, the load average, and each Next split
     into stages (request, queue, plan, journal, response) from the robot's and the server's
     marks. ``--server-autogroup -15`` puts the server in a scheduling group of its own (see
@@ -55,7 +56,8 @@ from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import uniform_scene, with_retries
 
 sys.path.insert(0, str(Path(__file__).parent))
-from service_load import load_report, pin  # noqa: E402
+from load_robots import GENERATORS, pin  # noqa: E402
+from service_load import load_report  # noqa: E402
 
 TOKEN = "bench"
 _LIVE: list[subprocess.Popen] = []  # servers started and not yet stopped (stopped on any way out: see main)
@@ -372,6 +374,9 @@ def main() -> None:
     ap.add_argument("--server-cpus", type=int, nargs="+", default=[],
                     help="pin the server's threads to these cores (default: any); with --robot-cpus, a model of robots "
                          "that are other machines on a small box (service_load.pin)")
+    ap.add_argument("--generator", nargs="+", default=["threads"], choices=list(GENERATORS),
+                    help="how the robots at once run: threads of one process, or a process each; both: every round "
+                         "runs every start with each, against the same single baseline (benchmarks/load_robots.py)")
     ap.add_argument("--robot-cpus", type=int, nargs="+", default=[], help="pin the load test's robot processes to these cores")
     ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
     ap.add_argument("--detect-slack-ms", type=float, default=200.0,
@@ -415,7 +420,7 @@ def run(args: argparse.Namespace, robot) -> None:  # noqa: ANN001
                 print("\n" + "\n".join(load_report(load_addresses, load_views, TOKEN, args.load, args.load_fruits,
                                                    args.speed, args.alone, args.starts, args.load_planner,
                                                    tuple(args.robot_cpus), args.rounds, args.same_scene,
-                                                   args.workers)), flush=True)
+                                                   args.workers, tuple(args.generator))), flush=True)
         finally:
             stop_all()
         if "first" in args.parts:

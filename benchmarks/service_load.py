@@ -13,11 +13,17 @@ back on one server and under the same machine conditions:
 With ``rounds`` > 1 the single robots are cut into blocks, each followed by one run of every start
 (:func:`plan_runs`): the baseline and the runs at once then sample the same load.
 
-Every robot of 2 and 3 runs in a process of its own, started and warmed up before the run and
-released together: real robots are separate machines, so no robot waits for another robot's
-GIL, and none for the server's. Each robot paces itself at ``speed`` x real time. The load
-average (1 min) is printed before and after each run: on a shared machine, read the wall-clock
-figures next to it.
+Every robot is a full robot-sim session (its scene, seed, simulator, detections and reports),
+started, warmed up and connected before the run and released together; each paces itself at
+``speed`` x real time. ``generators`` says how the robots of 2 and 3 run
+(``benchmarks/load_robots.py``): ``threads``, every robot a thread of one process (real robots are
+other machines: the emulation takes at most one interpreter's CPU from the server's cores), or
+``processes``, every robot a process of its own (20 interpreters, sessions 3-8's generator). With
+both, every round runs every start with each generator, against the same baseline (the single
+robots: one process, one robot at a time, the same for both). After the runs, every robot's
+makespan and picks are compared with the in-process run of its scene and seed. The load average
+(1 min) is printed before and after each run: on a shared machine, read the wall-clock figures
+next to it.
 
 For every ``Next`` the robot notes when it sent the call and when the answer came back, and the
 server notes (``/api/timings``, see :data:`harvestplan.service.server.MARKS`) when its handler was
@@ -36,131 +42,18 @@ splits into stages:
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import os
-import time
 from urllib.request import urlopen
 
 import numpy as np
+from load_robots import BURST_S, run_robots
 
 from harvestplan.online.robot import LocalClient, play
 from harvestplan.online.session import OnlineSession
 from harvestplan.robot.io import paper_robot
-from harvestplan.service.client import ServiceClient
 
 STAGES = ("request", "queue", "plan", "journal", "response")
-BURST_S = 0.25  # the server's CPU time is read at the start and this long after it
 DECISION_S = 4.0  # a real robot asks for about one decision per group every 4 s (a pick takes 5-8 s, Table 4)
-
-
-class MarkingClient(ServiceClient):
-    """A service client that notes ``(seq, sent, answered)`` (``perf_counter``) of every ``next`` and
-    ``detect``."""
-
-    def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003
-        super().__init__(*args, **kwargs)
-        self.marks: list[tuple[int, float, float]] = []
-        self.detect_marks: list[tuple[int, float, float]] = []
-        self.cpu_marks: list[float] = []  # this process's CPU time (s) when each next was answered
-
-    def detect(self, positions_m, time_s):  # noqa: ANN001, ANN201
-        t0 = time.perf_counter()
-        ids = super().detect(positions_m, time_s)
-        self.detect_marks.append((self.seq, t0, time.perf_counter()))
-        return ids
-
-    def next(self, group: int, time_s: float):  # noqa: ANN201
-        t0 = time.perf_counter()
-        a = super().next(group, time_s)
-        self.marks.append((self.seq, t0, time.perf_counter()))
-        self.cpu_marks.append(time.process_time())
-        return a
-
-
-def _robot_process(address: str, token: str, runs: list[tuple[str, int, float]], n: int, speed: float,  # noqa: ANN001
-                   planner: str, ready, go, results, finish, cpus: tuple[int, ...] = ()) -> None:
-    """Robots ``runs`` (session id, seed, start delay in s) one after another in this process: warm up, wait
-    for the start, play each, send its marks; then wait for every robot of the run to be done before exiting
-    (an interpreter's exit is CPU the robots still at work would share). ``cpus``: the cores this process may
-    run on (empty: any; see :func:`pin`)."""
-    from bench_service import scene_for
-
-    if cpus:
-        pin(os.getpid(), cpus)
-
-    robot = paper_robot()
-    play(LocalClient(OnlineSession(robot, "greedy")), robot, scene_for(robot, 5, 999))  # the robot's own kernels
-    clients, scenes = [], []
-    for sid, seed, _ in runs:  # the robot's world and its connection exist before it starts
-        c = MarkingClient(address, sid, token=token, retry_s=60)
-        c.create(planner=planner, seed=seed)
-        c.state()  # the channel is connected
-        clients.append(c)
-        scenes.append(scene_for(robot, n, seed))
-    ready.put(len(runs))
-    go.wait()
-    t0 = time.perf_counter()
-    for c, sc, (sid, _, delay_s) in zip(clients, scenes, runs):
-        time.sleep(max(0.0, t0 + delay_s - time.perf_counter()))
-        t_start, cpu_start = time.perf_counter(), time.process_time()
-        play(c, robot, sc, speed=speed)
-        c.close()
-        c.close_channel()
-        results.put((sid, {"next": c.marks, "detect": c.detect_marks, "start": t_start,
-                           "start_cpu_s": c.cpu_marks[1] - cpu_start if len(c.cpu_marks) > 1 else 0.0}))
-    finish.wait()
-
-
-def pin(pid: int, cpus: tuple[int, ...]) -> None:
-    """Let every thread of process ``pid`` run only on ``cpus`` (``sched_setaffinity``; threads made later inherit it).
-
-    The load test's way to model robots that are other machines on a 2-core box: the server on one core, the
-    robot processes on the other (``bench_service.py --server-cpus 0 --robot-cpus 1``), so the robots' own CPU
-    in the start burst is not taken from the server's core. Other jobs on the machine still use both."""
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        os.sched_setaffinity(int(tid), set(cpus))
-
-
-def process_cpu_s(pid: int) -> float:
-    """CPU time (user + system, s) of process ``pid`` so far (``/proc``; Linux)."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
-def run_robots(addresses: list[str], token: str, groups: list[list[tuple[str, int, float]]], n: int,
-               speed: float, server_pids: list[int], planner: str = "greedy", cpus: tuple[int, ...] = ()
-               ) -> tuple[dict[str, list], float, float]:
-    """One process per group of robots (each group's robots one after another), all released together;
-    the marks of every robot, the run's wall time (s) and the servers' CPU time in its first
-    :data:`BURST_S` (s). Group ``k`` plays against server ``k % len(addresses)`` (several servers: sessions
-    sharded over processes by the client, see ``bench_service.py --servers``). ``cpus``: the cores of the
-    robot processes (empty: any)."""
-    ctx = mp.get_context("spawn")
-    ready, results, go, finish = ctx.Queue(), ctx.Queue(), ctx.Event(), ctx.Event()
-    workers = [ctx.Process(target=_robot_process, args=(addresses[k % len(addresses)], token, g, n, speed, planner, ready,
-                                                        go, results, finish, cpus), daemon=True)
-               for k, g in enumerate(groups)]
-    try:
-        for p in workers:
-            p.start()
-        for _ in workers:
-            ready.get(timeout=900)
-        cpu0, t0 = sum(map(process_cpu_s, server_pids)), time.perf_counter()
-        go.set()
-        time.sleep(BURST_S)
-        burst_cpu_s = sum(map(process_cpu_s, server_pids)) - cpu0
-        marks = dict(results.get(timeout=3600) for g in groups for _ in g)
-        wall_s = time.perf_counter() - t0
-        finish.set()
-        for p in workers:
-            p.join()
-    finally:  # an error or a signal (bench_service.py turns SIGTERM into SystemExit): no robot is left behind
-        for p in workers:
-            if p.is_alive():
-                p.terminate()
-                p.join()
-    return marks, wall_s, burst_cpu_s
 
 
 def server_marks(http_port: int, token: str) -> dict[str, list]:
@@ -222,62 +115,103 @@ def burst_line(name: str, robots: dict[str, dict], burst_cpu_s: list[float]) -> 
             f"their start to their second assignment {cpu_ms.sum():.0f} ms in all ({np.median(cpu_ms):.1f} ms each, median)")
 
 
+def run_name(start: str, generator: str, generators: list[str]) -> str:
+    """A run's name (and its session ids' prefix): the start, with the generator when several are compared."""
+    return start if len(generators) == 1 else f"{start}-{generator}"
+
+
 def plan_runs(robots: int, alone: int, starts: list[str], speed: float, rounds: int = 1, same_scene: bool = False,
-              workers: int = 1) -> list[tuple[str, list[list[tuple[str, int, float]]]]]:
-    """The runs of a load report, in order: ``(name, groups of (session id, seed, start delay))``.
+              workers: int = 1, generators: tuple[str, ...] = ("threads",)
+              ) -> list[tuple[str, str, list[list[tuple[str, int, float]]]]]:
+    """The runs of a load report, in order: ``(name, generator, groups of (session id, seed, start delay))``.
 
     ``rounds`` > 1 interleaves them: the single robots are cut into ``rounds`` blocks and each block is followed
-    by one run of every start, so the baseline and the runs at once sample the same stretch of a shared
-    machine's load (a baseline taken while the machine was quiet and a burst taken while it was not, or the
-    other way round, made the ratio a matter of luck: docs/benchmarks.md, session 6). ``same_scene``: every
-    robot plays the same scene and seed (seed 500), so 20 robots stay in lock-step for the whole run (every
-    robot asks at the same instant at every step: the worst case); otherwise robot ``i`` plays seed ``500 + i``.
-    ``workers`` > 1 (``serve --workers``): robot ``i`` of a run at once gets the session id suffix ``.w<i mod
-    workers>`` (pinned to that worker), a single robot ``.w0``."""
+    by one run of every start (with every generator, in turn), so the baseline and the runs at once sample the
+    same stretch of a shared machine's load (a baseline taken while the machine was quiet and a burst taken while
+    it was not, or the other way round, made the ratio a matter of luck: docs/benchmarks.md, session 6).
+    ``same_scene``: every robot plays the same scene and seed (seed 500), so 20 robots stay in lock-step for the
+    whole run (every robot asks at the same instant at every step: the worst case); otherwise robot ``i`` plays
+    seed ``500 + i``. ``workers`` > 1 (``serve --workers``): robot ``i`` of a run at once gets the session id
+    suffix ``.w<i mod workers>`` (pinned to that worker), a single robot ``.w0``."""
     tag = (lambda i: f".w{i % workers}") if workers > 1 else (lambda i: "")
     spread_s = DECISION_S / speed
     rng = np.random.default_rng(7)
     seed = (lambda i: 500) if same_scene else (lambda i: 500 + i)
     blocks = np.array_split(np.arange(alone), rounds)
-    runs: list[tuple[str, list[list[tuple[str, int, float]]]]] = []
+    gens = list(generators)
+    runs: list[tuple[str, str, list[list[tuple[str, int, float]]]]] = []
     for r, block in enumerate(blocks):
-        runs.append(("single", [[(f"alone-{i}{tag(0)}", seed(int(i)), 0.0) for i in block]]))
+        runs.append(("single", gens[0], [[(f"alone-{i}{tag(0)}", seed(int(i)), 0.0) for i in block]]))
         for start in starts:
             delays = rng.uniform(0.0, spread_s, robots) if start == "staggered" else np.zeros(robots)
-            runs.append((start, [[(f"{start}-r{r}-{i}{tag(i)}", seed(i), float(delays[i]))] for i in range(robots)]))
+            for gen in gens:
+                name = run_name(start, gen, gens)
+                runs.append((name, gen, [[(f"{name}-r{r}-{i}{tag(i)}", seed(i), float(delays[i]))]
+                                         for i in range(robots)]))
     return runs
+
+
+def agreement_line(robots: dict[str, dict], seeds: dict[str, int], n: int, planner: str) -> str:
+    """How many robots' makespan and picks equal the in-process run of their scene and seed (the same session
+    planner and seed, :class:`LocalClient`, no pacing)."""
+    from bench_service import scene_for
+
+    robot = paper_robot()
+    local: dict[int, tuple[float, list]] = {}
+    same = []
+    for sid, r in robots.items():
+        seed = seeds[sid]
+        if seed not in local:
+            run = play(LocalClient(OnlineSession(robot, planner, seed=seed)), robot, scene_for(robot, n, seed))
+            local[seed] = (run.result.makespan_s, run.picks)
+        same.append(r["makespan_s"] == local[seed][0] and [tuple(p) for p in r["picks"]] == local[seed][1])
+    differ = sorted(sid for sid, ok in zip(robots, same) if not ok)
+    return (f"Service and in process agree (makespan and picks, {len(local)} scenes): {sum(same)} of {len(same)} "
+            "robots" + (f"; differ: {', '.join(differ)}" if differ else ""))
+
+
+def _labels(robots: int, alone: int, spread_s: float, names: list[str]) -> dict[str, str]:
+    """The table's label of every run name."""
+    base = {"single": f"1 robot at a time (x{alone})", "together": f"{robots} at once, started together",
+            "staggered": f"{robots} at once, starts spread over {spread_s:.2f} s"}
+    out = {}
+    for name in names:
+        start, _, gen = name.partition("-")
+        out[name] = base[start] + (f", {gen}" if gen else "")
+    return out
 
 
 def load_report(addresses: list[str], http_ports: list[int], token: str, robots: int, n: int, speed: float, alone: int,
                 starts: list[str], planner: str = "greedy", robot_cpus: tuple[int, ...] = (), rounds: int = 1,
-                same_scene: bool = False, workers: int = 1) -> list[str]:
+                same_scene: bool = False, workers: int = 1, generators: tuple[str, ...] = ("threads",)) -> list[str]:
     """Run single, then each start of the load (see the module docstring and :func:`plan_runs`); markdown tables
     and the load average. ``robot_cpus``: the cores every robot process (the single baseline's too) may run on
     (empty: any). Several ``addresses`` (and their live views' ``http_ports``): robot ``k`` of a run at once
     plays against server ``k % len(addresses)``, the single robots against the first. ``workers`` > 1: one
-    ``serve --workers`` at ``addresses[0]``, ``http_ports`` its workers' views (see :func:`plan_runs`)."""
+    ``serve --workers`` at ``addresses[0]``, ``http_ports`` its workers' views (see :func:`plan_runs`).
+    ``generators``: how the robots at once run (``benchmarks/load_robots.py``)."""
     spread_s = DECISION_S / speed
-    runs = plan_runs(robots, alone, starts, speed, rounds, same_scene, workers)
+    runs = plan_runs(robots, alone, starts, speed, rounds, same_scene, workers, generators)
     marks: dict[str, dict] = {}
     walls: dict[str, list[float]] = {}
     bursts: dict[str, list[float]] = {}
     loads, pids = [os.getloadavg()[0]], [server_pid(port, token) for port in http_ports]
     srv: dict[str, list] = {}
-    for name, groups in runs:
-        m, wall_s, burst_s = run_robots(addresses, token, groups, n, speed, pids, planner, robot_cpus)
+    for name, gen, groups in runs:
+        m, wall_s, burst_s = run_robots(addresses, token, groups, n, speed, pids, planner, robot_cpus, gen)
         for port in http_ports:  # after each run: a server lets the oldest closed sessions go beyond its max_sessions
             srv.update(server_marks(port, token))
         marks.setdefault(name, {}).update(m)
         walls.setdefault(name, []).append(wall_s)
         bursts.setdefault(name, []).append(burst_s)
         loads.append(os.getloadavg()[0])
+    seeds = {sid: seed for _, _, groups in runs for g in groups for sid, seed, _ in g}
     splits = {name: split(m, srv) for name, m in marks.items()}
     base = float(np.percentile(splits["single"]["total"], 99))
-    labels = {"single": f"1 robot at a time (x{alone})", "together": f"{robots} at once, started together",
-              "staggered": f"{robots} at once, starts spread over {spread_s:.2f} s"}
+    labels = _labels(robots, alone, spread_s, list(marks))
     lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
-             + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(name for name, _ in runs)})", "",
-             f"{planner}, {n} fruits per robot, {speed:g}x real time, one process per robot, "
+             + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(name for name, _, _ in runs)})", "",
+             f"{planner}, {n} fruits per robot, {speed:g}x real time, robots at once: {' and '.join(generators)}, "
              + ("every robot the same scene and seed (lock-step)" if same_scene else "robot i: seed 500 + i")
              + (f", {rounds} interleaved rounds" if rounds > 1 else "")
              + (f", sessions sharded over {len(addresses)} servers" if len(addresses) > 1 else "")
@@ -294,6 +228,8 @@ def load_report(addresses: list[str], http_ports: list[int], token: str, robots:
     lines += ["", "Wall time of each run (s): " + ", ".join(f"{k} " + " + ".join(f"{x:.1f}" for x in w)
                                                           for k, w in walls.items()), ""]
     lines += [burst_line(k, marks[k], bursts[k]) for k in marks] + [""]
+    all_robots = {sid: r for m in marks.values() for sid, r in m.items()}
+    lines += [agreement_line(all_robots, seeds, n, planner), ""]
     return lines + stage_lines(splits)
 
 
