@@ -17,7 +17,8 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     back to back against one server, each paced at ``--speed`` times real time (started, warmed
     up and connected before the run, released together, alive until the run's end; ``--generator
     threads``, the default: the robots at once are threads of one process, ``processes``: each a
-    process of its own, both: each round runs both, benchmarks/load_robots.py): p50/p99 of a Next and the ratio, the Detect latency, the start
+    process of its own, both: each round runs both, benchmarks/load_robots.py; ``--stream``: every
+    robot's events on a ``Play`` stream): p50/p99 of a Next and the ratio, the Detect latency, the start
     to the first assignment, the CPU of the start burst, the load average, and each Next split
     into stages (request, queue, plan, journal, response) from the robot's and the server's
     marks. ``--server-autogroup -15`` puts the server in a scheduling group of its own (see
@@ -206,11 +207,12 @@ class ProbeClient:
 
 
 def remote_run(address: str, sid: str, planner: str, robot, scene, seed: int, speed: float = 0.0,  # noqa: ANN001, ANN201
-               probe: list[float] | None = None):
-    """One robot over loopback; returns its PlayResult (``probe`` gets the GetState times, if given)."""
+               probe: list[float] | None = None, stream: bool = False):
+    """One robot over loopback; returns its PlayResult (``probe`` gets the GetState times, if given; ``stream``:
+    the events on a Play stream)."""
     from harvestplan.service.client import ServiceClient
 
-    c = ServiceClient(address, sid, token=TOKEN, retry_s=60)
+    c = ServiceClient(address, sid, token=TOKEN, retry_s=60, stream=stream)
     c.create(planner=planner, seed=seed)
     pc = ProbeClient(c) if probe is not None else c
     run = play(pc, robot, scene, speed=speed)
@@ -377,6 +379,8 @@ def main() -> None:
     ap.add_argument("--generator", nargs="+", default=["threads"], choices=list(GENERATORS),
                     help="how the robots at once run: threads of one process, or a process each; both: every round "
                          "runs every start with each, against the same single baseline (benchmarks/load_robots.py)")
+    ap.add_argument("--stream", action="store_true",
+                    help="the load test's robots (the single ones too) send their events on a Play stream, not a call each")
     ap.add_argument("--robot-cpus", type=int, nargs="+", default=[], help="pin the load test's robot processes to these cores")
     ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
     ap.add_argument("--detect-slack-ms", type=float, default=200.0,
@@ -416,11 +420,11 @@ def run(args: argparse.Namespace, robot) -> None:  # noqa: ANN001
                 warm_ids = [f"warm-load.w{k}" for k in range(args.workers)] if args.workers > 1 else ["warm-load"]
                 for addr in load_addresses:
                     for sid in warm_ids:
-                        remote_run(addr, sid, args.load_planner, robot, scene_for(robot, 15, 999), 0)
+                        remote_run(addr, sid, args.load_planner, robot, scene_for(robot, 15, 999), 0, stream=args.stream)
                 print("\n" + "\n".join(load_report(load_addresses, load_views, TOKEN, args.load, args.load_fruits,
                                                    args.speed, args.alone, args.starts, args.load_planner,
                                                    tuple(args.robot_cpus), args.rounds, args.same_scene,
-                                                   args.workers, tuple(args.generator))), flush=True)
+                                                   args.workers, tuple(args.generator), args.stream)), flush=True)
         finally:
             stop_all()
         if "first" in args.parts:

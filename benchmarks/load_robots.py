@@ -82,11 +82,12 @@ def _play_robots(robots: list[tuple[MarkingClient, Any, str, float]], robot: Any
 
 
 def _robot_process(token: str, groups: list[Group], n: int, speed: float, planner: str, ready: Any, go: Any,
-                   results: Any, finish: Any, cpus: tuple[int, ...] = ()) -> None:
+                   results: Any, finish: Any, cpus: tuple[int, ...] = (), stream: bool = False) -> None:
     """The robots of ``groups``: one group plays in this process's main thread, several each in a thread of its
     own (the ``threads`` generator). Warm up, connect every robot, wait for the start, play; then wait for every
     robot of the run to be done before exiting (an interpreter's exit is CPU the robots still at work would
-    share). ``cpus``: the cores this process may run on (empty: any; see :func:`pin`)."""
+    share). ``cpus``: the cores this process may run on (empty: any; see :func:`pin`); ``stream``: every robot's
+    events on a ``Play`` stream."""
     from bench_service import scene_for
 
     if cpus:
@@ -101,7 +102,7 @@ def _robot_process(token: str, groups: list[Group], n: int, speed: float, planne
     for address, runs in groups:  # the robot's world and its connection exist before it starts
         prepared.append([])
         for sid, seed, delay_s in runs:
-            c = MarkingClient(address, sid, token=token, retry_s=60, clock=clock)
+            c = MarkingClient(address, sid, token=token, retry_s=60, clock=clock, stream=stream)
             c.create(planner=planner, seed=seed)
             c.state()  # the channel is connected
             prepared[-1].append((c, scene_for(robot, n, seed), sid, delay_s))
@@ -135,12 +136,13 @@ def process_cpu_s(pid: int) -> float:
 
 def run_robots(addresses: list[str], token: str, groups: list[list[tuple[str, int, float]]], n: int,
                speed: float, server_pids: list[int], planner: str = "greedy", cpus: tuple[int, ...] = (),
-               generator: str = "threads") -> tuple[dict[str, dict], float, float]:
+               generator: str = "threads", stream: bool = False) -> tuple[dict[str, dict], float, float]:
     """Every group of robots (each group's robots one after another) released together; the results of every
     robot (marks, makespan, picks), the run's wall time (s) and the servers' CPU time in its first
     :data:`BURST_S` (s). Group ``k`` plays against server ``k % len(addresses)``. ``generator``: ``"threads"``,
     every group a thread of one process; ``"processes"``, every group a process of its own (see the module
-    docstring). ``cpus``: the cores of the robot processes (empty: any)."""
+    docstring). ``cpus``: the cores of the robot processes (empty: any). ``stream``: the robots' events on ``Play``
+    streams (``ServiceClient(stream=True)``), not a unary call each."""
     if generator not in GENERATORS:
         raise ValueError(f"unknown generator {generator!r}; use one of {', '.join(GENERATORS)}")
     addressed = [(addresses[k % len(addresses)], g) for k, g in enumerate(groups)]
@@ -148,7 +150,7 @@ def run_robots(addresses: list[str], token: str, groups: list[list[tuple[str, in
     ctx = mp.get_context("spawn")
     ready, results, go, finish = ctx.Queue(), ctx.Queue(), ctx.Event(), ctx.Event()
     workers = [ctx.Process(target=_robot_process, args=(token, part, n, speed, planner, ready, go, results, finish,
-                                                        cpus), daemon=True) for part in parts]
+                                                        cpus, stream), daemon=True) for part in parts]
     try:
         for p in workers:
             p.start()

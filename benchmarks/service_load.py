@@ -183,13 +183,15 @@ def _labels(robots: int, alone: int, spread_s: float, names: list[str]) -> dict[
 
 def load_report(addresses: list[str], http_ports: list[int], token: str, robots: int, n: int, speed: float, alone: int,
                 starts: list[str], planner: str = "greedy", robot_cpus: tuple[int, ...] = (), rounds: int = 1,
-                same_scene: bool = False, workers: int = 1, generators: tuple[str, ...] = ("threads",)) -> list[str]:
+                same_scene: bool = False, workers: int = 1, generators: tuple[str, ...] = ("threads",),
+                stream: bool = False) -> list[str]:
     """Run single, then each start of the load (see the module docstring and :func:`plan_runs`); markdown tables
     and the load average. ``robot_cpus``: the cores every robot process (the single baseline's too) may run on
     (empty: any). Several ``addresses`` (and their live views' ``http_ports``): robot ``k`` of a run at once
     plays against server ``k % len(addresses)``, the single robots against the first. ``workers`` > 1: one
     ``serve --workers`` at ``addresses[0]``, ``http_ports`` its workers' views (see :func:`plan_runs`).
-    ``generators``: how the robots at once run (``benchmarks/load_robots.py``)."""
+    ``generators``: how the robots at once run (``benchmarks/load_robots.py``); ``stream``: every robot (the single
+    ones too) sends its events on a ``Play`` stream."""
     spread_s = DECISION_S / speed
     runs = plan_runs(robots, alone, starts, speed, rounds, same_scene, workers, generators)
     marks: dict[str, dict] = {}
@@ -198,7 +200,8 @@ def load_report(addresses: list[str], http_ports: list[int], token: str, robots:
     loads, pids = [os.getloadavg()[0]], [server_pid(port, token) for port in http_ports]
     srv: dict[str, list] = {}
     for name, gen, groups in runs:
-        m, wall_s, burst_s = run_robots(addresses, token, groups, n, speed, pids, planner, robot_cpus, gen)
+        m, wall_s, burst_s = run_robots(addresses, token, groups, n, speed, pids, planner, robot_cpus, gen,
+                                         stream)
         for port in http_ports:  # after each run: a server lets the oldest closed sessions go beyond its max_sessions
             srv.update(server_marks(port, token))
         marks.setdefault(name, {}).update(m)
@@ -212,6 +215,7 @@ def load_report(addresses: list[str], http_ports: list[int], token: str, robots:
     lines = ["load average (1 min, " + f"{os.cpu_count()} cores) before and after each run: "
              + ", ".join(f"{x:.2f}" for x in loads) + f" (runs: {', '.join(name for name, _, _ in runs)})", "",
              f"{planner}, {n} fruits per robot, {speed:g}x real time, robots at once: {' and '.join(generators)}, "
+             + ("events on Play streams, " if stream else "a unary call per event, ")
              + ("every robot the same scene and seed (lock-step)" if same_scene else "robot i: seed 500 + i")
              + (f", {rounds} interleaved rounds" if rounds > 1 else "")
              + (f", sessions sharded over {len(addresses)} servers" if len(addresses) > 1 else "")

@@ -8,6 +8,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 from harvestplan.online.robot import LocalClient, play, robot_scene
 from harvestplan.online.session import OnlineSession
@@ -23,13 +24,14 @@ def _scene(paper, n: int, seed: int):
     return robot_scene(base, seed, late_fraction=0.2, late_horizon_s=150.0)
 
 
-def test_sigkill_and_restart_lose_and_repeat_no_pick(tmp_path, paper):
-    """SIGKILL in the middle of a 100-fruit dynamic session, restart: every pick once, the same run."""
+@pytest.mark.parametrize("stream", [False, True], ids=["unary", "stream"])
+def test_sigkill_and_restart_lose_and_repeat_no_pick(tmp_path, paper, stream):
+    """SIGKILL in the middle of a 100-fruit dynamic session, restart: every pick once, the same run (unary or Play)."""
     scene = _scene(paper, 100, 21)
     local = play(LocalClient(OnlineSession(paper, "greedy", seed=5)), paper, scene)
     port, journal, ready = free_port(), tmp_path / "fault.sqlite", tmp_path / "ready.json"
     procs = [spawn_server(journal, port, ready, "--http-port", "-1")]
-    client = ServiceClient(f"127.0.0.1:{port}", "fault", token=TOKEN, retry_s=120)
+    client = ServiceClient(f"127.0.0.1:{port}", "fault", token=TOKEN, retry_s=120, stream=stream)
     client.create(seed=5)
     killed_at: list[int] = []
 

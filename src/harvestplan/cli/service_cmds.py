@@ -123,6 +123,7 @@ def robot_sim(
     seed: Annotated[int, typer.Option(help="Seed of the scene and of the planner.")] = 0,
     speed: Annotated[float, typer.Option(help="1: real time, 10: ten times faster, 0: as fast as possible.")] = 0.0,
     max_fruits: Annotated[int, typer.Option(help="Fruit capacity of the session (0: the server's default).")] = 0,
+    stream: Annotated[bool, typer.Option(help="Send the events over one Play stream (not a call each).")] = False,
     out: Annotated[Path | None, typer.Option(help="Write the run (metrics, picks, latencies) as JSON here.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the run as JSON on stdout.")] = False,
 ) -> None:
@@ -144,7 +145,7 @@ def robot_sim(
 
         assert server is not None  # checked above: --server or --in-process
         client = ServiceClient(server, sid, token=token or os.environ.get("HARVESTPLAN_TOKEN"),
-                               tls_ca=_read(tls_ca, "CA certificate"))
+                               tls_ca=_read(tls_ca, "CA certificate"), stream=stream)
         client.create(robot=robot, planner=planner, seed=seed, max_fruits=max_fruits)
         remote = client
     with console.status(f"playing {sc.num_fruits} fruits against {planner}"):

@@ -7,11 +7,15 @@ the same methods as :class:`harvestplan.online.robot.LocalClient`, so
 :func:`harvestplan.online.robot.play` runs the same robot against either. Against a server of
 several workers (``serve --workers K``), :meth:`ServiceClient.create` follows the
 ``SessionInfo.redirect`` to the worker that owns the session and talks to it from then on
-(:attr:`ServiceClient.address`).
+(:attr:`ServiceClient.address`). With ``stream=True`` the events (Detect, Report, Next, Close) go
+over one ``Play`` stream instead of a call each (less of gRPC's work per event, on both sides);
+a broken or refused stream is reopened for the next event, and an event whose reply did not
+come is resent on the new stream with its number, as a unary call is.
 """
 
 from __future__ import annotations
 
+import queue
 import time
 from typing import Any
 
@@ -25,6 +29,8 @@ from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
 
 _RETRY = (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.DEADLINE_EXCEEDED)
+_EVENTS = {"Detect": "detect", "Report": "report", "Next": "next", "CloseSession": "close"}
+"""The unary calls that are events, and their field in a ``Play`` stream's Event."""
 
 
 class ServiceError(HarvestPlanError):
@@ -40,12 +46,16 @@ class ServiceClient:
         token: Bearer token the server requires.
         tls_ca: PEM of the certificate authority to trust (TLS); None: plain loopback.
         retry_s: How long to keep resending while the server is unreachable.
-        call_timeout_s: Deadline of one call.
+        call_timeout_s: Deadline of one call (unary; a stream's events have none: a server that goes away
+            ends the stream, and the event is resent on a new one).
+        stream: Send the events over one ``Play`` stream (see the module docstring).
     """
 
     def __init__(self, address: str, session_id: str, *, token: str | None = None, tls_ca: bytes | None = None,
-                 retry_s: float = 60.0, call_timeout_s: float = 10.0) -> None:
-        self.session_id, self.tls_ca = session_id, tls_ca
+                 retry_s: float = 60.0, call_timeout_s: float = 10.0, stream: bool = False) -> None:
+        self.session_id, self.tls_ca, self.stream = session_id, tls_ca, bool(stream)
+        self._outbox: queue.SimpleQueue | None = None
+        self._replies: Any = None
         self._connect(address)
         self.metadata = (("authorization", f"Bearer {token}"),) if token else ()
         self.retry_s, self.call_timeout_s = float(retry_s), float(call_timeout_s)
@@ -60,7 +70,26 @@ class ServiceClient:
 
     def close_channel(self) -> None:
         """Close the connection (the session stays on the server)."""
+        self._end_stream()
         self.channel.close()
+
+    def _end_stream(self) -> None:
+        if self._outbox is not None:
+            self._outbox.put(None)  # the request iterator ends: the stream closes
+        self._outbox = self._replies = None
+
+    def _over_stream(self, method: str, request: Any) -> Any:
+        """One event on the ``Play`` stream (opened now if none is), and its reply."""
+        if self._outbox is None:
+            self._outbox = queue.SimpleQueue()
+            self._replies = self.stub.Play(iter(self._outbox.get, None), metadata=self.metadata)
+        field = _EVENTS[method]
+        self._outbox.put(pb.Event(**{field: request}))
+        try:
+            return getattr(next(self._replies), field)
+        except (grpc.RpcError, StopIteration):
+            self._end_stream()  # refused or broken: the next event opens a new stream
+            raise
 
     def call(self, method: str, request: Any) -> Any:
         """One call, resent while the server is unreachable or asks to slow down."""
@@ -68,8 +97,12 @@ class ServiceClient:
         pause = 0.05
         while True:
             try:
+                if self.stream and method in _EVENTS:
+                    return self._over_stream(method, request)
                 return getattr(self.stub, method)(request, timeout=self.call_timeout_s, metadata=self.metadata,
                                                   wait_for_ready=True)
+            except StopIteration:
+                raise ServiceError(f"{method}: the server ended the stream without a reply") from None
             except grpc.RpcError as exc:
                 code = exc.code()
                 slow_down = code == grpc.StatusCode.RESOURCE_EXHAUSTED and "events/s" in (exc.details() or "")
@@ -86,7 +119,7 @@ class ServiceClient:
                                           max_fruits=max_fruits, planner_options=planner_options or {})
         info = self.call("CreateSession", request)
         if info.redirect:  # another worker owns the session: from now on, talk to that one
-            self.channel.close()
+            self.close_channel()
             self._connect(info.redirect)
             info = self.call("CreateSession", request)
             if info.redirect:

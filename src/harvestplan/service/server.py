@@ -42,7 +42,7 @@ import sqlite3
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import grpc
@@ -57,6 +57,9 @@ from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
 from harvestplan.service.scheduling import EventSlots
 
 log = logging.getLogger(__name__)
+
+_STREAM_HANDLERS = {"detect": "Detect", "report": "Report", "next": "Next", "close": "CloseSession"}
+"""The unary handler of each event kind of a Play stream."""
 
 __all__ = ["MARKS", "Hosted", "Limits", "PlannerService", "build_server"]
 
@@ -87,6 +90,7 @@ class PlannerService(pb_grpc.PlannerServicer):
         self.hosted: dict[str, Hosted] = {}
         self.shard = shard if shard is not None and len(shard[1]) > 1 else None
         self._lock = threading.Lock()
+        self._streams = 0  # Play streams open now
         self._warm_lock = threading.Lock()
         slack_s = {"detect": self.limits.detect_slack_s, "close": self.limits.detect_slack_s}
         self._slots = EventSlots(self.limits.concurrent_events, slack_s)
@@ -236,6 +240,27 @@ class PlannerService(pb_grpc.PlannerServicer):
             for sid in closed[: max(0, len(closed) - self.limits.max_sessions)]:
                 del self.hosted[sid]
         return reply
+
+    def Play(self, request_iterator: Iterator[pb.Event], context: grpc.ServicerContext) -> Iterator[pb.EventReply]:  # noqa: N802
+        """The robot loop on one stream: each event through its unary handler, its reply sent in order.
+
+        A refused event ends the stream with its unary status. At most ``Limits.max_sessions`` streams are open
+        at once (each holds a thread of the pool while it is open; the pool keeps room for the unary calls)."""
+        with self._lock:
+            if self._streams >= self.limits.max_sessions:
+                context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
+                              f"this server holds at most {self.limits.max_sessions} open streams; close one")
+            self._streams += 1
+        try:
+            for event in request_iterator:
+                which = event.WhichOneof("event")
+                if which is None:
+                    context.abort(grpc.StatusCode.INVALID_ARGUMENT, "an Event needs one of detect, report, next, close")
+                reply = getattr(self, _STREAM_HANDLERS[which])(getattr(event, which), context)
+                yield pb.EventReply(**{which: reply})
+        finally:
+            with self._lock:
+                self._streams -= 1
 
     def GetState(self, request: pb.StateRequest, context: grpc.ServicerContext) -> pb.SessionState:  # noqa: N802
         """Where a session stands (its last seq, counts)."""

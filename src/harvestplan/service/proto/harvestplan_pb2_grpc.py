@@ -64,6 +64,11 @@ class PlannerStub:
                 request_serializer=harvestplan__pb2.CloseRequest.SerializeToString,
                 response_deserializer=harvestplan__pb2.CloseReply.FromString,
                 _registered_method=True)
+        self.Play = channel.stream_stream(
+                '/harvestplan.v1.Planner/Play',
+                request_serializer=harvestplan__pb2.Event.SerializeToString,
+                response_deserializer=harvestplan__pb2.EventReply.FromString,
+                _registered_method=True)
 
 
 class PlannerServicer:
@@ -105,6 +110,16 @@ class PlannerServicer:
         context.set_details('Method not implemented!')
         raise NotImplementedError('Method not implemented!')
 
+    def Play(self, request_iterator, context):
+        """The robot loop on one stream: each Event is answered by one EventReply, in order, exactly as
+        its unary call would be (journalled before it is answered). A refused event ends the stream
+        with the status its unary call would have ended with (nothing changed); open a new stream and
+        go on. Optional: the unary calls do the same, one call per event.
+        """
+        context.set_code(grpc.StatusCode.UNIMPLEMENTED)
+        context.set_details('Method not implemented!')
+        raise NotImplementedError('Method not implemented!')
+
 
 def add_PlannerServicer_to_server(servicer, server):
     rpc_method_handlers = {
@@ -137,6 +152,11 @@ def add_PlannerServicer_to_server(servicer, server):
                     servicer.CloseSession,
                     request_deserializer=harvestplan__pb2.CloseRequest.FromString,
                     response_serializer=harvestplan__pb2.CloseReply.SerializeToString,
+            ),
+            'Play': grpc.stream_stream_rpc_method_handler(
+                    servicer.Play,
+                    request_deserializer=harvestplan__pb2.Event.FromString,
+                    response_serializer=harvestplan__pb2.EventReply.SerializeToString,
             ),
     }
     generic_handler = grpc.method_handlers_generic_handler(
@@ -301,6 +321,33 @@ class Planner:
             '/harvestplan.v1.Planner/CloseSession',
             harvestplan__pb2.CloseRequest.SerializeToString,
             harvestplan__pb2.CloseReply.FromString,
+            options,
+            channel_credentials,
+            insecure,
+            call_credentials,
+            compression,
+            wait_for_ready,
+            timeout,
+            metadata,
+            _registered_method=True)
+
+    @staticmethod
+    def Play(request_iterator,
+            target,
+            options=(),
+            channel_credentials=None,
+            call_credentials=None,
+            insecure=False,
+            compression=None,
+            wait_for_ready=None,
+            timeout=None,
+            metadata=None):
+        return grpc.experimental.stream_stream(
+            request_iterator,
+            target,
+            '/harvestplan.v1.Planner/Play',
+            harvestplan__pb2.Event.SerializeToString,
+            harvestplan__pb2.EventReply.FromString,
             options,
             channel_credentials,
             insecure,
