@@ -65,3 +65,17 @@ def test_stream_repeats_are_harmless_and_need_the_token(served):
     assert e.value.code() == grpc.StatusCode.UNAUTHENTICATED
     assert stub.GetState(pb.StateRequest(session_id="stream-dup"), metadata=MD).last_seq == 1
     ch.close()
+
+
+def test_robot_sim_on_a_stream_plays_the_in_process_run(served, tmp_path):
+    """`robot-sim --stream` against the server gives the picks of `robot-sim --in-process` on the same scene."""
+    import json
+
+    from harvestplan.cli.main import main
+
+    common = ["--num-fruits", "12", "--dynamic", "--late", "0.3", "--seed", "4"]
+    assert main(["robot-sim", "--in-process", *common, "--out", str(tmp_path / "local.json")]) == 0
+    assert main(["robot-sim", "--server", served.address, "--token", TOKEN, "--stream", *common,
+                 "--out", str(tmp_path / "remote.json")]) == 0
+    local, remote = (json.loads((tmp_path / f"{k}.json").read_text()) for k in ("local", "remote"))
+    assert remote["picks"] == local["picks"] and remote["makespan_s"] == local["makespan_s"]

@@ -10,6 +10,10 @@ Every event (Detect, Report, Next, CloseSession) of a session runs under that se
    INVALID_ARGUMENT;
 5. journalled (committed), then answered.
 
+``Play`` (a bidirectional stream) carries the same events of one robot loop, each through its
+unary handler above, so a stream changes the transport and nothing else (see
+:meth:`PlannerService.Play`).
+
 On start, :meth:`PlannerService.resume` replays the journal: every open session is back.
 
 Warm-up: a planner's first decision in a process compiles (or loads from numba's cache) its
