@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import queue
+import time
 
 import grpc
 import numpy as np
@@ -29,6 +30,9 @@ def test_stream_and_in_process_agree(served, paper, live_scene):
     client.close_channel()
     assert remote.result.makespan_s == local.result.makespan_s and remote.picks == local.picks
     assert [a.to_dict() for a in remote.assignments] == [a.to_dict() for a in local.assignments]
+    deadline = time.monotonic() + 10
+    while served.service._streams and time.monotonic() < deadline:  # the server sees the stream end a moment later
+        time.sleep(0.01)
     assert served.service.hosted["stream-agree"].closed and served.service._streams == 0
 
 
