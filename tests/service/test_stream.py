@@ -83,3 +83,30 @@ def test_robot_sim_on_a_stream_plays_the_in_process_run(served, tmp_path):
                  "--out", str(tmp_path / "remote.json")]) == 0
     local, remote = (json.loads((tmp_path / f"{k}.json").read_text()) for k in ("local", "remote"))
     assert remote["picks"] == local["picks"] and remote["makespan_s"] == local["makespan_s"]
+
+
+def test_open_streams_are_bounded(tmp_path):
+    """A server keeps at most max_sessions streams open: one more is RESOURCE_EXHAUSTED, the open one goes on."""
+    from harvestplan.service.server import Limits
+
+    from .conftest import Served
+
+    s = Served(tmp_path / "streams.sqlite", limits=Limits(max_sessions=1))
+    ch = grpc.insecure_channel(s.address)
+    try:
+        stub = pb_grpc.PlannerStub(ch)
+        stub.CreateSession(pb.CreateSessionRequest(session_id="one"), metadata=MD)
+        outbox: queue.SimpleQueue = queue.SimpleQueue()
+        first = stub.Play(iter(outbox.get, None), metadata=MD)
+        det = pb.DetectRequest(session_id="one", seq=1, positions=[pb.Point(x=0.3, y=0.1, z=1.5)])
+        outbox.put(pb.Event(detect=det))
+        assert list(next(first).detect.fruit_ids) == [0]  # the first stream is open on the server
+        with pytest.raises(grpc.RpcError) as e:
+            next(stub.Play(iter([pb.Event(detect=det)]), metadata=MD))
+        assert e.value.code() == grpc.StatusCode.RESOURCE_EXHAUSTED
+        outbox.put(pb.Event(next=pb.NextRequest(session_id="one", seq=2, group=0)))
+        assert next(first).next.kind == pb.PICK
+        outbox.put(None)
+    finally:
+        ch.close()
+        s.stop()
