@@ -16,7 +16,7 @@ seed 5000 + n is bench_gap's held-out scene, 3000 + n its tuning counterpart). F
   took beyond their charge (first setup, beam gap), split into the wait before the approach by the
   kernel's wait cause and the approach itself; and the group's end slack (makespan minus its
   last placement);
-* the **second-order value** of a group's route (:func:`second_order_value`): item 19's gap
+* the **second-order value** of a group's route (``planners/arm_rests.second_order_route_s``): item 19's gap
   charged with the other arm's actual rest x (its last pick, moved only by the pushes of the
   sibling's picks since), the arms chosen by dynamic programming along the route; at most the
   group's last placement in every run (2-arm groups), so a routes model with these costs would
@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from harvestplan.experiments.speed import machine_line
+from harvestplan.planners.arm_rests import second_order_route_s
 from harvestplan.planners.beam_arcs import pair_gap_s
 from harvestplan.planners.cpsat import orders_to_plan, solve_relaxation
 from harvestplan.planners.cpsat_model import (
@@ -63,7 +64,6 @@ from harvestplan.planners.stop import MaxIterations
 from harvestplan.planners.warmup import warm_up
 from harvestplan.planners.window_bound import window_setup_bound
 from harvestplan.robot.io import paper_robot
-from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.generators import make_scene
 from harvestplan.sim.plan import execute_plan
 
@@ -185,7 +185,7 @@ def group_slack(rel: Relaxation, robot: Any, result: Any, g: int) -> dict[str, A
     picks = sorted((a for a in result.trace.attempts if int(robot.arm_group[a.arm_id]) == g), key=lambda a: a.start_s)
     order = [index[a.fruit_id] for a in picks]
     out: dict[str, Any] = {"picks": len(picks), "route": route_value(rel, g, order), "waits": defaultdict(float),
-                           "route2": second_order_value(rel, g, order)}
+                           "route2": second_order_route_s(rel, g, order)}
     out["end"] = float(result.makespan_s - (picks[-1].place_end_s if picks else 0.0))
     prev_grasp, approach, charged = float(rel.release_s[g]), 0.0, 0.0
     for k, a in enumerate(picks):
@@ -212,73 +212,18 @@ def slack_line(name: str, s: dict[str, Any]) -> str:
             f"| {s['slack']:.2f} | {s['end']:.2f} |")
 
 
-def _gap2(rel: Relaxation, g: int, i: int, j: int, a: int, b: int, rest_b: float) -> float:
-    """Least gap ``G_i -> S_j`` (``i`` by arm ``a``, ``j`` by ``b``) when arm ``b`` rests at ``rest_b`` at ``j``'s commit."""
-    vx, ax, vz, az = rel.axes
-    xi, zi, xj, zj = rel.pos[i, 0], rel.pos[i, 2], rel.pos[j, 0], rel.pos[j, 2]
-    up, down = g < len(rel.groups) - 1, g > 0
-    c1 = pair_gap_s(xi, zi, xj, zj, float(rel.ext_s[i]), rel.t_place_s, abs(b - a), b > a, up, down, rel.d_x_m, vx, ax,
-                    vz, az)
-    if a == b:
-        return float(c1)
-    tz = axis_time(zj - zi, vz, az)
-    uz = 0.0 if (up and down) or (up and zj > zi) or (down and zj < zi) else tz
-    need = xi + rel.d_x_m - xj if b > a else xj + rel.d_x_m - xi
-    wait = float(rel.ext_s[i]) if need > 1e-6 else 0.0
-    return max(float(c1), tz, wait + max(axis_time(xj - rest_b, vx, ax), uz))
-
-
-def second_order_value(rel: Relaxation, g: int, order: list[int]) -> float:
-    """Group ``g``'s route through ``order`` charged with :func:`_gap2`, the arms chosen by dynamic programming.
-
-    2-arm groups only (else nan). A state is (arm of the last pick, the other arm's rest x): the other
-    arm rests where it last picked, moved only by the pushes of this arm's picks since (exactly to
-    ``x + d_x`` or ``x - d_x``, avoidance.py), so the rest positions follow from the route and its arms.
-    """
-    lo, hi = int(rel.grp_off[g]), int(rel.grp_off[g + 1])
-    if hi - lo != 2 or not order:
-        return float("nan") if order else float(rel.release_s[g])
-    vx, ax, vz, az = rel.axes
-    dx, x0 = rel.d_x_m, rel.arm_x0
-    states: dict[tuple[int, float], float] = {}
-    j = order[0]
-    for a in (lo, hi - 1):
-        if rel.reach[j, a]:
-            other = max(x0[hi - 1], rel.pos[j, 0] + dx) if a == lo else min(x0[lo], rel.pos[j, 0] - dx)
-            first = max(axis_time(rel.pos[j, 2] - rel.grp_z0[g], vz, az), axis_time(rel.pos[j, 0] - x0[a], vx, ax))
-            states[a, float(other)] = float(rel.release_s[g]) + first + float(rel.dur_s[j])
-    for i, j in zip(order, order[1:]):
-        nxt: dict[tuple[int, float], float] = {}
-        for (a, other), cost in states.items():
-            for b in (lo, hi - 1):
-                if not rel.reach[j, b]:
-                    continue
-                xj = float(rel.pos[j, 0])
-                if b == a:  # the other arm is pushed away from x_j if in the way
-                    key = (b, max(other, xj + dx) if b == lo else min(other, xj - dx))
-                    step = _gap2(rel, g, i, j, a, b, float(rel.pos[i, 0]))
-                else:  # b leaves `other`; a rests at x_i, pushed away from x_j if in the way
-                    xi = float(rel.pos[i, 0])
-                    key = (b, min(xi, xj - dx) if b > a else max(xi, xj + dx))
-                    step = _gap2(rel, g, i, j, a, b, other)
-                total = cost + step + float(rel.dur_s[j])
-                nxt[key] = min(nxt.get(key, np.inf), total)
-        states = nxt
-    return min(states.values(), default=np.inf) + float(rel.tail_s[order[-1]])
-
-
 def descend(rel: Relaxation, orders: list[list[int]], passes: int) -> float:
-    """Relocate descent on ``max_g`` :func:`second_order_value` from ``orders``: the value it reaches is at least the
+    """Relocate descent on ``max_g`` :func:`second_order_route_s` from ``orders``: the value it reaches is at least the
     optimum of a second-order routes model (an upper estimate of what such a model could prove)."""
     orders = [list(o) for o in orders]
-    vals = [second_order_value(rel, g, o) for g, o in enumerate(orders)]
+    vals = [second_order_route_s(rel, g, o) for g, o in enumerate(orders)]
     for _ in range(passes):
         improved = False
         for f in range(len(rel.fruits)):
             src = next(g for g, o in enumerate(orders) if f in o)
             base = orders[src][:]
             orders[src].remove(f)
-            v_src = second_order_value(rel, src, orders[src])
+            v_src = second_order_route_s(rel, src, orders[src])
             best = (max(vals), sum(vals), src, base)
             for g, o in enumerate(orders):
                 if f not in set(rel.groups[g].tolist()):
@@ -286,14 +231,14 @@ def descend(rel: Relaxation, orders: list[list[int]], passes: int) -> float:
                 for k in range(len(o) + 1):
                     cand = o[:k] + [f] + o[k:]
                     trial = [vals[h] if h not in (g, src) else (v_src if h == src else 0.0) for h in range(len(orders))]
-                    trial[g] = second_order_value(rel, g, cand)
+                    trial[g] = second_order_route_s(rel, g, cand)
                     if (max(trial), sum(trial)) < best[:2]:
                         best = (max(trial), sum(trial), g, cand)
             if best[2] == src and best[3] == base:
                 orders[src] = base
                 continue
             orders[best[2]] = best[3]
-            vals = [second_order_value(rel, g, o) for g, o in enumerate(orders)]
+            vals = [second_order_route_s(rel, g, o) for g, o in enumerate(orders)]
             improved = True
         if not improved:
             break
@@ -326,7 +271,7 @@ def scene_report(spec: str, iters: int, dtime: float, timed: float, search: int)
         lines.append(f"timed routes{' with arms' if arms else ''} (trial): bound {bound:.2f} s ({status}, {cpu:.1f} CPU s)")
     index = {int(f): i for i, f in enumerate(rel.fruits)}
     opt_routes = [route_value(rel, g, [index[f] for f in o]) for g, o in enumerate(routes.orders)]
-    opt2 = [second_order_value(rel, g, [index[f] for f in o]) for g, o in enumerate(routes.orders)]
+    opt2 = [second_order_route_s(rel, g, [index[f] for f in o]) for g, o in enumerate(routes.orders)]
     qf, qa, ql = orders_to_plan(state, routes.orders, arms=routes.arms)
     opt_run = execute_plan(robot, scene, plan_from_arrays(qf, qa, ql))
     lines.append(f"routes optimum: group values {' / '.join(f'{v:.2f}' for v in opt_routes)}, picks "

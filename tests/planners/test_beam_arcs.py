@@ -75,3 +75,46 @@ def test_bound_below_best_known_on_larger_scenes(robot, family):
     state = PlanningState.from_scene(robot, scene)
     lns = get_planner("lns").solve(robot, scene, seed=0, stop=MaxIterations(20)).result.makespan_s
     assert setup_load_bound(relaxation(state)) <= lns + 1e-6
+
+
+def _check_second_order(robot, scene, result) -> tuple[int, int]:  # noqa: ANN001
+    """Assert lemma 26 on every consecutive pair of each 2-arm group; returns (pairs checked, pairs it raises)."""
+    from harvestplan.planners.arm_rests import pushed_rest_m, second_order_gap_s, second_order_route_s
+
+    rel = relaxation(PlanningState.from_scene(robot, scene))
+    index = {int(f): i for i, f in enumerate(rel.fruits)}
+    checked, raised = 0, 0
+    for g in range(robot.num_groups):
+        lo, hi = int(rel.grp_off[g]), int(rel.grp_off[g + 1])
+        picks = sorted((a for a in result.trace.attempts if int(robot.arm_group[a.arm_id]) == g), key=lambda a: a.start_s)
+        rest = {lo: float(rel.arm_x0[lo]), hi - 1: float(rel.arm_x0[hi - 1])}
+        for k, pick in enumerate(picks):
+            b, j = pick.arm_id, index[pick.fruit_id]
+            moves = [m for m in result.trace.moves if m.axis == "x" and m.entity == b and m.start_s == pick.start_s
+                     and abs(m.to_m - rel.pos[j, 0]) < 1e-9]
+            assert abs((moves[0].from_m if moves else rel.pos[j, 0]) - rest[b]) < 1e-6, (g, k, rest, moves)
+            if k > 0:
+                prev, i = picks[k - 1], index[picks[k - 1].fruit_id]
+                ext_start = pick.grasp_end_s - robot.t_grasp_s - float(rel.ext_s[j])
+                gap2 = second_order_gap_s(rel, g, i, j, prev.arm_id, b, rest[b])
+                assert ext_start - prev.grasp_end_s >= gap2 - 1e-6, (g, k, gap2)
+                checked += 1
+                raised += int(gap2 > rel.beam_gap_s[g, i, j] + 0.1)
+            other = hi - 1 if b == lo else lo
+            rest[b], rest[other] = float(rel.pos[j, 0]), pushed_rest_m(lo, b, float(rel.pos[j, 0]), rest[other], rel.d_x_m)
+        if picks:
+            last = picks[-1].grasp_end_s + float(rel.tail_s[index[picks[-1].fruit_id]])
+            assert second_order_route_s(rel, g, [index[a.fruit_id] for a in picks]) <= last + 1e-6
+    return checked, raised
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_simulated_runs_keep_the_second_order_gaps(robot, family):
+    """Lemma 26: arms rest where the pushes put them, and each pick's gap covers the arm's travel from that rest."""
+    checked, raised = 0, 0
+    for seed in range(3):
+        scene = make_scene(robot, 6 + 3 * seed, np.random.default_rng(9300 + seed), family)
+        for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
+            c, r = _check_second_order(robot, scene, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+            checked, raised = checked + c, raised + r
+    assert checked > 30 and raised > 3  # the other arm's travel was charged above item 19
