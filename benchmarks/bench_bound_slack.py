@@ -1,7 +1,7 @@
 """Where the proven bound is slack: which term binds, and what a run spends beyond it (issue 10, session 9).
 
 Run:  python benchmarks/bench_bound_slack.py [--scenes uniform:25:5025,uniform:25:3025,uniform:50:3050]
-          [--iters 6000] [--routes-dtime 20] [--timed 20] [--search 5]
+          [--iters 6000] [--routes-dtime 20] [--timed 20] [--arm-routes 20] [--search 5]
 
 Each scene is ``family:fruits:seed`` (``make_scene(paper_robot(), fruits, default_rng(seed), family)``:
 seed 5000 + n is bench_gap's held-out scene, 3000 + n its tuning counterpart). For each it prints
@@ -26,7 +26,9 @@ seed 5000 + n is bench_gap's held-out scene, 3000 + n its tuning counterpart). F
 * with ``--timed D``: a trial (not in the package) of the routes model with times added, an
   extension start ``S_f`` per fruit, ``S_j >= S_i + D_i + beam gap`` on each chosen arc (item
   20(c)), ``S_j >= release + first-pick setup`` on a depot arc, ``C >= S_f + D_f + T_f``, and the
-  vertical interference of items 6-7 on ``[S_f, S_f + D_f)`` (item 14), solved for ``D`` units.
+  vertical interference of items 6-7 on ``[S_f, S_f + D_f)`` (item 14), solved for ``D`` units;
+* with ``--arm-routes D``: a trial of the routes model plus one circuit per arm, each pick's gap a
+  variable at least its beam arc's gap and its arm arc's unshortened x travel (items 5, 12-13).
 
 Everything stops on iterations or deterministic time: the same figures on every machine.
 """
@@ -44,6 +46,7 @@ from harvestplan.experiments.speed import machine_line
 from harvestplan.planners.arm_rests import second_order_route_s
 from harvestplan.planners.beam_arcs import pair_gap_s
 from harvestplan.planners.cpsat import orders_to_plan, solve_relaxation
+from harvestplan.planners.cpsat_arms import _unshortened
 from harvestplan.planners.cpsat_model import (
     UNIT_S,
     Z_EPS_M,
@@ -64,6 +67,7 @@ from harvestplan.planners.stop import MaxIterations
 from harvestplan.planners.warmup import warm_up
 from harvestplan.planners.window_bound import window_setup_bound
 from harvestplan.robot.io import paper_robot
+from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.generators import make_scene
 from harvestplan.sim.plan import execute_plan
 
@@ -145,6 +149,66 @@ class TimedRoutes(RoutesModel):
                             md.new_optional_fixed_size_interval_var(self.start[f], dur[f], present[g, f], f"u_{f}_{h}"),
                             md.new_optional_fixed_size_interval_var(self.start[h], dur[h], present[g + 1, h],
                                                                     f"d_{f}_{h}")])
+
+
+class ArmRoutes(RoutesModel):
+    """The routes model plus one circuit per arm: a pick's gap also covers its arm's unshortened x travel from its
+    previous pick (items 5, 12-13), the ``--arm-routes`` trial (module docstring)."""
+
+    def __init__(self, rel: Relaxation, lower_s: float) -> None:
+        super().__init__(rel, lower_s)
+        md = self.model
+        for g, arcs in enumerate(self.arcs):
+            lo, hi = int(rel.grp_off[g]), int(rel.grp_off[g + 1])
+            here = {j: sum(lit for (_, b), lit in arcs.items() if b == j) for j in rel.groups[g].tolist()}
+            gap = {j: md.new_int_var(0, self._horizon(), f"gap_{g}_{j}") for j in here}
+            for (i, j), lit in arcs.items():
+                if j >= 0:
+                    least = rel.first_s[g, j] if i < 0 else rel.beam_gap_s[g, i, j]
+                    md.add(gap[j] >= floor_ms(float(least))).only_enforce_if(lit)
+            arm_lits = {a: {j: md.new_bool_var(f"q_{a}_{j}") for j in here if rel.reach[j, a]} for a in range(lo, hi)}
+            for j, h in here.items():
+                md.add(sum(arm_lits[a][j] for a in arm_lits if j in arm_lits[a]) == h)
+            for a, mine in arm_lits.items():
+                self._arm_circuit(a, lo, hi, mine, gap)
+            md.add(self.makespan >= floor_ms(float(rel.release_s[g])) + sum(
+                floor_ms(float(rel.dur_s[j])) * h + gap[j] for j, h in here.items()) + sum(
+                floor_ms(float(rel.tail_s[i])) * lit for (i, b), lit in arcs.items() if b < 0))
+
+    def _arm_circuit(self, a: int, lo: int, hi: int, mine: dict[int, Any], gap: dict[int, Any]) -> None:
+        """Arm ``a``'s circuit over the fruits it may pick; an arc ``k -> j`` raises ``gap[j]`` to the unshortened travel."""
+        rel, md = self.rel, self.model
+        vx, ax = rel.axes[0], rel.axes[1]
+        right, left = a > lo, a < hi - 1  # pushed right by a sibling on its left, left by one on its right
+        depot = len(rel.fruits)
+        circuit: list[tuple[int, int, Any]] = []
+        used = md.new_bool_var(f"used_a{a}")
+        circuit.append((depot, depot, ~used))
+        for j, q in mine.items():
+            md.add_implication(q, used)
+            circuit.append((j, j, ~q))
+            for k, origin in [(-1, float(rel.arm_x0[a]))] + [(k, float(rel.pos[k, 0])) for k in mine if k != j]:
+                lit = md.new_bool_var(f"aarc_{a}_{k}_{j}")
+                circuit.append((depot if k < 0 else k, j, lit))
+                delta = float(rel.pos[j, 0]) - origin
+                if _unshortened(right, left, delta):
+                    md.add(gap[j] >= floor_ms(axis_time(delta, vx, ax))).only_enforce_if(lit)
+            circuit.append((j, depot, md.new_bool_var(f"aend_{a}_{j}")))
+        md.add_circuit(circuit)
+
+
+def arm_routes_bound(rel: Relaxation, lower_s: float, dtime: float) -> tuple[float, str, float]:
+    """``(bound s, status, CPU s)`` of :class:`ArmRoutes` on one worker for ``dtime`` deterministic units."""
+    from ortools.sat.python import cp_model
+
+    model = ArmRoutes(rel, lower_s)
+    solver = cp_model.CpSolver()
+    solver.parameters.linearization_level = 2
+    solver.parameters.max_deterministic_time = float(dtime)
+    solver.parameters.num_workers = 1
+    t0 = time.process_time()
+    status = solver.solve(model.model)
+    return max(lower_s, solver.best_objective_bound * UNIT_S), solver.status_name(status), time.process_time() - t0
 
 
 def timed_routes_bound(rel: Relaxation, lower_s: float, dtime: float, arms: bool) -> tuple[float, str, float]:
@@ -255,7 +319,7 @@ def slack_table(rel: Relaxation, robot: Any, result: Any) -> list[str]:
     return lines + [""]
 
 
-def scene_report(spec: str, iters: int, dtime: float, timed: float, search: int) -> list[str]:
+def scene_report(spec: str, iters: int, dtime: float, timed: float, search: int, arm_routes: float = 0.0) -> list[str]:
     """The lines printed for one ``family:fruits:seed`` scene."""
     kind, n, seed = spec.split(":")
     robot = paper_robot()
@@ -266,6 +330,9 @@ def scene_report(spec: str, iters: int, dtime: float, timed: float, search: int)
     routes = solve_relaxation(state, None, 1, 0, model="routes", deterministic_time=dtime)
     lines = [f"**{spec}**: bound terms (s): " + ", ".join(f"item {k} {v:.2f}" for k, v in terms.items())
              + f", routes (25) {routes.lower_bound_s:.2f} ({routes.status})"]
+    if arm_routes > 0:
+        bound, status, cpu = arm_routes_bound(rel, routes.lower_bound_s, arm_routes)
+        lines.append(f"arm routes (trial): bound {bound:.2f} s ({status}, {cpu:.1f} CPU s)")
     for arms in (False, True) if timed > 0 else ():
         bound, status, cpu = timed_routes_bound(rel, routes.lower_bound_s, timed, arms)
         lines.append(f"timed routes{' with arms' if arms else ''} (trial): bound {bound:.2f} s ({status}, {cpu:.1f} CPU s)")
@@ -294,12 +361,13 @@ def main() -> None:
     ap.add_argument("--iters", type=int, default=6000)
     ap.add_argument("--routes-dtime", type=float, default=20.0)
     ap.add_argument("--timed", type=float, default=0.0, help="deterministic units of the timed-routes trial (0: off)")
+    ap.add_argument("--arm-routes", type=float, default=0.0, help="deterministic units of the arm-routes trial (0: off)")
     ap.add_argument("--search", type=int, default=0, help="passes of the second-order relocate descent (0: off)")
     args = ap.parse_args()
     warm_up()
     print(f"machine: {machine_line()}\n")
     for spec in [s for s in args.scenes.split(",") if s]:
-        print("\n".join(scene_report(spec, args.iters, args.routes_dtime, args.timed, args.search)), flush=True)
+        print("\n".join(scene_report(spec, args.iters, args.routes_dtime, args.timed, args.search, args.arm_routes)), flush=True)
 
 
 if __name__ == "__main__":
