@@ -14,6 +14,11 @@ From any planning state (the start of a run, or the middle of one when it replan
    split evenly or, with ``race_share``, raced: the starts share that part of the budget and the
    one that got furthest continues with the rest (the allocation measured in docs/benchmarks.md,
    "Session 6 (issue 11, learn)").
+3. **Kicks** (``kicks``, off by default): the policy as the repair of an iterated local search
+   (:mod:`harvestplan.learning.policy_kicks`): the best plan's first decisions are kept, its tail
+   is resampled by ``batch`` policy rollouts, and the shortest completion gets ``kick_moves``
+   local-search moves; it replaces the best plan when shorter (docs/benchmarks.md, "Session 9
+   (issue 11, learn)").
 
 When the budget cannot hold even one greedy rollout (measured on the planner's previous
 call: a short replan of a large scene), the local search starts from the greedy rule's plan.
@@ -21,7 +26,8 @@ call: a short replan of a large scene), the local search starts from the greedy 
 Every candidate is timed by the one simulator kernel. Stopping: the time budget
 (``budget_s``, or the runtime term of the caller's ``stop``: ``sample_share`` of it for sampling, at
 least the greedy rollouts; a sampled batch predicted to overrun the share is not started) or, for runs that repeat exactly across machines, work:
-``sample_batches`` sampled batches and ``max_evaluations`` local-search moves.
+``sample_batches`` sampled batches and ``max_evaluations`` local-search moves (then ``kicks`` kicks of
+``kick_moves`` moves each; under a time budget the kicks get ``kick_share`` of it).
 
 The planner is a :class:`harvestplan.planners.state.StatePlanner`, so ``ppo-search-replan``
 (:class:`harvestplan.planners.replan.ReplanPlanner`) replans with it after failures.
@@ -38,11 +44,19 @@ import numpy as np
 
 from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_files import check_robot, load_policy, policy_provenance, shipped_policy_path, token_limit
+from harvestplan.learning.policy_kicks import kick
 from harvestplan.learning.policy_planner import PolicyRunner, warm_network
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.lns import LNSParams, improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
-from harvestplan.planners.stop import MaxIterations, MaxRuntime, StoppingCriterion, is_deterministic, time_left_s
+from harvestplan.planners.stop import (
+    MaxIterations,
+    MaxRuntime,
+    MultipleCriteria,
+    StoppingCriterion,
+    is_deterministic,
+    time_left_s,
+)
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
@@ -100,6 +114,11 @@ class PPOSearchPlanner(StatePlanner):
             race; the leader then continues with the rest (0: an even split, no race).
         lns_cycle, lns_t0_frac: The local search's annealing schedule (:class:`LNSParams`:
             batches of 100 moves per cycle, start temperature as a share of the makespan).
+        kicks: Policy repairs of the best plan after the local search (0: none); under a time
+            budget at most this many, in the last ``kick_share`` of it.
+        kick_moves: Local-search moves after each kick (a multiple of the 100-move batch).
+        kick_cut: A kick keeps the plan's first k decisions, k uniform in the first ``kick_cut`` of them.
+        kick_share: Under a time budget, the share of it the kicks get.
     """
 
     name = "ppo-search"
@@ -117,13 +136,18 @@ class PPOSearchPlanner(StatePlanner):
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
                  mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
-                 lns_t0_frac: float = 0.005, race_share: float = 0.0) -> None:
+                 lns_t0_frac: float = 0.005, race_share: float = 0.0, kicks: int = 0, kick_moves: int = 2000,
+                 kick_cut: float = 0.8, kick_share: float = 0.3) -> None:
         if int(starts) < 1:
             raise ConfigError(f"ppo-search needs starts >= 1 (rollouts polished by the local search), got {starts}")
         self.starts = int(starts)
         if not 0.0 <= float(race_share) < 1.0:
             raise ConfigError(f"ppo-search needs 0 <= race_share < 1 (the starts' share of a race), got {race_share}")
         self.race_share = float(race_share)
+        if int(kicks) < 0 or int(kick_moves) < 100 or not 0.0 < float(kick_cut) <= 1.0 or not 0.0 < float(kick_share) < 1.0:
+            raise ConfigError("ppo-search needs kicks >= 0, kick_moves >= 100, 0 < kick_cut <= 1 and 0 < kick_share < 1, "
+                              f"got {kicks}, {kick_moves}, {kick_cut}, {kick_share}")
+        self.kicks, self.kick_moves, self.kick_cut, self.kick_share = int(kicks), int(kick_moves), float(kick_cut), float(kick_share)
         self.lns_params = LNSParams(t0_frac=float(lns_t0_frac), batch=100, cycle=int(lns_cycle))
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
@@ -267,6 +291,33 @@ class PPOSearchPlanner(StatePlanner):
         found, rollouts = self._sample(runner, state, rng, t0, budget, fixed_work)
         starts = self._starts(found)
         left = np.inf if fixed_work else budget - (time.perf_counter() - t0)
-        best, best_ms, moves, searches = self._polish(state, starts, rng, stop, caller_s, left)
+        kicking = self.kicks > 0 and (self.max_evaluations is not None or caller_s is not None or stop is None)
+        share = 1.0 - self.kick_share if kicking and not fixed_work else 1.0
+        best, best_ms, moves, searches = self._polish(state, starts, rng, stop, caller_s, left * share)
+        kicked = 0
+        if kicking:
+            best, best_ms, m, kicked = self._kick(runner, state, best, best_ms, rng,
+                                                  None if fixed_work else t0 + budget)
+            moves += m
         return plan_from_arrays(*best), {"start_makespan_s": starts[0][0], "predicted_makespan_s": best_ms,
-                                          "rollouts": rollouts, "moves": moves, "starts": searches}
+                                          "rollouts": rollouts, "moves": moves, "starts": searches, "kicks": kicked}
+
+    def _kick(self, runner: PolicyRunner, state: PlanningState, best: Any, best_ms: float, rng: np.random.Generator,
+              deadline: float | None) -> tuple[Any, float, int, int]:
+        """Up to ``kicks`` policy repairs of the best plan (:func:`policy_kicks.kick`), each polished by ``kick_moves`` moves."""
+        base, moves, done = simulator_at(state), 0, 0
+        temps = np.array([self.temperatures[j % len(self.temperatures)] for j in range(self.batch)])
+
+        def complete(sim: Simulator, pos: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+            return self._rollouts(runner, sim, pos, temps, rng, False)
+
+        while done < self.kicks and (deadline is None or time.perf_counter() < deadline):
+            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan)
+            lns_stop: StoppingCriterion = MaxIterations(max(1, self.kick_moves // 100))
+            if deadline is not None:
+                lns_stop = MultipleCriteria([lns_stop, MaxRuntime(max(0.0, deadline - time.perf_counter()))])
+            qf, qa, ql, ms, m = improve(state, *q, rng, lns_stop, self.lns_params)
+            moves, done = moves + m, done + 1
+            if ms < best_ms - 1e-9:
+                best, best_ms = (qf, qa, ql), ms
+        return best, best_ms, moves, done

@@ -1,0 +1,78 @@
+"""ppo-search's kicks: a plan's prefix replayed, its tail resampled by the policy, polished by the local search."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harvestplan.errors import ConfigError
+from harvestplan.learning.policy_kicks import kick, replay_prefix
+from harvestplan.learning.search_planner import simulator_at
+from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.registry import get_planner
+from harvestplan.planners.state import PlanningState
+from harvestplan.scene.generators import make_scene
+
+
+def _state(paper, n: int, seed: int) -> PlanningState:  # noqa: ANN001
+    return PlanningState.from_scene(paper, make_scene(paper, n, np.random.default_rng(seed), "clumps"))
+
+
+def test_replaying_a_whole_plan_gives_its_makespan(paper) -> None:
+    """replay_prefix over every decision ends the run at the plan's simulated makespan."""
+    state = _state(paper, 12, 1)
+    q = greedy_plan(state)[:3]
+    sim, kept = replay_prefix(simulator_at(state), q, int(q[2].sum()))
+    assert sim.done and sum(len(k) for k in kept) == int(q[2].sum())
+    assert sim.makespan_s == pytest.approx(state.makespan(*q))
+
+
+def test_a_prefix_keeps_the_plans_first_decisions_per_group(paper) -> None:
+    """The first k replayed decisions are the head of each group's queue, k in all."""
+    state = _state(paper, 12, 2)
+    qf, qa, ql = greedy_plan(state)[:3]
+    _, kept = replay_prefix(simulator_at(state), (qf, qa, ql), 5)
+    assert sum(len(k) for k in kept) == 5
+    for g, k in enumerate(kept):
+        assert k == [(int(qf[g, i]), int(qa[g, i])) for i in range(len(k))]
+
+
+def test_a_kick_completes_the_plan_over_every_fruit(paper) -> None:
+    """A kick's plan covers every open fruit once, and its makespan is the simulator's."""
+    state = _state(paper, 12, 3)
+    q = greedy_plan(state)[:3]
+    planner = get_planner("ppo-search", batch=3)
+    runner = planner._runner_for(paper)
+    rng = np.random.default_rng(0)
+
+    def complete(sim, pos):  # noqa: ANN001, ANN202
+        return planner._rollouts(runner, sim, pos, np.array([0.0, 1.0, 1.0]), rng, False)
+
+    ms, (qf, qa, ql) = kick(simulator_at(state), q, complete, state.pos, rng, 0.8, state.makespan)
+    picked = sorted(int(f) for g in range(len(ql)) for f in qf[g, : ql[g]])
+    assert picked == sorted(int(f) for f in state.open_fruits())
+    assert ms == pytest.approx(state.makespan(qf, qa, ql))
+
+
+def test_kicks_under_an_evaluation_budget_are_repeatable(paper) -> None:
+    """With max_evaluations and kicks, the same seed gives the same plan; the kicks and their moves are counted."""
+    scene = make_scene(paper, 14, np.random.default_rng(9), "uniform")
+    p = get_planner("ppo-search", max_evaluations=300, batch=3, sample_batches=1, kicks=3, kick_moves=200)
+    a, b = p.solve(paper, scene, seed=5), p.solve(paper, scene, seed=5)
+    assert a.plan == b.plan and a.result.remaining == 0
+    assert a.info["kicks"] == 3 and a.info["moves"] == 300 + 3 * 200
+    assert a.info["predicted_makespan_s"] <= a.info["start_makespan_s"] + 1e-9
+
+
+def test_bad_kick_options_are_config_errors() -> None:
+    """Negative kicks, tiny kick budgets and cut or time shares outside (0, 1] are refused."""
+    for opts in ({"kicks": -1}, {"kick_moves": 10}, {"kick_cut": 0.0}, {"kick_share": 1.0}):
+        with pytest.raises(ConfigError, match="kick"):
+            get_planner("ppo-search", **opts)
+
+
+def test_kicks_under_a_time_budget_plan_every_fruit(paper) -> None:
+    """With a time budget, the kicks run in their share of it and the plan still picks every fruit."""
+    scene = make_scene(paper, 14, np.random.default_rng(10), "dense")
+    r = get_planner("ppo-search", budget_s=0.3, batch=3, kicks=2, kick_moves=100).solve(paper, scene, seed=0)
+    assert r.result.remaining == 0 and 0 <= r.info["kicks"] <= 2
