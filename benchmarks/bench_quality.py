@@ -75,10 +75,13 @@ BEST_ITERS_PER_CPU_S = {25: 365.0, 50: 187.5, 100: 112.5, 200: 45.0}
 # and above), a race of the best distinct rollouts (race_share), then local-search evaluations at the
 # measured rate after the rollouts (25: 39,000 per CPU-s, 50: 20,000, 100: 12,500, 200: 6,250 after
 # 0.5 s of greedy and mirrored rollouts). Measured CPU per
-# plan: 1.01 / 1.00 / 1.02 s at 25 / 50 / 100.
+# plan: 1.01 / 1.00 / 1.02 s at 25 / 50 / 100. Session 9: at 50 fruits a race of 8 starts on 60 % of 7,000
+# evaluations, then 4 kicks (the policy resamples the best plan's tail) of 2,000 moves each, chosen on the
+# training families' validation scenes (0.9959 x best 4 s there, against 1.0033 for the session-6 options);
+# 0.79-0.82 CPU-s per plan against best's 3.2 (its 750 iterations) in the same runs (docs/benchmarks.md, "Session 9").
 PPO_SEARCH_WORK_1S = {
     25: {"max_evaluations": 32000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
-    50: {"max_evaluations": 13400, "sample_batches": 1, "starts": 4, "race_share": 0.4},
+    50: {"max_evaluations": 7000, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 4, "kick_moves": 2000},
     100: {"max_evaluations": 9700, "sample_batches": 0, "starts": 2, "race_share": 0.4},
     200: {"max_evaluations": 3000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
 }
@@ -101,7 +104,8 @@ def work_budget(col: str, n: int, args: argparse.Namespace) -> tuple[dict, int |
         return {}, max(1, round(args.long_s * per_cpu_s(BEST_ITERS_PER_CPU_S, n)))
     if col == "ppo-search":
         work = PPO_SEARCH_WORK_1S[min(PPO_SEARCH_WORK_1S, key=lambda m: abs(np.log(m / n)))]
-        return {**work, "max_evaluations": max(1, round(args.search_s * work["max_evaluations"]))}, None
+        scaled = {k: max(1, round(args.search_s * work[k])) for k in ("max_evaluations", "kicks") if k in work}
+        return {**work, **scaled}, None
     return {}, None
 
 
@@ -137,8 +141,8 @@ class Runner:
 
     def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None,  # noqa: ANN001
             iterations: int | None = None) -> dict:
-        if key in self.data:
-            return self.data[key]
+        if key in self.data and self.data[key].get("options", opts or {}) == (opts or {}):
+            return self.data[key]  # a cached result of other options (an older PPO_SEARCH_WORK_1S) is run again
         learned = planner.startswith("ppo")
         if planner == "lb":
             from harvestplan.planners.cpsat import lower_bound
