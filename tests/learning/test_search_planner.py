@@ -64,6 +64,24 @@ def test_a_race_between_starts_is_repeatable_and_spends_the_whole_budget(paper) 
         get_planner("ppo-search", race_share=1.0)
 
 
+def test_greedy_starts_join_the_rollouts_as_candidate_starts(paper) -> None:
+    """greedy_starts: the shortest distinct greedy plans are starts too (the start is the best of both); repeatable."""
+    from harvestplan.planners.best import BEST_LOOKAHEADS
+    from harvestplan.planners.greedy import greedy_plan
+
+    scene = make_scene(paper, 14, np.random.default_rng(9), "uniform")
+    greedy = sorted({greedy_plan(PlanningState.from_scene(paper, scene), la)[3] for la in BEST_LOOKAHEADS})
+    plain = get_planner("ppo-search", max_evaluations=0, sample_batches=0).solve(paper, scene, seed=0)
+    both = get_planner("ppo-search", max_evaluations=0, sample_batches=0, greedy_starts=3).solve(paper, scene, seed=0)
+    assert plain.info["greedy_starts"] == 0 and both.info["greedy_starts"] == min(3, len(greedy))
+    assert both.info["start_makespan_s"] == pytest.approx(min(plain.info["start_makespan_s"], greedy[0]))
+    p = get_planner("ppo-search", max_evaluations=600, sample_batches=0, starts=5, race_share=0.4, greedy_starts=3)
+    a, b = p.solve(paper, scene, seed=1), p.solve(paper, scene, seed=1)
+    assert a.plan == b.plan and 2 <= a.info["starts"] <= 5  # greedy and mirrored rollouts, up to 3 greedy plans
+    with pytest.raises(ConfigError, match="greedy_starts"):
+        get_planner("ppo-search", greedy_starts=-1)
+
+
 def test_a_sampled_batch_that_would_overrun_the_time_share_is_not_started(paper) -> None:
     """Under a time budget far below one batch's predicted cost, only the greedy rollouts run."""
     scene = make_scene(paper, 30, np.random.default_rng(8), "uniform")

@@ -20,6 +20,10 @@ From any planning state (the start of a run, or the middle of one when it replan
    local-search moves; it replaces the best plan when shorter (docs/benchmarks.md, "Session 9
    (issue 11, learn)").
 
+With ``greedy_starts`` (off by default) the shortest distinct greedy plans over ``best``'s seven
+lookaheads (:func:`harvestplan.planners.greedy.greedy_starts`, the starts ``best`` races on
+scenes above 60 fruits) join the rollouts as candidate starts of step 2.
+
 When the budget cannot hold even one greedy rollout (measured on the planner's previous
 call: a short replan of a large scene), the local search starts from the greedy rule's plan.
 
@@ -46,7 +50,8 @@ from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_files import check_robot, load_policy, policy_provenance, shipped_policy_path, token_limit
 from harvestplan.learning.policy_kicks import kick
 from harvestplan.learning.policy_planner import PolicyRunner, warm_network
-from harvestplan.planners.greedy import greedy_plan
+from harvestplan.planners.best import BEST_LOOKAHEADS
+from harvestplan.planners.greedy import greedy_plan, greedy_starts
 from harvestplan.planners.lns import LNSParams, improve
 from harvestplan.planners.state import PlanningState, StatePlanner, plan_from_arrays
 from harvestplan.planners.stop import (
@@ -119,6 +124,9 @@ class PPOSearchPlanner(StatePlanner):
         kick_moves: Local-search moves after each kick (a multiple of the 100-move batch).
         kick_cut: A kick keeps the plan's first k decisions, k uniform in the first ``kick_cut`` of them.
         kick_share: Under a time budget, the share of it the kicks get.
+        greedy_starts: This many shortest distinct greedy plans (``best``'s lookaheads) join the
+            rollouts as candidate starts (0: none); they run before the rollouts and count against
+            the sampling share (under a time budget the lookaheads after the first stop at half of it).
     """
 
     name = "ppo-search"
@@ -137,7 +145,10 @@ class PPOSearchPlanner(StatePlanner):
                  mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
                  lns_t0_frac: float = 0.005, race_share: float = 0.0, kicks: int = 0, kick_moves: int = 2000,
-                 kick_cut: float = 0.8, kick_share: float = 0.3) -> None:
+                 kick_cut: float = 0.8, kick_share: float = 0.3, greedy_starts: int = 0) -> None:
+        if int(greedy_starts) < 0:
+            raise ConfigError(f"ppo-search needs greedy_starts >= 0 (greedy plans among the starts), got {greedy_starts}")
+        self.greedy_starts = int(greedy_starts)
         if int(starts) < 1:
             raise ConfigError(f"ppo-search needs starts >= 1 (rollouts polished by the local search), got {starts}")
         self.starts = int(starts)
@@ -288,8 +299,10 @@ class PPOSearchPlanner(StatePlanner):
             return Plan.from_lists([[] for _ in range(state.num_groups)]), {"rollouts": 0, "moves": 0}
         # a work stop (max_evaluations, or a caller's stop without a clock term): sample_batches batches
         fixed_work = self.max_evaluations is not None or (stop is not None and is_deterministic(stop))
+        greedy = [] if self.greedy_starts == 0 else greedy_starts(
+            state, BEST_LOOKAHEADS, None if fixed_work else t0 + 0.5 * self.sample_share * budget, self.greedy_starts)
         found, rollouts = self._sample(runner, state, rng, t0, budget, fixed_work)
-        starts = self._starts(found)
+        starts = self._starts(found + [(state.makespan(*p[:3]), p[:3]) for p in greedy])
         left = np.inf if fixed_work else budget - (time.perf_counter() - t0)
         kicking = self.kicks > 0 and (self.max_evaluations is not None or caller_s is not None or stop is None)
         share = 1.0 - self.kick_share if kicking and not fixed_work else 1.0
@@ -300,7 +313,8 @@ class PPOSearchPlanner(StatePlanner):
                                                   None if fixed_work else t0 + budget)
             moves += m
         return plan_from_arrays(*best), {"start_makespan_s": starts[0][0], "predicted_makespan_s": best_ms,
-                                          "rollouts": rollouts, "moves": moves, "starts": searches, "kicks": kicked}
+                                          "rollouts": rollouts, "greedy_starts": len(greedy), "moves": moves,
+                                          "starts": searches, "kicks": kicked}
 
     def _kick(self, runner: PolicyRunner, state: PlanningState, best: Any, best_ms: float, rng: np.random.Generator,
               deadline: float | None) -> tuple[Any, float, int, int]:
