@@ -62,28 +62,27 @@ FIRST_SEED = 3_000_000
 HELD_OUT = ("overlap", "one-side", "bottom-heavy", "dense")
 STATIC = ("ppo", "ppo-search", "greedy", "best", "long", "lb")
 DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", "best": "best-replan"}
-# Work per CPU second on the project's 2-core VM (one core), re-measured in session 6 (04:30-04:55 UTC,
-# benchmarks/bench_search_work.py, the benchmark's own held-out scenes, load average 1-6; docs/benchmarks.md):
-# best's LNS iterations such that the whole call (its greedy and GA starts included) takes 4 CPU-s
-# (25: 1460 iterations took 3.80 CPU-s, 50: 750 took 3.91, 100: 450 took 3.97; 200: 17.7 ms per
-# iteration after 0.8 s of greedy starts, so 180 iterations). The session-5 table
-# (141 / 64 / 23 / 5.8) was measured under heavy load: its "4 s" took 1.0-1.6 CPU-s on a quiet core.
+# Work per CPU second on the project's 2-core VM (one core), re-measured in session 9 (16:30-16:34 UTC,
+# on the faster kernel (util/jit.borrow) and best's 3-start race above 60 fruits; load average 2-8;
+# docs/benchmarks.md, "Session 9 (issue 11, learn)", round 2) as in session 6: benchmarks/bench_search_work.py
+# on the benchmark's held-out scenes (1 per family) at two work levels per planner and size, the CPU
+# per plan fitted as fixed cost + cost per unit of work. best's LNS iterations such that the whole
+# call (its starts included) takes 4 CPU-s: 0.94 / 1.69 / 2.40 / 4.08 ms per iteration at 25 / 50 /
+# 100 / 200 fruits, so 4,255 / 2,272 / 1,658 / 906 iterations (session 6: 1,460 / 750 / 450 / 180).
 # Between and beyond the sizes: log-log interpolation.
-BEST_ITERS_PER_CPU_S = {25: 365.0, 50: 187.5, 100: 112.5, 200: 45.0}
-# ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (each costs
-# about as much as 8 greedy rollouts: 0.15 s at 25 fruits, 0.26 s at 50, 0.8 s at 100, so none at 100
-# and above), a race of the best distinct rollouts (race_share), then local-search evaluations at the
-# measured rate after the rollouts (25: 39,000 per CPU-s, 50: 20,000, 100: 12,500, 200: 6,250 after
-# 0.5 s of greedy and mirrored rollouts). Measured CPU per
-# plan: 1.01 / 1.00 / 1.02 s at 25 / 50 / 100. Session 9: at 50 fruits a race of 8 starts on 60 % of 7,000
-# evaluations, then 4 kicks (the policy resamples the best plan's tail) of 2,000 moves each, chosen on the
-# training families' validation scenes (0.9959 x best 4 s there, against 1.0033 for the session-6 options);
-# 0.79-0.82 CPU-s per plan against best's 3.2 (its 750 iterations) in the same runs (docs/benchmarks.md, "Session 9").
+BEST_ITERS_PER_CPU_S = {25: 1060.0, 50: 570.0, 100: 415.0, 200: 225.0}
+# ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (2 at 25 fruits,
+# 1 at 50, none at 100 and above), a race of the best distinct rollouts (race_share), local-search
+# evaluations, and at 50 fruits kicks (the policy resamples the best plan's tail; session 9, chosen on
+# the training families' validation scenes). Session 9, round 2: the session-6 / round-1 options cost
+# 0.36 / 0.55 / 0.30 / 0.27 CPU-s at 25 / 50 / 100 / 200 fruits on the faster kernel; their work
+# (evaluations, and kicks at 50) is scaled by 3.25 / 1.99 / 4.26 / 7.35 to 1 CPU-s (fixed costs
+# 0.08 / 0.10 / 0.09 / 0.16 s: the rollouts).
 PPO_SEARCH_WORK_1S = {
-    25: {"max_evaluations": 32000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
-    50: {"max_evaluations": 7000, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 4, "kick_moves": 2000},
-    100: {"max_evaluations": 9700, "sample_batches": 0, "starts": 2, "race_share": 0.4},
-    200: {"max_evaluations": 3000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+    25: {"max_evaluations": 104000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
+    50: {"max_evaluations": 13900, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 8, "kick_moves": 2000},
+    100: {"max_evaluations": 41300, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+    200: {"max_evaluations": 22000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
 }
 
 
