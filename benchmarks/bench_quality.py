@@ -77,11 +77,13 @@ BEST_ITERS_PER_CPU_S = {25: 1060.0, 50: 570.0, 100: 415.0, 200: 225.0}
 # the training families' validation scenes). Session 9, round 2: the session-6 / round-1 options cost
 # 0.36 / 0.55 / 0.30 / 0.27 CPU-s at 25 / 50 / 100 / 200 fruits on the faster kernel; their work
 # (evaluations, and kicks at 50) is scaled by 3.25 / 1.99 / 4.26 / 7.35 to 1 CPU-s (fixed costs
-# 0.08 / 0.10 / 0.09 / 0.16 s: the rollouts).
+# 0.08 / 0.10 / 0.09 / 0.16 s: the rollouts). At 100 fruits one sampled batch now fits (0.21 CPU-s):
+# a race of 8 starts on 60 % of 31,800 evaluations, chosen on the validation scenes over the previous
+# options (1.0039 x best 4 s) and best's greedy starts joining the race (greedy_starts; a tie).
 PPO_SEARCH_WORK_1S = {
     25: {"max_evaluations": 104000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
     50: {"max_evaluations": 13900, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 8, "kick_moves": 2000},
-    100: {"max_evaluations": 41300, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+    100: {"max_evaluations": 31800, "sample_batches": 1, "starts": 8, "race_share": 0.6},
     200: {"max_evaluations": 22000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
 }
 
@@ -218,7 +220,7 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     how = ("wall-clock budgets (a loaded machine buys fewer moves)" if args.wall_clock else
            f"work stops: best = the LNS iterations of {args.best_s:g} CPU-s, long = of {args.long_s:g} CPU-s, "
            f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at the per-size rates measured on this machine "
-           "(session 6, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the static makespans do not depend on the "
+           "(session 9, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the static makespans do not depend on the "
            "load). A quieter core does that work in less CPU time: the CPU s column is what the plans took in this run")
     lines = [SECTION, "", *measured_header("shared with other jobs; planning times may be inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
