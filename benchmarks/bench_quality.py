@@ -62,25 +62,29 @@ FIRST_SEED = 3_000_000
 HELD_OUT = ("overlap", "one-side", "bottom-heavy", "dense")
 STATIC = ("ppo", "ppo-search", "greedy", "best", "long", "lb")
 DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", "best": "best-replan"}
-# Work per CPU second on the project's 2-core VM (one core), re-measured in session 6 (04:30-04:55 UTC,
-# benchmarks/bench_search_work.py, the benchmark's own held-out scenes, load average 1-6; docs/benchmarks.md):
-# best's LNS iterations such that the whole call (its greedy and GA starts included) takes 4 CPU-s
-# (25: 1460 iterations took 3.80 CPU-s, 50: 750 took 3.91, 100: 450 took 3.97; 200: 17.7 ms per
-# iteration after 0.8 s of greedy starts, so 180 iterations). The session-5 table
-# (141 / 64 / 23 / 5.8) was measured under heavy load: its "4 s" took 1.0-1.6 CPU-s on a quiet core.
+# Work per CPU second on the project's 2-core VM (one core), re-measured in session 9 (16:30-16:34 UTC,
+# on the faster kernel (util/jit.borrow) and best's 3-start race above 60 fruits; load average 2-8;
+# docs/benchmarks.md, "Session 9 (issue 11, learn)", round 2) as in session 6: benchmarks/bench_search_work.py
+# on the benchmark's held-out scenes (1 per family) at two work levels per planner and size, the CPU
+# per plan fitted as fixed cost + cost per unit of work. best's LNS iterations such that the whole
+# call (its starts included) takes 4 CPU-s: 0.94 / 1.69 / 2.40 / 4.08 ms per iteration at 25 / 50 /
+# 100 / 200 fruits, so 4,255 / 2,272 / 1,658 / 906 iterations (session 6: 1,460 / 750 / 450 / 180).
 # Between and beyond the sizes: log-log interpolation.
-BEST_ITERS_PER_CPU_S = {25: 365.0, 50: 187.5, 100: 112.5, 200: 45.0}
-# ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (each costs
-# about as much as 8 greedy rollouts: 0.15 s at 25 fruits, 0.26 s at 50, 0.8 s at 100, so none at 100
-# and above), a race of the best distinct rollouts (race_share), then local-search evaluations at the
-# measured rate after the rollouts (25: 39,000 per CPU-s, 50: 20,000, 100: 12,500, 200: 6,250 after
-# 0.5 s of greedy and mirrored rollouts). Measured CPU per
-# plan: 1.01 / 1.00 / 1.02 s at 25 / 50 / 100.
+BEST_ITERS_PER_CPU_S = {25: 1060.0, 50: 570.0, 100: 415.0, 200: 225.0}
+# ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (2 at 25 fruits,
+# 1 at 50, none at 100 and above), a race of the best distinct rollouts (race_share), local-search
+# evaluations, and at 50 fruits kicks (the policy resamples the best plan's tail; session 9, chosen on
+# the training families' validation scenes). Session 9, round 2: the session-6 / round-1 options cost
+# 0.36 / 0.55 / 0.30 / 0.27 CPU-s at 25 / 50 / 100 / 200 fruits on the faster kernel; their work
+# (evaluations, and kicks at 50) is scaled by 3.25 / 1.99 / 4.26 / 7.35 to 1 CPU-s (fixed costs
+# 0.08 / 0.10 / 0.09 / 0.16 s: the rollouts). At 100 fruits one sampled batch now fits (0.21 CPU-s):
+# a race of 8 starts on 60 % of 31,800 evaluations, chosen on the validation scenes over the previous
+# options (1.0039 x best 4 s) and best's greedy starts joining the race (greedy_starts; a tie).
 PPO_SEARCH_WORK_1S = {
-    25: {"max_evaluations": 32000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
-    50: {"max_evaluations": 13400, "sample_batches": 1, "starts": 4, "race_share": 0.4},
-    100: {"max_evaluations": 9700, "sample_batches": 0, "starts": 2, "race_share": 0.4},
-    200: {"max_evaluations": 3000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+    25: {"max_evaluations": 104000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
+    50: {"max_evaluations": 13900, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 8, "kick_moves": 2000},
+    100: {"max_evaluations": 31800, "sample_batches": 1, "starts": 8, "race_share": 0.6},
+    200: {"max_evaluations": 22000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
 }
 
 
@@ -101,7 +105,8 @@ def work_budget(col: str, n: int, args: argparse.Namespace) -> tuple[dict, int |
         return {}, max(1, round(args.long_s * per_cpu_s(BEST_ITERS_PER_CPU_S, n)))
     if col == "ppo-search":
         work = PPO_SEARCH_WORK_1S[min(PPO_SEARCH_WORK_1S, key=lambda m: abs(np.log(m / n)))]
-        return {**work, "max_evaluations": max(1, round(args.search_s * work["max_evaluations"]))}, None
+        scaled = {k: max(1, round(args.search_s * work[k])) for k in ("max_evaluations", "kicks") if k in work}
+        return {**work, **scaled}, None
     return {}, None
 
 
@@ -137,8 +142,8 @@ class Runner:
 
     def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None,  # noqa: ANN001
             iterations: int | None = None) -> dict:
-        if key in self.data:
-            return self.data[key]
+        if key in self.data and self.data[key].get("options", opts or {}) == (opts or {}):
+            return self.data[key]  # a cached result of other options (an older PPO_SEARCH_WORK_1S) is run again
         learned = planner.startswith("ppo")
         if planner == "lb":
             from harvestplan.planners.cpsat import lower_bound
@@ -215,7 +220,7 @@ def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) ->
     how = ("wall-clock budgets (a loaded machine buys fewer moves)" if args.wall_clock else
            f"work stops: best = the LNS iterations of {args.best_s:g} CPU-s, long = of {args.long_s:g} CPU-s, "
            f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at the per-size rates measured on this machine "
-           "(session 6, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the static makespans do not depend on the "
+           "(session 9, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the static makespans do not depend on the "
            "load). A quieter core does that work in less CPU time: the CPU s column is what the plans took in this run")
     lines = [SECTION, "", *measured_header("shared with other jobs; planning times may be inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
