@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from harvestplan.robot.description import Robot
 from harvestplan.scene.generators import make_scene, with_retries
 from harvestplan.scene.scene import Scene
+from harvestplan.sim.metrics import SimResult
 
 # fruit positions (x, y, z) on the paper robot, for the bounds' hypothesis tests against exact optima
 upper = st.tuples(st.floats(0.0, 1.2), st.floats(0.05, 0.30), st.floats(1.25, 2.0))  # only the upper group
@@ -36,3 +37,21 @@ def static_scene(robot: Robot, n: int, seed: int) -> Scene:
 def dynamic_scene(robot: Robot, n: int, seed: int, p: float = 0.2) -> Scene:
     """The same layout with the paper's retries (each fruit needs 2 attempts with probability p)."""
     return with_retries(static_scene(robot, n, seed), np.random.default_rng(seed + 1000), p)
+
+
+def simulated_runs(robot: Robot, scene: Scene, seed: int) -> list[tuple[str, SimResult]]:
+    """A random, a greedy and a 3-iteration LNS run of ``scene``: the runs every bound's test checks against."""
+    from harvestplan.planners.registry import get_planner
+    from harvestplan.planners.stop import MaxIterations
+
+    return [(name, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+            for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3)))]
+
+
+def proven_optimum(robot: Robot, scene: Scene) -> float:
+    """``exact``'s optimal makespan of a small scene, asserting that it proved optimality."""
+    from harvestplan.planners.registry import get_planner
+
+    out = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
+    assert out.info["optimal"]
+    return float(out.info["optimum_s"])

@@ -16,6 +16,8 @@ from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
 
+from planner_helpers import proven_optimum, simulated_runs
+
 FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
 
 
@@ -44,8 +46,8 @@ def test_simulated_runs_keep_the_beam_gaps(robot, family):
     checked, sharing = 0, 0
     for seed in range(4):
         scene = make_scene(robot, 6 + 3 * seed, np.random.default_rng(9100 + seed), family)
-        for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
-            c, b = _check_gaps(robot, scene, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+        for _, run in simulated_runs(robot, scene, seed):
+            c, b = _check_gaps(robot, scene, run)
             checked, sharing = checked + c, sharing + b
     assert checked > 50 and sharing > 5  # the beam-sharing terms were exercised
 
@@ -60,9 +62,7 @@ def test_bounds_below_the_exact_optimum(robot, points):
     """On scenes of up to 6 fruits (many close together in x) the setup load bound and the CP bound are <= the proven optimum."""
     scene = Scene(np.array(points))
     state = PlanningState.from_scene(robot, scene)
-    out = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
-    assert out.info["optimal"]
-    opt = out.info["optimum_s"]
+    opt = proven_optimum(robot, scene)
     assert setup_load_bound(relaxation(state)) <= opt + 1e-6
     cp = solve_relaxation(state, None, num_workers=1, seed=0, deterministic_time=0.5)
     assert cp.lower_bound_s <= opt + 1e-6
@@ -114,7 +114,7 @@ def test_simulated_runs_keep_the_second_order_gaps(robot, family):
     checked, raised = 0, 0
     for seed in range(3):
         scene = make_scene(robot, 6 + 3 * seed, np.random.default_rng(9300 + seed), family)
-        for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
-            c, r = _check_second_order(robot, scene, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+        for _, run in simulated_runs(robot, scene, seed):
+            c, r = _check_second_order(robot, scene, run)
             checked, raised = checked + c, raised + r
     assert checked > 30 and raised > 3  # the other arm's travel was charged above item 19

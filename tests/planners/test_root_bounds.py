@@ -15,7 +15,7 @@ from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
 
-from planner_helpers import band, lower, upper
+from planner_helpers import band, lower, proven_optimum, upper
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -23,9 +23,7 @@ from planner_helpers import band, lower, upper
 def test_exclusive_chain_bound_below_the_exact_optimum(robot, points):  # noqa: ANN001
     """On scenes of up to 6 fruits (most reachable by one group only) the bound is <= the proven optimum."""
     scene = Scene(np.array(points))
-    out = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
-    assert out.info["optimal"]
-    assert exclusive_chain_bound(relaxation(PlanningState.from_scene(robot, scene))) <= out.info["optimum_s"] + 1e-6
+    assert exclusive_chain_bound(relaxation(PlanningState.from_scene(robot, scene))) <= proven_optimum(robot, scene) + 1e-6
 
 
 @pytest.mark.parametrize("family", ("clumps", "uniform"))

@@ -15,7 +15,7 @@ from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
 
-from planner_helpers import band, lower, upper
+from planner_helpers import band, lower, proven_optimum, simulated_runs, upper
 
 pytest.importorskip("ortools")
 
@@ -50,8 +50,7 @@ def test_simulated_runs_fit_the_routes(robot, seed):  # noqa: ANN001
     """Random, greedy and LNS runs, their group routes fixed into the model, keep it feasible at their makespan."""
     rng = np.random.default_rng(7300 + seed)
     scene = make_scene(robot, int(rng.integers(6, 16)), rng, ("overlap", "clumps", "uniform")[seed % 3])
-    for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
-        res = get_planner(name).solve(robot, scene, seed=seed, stop=stop).result
+    for name, res in simulated_runs(robot, scene, seed):
         assert _fixed_status(robot, scene, res) in ("OPTIMAL", "FEASIBLE"), (seed, name)
 
 
@@ -60,10 +59,9 @@ def test_simulated_runs_fit_the_routes(robot, seed):  # noqa: ANN001
 def test_routes_bound_below_the_exact_optimum(robot, points):  # noqa: ANN001
     """On scenes of up to 6 fruits (one-group and shared-band fruits) the bound is <= exact's proven optimum."""
     scene = Scene(np.array(points))
-    opt = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
-    assert opt.info["optimal"]
+    opt = proven_optimum(robot, scene)
     out = solve_relaxation(PlanningState.from_scene(robot, scene), None, 1, 0, model="routes", deterministic_time=5.0)
-    assert out.lower_bound_s <= opt.info["optimum_s"] + 1e-6
+    assert out.lower_bound_s <= opt + 1e-6
 
 
 @pytest.mark.parametrize("family", ("uniform", "clumps"))

@@ -21,7 +21,7 @@ from harvestplan.scene.generators import make_scene
 from harvestplan.scene.io import load_scene
 from harvestplan.scene.scene import Scene
 
-from planner_helpers import band
+from planner_helpers import band, proven_optimum, simulated_runs
 
 FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
 
@@ -60,8 +60,8 @@ def test_simulated_runs_keep_the_window_gaps(robot, family):
     checked, binding = 0, 0
     for seed in range(3):
         scene = make_scene(robot, 8 + 4 * seed, np.random.default_rng(9300 + seed), family)
-        for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
-            c, b = _check_windows(robot, scene, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
+        for _, run in simulated_runs(robot, scene, seed):
+            c, b = _check_windows(robot, scene, run)
             checked, binding = checked + c, binding + b
     assert checked > 20 and binding > 3  # the gaps were exercised
 
@@ -86,10 +86,8 @@ def test_window_bound_below_the_exact_optimum(robot, points):
     """On scenes of up to 6 fruits (most in the band both groups reach) the window setup bound is <= the proven optimum."""
     scene = Scene(np.array(points))
     state = PlanningState.from_scene(robot, scene)
-    out = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
-    assert out.info["optimal"]
     rel = relaxation(state)
-    assert window_setup_bound(rel, height_windows(rel), window_heads(rel)) <= out.info["optimum_s"] + 1e-6
+    assert window_setup_bound(rel, height_windows(rel), window_heads(rel)) <= proven_optimum(robot, scene) + 1e-6
 
 
 @pytest.mark.parametrize("family", ("clumps", "overlap"))

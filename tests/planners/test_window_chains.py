@@ -10,11 +10,11 @@ from test_lower_bound_interference import _fix_run
 from test_window_bound import band, fruit  # the same band-heavy scenes as the window bound's test
 
 from harvestplan.planners.cpsat import solve_relaxation
-from harvestplan.planners.registry import get_planner
 from harvestplan.planners.state import PlanningState
-from harvestplan.planners.stop import MaxIterations
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
+
+from planner_helpers import proven_optimum, simulated_runs
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -22,8 +22,7 @@ def test_simulated_runs_satisfy_the_window_chains(robot, seed):
     """Random, greedy and LNS runs on band-heavy scenes, fixed into the windows model, keep it feasible."""
     rng = np.random.default_rng(7100 + seed)
     scene = make_scene(robot, int(rng.integers(6, 13)), rng, ("overlap", "clumps", "uniform")[seed % 3])
-    for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3))):
-        res = get_planner(name).solve(robot, scene, seed=seed, stop=stop).result
+    for name, res in simulated_runs(robot, scene, seed):
         assert _fix_run(robot, scene, res, window_chains=True) in ("OPTIMAL", "FEASIBLE"), (seed, name)
 
 
@@ -33,10 +32,9 @@ def test_windows_bound_between_the_arms_relaxation_and_the_optimum(robot, points
     """Up to 6 fruits, most in the shared band: arms relaxation <= windows relaxation <= exact's proven optimum."""
     scene = Scene(np.array(points))
     state = PlanningState.from_scene(robot, scene)
-    opt = get_planner("exact", warm_start_iterations=0).solve(robot, scene, seed=0)
-    assert opt.info["optimal"]
+    opt = proven_optimum(robot, scene)
     arms = solve_relaxation(state, 10.0, model="arms")
     wins = solve_relaxation(state, 10.0, model="windows")
-    assert wins.lower_bound_s <= opt.info["optimum_s"] + 1e-6
+    assert wins.lower_bound_s <= opt + 1e-6
     if arms.status == "OPTIMAL" and wins.status == "OPTIMAL":
         assert wins.relaxed_s >= arms.relaxed_s - 1e-6
