@@ -9,21 +9,21 @@ import numpy as np
 from harvestplan.experiments.report import Rec, Report, _gap, _lower_bounds, _mk
 
 
-def _mean_table(recs: list[Rec], key: str) -> dict[tuple[object, str], tuple[float, float, float]]:
+def _mean_table(recs: list[Rec], key: str) -> dict[tuple[float, str], tuple[float, float, float]]:
     """(x, planner) -> (mean makespan, mean remaining, mean calc) with x = job[key] or setting arg."""
-    acc: dict[tuple[object, str], list[Rec]] = defaultdict(list)
+    acc: dict[tuple[float, str], list[Rec]] = defaultdict(list)
     for r in recs:
-        x = r["job"][key] if key != "setting" else float(r["job"]["setting"].partition(":")[2] or 0)
+        x: float = r["job"][key] if key != "setting" else float(r["job"]["setting"].partition(":")[2] or 0)
         acc[(x, r["job"]["planner"])].append(r)
     return {k: (float(np.mean([_mk(r) for r in v])), float(np.mean([r["metrics"]["remaining"] for r in v])),
                 float(np.mean([r["metrics"]["planning_time_s"] for r in v]))) for k, v in acc.items()}
 
 
-def _spread(recs: list[Rec], key: str, col: int) -> dict[tuple[object, str], tuple[float, int]]:
+def _spread(recs: list[Rec], key: str, col: int) -> dict[tuple[float, str], tuple[float, int]]:
     """(x, planner) -> (standard deviation over scenes of makespan (col 0) or remaining (col 1), scenes)."""
-    acc: dict[tuple[object, str], list[float]] = defaultdict(list)
+    acc: dict[tuple[float, str], list[float]] = defaultdict(list)
     for r in recs:
-        x = r["job"][key] if key != "setting" else float(r["job"]["setting"].partition(":")[2] or 0)
+        x: float = r["job"][key] if key != "setting" else float(r["job"]["setting"].partition(":")[2] or 0)
         acc[(x, r["job"]["planner"])].append(_mk(r) if col == 0 else float(r["metrics"]["remaining"]))
     return {k: (float(np.std(v, ddof=1)) if len(v) > 1 else 0.0, len(v)) for k, v in acc.items()}
 

@@ -7,8 +7,21 @@ is the paper's PPO. Values are copied from the paper's text
 
 from __future__ import annotations
 
+from typing import TypedDict
+
+
+class Table2Row(TypedDict):
+    """One planner's row of Table 2 (s); ``calc`` is ``None`` where the paper gives none."""
+
+    max: float
+    min: float
+    mean: float
+    var: float
+    calc: float | None
+
+
 # Table 2: static environment, 5 runs per layout size (s); Calc. = calculation time (s).
-TABLE2 = {
+TABLE2: dict[int, dict[str, Table2Row]] = {
     25: {
         "random": {"max": 320.6, "min": 220.0, "mean": 265.2, "var": 581.6, "calc": None},
         "tao-ga": {"max": 173.60, "min": 159.3, "mean": 165.3, "var": 36.7, "calc": 6.3},
@@ -23,7 +36,7 @@ TABLE2 = {
 
 # Table 3: dynamic environment (fruits may need two attempts), 3 rounds per size.
 # (total time s, average time per attempt s, remaining fruits)
-TABLE3 = {
+TABLE3: dict[int, dict[str, list[tuple[float, float, int]]]] = {
     25: {
         "tao-ga": [(153.4, 6.1, 4), (181.2, 7.2, 4), (166.7, 6.7, 4)],
         "ppo": [(189.3, 6.5, 0), (185.2, 6.4, 0), (193.9, 6.7, 0)],
@@ -35,7 +48,7 @@ TABLE3 = {
 }
 
 # Table 4: round II of 25 fruits: per pick (arm, picking time s); repeats listed after.
-TABLE4 = {
+TABLE4: dict[str, list[tuple[int, float]]] = {
     "tao-ga": [(1, 8.2), (3, 8.6), (2, 7.4), (4, 8.1), (1, 7.6), (2, 7.9), (2, 8.7), (3, 14.6), (1, 14.7),
                (4, 12.8), (2, 15.3), (1, 16.4), (3, 15.2), (1, 13.8), (2, 17.1), (4, 10.8), (2, 8.6),
                (1, 8.2), (3, 15.3), (2, 14.2), (1, 7.6), (3, 18.4), (4, 8.3), (3, 8.1), (2, 9.2)],
@@ -46,7 +59,7 @@ TABLE4 = {
 }
 
 # Table 5: energy on the real robot (Wh) per round.
-TABLE5 = {
+TABLE5: dict[int, dict[str, list[float]]] = {
     25: {"tao-ga": [76.7, 88.9, 80.3], "ppo": [78.9, 86.4, 80.1]},
     50: {"tao-ga": [146.3, 143.4, 161.2], "ppo": [142.6, 133.1, 142.0]},
 }

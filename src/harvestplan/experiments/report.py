@@ -54,9 +54,10 @@ def paper_method_steps() -> int | None:
 
 def policy_recipe(meta: dict[str, Any]) -> str:
     """How a policy file was made, oldest step first, read from its metadata (``config`` and ``parent`` lineage)."""
-    chain, node = [], {"config": meta.get("config", {}), "step": meta.get("step", 0),
-                       "expert_round": meta.get("expert_best_round", meta.get("expert_round")),
-                       "parent": meta.get("parent")}
+    chain: list[str] = []
+    node: dict[str, Any] | None = {"config": meta.get("config", {}), "step": meta.get("step", 0),
+                                   "expert_round": meta.get("expert_best_round", meta.get("expert_round")),
+                                   "parent": meta.get("parent")}
     while node:
         cfg = node.get("config") or {}
         preset = cfg.get("preset", node.get("preset"))
@@ -179,8 +180,8 @@ def table2(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
             m = np.array([_mk(r) for r in rs])
             calc = float(np.median([r["metrics"]["planning_time_s"] for r in rs]))  # a worker's first run compiles
             prow = PAPER_ROW.get(p)
-            pp = paper.TABLE2.get(n, {}).get(prow, {}) if prow else {}
-            p_ga = paper.TABLE2.get(n, {}).get("tao-ga", {}).get("mean")
+            pp: dict[str, Any] = dict(paper.TABLE2.get(n, {}).get(prow, {})) if prow else {}
+            p_ga = paper.TABLE2[n]["tao-ga"]["mean"] if "tao-ga" in paper.TABLE2.get(n, {}) else None
             gaps = [g for g in (_gap(r, lb) for r in rs) if g is not None]
             rows.append([n, p, method_label(p), m.max(), m.min(), m.mean(), m.var(ddof=1) if len(m) > 1 else 0.0,
                          m.var(), calc, float(np.mean(gaps)) if gaps else None,
@@ -248,8 +249,9 @@ def table3(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
                     continue
                 m, em = rs[0]["metrics"], rs[0].get("energy_motion_wh", {})
                 prow = PAPER_ROW.get(p)
-                pv = paper.TABLE3.get(n, {}).get(prow) if prow else None
-                pv = pv[rnd] if pv and rnd < len(pv) else (None, None, None)
+                rounds = paper.TABLE3.get(n, {}).get(prow, []) if prow else []
+                pv: tuple[float | None, float | None, int | None] = (rounds[rnd] if rnd < len(rounds)
+                                                                      else (None, None, None))
                 name = "I II III IV V".split()[rnd]
                 rows.append([n, name, p, m["makespan_s"], pv[0], m["avg_time_per_attempt_s"], pv[1],
                              m["remaining"], pv[2], m["attempts"]])
@@ -316,8 +318,9 @@ def table4(rep: Report, recs: list[Rec], cfg: SuiteConfig) -> None:
             ours = picks.get(p, [])
             row += [ours[i][1] + 1 if i < len(ours) else None, ours[i][3] if i < len(ours) else None]
         for p in ("tao-ga", "ppo"):
-            pp = paper.TABLE4[p]
-            row += [pp[i][0] if i < len(pp) else None, pp[i][1] if i < len(pp) else None]
+            paper_picks = paper.TABLE4[p]
+            row += [paper_picks[i][0] if i < len(paper_picks) else None,
+                    paper_picks[i][1] if i < len(paper_picks) else None]
         rows.append(row)
     rep.table("table4_picks", ["#", *[f"{p} {c}" for p in shown for c in ("arm", "s")],
                                "paper tao-ga arm", "paper tao-ga s", "paper ppo arm", "paper ppo s"], rows)

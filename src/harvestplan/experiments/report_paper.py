@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -289,7 +288,7 @@ def departures(rep: Report, recs: dict[str, list[Rec]]) -> None:
              + "\n\n### The paper's contradictions\n\n" + "\n".join(f"- {c}" for c in contra))
 
 
-def _min_var(row: dict[str, Any]) -> float:
+def _min_var(row: paper.Table2Row) -> float:
     """Smallest population variance five values with ``row``'s max, min and mean can have."""
     mx, mn, mean = row["max"], row["min"], row["mean"]
     mid = (5 * mean - mx - mn) / 3

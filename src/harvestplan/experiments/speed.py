@@ -5,6 +5,7 @@ from __future__ import annotations
 import platform
 import time
 from datetime import datetime, timezone
+from typing import Any
 
 import numpy as np
 
@@ -47,7 +48,7 @@ def sim_rates(robot: Robot, num_fruits: int, seconds: float = 1.0, seed: int = 0
 
 
 def planner_calc_s(robot: Robot, planner: str, num_fruits: int, seed: int = 0,
-                   stop: StoppingCriterion | None = None) -> dict[str, float]:
+                   stop: StoppingCriterion | None = None) -> dict[str, Any]:
     """Calculation time and makespan of one planner on one seeded scene (``stop``: None = its default)."""
     from harvestplan.planners.registry import get_planner
 

@@ -177,8 +177,15 @@ class MultiArmHarvestEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         self._start(None if options is None else options.get("scene"))
-        mask = self._act.update(self._sim)
+        mask = self._act.update(self._live)
         return self._observe(), {"action_mask": mask.astype(np.int8)}
+
+    @property
+    def _live(self) -> Simulator:
+        """The episode's simulator; an error before the first ``reset()``."""
+        if self._sim is None:
+            raise InvalidDecisionError("the episode never started; call reset() first")
+        return self._sim
 
     def _start(self, given: Scene | None) -> None:
         """A new episode: the given, fixed or a freshly drawn scene, and its simulator."""
@@ -205,7 +212,7 @@ class MultiArmHarvestEnv(gym.Env):
         self._op_time[:] = 0.0
 
     def _observe(self) -> np.ndarray:
-        return self._obs.build(self._sim, self._prev_fruit, self._prev_arm, self._op_time)
+        return self._obs.build(self._live, self._prev_fruit, self._prev_arm, self._op_time)
 
     def step(self, action: int | np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         sim = self._sim
@@ -227,7 +234,7 @@ class MultiArmHarvestEnv(gym.Env):
 
     def _decide(self, g: int, fruit: int, arm_local: int) -> StepOutcome | None:
         """Apply a decision through the simulator; ``None`` for a pass on a padding row or missing arm."""
-        sim = self._sim
+        sim = self._live
         if not (0 <= fruit < sim.num_fruits and 0 <= arm_local < self._group_sizes[g]):
             sim.pass_turn()  # a padding row or a missing arm slot: the paper's pass
             return None
@@ -240,18 +247,18 @@ class MultiArmHarvestEnv(gym.Env):
 
     def _all_harvested(self) -> bool:
         """No target left on the tree: every fruit picked or invalid (Table 3's remaining = 0)."""
-        return bool(np.all(ks.is_finished(ks.statuses(self._sim.state), self.robot.num_arms)))
+        return bool(np.all(ks.is_finished(ks.statuses(self._live.state), self.robot.num_arms)))
 
     def _info(self, g: int, fruit: int, arm_local: int, out: StepOutcome | None, terms: dict[str, float],
               mask: np.ndarray) -> dict[str, Any]:
-        sim = self._sim
+        sim = self._live
         passed = out is None or out.passed
         info: dict[str, Any] = dict(terms)
         info["r_time"] = terms["r_time_aeg"] + terms["r_time_rp"] + terms["r_time_idle"]
         info.update(group=g, fruit_id=fruit, arm_local=arm_local,
                     arm_id=int(self.robot.group_arm_offsets[g]) + arm_local, passed=passed,
                     makespan_s=sim.makespan_s, step=sim.steps, action_mask=mask.astype(np.int8))
-        if not passed:
+        if out is not None and not passed:
             info.update(start_s=out.start_s, place_end_s=out.place_end_s, wait_s=out.wait_s,
                         wait_cause=out.wait_cause, new_fruit=out.new_fruit)
         return info

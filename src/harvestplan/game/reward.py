@@ -137,9 +137,8 @@ def step_reward(cfg: RewardConfig, out: StepOutcome | None, m0_s: float, m1_s: f
         harvested: The episode ended with every target harvested.
         truncated: The step count reached k_max.
     """
-    passed = out is None or out.passed
     terms = dict.fromkeys(TERM_NAMES, 0.0)
-    if passed:
+    if out is None or out.passed:
         terms["r_pass"] = cfg.pass_penalty
     else:
         aeg, rp, idle = split_makespan_increase(m0_s, m1_s, out)

@@ -284,7 +284,7 @@ class Robot:
         p = np.asarray(positions_m, dtype=float).reshape(-1, 3)
         lo, hi = self._reach_box
         q = p[:, None, :]
-        return ((q >= lo) & (q <= hi)).all(axis=2)
+        return np.asarray(((q >= lo) & (q <= hi)).all(axis=2))
 
     @cached_property
     def _reach_box(self) -> tuple[np.ndarray, np.ndarray]:

@@ -89,6 +89,7 @@ def run_continuous(robot: Robot, row: Row, planner: Planner, speed_mps: float | 
     sim = Simulator(robot, scene, k_max=4 * scene.num_fruits + 2000, platform_speed_mps=speed_mps)
     reachable = int((~sim.unreachable).sum())
     if replay is None:
+        assert isinstance(planner, OnlinePlanner)  # refused above otherwise
         res = run_online(planner, robot, scene, seed=seed, sim=sim, yield_on_pass=True).result
     else:
         from harvestplan.rows.replay import drive_replay, replay_queues

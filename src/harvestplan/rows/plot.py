@@ -193,10 +193,10 @@ def plot_mode_curves(records: Sequence[dict[str, Any]], path: str | Path | None 
     fams = sorted({f for c in cont for f in c if f in FAMILY_STYLES})
     handles += [plt.Line2D([], [], color="grey", ls=FAMILY_STYLES[f], marker=FAMILY_MARKERS.get(f, ""), label=FAMILY_LABELS[f])
                 for f in fams]
-    for i, p in enumerate(planners):
+    for i, name in enumerate(planners):
         if any(f not in FAMILY_STYLES for c in cont for f in c):
-            handles.append(plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {p} (speeds tried)"))
-        handles.append(plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {p}"))
+            handles.append(plt.Line2D([], [], color="grey", ls=lines[i % 4], label=f"continuous, {name} (speeds tried)"))
+        handles.append(plt.Line2D([], [], color="grey", marker=marks[i % 4], ls="", mec="black", label=f"stop-and-go, {name}"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 5), fontsize=7)
     fig.suptitle(title or "fruit/s against share picked: continuous speeds and stop-and-go", fontsize=10)
     fig.tight_layout(rect=(0, 0.6 / (2.9 * rows + 0.6) + 0.02, 1, 1))

@@ -37,6 +37,7 @@ stop-and-go picks. Every family walks the scale only until the needed share is b
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -157,6 +158,12 @@ def dwell_profile(stops: Sequence[StopRecord], scale: float, crawl_m: float, sta
     return SpeedProfile.from_pace(np.array(edges), np.array(speeds))
 
 
+def _dwell_at(stops: Sequence[StopRecord], k: float, *, crawl: float, p0: float, travel_m: float,
+              cap: float) -> SpeedProfile:
+    """The dwell family's profile at grid point ``k`` (scale ``DWELL_STEP**k``)."""
+    return dwell_profile(stops, DWELL_STEP**k, crawl, p0, travel_m, cap)
+
+
 def _family_walk(make: Callable[[float], SpeedProfile], run: Callable[[SpeedProfile], RowResult], step: float,
                  need: float, cap: float, family: str, crawl: float,
                  store: dict[tuple[str, float, float], tuple[SpeedProfile, RowResult]], k0: int = 0) -> list[SpeedCandidate]:
@@ -266,8 +273,8 @@ def choose_profile(robot: Robot, row: Row, planner: Planner, *, target_share: fl
         step_m = sg_rule.step_fraction * (x_hi - x_lo)
         for f in crawl_fractions:
             crawl = max(CRAWL_MIN_M, f * step_m)
-            cands += _family_walk(lambda k, c=crawl: dwell_profile(sg.stops, DWELL_STEP**k, c, p0, travel_m, cap), run,
-                                  DWELL_STEP, need, cap, "dwell", float(f), store)
+            make = functools.partial(_dwell_at, sg.stops, crawl=crawl, p0=p0, travel_m=travel_m, cap=cap)
+            cands += _family_walk(make, run, DWELL_STEP, need, cap, "dwell", float(f), store)
     if "pace" in families:
         uncapped = sg if sg is not None and sg_rule == AdvanceRule() else run_stop_and_go(robot, seg, planner, seed=seed)
         stops_x, pace = work_profile(robot, seg, planner, seed, uncapped)

@@ -81,7 +81,7 @@ def creep_after_arms(robot: Robot, stops: Sequence[StopRecord], x_m: np.ndarray,
 
 def release_profile(stops: Sequence[StopRecord], scale: float, crawl_m: float, start_x_m: float, length_m: float,
                     cap_mps: float, after: Sequence[bool] | None = None,
-                    extra_s: Sequence[float] | None = None) -> SpeedProfile:
+                    extra_s: Sequence[float] | np.ndarray | None = None) -> SpeedProfile:
     """Stop-and-go's ``stops`` driven without stopping, leaving each at its last grasp (see the module docstring).
 
     From ``start_x_m`` the platform drives at ``cap_mps`` to ``crawl_m`` before each stop (or

@@ -10,9 +10,11 @@ Planners get :meth:`Scene.public`, which hides all of that; the simulator runs t
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from harvestplan.errors import SceneError
 
@@ -23,9 +25,12 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, init=False)
 class Scene:
     """Fruit positions and their hidden properties.
+
+    Every array field is set (and frozen) by the constructor, so a built scene has no ``None``
+    fields; the constructor's optional arguments default to a static scene.
 
     Attributes:
         positions_m: True fruit positions, shape ``[n, 3]``.
@@ -40,31 +45,33 @@ class Scene:
     """
 
     positions_m: np.ndarray
-    attempts_needed: np.ndarray | None = None
-    drop_attempt: np.ndarray | None = None
-    appear_time_s: np.ndarray | None = None
-    observed_m: np.ndarray | None = None
-    name: str = ""
-    _checked: bool = field(default=False, repr=False)
+    attempts_needed: np.ndarray
+    drop_attempt: np.ndarray
+    appear_time_s: np.ndarray
+    observed_m: np.ndarray
+    name: str
 
-    def __post_init__(self) -> None:
-        pos = np.asarray(self.positions_m, dtype=np.float64)
+    def __init__(self, positions_m: ArrayLike, attempts_needed: ArrayLike | None = None,
+                 drop_attempt: ArrayLike | None = None, appear_time_s: ArrayLike | None = None,
+                 observed_m: ArrayLike | None = None, name: str = "") -> None:
+        """Check and freeze the arrays; ``None`` means one attempt, no drop, seen from the start, no noise."""
+        pos = np.asarray(positions_m, dtype=np.float64)
         if pos.ndim != 2 or pos.shape[1] != 3:
             raise SceneError(f"fruit positions must have shape [n, 3] (x, y, z in metres), got {pos.shape}")
         if not np.all(np.isfinite(pos)):
             bad = int(np.argwhere(~np.isfinite(pos))[0, 0])
             raise SceneError(f"fruit {bad} has a NaN or infinite coordinate; remove it or fix the detection")
         n = len(pos)
-        att = np.ones(n, dtype=np.int64) if self.attempts_needed is None else np.asarray(self.attempts_needed)
+        att = np.ones(n, dtype=np.int64) if attempts_needed is None else np.asarray(attempts_needed)
         if att.shape != (n,) or not np.all(np.isfinite(att)) or np.any(att < 1) or np.any(att != np.round(att)):
             raise SceneError("attempts_needed must be one integer >= 1 per fruit")
-        drop = np.zeros(n, dtype=np.int64) if self.drop_attempt is None else np.asarray(self.drop_attempt)
+        drop = np.zeros(n, dtype=np.int64) if drop_attempt is None else np.asarray(drop_attempt)
         if drop.shape != (n,) or np.any(drop < 0):
             raise SceneError("drop_attempt must be one integer >= 0 per fruit")
-        appear = np.zeros(n) if self.appear_time_s is None else np.asarray(self.appear_time_s, dtype=np.float64)
+        appear = np.zeros(n) if appear_time_s is None else np.asarray(appear_time_s, dtype=np.float64)
         if appear.shape != (n,) or np.any(np.isnan(appear)) or np.any(appear < 0):
             raise SceneError("appear_time_s must be one time >= 0 per fruit")
-        obs = pos if self.observed_m is None else np.asarray(self.observed_m, dtype=np.float64)
+        obs = pos if observed_m is None else np.asarray(observed_m, dtype=np.float64)
         if obs.shape != pos.shape or not np.all(np.isfinite(obs)):
             raise SceneError("observed positions must be finite and have the same shape as the true ones")
         object.__setattr__(self, "positions_m", _frozen(pos))
@@ -72,6 +79,7 @@ class Scene:
         object.__setattr__(self, "drop_attempt", _frozen(drop.astype(np.int64)))
         object.__setattr__(self, "appear_time_s", _frozen(appear))
         object.__setattr__(self, "observed_m", _frozen(obs))
+        object.__setattr__(self, "name", str(name))
 
     @property
     def num_fruits(self) -> int:
@@ -93,7 +101,7 @@ class Scene:
         appear = np.where(self.appear_time_s > 0, np.inf, 0.0)
         return Scene(self.observed_m, None, None, appear, None, name=self.name)
 
-    def with_(self, **changes: object) -> Scene:
+    def with_(self, **changes: Any) -> Scene:
         """A copy with some fields replaced (``dataclasses.replace``)."""
         return replace(self, **changes)
 
