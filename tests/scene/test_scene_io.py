@@ -110,7 +110,8 @@ def test_malformed_csv_raises(text: str, match: str, tmp_path: Path) -> None:
         ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"colour\": 1}", "unknown key"),
         ("[" * 5000 + "]" * 5000, "nests deeper"),
         ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"attempts_needed\": [0]}", "attempts_needed must be one integer >= 1"),
-        ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"appear_time_s\": [-1]}", "appear_time_s must be one time >= 0"),
+        ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"appear_time_s\": [-1]}", "^bad.json: appear_time_s must be one time >= 0"),
+        ("{\"positions_m\": [[0.1, 0.1, 1.0]], \"drop_attempt\": [-2]}", "^bad.json: drop_attempt must be one integer >= 0"),
     ],
 )
 def test_malformed_json_raises(text: str, match: str, tmp_path: Path) -> None:

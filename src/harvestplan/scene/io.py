@@ -221,7 +221,10 @@ def scene_from_dict(d: object, where: str = "scene") -> Scene:
         a = opt[k]
         if a is not None and (np.any(a != np.round(a)) or np.any(a > 1000)):
             raise SceneError(f"{where}: {k} must be one integer (at most 1000) per fruit")
-    return Scene(pos, opt["attempts_needed"], opt["drop_attempt"], opt["appear_time_s"], obs, name=d.get("name", ""))
+    try:
+        return Scene(pos, opt["attempts_needed"], opt["drop_attempt"], opt["appear_time_s"], obs, name=d.get("name", ""))
+    except SceneError as exc:  # the constructor's checks (negative times, drop counts, shapes) name no file
+        raise SceneError(f"{where}: {exc}; fix the file") from None
 
 
 def read_json(path: str | Path) -> Scene:
