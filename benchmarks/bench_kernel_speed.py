@@ -3,11 +3,11 @@
 Run:  python benchmarks/bench_kernel_speed.py TAG
       PYTHONPATH=/path/to/other/tree/src python benchmarks/bench_kernel_speed.py TAG   (before / after)
 
-On the tuning scenes ``make_scene(paper_robot(), n, default_rng(3000 + n), family)`` (100 and 200
-fruits, three families) it prints, in process CPU seconds (they depend on the load less than wall
+On the tuning scenes ``make_scene(paper_robot(), n, default_rng(3000 + n), family)`` (25, 50, 100
+and 200 fruits, three families; 25 and 50 since session 10) it prints, in process CPU seconds (they depend on the load less than wall
 time does): the greedy portfolio of ``best``'s seven lookaheads, one run of its plan
 (``PlanningState.makespan``, called from Python) and an LNS iteration (``improve`` at
-``MaxIterations(300)`` at 100 fruits, 150 at 200), with the LNS makespan, which must be the same
+``MaxIterations(1200)`` at 25 fruits, 600 at 50, 300 at 100, 150 at 200), with the LNS makespan, which must be the same
 on both trees when a change is meant to keep results bit for bit.
 """
 
@@ -34,7 +34,7 @@ def main() -> None:
     warm_up()
     robot = paper_robot()
     for family in ("overlap", "uniform", "clumps"):
-        for n, iters in ((100, 300), (200, 150)):
+        for n, iters in ((25, 1200), (50, 600), (100, 300), (200, 150)):
             state = PlanningState.from_scene(robot, make_scene(robot, n, np.random.default_rng(3000 + n), family))
             t0 = time.process_time()
             qf, qa, ql, _ = greedy_portfolio(state, BEST_LOOKAHEADS)

@@ -68,6 +68,23 @@ def test_resume_equals_full_run_on_random_edits(family: str) -> None:
     assert resumed > 20  # the snapshots were used, not only runs from the start
 
 
+def test_runs_in_a_reused_work_store_equal_fresh_runs() -> None:
+    """run_plan_resume_in, reusing one work store for every candidate, gives run_plan_resume's makespans and records."""
+    state = _state("overlap", 30, 5)
+    qf, qa, ql, ms = greedy_plan(state)
+    s = state.kernel
+    base, rec, rec2 = (ckp.new_checkpoints(s, 32, 2) for _ in range(3))
+    work = plan_run.work_store(s)
+    assert plan_run.run_plan_resume_in(s, base, -1, base, qf, qa, ql, state.k_max, work) == ms
+    rng = np.random.default_rng(1)
+    for _ in range(60):
+        cf, ca, cl = _edit(rng, qf, qa, ql)
+        c = ckp.latest_valid(base, ckp.first_changes(qf, qa, ql, cf, ca, cl))
+        got = plan_run.run_plan_resume_in(s, base, c, rec, cf, ca, cl, state.k_max, work)
+        assert got == plan_run.run_plan_resume(s, base, c, rec2, cf, ca, cl, state.k_max)
+        assert all(np.array_equal(x, y) for x, y in zip(rec, rec2, strict=True))
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(2, 9), cut=st.integers(0, 9))
 def test_resume_after_queue_ran_out(seed: int, n: int, cut: int) -> None:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from harvestplan.util.jit import borrow
+from harvestplan.util.jit import borrow, borrow_flat
 
 # the comparisons need the compiled side (the [fast] extra); the core CI step runs the other alone
 needs_numba = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="needs numba ([fast] extra)")
@@ -183,3 +183,22 @@ def test_borrowed_views_share_the_data_compiled_and_interpreted() -> None:
         assert fn(a, b) == 16.0 and a[1, 0] == 3.0 and b[0] == 2.0
     flags = np.ones((2, 2), dtype=np.bool_)
     assert borrow(flags) is flags  # interpreted (called from Python): the array itself
+
+
+def _fill_flat(a: np.ndarray) -> float:
+    """Write 0, 1, 2, ... through a flat borrowed view of ``a`` (C-contiguous); the view's last element."""
+    v = borrow_flat(a)
+    for i in range(v.shape[0]):
+        v[i] = float(i)
+    return float(v[v.shape[0] - 1])
+
+
+@needs_numba
+def test_flat_borrowed_views_cover_the_array_in_c_order() -> None:
+    """borrow_flat() is a writable 1-D view of every element in C order, compiled and interpreted."""
+    from harvestplan.util.jit import njit
+
+    for fn in (njit(_fill_flat), _fill_flat):
+        a = np.zeros((2, 3, 2))
+        assert fn(a) == 11.0
+        assert np.array_equal(a, np.arange(12.0).reshape(2, 3, 2))

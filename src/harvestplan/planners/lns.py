@@ -43,11 +43,11 @@ from harvestplan.planners.warmup import register_warm_up
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim import state as ks
-from harvestplan.sim.checkpoints import adopt, new_checkpoints, no_record
+from harvestplan.sim.checkpoints import adopt, borrowed_checkpoints, new_checkpoints, no_record
 from harvestplan.sim.plan import Plan
-from harvestplan.sim.plan_run import run_plan_resume
-from harvestplan.sim.state import KernelState
-from harvestplan.util.jit import krandom, njit
+from harvestplan.sim.plan_run import run_plan_resume_in, work_store
+from harvestplan.sim.state import KernelState, borrowed_state
+from harvestplan.util.jit import borrow, krandom, njit
 
 CHECKPOINTS = 32  # snapshots of the current plan's run per evaluation (planning-time memory: 32 states)
 LNS_LOOKAHEADS = (6, 3, 0)  # greedy starts of lns (the first is the greedy planner's own)
@@ -65,18 +65,44 @@ def lns_batch(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms,
     (relative); ``stats [NUM_MOVES, 2]`` gets, per kind, the evaluations spent and the makespan
     it took off the current plan.
     """
+    return _batch_views(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group, s, k_max,
+                        near, ck, rec, weights, stats, qf.copy(), qa.copy(), ql.copy(), work_store(s))
+
+
+@njit(cache=True)
+def _batch_views(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
+                 s: KernelState, k_max: int, near, ck, rec, weights, stats, cf, ca, cl,  # noqa: ANN001
+                 work) -> tuple[float, float, int]:  # noqa: ANN001
+    """:func:`_batch_loop` on borrowed views of every array (:func:`harvestplan.util.jit.borrow`).
+
+    ``cf, ca, cl`` (the candidate) and ``work`` (the runs' state) are scratch: temporaries of
+    the caller's call, so, like the arguments, they outlive this one. Numba then counts no
+    reference of any array of the batch (docs/benchmarks.md, issue 10, session 10).
+    """
+    b = borrow
+    return _batch_loop(b(qf), b(qa), b(ql), cur, b(bqf), b(bqa), b(bql), best, num_moves, temp, seed, b(arms),
+                       b(count), b(arm_group), borrowed_state(s), k_max, b(near), borrowed_checkpoints(ck),
+                       borrowed_checkpoints(rec), b(weights), b(stats), b(cf), b(ca), b(cl),
+                       borrowed_checkpoints(work))
+
+
+@njit(cache=True)
+def _batch_loop(qf, qa, ql, cur, bqf, bqa, bql, best, num_moves, temp, seed, arms, count, arm_group,  # noqa: ANN001
+                s: KernelState, k_max: int, near, ck, rec, weights, stats, cf, ca, cl,  # noqa: ANN001
+                work) -> tuple[float, float, int]:  # noqa: ANN001
+    """The moves of :func:`lns_batch` (its arguments; ``cf, ca, cl``: the candidate, ``work``: the runs' state)."""
     krandom.seed(seed)
     evals = 0
-    run_plan_resume(s, ck, -1, ck, qf, qa, ql, k_max)  # the current plan's snapshots
+    run_plan_resume_in(s, ck, -1, ck, qf, qa, ql, k_max, work)  # the current plan's snapshots
     scratch = no_record(s)
     base = (qf, qa, ql, ck)
     for _ in range(num_moves):
-        cf, ca, cl = qf.copy(), qa.copy(), ql.copy()
+        cf[:, :], ca[:, :], cl[:] = qf, qa, ql
         kind = draw(weights)
-        inner = move(kind, cf, ca, cl, arms, count, arm_group, s, k_max, near, base, scratch)
+        inner = move(kind, cf, ca, cl, arms, count, arm_group, s, k_max, near, base, scratch, work)
         if inner < 0:
             continue
-        ms, c = score(s, k_max, base, cf, ca, cl, rec)
+        ms, c = score(s, k_max, base, cf, ca, cl, rec, work)
         evals += inner + 1
         stats[kind, 0] += inner + 1
         stats[kind, 1] += max(0.0, cur - ms)

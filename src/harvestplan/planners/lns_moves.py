@@ -40,7 +40,7 @@ from harvestplan.planners.queue_ops import (
     near_swap,
 )
 from harvestplan.sim.checkpoints import first_changes, latest_valid
-from harvestplan.sim.plan_run import run_plan_resume
+from harvestplan.sim.plan_run import run_plan_resume_in
 from harvestplan.sim.state import KernelState
 from harvestplan.util.jit import krandom, njit
 
@@ -95,20 +95,21 @@ def _two_opt(qf, qa, ql, or_opt: bool) -> bool:  # noqa: ANN001
 
 
 @njit(cache=True)
-def score(s: KernelState, k_max: int, base, qf, qa, ql, rec) -> tuple[float, int]:  # noqa: ANN001
+def score(s: KernelState, k_max: int, base, qf, qa, ql, rec, work) -> tuple[float, int]:  # noqa: ANN001
     """Makespan of plan ``qf, qa, ql``, simulated from its first change against ``base`` (records into ``rec``).
 
     ``base = (qf, qa, ql, checkpoints)`` of the current plan (:mod:`harvestplan.sim.checkpoints`);
-    returns ``(makespan, slot resumed from)``. Same value as a run from the start, bit for bit.
+    ``work``: the run's state store (:func:`harvestplan.sim.plan_run.work_store`). Returns
+    ``(makespan, slot resumed from)``. Same value as a run from the start, bit for bit.
     """
     bf, ba, bl, ck = base
     c = latest_valid(ck, first_changes(bf, ba, bl, qf, qa, ql))
-    return run_plan_resume(s, ck, c, rec, qf, qa, ql, k_max), c
+    return run_plan_resume_in(s, ck, c, rec, qf, qa, ql, k_max, work), c
 
 
 @njit(cache=True)
 def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s: KernelState, k_max: int,  # noqa: ANN001
-            near, base, scratch) -> None:  # noqa: ANN001
+            near, base, scratch, work) -> None:  # noqa: ANN001
     """Reinsert removed fruits one by one, each at the best of ``samples`` (arm, position) pairs.
 
     Half the samples are random; the other half sit next to a near neighbour of the fruit.
@@ -128,7 +129,7 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s
                 g = arm_group[a]
                 i = krandom.randint(ql[g] + 1)
             _insert(qf, qa, ql, g, i, f, a)
-            ms = score(s, k_max, base, qf, qa, ql, scratch)[0]
+            ms = score(s, k_max, base, qf, qa, ql, scratch, work)[0]
             _remove(qf, qa, ql, g, i)
             if ms < best:
                 best, bg, bi, ba = ms, g, i, a
@@ -137,7 +138,7 @@ def _repair(qf, qa, ql, removed, num_removed, arms, count, arm_group, samples, s
 
 @njit(cache=True)
 def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near, base,  # noqa: ANN001
-                    scratch) -> int:  # noqa: ANN001
+                    scratch, work) -> int:  # noqa: ANN001
     pos = s.pos
     total = ql.sum()
     k = min(2 + krandom.randint(3), total)
@@ -159,17 +160,17 @@ def _destroy_repair(qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: i
                 if qf[g, i] == removed[r]:
                     _remove(qf, qa, ql, g, i)
                     break
-    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, s, k_max, near, base, scratch)
+    _repair(qf, qa, ql, removed, k, arms, count, arm_group, REPAIR_SAMPLES, s, k_max, near, base, scratch, work)
     return k * REPAIR_SAMPLES
 
 
 @njit(cache=True)
 def move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: int, near, base,  # noqa: ANN001
-          scratch) -> int:  # noqa: ANN001
+          scratch, work) -> int:  # noqa: ANN001
     """Apply one random move of ``kind`` in place; -1 when it did nothing, else the evaluations it made.
 
-    ``base`` and ``scratch``: the current plan with its checkpoints and a store that records
-    nothing, for the evaluations a repair makes (:func:`score`).
+    ``base``, ``scratch`` and ``work``: the current plan with its checkpoints, a store that records
+    nothing and the runs' state store, for the evaluations a repair makes (:func:`score`).
     """
     reach = s.reach
     total = ql.sum()
@@ -201,7 +202,7 @@ def move(kind: int, qf, qa, ql, arms, count, arm_group, s: KernelState, k_max: i
         return 0 if aligned_transfer(qf, qa, ql, arms, count, arm_group, base[3]) else -1
     if kind == 9:
         return 0 if aligned_swap(qf, qa, ql, arms, count, arm_group, reach, base[3]) else -1
-    return _destroy_repair(qf, qa, ql, arms, count, arm_group, s, k_max, near, base, scratch)
+    return _destroy_repair(qf, qa, ql, arms, count, arm_group, s, k_max, near, base, scratch, work)
 
 
 @njit(cache=True)

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from harvestplan.sim.state import GF_FREE, KernelState
-from harvestplan.util.jit import njit
+from harvestplan.util.jit import borrow, borrow_flat, njit
 
 UNCHANGED = 1 << 40  # first[h] of a group whose queue did not change
 
@@ -79,6 +79,17 @@ def no_record(s: KernelState) -> PlanCheckpoints:
 
 
 @njit(cache=True, inline="always")
+def borrowed_checkpoints(ck: PlanCheckpoints) -> PlanCheckpoints:
+    """``ck`` with every array a :func:`harvestplan.util.jit.borrow` view (compiled code only).
+
+    Only for the call that received ``ck``, which must stay alive while the views are used.
+    """
+    b = borrow
+    return PlanCheckpoints(b(ck.arm_f), b(ck.grp_f), b(ck.grp_i), b(ck.fruit_i), b(ck.misc), b(ck.ptr),
+                           b(ck.ran_out), b(ck.meta))
+
+
+@njit(cache=True, inline="always")
 def save(ck: PlanCheckpoints, step: int, arm_f: np.ndarray, grp_f: np.ndarray, grp_i: np.ndarray,
          fruit_i: np.ndarray, misc: np.ndarray, ptr: np.ndarray, ran_out: np.ndarray) -> None:
     """Record the state before loop step ``step`` when it is a multiple of ``every`` and a slot is left."""
@@ -88,14 +99,28 @@ def save(ck: PlanCheckpoints, step: int, arm_f: np.ndarray, grp_f: np.ndarray, g
     c = step // every
     if c >= ck.ptr.shape[0]:
         return
-    ck.arm_f[c] = arm_f
-    ck.grp_f[c] = grp_f
-    ck.grp_i[c] = grp_i
-    ck.fruit_i[c] = fruit_i
-    ck.misc[c] = misc
-    ck.ptr[c] = ptr
-    ck.ran_out[c] = ran_out
+    put_slot(ck.arm_f, c, arm_f)
+    put_slot(ck.grp_f, c, grp_f)
+    put_slot(ck.grp_i, c, grp_i)
+    put_slot(ck.fruit_i, c, fruit_i)
+    put_slot(ck.misc, c, misc)
+    put_slot(ck.ptr, c, ptr)
+    put_slot(ck.ran_out, c, ran_out)
     ck.meta[1] = c + 1
+
+
+@njit(cache=True, inline="always")
+def put_slot(dst: np.ndarray, c: int, src: np.ndarray) -> None:
+    """``dst[c] = src`` as one flat loop (C-contiguous arrays, ``src.shape == dst.shape[1:]``).
+
+    numba compiles an array assignment ``dst[c] = src`` as a broadcasting loop that is not
+    vectorised; the snapshots' copies were the executor's largest single cost after the
+    reference counts (docs/benchmarks.md, issue 10, session 10).
+    """
+    d, s = borrow_flat(dst), borrow_flat(src)
+    off = c * s.shape[0]
+    for i in range(s.shape[0]):
+        d[off + i] = s[i]
 
 
 @njit(cache=True, inline="always")
@@ -144,14 +169,39 @@ def latest_valid(ck: PlanCheckpoints, first: np.ndarray) -> int:
 def adopt(base: PlanCheckpoints, rec: PlanCheckpoints, c: int) -> None:
     """Make ``base`` the record of the plan whose resumed run (from ``base``'s slot ``c``) filled ``rec``.
 
-    Slots up to ``c`` are shared; the later ones are copied from ``rec``.
+    Slots up to ``c`` are shared; the later ones are copied from ``rec`` (on borrowed views: the
+    stores are arguments, so they outlive the call; docs/benchmarks.md, issue 10, session 10).
     """
-    for k in range(c + 1, rec.meta[1]):
-        base.arm_f[k] = rec.arm_f[k]
-        base.grp_f[k] = rec.grp_f[k]
-        base.grp_i[k] = rec.grp_i[k]
-        base.fruit_i[k] = rec.fruit_i[k]
-        base.misc[k] = rec.misc[k]
-        base.ptr[k] = rec.ptr[k]
-        base.ran_out[k] = rec.ran_out[k]
-    base.meta[1] = max(c + 1, rec.meta[1])
+    b = borrow
+    filled = rec.meta[1]
+    _copy_slots(b(base.arm_f), b(rec.arm_f), c + 1, filled)
+    _copy_slots(b(base.grp_f), b(rec.grp_f), c + 1, filled)
+    _copy_slots(b(base.grp_i), b(rec.grp_i), c + 1, filled)
+    _copy_slots(b(base.fruit_i), b(rec.fruit_i), c + 1, filled)
+    _copy_slots(b(base.misc), b(rec.misc), c + 1, filled)
+    _copy_slots(b(base.ptr), b(rec.ptr), c + 1, filled)
+    _copy_slots(b(base.ran_out), b(rec.ran_out), c + 1, filled)
+    base.meta[1] = max(c + 1, filled)
+
+
+@njit(cache=True, inline="always")
+def _copy_slots(dst: np.ndarray, src: np.ndarray, lo: int, hi: int) -> None:
+    """``dst[lo:hi] = src[lo:hi]`` over the flat data of two arrays of one shape (C order)."""
+    d, s = borrow_flat(dst), borrow_flat(src)
+    per = d.shape[0] // max(1, dst.shape[0])
+    for i in range(lo * per, hi * per):
+        d[i] = s[i]
+
+
+@njit(cache=True, inline="always")
+def copy_slot(dst: np.ndarray, i: int, src: np.ndarray, j: int) -> None:
+    """``dst[i] = src[j]`` as one flat loop (C-contiguous arrays of the same slot shape)."""
+    _copy_slots_at(borrow_flat(dst), i * (dst.size // max(1, dst.shape[0])), borrow_flat(src),
+                   j * (src.size // max(1, src.shape[0])), src.size // max(1, src.shape[0]))
+
+
+@njit(cache=True, inline="always")
+def _copy_slots_at(d: np.ndarray, di: int, s: np.ndarray, si: int, num: int) -> None:
+    """``d[di:di + num] = s[si:si + num]`` on flat arrays."""
+    for k in range(num):
+        d[di + k] = s[si + k]

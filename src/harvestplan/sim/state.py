@@ -114,7 +114,7 @@ from harvestplan.sim.layout import (  # noqa: F401 - the packing, re-exported
     RP_VZ,
     KernelState,
 )
-from harvestplan.util.jit import njit, register_jitable
+from harvestplan.util.jit import borrow, njit, register_jitable
 
 
 def kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
@@ -210,6 +210,17 @@ def copy_state(s: KernelState) -> KernelState:
     """Compiled: the state with copies of its dynamic fields (static fields shared)."""
     return KernelState(s.rp, s.pos, s.need, s.drop, s.appear, s.reach, s.grp_off, s.arm_group, s.arm_f.copy(),
                        s.grp_f.copy(), s.grp_i.copy(), s.fruit_i.copy(), s.misc.copy())
+
+
+@njit(cache=True, inline="always")
+def borrowed_state(s: KernelState) -> KernelState:
+    """Compiled: ``s`` with every field a :func:`harvestplan.util.jit.borrow` view (no reference counts).
+
+    Only for the call that received ``s``, which must stay alive while the views are used.
+    """
+    b = borrow
+    return KernelState(b(s.rp), b(s.pos), b(s.need), b(s.drop), b(s.appear), b(s.reach), b(s.grp_off),
+                       b(s.arm_group), b(s.arm_f), b(s.grp_f), b(s.grp_i), b(s.fruit_i), b(s.misc))
 
 
 @njit(cache=True, inline="always")

@@ -116,6 +116,16 @@ def borrow(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def borrow_flat(a: np.ndarray) -> np.ndarray:
+    """:func:`borrow` as a 1-D view of all of ``a``'s elements in C order (interpreted: ``a.reshape(-1)``).
+
+    For flat copy loops: numba's ``reshape`` calls a C helper each time, which cost more than
+    the copies it served (docs/benchmarks.md, issue 10, session 10). ``a`` must be C-contiguous;
+    the same lifetime rule as :func:`borrow`.
+    """
+    return a.reshape(-1)
+
+
 if compiled():
     from numba import carray, types
     from numba.core import cgutils
@@ -138,6 +148,17 @@ if compiled():
             return a
 
         return view if isinstance(a, types.Array) and a.layout == "C" else same
+
+    @overload(borrow_flat, inline="always")
+    def _borrow_flat_compiled(a: Any) -> Any:  # noqa: ANN401 - numba's overload protocol
+        """Compiled :func:`borrow_flat`: an unowned flat view of a C-contiguous array."""
+        if not (isinstance(a, types.Array) and a.layout == "C"):
+            return None
+
+        def view(a: Any) -> Any:  # noqa: ANN401
+            return carray(_voidptr(a.ctypes.data), (a.size,), a.dtype)  # type: ignore[call-arg]  # the intrinsic binds typingctx
+
+        return view
 
 
 class _PerThreadRandom:
