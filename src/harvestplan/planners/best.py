@@ -18,6 +18,7 @@ import numpy as np
 from harvestplan.errors import HarvestPlanError
 from harvestplan.planners.greedy import greedy_portfolio, greedy_starts
 from harvestplan.planners.lns import LNSPlanner, improve, within
+from harvestplan.planners.population import PopulationParams, population_search
 from harvestplan.planners.state import PlanningState, plan_from_arrays
 from harvestplan.planners.stop import MaxIterations, MaxRuntime, Share, StoppingCriterion, time_left_s
 from harvestplan.sim.plan import Plan
@@ -49,14 +50,24 @@ class BestPlanner(LNSPlanner):
             many shortest distinct greedy plans (1: the shortest alone, no race). There the LNS
             stops improving after about 100 iterations, so the rest of the default stop gains
             more as other starts' descents (docs/benchmarks.md, issue 10, session 9).
+        population: 0 (the default): the race above. Otherwise the size of a population search
+            (:func:`harvestplan.planners.population.population_search`) from every distinct greedy
+            plan of the seven lookaheads, instead of the race; for long budgets (the best-known
+            reference): at 100 fruits and 12000 iterations it found plans 1.2-6.7 % shorter than
+            the race (docs/benchmarks.md, issue 10, session 10).
+        population_start_iters, population_child_iters: LNS iterations that educate each start
+            and each child of the population search.
     """
 
     name = "best"
     warm_ups = None  # greedy, both GAs and the LNS
 
     def __init__(self, time_limit_s: float = 4.0, ga_generations: int = 100, ga_max_fruits: int = 60,
-                 race_share: float = 0.3, large_starts: int = 3, **lns: Any) -> None:
+                 race_share: float = 0.3, large_starts: int = 3, population: int = 0,
+                 population_start_iters: int = 300, population_child_iters: int = 150, **lns: Any) -> None:
         super().__init__(time_limit_s, **lns)
+        self.population = None if int(population) == 0 else PopulationParams(
+            int(population), int(population_start_iters), int(population_child_iters))
         if not 0.0 <= race_share < 1.0:
             raise HarvestPlanError(f"race_share must be in [0, 1), got {race_share!r}")
         self.race_share = float(race_share)
@@ -109,6 +120,8 @@ class BestPlanner(LNSPlanner):
         the whole stop goes to the LNS from the best start, as in :class:`LNSPlanner`.
         """
         stop = self.default_stop() if stop is None else stop
+        if self.population is not None:
+            return self._population(state, rng, stop)
         budget = time_left_s(stop)
         t0 = time.perf_counter()
         starts = self.starts(state, rng, stop)
@@ -126,3 +139,17 @@ class BestPlanner(LNSPlanner):
         qf, qa, ql, ms, m = improve(state, *best, rng, whole, self.params)
         return plan_from_arrays(qf, qa, ql), {"start_makespan_s": start_ms, "predicted_makespan_s": ms,
                                               "moves": moves + m, "starts": len(starts)}
+
+    def _population(self, state: PlanningState, rng: np.random.Generator,
+                    stop: StoppingCriterion) -> tuple[Plan, dict[str, Any]]:
+        """The population search from every distinct greedy plan (the greedy starts get half of a runtime stop)."""
+        assert self.population is not None
+        budget = time_left_s(stop)
+        t0 = time.perf_counter()
+        deadline = None if budget is None else t0 + 0.5 * budget
+        starts = [plan[:3] for plan in greedy_starts(state, BEST_LOOKAHEADS, deadline, len(BEST_LOOKAHEADS))]
+        start_ms = state.makespan(*starts[0])
+        left = None if budget is None else budget - (time.perf_counter() - t0)
+        qf, qa, ql, ms, moves = population_search(state, starts, rng, within(stop, left), self.population, self.params)
+        return plan_from_arrays(qf, qa, ql), {"start_makespan_s": start_ms, "predicted_makespan_s": ms,
+                                              "moves": moves, "starts": len(starts)}
