@@ -1,18 +1,21 @@
 """Is the best-known reference converged? ``best`` at growing iteration stops and several planner seeds (issue 10).
 
 Run:  python benchmarks/bench_converged.py [--sizes 25,50] [--families uniform,clumps,overlap]
-          [--iters 1500,6000,24000] [--planner-seeds 0,1,2] [--seed0 5000]
+          [--iters 1500,6000,24000] [--planner-seeds 0,1,2] [--seed0 5000] [--best '{"population": 8}']
 
 On bench_gap's held-out scenes (``make_scene(paper_robot(), n, default_rng(seed0 + n), family)``)
 ``best`` runs ``MaxIterations(i)`` for each ``--iters`` and planner seed (the same plans on any
 machine). Each row prints the makespan per seed and the best over seeds, and the process CPU
 seconds (which depend on the load): when 16x the iterations and other seeds find nothing
 shorter, the search side of best-known / bound is converged and the gap is the bound's.
+``--best`` passes ``BestPlanner`` options (JSON), e.g. ``{"population": 8}``: the population search
+that gave session 10's 100-fruit best-known plans (docs/benchmarks.md, issue 10).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 import numpy as np
@@ -38,7 +41,9 @@ def main() -> None:
     ap.add_argument("--iters", default="1500,6000,24000")
     ap.add_argument("--planner-seeds", default="0,1,2")
     ap.add_argument("--seed0", type=int, default=5000)
+    ap.add_argument("--best", default="{}", help="BestPlanner options (JSON object), e.g. population")
     args = ap.parse_args()
+    options = json.loads(args.best)
     warm_up()
     robot = paper_robot()
     print(f"machine: {machine_line()}\n")
@@ -50,7 +55,7 @@ def main() -> None:
             state = PlanningState.from_scene(robot, scene)
             for iters in _ints(args.iters):
                 t0 = time.process_time()
-                spans = [BestPlanner().plan_state(state, np.random.default_rng(ps), MaxIterations(iters))[1]
+                spans = [BestPlanner(**options).plan_state(state, np.random.default_rng(ps), MaxIterations(iters))[1]
                          ["predicted_makespan_s"] for ps in _ints(args.planner_seeds)]
                 print(f"| {kind} | {n} | {iters} | {' / '.join(f'{m:.2f}' for m in spans)} | {min(spans):.2f} "
                       f"| {time.process_time() - t0:.1f} |", flush=True)
