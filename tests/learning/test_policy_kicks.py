@@ -45,8 +45,8 @@ def test_a_kick_completes_the_plan_over_every_fruit(paper) -> None:
     runner = planner._runner_for(paper)
     rng = np.random.default_rng(0)
 
-    def complete(sim, pos):  # noqa: ANN001, ANN202
-        return planner._rollouts(runner, sim, pos, np.array([0.0, 1.0, 1.0]), rng, False)
+    def complete(sim, pos, steps):  # noqa: ANN001, ANN202
+        return planner._rollouts(runner, sim, pos, np.array([0.0, 1.0, 1.0]), rng, False, steps)
 
     ms, (qf, qa, ql) = kick(simulator_at(state), q, complete, state.pos, rng, 0.8, state.makespan)
     picked = sorted(int(f) for g in range(len(ql)) for f in qf[g, : ql[g]])
@@ -76,3 +76,32 @@ def test_kicks_under_a_time_budget_plan_every_fruit(paper) -> None:
     scene = make_scene(paper, 14, np.random.default_rng(10), "dense")
     r = get_planner("ppo-search", budget_s=0.3, batch=3, kicks=2, kick_moves=100).solve(paper, scene, seed=0)
     assert r.result.remaining == 0 and 0 <= r.info["kicks"] <= 2
+
+
+def test_a_window_kick_keeps_the_plans_order_after_the_window(paper) -> None:
+    """A kick with a window of 3 takes the policy's 3 decisions after the cut, then the plan's own queues, over every fruit."""
+    state = _state(paper, 14, 4)
+    q = greedy_plan(state)[:3]
+    planner = get_planner("ppo-search", batch=2)
+    runner = planner._runner_for(paper)
+    rng = np.random.default_rng(1)
+    steps_seen = []
+
+    def complete(sim, pos, steps):  # noqa: ANN001, ANN202
+        steps_seen.append(steps)
+        return planner._rollouts(runner, sim, pos, np.array([1.0, 1.0]), rng, False, steps)
+
+    ms, (qf, qa, ql) = kick(simulator_at(state), q, complete, state.pos, rng, 0.5, state.makespan, window=3)
+    assert steps_seen == [3]
+    assert sorted(int(f) for g in range(len(ql)) for f in qf[g, : ql[g]]) == sorted(int(f) for f in state.open_fruits())
+    assert ms == pytest.approx(state.makespan(qf, qa, ql))
+
+
+def test_window_kicks_under_an_evaluation_budget_are_repeatable(paper) -> None:
+    """ppo-search with window kicks gives the same plan for the same seed; a negative window is refused."""
+    scene = make_scene(paper, 16, np.random.default_rng(5), "clumps")
+    p = get_planner("ppo-search", max_evaluations=200, batch=2, sample_batches=0, kicks=3, kick_moves=100, kick_window=4)
+    a, b = (p.solve(paper, scene, seed=3) for _ in range(2))
+    assert a.result.makespan_s == b.result.makespan_s and a.info["kicks"] == 3 and a.result.remaining == 0
+    with pytest.raises(ConfigError, match="kick_window"):
+        get_planner("ppo-search", kick_window=-1)

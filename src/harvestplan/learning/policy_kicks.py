@@ -8,6 +8,10 @@ repair by the learned policy. The shortest completed plan is then polished by th
 (:func:`harvestplan.planners.lns.improve`) and replaces the best plan when it is shorter.
 :class:`harvestplan.learning.search_planner.PPOSearchPlanner` runs kicks after its local search
 (its ``kicks`` option); every candidate is timed by the one simulator kernel.
+
+With a ``window`` of W decisions the kick is local: the policy makes only the W decisions after
+the cut, and the plan then goes on with the rest of its own queues (the fruits the prefix and the
+window took removed), a destroy of W consecutive decisions repaired by the policy (session 10).
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 
 KernelPlan = tuple[np.ndarray, np.ndarray, np.ndarray]
-Rollouts = Callable[[Simulator, np.ndarray], list[KernelPlan]]
+Rollouts = Callable[[Simulator, np.ndarray, int | None], list[KernelPlan]]
 
 
 def replay_prefix(base: Simulator, plan: KernelPlan, num_decisions: int) -> tuple[Simulator, list[list[tuple[int, int]]]]:
@@ -59,18 +63,28 @@ def replay_prefix(base: Simulator, plan: KernelPlan, num_decisions: int) -> tupl
     return sim, kept
 
 
+def _rest_of(plan: KernelPlan, used: set[int]) -> list[list[tuple[int, int]]]:
+    """Each group's queue of ``plan`` without the fruits in ``used``, in the plan's order."""
+    qf, qa, ql = plan
+    return [[(int(qf[g, i]), int(qa[g, i])) for i in range(int(ql[g])) if int(qf[g, i]) not in used] for g in range(len(ql))]
+
+
 def kick(base: Simulator, plan: KernelPlan, rollouts: Rollouts, pos: np.ndarray, rng: np.random.Generator,
-         cut_share: float, makespan: Callable[[np.ndarray, np.ndarray, np.ndarray], float]) -> tuple[float, KernelPlan]:
+         cut_share: float, makespan: Callable[[np.ndarray, np.ndarray, np.ndarray], float],
+         window: int = 0) -> tuple[float, KernelPlan]:
     """The shortest of the policy's completions of ``plan`` cut after a random prefix: ``(makespan, plan)``.
 
     Args:
         base: The simulator of the planning state.
         plan: The plan to cut (kernel form).
-        rollouts: Completes a simulator with the policy: ``rollouts(sim, pos)`` -> the suffix plans.
+        rollouts: Continues a simulator with the policy: ``rollouts(sim, pos, max_steps)`` -> the suffix
+            plans (``max_steps`` None: to the end of the run).
         pos: The fruit positions the policy observes ``[n, 3]``.
         rng: The search's generator (draws the cut).
         cut_share: The cut is drawn uniformly from the first ``cut_share`` of the plan's decisions.
         makespan: Times a kernel-form plan from the planning state (the simulator kernel).
+        window: The policy's decisions after the cut; the plan's own queues follow them (0: the
+            policy completes the plan).
     """
     total = int(plan[2].sum())
     k = int(rng.integers(0, max(1, int(cut_share * total)) + 1))
@@ -78,9 +92,12 @@ def kick(base: Simulator, plan: KernelPlan, rollouts: Rollouts, pos: np.ndarray,
     best: tuple[float, KernelPlan] | None = None
     if sim.done:
         return makespan(*plan), plan
-    for suffix in rollouts(sim, pos):
+    for suffix in rollouts(sim, pos, window if window > 0 else None):
         sf, sa, sl = suffix
         queues = [kept[g] + [(int(sf[g, i]), int(sa[g, i])) for i in range(sl[g])] for g in range(len(kept))]
+        if window > 0:
+            rest = _rest_of(plan, {f for q in queues for f, _ in q})
+            queues = [q + r for q, r in zip(queues, rest)]
         q = Plan.from_lists(queues).to_arrays()
         ms = makespan(*q)
         if best is None or ms < best[0]:

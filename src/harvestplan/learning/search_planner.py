@@ -124,6 +124,8 @@ class PPOSearchPlanner(StatePlanner):
         kick_moves: Local-search moves after each kick (a multiple of the 100-move batch).
         kick_cut: A kick keeps the plan's first k decisions, k uniform in the first ``kick_cut`` of them.
         kick_share: Under a time budget, the share of it the kicks get.
+        kick_window: A kick's policy makes this many decisions after the cut and the plan's own queues
+            follow (0: the policy completes the plan; :func:`policy_kicks.kick`).
         greedy_starts: This many shortest distinct greedy plans (``best``'s lookaheads) join the
             rollouts as candidate starts (0: none); they run before the rollouts and count against
             the sampling share (under a time budget the lookaheads after the first stop at half of it).
@@ -145,7 +147,8 @@ class PPOSearchPlanner(StatePlanner):
                  mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
                  lns_t0_frac: float = 0.005, race_share: float = 0.0, kicks: int = 0, kick_moves: int = 2000,
-                 kick_cut: float = 0.8, kick_share: float = 0.3, greedy_starts: int = 0) -> None:
+                 kick_cut: float = 0.8, kick_share: float = 0.3, greedy_starts: int = 0,
+                 kick_window: int = 0) -> None:
         if int(greedy_starts) < 0:
             raise ConfigError(f"ppo-search needs greedy_starts >= 0 (greedy plans among the starts), got {greedy_starts}")
         self.greedy_starts = int(greedy_starts)
@@ -159,6 +162,9 @@ class PPOSearchPlanner(StatePlanner):
             raise ConfigError("ppo-search needs kicks >= 0, kick_moves >= 100, 0 < kick_cut <= 1 and 0 < kick_share < 1, "
                               f"got {kicks}, {kick_moves}, {kick_cut}, {kick_share}")
         self.kicks, self.kick_moves, self.kick_cut, self.kick_share = int(kicks), int(kick_moves), float(kick_cut), float(kick_share)
+        if int(kick_window) < 0:
+            raise ConfigError(f"ppo-search needs kick_window >= 0 (the policy's decisions in a kick; 0: the whole tail), got {kick_window}")
+        self.kick_window = int(kick_window)
         self.lns_params = LNSParams(t0_frac=float(lns_t0_frac), batch=100, cycle=int(lns_cycle))
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
@@ -183,13 +189,15 @@ class PPOSearchPlanner(StatePlanner):
         return self._runner
 
     def _rollouts(self, runner: PolicyRunner, base: Simulator, pos: np.ndarray, temps: np.ndarray,
-                  rng: np.random.Generator, flip: bool) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Roll out ``len(temps)`` policies (temperature 0 = greedy); plans in kernel form (global arm ids)."""
+                  rng: np.random.Generator, flip: bool, max_steps: int | None = None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Roll out ``len(temps)`` policies (temperature 0 = greedy), each for at most ``max_steps`` decisions
+        (None: to the end of the run); plans in kernel form (global arm ids)."""
         sims = [base.copy(record_trace=False) for _ in temps]
         queues: list[list[list[tuple[int, int]]]] = [[[] for _ in range(base.num_groups)] for _ in temps]
         off = base.grp_off
-        live = list(range(len(temps)))
-        while live:
+        live, steps = list(range(len(temps))), 0
+        while live and (max_steps is None or steps < max_steps):
+            steps += 1
             lg = runner.logits([sims[i] for i in live], pos)
             for row, i in enumerate(live):
                 s, t = sims[i], temps[i]
@@ -322,11 +330,11 @@ class PPOSearchPlanner(StatePlanner):
         base, moves, done = simulator_at(state), 0, 0
         temps = np.array([self.temperatures[j % len(self.temperatures)] for j in range(self.batch)])
 
-        def complete(sim: Simulator, pos: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-            return self._rollouts(runner, sim, pos, temps, rng, False)
+        def complete(sim: Simulator, pos: np.ndarray, steps: int | None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+            return self._rollouts(runner, sim, pos, temps, rng, False, steps)
 
         while done < self.kicks and (deadline is None or time.perf_counter() < deadline):
-            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan)
+            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan, self.kick_window)
             lns_stop: StoppingCriterion = MaxIterations(max(1, self.kick_moves // 100))
             if deadline is not None:
                 lns_stop = MultipleCriteria([lns_stop, MaxRuntime(max(0.0, deadline - time.perf_counter()))])
