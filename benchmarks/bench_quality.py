@@ -27,7 +27,8 @@ machine and under any load; the CPU each plan took is printed beside it. The dyn
 replanning planners keep their own (wall-clock) replan budgets.
 
 Results are cached per (row, family, scene, planner) in ``--cache`` (JSON), so an
-interrupted run resumes; ``--write-docs`` replaces the ``## Plan quality on held-out
+interrupted run resumes (``--settings`` and ``--sizes`` split a run into parts that can run at once, each with
+its own cache; the caches merged, one run over them writes the table); ``--write-docs`` replaces the ``## Plan quality on held-out
 families`` section of docs/benchmarks.md.
 """
 
@@ -171,7 +172,7 @@ def quality_rows(run: Runner, args: argparse.Namespace) -> dict:
     """``rows[(setting, n)][family][column]`` = per-scene lists of makespans / remaining / calc."""
     robot = paper_robot()
     rows: dict = {}
-    for dyn in (False, True):
+    for dyn in [d for d in (False, True) if ("dynamic" if d else "static") in args.settings]:
         for n in args.sizes:
             key = f"{'dynamic' if dyn else 'static'}-{n}"
             rows[key] = {}
@@ -266,6 +267,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="25 and 50 fruits, 1 scene per family, short budgets")
     ap.add_argument("--sizes", default="25,50,100,200")
+    ap.add_argument("--settings", default="static,dynamic", help="rows to run: static, dynamic or both (parts of one run)")
+    ap.add_argument("--robots", action=argparse.BooleanOptionalAction, default=True, help="the other robots' table")
     ap.add_argument("--scenes", type=int, default=2, help="scenes per held-out family and row")
     ap.add_argument("--long-s", type=float, default=30.0, help="long reference: best's work of this many CPU-s")
     ap.add_argument("--best-s", type=float, default=4.0, help="best column: its work of this many CPU-s")
@@ -287,7 +290,7 @@ def main() -> None:
         sys.exit(f"error: policy {stem.name} was trained on {sorted(seen & set(HELD_OUT))}: not held out")
     run = Runner(Path(a.cache) if a.cache else None, a.policy)
     rows = quality_rows(run, a)
-    robots = robot_rows(run, a)
+    robots = robot_rows(run, a) if a.robots else {}
     text = markdown(rows, robots, a, stem.name)
     print(text)
     if a.write_docs:
