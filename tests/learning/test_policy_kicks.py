@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import ConfigError
-from harvestplan.learning.policy_kicks import kick, replay_prefix
+from harvestplan.learning.policy_kicks import disagreements, kick, replay_prefix
 from harvestplan.learning.search_planner import simulator_at
 from harvestplan.planners.greedy import greedy_plan
 from harvestplan.planners.registry import get_planner
@@ -105,3 +105,24 @@ def test_window_kicks_under_an_evaluation_budget_are_repeatable(paper) -> None:
     assert a.result.makespan_s == b.result.makespan_s and a.info["kicks"] == 3 and a.result.remaining == 0
     with pytest.raises(ConfigError, match="kick_window"):
         get_planner("ppo-search", kick_window=-1)
+
+
+def test_the_policys_own_greedy_plan_has_no_disagreements(paper) -> None:
+    """disagreements() finds none on the policy's greedy rollout and some on another plan; disagree-cut kicks plan every fruit."""
+    state = _state(paper, 14, 6)
+    planner = get_planner("ppo-search", batch=2)
+    runner = planner._runner_for(paper)
+    base = simulator_at(state)
+    own = planner._rollouts(runner, base, state.pos, np.zeros(1), np.random.default_rng(0), False)[0]
+
+    def choice(sim):  # noqa: ANN001, ANN202
+        f, arm = divmod(int(np.argmax(runner.logits([sim], state.pos)[0])), runner.M)
+        return f, int(sim.grp_off[sim.deciding_group]) + arm
+
+    assert disagreements(base, own, choice) == []
+    other = planner._rollouts(runner, base, state.pos, np.full(1, 5.0), np.random.default_rng(1), False)[0]
+    assert disagreements(base, other, choice)
+    scene = make_scene(paper, 16, np.random.default_rng(7), "clumps")
+    r = get_planner("ppo-search", max_evaluations=200, batch=2, sample_batches=0, kicks=2, kick_moves=100,
+                    kick_window=3, kick_disagree=True).solve(paper, scene, seed=0)
+    assert r.result.remaining == 0 and r.info["kicks"] == 2

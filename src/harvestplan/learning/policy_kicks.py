@@ -25,9 +25,11 @@ from harvestplan.sim.simulator import Simulator
 
 KernelPlan = tuple[np.ndarray, np.ndarray, np.ndarray]
 Rollouts = Callable[[Simulator, np.ndarray, int | None], list[KernelPlan]]
+Prefer = Callable[[Simulator, int, tuple[int, int]], None]
 
 
-def replay_prefix(base: Simulator, plan: KernelPlan, num_decisions: int) -> tuple[Simulator, list[list[tuple[int, int]]]]:
+def replay_prefix(base: Simulator, plan: KernelPlan, num_decisions: int,
+                  prefer: Prefer | None = None) -> tuple[Simulator, list[list[tuple[int, int]]]]:
     """A copy of ``base`` after the plan's first ``num_decisions`` decisions, and those decisions per group.
 
     Args:
@@ -35,6 +37,9 @@ def replay_prefix(base: Simulator, plan: KernelPlan, num_decisions: int) -> tupl
         plan: ``(q_fruit [G, L], q_arm [G, L], q_len [G])``, kernel form, global arm ids.
         num_decisions: Decisions to replay; entries the simulator refuses (no longer available)
             are skipped as :func:`harvestplan.sim.plan.execute_plan` skips them.
+        prefer: Called before each replayed decision with the simulator, the decision's index and the
+            plan's ``(fruit, global arm)`` there (``prefer(sim, k, chosen)``), e.g. to ask the policy what
+            it would choose instead.
 
     Returns:
         The simulator at the cut and the replayed entries ``[(fruit_id, arm_id), ...]`` per group.
@@ -57,10 +62,25 @@ def replay_prefix(base: Simulator, plan: KernelPlan, num_decisions: int) -> tupl
                 break
         if chosen is None:
             break  # this group's queue is spent: the rest of the plan is the completion's
+        if prefer is not None:
+            prefer(sim, made, chosen)
         sim.decide(chosen[0], chosen[1] - int(off[g]))
         kept[g].append(chosen)
         made += 1
     return sim, kept
+
+
+def disagreements(base: Simulator, plan: KernelPlan, choice: Callable[[Simulator], tuple[int, int]]) -> list[int]:
+    """The indices of the plan's decisions (in the simulator's order) where ``choice`` (the policy's
+    greedy decision, ``(fruit, global arm)``) differs from the plan's."""
+    out: list[int] = []
+
+    def check(sim: Simulator, k: int, chosen: tuple[int, int]) -> None:
+        if choice(sim) != chosen:
+            out.append(k)
+
+    replay_prefix(base, plan, int(plan[2].sum()), check)
+    return out
 
 
 def _rest_of(plan: KernelPlan, used: set[int]) -> list[list[tuple[int, int]]]:
@@ -71,7 +91,7 @@ def _rest_of(plan: KernelPlan, used: set[int]) -> list[list[tuple[int, int]]]:
 
 def kick(base: Simulator, plan: KernelPlan, rollouts: Rollouts, pos: np.ndarray, rng: np.random.Generator,
          cut_share: float, makespan: Callable[[np.ndarray, np.ndarray, np.ndarray], float],
-         window: int = 0) -> tuple[float, KernelPlan]:
+         window: int = 0, cuts: list[int] | None = None) -> tuple[float, KernelPlan]:
     """The shortest of the policy's completions of ``plan`` cut after a random prefix: ``(makespan, plan)``.
 
     Args:
@@ -85,9 +105,13 @@ def kick(base: Simulator, plan: KernelPlan, rollouts: Rollouts, pos: np.ndarray,
         makespan: Times a kernel-form plan from the planning state (the simulator kernel).
         window: The policy's decisions after the cut; the plan's own queues follow them (0: the
             policy completes the plan).
+        cuts: Decision indices to cut at (:func:`disagreements`), drawn uniformly from those in the
+            plan's first ``cut_share``; None or none there: uniform over the first ``cut_share``.
     """
     total = int(plan[2].sum())
-    k = int(rng.integers(0, max(1, int(cut_share * total)) + 1))
+    limit = max(1, int(cut_share * total))
+    early = [c for c in cuts or [] if c <= limit]
+    k = int(early[int(rng.integers(0, len(early)))]) if early else int(rng.integers(0, limit + 1))
     sim, kept = replay_prefix(base, plan, k)
     best: tuple[float, KernelPlan] | None = None
     if sim.done:

@@ -48,7 +48,7 @@ import numpy as np
 
 from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_files import check_robot, load_policy, policy_provenance, shipped_policy_path, token_limit
-from harvestplan.learning.policy_kicks import kick
+from harvestplan.learning.policy_kicks import disagreements, kick
 from harvestplan.learning.policy_planner import PolicyRunner, warm_network
 from harvestplan.planners.best import BEST_LOOKAHEADS
 from harvestplan.planners.greedy import greedy_plan, greedy_starts
@@ -126,6 +126,8 @@ class PPOSearchPlanner(StatePlanner):
         kick_share: Under a time budget, the share of it the kicks get.
         kick_window: A kick's policy makes this many decisions after the cut and the plan's own queues
             follow (0: the policy completes the plan; :func:`policy_kicks.kick`).
+        kick_disagree: Cut only where the best plan's decision differs from the policy's greedy choice
+            (:func:`policy_kicks.disagreements`, recomputed when the best plan changes).
         greedy_starts: This many shortest distinct greedy plans (``best``'s lookaheads) join the
             rollouts as candidate starts (0: none); they run before the rollouts and count against
             the sampling share (under a time budget the lookaheads after the first stop at half of it).
@@ -148,7 +150,7 @@ class PPOSearchPlanner(StatePlanner):
                  max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
                  lns_t0_frac: float = 0.005, race_share: float = 0.0, kicks: int = 0, kick_moves: int = 2000,
                  kick_cut: float = 0.8, kick_share: float = 0.3, greedy_starts: int = 0,
-                 kick_window: int = 0) -> None:
+                 kick_window: int = 0, kick_disagree: bool = False) -> None:
         if int(greedy_starts) < 0:
             raise ConfigError(f"ppo-search needs greedy_starts >= 0 (greedy plans among the starts), got {greedy_starts}")
         self.greedy_starts = int(greedy_starts)
@@ -164,7 +166,7 @@ class PPOSearchPlanner(StatePlanner):
         self.kicks, self.kick_moves, self.kick_cut, self.kick_share = int(kicks), int(kick_moves), float(kick_cut), float(kick_share)
         if int(kick_window) < 0:
             raise ConfigError(f"ppo-search needs kick_window >= 0 (the policy's decisions in a kick; 0: the whole tail), got {kick_window}")
-        self.kick_window = int(kick_window)
+        self.kick_window, self.kick_disagree = int(kick_window), bool(kick_disagree)
         self.lns_params = LNSParams(t0_frac=float(lns_t0_frac), batch=100, cycle=int(lns_cycle))
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
@@ -333,8 +335,15 @@ class PPOSearchPlanner(StatePlanner):
         def complete(sim: Simulator, pos: np.ndarray, steps: int | None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
             return self._rollouts(runner, sim, pos, temps, rng, False, steps)
 
+        def greedy_choice(sim: Simulator) -> tuple[int, int]:
+            f, arm = divmod(int(np.argmax(runner.logits([sim], state.pos)[0])), runner.M)
+            return f, int(sim.grp_off[sim.deciding_group]) + arm
+
+        cuts, cuts_of = None, None
         while done < self.kicks and (deadline is None or time.perf_counter() < deadline):
-            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan, self.kick_window)
+            if self.kick_disagree and cuts_of is not best:
+                cuts, cuts_of = disagreements(base, best, greedy_choice), best
+            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan, self.kick_window, cuts)
             lns_stop: StoppingCriterion = MaxIterations(max(1, self.kick_moves // 100))
             if deadline is not None:
                 lns_stop = MultipleCriteria([lns_stop, MaxRuntime(max(0.0, deadline - time.perf_counter()))])
