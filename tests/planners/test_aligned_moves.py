@@ -90,3 +90,17 @@ def test_scene_prior_scales_the_aligned_moves_by_shared_fruits(robot: Robot) -> 
         assert [prior[k] for k in others] == [MOVE_PRIOR[k] for k in others]
         if n >= p.aligned_min_fruits and fam == "overlap":
             assert want > 0.5  # the overlap family: most fruits in the band both groups reach
+
+
+def test_index_at_a_group_idle_between_snapshots_is_its_queue_position(robot: Robot) -> None:
+    """index_at before two snapshots with the same decision time (a replan's busy group) gives the entry reached, not a division by zero."""
+    from harvestplan.sim.checkpoints import new_checkpoints
+    from harvestplan.sim.layout import GF_FREE
+
+    state = PlanningState.from_scene(robot, make_scene(robot, 12, np.random.default_rng(0), "overlap"))
+    ck = new_checkpoints(state.kernel, 3, 1)
+    ck.meta[1] = 3
+    ck.ptr[:, 1] = [2, 2, 5]
+    ck.grp_f[:, 1, GF_FREE] = [10.0, 10.0, 20.0]
+    assert am.index_at(ck, 1, 5.0, 8) == 2
+    assert am.index_at(ck, 1, 15.0, 8) == 4  # between distinct snapshot times: interpolated as before

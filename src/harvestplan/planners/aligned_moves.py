@@ -45,6 +45,8 @@ def index_at(ck: PlanCheckpoints, h: int, t: float, length: int) -> int:
     for c in range(1, ck.meta[1]):
         p, tt = ck.ptr[c, h], slot_decision_time(ck, c, h)
         if tt > t:
+            if tt == t_lo:  # h decided nothing between the snapshots and t is before both (a replan's busy group)
+                return min(length, p_lo)
             return min(length, p_lo + int((p - p_lo) * (t - t_lo) / (tt - t_lo) + 0.5))
         p_lo, t_lo = p, tt
     return min(length, p_lo + krandom.randint(max(1, length - p_lo + 1)))
