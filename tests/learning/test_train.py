@@ -104,12 +104,12 @@ def test_demonstrations_are_recorded_in_chunks_and_reused(tmp_path, monkeypatch,
     cfg = make_config(teacher="greedy")
     cfg = cfg.with_(bc=replace(cfg.bc, episodes=3))
     monkeypatch.setattr(train_mod, "DEMO_CHUNK", 2)
-    first = train_mod._record_chunked(paper_robot(), cfg, cfg.stages[-1], tmp_path, {"reward_scale": 0.05})
+    first = train_mod._record_chunked(paper_robot(), cfg, cfg.stages[-1], tmp_path, 0.05)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["part000.npz", "part001.npz"]
 
     def no_recording(*args, **kwargs):
         raise AssertionError("recorded again")
 
     monkeypatch.setattr(bc_mod, "record_teacher", no_recording)
-    again = train_mod._record_chunked(paper_robot(), cfg, cfg.stages[-1], tmp_path, {"reward_scale": 0.05})
+    again = train_mod._record_chunked(paper_robot(), cfg, cfg.stages[-1], tmp_path, 0.05)
     assert len(again) == len(first) and (again.actions == first.actions).all()

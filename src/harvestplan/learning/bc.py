@@ -17,6 +17,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch as th
@@ -27,6 +28,9 @@ from harvestplan.learning.curriculum import LearningEnv
 from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
+
+if TYPE_CHECKING:
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
 log = logging.getLogger(__name__)
 
@@ -78,30 +82,33 @@ def record_teacher(robot: Robot, n_max: int, stage: StageConfig, teacher: str, e
         teacher_iterations: When > 0, an offline teacher stops after this many iterations of
             its stopping rule instead (deterministic: the same demonstrations under any load).
     """
-    from harvestplan.planners.base import OfflinePlanner
+    from harvestplan.planners.base import OfflinePlanner, OnlinePlanner
     from harvestplan.planners.registry import get_planner
     from harvestplan.planners.stop import MaxIterations, MaxRuntime
 
     planner = get_planner(teacher)
     offline = isinstance(planner, OfflinePlanner)
     fallback = get_planner("greedy") if offline else planner
+    if not isinstance(fallback, OnlinePlanner):
+        raise ValueError(f"teacher {teacher!r} is neither an offline nor an online planner")
     env = LearningEnv(robot, n_max, stage, seed=seed, layout_seed=seed, reward_scale=reward_scale)
     M = robot.max_arms_per_group
     rng = seeds.teacher_rng(seed)
     obs_l, mask_l, act_l, rew_l, ep_l, spans = [], [], [], [], [], []
     for ep in range(episodes):
         obs, _ = env.reset()
-        base = env.unwrapped
+        base = env.game
         public = base.scene.public()
         fallback.begin(robot, public, rng)
         stop = (MaxIterations(teacher_iterations) if teacher_iterations > 0
                 else None if teacher_budget_s is None else MaxRuntime(teacher_budget_s))
-        queues = [list(q) for q in planner.plan(robot, public, rng, stop)[0].queues] if offline else None
+        queues = [list(q) for q in planner.plan(robot, public, rng, stop)[0].queues] \
+            if isinstance(planner, OfflinePlanner) else None
         done = False
         while not done:
             sim = base.simulator
             mask = env.action_masks().copy()
-            f, a = _from_plan(queues, sim, mask, M) if offline else (-1, -1)
+            f, a = _from_plan(queues, sim, mask, M) if queues is not None else (-1, -1)
             if f < 0:
                 f, a = fallback.decide(sim, public, rng)
             label = int(f) * M + int(a)
@@ -140,7 +147,7 @@ def load_demos(path: Path) -> Demonstrations:
                               bool(z["offline"]))
 
 
-def _from_plan(queues: list[list[tuple[int, int]]] | None, sim: Simulator, mask: np.ndarray, M: int) -> tuple[int, int]:
+def _from_plan(queues: list[list[tuple[int, int]]], sim: Simulator, mask: np.ndarray, M: int) -> tuple[int, int]:
     """Next entry of the waiting group's queue that is available now, as (fruit, arm_local); (-1, -1) if none."""
     g = sim.deciding_group
     lo = int(sim.grp_off[g])
@@ -164,15 +171,16 @@ def merge(parts: list[Demonstrations]) -> Demonstrations:
                           float(np.mean([p.teacher_makespan_s for p in parts])), any(p.offline for p in parts))
 
 
-def _forward(policy: th.nn.Module, obs: th.Tensor, masks: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+def _forward(policy: MaskableActorCriticPolicy, obs: th.Tensor, masks: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
     """One pass: values ``[B, 1]`` and masked logits ``[B, n_max*M]`` (invalid actions at -1e8)."""
     features = policy.extract_features(obs)
+    assert isinstance(features, th.Tensor), "the learned planners' policies share one features extractor"
     latent_pi, latent_vf = policy.mlp_extractor(features)
     logits = policy.action_net(latent_pi)
     return policy.value_net(latent_vf), th.where(masks, logits, th.full_like(logits, -1e8))
 
 
-def clone(policy: th.nn.Module, demos: Demonstrations, cfg: BCConfig, *, seed: int, gamma: float) -> dict[str, float]:
+def clone(policy: MaskableActorCriticPolicy, demos: Demonstrations, cfg: BCConfig, *, seed: int, gamma: float) -> dict[str, float]:
     """Train ``policy`` (an SB3 MaskableActorCriticPolicy) on ``demos``; returns final metrics.
 
     Uses its own Adam (``cfg.learning_rate``); PPO's optimizer is untouched.

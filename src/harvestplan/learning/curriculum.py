@@ -72,18 +72,25 @@ class StageSampler:
         self.layouts = [fixed_layout(robot, int(n), layout_seed * 1000 + 101 + k) for k, n in enumerate(counts)] \
             if stage.mode == "layouts" else []
 
+    def _fixed(self) -> Scene:
+        """The fixed layout of the ``fixed`` and ``counts`` modes."""
+        if self.base is None:
+            raise ValueError(f"stage mode {self.stage.mode!r} has no fixed layout")
+        return self.base
+
     def draw(self, rng: np.random.Generator) -> Scene:
         """One episode's scene."""
         st = self.stage
         if st.mode == "layouts":
             scene = self.layouts[int(rng.integers(len(self.layouts)))]
         elif st.mode == "fixed":
-            scene = self.base
+            scene = self._fixed()
         else:
             n = int(rng.integers(st.min_fruits, st.max_fruits + 1))
             if st.mode == "counts":
-                idx = rng.choice(self.base.num_fruits, size=n, replace=False)
-                scene = Scene(self.base.positions_m[idx], name=f"fixed-subset-{n}")
+                base = self._fixed()
+                idx = rng.choice(base.num_fruits, size=n, replace=False)
+                scene = Scene(base.positions_m[idx], name=f"fixed-subset-{n}")
             else:
                 kinds = st.families or (("uniform", "clustered") if st.scene_kind == "mixed" else (st.scene_kind,))
                 kind = kinds[int(rng.integers(len(kinds)))] if len(kinds) > 1 else kinds[0]
@@ -134,8 +141,16 @@ class LearningEnv(gym.ObservationWrapper):
         """The learned planners' observation of the wrapped env's current state (``observation`` is the game's)."""
         if self.encoder is None:
             return observation
-        env: MultiArmHarvestEnv = self.env.unwrapped
+        env = self.game
         return self.encoder.encode(env.simulator, env.scene.observed_m)
+
+    @property
+    def game(self) -> MultiArmHarvestEnv:
+        """The wrapped Markov game env."""
+        env = self.env.unwrapped
+        if not isinstance(env, MultiArmHarvestEnv):
+            raise TypeError(f"LearningEnv wraps {type(env).__name__}, not MultiArmHarvestEnv")
+        return env
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """A new episode on the next curriculum scene (``seed`` restarts this env's scene stream)."""
@@ -154,4 +169,4 @@ class LearningEnv(gym.ObservationWrapper):
 
     def action_masks(self) -> np.ndarray:
         """The wrapped env's joint action mask ``[n_max * max_arms]``."""
-        return self.env.unwrapped.action_masks()
+        return self.game.action_masks()

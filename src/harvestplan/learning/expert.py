@@ -37,10 +37,9 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch as th
 
 from harvestplan import seeds
 from harvestplan.errors import ConfigError
@@ -57,6 +56,9 @@ from harvestplan.scene.generators import draw_reachable, make_scene
 from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
 from harvestplan.util.files import atomic_write_bytes, atomic_write_text
+
+if TYPE_CHECKING:
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
 log = logging.getLogger(__name__)
 VAL_SIZES = (25, 50, 100, 200)
@@ -85,7 +87,8 @@ def draw_task(rng: np.random.Generator, ecfg: ExpertConfig, families: tuple[str,
     return robot, draw_reachable(robot, lambda: make_scene(robot, n, rng, kind))
 
 
-def student_view(runner: PolicyRunner, sim: Simulator, observed_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def student_view(runner: PolicyRunner, sim: Simulator,
+                 observed_m: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(obs [D], mask [n_max*M], rows)``: the flat training observation of what the network sees now.
 
     ``rows`` are the scene's fruits in the order of the observation's token slots (at most
@@ -161,6 +164,8 @@ def _student_values(runner: PolicyRunner, sims: list[Simulator], public: Scene, 
     live = [i for i, s in enumerate(sims) if not s.done]
     while live:
         if sample[live].any():
+            if rng is None:
+                raise ValueError("sampled student rollouts need a generator (rng)")
             lg = runner.logits([sims[i] for i in live], public.observed_m)
             for i, row in zip(live, lg):
                 sims[i].decide(*divmod(_draw(row, temp, rng) if sample[i] else int(np.argmax(row)), runner.M))
@@ -246,13 +251,15 @@ def record_chunk(runner: PolicyRunner, ecfg: ExpertConfig, families: tuple[str, 
             bar.update(1)
     return {"obs": np.asarray(obs, np.float32).reshape(-1, dim[0]), "masks": np.asarray(masks, bool).reshape(-1, dim[1]),
             "labels": np.asarray(labels, np.int64), "cands": np.asarray(cands, np.int64).reshape(-1, ecfg.top_k + 1),
-            "vals": np.asarray(vals, np.float32).reshape(-1, ecfg.top_k + 1), "changed": np.int64(changed), "gain_s": np.float64(gain)}
+            "vals": np.asarray(vals, np.float32).reshape(-1, ecfg.top_k + 1), "changed": np.asarray(changed, np.int64),
+            "gain_s": np.asarray(gain, np.float64)}
 
 
 def save_chunk(path: Path, arrays: dict[str, np.ndarray]) -> None:
     """Write a chunk of labels as a compressed ``.npz`` (atomically; read back without pickle)."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    save: Callable[..., None] = np.savez_compressed  # numpy's stub reads **arrays as its allow_pickle flag
+    save(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
 
 
@@ -261,9 +268,9 @@ def load_chunks(paths: list[Path]) -> dict[str, np.ndarray]:
 
     A chunk saved before candidates were stored gets its label as the only candidate (value 0).
     """
-    parts = []
-    for p in paths:
-        with np.load(p, allow_pickle=False) as z:
+    parts: list[dict[str, np.ndarray]] = []
+    for path in paths:
+        with np.load(path, allow_pickle=False) as z:
             part = {k: z[k] for k in ("obs", "masks", "labels")}
             if "cands" in z:
                 part["cands"], part["vals"] = z["cands"], z["vals"]
@@ -284,7 +291,7 @@ def _changed(path: Path) -> int:
         return int(z["changed"])
 
 
-def _reference(policy: th.nn.Module, out_dir: Path) -> th.nn.Module:
+def _reference(policy: MaskableActorCriticPolicy, out_dir: Path) -> MaskableActorCriticPolicy:
     """The run's starting weights (``checkpoints/expert_r00``) in a copy of ``policy``: the KL anchor."""
     import copy
 
@@ -308,7 +315,7 @@ def validation_tasks(families: tuple[str, ...], ecfg: ExpertConfig) -> list[tupl
     return out
 
 
-def validate(policy: th.nn.Module, meta: dict[str, Any], tasks: list[tuple[str, Robot, Scene]],
+def validate(policy: MaskableActorCriticPolicy, meta: dict[str, Any], tasks: list[tuple[str, Robot, Scene]],
              greedy_s: dict[str, float]) -> float:
     """Mean ``ppo / greedy`` makespan over the tasks (greedy's makespans cached in ``greedy_s``)."""
     ratios = []

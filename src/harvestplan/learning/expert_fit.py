@@ -23,12 +23,15 @@ from __future__ import annotations
 
 import copy
 import logging
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
 
 from harvestplan.learning.expert_config import ExpertConfig
+
+if TYPE_CHECKING:
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +60,7 @@ def _loss(logp: th.Tensor, cands: th.Tensor, q: th.Tensor, w: th.Tensor) -> th.T
     return (w * per).sum() / w.sum().clamp(min=1e-6)
 
 
-def _metrics(policy: th.nn.Module, d: dict[str, th.Tensor]) -> dict[str, float]:
+def _metrics(policy: MaskableActorCriticPolicy, d: dict[str, th.Tensor]) -> dict[str, float]:
     """Loss, accuracy (argmax = the best candidate; ``label_accuracy``: = the label) and regret (s) on these states."""
     from harvestplan.learning.bc import _forward
 
@@ -86,8 +89,8 @@ def _split(n: int, share: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return np.sort(perm[k:]), np.sort(perm[:k])
 
 
-def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int,
-        reference: th.nn.Module | None = None) -> dict[str, float]:
+def fit(policy: MaskableActorCriticPolicy, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int,
+        reference: MaskableActorCriticPolicy | None = None) -> dict[str, float]:
     """Refit the policy's masked logits on the candidate targets (its own Adam); the metrics of the kept epoch.
 
     With ``reference`` and ``ecfg.kl_coef > 0`` the loss adds ``kl_coef * KL(reference || policy)``
@@ -105,7 +108,8 @@ def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *
     ref_logp = _reference_logp(reference, train, ecfg)
     gen = th.Generator().manual_seed(seed)
     opt = th.optim.Adam(policy.parameters(), lr=ecfg.learning_rate)
-    n, stats, kept = len(tr), {}, (float("inf"), None)
+    n, stats = len(tr), {}
+    kept: tuple[float, tuple[dict[str, Any], dict[str, float]] | None] = (float("inf"), None)
     for epoch in range(ecfg.epochs):
         policy.set_training_mode(True)
         for idx in th.randperm(n, generator=gen).split(ecfg.batch_size):
@@ -133,7 +137,7 @@ def fit(policy: th.nn.Module, data: dict[str, np.ndarray], ecfg: ExpertConfig, *
     return stats
 
 
-def _reference_logp(reference: th.nn.Module | None, train: dict[str, th.Tensor], ecfg: ExpertConfig) -> Any:
+def _reference_logp(reference: MaskableActorCriticPolicy | None, train: dict[str, th.Tensor], ecfg: ExpertConfig) -> Any:
     """The anchor's log-probabilities on the training states, or None without an anchor."""
     from harvestplan.learning.bc import _forward
 

@@ -29,7 +29,7 @@ from typing import Any
 import torch as th
 from gymnasium import spaces
 from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, MlpExtractor
 from torch import nn
 
 
@@ -104,6 +104,14 @@ class FruitAttentionNet(nn.Module):
                                        nn.Linear(d_model, 1))
         self.value_latent = nn.Sequential(nn.Linear(3 * d_model, d_model), nn.ReLU())
         self.register_buffer("arm_eye", th.eye(max_arms), persistent=False)
+        self.arm_eye: th.Tensor
+
+    def layers(self) -> list[nn.TransformerEncoderLayer]:
+        """The attention layers, in order."""
+        out = [blk for blk in self.blocks if isinstance(blk, nn.TransformerEncoderLayer)]
+        if len(out) != len(self.blocks):
+            raise TypeError("FruitAttentionNet.blocks holds a module that is not a TransformerEncoderLayer")
+        return out
 
     def forward(self, tokens: th.Tensor, glob: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Pair logits and value latent.
@@ -134,7 +142,7 @@ class FruitAttentionNet(nn.Module):
         g = self.glob(glob)
         x = self.embed(tokens) + g.unsqueeze(1)
         fused = not self.training and not th.is_grad_enabled()
-        for blk in self.blocks:
+        for blk in self.layers():
             x = _fused_layer(blk, x, pad) if fused else blk(x, src_key_padding_mask=pad)
         return self.norm(x), pad, g
 
@@ -177,11 +185,11 @@ class FruitAttentionExtractor(BaseFeaturesExtractor):
         return th.cat([logits, latent], dim=1)
 
 
-class _SplitHeads(nn.Module):
-    """Stands in for SB3's MlpExtractor: the pi latent is the pair logits, the vf latent the pooled vector."""
+class _SplitHeads(MlpExtractor):
+    """SB3's MlpExtractor without layers: the pi latent is the pair logits, the vf latent the pooled vector."""
 
     def __init__(self, num_logits: int, d_model: int) -> None:
-        super().__init__()
+        super().__init__(num_logits + d_model, [], nn.ReLU, "cpu")  # empty policy_net / value_net: no weights
         self.k = num_logits
         self.latent_dim_pi, self.latent_dim_vf = num_logits, d_model
 
@@ -220,18 +228,23 @@ class FruitAttentionPolicy(MaskableActorCriticPolicy):
         self._build_mlp_extractor()
         self.action_net = nn.Identity()
         self.value_net = nn.Linear(self.mlp_extractor.latent_dim_vf, 1)
-        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        opts: dict[str, Any] = {"lr": lr_schedule(1), **self.optimizer_kwargs}
+        self.optimizer = self.optimizer_class(self.parameters(), **opts)
 
     @property
     def fruit_net(self) -> FruitAttentionNet:
         """The order-free core network (for planners that feed it any number of fruits)."""
-        return self.features_extractor.net  # type: ignore[return-value]
+        fe = self.features_extractor
+        if not isinstance(fe, FruitAttentionExtractor):
+            raise TypeError(f"FruitAttentionPolicy has features extractor {type(fe).__name__}, not FruitAttentionExtractor")
+        return fe.net
 
 
 NETWORKS = ("fruit_attention", "paper")
 
 
-def policy_spec(network: str, layout: dict[str, int], net_kwargs: dict[str, Any]) -> tuple[type, dict[str, Any]]:
+def policy_spec(network: str, layout: dict[str, int],
+                net_kwargs: dict[str, Any]) -> tuple[type[MaskableActorCriticPolicy], dict[str, Any]]:
     """``(policy class, policy_kwargs)`` for MaskablePPO for a network name (``NETWORKS``)."""
     if network == "fruit_attention":
         fe = {k: int(layout[k]) for k in ("n_max", "fruit_feat", "pair_offset", "pair_feat", "max_arms", "global_feat")}

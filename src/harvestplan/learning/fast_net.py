@@ -37,6 +37,8 @@ import numpy as np
 from harvestplan.util.jit import compiled, njit
 
 if TYPE_CHECKING:
+    import torch as th
+
     from harvestplan.learning.extractors import FruitAttentionNet
 
 
@@ -249,10 +251,12 @@ class CompiledFruitNet:
     """
 
     def __init__(self, net: FruitAttentionNet) -> None:
-        def f32(t):  # noqa: ANN001, ANN202
+        from torch import nn
+
+        def f32(t: th.Tensor) -> np.ndarray:
             return np.ascontiguousarray(t.detach().cpu().numpy(), dtype=np.float32)
 
-        blocks = list(net.blocks)
+        blocks = net.layers()
         self.heads = int(blocks[0].self_attn.num_heads)
         self.p0, self.pf, self.arms, d = int(net.p0), int(net.P), int(net.A), int(net.d)
         self.emb_w, self.emb_b = f32(net.embed.weight.T), f32(net.embed.bias)
@@ -270,6 +274,8 @@ class CompiledFruitNet:
         self.lnf = np.stack([f32(net.norm.weight), f32(net.norm.bias)])
         self.eps = np.array([[b.norm1.eps, b.norm2.eps] for b in blocks] + [[net.norm.eps, net.norm.eps]], np.float64)
         w1, w2 = net.pair_head[0], net.pair_head[2]
+        if not (isinstance(w1, nn.Linear) and isinstance(w2, nn.Linear)):
+            raise TypeError("FruitAttentionNet.pair_head must be Linear, ReLU, Linear")
         w1t = f32(w1.weight.T)  # [d + P + A, hidden]
         self.hx_w, self.hp_w = np.ascontiguousarray(w1t[:d]), np.ascontiguousarray(w1t[d:d + self.pf])
         self.ha_w, self.h_b = np.ascontiguousarray(w1t[d + self.pf:]), f32(w1.bias)

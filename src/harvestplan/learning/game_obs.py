@@ -25,7 +25,7 @@ from harvestplan.robot.description import Robot
 from harvestplan.scene.scene import Scene
 
 if TYPE_CHECKING:  # torch loads only when a policy runs (keeps the planner registry fast)
-    import torch as th
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
 
 def game_layout_dict(robot: Robot, n_max: int) -> dict[str, Any]:
@@ -36,7 +36,7 @@ def game_layout_dict(robot: Robot, n_max: int) -> dict[str, Any]:
             "global_feat": lay.group_size + lay.num_groups}
 
 
-def run_episode(policy: th.nn.Module, robot: Robot, scene: Scene, n_max: int, *,
+def run_episode(policy: MaskableActorCriticPolicy, robot: Robot, scene: Scene, n_max: int, *,
                 env: MultiArmHarvestEnv | None = None, deterministic: bool = True,
                 rng: np.random.Generator | None = None) -> dict[str, Any]:
     """One episode of ``scene`` in the game env, the policy deciding; returns ``info["metrics"]``.
@@ -65,7 +65,7 @@ def run_episode(policy: th.nn.Module, robot: Robot, scene: Scene, n_max: int, *,
             return info["metrics"]
 
 
-def evaluate_game(policy: th.nn.Module, robot: Robot, scenes: dict[str, list[Scene]], n_max: int) -> dict[str, float]:
+def evaluate_game(policy: MaskableActorCriticPolicy, robot: Robot, scenes: dict[str, list[Scene]], n_max: int) -> dict[str, float]:
     """Mean makespan and remaining fruits per scene set (greedy decoding), keys ``eval_<set>_...``."""
     env = MultiArmHarvestEnv(robot=robot, n_max=n_max, num_fruits=(1, n_max))
     out: dict[str, float] = {}
@@ -108,7 +108,7 @@ class PaperMethodPlanner(Planner):
         from harvestplan.learning.policy_files import load_policy
 
         self.policy_path, self.sample = policy, bool(sample)
-        self._loaded: tuple[th.nn.Module, dict[str, Any]] | None = None
+        self._loaded: tuple[MaskableActorCriticPolicy, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
         try:
             self._loaded = load_policy(paper_method_policy_path() if policy is None else policy)
@@ -123,6 +123,7 @@ class PaperMethodPlanner(Planner):
 
         if self._error is not None:
             raise self._error
+        assert self._loaded is not None, "the policy loads when the planner is made"
         module, meta = self._loaded
         if meta.get("observation") != "game":
             raise PolicyFileError(f"policy {self.policy_path} reads observation {meta.get('observation')!r}, "

@@ -19,7 +19,7 @@ from harvestplan.learning.features import FeatureLayout, transfer_problem
 from harvestplan.robot.description import Robot
 
 if TYPE_CHECKING:  # torch loads only when a policy is loaded (keeps the registry fast)
-    import torch as th
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
     from harvestplan.learning.policy_io import PolicyFile
 
@@ -55,7 +55,7 @@ def policy_provenance(meta: dict[str, Any] | None) -> dict[str, Any]:
     return {"policy_weights_sha256": str(meta.get("weights_sha256", ""))[:16], "policy_step": int(meta.get("step", 0))}
 
 
-def module_from_file(pf: PolicyFile, where: str) -> th.nn.Module:
+def module_from_file(pf: PolicyFile, where: str) -> MaskableActorCriticPolicy:
     """The network of a loaded policy file, weights in, in inference mode."""
     from harvestplan.learning.policy_io import load_state_into
 
@@ -68,7 +68,7 @@ def module_from_file(pf: PolicyFile, where: str) -> th.nn.Module:
     return module
 
 
-def build_policy(meta: dict[str, Any]) -> th.nn.Module:
+def build_policy(meta: dict[str, Any]) -> MaskableActorCriticPolicy:
     """An untrained SB3 policy of the network, layout and sizes recorded in ``meta``."""
     from gymnasium import spaces
 
@@ -114,10 +114,10 @@ def check_robot(meta: dict[str, Any], robot: Robot, where: str) -> None:
              robot.name)
 
 
-_LOADED: dict[str, tuple[th.nn.Module, dict[str, Any]]] = {}
+_LOADED: dict[str, tuple[MaskableActorCriticPolicy, dict[str, Any]]] = {}
 
 
-def load_policy(policy: str | Path | None) -> tuple[th.nn.Module, dict[str, Any]]:
+def load_policy(policy: str | Path | None) -> tuple[MaskableActorCriticPolicy, dict[str, Any]]:
     """The SB3 policy and metadata of a policy file (default: the shipped one), cached per path."""
     from harvestplan.learning.policy_io import load_policy_file, stem_of
 

@@ -44,8 +44,9 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim.simulator import Simulator
 
 if TYPE_CHECKING:  # torch loads only when a learned planner is made (keeps the registry fast)
-    import torch as th
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
+    from harvestplan.learning.extractors import FruitAttentionNet
     from harvestplan.learning.policy_io import PolicyFile
 
 log = logging.getLogger(__name__)
@@ -62,7 +63,7 @@ class PolicyRunner:
             about linearly with the scene, and large scenes look like the ones it trained on.
     """
 
-    def __init__(self, policy: th.nn.Module, meta: dict[str, Any], robot: Robot,
+    def __init__(self, policy: MaskableActorCriticPolicy, meta: dict[str, Any], robot: Robot,
                  max_tokens: int | None = None) -> None:
         self.policy, self.meta, self.robot = policy, meta, robot
         self.max_tokens = None if max_tokens is None else int(max_tokens)
@@ -100,15 +101,23 @@ class PolicyRunner:
             enc = self._enc[num_fruits] = ObservationEncoder(self.robot, max(num_fruits, 1), self._layout)
         return enc
 
+    def fruit_net(self) -> FruitAttentionNet:
+        """The per-fruit network of a ``fruit_attention`` policy."""
+        from harvestplan.learning.extractors import FruitAttentionPolicy
+
+        if not isinstance(self.policy, FruitAttentionPolicy):
+            raise PolicyFileError(f"policy network {self.network!r} has no per-fruit network")
+        return self.policy.fruit_net
+
     def _compiled_net(self) -> CompiledFruitNet | None:
         """The compiled forward of the per-fruit net, rebuilt when its weights changed (None: use PyTorch)."""
         if self.network != "fruit_attention" or not compiled_available():
             return None
         if self._params is None:
-            self._params = list(self.policy.fruit_net.parameters())
+            self._params = list(self.fruit_net().parameters())
         version = sum([p._version for p in self._params])  # bumped by every in-place update (optimizer, loading)
         if self._compiled is None or self._compiled[0] != version:
-            self._compiled = (version, CompiledFruitNet(self.policy.fruit_net))
+            self._compiled = (version, CompiledFruitNet(self.fruit_net()))
         return self._compiled[1]
 
     def _rows(self, tok: np.ndarray, n: int, G: int) -> np.ndarray:
@@ -125,7 +134,7 @@ class PolicyRunner:
         score = np.where(np.isfinite(grasp_end), grasp_end, 1e6 + appr)
         return rows[np.argsort(score, kind="stable")[:K]]
 
-    def _logits_compiled(self, fast: CompiledFruitNet, sims: list[Simulator], observed_m: np.ndarray) -> np.ndarray:
+    def _logits_compiled(self, fast: CompiledFruitNet, sims: list[Simulator], observed_m: np.ndarray | None) -> np.ndarray:
         """:meth:`logits` through the compiled forward, one state at a time on its own active tokens."""
         n = sims[0].num_fruits
         enc = self.encoder(n)
@@ -144,8 +153,9 @@ class PolicyRunner:
                 out[i, :, m.shape[1]:] = -np.inf
         return out.reshape(len(sims), n * self.M)
 
-    def logits(self, sims: list[Simulator], observed_m: np.ndarray) -> np.ndarray:
-        """Masked logits ``[len(sims), n * M]`` (``-inf`` where unavailable) for sims of one scene."""
+    def logits(self, sims: list[Simulator], observed_m: np.ndarray | None) -> np.ndarray:
+        """Masked logits ``[len(sims), n * M]`` (``-inf`` where unavailable) for sims of one scene
+        (``observed_m``: the positions the planner sees; None: the simulator's)."""
         import torch as th
 
         fast = self._compiled_net()
@@ -170,7 +180,7 @@ class PolicyRunner:
                 else:
                     keep = np.flatnonzero(active.any(axis=0))
                     tk = th.as_tensor(tok[:, keep], dtype=th.float32)
-                    net = self.policy.fruit_net
+                    net = self.fruit_net()
                     x, _, _ = net.encode(tk, th.as_tensor(np.stack(globs), dtype=th.float32))
                     out = np.full((len(sims), lay.n_max, self.M), -np.inf)
                     out[:, keep] = net.pair_logits(x, tk).numpy().reshape(len(sims), len(keep), self.M)
@@ -178,6 +188,7 @@ class PolicyRunner:
             else:
                 obs = np.concatenate([np.stack(toks).reshape(len(sims), -1), np.stack(globs)], axis=1)
                 feats = self.policy.extract_features(th.as_tensor(obs, dtype=th.float32))
+                assert isinstance(feats, th.Tensor), "the paper network shares one features extractor"
                 out = self.policy.action_net(self.policy.mlp_extractor.forward_actor(feats)).numpy().astype(np.float64)
         out[~mask] = -np.inf
         return out[:, : n * self.M] if self.network == "fruit_attention" else out
@@ -190,7 +201,8 @@ class PolicyRunner:
         """
         import torch as th
 
-        B, K = tok.shape[0], int(self.max_tokens)
+        assert self.max_tokens is not None, "pruning needs max_tokens"
+        B, K = tok.shape[0], self.max_tokens
         p0, P = lay.pair_offset, 5
         pair = tok[..., p0:p0 + self.M * P].reshape(B, tok.shape[1], self.M, P)
         grasp_end = np.where(pair[..., 0] > 0.5, pair[..., 2], np.inf).min(axis=2)
@@ -202,20 +214,22 @@ class PolicyRunner:
         tk_np = np.take_along_axis(tok, sel[..., None], axis=1)
         tk_np[~np.isfinite(np.take_along_axis(score, sel, axis=1))] = 0.0  # fewer than K active: padding
         tk = th.as_tensor(tk_np, dtype=th.float32)
-        net = self.policy.fruit_net
+        net = self.fruit_net()
         x, _, _ = net.encode(tk, th.as_tensor(glob, dtype=th.float32))
         lg = net.pair_logits(x, tk).numpy().reshape(B, K, self.M)
         out = np.full((B, lay.n_max, self.M), -np.inf)
         np.put_along_axis(out, sel[..., None], lg, axis=1)
         return out.reshape(B, -1)
 
-    def choose(self, sims: list[Simulator], observed_m: np.ndarray, sample: np.ndarray,
-               rng: np.random.Generator) -> list[tuple[int, int]]:
-        """One decision per sim: argmax where ``sample`` is False, a policy sample where True."""
+    def choose(self, sims: list[Simulator], observed_m: np.ndarray | None, sample: np.ndarray,
+               rng: np.random.Generator | None) -> list[tuple[int, int]]:
+        """One decision per sim: argmax where ``sample`` is False, a policy sample (from ``rng``) where True."""
         lg = self.logits(sims, observed_m)
         out = []
         for i in range(len(sims)):
             if sample[i]:
+                if rng is None:
+                    raise ValueError("PolicyRunner.choose samples only with a generator (rng)")
                 p = np.exp(lg[i] - lg[i].max())
                 a = int(rng.choice(len(p), p=p / p.sum()))
             else:
@@ -256,7 +270,7 @@ class PPOPlanner(OnlinePlanner):
         self.policy_path, self._given = policy, runner
         self.max_tokens = max_tokens
         self._runner: PolicyRunner | None = runner
-        self._loaded: tuple[th.nn.Module, dict[str, Any]] | None = None
+        self._loaded: tuple[MaskableActorCriticPolicy, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
         if runner is None:
             try:
@@ -280,10 +294,11 @@ class PPOPlanner(OnlinePlanner):
 
         if self._given is not None:
             check_robot(self._given.meta, robot, "the given policy")
-            if self._given.robot is not robot:
+            if self._runner is None or self._given.robot is not robot:
                 self._runner = PolicyRunner(self._given.policy, self._given.meta, robot)
             return self._runner
         th.set_num_threads(1)  # planning runs on one core (the 50 ms target of issue 5)
+        assert self._loaded is not None, "a PPOPlanner without a runner loads its policy when made"
         module, meta = self._loaded
         if self._runner is None or self._runner.robot is not robot:
             check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
@@ -323,7 +338,8 @@ class PPOBestOfKPlanner(PPOPlanner):
                 and bool(sim.available_mask()[f, a]))
 
     def _replan(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> None:
-        base = self._public_sim
+        base, runner = self._public_sim, self._runner
+        assert base is not None and runner is not None, "begin() was not called"
         base.restore(sim.snapshot())
         base.trace = None
         sims = [base.copy(record_trace=False) for _ in range(self.k)]
@@ -331,7 +347,7 @@ class PPOBestOfKPlanner(PPOPlanner):
         sample = np.arange(self.k) > 0
         live = list(range(self.k))
         while live:
-            choices = self._runner.choose([sims[i] for i in live], public_scene.observed_m, sample[live], rng)
+            choices = runner.choose([sims[i] for i in live], public_scene.observed_m, sample[live], rng)
             for i, (f, a) in zip(live, choices):
                 s = sims[i]
                 logs[i].append((s.deciding_group, 0, s.now_s, s.status, (f, a)))

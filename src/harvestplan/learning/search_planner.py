@@ -42,13 +42,13 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_files import check_robot, load_policy, policy_provenance, shipped_policy_path, token_limit
-from harvestplan.learning.policy_kicks import disagreements, kick
+from harvestplan.learning.policy_kicks import KernelPlan, disagreements, kick
 from harvestplan.learning.policy_planner import PolicyRunner, warm_network
 from harvestplan.planners.best import BEST_LOOKAHEADS
 from harvestplan.planners.greedy import greedy_plan, greedy_starts
@@ -69,6 +69,9 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import invalid_status
+
+if TYPE_CHECKING:  # torch loads only when a policy is loaded
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
 
 def simulator_at(state: PlanningState) -> Simulator:
@@ -142,7 +145,7 @@ class PPOSearchPlanner(StatePlanner):
 
     def provenance(self) -> dict[str, Any]:
         """The policy file's identity (:func:`policy_provenance`)."""
-        return policy_provenance(self._runner.meta if self._loaded is None else self._loaded[1])
+        return policy_provenance(self._source()[1])
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
@@ -180,18 +183,25 @@ class PPOSearchPlanner(StatePlanner):
         self._s_per_pick: float | None = None  # measured wall time of a greedy rollout per open fruit
         self._loaded = None if runner is not None else load_policy(policy)
 
+    def _source(self) -> tuple[MaskableActorCriticPolicy, dict[str, Any]]:
+        """The policy module and metadata: the loaded file's, or the given runner's."""
+        if self._loaded is not None:
+            return self._loaded
+        assert self._runner is not None, "a PPOSearchPlanner holds a loaded policy or a runner"
+        return self._runner.policy, self._runner.meta
+
     def _runner_for(self, robot: Robot) -> PolicyRunner:
         import torch as th
 
         th.set_num_threads(1)
         if self._runner is None or self._runner.robot is not robot:
-            module, meta = self._loaded if self._loaded is not None else (self._runner.policy, self._runner.meta)
+            module, meta = self._source()
             check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
             self._runner = PolicyRunner(module, meta, robot, max_tokens=token_limit(meta, self.max_tokens))
         return self._runner
 
     def _rollouts(self, runner: PolicyRunner, base: Simulator, pos: np.ndarray, temps: np.ndarray,
-                  rng: np.random.Generator, flip: bool, max_steps: int | None = None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+                  rng: np.random.Generator, flip: bool, max_steps: int | None = None) -> list[KernelPlan]:
         """Roll out ``len(temps)`` policies (temperature 0 = greedy), each for at most ``max_steps`` decisions
         (None: to the end of the run); plans in kernel form (global arm ids)."""
         sims = [base.copy(record_trace=False) for _ in temps]
@@ -218,7 +228,7 @@ class PPOSearchPlanner(StatePlanner):
         return [Plan.from_lists(q).to_arrays() for q in queues]
 
     def _sample(self, runner: PolicyRunner, state: PlanningState, rng: np.random.Generator, t0: float, budget: float,
-                fixed_work: bool) -> tuple[list[tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]]], int]:
+                fixed_work: bool) -> tuple[list[tuple[float, KernelPlan]], int]:
         """Policy rollouts (greedy, mirrored, then sampled batches); returns (makespan, plan) pairs and the count."""
         base, pos = simulator_at(state), state.pos
         sims = [(base, pos, False)]
@@ -234,7 +244,8 @@ class PPOSearchPlanner(StatePlanner):
             # from the greedy rule's plan instead
             q = greedy_plan(state)[:3]
             return [(state.makespan(*q), q)], 0
-        found, k = [], 0
+        found: list[tuple[float, KernelPlan]] = []
+        k = 0
         while True:
             # batch 0 (and 1 when mirrored): greedy decoding; then sampled batches at cycling temperatures
             sim0, p0, flip = sims[k % len(sims)]
@@ -255,9 +266,9 @@ class PPOSearchPlanner(StatePlanner):
                     time.perf_counter() - t0 >= self.sample_share * budget):
                 return found, len(found)
 
-    def _starts(self, found: list[tuple[float, Any]]) -> list[tuple[float, Any]]:
+    def _starts(self, found: list[tuple[float, KernelPlan]]) -> list[tuple[float, KernelPlan]]:
         """The ``starts`` best rollouts with distinct makespans, best first."""
-        out: list[tuple[float, Any]] = []
+        out: list[tuple[float, KernelPlan]] = []
         for ms, q in sorted(found, key=lambda c: c[0]):
             if not out or ms > out[-1][0] + 1e-9:
                 out.append((ms, q))
@@ -265,8 +276,8 @@ class PPOSearchPlanner(StatePlanner):
                 break
         return out
 
-    def _polish(self, state: PlanningState, starts: list[tuple[float, Any]], rng: np.random.Generator,
-                stop: StoppingCriterion | None, caller_s: float | None, left: float) -> tuple[Any, float, int, int]:
+    def _polish(self, state: PlanningState, starts: list[tuple[float, KernelPlan]], rng: np.random.Generator,
+                stop: StoppingCriterion | None, caller_s: float | None, left: float) -> tuple[KernelPlan, float, int, int]:
         """Local search from the starts; the best result, the moves and searches made.
 
         With ``race_share = 0`` the budget is split evenly between the starts. Otherwise a race:
@@ -282,7 +293,7 @@ class PPOSearchPlanner(StatePlanner):
         if self.race_share > 0 and len(starts) > 1:
             shares = [self.race_share / len(starts)] * len(starts) + [1.0 - self.race_share]
         moves, t0, done = 0, time.perf_counter(), 0.0
-        results: list[tuple[float, Any]] = []
+        results: list[tuple[float, KernelPlan]] = []
         for i, share in enumerate(shares):
             q = starts[i][1] if i < len(starts) else min(results, key=lambda c: c[0])[1]
             if self.max_evaluations is not None:
@@ -326,13 +337,13 @@ class PPOSearchPlanner(StatePlanner):
                                           "rollouts": rollouts, "greedy_starts": len(greedy), "moves": moves,
                                           "starts": searches, "kicks": kicked}
 
-    def _kick(self, runner: PolicyRunner, state: PlanningState, best: Any, best_ms: float, rng: np.random.Generator,
-              deadline: float | None) -> tuple[Any, float, int, int]:
+    def _kick(self, runner: PolicyRunner, state: PlanningState, best: KernelPlan, best_ms: float, rng: np.random.Generator,
+              deadline: float | None) -> tuple[KernelPlan, float, int, int]:
         """Up to ``kicks`` policy repairs of the best plan (:func:`policy_kicks.kick`), each polished by ``kick_moves`` moves."""
         base, moves, done = simulator_at(state), 0, 0
         temps = np.array([self.temperatures[j % len(self.temperatures)] for j in range(self.batch)])
 
-        def complete(sim: Simulator, pos: np.ndarray, steps: int | None) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        def complete(sim: Simulator, pos: np.ndarray, steps: int | None) -> list[KernelPlan]:
             return self._rollouts(runner, sim, pos, temps, rng, False, steps)
 
         def greedy_choice(sim: Simulator) -> tuple[int, int]:

@@ -19,9 +19,10 @@ import logging
 import signal
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -31,7 +32,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from harvestplan import seeds
 from harvestplan.errors import PolicyFileError
-from harvestplan.learning.config import TrainConfig, config_to_toml
+from harvestplan.learning.config import StageConfig, TrainConfig, config_to_toml
 from harvestplan.learning.curriculum import LearningEnv
 from harvestplan.learning.extractors import policy_spec
 from harvestplan.learning.policy_io import (
@@ -45,6 +46,11 @@ from harvestplan.learning.train_callback import HarvestCallback, RenameTags, bas
 from harvestplan.robot.description import Robot
 from harvestplan.robot.io import load_robot
 from harvestplan.util.files import atomic_write_text
+
+if TYPE_CHECKING:
+    import gymnasium as gym
+
+    from harvestplan.learning.bc import Demonstrations
 
 log = logging.getLogger(__name__)
 
@@ -60,12 +66,18 @@ class TrainResult:
     best_score: float
 
 
+def _env_maker(cfg: TrainConfig, robot: Robot, stage: StageConfig, seed: int) -> Callable[[], gym.Env]:
+    """Makes one vectorised copy of :class:`LearningEnv` (its own scene stream ``seed``)."""
+    def make() -> gym.Env:
+        return LearningEnv(robot, cfg.n_max, stage, seed=seed, layout_seed=cfg.seed,
+                           reward_scale=cfg.ppo.reward_scale, observation=cfg.observation)
+    return make
+
+
 def make_model(cfg: TrainConfig, robot: Robot, stage_idx: int, env_seed: int, log_dir: Path | None) -> MaskablePPO:
     """MaskablePPO over ``cfg.ppo.n_envs`` copies of :class:`LearningEnv`."""
     stage = cfg.stages[stage_idx]
-    fns = [lambda i=i: LearningEnv(robot, cfg.n_max, stage, seed=seeds.env_copy_seed(env_seed, i), layout_seed=cfg.seed,
-                                   reward_scale=cfg.ppo.reward_scale, observation=cfg.observation)
-           for i in range(cfg.ppo.n_envs)]
+    fns = [_env_maker(cfg, robot, stage, seeds.env_copy_seed(env_seed, i)) for i in range(cfg.ppo.n_envs)]
     venv = SubprocVecEnv(fns) if cfg.vec_env == "subproc" else DummyVecEnv(fns)
     cls, kw = policy_spec(cfg.network, base_meta(cfg, robot)["layout"], cfg.net.__dict__)
     p = cfg.ppo
@@ -249,13 +261,13 @@ def lineage(meta: dict[str, Any]) -> dict[str, Any]:
 DEMO_CHUNK = 60
 
 
-def _record_chunked(robot: Robot, cfg: TrainConfig, stage: Any, folder: Path, kw: dict[str, Any]) -> Any:
+def _record_chunked(robot: Robot, cfg: TrainConfig, stage: StageConfig, folder: Path, reward_scale: float) -> Demonstrations:
     """Record the teacher in chunks of ``DEMO_CHUNK`` episodes saved under ``folder`` (a rerun reuses them)."""
     from harvestplan.learning.bc import load_demos, merge, record_teacher, save_demos
 
     bc = cfg.bc
     folder.mkdir(parents=True, exist_ok=True)
-    parts = []
+    parts: list[Demonstrations] = []
     for k, start in enumerate(range(0, bc.episodes, DEMO_CHUNK)):
         path = folder / f"part{k:03d}.npz"
         if path.exists():
@@ -264,7 +276,7 @@ def _record_chunked(robot: Robot, cfg: TrainConfig, stage: Any, folder: Path, kw
         n = min(DEMO_CHUNK, bc.episodes - start)
         parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, n, seed=seeds.demo_seed(cfg.seed) + k,
                                     teacher_budget_s=bc.teacher_budget_s, teacher_iterations=bc.teacher_iterations,
-                                    **kw))
+                                    reward_scale=reward_scale))
         save_demos(path, parts[-1])
         log.info("behaviour cloning: recorded %d/%d teacher episodes (%s)", start + n, bc.episodes, path)
     return merge(parts)
@@ -278,7 +290,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
 
     t0 = time.perf_counter()
     bc, stage = cfg.bc, cfg.stages[-1]
-    kw = {"reward_scale": cfg.ppo.reward_scale}
+    scale = cfg.ppo.reward_scale
     cache = Path(bc.demos_cache) if bc.demos_cache else None
     if cache is not None and cache.exists():
         parts = [load_demos(cache)]
@@ -289,7 +301,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
 
         # an offline teacher's plan cannot foresee retries: its demonstrations use static scenes
         rec_stage = replace(stage, p_two_attempts=0.0) if isinstance(get_planner(bc.teacher), OfflinePlanner) else stage
-        parts = [_record_chunked(robot, cfg, rec_stage, cb.out_dir / "demos", kw)]
+        parts = [_record_chunked(robot, cfg, rec_stage, cb.out_dir / "demos", scale)]
         cb.ledger.mark("record", 0)
         if cache is not None:
             save_demos(cache, parts[0])
@@ -303,7 +315,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
             return runner.choose([sim], public.observed_m, np.zeros(1, bool), rng)[0]
 
         parts.append(record_teacher(robot, cfg.n_max, stage, bc.teacher, bc.dagger_episodes, seed=seeds.dagger_demo_seed(cfg.seed, r),
-                                    driver=drive, **kw))
+                                    driver=drive, reward_scale=scale))
         demos = merge(parts)
         stats = clone(model.policy, demos, replace(bc, epochs=bc.dagger_epochs), seed=cfg.seed + r, gamma=cfg.ppo.gamma)
         _log_bc(model, cb, stats, demos, t0, r)
@@ -311,7 +323,7 @@ def warm_start(model: MaskablePPO, cfg: TrainConfig, robot: Robot, cb: HarvestCa
     cb.ledger.mark("clone", 0)
 
 
-def _log_bc(model: MaskablePPO, cb: HarvestCallback, stats: dict[str, float], demos: object, t0: float, rnd: int) -> None:
+def _log_bc(model: MaskablePPO, cb: HarvestCallback, stats: dict[str, float], demos: Demonstrations, t0: float, rnd: int) -> None:
     stats = {**stats, "bc/samples": len(demos), "bc/teacher_makespan_s": demos.teacher_makespan_s,
              "bc/seconds": time.perf_counter() - t0, "bc/round": rnd}
     for k, v in stats.items():

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import KVWriter, TensorBoardOutputFormat
 
@@ -162,7 +163,10 @@ class HarvestCallback(BaseCallback):
 
     def run_eval(self) -> dict[str, float]:
         """Evaluate the current policy; keep it as ``best`` when it scores best."""
-        res = evaluate(PolicyRunner(self.model.policy, self.meta, self.robot), self.robot, self.cfg)
+        policy = self.model.policy
+        if not isinstance(policy, MaskableActorCriticPolicy):
+            raise TypeError(f"training evaluates a MaskableActorCriticPolicy, not {type(policy).__name__}")
+        res = evaluate(PolicyRunner(policy, self.meta, self.robot), self.robot, self.cfg)
         step = self.num_timesteps
         for k, v in res.items():
             self.logger.record(f"charts/{k}", v)
