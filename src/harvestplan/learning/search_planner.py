@@ -42,13 +42,13 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from harvestplan.errors import ConfigError
 from harvestplan.learning.policy_files import check_robot, load_policy, policy_provenance, shipped_policy_path, token_limit
-from harvestplan.learning.policy_kicks import kick
+from harvestplan.learning.policy_kicks import KernelPlan, disagreements, kick
 from harvestplan.learning.policy_planner import PolicyRunner, warm_network
 from harvestplan.planners.best import BEST_LOOKAHEADS
 from harvestplan.planners.greedy import greedy_plan, greedy_starts
@@ -69,6 +69,9 @@ from harvestplan.sim import state as ks
 from harvestplan.sim.plan import Plan
 from harvestplan.sim.simulator import Simulator
 from harvestplan.sim.state import invalid_status
+
+if TYPE_CHECKING:  # torch loads only when a policy is loaded
+    from sb3_contrib.common.maskable.policies import MaskableActorCriticPolicy
 
 
 def simulator_at(state: PlanningState) -> Simulator:
@@ -124,6 +127,10 @@ class PPOSearchPlanner(StatePlanner):
         kick_moves: Local-search moves after each kick (a multiple of the 100-move batch).
         kick_cut: A kick keeps the plan's first k decisions, k uniform in the first ``kick_cut`` of them.
         kick_share: Under a time budget, the share of it the kicks get.
+        kick_window: A kick's policy makes this many decisions after the cut and the plan's own queues
+            follow (0: the policy completes the plan; :func:`policy_kicks.kick`).
+        kick_disagree: Cut only where the best plan's decision differs from the policy's greedy choice
+            (:func:`policy_kicks.disagreements`, recomputed when the best plan changes).
         greedy_starts: This many shortest distinct greedy plans (``best``'s lookaheads) join the
             rollouts as candidate starts (0: none); they run before the rollouts and count against
             the sampling share (under a time budget the lookaheads after the first stop at half of it).
@@ -138,14 +145,15 @@ class PPOSearchPlanner(StatePlanner):
 
     def provenance(self) -> dict[str, Any]:
         """The policy file's identity (:func:`policy_provenance`)."""
-        return policy_provenance(self._runner.meta if self._loaded is None else self._loaded[1])
+        return policy_provenance(self._source()[1])
 
     def __init__(self, budget_s: float = 1.0, max_evaluations: int | None = None, batch: int = 8,
                  sample_share: float = 0.15, sample_batches: int = 2, temperatures: tuple[float, ...] = (1.0, 0.5, 1.5),
                  mirror: bool = True, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None, starts: int = 1, lns_cycle: int = 100,
                  lns_t0_frac: float = 0.005, race_share: float = 0.0, kicks: int = 0, kick_moves: int = 2000,
-                 kick_cut: float = 0.8, kick_share: float = 0.3, greedy_starts: int = 0) -> None:
+                 kick_cut: float = 0.8, kick_share: float = 0.3, greedy_starts: int = 0,
+                 kick_window: int = 0, kick_disagree: bool = False) -> None:
         if int(greedy_starts) < 0:
             raise ConfigError(f"ppo-search needs greedy_starts >= 0 (greedy plans among the starts), got {greedy_starts}")
         self.greedy_starts = int(greedy_starts)
@@ -159,6 +167,9 @@ class PPOSearchPlanner(StatePlanner):
             raise ConfigError("ppo-search needs kicks >= 0, kick_moves >= 100, 0 < kick_cut <= 1 and 0 < kick_share < 1, "
                               f"got {kicks}, {kick_moves}, {kick_cut}, {kick_share}")
         self.kicks, self.kick_moves, self.kick_cut, self.kick_share = int(kicks), int(kick_moves), float(kick_cut), float(kick_share)
+        if int(kick_window) < 0:
+            raise ConfigError(f"ppo-search needs kick_window >= 0 (the policy's decisions in a kick; 0: the whole tail), got {kick_window}")
+        self.kick_window, self.kick_disagree = int(kick_window), bool(kick_disagree)
         self.lns_params = LNSParams(t0_frac=float(lns_t0_frac), batch=100, cycle=int(lns_cycle))
         if not budget_s > 0 or int(batch) < 1 or not 0.0 <= sample_share <= 1.0 or not temperatures:
             raise ConfigError("ppo-search needs budget_s > 0, batch >= 1, 0 <= sample_share <= 1 and temperatures")
@@ -172,24 +183,33 @@ class PPOSearchPlanner(StatePlanner):
         self._s_per_pick: float | None = None  # measured wall time of a greedy rollout per open fruit
         self._loaded = None if runner is not None else load_policy(policy)
 
+    def _source(self) -> tuple[MaskableActorCriticPolicy, dict[str, Any]]:
+        """The policy module and metadata: the loaded file's, or the given runner's."""
+        if self._loaded is not None:
+            return self._loaded
+        assert self._runner is not None, "a PPOSearchPlanner holds a loaded policy or a runner"
+        return self._runner.policy, self._runner.meta
+
     def _runner_for(self, robot: Robot) -> PolicyRunner:
         import torch as th
 
         th.set_num_threads(1)
         if self._runner is None or self._runner.robot is not robot:
-            module, meta = self._loaded if self._loaded is not None else (self._runner.policy, self._runner.meta)
+            module, meta = self._source()
             check_robot(meta, robot, str(self.policy_path or shipped_policy_path()))
             self._runner = PolicyRunner(module, meta, robot, max_tokens=token_limit(meta, self.max_tokens))
         return self._runner
 
     def _rollouts(self, runner: PolicyRunner, base: Simulator, pos: np.ndarray, temps: np.ndarray,
-                  rng: np.random.Generator, flip: bool) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Roll out ``len(temps)`` policies (temperature 0 = greedy); plans in kernel form (global arm ids)."""
+                  rng: np.random.Generator, flip: bool, max_steps: int | None = None) -> list[KernelPlan]:
+        """Roll out ``len(temps)`` policies (temperature 0 = greedy), each for at most ``max_steps`` decisions
+        (None: to the end of the run); plans in kernel form (global arm ids)."""
         sims = [base.copy(record_trace=False) for _ in temps]
         queues: list[list[list[tuple[int, int]]]] = [[[] for _ in range(base.num_groups)] for _ in temps]
         off = base.grp_off
-        live = list(range(len(temps)))
-        while live:
+        live, steps = list(range(len(temps))), 0
+        while live and (max_steps is None or steps < max_steps):
+            steps += 1
             lg = runner.logits([sims[i] for i in live], pos)
             for row, i in enumerate(live):
                 s, t = sims[i], temps[i]
@@ -208,7 +228,7 @@ class PPOSearchPlanner(StatePlanner):
         return [Plan.from_lists(q).to_arrays() for q in queues]
 
     def _sample(self, runner: PolicyRunner, state: PlanningState, rng: np.random.Generator, t0: float, budget: float,
-                fixed_work: bool) -> tuple[list[tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]]], int]:
+                fixed_work: bool) -> tuple[list[tuple[float, KernelPlan]], int]:
         """Policy rollouts (greedy, mirrored, then sampled batches); returns (makespan, plan) pairs and the count."""
         base, pos = simulator_at(state), state.pos
         sims = [(base, pos, False)]
@@ -224,7 +244,8 @@ class PPOSearchPlanner(StatePlanner):
             # from the greedy rule's plan instead
             q = greedy_plan(state)[:3]
             return [(state.makespan(*q), q)], 0
-        found, k = [], 0
+        found: list[tuple[float, KernelPlan]] = []
+        k = 0
         while True:
             # batch 0 (and 1 when mirrored): greedy decoding; then sampled batches at cycling temperatures
             sim0, p0, flip = sims[k % len(sims)]
@@ -245,9 +266,9 @@ class PPOSearchPlanner(StatePlanner):
                     time.perf_counter() - t0 >= self.sample_share * budget):
                 return found, len(found)
 
-    def _starts(self, found: list[tuple[float, Any]]) -> list[tuple[float, Any]]:
+    def _starts(self, found: list[tuple[float, KernelPlan]]) -> list[tuple[float, KernelPlan]]:
         """The ``starts`` best rollouts with distinct makespans, best first."""
-        out: list[tuple[float, Any]] = []
+        out: list[tuple[float, KernelPlan]] = []
         for ms, q in sorted(found, key=lambda c: c[0]):
             if not out or ms > out[-1][0] + 1e-9:
                 out.append((ms, q))
@@ -255,8 +276,8 @@ class PPOSearchPlanner(StatePlanner):
                 break
         return out
 
-    def _polish(self, state: PlanningState, starts: list[tuple[float, Any]], rng: np.random.Generator,
-                stop: StoppingCriterion | None, caller_s: float | None, left: float) -> tuple[Any, float, int, int]:
+    def _polish(self, state: PlanningState, starts: list[tuple[float, KernelPlan]], rng: np.random.Generator,
+                stop: StoppingCriterion | None, caller_s: float | None, left: float) -> tuple[KernelPlan, float, int, int]:
         """Local search from the starts; the best result, the moves and searches made.
 
         With ``race_share = 0`` the budget is split evenly between the starts. Otherwise a race:
@@ -272,7 +293,7 @@ class PPOSearchPlanner(StatePlanner):
         if self.race_share > 0 and len(starts) > 1:
             shares = [self.race_share / len(starts)] * len(starts) + [1.0 - self.race_share]
         moves, t0, done = 0, time.perf_counter(), 0.0
-        results: list[tuple[float, Any]] = []
+        results: list[tuple[float, KernelPlan]] = []
         for i, share in enumerate(shares):
             q = starts[i][1] if i < len(starts) else min(results, key=lambda c: c[0])[1]
             if self.max_evaluations is not None:
@@ -316,17 +337,24 @@ class PPOSearchPlanner(StatePlanner):
                                           "rollouts": rollouts, "greedy_starts": len(greedy), "moves": moves,
                                           "starts": searches, "kicks": kicked}
 
-    def _kick(self, runner: PolicyRunner, state: PlanningState, best: Any, best_ms: float, rng: np.random.Generator,
-              deadline: float | None) -> tuple[Any, float, int, int]:
+    def _kick(self, runner: PolicyRunner, state: PlanningState, best: KernelPlan, best_ms: float, rng: np.random.Generator,
+              deadline: float | None) -> tuple[KernelPlan, float, int, int]:
         """Up to ``kicks`` policy repairs of the best plan (:func:`policy_kicks.kick`), each polished by ``kick_moves`` moves."""
         base, moves, done = simulator_at(state), 0, 0
         temps = np.array([self.temperatures[j % len(self.temperatures)] for j in range(self.batch)])
 
-        def complete(sim: Simulator, pos: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-            return self._rollouts(runner, sim, pos, temps, rng, False)
+        def complete(sim: Simulator, pos: np.ndarray, steps: int | None) -> list[KernelPlan]:
+            return self._rollouts(runner, sim, pos, temps, rng, False, steps)
 
+        def greedy_choice(sim: Simulator) -> tuple[int, int]:
+            f, arm = divmod(int(np.argmax(runner.logits([sim], state.pos)[0])), runner.M)
+            return f, int(sim.grp_off[sim.deciding_group]) + arm
+
+        cuts, cuts_of = None, None
         while done < self.kicks and (deadline is None or time.perf_counter() < deadline):
-            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan)
+            if self.kick_disagree and cuts_of is not best:
+                cuts, cuts_of = disagreements(base, best, greedy_choice), best
+            _, q = kick(base, best, complete, state.pos, rng, self.kick_cut, state.makespan, self.kick_window, cuts)
             lns_stop: StoppingCriterion = MaxIterations(max(1, self.kick_moves // 100))
             if deadline is not None:
                 lns_stop = MultipleCriteria([lns_stop, MaxRuntime(max(0.0, deadline - time.perf_counter()))])
