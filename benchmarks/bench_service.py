@@ -292,13 +292,14 @@ def stop_all() -> None:
             signal.signal(sig, handler)
 
 
-def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
-    """A fresh server, then at once a ppo session: its CreateSession and first Next (ms), and the rest."""
+def first_session(robot, folder: Path, n: int, server: str = "sync") -> list[str]:  # noqa: ANN001
+    """A fresh server (``serve --server server``), then at once a ppo session: its CreateSession and first Next (ms),
+    and the rest."""
     from harvestplan.service.client import ServiceClient
 
     folder.mkdir(exist_ok=True)
     t_start = time.perf_counter()
-    proc, address, _ = start_server(folder)
+    proc, address, _ = start_server(folder, "--server", server)
     try:
         t_ready = time.perf_counter()
         c = ServiceClient(address, "first-ppo", token=TOKEN, retry_s=120, call_timeout_s=120)
@@ -317,7 +318,7 @@ def first_session(robot, folder: Path, n: int) -> list[str]:  # noqa: ANN001
 def start_workers(folder: Path, args: argparse.Namespace) -> tuple[subprocess.Popen, str, list[int]]:
     """One ``serve --workers K`` (worker k pinned to ``--server-cpus[k mod len]`` when given): the process, worker
     0's address and every worker's view port."""
-    proc, address, _ = start_server(folder, "--workers", str(args.workers), "--concurrent-events",
+    proc, address, _ = start_server(folder, "--server", args.server, "--workers", str(args.workers), "--concurrent-events",
                                     str(args.concurrent_events), "--detect-slack-ms", str(args.detect_slack_ms),
                                     "--threads", str(args.threads), autogroup=args.server_autogroup)
     workers = json.loads((folder / "ready.json").read_text())["workers"]
@@ -334,7 +335,8 @@ def start_servers(folder: Path, args: argparse.Namespace) -> list[tuple[subproce
     for k in range(args.servers):
         sub = folder / f"server{k}"
         sub.mkdir()
-        out.append(start_server(sub, "--concurrent-events", str(args.concurrent_events), "--detect-slack-ms",
+        out.append(start_server(sub, "--server", args.server, "--concurrent-events", str(args.concurrent_events),
+                                "--detect-slack-ms",
                                 str(args.detect_slack_ms), "--threads", str(args.threads), autogroup=args.server_autogroup))
         if args.server_cpus:
             cpus = args.server_cpus if args.servers == 1 else [args.server_cpus[k % len(args.server_cpus)]]
@@ -383,6 +385,8 @@ def main() -> None:
                     help="the load test's robots (the single ones too) send their events on a Play stream, not a call each")
     ap.add_argument("--robot-cpus", type=int, nargs="+", default=[], help="pin the load test's robot processes to these cores")
     ap.add_argument("--threads", type=int, default=0, help="the server's --threads (0: its default)")
+    ap.add_argument("--server", default="sync", choices=["sync", "aio"],
+                    help="the server's --server: gRPC's thread-pool server or grpc.aio's event loop (every part)")
     ap.add_argument("--detect-slack-ms", type=float, default=200.0,
                     help="the server's --detect-slack-ms (0: events first come first served)")
     args = ap.parse_args()
@@ -410,7 +414,7 @@ def run(args: argparse.Namespace, robot) -> None:  # noqa: ANN001
                 servers = start_servers(Path(tmp), args)
                 _, address, http_port = servers[0]
                 load_addresses, load_views = [s[1] for s in servers], [s[2] for s in servers]
-            print(f"server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
+            print(f"server: {args.server}; server cores: {args.server_cpus or 'any'}; robot cores: {args.robot_cpus or 'any'}\n", flush=True)
             if "latency" in args.parts:
                 latency_table(robot, args.sizes, args.planners, address, http_port, args.runs)
                 print()
@@ -428,7 +432,7 @@ def run(args: argparse.Namespace, robot) -> None:  # noqa: ANN001
         finally:
             stop_all()
         if "first" in args.parts:
-            print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50)))
+            print("\n" + "\n".join(first_session(robot, Path(tmp) / "first", 50, args.server)))
 
 
 if __name__ == "__main__":

@@ -14,9 +14,16 @@ import pytest
 pytest.importorskip("grpc", reason="the service needs the [service] extra (grpcio, protobuf)")
 
 from harvestplan.service.journal import Journal  # noqa: E402
-from harvestplan.service.server import Limits, build_server  # noqa: E402
+from harvestplan.service.server import Limits  # noqa: E402
+from harvestplan.service.serving import SERVERS, build_server  # noqa: E402
 
 TOKEN = "test-token"
+
+
+@pytest.fixture(params=SERVERS)
+def server_kind(request) -> str:
+    """Each gRPC server ``serve --server`` offers (sync, aio): the tests that take it run on both."""
+    return str(request.param)
 
 
 @pytest.fixture()
@@ -39,12 +46,13 @@ def free_port() -> int:
 
 
 class Served:
-    """A server in this process on 127.0.0.1."""
+    """A server (``server``: one of SERVERS) in this process on 127.0.0.1."""
 
-    def __init__(self, journal_path: Path, port: int = 0, limits: Limits | None = None, **kw: object) -> None:
+    def __init__(self, journal_path: Path, port: int = 0, limits: Limits | None = None, server: str = "sync",
+                 **kw: object) -> None:
         self.journal = Journal(journal_path)
         self.server, self.service, self.port = build_server(f"127.0.0.1:{port}", self.journal, token=TOKEN,
-                                                            limits=limits, **kw)
+                                                            limits=limits, server=server, **kw)
         self.server.start()
         self.address = f"127.0.0.1:{self.port}"
 
@@ -54,9 +62,9 @@ class Served:
 
 
 @pytest.fixture()
-def served(tmp_path):
-    """A token-protected server in a thread, stopped after the test."""
-    s = Served(tmp_path / "journal.sqlite")
+def served(tmp_path, server_kind):
+    """A token-protected server in this process (each kind of server in turn), stopped after the test."""
+    s = Served(tmp_path / "journal.sqlite", server=server_kind)
     yield s
     s.stop()
 

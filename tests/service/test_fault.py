@@ -25,12 +25,13 @@ def _scene(paper, n: int, seed: int):
 
 
 @pytest.mark.parametrize("stream", [False, True], ids=["unary", "stream"])
-def test_sigkill_and_restart_lose_and_repeat_no_pick(tmp_path, paper, stream):
-    """SIGKILL in the middle of a 100-fruit dynamic session, restart: every pick once, the same run (unary or Play)."""
+def test_sigkill_and_restart_lose_and_repeat_no_pick(tmp_path, paper, stream, server_kind):
+    """SIGKILL in the middle of a 100-fruit dynamic session, restart: every pick once, the same run (unary or Play;
+    either server)."""
     scene = _scene(paper, 100, 21)
     local = play(LocalClient(OnlineSession(paper, "greedy", seed=5)), paper, scene)
     port, journal, ready = free_port(), tmp_path / "fault.sqlite", tmp_path / "ready.json"
-    procs = [spawn_server(journal, port, ready, "--http-port", "-1")]
+    procs = [spawn_server(journal, port, ready, "--http-port", "-1", "--server", server_kind)]
     client = ServiceClient(f"127.0.0.1:{port}", "fault", token=TOKEN, retry_s=120, stream=stream)
     client.create(seed=5)
     killed_at: list[int] = []
@@ -42,7 +43,7 @@ def test_sigkill_and_restart_lose_and_repeat_no_pick(tmp_path, paper, stream):
         killed_at.append(client.seq)
         os.kill(procs[0].pid, signal.SIGKILL)
         procs[0].wait(10)
-        procs.append(spawn_server(journal, port, ready, "--http-port", "-1"))
+        procs.append(spawn_server(journal, port, ready, "--http-port", "-1", "--server", server_kind))
 
     t = threading.Thread(target=killer, daemon=True)
     t.start()
@@ -63,12 +64,13 @@ def test_sigkill_and_restart_lose_and_repeat_no_pick(tmp_path, paper, stream):
     assert seqs == list(range(1, client.seq + 1))
 
 
-def test_twenty_concurrent_robots_all_finish(tmp_path, paper):
-    """20 robots at once on one server: each session finishes with its in-process run."""
+def test_twenty_concurrent_robots_all_finish(tmp_path, paper, server_kind):
+    """20 robots at once on one server (either kind): each session finishes with its in-process run."""
     scenes = [_scene(paper, 20, 100 + i) for i in range(20)]
     local = [play(LocalClient(OnlineSession(paper, "greedy", seed=i)), paper, sc) for i, sc in enumerate(scenes)]
     port = free_port()
-    proc = spawn_server(tmp_path / "load.sqlite", port, tmp_path / "ready.json", "--http-port", "-1")
+    proc = spawn_server(tmp_path / "load.sqlite", port, tmp_path / "ready.json", "--http-port", "-1",
+                        "--server", server_kind)
     results: dict[int, object] = {}
 
     def robot(i: int) -> None:

@@ -101,11 +101,11 @@ def test_token_is_required(served):
     assert "intruder" not in served.service.hosted
 
 
-def test_tls(tmp_path, paper):
+def test_tls(tmp_path, paper, server_kind):
     """With a certificate the service speaks TLS; a client trusting it plays a session."""
     pytest.importorskip("cryptography", reason="making a test certificate needs cryptography")
     cert, key = _self_signed()
-    s = Served(tmp_path / "tls.sqlite", tls=(cert, key))
+    s = Served(tmp_path / "tls.sqlite", tls=(cert, key), server=server_kind)
     try:
         client = ServiceClient(f"localhost:{s.port}", "tls", token=TOKEN, tls_ca=cert)
         client.create()
@@ -115,10 +115,10 @@ def test_tls(tmp_path, paper):
         s.stop()
 
 
-def test_limits_bound_each_session(tmp_path):
+def test_limits_bound_each_session(tmp_path, server_kind):
     """Fruits, events, rate and sessions are bounded (RESOURCE_EXHAUSTED / INVALID_ARGUMENT)."""
     s = Served(tmp_path / "lim.sqlite", limits=Limits(max_sessions=1, max_fruits=5, max_events=3, rate_per_s=1e-3,
-                                                      burst=2))
+                                                      burst=2), server=server_kind)
     try:
         c = ServiceClient(s.address, "lim", token=TOKEN, retry_s=0)
         with pytest.raises(ServiceError, match="limit 5"):
@@ -132,7 +132,7 @@ def test_limits_bound_each_session(tmp_path):
             ServiceClient(s.address, "second", token=TOKEN, retry_s=0).create()
     finally:
         s.stop()
-    s = Served(tmp_path / "lim2.sqlite", limits=Limits(max_events=2))
+    s = Served(tmp_path / "lim2.sqlite", limits=Limits(max_events=2), server=server_kind)
     try:
         c = ServiceClient(s.address, "events", token=TOKEN, retry_s=0)
         c.create()
@@ -145,11 +145,11 @@ def test_limits_bound_each_session(tmp_path):
 
 
 @pytest.mark.parametrize("planner", ["greedy", "random"])
-def test_restart_resumes_open_sessions(tmp_path, paper, live_scene, planner):
+def test_restart_resumes_open_sessions(tmp_path, paper, live_scene, planner, server_kind):
     """A server stopped mid-session and started again on its journal resumes it; the run is unchanged."""
     local = play(LocalClient(OnlineSession(paper, planner, seed=4)), paper, live_scene)
     port = free_port()
-    s = Served(tmp_path / "r.sqlite", port=port)
+    s = Served(tmp_path / "r.sqlite", port=port, server=server_kind)
     client = ServiceClient(f"127.0.0.1:{port}", "resume", token=TOKEN, retry_s=30)
     client.create(planner=planner, seed=4)
     calls = {"n": 0}
@@ -160,7 +160,7 @@ def test_restart_resumes_open_sessions(tmp_path, paper, live_scene, planner):
         if calls["n"] == 40:
             nonlocal s
             s.stop()
-            s = Served(tmp_path / "r.sqlite", port=port)
+            s = Served(tmp_path / "r.sqlite", port=port, server=server_kind)
         return orig(method, request)
 
     client.call = restarting_call

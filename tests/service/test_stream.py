@@ -85,13 +85,13 @@ def test_robot_sim_on_a_stream_plays_the_in_process_run(served, tmp_path):
     assert remote["picks"] == local["picks"] and remote["makespan_s"] == local["makespan_s"]
 
 
-def test_open_streams_are_bounded(tmp_path):
+def test_open_streams_are_bounded(tmp_path, server_kind):
     """A server keeps at most max_sessions streams open: one more is RESOURCE_EXHAUSTED, the open one goes on."""
     from harvestplan.service.server import Limits
 
     from .conftest import Served
 
-    s = Served(tmp_path / "streams.sqlite", limits=Limits(max_sessions=1))
+    s = Served(tmp_path / "streams.sqlite", limits=Limits(max_sessions=1), server=server_kind)
     ch = grpc.insecure_channel(s.address)
     try:
         stub = pb_grpc.PlannerStub(ch)

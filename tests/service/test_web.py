@@ -100,7 +100,7 @@ def test_server_status_reports_the_warm_up(served):
     assert got == {"warmed_s": {}, "warm_done": True, "queued_events": 0, "pid": os.getpid()}
 
 
-def test_closed_sessions_beyond_max_sessions_leave_the_view(tmp_path, paper):
+def test_closed_sessions_beyond_max_sessions_leave_the_view(tmp_path, paper, server_kind):
     """Open sessions and the latest ``max_sessions`` closed ones are in ``/api/timings``; older closed ones are let go."""
     import json
 
@@ -109,7 +109,7 @@ def test_closed_sessions_beyond_max_sessions_leave_the_view(tmp_path, paper):
 
     from .conftest import Served
 
-    s = Served(tmp_path / "held.sqlite", limits=Limits(max_sessions=2))
+    s = Served(tmp_path / "held.sqlite", limits=Limits(max_sessions=2), server=server_kind)
     view = start_view(s.service, "127.0.0.1", 0, TOKEN)
     try:
         for k in range(4):

@@ -41,6 +41,7 @@ class ServeOptions:
     ready_file: Path | None
     json_out: bool
     advertise_host: str | None = None
+    server: str = "sync"
 
     def host_port(self) -> tuple[str, int]:
         host, _, port = self.address.rpartition(":")
@@ -82,7 +83,8 @@ def _shard_of(worker_of: str | None) -> tuple[tuple[int, tuple[str, ...]] | None
 def serve_one(opts: ServeOptions, worker_of: str | None = None) -> None:
     """One server process (a worker of several when ``worker_of`` is given) until SIGINT/SIGTERM."""
     from harvestplan.service.journal import Journal
-    from harvestplan.service.server import Limits, build_server
+    from harvestplan.service.server import Limits
+    from harvestplan.service.serving import build_server
     from harvestplan.service.web import start_view
 
     host, _ = opts.host_port()
@@ -101,7 +103,8 @@ def serve_one(opts: ServeOptions, worker_of: str | None = None) -> None:
         raise HarvestPlanError(f"cannot open the journal {opts.journal}: {exc}; check the path and its folder") from None
     try:
         server, service, port = build_server(opts.address, jr, token=opts.token, tls=tls, limits=limits,
-                                             max_workers=opts.threads or None, warm=opts.warm, settle=True, shard=shard)
+                                             max_workers=opts.threads or None, warm=opts.warm, settle=True, shard=shard,
+                                             server=opts.server)
     except RuntimeError as exc:
         raise HarvestPlanError(f"cannot listen on {opts.address}: {exc}; choose another --address") from None
     view_port = -1
@@ -116,7 +119,7 @@ def serve_one(opts: ServeOptions, worker_of: str | None = None) -> None:
     stop = _stop_event()
     _announce(opts, {"grpc_port": port, "http_port": view_port, "sessions_resumed": len(service.hosted),
                      "pid": os.getpid()})
-    console.print(f"{name}serving gRPC on {host}:{port} ({len(service.hosted)} sessions resumed from {opts.journal})"
+    console.print(f"{name}serving gRPC ({opts.server} server) on {host}:{port} ({len(service.hosted)} sessions resumed from {opts.journal})"
                   + (f", live view on http://{host}:{view_port}/" if view_port >= 0 else ""))
     stop.wait()
     server.stop(grace=2).wait()
@@ -131,7 +134,7 @@ def _worker_args(opts: ServeOptions, host: str, grpc_port: int, http_port: int, 
             "--max-events", str(opts.max_events), "--rate", repr(opts.rate),
             "--concurrent-events", str(opts.concurrent_events), "--detect-slack-ms", repr(opts.detect_slack_ms),
             "--threads", str(opts.threads), "--warm", ",".join(opts.warm) or "none", "--ready-file", str(ready),
-            "--worker-of", worker_of]
+            "--server", opts.server, "--worker-of", worker_of]
     if opts.tls_cert is not None and opts.tls_key is not None:
         args += ["--tls-cert", str(opts.tls_cert), "--tls-key", str(opts.tls_key)]
     return args

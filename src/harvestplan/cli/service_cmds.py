@@ -78,6 +78,8 @@ def serve(
     advertise_host: Annotated[str | None, typer.Option(help="With --workers: the host clients reach the workers by, "
                                                             "named in redirects (default: the --address host; needed "
                                                             "for 0.0.0.0).")] = None,
+    server: Annotated[str, typer.Option(help="gRPC server: sync (a thread per call in flight) or aio (grpc.aio: calls "
+                                             "as coroutines of one event loop; docs/online.md).")] = "sync",
     worker_of: Annotated[str | None, typer.Option(hidden=True, help="Internal (--workers): 'k;grpc addresses;views'.")] = None,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
@@ -94,11 +96,15 @@ def serve(
         raise HarvestPlanError(f"--detect-slack-ms must be 0 or more, not {detect_slack_ms:g}")
     if workers < 1:
         raise HarvestPlanError(f"--workers must be 1 or more, not {workers}")
+    from harvestplan.service.serving import SERVERS
+
+    if server not in SERVERS:
+        raise HarvestPlanError(f"--server must be one of {', '.join(SERVERS)}, not {server!r}")
     opts = ServeOptions(address=address, journal=journal, token=token, tls_cert=tls_cert, tls_key=tls_key,
                         http_port=http_port, max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events,
                         rate=rate, concurrent_events=concurrent_events, detect_slack_ms=detect_slack_ms,
                         threads=threads, warm=_warm_names(warm), ready_file=ready_file, json_out=json_out,
-                        advertise_host=advertise_host)
+                        advertise_host=advertise_host, server=server)
     if workers > 1 and worker_of is None:
         supervise(opts, workers)
     else:

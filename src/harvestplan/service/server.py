@@ -19,13 +19,14 @@ On start, :meth:`PlannerService.resume` replays the journal: every open session 
 Warm-up: a planner's first decision in a process compiles (or loads from numba's cache) its
 kernels, and a learned planner also imports PyTorch and loads its policy file: seconds, which
 must not land inside a robot's ``Next``. :meth:`PlannerService.warm` plays a tiny scene
-through a throwaway session of each planner; ``build_server(warm=...)`` runs it in the
+through a throwaway session of each planner; :func:`~harvestplan.service.serving.build_server` (``warm=...``) runs it in the
 background at start, and ``CreateSession`` of a planner not warmed yet runs it first (or
 waits for the background one), so the cost is paid once, before any decision.
 
-Concurrency: gRPC's thread pool runs calls (one thread per call in flight; the pool has room
-for one call of every open session, so a slow ``CreateSession`` never queues a ``Next``);
-events of one session are serialised by its lock, and events of all sessions are applied and
+Concurrency: with the ``sync`` server (:mod:`harvestplan.service.serving`) gRPC's thread pool runs
+calls (one thread per call in flight; the pool has room for one call of every open session, so a
+slow ``CreateSession`` never queues a ``Next``); with the ``aio`` server the handlers run one at a
+time in its event loop (:mod:`harvestplan.service.aio`), and the rest of this paragraph is moot. Events of one session are serialised by its lock, and events of all sessions are applied and
 journalled at most ``Limits.concurrent_events`` at a time (default 1): unbounded, 20 threads
 each planned a little, released the interpreter in the SQLite commit and waited for all the
 others to get it back (docs/benchmarks.md, session 4). Queued events go earliest deadline
@@ -40,19 +41,17 @@ Durability: an event is committed (in the log) before it is answered, never afte
 
 from __future__ import annotations
 
-import gc
 import logging
 import sqlite3
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
-from typing import Any
+from contextlib import contextmanager
+from typing import Any, NoReturn, Protocol
 
 import grpc
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.service.auth import TokenInterceptor
 from harvestplan.service.convert import OUTCOME_NAMES, assignment_to_pb, detect_points, session_config
 from harvestplan.service.hosting import MARKS, Hosted, Limits, new_session, replay_event, warm_planner
 from harvestplan.service.journal import Journal
@@ -62,10 +61,18 @@ from harvestplan.service.scheduling import EventSlots
 
 log = logging.getLogger(__name__)
 
+
+class Aborter(Protocol):
+    """What the handlers need of a call's context: ``abort`` (raises; :class:`grpc.ServicerContext` has it, and the
+    grpc.aio server's stand-in, :mod:`harvestplan.service.aio`)."""
+
+    def abort(self, code: grpc.StatusCode, details: str) -> NoReturn:
+        """End the call with ``code`` and ``details``."""
+
 _STREAM_HANDLERS = {"detect": "Detect", "report": "Report", "next": "Next", "close": "CloseSession"}
 """The unary handler of each event kind of a Play stream."""
 
-__all__ = ["MARKS", "Hosted", "Limits", "PlannerService", "build_server"]
+__all__ = ["MARKS", "Aborter", "Hosted", "Limits", "PlannerService"]
 
 SWITCH_INTERVAL_S = 0.0002
 """The server process's thread switch interval (Python's default is 5 ms): a thread that wants the interpreter
@@ -161,7 +168,7 @@ class PlannerService(pb_grpc.PlannerServicer):
         return len(self.hosted)
 
     # ----- RPCs ------------------------------------------------------------------------------
-    def CreateSession(self, request: pb.CreateSessionRequest, context: grpc.ServicerContext) -> pb.SessionInfo:  # noqa: N802
+    def CreateSession(self, request: pb.CreateSessionRequest, context: Aborter) -> pb.SessionInfo:  # noqa: N802
         """Create a session, or resume one with the same id and parameters."""
         try:
             config = session_config(request, self.limits.default_max_fruits, self.limits.max_fruits)
@@ -198,7 +205,7 @@ class PlannerService(pb_grpc.PlannerServicer):
         return pb.SessionInfo(session_id=h.session_id, planner=config["planner"], last_seq=h.last_seq, resumed=resumed,
                               arms_per_group=[len(g.arms) for g in rb.groups])
 
-    def Detect(self, request: pb.DetectRequest, context: grpc.ServicerContext) -> pb.DetectReply:  # noqa: N802
+    def Detect(self, request: pb.DetectRequest, context: Aborter) -> pb.DetectReply:  # noqa: N802
         """Add detected fruits."""
         def apply(h: Hosted) -> tuple[pb.DetectReply, None]:
             pts = detect_points(request)
@@ -207,7 +214,7 @@ class PlannerService(pb_grpc.PlannerServicer):
             return pb.DetectReply(fruit_ids=ids), None
         return self._event(request, context, "detect", apply, pb.DetectReply)
 
-    def Report(self, request: pb.ReportRequest, context: grpc.ServicerContext) -> pb.ReportReply:  # noqa: N802
+    def Report(self, request: pb.ReportRequest, context: Aborter) -> pb.ReportReply:  # noqa: N802
         """An attempt's outcome and real times."""
         def apply(h: Hosted) -> tuple[pb.ReportReply, None]:
             outcome = OUTCOME_NAMES.get(request.outcome)
@@ -218,7 +225,7 @@ class PlannerService(pb_grpc.PlannerServicer):
             return pb.ReportReply(shift_s=shift), None
         return self._event(request, context, "report", apply, pb.ReportReply)
 
-    def Next(self, request: pb.NextRequest, context: grpc.ServicerContext) -> pb.Assignment:  # noqa: N802
+    def Next(self, request: pb.NextRequest, context: Aborter) -> pb.Assignment:  # noqa: N802
         """The next assignment of a waiting group."""
         def apply(h: Hosted) -> tuple[pb.Assignment, dict[str, Any]]:
             t0 = time.perf_counter()
@@ -232,7 +239,7 @@ class PlannerService(pb_grpc.PlannerServicer):
             return assignment_to_pb(a), {"rng": rng}
         return self._event(request, context, "next", apply, pb.Assignment)
 
-    def CloseSession(self, request: pb.CloseRequest, context: grpc.ServicerContext) -> pb.CloseReply:  # noqa: N802
+    def CloseSession(self, request: pb.CloseRequest, context: Aborter) -> pb.CloseReply:  # noqa: N802
         """End a session (it is kept in the journal, not resumed)."""
         def apply(h: Hosted) -> tuple[pb.CloseReply, None]:
             h.closed = True
@@ -245,28 +252,40 @@ class PlannerService(pb_grpc.PlannerServicer):
                 del self.hosted[sid]
         return reply
 
-    def Play(self, request_iterator: Iterator[pb.Event], context: grpc.ServicerContext) -> Iterator[pb.EventReply]:  # noqa: N802
-        """The robot loop on one stream: each event through its unary handler, its reply sent in order.
-
-        A refused event ends the stream with its unary status. At most ``Limits.max_sessions`` streams are open
-        at once (each holds a thread of the pool while it is open; the pool keeps room for the unary calls)."""
+    @contextmanager
+    def stream_slot(self, context: Aborter) -> Iterator[None]:
+        """Hold one of the ``Limits.max_sessions`` stream places while a ``Play`` stream is open (refused when none
+        is free: each holds a thread of the sync server's pool while it is open; the pool keeps room for the unary
+        calls)."""
         with self._lock:
             if self._streams >= self.limits.max_sessions:
                 context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
                               f"this server holds at most {self.limits.max_sessions} open streams; close one")
             self._streams += 1
         try:
-            for event in request_iterator:
-                which = event.WhichOneof("event")
-                if which is None:
-                    context.abort(grpc.StatusCode.INVALID_ARGUMENT, "an Event needs one of detect, report, next, close")
-                reply = getattr(self, _STREAM_HANDLERS[which])(getattr(event, which), context)
-                yield pb.EventReply(**{which: reply})
+            yield
         finally:
             with self._lock:
                 self._streams -= 1
 
-    def GetState(self, request: pb.StateRequest, context: grpc.ServicerContext) -> pb.SessionState:  # noqa: N802
+    def stream_event(self, event: pb.Event, context: Aborter) -> pb.EventReply:
+        """One event of a ``Play`` stream through its unary handler, and its reply."""
+        which = event.WhichOneof("event")
+        if which is None:
+            context.abort(grpc.StatusCode.INVALID_ARGUMENT, "an Event needs one of detect, report, next, close")
+        reply = getattr(self, _STREAM_HANDLERS[which])(getattr(event, which), context)
+        return pb.EventReply(**{which: reply})
+
+    def Play(self, request_iterator: Iterator[pb.Event], context: Aborter) -> Iterator[pb.EventReply]:  # noqa: N802
+        """The robot loop on one stream: each event through its unary handler, its reply sent in order.
+
+        A refused event ends the stream with its unary status. At most ``Limits.max_sessions`` streams are open
+        at once (:meth:`stream_slot`)."""
+        with self.stream_slot(context):
+            for event in request_iterator:
+                yield self.stream_event(event, context)
+
+    def GetState(self, request: pb.StateRequest, context: Aborter) -> pb.SessionState:  # noqa: N802
         """Where a session stands (its last seq, counts)."""
         h = self._get(request.session_id, context)
         with h.lock:
@@ -275,7 +294,7 @@ class PlannerService(pb_grpc.PlannerServicer):
                                    picked=c["picked"], remaining=c["remaining"], closed=h.closed)
 
     # ----- the event pipeline ------------------------------------------------------------
-    def _get(self, session_id: str, context: grpc.ServicerContext) -> Hosted:
+    def _get(self, session_id: str, context: Aborter) -> Hosted:
         h = self.hosted.get(session_id)
         if h is None:
             other = self.elsewhere(session_id)
@@ -283,7 +302,7 @@ class PlannerService(pb_grpc.PlannerServicer):
                           else f"session {session_id!r} lives on the worker at {other}; send its calls there")
         return h
 
-    def _event(self, request: Any, context: grpc.ServicerContext, kind: str,
+    def _event(self, request: Any, context: Aborter, kind: str,
                apply: Callable[[Hosted], tuple[Any, dict[str, Any] | None]], reply_type: type) -> Any:
         t0, c0 = time.perf_counter(), time.thread_time()
         h = self._get(request.session_id, context)
@@ -317,7 +336,7 @@ class PlannerService(pb_grpc.PlannerServicer):
                 del h.handler_s[:-10000], h.next_marks[:-10000]
             return reply
 
-    def _check_limits(self, h: Hosted, context: grpc.ServicerContext) -> None:
+    def _check_limits(self, h: Hosted, context: Aborter) -> None:
         lim = self.limits
         if h.last_seq >= lim.max_events:
             context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED, f"session {h.session_id} reached {lim.max_events} events")
@@ -328,62 +347,3 @@ class PlannerService(pb_grpc.PlannerServicer):
             context.abort(grpc.StatusCode.RESOURCE_EXHAUSTED,
                           f"more than {lim.rate_per_s:g} events/s on session {h.session_id}; slow down and resend")
         h.tokens -= 1.0
-
-
-def _warm_then_freeze(service: PlannerService, planners: tuple[str, ...], freeze: bool) -> None:
-    """Warm ``planners``; then (``freeze``) collect once and move every object alive into the collector's
-    permanent generation (``gc.freeze``): a full collection then no longer walks the ~400 000 objects of
-    PyTorch, numba and the planners (213 ms, measured: a stall of every session at once), only what
-    sessions made since."""
-    try:
-        service.warm(planners)
-        if freeze:
-            gc.collect()
-            gc.freeze()
-            log.info("garbage collector: %d objects frozen", gc.get_freeze_count())
-    finally:
-        service.warm_done.set()
-
-
-def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
-                 limits: Limits | None = None, max_workers: int | None = None,
-                 warm: tuple[str, ...] = (), settle: bool = False,
-                 shard: tuple[int, tuple[str, ...]] | None = None) -> tuple[grpc.Server, PlannerService, int]:
-    """A started-ready gRPC server (call ``.start()``); returns it, its servicer and the bound port.
-
-    Args:
-        address: ``host:port`` (port 0 picks a free one).
-        journal: The session journal (its open sessions are resumed here).
-        token: Required bearer token (None: no token, for loopback only).
-        tls: ``(certificate chain PEM, private key PEM)`` to serve TLS.
-        limits: Session limits.
-        max_workers: Threads serving calls (default: one per open session allowed, plus 4).
-        warm: Planners to warm up in a background thread from now on (see the module docstring).
-        settle: This process is the server's own (``harvestplan serve``): shorten the interpreter's thread
-            switch interval and, after the warm-up, freeze the garbage collector's view of what is loaded
-            (see :func:`_warm_then_freeze`). Process-wide, so off for a server inside another program.
-        shard: This server is one worker of several: see :class:`PlannerService`.
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    service = PlannerService(journal, limits, shard)
-    service.resume()
-    if settle:
-        sys.setswitchinterval(SWITCH_INTERVAL_S)
-    if warm or settle:
-        threading.Thread(target=_warm_then_freeze, args=(service, tuple(warm), settle), name="warm-up",
-                         daemon=True).start()
-    else:
-        service.warm_done.set()
-    max_workers = service.limits.max_sessions + 4 if max_workers is None else max_workers
-    interceptors = [TokenInterceptor(token)] if token else []
-    server = grpc.server(ThreadPoolExecutor(max_workers=max_workers), interceptors=interceptors,
-                         options=[("grpc.max_receive_message_length", 4 << 20)])
-    pb_grpc.add_PlannerServicer_to_server(service, server)
-    if tls is None:
-        port = server.add_insecure_port(address)
-    else:
-        port = server.add_secure_port(address, grpc.ssl_server_credentials([(tls[1], tls[0])]))
-    if port == 0:
-        raise HarvestPlanError(f"cannot listen on {address}; is the port free and the host this machine's?")
-    return server, service, port
