@@ -1,8 +1,9 @@
 """CPU of one gRPC round trip in Python on this machine, client and server side, unary against a bidi stream.
 
-Run:  python benchmarks/profile_grpc_calls.py [--calls 3000]
+Run:  python benchmarks/profile_grpc_calls.py [--calls 3000] [--server sync aio]
 
-A server in a child process (grpcio's thread-pool server, the switch interval of ``serve``) echoes
+A server in a child process (grpcio's thread-pool server, or grpc.aio's: ``--server``; the switch
+interval of ``serve``) echoes
 200-byte messages through a generic handler (no protobuf, no work): a unary method and a
 bidirectional stream. The client sends ``--calls`` of each, one at a time, with the service's
 metadata; the client's CPU is ``time.process_time``, the server's from ``/proc``. This is the
@@ -13,6 +14,7 @@ own work (``profile_service_burst.py``). A profile, not a benchmark of record.
 from __future__ import annotations
 
 import argparse
+import asyncio
 import multiprocessing as mp
 import os
 import queue
@@ -27,8 +29,11 @@ def _same(b: bytes) -> bytes:
     return b
 
 
-def _serve(ports: mp.Queue) -> None:
+def _serve(ports: mp.Queue, kind: str) -> None:
     sys.setswitchinterval(0.0002)
+    if kind == "aio":
+        asyncio.run(_serve_aio(ports))
+        return
 
     def unary(req: bytes, ctx: grpc.ServicerContext) -> bytes:
         return req
@@ -46,6 +51,24 @@ def _serve(ports: mp.Queue) -> None:
     server.wait_for_termination()
 
 
+async def _serve_aio(ports: mp.Queue) -> None:
+    async def unary(req: bytes, ctx: grpc.aio.ServicerContext) -> bytes:
+        return req
+
+    async def stream(it, ctx: grpc.aio.ServicerContext):  # noqa: ANN001, ANN202
+        async for x in it:
+            yield x
+
+    handler = grpc.method_handlers_generic_handler("t.T", {
+        "U": grpc.unary_unary_rpc_method_handler(unary, _same, _same),
+        "S": grpc.stream_stream_rpc_method_handler(stream, _same, _same)})
+    server = grpc.aio.server()
+    server.add_generic_rpc_handlers((handler,))
+    ports.put((server.add_insecure_port("127.0.0.1:0"), os.getpid()))
+    await server.start()
+    await server.wait_for_termination()
+
+
 def _cpu_s(pid: int) -> float:
     with open(f"/proc/{pid}/stat") as f:
         fields = f.read().rsplit(")", 1)[1].split()
@@ -53,12 +76,21 @@ def _cpu_s(pid: int) -> float:
 
 
 def main() -> None:
-    """Warm up, then time unary calls and stream messages twice each; print microseconds per round trip."""
+    """For each server: warm up, then time unary calls and stream messages twice each; print microseconds per round
+    trip."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--calls", type=int, default=3000)
-    n = ap.parse_args().calls
+    ap.add_argument("--server", nargs="+", default=["sync"], choices=["sync", "aio"])
+    args = ap.parse_args()
+    print("| server | path | client CPU (us) | server CPU (us) | wall (us) |\n|---|---|---|---|---|")
+    for kind in args.server:
+        profile(kind, args.calls)
+
+
+def profile(kind: str, n: int) -> None:
+    """The rows of one server (see :func:`main`)."""
     ports: mp.Queue = mp.Queue()
-    proc = mp.Process(target=_serve, args=(ports,), daemon=True)
+    proc = mp.Process(target=_serve, args=(ports, kind), daemon=True)
     proc.start()
     port, pid = ports.get(timeout=60)
     ch = grpc.insecure_channel(f"127.0.0.1:{port}")
@@ -67,13 +99,12 @@ def main() -> None:
     md, payload = (("authorization", "Bearer x"),), b"x" * 200
     for _ in range(200):
         unary(payload, metadata=md, timeout=10, wait_for_ready=True)
-    print("| path | client CPU (us) | server CPU (us) | wall (us) |\n|---|---|---|---|")
     for _ in range(2):
         c0, s0, t0 = time.process_time(), _cpu_s(pid), time.perf_counter()
         for _ in range(n):
             unary(payload, metadata=md, timeout=10, wait_for_ready=True)
-        print(f"| unary call | {(time.process_time() - c0) / n * 1e6:.0f} | {(_cpu_s(pid) - s0) / n * 1e6:.0f} | "
-              f"{(time.perf_counter() - t0) / n * 1e6:.0f} |")
+        print(f"| {kind} | unary call | {(time.process_time() - c0) / n * 1e6:.0f} | {(_cpu_s(pid) - s0) / n * 1e6:.0f} | "
+              f"{(time.perf_counter() - t0) / n * 1e6:.0f} |", flush=True)
         outbox: queue.Queue = queue.Queue()
         replies = stream(iter(outbox.get, None), metadata=md)
         outbox.put(payload)
@@ -82,13 +113,14 @@ def main() -> None:
         for _ in range(n):
             outbox.put(payload)
             next(replies)
-        print(f"| stream message | {(time.process_time() - c0) / n * 1e6:.0f} | {(_cpu_s(pid) - s0) / n * 1e6:.0f} | "
-              f"{(time.perf_counter() - t0) / n * 1e6:.0f} |")
+        print(f"| {kind} | stream message | {(time.process_time() - c0) / n * 1e6:.0f} | "
+              f"{(_cpu_s(pid) - s0) / n * 1e6:.0f} | {(time.perf_counter() - t0) / n * 1e6:.0f} |", flush=True)
         outbox.put(None)
         for _ in replies:
             pass
     ch.close()
     proc.terminate()
+    proc.join()
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ def test_robot_sim_in_process_writes_the_run(tmp_path, capsys):
     (["serve", "--detect-slack-ms", "-1"], "--detect-slack-ms"),
     (["serve", "--threads", "-2"], "--threads"),
     (["serve", "--workers", "0"], "--workers"),
+    (["serve", "--server", "twisted"], "--server"),
     (["serve", "--workers", "2", "--address", "0.0.0.0:0", "--token", "t"], "--advertise-host"),
     (["serve", "--workers", "2", "--address", "nonsense"], "--address"),
 ])

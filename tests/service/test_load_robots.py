@@ -13,7 +13,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 from load_robots import run_robots  # noqa: E402
 from service_load import agreement_line, plan_runs  # noqa: E402
 
+from harvestplan.service import DEFAULT_SERVER  # noqa: E402
+
 from .conftest import TOKEN  # noqa: E402
+
+
+@pytest.fixture()
+def server_kind() -> str:
+    """The generators' tests need one server, the default one (the servers' own tests run on each)."""
+    return DEFAULT_SERVER
 
 
 @pytest.mark.parametrize("generator", ["threads", "processes"])

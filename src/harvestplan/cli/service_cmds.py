@@ -12,6 +12,7 @@ import typer
 
 from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console
 from harvestplan.errors import HarvestPlanError
+from harvestplan.service import DEFAULT_SERVER, SERVERS
 from harvestplan.util.files import atomic_write_text
 
 if TYPE_CHECKING:
@@ -79,7 +80,7 @@ def serve(
                                                             "named in redirects (default: the --address host; needed "
                                                             "for 0.0.0.0).")] = None,
     server: Annotated[str, typer.Option(help="gRPC server: sync (a thread per call in flight) or aio (grpc.aio: calls "
-                                             "as coroutines of one event loop; docs/online.md).")] = "sync",
+                                             "as coroutines of one event loop; docs/online.md).")] = DEFAULT_SERVER,
     worker_of: Annotated[str | None, typer.Option(hidden=True, help="Internal (--workers): 'k;grpc addresses;views'.")] = None,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
@@ -96,8 +97,6 @@ def serve(
         raise HarvestPlanError(f"--detect-slack-ms must be 0 or more, not {detect_slack_ms:g}")
     if workers < 1:
         raise HarvestPlanError(f"--workers must be 1 or more, not {workers}")
-    from harvestplan.service.serving import SERVERS
-
     if server not in SERVERS:
         raise HarvestPlanError(f"--server must be one of {', '.join(SERVERS)}, not {server!r}")
     opts = ServeOptions(address=address, journal=journal, token=token, tls_cert=tls_cert, tls_key=tls_key,

@@ -25,6 +25,7 @@ from typing import Protocol
 import grpc
 
 from harvestplan.errors import HarvestPlanError
+from harvestplan.service import DEFAULT_SERVER, SERVERS
 from harvestplan.service.auth import TokenInterceptor
 from harvestplan.service.journal import Journal
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
@@ -32,12 +33,7 @@ from harvestplan.service.server import SWITCH_INTERVAL_S, Limits, PlannerService
 
 log = logging.getLogger(__name__)
 
-__all__ = ["SERVERS", "Serving", "build_server"]
-
-SERVERS = ("sync", "aio")
-"""The gRPC servers ``build_server`` (``serve --server``) can run: ``sync``, gRPC's thread-pool server (every
-call on a pool thread), and ``aio``, grpc.aio's (every call a coroutine of one event loop, the handlers inline;
-:mod:`harvestplan.service.aio`)."""
+__all__ = ["DEFAULT_SERVER", "SERVERS", "Serving", "build_server"]
 
 
 class Serving(Protocol):
@@ -68,7 +64,7 @@ def _warm_then_freeze(service: PlannerService, planners: tuple[str, ...], freeze
 def build_server(address: str, journal: Journal, *, token: str | None = None, tls: tuple[bytes, bytes] | None = None,
                  limits: Limits | None = None, max_workers: int | None = None,
                  warm: tuple[str, ...] = (), settle: bool = False,
-                 shard: tuple[int, tuple[str, ...]] | None = None, server: str = "sync",
+                 shard: tuple[int, tuple[str, ...]] | None = None, server: str = DEFAULT_SERVER,
                  ) -> tuple[Serving, PlannerService, int]:
     """A started-ready gRPC server (call ``.start()``); returns it, its servicer and the bound port.
 
