@@ -61,13 +61,15 @@ def test_restart_with_other_worker_count_is_refused(tmp_path):
     jr.close()
 
 
-def test_two_workers_serve_sessions_like_in_process(tmp_path, paper):
-    """--workers 2: sessions land on both workers (redirected), finish as in process; worker 0's view lists all."""
+def test_two_workers_serve_sessions_like_in_process(tmp_path, paper, server_kind):
+    """--workers 2 (either server): sessions land on both workers (redirected), finish as in process; worker 0's view
+    lists all."""
     scenes = {sid: _scene(paper, 25, 40 + i) for i, sid in enumerate(("e2e.w0", "e2e.w1", "e2e-hashed"))}
     local = {sid: play(LocalClient(OnlineSession(paper, "greedy", seed=i)), paper, sc)
              for i, (sid, sc) in enumerate(scenes.items())}
     port, http = free_ports(2), free_ports(2)
-    proc = spawn_server(tmp_path / "s.sqlite", port, tmp_path / "ready.json", "--workers", "2", "--http-port", str(http))
+    proc = spawn_server(tmp_path / "s.sqlite", port, tmp_path / "ready.json", "--workers", "2", "--http-port", str(http),
+                        "--server", server_kind)
     results, addresses = {}, {}
     try:
         for i, (sid, sc) in enumerate(scenes.items()):
@@ -85,6 +87,7 @@ def test_two_workers_serve_sessions_like_in_process(tmp_path, paper):
         proc.wait(30)
     assert addresses["e2e.w0"] == f"127.0.0.1:{port}" and addresses["e2e.w1"] == f"127.0.0.1:{port + 1}"
     assert [w["grpc_port"] for w in ready["workers"]] == [port, port + 1]
+    assert [w["server"] for w in ready["workers"]] == [server_kind] * 2 and ready["server"] == server_kind
     for sid in scenes:
         assert results[sid].picks == local[sid].picks and results[sid].result.makespan_s == local[sid].result.makespan_s
         assert listed[sid] == results[sid].result.picked

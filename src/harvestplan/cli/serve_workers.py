@@ -118,8 +118,9 @@ def serve_one(opts: ServeOptions, worker_of: str | None = None) -> None:
     server.start()
     stop = _stop_event()
     _announce(opts, {"grpc_port": port, "http_port": view_port, "sessions_resumed": len(service.hosted),
-                     "pid": os.getpid()})
-    console.print(f"{name}serving gRPC ({opts.server} server) on {host}:{port} ({len(service.hosted)} sessions resumed from {opts.journal})"
+                     "pid": os.getpid(), "server": opts.server})
+    console.print(f"{name}serving gRPC ({opts.server} server) on {host}:{port} ({len(service.hosted)} sessions resumed "
+                  f"from {opts.journal})"
                   + (f", live view on http://{host}:{view_port}/" if view_port >= 0 else ""))
     stop.wait()
     server.stop(grace=2).wait()
@@ -170,7 +171,7 @@ def supervise(opts: ServeOptions, workers: int) -> None:
         got = read_ready(ready)
         _announce(opts, {"grpc_port": got[0]["grpc_port"], "http_port": got[0]["http_port"],
                          "sessions_resumed": sum(g["sessions_resumed"] for g in got), "pid": os.getpid(),
-                         "workers": got})
+                         "server": opts.server, "workers": got})
         console.print(f"serving {workers} workers on {host}, ports {', '.join(map(str, grpc_ports))} "
                       f"(clients connect to {advertised}:{grpc_ports[0]} and are redirected)")
         died = watch_workers(procs, stop)

@@ -115,7 +115,7 @@ def spawn_workers(args: list[list[str]], ready_files: list[Path], timeout_s: flo
 
 
 def read_ready(ready_files: list[Path]) -> list[dict[str, int]]:
-    """Each worker's ``{grpc_port, http_port, sessions_resumed}``."""
+    """Each worker's ``{grpc_port, http_port, sessions_resumed, pid, server}``."""
     return [json.loads(r.read_text()) for r in ready_files]
 
 
