@@ -30,6 +30,7 @@ from harvestplan.scene.scene import Scene
 from harvestplan.sim import core
 from harvestplan.sim.metrics import SimResult
 from harvestplan.sim.simulator import Simulator
+from harvestplan.sim.trace import Trace
 
 
 def robot_scene(scene: Scene, seed: int, late_fraction: float = 0.0, late_horizon_s: float = 100.0,
@@ -103,8 +104,11 @@ class _Robot:
     def __init__(self, client: SessionClient, robot: Robot, scene: Scene, speed: float) -> None:
         self.client, self.robot, self.scene, self.speed = client, robot, scene, float(speed)
         self.sim = Simulator(robot, scene)
-        order = np.lexsort((np.arange(scene.num_fruits), scene.appear_time_s))
-        self.to_detect = [int(i) for i in order if np.isfinite(scene.appear_time_s[i])]
+        appear_s, observed_m = scene.appear_time_s, scene.observed_m
+        assert appear_s is not None and observed_m is not None  # Scene fills both on construction
+        self.appear_s, self.observed_m = appear_s, observed_m
+        order = np.lexsort((np.arange(scene.num_fruits), appear_s))
+        self.to_detect = [int(i) for i in order if np.isfinite(appear_s[i])]
         self.session_id: dict[int, int] = {}  # true fruit -> session fruit
         self.true_id: dict[int, int] = {}
         self.pending: list[_Report] = []
@@ -122,7 +126,7 @@ class _Robot:
         """Send every detection and report due by ``t_s``, in time order (reports first on a tie)."""
         eps = core.EPS
         while True:
-            det_t = self.scene.appear_time_s[self.to_detect[0]] if self.to_detect else np.inf
+            det_t = self.appear_s[self.to_detect[0]] if self.to_detect else np.inf
             rep_t = self.pending[0].end_s if self.pending else np.inf
             if min(det_t, rep_t) > t_s + eps or (not self.pending and not self.to_detect):
                 return
@@ -132,10 +136,10 @@ class _Robot:
                 self.pace(r.end_s)
                 self.client.report(r.fruit_id, r.arm_id, r.outcome, r.start_s, r.end_s)
             else:
-                batch = [i for i in self.to_detect if self.scene.appear_time_s[i] <= det_t + eps]
+                batch = [i for i in self.to_detect if self.appear_s[i] <= det_t + eps]
                 self.to_detect = self.to_detect[len(batch):]
                 self.pace(float(det_t))
-                ids = self.client.detect(self.scene.observed_m[batch], float(det_t))
+                ids = self.client.detect(self.observed_m[batch], float(det_t))
                 for i, sid in zip(batch, ids):
                     self.session_id[i], self.true_id[sid] = sid, i
 
@@ -148,6 +152,11 @@ class _Robot:
         else:
             self.sim.yield_turn()
 
+    def trace(self) -> Trace:
+        """The robot's simulator's trace (it records one)."""
+        assert self.sim.trace is not None  # Simulator(record_trace=True), the default
+        return self.sim.trace
+
     def execute(self, g: int, a: Assignment) -> None:
         sim = self.sim
         self.idle -= {g}
@@ -157,9 +166,10 @@ class _Robot:
         if out.passed:  # the real robot cannot do it (out of its true reach): give the fruit up
             self.client.report(a.fruit_id, a.arm_id, "dropped", sim.now_s, sim.now_s)
             return
-        at = sim.trace.attempts[-1]
+        attempts = self.trace().attempts
+        at = attempts[-1]
         outcome = "picked" if at.success else ("dropped" if at.dropped else "failed")
-        self.pending.append(_Report(out.grasp_end_s, len(sim.trace.attempts), a.fruit_id, a.arm_id, outcome,
+        self.pending.append(_Report(out.grasp_end_s, len(attempts), a.fruit_id, a.arm_id, outcome,
                                     out.start_s))
         self.pending.sort()
 
@@ -184,5 +194,5 @@ def play(client: SessionClient, robot: Robot, scene: Scene, *, speed: float = 0.
     rb.to_detect = []  # fruits that appear after the run are never seen
     rb.events_until(np.inf)  # the last outcomes
     res = sim.result()
-    picks = [(at.fruit_id, at.arm_id, at.attempt_no, at.success) for at in res.trace.attempts]
+    picks = [(at.fruit_id, at.arm_id, at.attempt_no, at.success) for at in rb.trace().attempts]
     return PlayResult(res, picks, assignments, latencies)

@@ -61,13 +61,19 @@ class _Raiser:
 _RAISE = _Raiser()
 
 
+async def _refuse(context: grpc.aio.ServicerContext, refusal: Refusal) -> NoReturn:
+    """End the call with the refusal's status (grpc.aio's ``abort`` raises)."""
+    await context.abort(refusal.code, refusal.details)
+    raise AssertionError("grpc.aio's abort returned")  # it never does
+
+
 def _inline(name: str) -> Callable[..., Coroutine[Any, Any, Any]]:
     """An async handler that runs ``PlannerService.<name>`` in the event loop."""
     async def handler(self: AioPlannerServicer, request: Any, context: grpc.aio.ServicerContext) -> Any:
         try:
             return getattr(self.service, name)(request, _RAISE)
         except Refusal as r:
-            await context.abort(r.code, r.details)
+            await _refuse(context, r)
     handler.__name__ = handler.__qualname__ = name
     handler.__doc__ = f"``PlannerService.{name}``, inline in the event loop."
     return handler
@@ -91,7 +97,7 @@ class AioPlannerServicer(pb_grpc.PlannerServicer):
         try:
             return await asyncio.get_running_loop().run_in_executor(None, self.service.CreateSession, request, _RAISE)
         except Refusal as r:
-            await context.abort(r.code, r.details)
+            await _refuse(context, r)
 
     async def Play(self, request_iterator: AsyncIterator[pb.Event],  # noqa: N802
                    context: grpc.aio.ServicerContext) -> AsyncIterator[pb.EventReply]:
@@ -101,7 +107,7 @@ class AioPlannerServicer(pb_grpc.PlannerServicer):
                 async for event in request_iterator:
                     yield self.service.stream_event(event, _RAISE)
         except Refusal as r:
-            await context.abort(r.code, r.details)
+            await _refuse(context, r)
 
 
 class AioServer:

@@ -1,6 +1,7 @@
 """Regenerate the gRPC modules from the shipped .proto (``python -m harvestplan.service.codegen``).
 
-The generated ``harvestplan_pb2.py`` and ``harvestplan_pb2_grpc.py`` are committed (a server
+The generated ``harvestplan_pb2.py``, its type stub ``harvestplan_pb2.pyi`` (protoc's ``--pyi_out``:
+the messages' fields for mypy and editors) and ``harvestplan_pb2_grpc.py`` are committed (a server
 needs only grpcio and protobuf); this module rebuilds them with grpcio-tools and, with
 ``--check``, fails when the committed ones are not what the .proto gives (a test runs it).
 """
@@ -16,7 +17,7 @@ from pathlib import Path
 
 PROTO_DIR = Path(__file__).resolve().parent / "proto"
 PROTO = "harvestplan.proto"
-GENERATED = ("harvestplan_pb2.py", "harvestplan_pb2_grpc.py")
+GENERATED = ("harvestplan_pb2.py", "harvestplan_pb2_grpc.py", "harvestplan_pb2.pyi")
 
 
 def generate(out_dir: Path) -> list[Path]:
@@ -30,7 +31,7 @@ def generate(out_dir: Path) -> list[Path]:
         raise ModuleNotFoundError("regenerating the gRPC code needs grpcio-tools: pip install -e '.[dev]'")
     include = Path(list(spec.submodule_search_locations)[0]) / "_proto"
     cmd = [sys.executable, "-m", "grpc_tools.protoc", f"-I{PROTO_DIR}", f"-I{include}", f"--python_out={out_dir}",
-           f"--grpc_python_out={out_dir}", str(PROTO_DIR / PROTO)]
+           f"--grpc_python_out={out_dir}", f"--pyi_out={out_dir}", str(PROTO_DIR / PROTO)]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"protoc failed ({done.returncode}): {done.stderr.strip()}")

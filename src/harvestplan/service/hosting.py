@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -64,7 +65,7 @@ class Hosted:
     latencies_s: list[float] = field(default_factory=list)
     handler_s: list[tuple[float, float]] = field(default_factory=list)  # Next: (wall, CPU) from arrival to commit
     next_marks: list[tuple[float, ...]] = field(default_factory=list)  # Next: see :data:`MARKS`
-    rng_journalled: dict[str, Any] | None = None  # the planner's random state as last journalled
+    rng_journalled: Mapping[str, Any] | None = None  # the planner's random state as last journalled
 
 
 MARKS = ("seq", "enter_s", "locked_s", "planned_s", "journalled_s", "cpu_s")

@@ -50,6 +50,7 @@ from contextlib import contextmanager
 from typing import Any, NoReturn, Protocol
 
 import grpc
+from google.protobuf.message import Message
 
 from harvestplan.errors import HarvestPlanError
 from harvestplan.service.convert import OUTCOME_NAMES, assignment_to_pb, detect_points, session_config
@@ -227,7 +228,7 @@ class PlannerService(pb_grpc.PlannerServicer):
 
     def Next(self, request: pb.NextRequest, context: Aborter) -> pb.Assignment:  # noqa: N802
         """The next assignment of a waiting group."""
-        def apply(h: Hosted) -> tuple[pb.Assignment, dict[str, Any]]:
+        def apply(h: Hosted) -> tuple[pb.Assignment, dict[str, Any] | None]:
             t0 = time.perf_counter()
             a = h.session.next(request.group, time_s=request.time_s)
             h.latencies_s.append(time.perf_counter() - t0)
@@ -303,7 +304,7 @@ class PlannerService(pb_grpc.PlannerServicer):
         return h
 
     def _event(self, request: Any, context: Aborter, kind: str,
-               apply: Callable[[Hosted], tuple[Any, dict[str, Any] | None]], reply_type: type) -> Any:
+               apply: Callable[[Hosted], tuple[Any, dict[str, Any] | None]], reply_type: type[Message]) -> Any:
         t0, c0 = time.perf_counter(), time.thread_time()
         h = self._get(request.session_id, context)
         with h.lock:

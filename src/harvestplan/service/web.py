@@ -65,6 +65,7 @@ def session_view(h: Hosted) -> dict[str, Any]:
                 else "invalid" if st[i] == invalid_status(s.robot.num_arms) else "open")
         fruits.append({"id": i, "x_m": float(sim.pos[i, 0]), "z_m": float(sim.pos[i, 2]), "status": kind})
     tr = sim.trace
+    assert tr is not None  # a session's simulator records its trace (OnlineSession)
     arms = []
     for a in range(A):
         p = tr.ee_position(a, np.array([now]))[0]
