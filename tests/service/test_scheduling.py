@@ -80,3 +80,60 @@ def test_no_bound_never_queues() -> None:
         slots.acquire("detect")
     slots.release()
     assert slots.waiting == 0
+
+
+def test_loop_turns_give_decisions_first_then_the_rest_in_order() -> None:
+    """On an event loop: events queued together go decisions first, FIFO among equals, one at a time."""
+    import asyncio
+
+    from harvestplan.service.scheduling import LoopTurns
+
+    async def main() -> tuple[list[str], int]:
+        turns, order, most = LoopTurns({"detect": 10.0, "close": 10.0}), [], 0
+        running = 0
+
+        async def event(name: str, kind: str) -> None:
+            nonlocal running, most
+            await turns.wait(kind)
+            running += 1
+            most = max(most, running)
+            order.append(name)
+            await asyncio.sleep(0)  # still its turn: nobody else may run meanwhile
+            running -= 1
+            turns.done()
+
+        await asyncio.gather(*(event(f"{k}{i}", k) for i, k in enumerate(["detect", "next", "close", "report",
+                                                                            "next", "detect"])))
+        assert turns.waiting == 0
+        return order, most
+
+    order, most = asyncio.run(main())
+    assert order == ["next1", "report3", "next4", "detect0", "close2", "detect5"] and most == 1
+
+
+def test_loop_turns_hand_on_a_cancelled_call() -> None:
+    """A call cancelled while it waits for its turn, or after its turn came and before it ran, holds nobody up."""
+    import asyncio
+
+    from harvestplan.service.scheduling import LoopTurns
+
+    async def main() -> list[str]:
+        turns, order = LoopTurns(), []
+
+        async def event(name: str) -> None:
+            await turns.wait("next")
+            order.append(name)
+            turns.done()
+
+        waiting = asyncio.ensure_future(event("a"))
+        await asyncio.sleep(0)  # "a" is queued; its turn comes on the loop's next pass
+        waiting.cancel()
+        given = asyncio.ensure_future(event("b"))
+        while turns.waiting:  # until the turn is handed to "b" (it has not run yet)
+            await asyncio.sleep(0)
+        given.cancel()
+        await asyncio.gather(waiting, given, return_exceptions=True)
+        await asyncio.wait_for(event("c"), 5)
+        return order
+
+    assert asyncio.run(main()) == ["c"]

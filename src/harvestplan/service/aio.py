@@ -8,11 +8,12 @@ handler (:class:`~harvestplan.service.server.PlannerService`, the same code as t
 the session's lock, the limits, the decision, the journal commit before the reply) to its end,
 then sends the reply. The handlers are short (a decision is a few ms at most) and never wait
 on another call, so running them one at a time in the loop is what the sync server's one event
-slot (``Limits.concurrent_events = 1``) did, without the hand-overs; its earliest-deadline
-order (:mod:`harvestplan.service.scheduling`) does not apply (nothing ever waits for the slot:
-events are applied in the order the loop takes the calls). ``CreateSession`` alone runs in the
-loop's executor (a thread): it may build a planner, load a policy or wait for the warm-up, seconds
-that must not stop the loop.
+slot (``Limits.concurrent_events = 1``) did, without the hand-overs between threads. Events
+(Detect, Report, Next, Close) take turns in the sync server's order too, earliest deadline first
+with the same slack (:class:`~harvestplan.service.scheduling.LoopTurns`): when calls arrive faster
+than they are handled (a start burst), a decision that arrived after a queued Detect goes first.
+``GetState`` runs at once. ``CreateSession`` alone runs in the loop's executor (a thread): it may
+build a planner, load a policy or wait for the warm-up, seconds that must not stop the loop.
 
 A handler refuses a call through its context's ``abort``; here the context the handlers get is
 :data:`_RAISE`, whose ``abort`` raises :class:`Refusal`, and the coroutine ends the call with the
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import asyncio
 import threading
+import time
 from collections.abc import AsyncIterator, Callable, Coroutine
 from typing import Any, NoReturn, TypeVar
 
@@ -36,11 +38,13 @@ from harvestplan.errors import HarvestPlanError
 from harvestplan.service.auth import AioTokenInterceptor
 from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
+from harvestplan.service.scheduling import LoopTurns
 from harvestplan.service.server import PlannerService
 
 __all__ = ["AioPlannerServicer", "AioServer", "Refusal"]
 
 T = TypeVar("T")
+R = TypeVar("R")
 
 
 class Refusal(Exception):
@@ -67,15 +71,15 @@ async def _refuse(context: grpc.aio.ServicerContext, refusal: Refusal) -> NoRetu
     raise AssertionError("grpc.aio's abort returned")  # it never does
 
 
-def _inline(name: str) -> Callable[..., Coroutine[Any, Any, Any]]:
-    """An async handler that runs ``PlannerService.<name>`` in the event loop."""
+def _inline(name: str, kind: str | None) -> Callable[..., Coroutine[Any, Any, Any]]:
+    """An async handler that runs ``PlannerService.<name>`` in the event loop (an event of ``kind`` on its turn)."""
     async def handler(self: AioPlannerServicer, request: Any, context: grpc.aio.ServicerContext) -> Any:
         try:
-            return getattr(self.service, name)(request, _RAISE)
+            return await self.run(kind, getattr(self.service, name), request)
         except Refusal as r:
             await _refuse(context, r)
     handler.__name__ = handler.__qualname__ = name
-    handler.__doc__ = f"``PlannerService.{name}``, inline in the event loop."
+    handler.__doc__ = f"``PlannerService.{name}``, inline in the event loop" + (" on its turn." if kind else ".")
     return handler
 
 
@@ -84,12 +88,27 @@ class AioPlannerServicer(pb_grpc.PlannerServicer):
 
     def __init__(self, service: PlannerService) -> None:
         self.service = service
+        self.turns = LoopTurns(service.slack_s)
 
-    Detect = _inline("Detect")
-    Report = _inline("Report")
-    Next = _inline("Next")
-    CloseSession = _inline("CloseSession")
-    GetState = _inline("GetState")
+    async def run(self, kind: str | None, handler: Callable[[T, _Raiser], R], request: T) -> R:
+        """``handler(request)`` inline; an event (``kind`` given) on its turn (:class:`LoopTurns`), its arrival noted
+        for the marks (the wait for the turn is their queue stage, as on the sync server)."""
+        if kind is None:
+            return handler(request, _RAISE)
+        arrived_s = time.perf_counter()
+        await self.turns.wait(kind)
+        try:
+            self.service.arrival_s = arrived_s
+            return handler(request, _RAISE)
+        finally:
+            self.service.arrival_s = None  # read by the handler's event, if it got that far
+            self.turns.done()
+
+    Detect = _inline("Detect", "detect")
+    Report = _inline("Report", "report")
+    Next = _inline("Next", "next")
+    CloseSession = _inline("CloseSession", "close")
+    GetState = _inline("GetState", None)
 
     async def CreateSession(self, request: pb.CreateSessionRequest,  # noqa: N802
                             context: grpc.aio.ServicerContext) -> pb.SessionInfo:
@@ -105,7 +124,7 @@ class AioPlannerServicer(pb_grpc.PlannerServicer):
         try:
             with self.service.stream_slot(_RAISE):
                 async for event in request_iterator:
-                    yield self.service.stream_event(event, _RAISE)
+                    yield await self.run(event.WhichOneof("event") or "next", self.service.stream_event, event)
         except Refusal as r:
             await _refuse(context, r)
 

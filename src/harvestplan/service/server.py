@@ -26,7 +26,7 @@ waits for the background one), so the cost is paid once, before any decision.
 Concurrency: with the ``sync`` server (:mod:`harvestplan.service.serving`) gRPC's thread pool runs
 calls (one thread per call in flight; the pool has room for one call of every open session, so a
 slow ``CreateSession`` never queues a ``Next``); with the ``aio`` server the handlers run one at a
-time in its event loop (:mod:`harvestplan.service.aio`), and the rest of this paragraph is moot. Events of one session are serialised by its lock, and events of all sessions are applied and
+time in its event loop (:mod:`harvestplan.service.aio`), taking their turns in the order below. Events of one session are serialised by its lock, and events of all sessions are applied and
 journalled at most ``Limits.concurrent_events`` at a time (default 1): unbounded, 20 threads
 each planned a little, released the interpreter in the SQLite commit and waited for all the
 others to get it back (docs/benchmarks.md, session 4). Queued events go earliest deadline
@@ -106,6 +106,8 @@ class PlannerService(pb_grpc.PlannerServicer):
         self._warm_lock = threading.Lock()
         slack_s = {"detect": self.limits.detect_slack_s, "close": self.limits.detect_slack_s}
         self._slots = EventSlots(self.limits.concurrent_events, slack_s)
+        self.slack_s = slack_s
+        self.arrival_s: float | None = None  # set by the aio servicer: when the next event handled arrived
         self.warmed: dict[str, float] = {}  # planner -> seconds its warm-up took
         self.warm_done = threading.Event()  # set once the start's warm-up (and the settling) is over
         available_planners()  # load the registry once here: it is not safe to load from many threads at once
@@ -305,7 +307,8 @@ class PlannerService(pb_grpc.PlannerServicer):
 
     def _event(self, request: Any, context: Aborter, kind: str,
                apply: Callable[[Hosted], tuple[Any, dict[str, Any] | None]], reply_type: type[Message]) -> Any:
-        t0, c0 = time.perf_counter(), time.thread_time()
+        t0, c0 = time.perf_counter() if self.arrival_s is None else self.arrival_s, time.thread_time()
+        self.arrival_s = None
         h = self._get(request.session_id, context)
         with h.lock:
             seq = int(request.seq)
