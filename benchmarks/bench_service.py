@@ -28,7 +28,8 @@ Run:  python benchmarks/bench_service.py [--sizes 50 100 200] [--planners greedy
     (lock-step robots, the worst case); ``--servers K`` shards the sessions over K server processes
     (the client picks the server); ``--workers K`` starts one ``serve --workers K`` instead (robot k of a
     run at once has a session id pinned to worker k mod K, ``.w<k mod K>``, and is redirected there by
-    worker 0; the single robots are on worker 0);
+    worker 0; the single robots are on worker 0); ``--server aio`` runs every server of every part
+    on grpc.aio (``serve --server aio``) instead of gRPC's thread pool;
 (d) first: a fresh server (it warms greedy and ppo in the background from its start), then at
     once a ppo session: the time of its CreateSession and of its first Next.
 Prints markdown tables and ratios (no assertions). Each server is warmed up first (numba
