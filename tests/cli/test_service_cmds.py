@@ -25,6 +25,7 @@ def test_robot_sim_in_process_writes_the_run(tmp_path, capsys):
     (["robot-sim", "--num-fruits", "5"], "--server"),
     (["robot-sim", "--in-process", "--server", "127.0.0.1:1", "--num-fruits", "5"], "--server"),
     (["robot-sim", "--in-process", "--planner", "tao-ga", "--num-fruits", "5"], "cannot follow a robot"),
+    (["robot-sim", "--server", "127.0.0.1:1", "--connect-timeout", "0", "--num-fruits", "5"], "--connect-timeout"),
     (["serve", "--tls-cert", "x.pem"], "--tls-key"),
     (["serve", "--journal", "/nonexistent/dir/j.sqlite"], "journal"),
     (["serve", "--warm", "greedy,nosuch"], "--warm"),
@@ -40,3 +41,16 @@ def test_bad_input_is_one_line_and_exit_2(args, words, capsys):
     assert main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error:") and words in err[0]
+
+
+def test_robot_sim_without_a_server_says_so(capsys):
+    """robot-sim against a port nothing listens on: exit 2 after --connect-timeout, one line naming the address."""
+    pytest.importorskip("grpc", reason="the service needs the [service] extra")
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    assert main(["robot-sim", "--server", f"127.0.0.1:{port}", "--num-fruits", "3", "--connect-timeout", "0.5"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"cannot reach the planning service at 127.0.0.1:{port} within 0.5 s" in err[0]

@@ -129,6 +129,7 @@ def robot_sim(
     speed: Annotated[float, typer.Option(help="1: real time, 10: ten times faster, 0: as fast as possible.")] = 0.0,
     max_fruits: Annotated[int, typer.Option(help="Fruit capacity of the session (0: the server's default).")] = 0,
     stream: Annotated[bool, typer.Option(help="Send the events over one Play stream (not a call each).")] = False,
+    connect_timeout: Annotated[float, typer.Option(help="Seconds to wait for the server to answer at all.")] = 10.0,
     out: Annotated[Path | None, typer.Option(help="Write the run (metrics, picks, latencies) as JSON here.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the run as JSON on stdout.")] = False,
 ) -> None:
@@ -138,6 +139,8 @@ def robot_sim(
 
     if (server is None) == (not in_process):
         raise HarvestPlanError("give --server host:port, or --in-process")
+    if not connect_timeout > 0:
+        raise HarvestPlanError(f"--connect-timeout must be more than 0 s, not {connect_timeout:g}")
     rb = get_robot(robot)
     sc = robot_scene(get_scene(scene, rb, num_fruits, seed, kind, dynamic), seed, late, late_horizon, noise)
     sid = session_id or f"robot-sim-{planner}-{seed}"
@@ -150,7 +153,7 @@ def robot_sim(
 
         assert server is not None  # checked above: --server or --in-process
         client = ServiceClient(server, sid, token=token or os.environ.get("HARVESTPLAN_TOKEN"),
-                               tls_ca=_read(tls_ca, "CA certificate"), stream=stream)
+                               tls_ca=_read(tls_ca, "CA certificate"), stream=stream, connect_s=connect_timeout)
         client.create(robot=robot, planner=planner, seed=seed, max_fruits=max_fruits)
         remote = client
     with console.status(f"playing {sc.num_fruits} fruits against {planner}"):

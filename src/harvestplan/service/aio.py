@@ -88,7 +88,7 @@ class AioPlannerServicer(pb_grpc.PlannerServicer):
 
     def __init__(self, service: PlannerService) -> None:
         self.service = service
-        self.turns = LoopTurns(service.slack_s)
+        self.turns = service.loop_turns = LoopTurns(service.slack_s)
 
     async def run(self, kind: str | None, handler: Callable[[T, _Raiser], R], request: T) -> R:
         """``handler(request)`` inline; an event (``kind`` given) on its turn (:class:`LoopTurns`), its arrival noted

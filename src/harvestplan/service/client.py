@@ -49,16 +49,19 @@ class ServiceClient:
         call_timeout_s: Deadline of one call (unary; a stream's events have none: a server that goes away
             ends the stream, and the event is resent on a new one).
         stream: Send the events over one ``Play`` stream (see the module docstring).
+        connect_s: How long :meth:`create` waits to reach the server at all before it gives up with a message
+            naming the address (a server that was reached once is waited for ``retry_s``).
     """
 
     def __init__(self, address: str, session_id: str, *, token: str | None = None, tls_ca: bytes | None = None,
-                 retry_s: float = 60.0, call_timeout_s: float = 10.0, stream: bool = False) -> None:
+                 retry_s: float = 60.0, call_timeout_s: float = 10.0, stream: bool = False,
+                 connect_s: float = 10.0) -> None:
         self.session_id, self.tls_ca, self.stream = session_id, tls_ca, bool(stream)
         self._outbox: queue.SimpleQueue | None = None
         self._replies: Any = None
         self._connect(address)
         self.metadata = (("authorization", f"Bearer {token}"),) if token else ()
-        self.retry_s, self.call_timeout_s = float(retry_s), float(call_timeout_s)
+        self.retry_s, self.call_timeout_s, self.connect_s = float(retry_s), float(call_timeout_s), float(connect_s)
         self.seq = 0
         self.retries = 0
 
@@ -117,16 +120,30 @@ class ServiceClient:
         """Create (or resume) the session, on the worker that owns it; later events continue after its ``last_seq``."""
         request = pb.CreateSessionRequest(session_id=self.session_id, robot=robot, planner=planner, seed=seed,
                                           max_fruits=max_fruits, planner_options=planner_options or {})
+        self._reach()
         info = self.call("CreateSession", request)
         if info.redirect:  # another worker owns the session: from now on, talk to that one
             self.close_channel()
             self._connect(info.redirect)
+            self._reach()
             info = self.call("CreateSession", request)
             if info.redirect:
                 raise ServiceError(f"CreateSession: the worker at {self.address} redirects again, to {info.redirect}; "
                                    "its workers disagree (restart the server)")
         self.seq = int(info.last_seq)
         return info
+
+    def _reach(self) -> None:
+        """Wait (``connect_s`` at most) until the channel is connected.
+
+        Raises:
+            ServiceError: Nothing answered at the address in time.
+        """
+        try:
+            grpc.channel_ready_future(self.channel).result(timeout=self.connect_s)
+        except grpc.FutureTimeoutError:
+            raise ServiceError(f"cannot reach the planning service at {self.address} within {self.connect_s:g} s; is "
+                               "`harvestplan serve` running there (and the port, and with TLS the CA, right)?") from None
 
     def _next_seq(self) -> int:
         self.seq += 1

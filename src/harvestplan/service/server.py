@@ -58,7 +58,7 @@ from harvestplan.service.hosting import MARKS, Hosted, Limits, new_session, repl
 from harvestplan.service.journal import Journal
 from harvestplan.service.proto import harvestplan_pb2 as pb
 from harvestplan.service.proto import harvestplan_pb2_grpc as pb_grpc
-from harvestplan.service.scheduling import EventSlots
+from harvestplan.service.scheduling import EventSlots, LoopTurns
 
 log = logging.getLogger(__name__)
 
@@ -108,14 +108,15 @@ class PlannerService(pb_grpc.PlannerServicer):
         self._slots = EventSlots(self.limits.concurrent_events, slack_s)
         self.slack_s = slack_s
         self.arrival_s: float | None = None  # set by the aio servicer: when the next event handled arrived
+        self.loop_turns: LoopTurns | None = None  # the aio servicer's turns (for queued_events)
         self.warmed: dict[str, float] = {}  # planner -> seconds its warm-up took
         self.warm_done = threading.Event()  # set once the start's warm-up (and the settling) is over
         available_planners()  # load the registry once here: it is not safe to load from many threads at once
 
     @property
     def queued_events(self) -> int:
-        """Events waiting for a slot now."""
-        return self._slots.waiting
+        """Events waiting for a slot (or, on the aio server, for their turn in its loop) now."""
+        return self._slots.waiting + (0 if self.loop_turns is None else self.loop_turns.waiting)
 
     # ----- warm-up ---------------------------------------------------------------------------
     def warm(self, planners: tuple[str, ...] | list[str]) -> None:
