@@ -12,6 +12,7 @@ import typer
 
 from harvestplan.cli.common import console, emit_json, get_robot, get_scene, out_console
 from harvestplan.errors import HarvestPlanError
+from harvestplan.service import DEFAULT_SERVER, SERVERS
 from harvestplan.util.files import atomic_write_text
 
 if TYPE_CHECKING:
@@ -78,6 +79,8 @@ def serve(
     advertise_host: Annotated[str | None, typer.Option(help="With --workers: the host clients reach the workers by, "
                                                             "named in redirects (default: the --address host; needed "
                                                             "for 0.0.0.0).")] = None,
+    server: Annotated[str, typer.Option(help="gRPC server: sync (a thread per call in flight) or aio (grpc.aio: calls "
+                                             "as coroutines of one event loop; docs/online.md).")] = DEFAULT_SERVER,
     worker_of: Annotated[str | None, typer.Option(hidden=True, help="Internal (--workers): 'k;grpc addresses;views'.")] = None,
 ) -> None:
     """Serve online planning sessions over gRPC, with a live web view, until interrupted."""
@@ -94,11 +97,13 @@ def serve(
         raise HarvestPlanError(f"--detect-slack-ms must be 0 or more, not {detect_slack_ms:g}")
     if workers < 1:
         raise HarvestPlanError(f"--workers must be 1 or more, not {workers}")
+    if server not in SERVERS:
+        raise HarvestPlanError(f"--server must be one of {', '.join(SERVERS)}, not {server!r}")
     opts = ServeOptions(address=address, journal=journal, token=token, tls_cert=tls_cert, tls_key=tls_key,
                         http_port=http_port, max_sessions=max_sessions, max_fruits=max_fruits, max_events=max_events,
                         rate=rate, concurrent_events=concurrent_events, detect_slack_ms=detect_slack_ms,
                         threads=threads, warm=_warm_names(warm), ready_file=ready_file, json_out=json_out,
-                        advertise_host=advertise_host)
+                        advertise_host=advertise_host, server=server)
     if workers > 1 and worker_of is None:
         supervise(opts, workers)
     else:
@@ -124,6 +129,7 @@ def robot_sim(
     speed: Annotated[float, typer.Option(help="1: real time, 10: ten times faster, 0: as fast as possible.")] = 0.0,
     max_fruits: Annotated[int, typer.Option(help="Fruit capacity of the session (0: the server's default).")] = 0,
     stream: Annotated[bool, typer.Option(help="Send the events over one Play stream (not a call each).")] = False,
+    connect_timeout: Annotated[float, typer.Option(help="Seconds to wait for the server to answer at all.")] = 10.0,
     out: Annotated[Path | None, typer.Option(help="Write the run (metrics, picks, latencies) as JSON here.")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print the run as JSON on stdout.")] = False,
 ) -> None:
@@ -133,6 +139,8 @@ def robot_sim(
 
     if (server is None) == (not in_process):
         raise HarvestPlanError("give --server host:port, or --in-process")
+    if not connect_timeout > 0:
+        raise HarvestPlanError(f"--connect-timeout must be more than 0 s, not {connect_timeout:g}")
     rb = get_robot(robot)
     sc = robot_scene(get_scene(scene, rb, num_fruits, seed, kind, dynamic), seed, late, late_horizon, noise)
     sid = session_id or f"robot-sim-{planner}-{seed}"
@@ -145,7 +153,7 @@ def robot_sim(
 
         assert server is not None  # checked above: --server or --in-process
         client = ServiceClient(server, sid, token=token or os.environ.get("HARVESTPLAN_TOKEN"),
-                               tls_ca=_read(tls_ca, "CA certificate"), stream=stream)
+                               tls_ca=_read(tls_ca, "CA certificate"), stream=stream, connect_s=connect_timeout)
         client.create(robot=robot, planner=planner, seed=seed, max_fruits=max_fruits)
         remote = client
     with console.status(f"playing {sc.num_fruits} fruits against {planner}"):
