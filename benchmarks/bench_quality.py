@@ -22,9 +22,12 @@ against ``greedy`` on ``apple12`` (50, 100 fruits) and on random robots of 2-6 b
 Budgets are work, not wall time (``--wall-clock`` for the old seconds): ``best`` stops after the
 iterations one core does in 4 s (``long``: 30 s) and ``ppo-search`` after the evaluations of 1 s,
 from the per-size rates measured on the project's machine (``BEST_ITERS_PER_CPU_S``,
-``PPO_SEARCH_WORK_1S``: ppo-search's options at 1 CPU-s, docs/benchmarks.md), so the static table is the same on any
+``PPO_SEARCH_WORK_1S``: ppo-search's options at 1 CPU-s, docs/benchmarks.md), so the table is the same on any
 machine and under any load; the CPU each plan took is printed beside it. The dynamic rows'
-replanning planners keep their own (wall-clock) replan budgets.
+replanning planners stop on iterations too: the first plan on the work of their registry's
+budget (``best`` 4 s, ``ppo-search`` 1 s), each replan on that of its replan budget (0.5 s, 0.3 s),
+at the row's size (``REPLAN_S``, ``PPO_SEARCH_ITERS_PER_CPU_S``). The bound is CP-SAT on one worker
+for ``--lb-dtime`` of its deterministic time.
 
 Results are cached per (row, family, scene, planner) in ``--cache`` (JSON), so an
 interrupted run resumes (``--settings`` and ``--sizes`` split a run into parts that can run at once, each with
@@ -47,8 +50,11 @@ import numpy as np  # noqa: E402
 from benchlib import measured_header, policy_meta, write_section  # noqa: E402
 
 from harvestplan import seeds  # noqa: E402
+from harvestplan.planners.cpsat import solve_relaxation  # noqa: E402
 from harvestplan.planners.registry import get_planner  # noqa: E402
-from harvestplan.planners.stop import MaxIterations  # noqa: E402
+from harvestplan.planners.replan import ReplanPlanner  # noqa: E402
+from harvestplan.planners.state import PlanningState, StatePlanner  # noqa: E402
+from harvestplan.planners.stop import MaxIterations, StoppingCriterion  # noqa: E402
 from harvestplan.robot.description import Robot  # noqa: E402
 from harvestplan.robot.generators import random_robot  # noqa: E402
 from harvestplan.robot.io import (
@@ -57,36 +63,44 @@ from harvestplan.robot.io import (
 )
 from harvestplan.scene.families import FAMILY_NAMES  # noqa: E402
 from harvestplan.scene.generators import make_scene, with_retries  # noqa: E402
+from harvestplan.scene.scene import Scene  # noqa: E402
 
 SECTION = "## Plan quality on held-out families"
 FIRST_SEED = 3_000_000
 HELD_OUT = ("overlap", "one-side", "bottom-heavy", "dense")
 STATIC = ("ppo", "ppo-search", "greedy", "best", "long", "lb")
 DYNAMIC = {"ppo": "ppo", "ppo-search": "ppo-search-replan", "greedy": "greedy", "best": "best-replan"}
-# Work per CPU second on the project's 2-core VM (one core), re-measured in session 9 (16:30-16:34 UTC,
-# on the faster kernel (util/jit.borrow) and best's 3-start race above 60 fruits; load average 2-8;
-# docs/benchmarks.md, "Session 9 (issue 11, learn)", round 2) as in session 6: benchmarks/bench_search_work.py
-# on the benchmark's held-out scenes (1 per family) at two work levels per planner and size, the CPU
-# per plan fitted as fixed cost + cost per unit of work. best's LNS iterations such that the whole
-# call (its starts included) takes 4 CPU-s: 0.94 / 1.69 / 2.40 / 4.08 ms per iteration at 25 / 50 /
-# 100 / 200 fruits, so 4,255 / 2,272 / 1,658 / 906 iterations (session 6: 1,460 / 750 / 450 / 180).
-# Between and beyond the sizes: log-log interpolation.
-BEST_ITERS_PER_CPU_S = {25: 1060.0, 50: 570.0, 100: 415.0, 200: 225.0}
+# Work per CPU second on the project's 2-core VM (one core), re-measured in session 10 round 2 on main
+# 9d50053 (the LNS 1.2-1.4x faster per iteration than session 9's; 18:50-19:10 UTC, load average 4-6,
+# docs/benchmarks.md, "Session 10 (issue 11, learn)", round 2) with benchmarks/bench_search_work.py on the
+# benchmark's held-out scenes (1 per family), as in sessions 6 and 9: the CPU per plan at the least work
+# (best: 1 iteration, its starts alone) and at the previous full budget, the cost per unit of work the
+# slope between them (a third, half level checks it). best (fixed CPU-s, ms per LNS iteration), its
+# iterations for 4 CPU-s the whole call: 3,779 / 2,256 / 1,363 / 586 at 25 / 50 / 100 / 200 fruits
+# (session 9: 4,240 / 2,280 / 1,660 / 900). Between and beyond the sizes: log-log interpolation.
+BEST_COST = {25: (0.07, 1.040), 50: (0.12, 1.720), 100: (0.09, 2.869), 200: (0.33, 6.263)}
+BEST_ITERS_PER_CPU_S = {n: (4.0 - fixed) / (4e-3 * ms) for n, (fixed, ms) in BEST_COST.items()}
 # ppo-search's work of 1 CPU-s per size, the policy rollouts included: sampled batches (2 at 25 fruits,
-# 1 at 50, none at 100 and above), a race of the best distinct rollouts (race_share), local-search
+# 1 at 50 and 100, none at 200), a race of the best distinct rollouts (race_share), local-search
 # evaluations, and at 50 fruits kicks (the policy resamples the best plan's tail; session 9, chosen on
-# the training families' validation scenes). Session 9, round 2: the session-6 / round-1 options cost
-# 0.36 / 0.55 / 0.30 / 0.27 CPU-s at 25 / 50 / 100 / 200 fruits on the faster kernel; their work
-# (evaluations, and kicks at 50) is scaled by 3.25 / 1.99 / 4.26 / 7.35 to 1 CPU-s (fixed costs
-# 0.08 / 0.10 / 0.09 / 0.16 s: the rollouts). At 100 fruits one sampled batch now fits (0.21 CPU-s):
-# a race of 8 starts on 60 % of 31,800 evaluations, chosen on the validation scenes over the previous
-# options (1.0039 x best 4 s) and best's greedy starts joining the race (greedy_starts; a tie).
+# the training families' validation scenes; at 100 fruits a race of 8 on 60 %, session 9 round 2).
+# Session 10 round 2: session 9's options cost 1.04 / 0.89 / 1.14 / 1.24 CPU-s at 25 / 50 / 100 / 200
+# fruits, their rollouts alone (max_evaluations 0) 0.07 / 0.15 / 0.44 / 0.24; their work (evaluations,
+# and kicks at 50) is scaled by (1 - rollouts) / (cost - rollouts): 0.96 / 1.15 / 0.80 / 0.76.
 PPO_SEARCH_WORK_1S = {
-    25: {"max_evaluations": 104000, "sample_batches": 2, "starts": 4, "race_share": 0.4},
-    50: {"max_evaluations": 13900, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 8, "kick_moves": 2000},
-    100: {"max_evaluations": 31800, "sample_batches": 1, "starts": 8, "race_share": 0.6},
-    200: {"max_evaluations": 22000, "sample_batches": 0, "starts": 2, "race_share": 0.4},
+    25: {"max_evaluations": 99700, "sample_batches": 2, "starts": 4, "race_share": 0.4},
+    50: {"max_evaluations": 16000, "sample_batches": 1, "starts": 8, "race_share": 0.6, "kicks": 9, "kick_moves": 2000},
+    100: {"max_evaluations": 25400, "sample_batches": 1, "starts": 8, "race_share": 0.6},
+    200: {"max_evaluations": 16700, "sample_batches": 0, "starts": 2, "race_share": 0.4},
 }
+# The replanning planners (dynamic rows): CPU-s of the first plan and of each replan, the registry's
+# wall-clock budgets (best-replan 4 s / 0.5 s, ppo-search-replan 1 s / 0.3 s), turned into LNS iterations
+# at the row's size (also when fewer fruits are left) by the costs (fixed CPU-s, ms per iteration) above
+# for best-replan and below for ppo-search-replan: ppo-search with PPO_SEARCH_WORK_1S's sampled batches
+# under an iteration stop (the rollouts, then one local search from the best; session 10 round 2, the
+# CPU at 200 and 800 iterations, the same scenes and method).
+REPLAN_S = {"best-replan": (4.0, 0.5), "ppo-search-replan": (1.0, 0.3)}
+PPO_SEARCH_COST = {25: (0.053, 0.883), 50: (0.32, 2.05), 100: (0.20, 2.40), 200: (0.40, 4.08)}
 
 
 def per_cpu_s(table: dict[int, float], n: int) -> float:
@@ -98,6 +112,60 @@ def per_cpu_s(table: dict[int, float], n: int) -> float:
     return float(table[x0] * (n / x0) ** slope)
 
 
+def iterations_for(cost: dict[int, tuple[float, float]], n: int, cpu_s: float) -> int:
+    """LNS iterations whose call costs ``cpu_s`` at ``n`` fruits (fixed cost + ms per iteration, interpolated)."""
+    fixed = per_cpu_s({m: f for m, (f, _) in cost.items()}, n)
+    per_iter = per_cpu_s({m: c for m, (_, c) in cost.items()}, n)
+    return max(1, round(1e3 * (cpu_s - fixed) / per_iter))
+
+
+def replan_budget(planner: str, n: int) -> dict:
+    """The replanning planner's stops at ``n`` fruits: iterations of its first plan and of each replan."""
+    first_s, replan_s = REPLAN_S[planner]
+    cost = BEST_COST if planner == "best-replan" else PPO_SEARCH_COST
+    out = {"first_iterations": iterations_for(cost, n, first_s), "replan_iterations": iterations_for(cost, n, replan_s)}
+    return out if planner == "best-replan" else {**out, "sample_batches": nearest_work(n)["sample_batches"]}
+
+
+class FirstPlanReplan(ReplanPlanner):
+    """A :class:`ReplanPlanner` whose first plan and replans have their own stops (both work stops here).
+
+    Args:
+        base: The planner that makes and remakes the plan.
+        first_stop: Stop of the first plan (on the public scene).
+        replan_stop: Stop of each replan (a copy per call).
+        name: The column's planner name.
+    """
+
+    def __init__(self, base: StatePlanner, first_stop: StoppingCriterion, replan_stop: StoppingCriterion,
+                 name: str) -> None:
+        super().__init__(base, replan_stop=replan_stop, name=name)
+        self.first_stop = first_stop
+
+    def begin(self, robot: Robot, public_scene: Scene, rng: np.random.Generator,
+              stop: StoppingCriterion | None = None) -> dict:
+        """Plan once within ``first_stop`` (or ``stop``); every replan then gets a copy of ``replan_stop``."""
+        info = super().begin(robot, public_scene, rng, self.first_stop if stop is None else stop)
+        self._template = self.replan_stop
+        return info
+
+
+def replanner(planner: str, opts: dict, pol: dict) -> FirstPlanReplan:
+    """``best-replan`` or ``ppo-search-replan`` (``sample_batches`` of ``opts``) at the work stops of ``opts``."""
+    if planner == "best-replan":
+        base = get_planner("best")
+    else:
+        base = get_planner("ppo-search", **pol, sample_batches=opts["sample_batches"])
+    assert isinstance(base, StatePlanner)
+    return FirstPlanReplan(base, MaxIterations(opts["first_iterations"]), MaxIterations(opts["replan_iterations"]),
+                           planner)
+
+
+def nearest_work(n: int) -> dict:
+    """ppo-search's 1 CPU-s options of the calibrated size nearest to ``n`` (log scale)."""
+    return PPO_SEARCH_WORK_1S[min(PPO_SEARCH_WORK_1S, key=lambda m: abs(np.log(m / n)))]
+
+
 def work_budget(col: str, n: int, args: argparse.Namespace) -> tuple[dict, int | None]:
     """Planner options and stop iterations of a static column at ``n`` fruits (work stops)."""
     if col == "best":
@@ -105,7 +173,7 @@ def work_budget(col: str, n: int, args: argparse.Namespace) -> tuple[dict, int |
     if col == "long":
         return {}, max(1, round(args.long_s * per_cpu_s(BEST_ITERS_PER_CPU_S, n)))
     if col == "ppo-search":
-        work = PPO_SEARCH_WORK_1S[min(PPO_SEARCH_WORK_1S, key=lambda m: abs(np.log(m / n)))]
+        work = nearest_work(n)
         scaled = {k: max(1, round(args.search_s * work[k])) for k in ("max_evaluations", "kicks") if k in work}
         return {**work, **scaled}, None
     return {}, None
@@ -132,6 +200,14 @@ def scenes_for(robot: Robot, family: str, n: int, count: int, dynamic: bool) -> 
     return out
 
 
+def lower_bound_s(robot: Robot, scene: Scene, opts: dict) -> float:
+    """CP-SAT's proven bound: ``lb_dtime`` deterministic units on one worker, or ``lb_s`` wall-clock seconds."""
+    state = PlanningState.from_scene(robot, scene)
+    if opts.get("lb_dtime") is not None:
+        return float(solve_relaxation(state, None, 1, 0, deterministic_time=opts["lb_dtime"]).lower_bound_s)
+    return float(solve_relaxation(state, opts["lb_s"], 1, 0).lower_bound_s)
+
+
 class Runner:
     """Runs planners on scenes, caching each result in a JSON file (resumable)."""
 
@@ -143,15 +219,18 @@ class Runner:
 
     def run(self, key: str, robot: Robot, scene, planner: str, opts: dict | None = None,  # noqa: ANN001
             iterations: int | None = None) -> dict:
-        if key in self.data and self.data[key].get("options", opts or {}) == (opts or {}):
-            return self.data[key]  # a cached result of other options (an older PPO_SEARCH_WORK_1S) is run again
+        unrecorded = None if planner == "lb" else (opts or {})  # bounds cached before their options were recorded
+        cached = self.data.get(key)
+        if cached and cached.get("options", unrecorded) == (opts or {}) and cached.get("iterations") == iterations:
+            return cached  # a cached result of other work (an older PPO_SEARCH_WORK_1S, BEST_ITERS_PER_CPU_S) is run again
         learned = planner.startswith("ppo")
         if planner == "lb":
-            from harvestplan.planners.cpsat import lower_bound
-
-            out = {"makespan_s": float(lower_bound(robot, scene.public(), time_limit_s=opts["lb_s"]).lower_bound_s)}
+            out = {"makespan_s": lower_bound_s(robot, scene.public(), opts or {}), "options": opts or {}}
         else:
-            p = get_planner(planner, **({**self.pol, **(opts or {})} if learned else (opts or {})))
+            if planner in REPLAN_S and opts:
+                p = replanner(planner, opts, self.pol)
+            else:
+                p = get_planner(planner, **({**self.pol, **(opts or {})} if learned else (opts or {})))
             if planner not in self.warmed:  # the first run of a planner loads and compiles (not planning time)
                 p.solve(robot, make_scene(robot, 10, np.random.default_rng(0)), seed=0)
                 self.warmed.add(planner)
@@ -180,17 +259,20 @@ def quality_rows(run: Runner, args: argparse.Namespace) -> dict:
                 cols: dict[str, list] = {}
                 for i, sc in enumerate(scenes_for(robot, fam, n, args.scenes, dyn)):
                     base = f"{key}/{fam}/{i}"
-                    names = list(DYNAMIC.items()) if dyn else [(c, c) for c in STATIC]
+                    names = list(DYNAMIC.items()) if dyn else [(c, c) for c in STATIC if c in args.columns]
                     for col, planner in names:
-                        opts, iters = (None, None) if dyn or args.wall_clock else work_budget(col, n, args)
+                        if args.wall_clock or (dyn and planner not in REPLAN_S):
+                            opts, iters = None, None
+                        else:
+                            opts, iters = (replan_budget(planner, n), None) if dyn else work_budget(col, n, args)
                         if col == "long":
                             planner = "best"
                             if args.wall_clock:
                                 opts = {"budget_s": args.long_s}
                         if col == "lb":
-                            opts = {"lb_s": args.lb_s}
+                            opts = {"lb_s": args.lb_s} if args.wall_clock else {"lb_dtime": args.lb_dtime}
                         cols.setdefault(col, []).append(run.run(f"{base}/{col}", robot, sc, planner, opts or None, iters))
-                    if not dyn:  # the best-known reference is at least the best plan seen
+                    if not dyn and set(STATIC) <= set(args.columns):  # the best-known reference: at least the best plan seen
                         seen = min(cols[c][-1]["makespan_s"] for c in STATIC if c != "lb")
                         cols["long"][-1] = {**cols["long"][-1], "makespan_s": seen}
                 rows[key][fam] = cols
@@ -216,18 +298,32 @@ def _mean(xs: list[dict], k: str = "makespan_s") -> float:
     return float(np.mean([x[k] for x in xs]))
 
 
+def column_means(rows: dict) -> str:
+    """Per row, the mean of each column run (a part of a run, ``--columns``)."""
+    lines = []
+    for key, fams in rows.items():
+        cols = {c for f in fams.values() for c in f}
+        means = {c: _mean([x for f in fams.values() for x in f.get(c, [])]) for c in sorted(cols)}
+        lines.append(f"{key}: " + ", ".join(f"{c} {m:.2f}" for c, m in means.items()))
+    return "\n".join(lines) + "\n"
+
+
 def markdown(rows: dict, robots: dict, args: argparse.Namespace, policy: str) -> str:
     """The docs section."""
     how = ("wall-clock budgets (a loaded machine buys fewer moves)" if args.wall_clock else
            f"work stops: best = the LNS iterations of {args.best_s:g} CPU-s, long = of {args.long_s:g} CPU-s, "
            f"ppo-search = the evaluations of {args.search_s:g} CPU-s, at the per-size rates measured on this machine "
-           "(session 9, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the static makespans do not depend on the "
+           "(session 10, BEST_ITERS_PER_CPU_S, PPO_SEARCH_WORK_1S; the makespans do not depend on the "
            "load). A quieter core does that work in less CPU time: the CPU s column is what the plans took in this run")
+    bound = f"{args.lb_s:g} s" if args.wall_clock else f"deterministic time {args.lb_dtime:g}, one worker"
+    replans = ("at their own replan budgets (wall clock)" if args.wall_clock else
+               "first plan and each replan at the LNS iterations of their registry budgets' CPU-s (REPLAN_S: "
+               "best-replan 4 s / 0.5 s, ppo-search-replan 1 s / 0.3 s) at the row's size")
     lines = [SECTION, "", *measured_header("shared with other jobs; planning times may be inflated"),
              f"Policy `{policy}`. Held-out families (the policy never trained on them): {', '.join(HELD_OUT)}; "
              f"{args.scenes} scene(s) per family and row, seeds 3,000,000 + i. Budgets: {how}. long = `best` at "
-             f"its long budget (at least the best plan seen); LB = CP-SAT's proven bound ({args.lb_s:g} s). Dynamic "
-             "rows: the replanning planners at their own replan budgets. Means over scenes.", "",
+             f"its long budget (at least the best plan seen); LB = CP-SAT's proven bound ({bound}). Dynamic "
+             f"rows: the replanning planners, {replans}. Means over scenes.", "",
              "| row (mixed over held-out families) | ppo | ppo-search | greedy | best | long | LB | "
              "ppo/greedy | ppo/long | ppo-search/best | CPU s ppo-search / best | ppo calc wall / CPU (ms) | "
              "remaining ppo / greedy |",
@@ -268,13 +364,15 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="25 and 50 fruits, 1 scene per family, short budgets")
     ap.add_argument("--sizes", default="25,50,100,200")
     ap.add_argument("--settings", default="static,dynamic", help="rows to run: static, dynamic or both (parts of one run)")
+    ap.add_argument("--columns", default=",".join(STATIC), help="static columns to run (a part of a run: means only)")
     ap.add_argument("--robots", action=argparse.BooleanOptionalAction, default=True, help="the other robots' table")
     ap.add_argument("--scenes", type=int, default=2, help="scenes per held-out family and row")
     ap.add_argument("--long-s", type=float, default=30.0, help="long reference: best's work of this many CPU-s")
     ap.add_argument("--best-s", type=float, default=4.0, help="best column: its work of this many CPU-s")
     ap.add_argument("--search-s", type=float, default=1.0, help="ppo-search column: its work of this many CPU-s")
     ap.add_argument("--wall-clock", action="store_true", help="the planners' wall-clock budgets instead of work stops")
-    ap.add_argument("--lb-s", type=float, default=5.0)
+    ap.add_argument("--lb-s", type=float, default=5.0, help="with --wall-clock: CP-SAT's bound after this many seconds")
+    ap.add_argument("--lb-dtime", type=float, default=10.0, help="CP-SAT's bound: its deterministic time, one worker")
     ap.add_argument("--random-robots", type=int, default=4)
     ap.add_argument("--robot-scenes", type=int, default=1)
     ap.add_argument("--policy", default=None, help="policy stem (default: the shipped policy)")
@@ -282,8 +380,11 @@ def main() -> None:
     ap.add_argument("--write-docs", action="store_true")
     a = ap.parse_args()
     if a.quick:
-        a.sizes, a.scenes, a.long_s, a.lb_s, a.random_robots = "25,50", 1, 6.0, 2.0, 1
+        a.sizes, a.scenes, a.long_s, a.lb_s, a.lb_dtime, a.random_robots = "25,50", 1, 6.0, 2.0, 2.0, 1
     a.sizes = [int(s) for s in str(a.sizes).split(",")]
+    a.columns = [c for c in a.columns.split(",") if c]
+    if not set(a.columns) <= set(STATIC):
+        sys.exit(f"error: --columns takes some of {','.join(STATIC)}, got {','.join(a.columns)}")
     stem, meta = policy_meta(a.policy)
     seen = trained_families(meta)
     if seen & set(HELD_OUT) or not set(HELD_OUT) <= set(FAMILY_NAMES):
@@ -291,7 +392,7 @@ def main() -> None:
     run = Runner(Path(a.cache) if a.cache else None, a.policy)
     rows = quality_rows(run, a)
     robots = robot_rows(run, a) if a.robots else {}
-    text = markdown(rows, robots, a, stem.name)
+    text = markdown(rows, robots, a, stem.name) if set(STATIC) <= set(a.columns) else column_means(rows)
     print(text)
     if a.write_docs:
         write_section(SECTION, text)
