@@ -98,9 +98,12 @@ PPO_SEARCH_WORK_1S = {
 # at the row's size (also when fewer fruits are left) by the costs (fixed CPU-s, ms per iteration) above
 # for best-replan and below for ppo-search-replan: ppo-search with PPO_SEARCH_WORK_1S's sampled batches
 # under an iteration stop (the rollouts, then one local search from the best; session 10 round 2, the
-# CPU at 200 and 800 iterations, the same scenes and method).
+# same scenes): the line through the CPU at 200 and 800 iterations (0.23 / 0.76, 0.73 / 1.96, 1.08 / 2.76,
+# 1.14 / 4.86 CPU-s at 25 / 50 / 100 / 200 fruits; at 200 its intercept is negative, -0.10, so the fixed
+# cost there is the rollouts' alone, measured with max_evaluations 0). At 50-200 fruits the rollouts cost
+# more than a 0.3 s replan: its search is then one iteration (50, 100) or 10 (200).
 REPLAN_S = {"best-replan": (4.0, 0.5), "ppo-search-replan": (1.0, 0.3)}
-PPO_SEARCH_COST = {25: (0.053, 0.883), 50: (0.32, 2.05), 100: (0.20, 2.40), 200: (0.40, 4.08)}
+PPO_SEARCH_COST = {25: (0.053, 0.883), 50: (0.32, 2.05), 100: (0.52, 2.80), 200: (0.24, 6.20)}
 
 
 def per_cpu_s(table: dict[int, float], n: int) -> float:
