@@ -16,6 +16,10 @@ replaces by its own Mersenne Twister, one per thread; interpreted, it is one leg
 own). numba seeds and draws as NumPy's legacy generator does (``init_genrand``, the low bits of
 each 32-bit output, ``genrand_res53``), so the same seed gives the same numbers either way.
 
+In a source checkout the package's numba caches are cleared at this module's import when a
+jitted source changed since the last import (:mod:`harvestplan.util.jit_stamp`): numba's cache
+does not notice a changed callee in another file.
+
 Without numba the first kernel module to load logs one warning (logger ``harvestplan.util.jit``)
 saying so and what to install.
 """
@@ -50,6 +54,14 @@ def _import_numba() -> tuple[Any, str]:
 
 
 _numba, WHY_INTERPRETED = _import_numba()
+
+if _numba is not None and not _numba.config.DISABLE_JIT:
+    from pathlib import Path
+
+    from harvestplan.util.jit_stamp import refresh_if_developing
+
+    # in a source checkout: clear the package's numba caches when a jitted source changed (util/jit_stamp.py)
+    refresh_if_developing(Path(__file__).resolve().parents[1])
 
 _warned = False
 
