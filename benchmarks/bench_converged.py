@@ -9,7 +9,10 @@ machine). Each row prints the makespan per seed and the best over seeds, and the
 seconds (which depend on the load): when 16x the iterations and other seeds find nothing
 shorter, the search side of best-known / bound is converged and the gap is the bound's.
 ``--best`` passes ``BestPlanner`` options (JSON), e.g. ``{"population": 8}``: the population search
-that gave session 10's 100-fruit best-known plans (docs/benchmarks.md, issue 10).
+that gave session 10's 100-fruit best-known plans (docs/benchmarks.md, issue 10). Without it
+``best``'s default runs that search on scenes above 60 fruits from 120 iterations a fruit
+(``POPULATION_ABOVE_ITERS_PER_FRUIT``); ``{"population_above": 0}`` keeps the race there, as the
+runs before session 10's round 2 did.
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ def main() -> None:
             best_txt = "- | -"
             if args.best_too:
                 t0 = time.process_time()
-                b = BestPlanner().plan_state(state, np.random.default_rng(ps), MaxIterations(args.iters))[1]
+                b = BestPlanner(population_above=0.0).plan_state(state, np.random.default_rng(ps), MaxIterations(args.iters))[1]
                 best_txt = f"{b['predicted_makespan_s']:.2f} | {time.process_time() - t0:.1f}"
             print(f"| {spec} | {ps} | {args.iters} | {ms:.2f} | {pop_s:.1f} | {best_txt} |", flush=True)
 

@@ -6,11 +6,18 @@ import numpy as np
 import pytest
 
 from harvestplan.errors import HarvestPlanError
-from harvestplan.planners.best import BestPlanner
+from harvestplan.planners.best import BestPlanner, work_per_fruit
 from harvestplan.planners.greedy import greedy_starts
 from harvestplan.planners.population import Phase, PopulationParams, crossover
 from harvestplan.planners.state import PlanningState
-from harvestplan.planners.stop import MaxIterations
+from harvestplan.planners.stop import (
+    MaxEvaluations,
+    MaxIterations,
+    MaxRuntime,
+    MultipleCriteria,
+    NoImprovement,
+    StoppingCriterion,
+)
 from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 
@@ -64,3 +71,34 @@ def test_bad_population_options_are_refused() -> None:
         PopulationParams(size=1)
     with pytest.raises(HarvestPlanError, match="population size"):
         BestPlanner(population=4, population_child_iters=0)
+
+
+def test_best_switches_to_the_population_above_its_work_per_fruit() -> None:
+    """best's default runs the population search (size 8) above ga_max_fruits where the stop allows enough work."""
+    state = _state("uniform", 25, 4)  # 25 open fruits: 60 iterations are 2.4 a fruit, 40 are 1.6
+    educate = {"population_start_iters": 10, "population_child_iters": 5}
+    auto = BestPlanner(population_above=2.0, ga_max_fruits=20, **educate)
+    always = BestPlanner(population=8, ga_max_fruits=20, **educate)
+    race = BestPlanner(population_above=0.0, ga_max_fruits=20)
+
+    def run(planner: BestPlanner, stop: StoppingCriterion) -> tuple[float, int]:
+        info = planner.plan_state(state, np.random.default_rng(3), stop)[1]
+        return info["predicted_makespan_s"], info["moves"]
+
+    assert auto.population_for(state, MaxIterations(60)) == PopulationParams(8, 10, 5)
+    assert run(auto, MaxIterations(60)) == run(always, MaxIterations(60))
+    assert run(auto, MaxEvaluations(6000)) == run(always, MaxEvaluations(6000))
+    assert auto.population_for(state, MaxIterations(40)) is None
+    assert run(auto, MaxIterations(40)) == run(race, MaxIterations(40))
+    assert auto.population_for(state, MultipleCriteria([MaxIterations(60), MaxRuntime(60.0)])) is None
+    assert BestPlanner(population_above=2.0).population_for(state, MaxIterations(60)) is None  # 25 <= 60 fruits
+
+
+def test_work_per_fruit_counts_iterations_and_evaluations_but_not_the_clock() -> None:
+    """Iterations per fruit from the tightest counted term; an evaluation is 1/batch iteration; a runtime term: None."""
+    assert work_per_fruit(MaxIterations(500), 100, 10) == 50.0
+    assert work_per_fruit(MultipleCriteria([MaxIterations(500), MaxEvaluations(20000)]), 100, 10) == 20.0
+    assert work_per_fruit(MaxRuntime(4.0), 100, 10) is None
+    assert work_per_fruit(NoImprovement(5), 100, 10) is None
+    with pytest.raises(HarvestPlanError, match="population_above"):
+        BestPlanner(population_above=-1.0)
