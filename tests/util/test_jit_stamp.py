@@ -21,7 +21,7 @@ RUN = ("import sys\nfrom pathlib import Path\nfrom harvestplan.util.jit_stamp im
 
 def _package(tmp_path: Path, value: int) -> Path:
     pkg = tmp_path / "pkg"
-    pkg.mkdir(exist_ok=True)
+    pkg.mkdir(parents=True, exist_ok=True)
     (pkg / "callee.py").write_text(CALLEE.format(value=value))
     (pkg / "caller.py").write_text(CALLER)
     (pkg / "plain.py").write_text("X = 1\n")
@@ -42,10 +42,14 @@ def test_refresh_clears_the_caches_only_when_a_jitted_source_changed(tmp_path: P
     assert digest(pkg) != before and refresh(pkg, stamp) and not cache.exists()
 
 
-def test_the_repository_tree_is_a_source_checkout_and_a_bare_folder_is_not(tmp_path: Path) -> None:
-    """The package under src/ of a git tree is refreshed; a folder without .git (an installed wheel) is not."""
-    assert source_checkout(Path(__file__).resolve().parents[2] / "src" / "harvestplan")
-    assert not source_checkout(_package(tmp_path, 1))
+def test_a_package_under_src_of_a_git_tree_is_a_source_checkout_and_an_installed_one_is_not(tmp_path: Path) -> None:
+    """repo/.git + repo/src/pkg is a developer's checkout; a package without .git above src/ (a wheel) is not."""
+    pkg = tmp_path / "repo" / "src" / "pkg"
+    pkg.mkdir(parents=True)
+    assert not source_checkout(pkg)
+    (tmp_path / "repo" / ".git").write_text("gitdir: elsewhere\n")  # a worktree's .git is a file
+    assert source_checkout(pkg)
+    assert not source_checkout(_package(tmp_path / "site-packages", 1))
 
 
 @pytest.mark.skipif(not compiled(), reason="needs numba's compiled kernels")

@@ -74,8 +74,9 @@ class BestPlanner(LNSPlanner):
             ``population_above`` says so. Otherwise always a population search of this size
             (:func:`harvestplan.planners.population.population_search`) from every distinct greedy
             plan of the seven lookaheads, instead of the race; for long budgets (the best-known
-            reference): at 100 fruits and 12000 iterations it found plans 1.2-6.7 % shorter than
-            the race (docs/benchmarks.md, issue 10, session 10).
+            reference): at 100 fruits and 12000 iterations it found plans 1.2-1.5 % (tuning
+            scenes) and 0.3-6.7 % (held out) shorter than the race (docs/benchmarks.md, issue 10,
+            session 10).
         population_above: With ``population=0``: LNS iterations per open fruit from which an
             iteration or evaluation stop (``evaluations / batch`` iterations) runs the population
             search instead of the race, on scenes of more than ``ga_max_fruits`` open fruits (0:
