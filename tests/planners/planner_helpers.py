@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from hypothesis import strategies as st
 
@@ -46,6 +48,21 @@ def simulated_runs(robot: Robot, scene: Scene, seed: int) -> list[tuple[str, Sim
 
     return [(name, get_planner(name).solve(robot, scene, seed=seed, stop=stop).result)
             for name, stop in (("random", None), ("greedy", None), ("lns", MaxIterations(3)))]
+
+
+def summed_over_runs(robot: Robot, family: str, check: Callable[[Robot, Scene, SimResult], tuple[int, int]], *,
+                     seeds: int, size: Callable[[int], int], rng_base: int) -> tuple[int, int]:
+    """``check``'s two counts summed over :func:`simulated_runs` of ``seeds`` seeded ``family`` scenes.
+
+    Scene ``seed`` has ``size(seed)`` fruits, drawn with ``default_rng(rng_base + seed)``.
+    """
+    first, second = 0, 0
+    for seed in range(seeds):
+        scene = make_scene(robot, size(seed), np.random.default_rng(rng_base + seed), family)
+        for _, run in simulated_runs(robot, scene, seed):
+            a, b = check(robot, scene, run)
+            first, second = first + a, second + b
+    return first, second
 
 
 def proven_optimum(robot: Robot, scene: Scene) -> float:

@@ -16,7 +16,7 @@ from harvestplan.robot.kinematics import axis_time
 from harvestplan.scene.generators import make_scene
 from harvestplan.scene.scene import Scene
 
-from planner_helpers import proven_optimum, simulated_runs
+from planner_helpers import proven_optimum, summed_over_runs
 
 FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
 
@@ -43,12 +43,7 @@ def _check_gaps(robot, scene, result) -> tuple[int, int]:  # noqa: ANN001
 @pytest.mark.parametrize("family", FAMILIES)
 def test_simulated_runs_keep_the_beam_gaps(robot, family):
     """In random, greedy and LNS runs, each pick starts its extension at least the least beam gap after the group's previous grasp."""
-    checked, sharing = 0, 0
-    for seed in range(4):
-        scene = make_scene(robot, 6 + 3 * seed, np.random.default_rng(9100 + seed), family)
-        for _, run in simulated_runs(robot, scene, seed):
-            c, b = _check_gaps(robot, scene, run)
-            checked, sharing = checked + c, sharing + b
+    checked, sharing = summed_over_runs(robot, family, _check_gaps, seeds=4, size=lambda s: 6 + 3 * s, rng_base=9100)
     assert checked > 50 and sharing > 5  # the beam-sharing terms were exercised
 
 
@@ -111,10 +106,6 @@ def _check_second_order(robot, scene, result) -> tuple[int, int]:  # noqa: ANN00
 @pytest.mark.parametrize("family", FAMILIES)
 def test_simulated_runs_keep_the_second_order_gaps(robot, family):
     """Lemma 26: arms rest where the pushes put them, and each pick's gap covers the arm's travel from that rest."""
-    checked, raised = 0, 0
-    for seed in range(3):
-        scene = make_scene(robot, 6 + 3 * seed, np.random.default_rng(9300 + seed), family)
-        for _, run in simulated_runs(robot, scene, seed):
-            c, r = _check_second_order(robot, scene, run)
-            checked, raised = checked + c, raised + r
+    checked, raised = summed_over_runs(robot, family, _check_second_order, seeds=3, size=lambda s: 6 + 3 * s,
+                                       rng_base=9300)
     assert checked > 30 and raised > 3  # the other arm's travel was charged above item 19

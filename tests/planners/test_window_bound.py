@@ -21,7 +21,7 @@ from harvestplan.scene.generators import make_scene
 from harvestplan.scene.io import load_scene
 from harvestplan.scene.scene import Scene
 
-from planner_helpers import band, proven_optimum, simulated_runs
+from planner_helpers import band, proven_optimum, summed_over_runs
 
 FAMILIES = ("uniform", "clumps", "overlap", "clustered", "dense")
 
@@ -57,12 +57,8 @@ def _check_windows(robot, scene, result) -> tuple[int, int]:  # noqa: ANN001
 @pytest.mark.parametrize("family", FAMILIES)
 def test_simulated_runs_keep_the_window_gaps(robot, family):
     """In random, greedy and LNS runs, consecutive picks of a height window are at least the least window gap apart."""
-    checked, binding = 0, 0
-    for seed in range(3):
-        scene = make_scene(robot, 8 + 4 * seed, np.random.default_rng(9300 + seed), family)
-        for _, run in simulated_runs(robot, scene, seed):
-            c, b = _check_windows(robot, scene, run)
-            checked, binding = checked + c, binding + b
+    checked, binding = summed_over_runs(robot, family, _check_windows, seeds=3, size=lambda s: 8 + 4 * s,
+                                        rng_base=9300)
     assert checked > 20 and binding > 3  # the gaps were exercised
 
 

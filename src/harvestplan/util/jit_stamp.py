@@ -20,6 +20,8 @@ import hashlib
 import os
 from pathlib import Path
 
+from harvestplan.util.files import atomic_write_text
+
 STAMP_NAME = "numba-sources.sha1"
 MARKERS = (b"harvestplan.util.jit", b"import numba", b"from numba")
 
@@ -67,10 +69,7 @@ def refresh(package: Path, stamp: Path) -> bool:
         pass
     clear_caches(package)
     try:
-        stamp.parent.mkdir(parents=True, exist_ok=True)
-        tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}")
-        tmp.write_text(now + "\n")
-        tmp.replace(stamp)
+        atomic_write_text(stamp, now + "\n")
     except OSError:  # a read-only tree: numba caches elsewhere then, nothing to keep
         pass
     return True
