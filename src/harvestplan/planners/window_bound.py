@@ -11,7 +11,10 @@ module charges that gap. For ``i`` then ``j`` consecutive in a window:
   side (above when ``g < h``), when ``j`` extends, so it moves at least
   ``|g - h| d_z + z_j - z_i`` (``g`` above) or ``|g - h| d_z + z_i - z_j`` (``g`` below) in
   between, from rest: at least :func:`travel_from_rest_s` of that distance (item 24; the
-  least over both sides, ``d_z - |z_i - z_j|``, is item 21's);
+  least over both sides, ``d_z - |z_i - z_j|``, is item 21's). On a robot of two groups beam
+  ``h`` covers the same distance in one or more rest-to-rest moves that start after ``i``'s grasp
+  end and end at ``j``'s extension start, unless a pick outside the window comes in between:
+  at least ``min(t_z(distance), D_out)`` (:func:`rest_to_rest_s`, item 27);
 * **the same group** ``g``: either ``j`` is ``g``'s next pick after ``i`` (the beam gap of
   :func:`harvestplan.planners.beam_arcs.beam_arc_costs`), or another pick ``k`` of ``g``
   lies between, outside the window (inside it, ``i`` and ``j`` would not be consecutive): at
@@ -43,13 +46,20 @@ def travel_from_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.nda
     return np.where(d <= ramp_m, np.sqrt(2.0 * d / a_max), v_max / (2.0 * a_max) + d / v_max)
 
 
+def rest_to_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.ndarray:
+    """:func:`harvestplan.robot.kinematics.axis_time` of each distance (a move from rest to rest), vectorised."""
+    d = np.maximum(np.asarray(dist_m, dtype=np.float64), 0.0)
+    return np.where(d <= v_max * v_max / a_max, 2.0 * np.sqrt(d / a_max), v_max / a_max + d / v_max)
+
+
 def window_gap_cases(rel: Relaxation, win: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The gaps of :func:`window_gaps_s` per case of the two picks' groups.
 
     Returns ``(same [G, n, n], cross [G, G, n, n], member [G, n])``: ``same[g]`` when group ``g``
     makes both picks (``inf`` where ``g`` misses one), ``cross[g, h]`` when ``g != h`` makes the
     first and ``h`` the second (the side-aware distance of docs/lower_bound.md item 24; ``inf``
-    on ``g == h``), ``member[g]`` which picks of the window ``g`` reaches.
+    on ``g == h``), ``member[g]`` which picks of the window ``g`` reaches. With two groups the
+    cross gap is item 27's rest-to-rest move, capped by the least extend + grasp outside the window.
     """
     m, n, num_groups = len(rel.fruits), len(win), len(rel.groups)
     member = np.zeros((num_groups, m), dtype=bool)
@@ -62,11 +72,15 @@ def window_gap_cases(rel: Relaxation, win: np.ndarray) -> tuple[np.ndarray, np.n
     _vx, _ax, vz, az = rel.axes
     cross = np.full((num_groups, num_groups, n, n), np.inf)
     rise = z[None, :] - z[:, None]  # [first i, second j]: z_j - z_i
+    d_out = float(rel.dur_s[~inside].min()) if (~inside).any() else math.inf
     for g in range(num_groups):
         for h in range(num_groups):
             if h != g:  # beam g leaves z_i for |g - h| d_z beyond z_j, on its side (g < h: above)
                 side = 1.0 if g < h else -1.0
-                cross[g, h] = travel_from_rest_s(abs(g - h) * rel.d_z_m + side * rise, vz, az)
+                dist = abs(g - h) * rel.d_z_m + side * rise
+                cross[g, h] = travel_from_rest_s(dist, vz, az)  # item 24
+                if num_groups == 2:  # item 27, at least item 24's
+                    cross[g, h] = np.maximum(cross[g, h], np.minimum(rest_to_rest_s(dist, vz, az), d_out))
     mem = member[:, win]  # [G, n]
     same = np.full((num_groups, n, n), np.inf)
     for g in range(num_groups):
