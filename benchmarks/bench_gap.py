@@ -3,7 +3,7 @@
 Run:  python benchmarks/bench_gap.py [--families uniform,clumps,overlap] [--seed0 5000]
           [--exact-sizes 8,10,12,14] [--exact-s 60] [--long-sizes 25,50,100] [--long-s 60]
           [--long-iters N] [--lb-s 10] [--lb-dtime D] [--lb-model arms|windows] [--lb-routes D]
-          [--scale-sizes 100,200] [--bound-sizes 25,50,100]
+          [--scale-sizes 100,200] [--scale-iters 100:N,200:M] [--bound-sizes 25,50,100]
           [--json out.json]
 
 Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1003 and
@@ -19,7 +19,9 @@ Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1
    bound alone with ``--lb-s 0``; ``--lb-routes D`` maxes in the routing relaxation, model
    ``"routes"``, at ``D`` deterministic units; goal: <= 1.05 at 25,
    <= 1.08 at 50 and 100);
-3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95);
+3. ``best`` and ``lns`` at their default stops (4 s, 2 s) over greedy (goal: best <= 0.95); with
+   ``--scale-iters`` ``best`` at ``MaxIterations`` per size instead (what 4 s buy on a quiet core:
+   the same on every machine) and no ``lns``;
 4. (``--bound-sizes``) the analytic root bound and the CP-SAT bound alone (no search).
 Timings depend on the machine and its load; the ratios are what to compare.
 """
@@ -28,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 
 import numpy as np
@@ -118,20 +121,26 @@ def long_section(robot, families, sizes, long_s: float, lb_s: float, seed0: int,
     return rows
 
 
-def scale_section(robot, families, sizes, seed0: int) -> list[dict]:  # noqa: ANN001
-    """Section 3: best and lns at their default stops over greedy."""
+def scale_section(robot, families, sizes, seed0: int, scale_iters: dict[int, int] | None = None) -> list[dict]:  # noqa: ANN001
+    """Section 3: best and lns at their default stops over greedy.
+
+    With ``scale_iters`` (fruits -> iterations) ``best`` stops on that many iterations instead of
+    its 4 s (what 4 s buy on a quiet core, docs/benchmarks.md), and ``lns`` is left out.
+    """
     rows = []
-    print("\n### default stops over greedy\n\n| family | fruits | greedy s | lns (2 s) / greedy | best (4 s) / greedy "
-          "| iterations lns / best |")
+    scale_iters = scale_iters or {}
+    print("\n### default stops over greedy\n\n| family | fruits | greedy s | lns (2 s) / greedy | best (4 s, or the "
+          "iterations) / greedy | iterations lns / best |")
     print("|---|---|---|---|---|---|")
     for kind in families:
         for n in sizes:
             sc = _scene(robot, kind, n, seed0)
             greedy = get_planner("greedy").solve(robot, sc, seed=0).result.makespan_s
-            lns = get_planner("lns").solve(robot, sc, seed=0)
-            best = get_planner("best").solve(robot, sc, seed=0)
-            ratios = lns.result.makespan_s / greedy, best.result.makespan_s / greedy
-            iters = lns.info["moves"] // 100, best.info["moves"] // 100  # one iteration: a batch of 100 moves
+            its = scale_iters.get(n)
+            lns = None if its else get_planner("lns").solve(robot, sc, seed=0)
+            best = get_planner("best").solve(robot, sc, seed=0, stop=MaxIterations(its) if its else None)
+            ratios = (math.nan if lns is None else lns.result.makespan_s / greedy), best.result.makespan_s / greedy
+            iters = (0 if lns is None else lns.info["moves"] // 100), best.info["moves"] // 100  # a batch: 100 moves
             rows.append({"family": kind, "fruits": n, "greedy_s": greedy, "lns_ratio": ratios[0],
                          "best_ratio": ratios[1], "lns_iterations": iters[0], "best_iterations": iters[1]})
             print(f"| {kind} | {n} | {greedy:.1f} | {ratios[0]:.4f} | {ratios[1]:.4f} | {iters[0]} / {iters[1]} |",
@@ -177,6 +186,7 @@ def main() -> None:
     ap.add_argument("--lb-routes", type=float, default=0.0,
                     help="also the routing relaxation (model routes) for this deterministic time, maxed in (0: off)")
     ap.add_argument("--scale-sizes", default="100,200")
+    ap.add_argument("--scale-iters", default="", help="best in section 3 stops on iterations, per size: 100:2600,200:1200")
     ap.add_argument("--bound-sizes", default="", help="sizes of the lower-bound section (analytic and CP-SAT)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -195,7 +205,8 @@ def main() -> None:
         loose = [r["opt_over_lb"] for r in out["exact"] if r["opt_over_lb"] is not None]
         print(f"optimum / lower bound where solved: mean {np.mean(loose):.3f} over {len(loose)} scenes")
     out["bounds"] = bounds_section(robot, families, _ints(args.bound_sizes), args.seed0, args.lb_s, args.lb_dtime)
-    out["scale"] = scale_section(robot, families, _ints(args.scale_sizes), args.seed0)
+    scale_iters = {int(k): int(v) for k, v in (t.split(":") for t in args.scale_iters.split(",") if t)}
+    out["scale"] = scale_section(robot, families, _ints(args.scale_sizes), args.seed0, scale_iters)
     out["long"] = long_section(robot, families, _ints(args.long_sizes), args.long_s, args.lb_s, args.seed0,
                                args.long_iters, args.lb_dtime)
     for n in _ints(args.long_sizes):

@@ -43,8 +43,11 @@ from harvestplan.robot.io import paper_robot
 from harvestplan.scene.generators import make_scene
 
 
-def window_path_bound(rel: Relaxation, win: np.ndarray, heads: np.ndarray, dtime: float) -> tuple[float, str]:
-    """``(bound s, status)``: the least path through window ``win`` with item 21's charges (module docstring)."""
+def window_path(rel: Relaxation, win: np.ndarray, heads: np.ndarray, dtime: float) -> tuple[float, str, list[int]]:
+    """``(bound s, status, order)``: the least path through window ``win`` with item 21's charges (module docstring).
+
+    ``order`` lists the window's picks (indices into ``win``) along the best path found (empty without one).
+    """
     from ortools.sat.python import cp_model
 
     gap, n = window_gaps_s(rel, win), len(win)
@@ -68,15 +71,34 @@ def window_path_bound(rel: Relaxation, win: np.ndarray, heads: np.ndarray, dtime
     solver.parameters.max_deterministic_time = float(dtime)
     solver.parameters.linearization_level = 2
     status = solver.solve(md)
-    return solver.best_objective_bound * UNIT_S, solver.status_name(status)
+    order: list[int] = []
+    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        succ = {tail: head for tail, head, lit in arcs if solver.value(lit)}
+        cur = succ[n]
+        while cur != n:
+            order.append(cur)
+            cur = succ[cur]
+    return solver.best_objective_bound * UNIT_S, solver.status_name(status), order
+
+
+def window_path_bound(rel: Relaxation, win: np.ndarray, heads: np.ndarray, dtime: float) -> tuple[float, str]:
+    """``(bound s, status)``: the least path through window ``win`` with item 21's charges (module docstring)."""
+    bound, status, _order = window_path(rel, win, heads, dtime)
+    return bound, status
+
+
+def binding_window(rel: Relaxation) -> tuple[np.ndarray, float, np.ndarray]:
+    """``(window, item 21's value s, heads)``: the height window of largest window setup value (item 21)."""
+    heads = window_heads(rel)
+    wins = [w for w in height_windows(rel) if len(w) > 1]
+    values = [window_setup_value(rel, w, heads) for w in wins]
+    k = int(np.argmax(values))
+    return wins[k], float(values[k]), heads
 
 
 def window_slack(rel: Relaxation, robot: Any, result: Any) -> dict[str, Any]:  # noqa: ANN401 - a Robot, a Result
     """Item 21's binding window against one run (module docstring); seconds."""
-    heads = window_heads(rel)
-    wins = [w for w in height_windows(rel) if len(w) > 1]
-    values = [window_setup_value(rel, w, heads) for w in wins]
-    win = wins[int(np.argmax(values))]
+    win, value, heads = binding_window(rel)
     gap = window_gaps_s(rel, win)
     local = {int(rel.fruits[i]): k for k, i in enumerate(win)}
     picks = [a for a in result.trace.attempts if int(a.fruit_id) in local]
@@ -88,7 +110,7 @@ def window_slack(rel: Relaxation, robot: Any, result: Any) -> dict[str, Any]:  #
     between = sum(ext[id(b)] - a.grasp_end_s - gap[i, j]
                   for a, b, i, j in zip(picks, picks[1:], ks, ks[1:], strict=False))
     z = rel.pos[win, 2]
-    return {"win": win, "fruits": float(len(win)), "z_lo": float(z.min()), "z_hi": float(z.max()), "item21": float(max(values)),
+    return {"win": win, "fruits": float(len(win)), "z_lo": float(z.min()), "z_hi": float(z.max()), "item21": value,
             "own": own, "before": ext[id(picks[0])] - float(heads[win[ks[0]]]), "between": float(between),
             "after": float(result.makespan_s - picks[-1].grasp_end_s - rel.tail_s[win[ks[-1]]]),
             "makespan": float(result.makespan_s), "outside": float(len(result.trace.attempts) - len(picks))}
