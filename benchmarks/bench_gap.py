@@ -3,7 +3,7 @@
 Run:  python benchmarks/bench_gap.py [--families uniform,clumps,overlap] [--seed0 5000]
           [--exact-sizes 8,10,12,14] [--exact-s 60] [--long-sizes 25,50,100] [--long-s 60]
           [--long-iters N] [--lb-s 10] [--lb-dtime D] [--lb-model arms|windows] [--lb-routes D]
-          [--scale-sizes 100,200] [--scale-iters 100:N,200:M] [--bound-sizes 25,50,100]
+          [--scale-sizes 100,200] [--scale-iters 100:N,overlap:200:M] [--bound-sizes 25,50,100]
           [--json out.json]
 
 Held-out scenes: seeds ``seed0 + size`` of each family (tuning used seeds 1001-1003 and
@@ -121,11 +121,11 @@ def long_section(robot, families, sizes, long_s: float, lb_s: float, seed0: int,
     return rows
 
 
-def scale_section(robot, families, sizes, seed0: int, scale_iters: dict[int, int] | None = None) -> list[dict]:  # noqa: ANN001
+def scale_section(robot, families, sizes, seed0: int, scale_iters: dict[str, int] | None = None) -> list[dict]:  # noqa: ANN001
     """Section 3: best and lns at their default stops over greedy.
 
-    With ``scale_iters`` (fruits -> iterations) ``best`` stops on that many iterations instead of
-    its 4 s (what 4 s buy on a quiet core, docs/benchmarks.md), and ``lns`` is left out.
+    With ``scale_iters`` (``"family:fruits"`` or ``"fruits"`` -> iterations) ``best`` stops on that many
+    iterations instead of its 4 s (what 4 s buy on a quiet core, docs/benchmarks.md), and ``lns`` is left out.
     """
     rows = []
     scale_iters = scale_iters or {}
@@ -136,7 +136,7 @@ def scale_section(robot, families, sizes, seed0: int, scale_iters: dict[int, int
         for n in sizes:
             sc = _scene(robot, kind, n, seed0)
             greedy = get_planner("greedy").solve(robot, sc, seed=0).result.makespan_s
-            its = scale_iters.get(n)
+            its = scale_iters.get(f"{kind}:{n}", scale_iters.get(str(n)))
             lns = None if its else get_planner("lns").solve(robot, sc, seed=0)
             best = get_planner("best").solve(robot, sc, seed=0, stop=MaxIterations(its) if its else None)
             ratios = (math.nan if lns is None else lns.result.makespan_s / greedy), best.result.makespan_s / greedy
@@ -186,7 +186,8 @@ def main() -> None:
     ap.add_argument("--lb-routes", type=float, default=0.0,
                     help="also the routing relaxation (model routes) for this deterministic time, maxed in (0: off)")
     ap.add_argument("--scale-sizes", default="100,200")
-    ap.add_argument("--scale-iters", default="", help="best in section 3 stops on iterations, per size: 100:2600,200:1200")
+    ap.add_argument("--scale-iters", default="",
+                    help="best in section 3 stops on iterations, per size or family and size: 100:2600,overlap:200:900")
     ap.add_argument("--bound-sizes", default="", help="sizes of the lower-bound section (analytic and CP-SAT)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
@@ -205,7 +206,7 @@ def main() -> None:
         loose = [r["opt_over_lb"] for r in out["exact"] if r["opt_over_lb"] is not None]
         print(f"optimum / lower bound where solved: mean {np.mean(loose):.3f} over {len(loose)} scenes")
     out["bounds"] = bounds_section(robot, families, _ints(args.bound_sizes), args.seed0, args.lb_s, args.lb_dtime)
-    scale_iters = {int(k): int(v) for k, v in (t.split(":") for t in args.scale_iters.split(",") if t)}
+    scale_iters = {t.rsplit(":", 1)[0]: int(t.rsplit(":", 1)[1]) for t in args.scale_iters.split(",") if t}
     out["scale"] = scale_section(robot, families, _ints(args.scale_sizes), args.seed0, scale_iters)
     out["long"] = long_section(robot, families, _ints(args.long_sizes), args.long_s, args.lb_s, args.seed0,
                                args.long_iters, args.lb_dtime)
