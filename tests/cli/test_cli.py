@@ -135,3 +135,16 @@ def test_plan_json_reports_bound_and_gap(tmp_path, capsys):
     assert main(["plan", "--planner", "exact", "--scene", str(scene), "--out", str(tmp_path / "e.json"), "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert abs(data["optimum_s"] - data["metrics"]["makespan_s"]) < 1e-9 and abs(data["gap"]) < 1e-9
+
+
+def test_plan_warns_on_a_very_large_scene(tmp_path, capsys, monkeypatch):
+    """`plan` warns once on stderr, naming the count and `harvestplan row`, above LARGE_SCENE_FRUITS fruits."""
+    from harvestplan.cli import common
+
+    monkeypatch.setattr(common, "LARGE_SCENE_FRUITS", 24)
+    assert main(["plan", "--planner", "nearest", "--out", str(tmp_path / "p.json"), "--json"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
+    assert len(warnings) == 1 and "25 fruits in one scene" in warnings[0] and "harvestplan row" in warnings[0]
+    monkeypatch.setattr(common, "LARGE_SCENE_FRUITS", 25)
+    assert main(["plan", "--planner", "nearest", "--out", str(tmp_path / "q.json"), "--json"]) == 0
+    assert "warning:" not in capsys.readouterr().err

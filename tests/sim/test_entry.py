@@ -43,7 +43,8 @@ def test_call_matches_the_kernel(paper):
 
 def test_entry_is_cacheable_next_to_its_kernel():
     """An entry is a plain function (no closure) named after its kernel, in the kernel's source file."""
-    fn = getattr(_entry_for(core.advance, ks.KernelState), "py_func", None) or _entry_for(core.advance, ks.KernelState)
+    n = len(ks.KernelState._fields)
+    fn = getattr(_entry_for(core.advance, ks.KernelState, n), "py_func", None) or _entry_for(core.advance, ks.KernelState, n)
     assert fn.__closure__ is None and fn.__qualname__ == "advance__entry"
     assert inspect.getfile(fn) == inspect.getfile(core.advance.py_func if hasattr(core.advance, "py_func") else
                                                   core.advance)

@@ -115,6 +115,19 @@ def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: in
     return sc
 
 
+LARGE_SCENE_FRUITS = 2000
+"""Above this many fruits ``plan`` warns: one plan's time grows about as the square of the count
+(greedy on uniform scenes, 2026-12-24: 2.5 / 6.0 / 21.3 CPU-s at 400 / 800 / 1600 fruits)."""
+
+
+def warn_if_large(num_fruits: int) -> None:
+    """Warn on stderr that a scene of ``num_fruits`` will take long to plan in one piece."""
+    if num_fruits > LARGE_SCENE_FRUITS:
+        console.print(f"warning: {num_fruits} fruits in one scene: planning time grows about as the square of "
+                      f"the count (minutes above {LARGE_SCENE_FRUITS}); split the scene by robot stop, or run a whole "
+                      "row with `harvestplan row`", soft_wrap=True)
+
+
 STOP_HELP = ("Stopping rule of search planners, KEY=VALUE with KEY iterations, evaluations, runtime (s) or "
              "no-improvement; several terms (comma-separated or repeated) stop at the first met. Iteration and "
              "evaluation stops give the same plan on every machine.")

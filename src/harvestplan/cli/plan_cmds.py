@@ -23,6 +23,7 @@ from harvestplan.cli.common import (
     out_console,
     planner_options,
     run_plan_file,
+    warn_if_large,
 )
 from harvestplan.errors import PlanError
 from harvestplan.util.validate import check_seed, check_suffix
@@ -58,6 +59,7 @@ def plan(
     rb = get_robot(robot)
     sc = get_scene(scene, rb, None, seed, "uniform", False)
     options = planner_options(planner, option)
+    warn_if_large(sc.num_fruits)
     with console.status(f"planning {sc.num_fruits} fruits with {planner}"):
         sol = solve(rb, sc, planner, seed=seed, stop=rule, **options)
     # a deterministic stop gives the same plan in every process: leave clock readings out of the file

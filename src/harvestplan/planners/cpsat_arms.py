@@ -90,14 +90,14 @@ class ArmsModel:
         self.arm_gap_in: dict[int, dict[int, list]] = {}
         for i in range(m):
             lits = []
-            for a in np.flatnonzero(rel.reach[i]):
-                self.arm_present[int(a), i] = lit = model.new_bool_var(f"arm{a}_f{i}")
+            for arm in np.flatnonzero(rel.reach[i]):
+                self.arm_present[int(arm), i] = lit = model.new_bool_var(f"arm{arm}_f{i}")
                 lits.append(lit)
             model.add_exactly_one(lits)
         for g, idx in enumerate(rel.groups):
             self._group(g, idx)
-        for a in range(rel.reach.shape[1]):
-            self._arm(a)
+        for arm_id in range(rel.reach.shape[1]):
+            self._arm(arm_id)
         self._interference()
         if window_chains:
             self._window_chains()

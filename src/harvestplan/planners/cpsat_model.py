@@ -276,10 +276,10 @@ def build_model_beam(rel: Relaxation, lower_s: float):  # noqa: ANN201 - (CpMode
         arcs.append((0, 0, model.new_bool_var(f"empty_g{g}")))
         model.add_circuit(arcs)
         model.add_no_overlap(intervals)
-        for u, v, lit in arcs:
+        for u, v, arc_lit in arcs:
             if u > 0 and v > 0 and u != v:
                 i, j = u - 1, v - 1
-                model.add(starts[g, j] >= starts[g, i] + dur[i] + floor_ms(rel.setup_s[i, j])).only_enforce_if(lit)
+                model.add(starts[g, j] >= starts[g, i] + dur[i] + floor_ms(rel.setup_s[i, j])).only_enforce_if(arc_lit)
     for i in range(m):
         model.add_exactly_one(present[g, i] for g in range(len(rel.groups)) if (g, i) in present)
     model.minimize(makespan)

@@ -102,7 +102,7 @@ def node_bound(s: KernelState, w: np.ndarray, tail: np.ndarray, hop: np.ndarray)
             continue
         reachable, owners, owner, first, h_min = False, 0, -1, np.inf, np.inf
         for g in range(num_groups):
-            mine = reach[f, grp_off[g]:grp_off[g + 1]].any()
+            mine = bool(reach[f, grp_off[g]:grp_off[g + 1]].any())
             reachable = reachable or mine
             if mine and not ks.group_finished(s, g):
                 owners += 1

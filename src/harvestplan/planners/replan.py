@@ -48,10 +48,11 @@ class ReplanPlanner(Planner):
         self.replan = bool(replan)
         self.replan_stop = replan_stop
         self._template = replan_stop
+        self._plan: Plan | None = None
         self.name = name or (f"{base.name}-replan" if replan else base.name)
 
-    def _needs_replan(self, sim: Simulator, public_scene: Scene) -> bool:
-        pending = {f for g, q in enumerate(self._plan.queues) for f, _ in q[self._ptr[g]:]}
+    def _needs_replan(self, plan: Plan, sim: Simulator, public_scene: Scene) -> bool:
+        pending = {f for g, q in enumerate(plan.queues) for f, _ in q[self._ptr[g]:]}
         open_now = PlanningState.from_simulator(sim, public_scene).open_fruits()
         return any(int(f) not in pending for f in open_now)
 
@@ -70,12 +71,12 @@ class ReplanPlanner(Planner):
 
     def reset_plan(self) -> None:
         """Forget the plan: the next :meth:`decide` plans from the simulator's state (online sessions)."""
-        self._plan: Plan | None = None
+        self._plan = None
         self.replans = 0
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int] | None:
         """The next ``(fruit_id, arm_local)`` of ``sim.deciding_group``, or None when its plan has none."""
-        if self._plan is None or (self.replan and self._needs_replan(sim, public_scene)):
+        if self._plan is None or (self.replan and self._needs_replan(self._plan, sim, public_scene)):
             state = PlanningState.from_simulator(sim, public_scene)
             self._plan, _ = self.base.plan_state(state, rng, None if self._template is None else fresh(self._template))
             self._ptr = [0] * sim.num_groups

@@ -102,7 +102,7 @@ def mtsp_start(state: PlanningState) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def ga_plan(state: PlanningState, fitness, params: GAParams, rng: np.random.Generator,  # noqa: ANN001
-            stop: StoppingCriterion | None, seed_queues: tuple[np.ndarray, ...] | None = None
+            stop: StoppingCriterion | None, seed_queues: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
             ) -> tuple[Plan, dict[str, Any]]:
     """Run the GA on ``state`` with a batch ``fitness`` and decode its best individual."""
     fruits = state.open_fruits()

@@ -29,14 +29,17 @@ def _template(*args):  # noqa: ANN002, ANN202 - the state's fields, then the ker
     return _kernel(_State(*args[:_NUM_FIELDS]), *args[_NUM_FIELDS:])  # noqa: F821 - globals of each copy
 
 
-def _entry_for(kernel: Callable[..., Any], state_type: type) -> Callable[..., Any]:
-    """A compiled twin of ``kernel(s, *args)`` taking ``(*s, *args)`` (``s`` a ``state_type``), cached next to the kernel."""
+def _entry_for(kernel: Callable[..., Any], state_type: type, num_fields: int) -> Callable[..., Any]:
+    """A compiled twin of ``kernel(s, *args)`` taking ``(*s, *args)``, cached next to the kernel.
+
+    ``s`` is a ``state_type`` (a named tuple) of ``num_fields`` fields.
+    """
     py = getattr(kernel, "py_func", kernel)
     name = f"{py.__name__}__entry"
     code = _template.__code__.replace(co_filename=py.__code__.co_filename, co_name=name, co_qualname=name,
                                       co_firstlineno=py.__code__.co_firstlineno)
     env = {"__name__": py.__module__, "__builtins__": __builtins__, "_kernel": kernel, "_State": state_type,
-           "_NUM_FIELDS": len(state_type._fields)}
+           "_NUM_FIELDS": num_fields}
     fn = types.FunctionType(code, env, name)
     fn.__qualname__ = name
     fn.__module__ = py.__module__
@@ -50,5 +53,5 @@ def call(kernel: Callable[..., Any], s: tuple, *args: Any) -> Any:  # noqa: ANN4
     """``kernel(s, *args)`` from Python, through the kernel's cached entry (see the module docstring)."""
     entry = _ENTRIES.get(kernel)
     if entry is None:
-        entry = _ENTRIES[kernel] = _entry_for(kernel, type(s))
+        entry = _ENTRIES[kernel] = _entry_for(kernel, type(s), len(s))
     return entry(*s, *args)

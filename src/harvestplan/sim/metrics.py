@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -14,17 +14,18 @@ from harvestplan.sim.trace import STAGES, Trace
 
 
 def _union_length(intervals: list[tuple[float, float]]) -> float:
-    total, cur_a, cur_b = 0.0, None, None
-    for a, b in sorted(intervals):
-        if cur_b is None or a > cur_b:
-            if cur_b is not None:
-                total += cur_b - cur_a
+    if not intervals:
+        return 0.0
+    ordered = sorted(intervals)
+    total = 0.0
+    cur_a, cur_b = ordered[0]
+    for a, b in ordered[1:]:
+        if a > cur_b:
+            total += cur_b - cur_a
             cur_a, cur_b = a, b
         else:
             cur_b = max(cur_b, b)
-    if cur_b is not None:
-        total += cur_b - cur_a
-    return total
+    return total + cur_b - cur_a
 
 
 @dataclass(frozen=True)
@@ -91,8 +92,6 @@ class SimResult:
 
     def with_planning_time(self, seconds: float) -> SimResult:
         """A copy with the planner's calculation time set."""
-        from dataclasses import replace
-
         return replace(self, planning_time_s=float(seconds))
 
     @classmethod
@@ -106,7 +105,7 @@ class SimResult:
         unreachable = int(np.sum(~state.reach.any(axis=1)))
         makespan = float(state.misc[ks.MI_MAKESPAN])
         attempts = int(np.sum(ks.attempts_made(state)) + np.sum(ks.in_flight(state)))
-        base = dict(
+        counts = cls(
             makespan_s=makespan, num_fruits=num_fruits, picked=picked,
             remaining=num_fruits - picked - invalid, invalid=invalid, unreachable=unreachable,
             dropped=invalid - unreachable, attempts=attempts,
@@ -115,7 +114,7 @@ class SimResult:
         )
         tr = trace
         if tr is None:
-            return cls(**base)
+            return counts
         arm_busy = []
         group_iv: list[list[tuple[float, float]]] = [[] for _ in range(robot.num_groups)]
         for a in range(A):
@@ -135,8 +134,8 @@ class SimResult:
         energy_j = (e.base_power_w * makespan + e.axis_x_power_w * move_s["x"] + e.axis_y_power_w * move_s["y"]
                     + e.axis_z_power_w * move_s["z"] + e.gripper_power_w * gripper_s)
         picks = tuple((at.fruit_id, at.arm_id, at.attempt_no, at.pick_time_s, at.success) for at in tr.attempts)
-        return cls(
-            **base,
+        return replace(
+            counts,
             group_busy_s=tuple(group_busy),
             group_idle_s=tuple(max(0.0, makespan - b) for b in group_busy),
             arm_busy_s=tuple(arm_busy),

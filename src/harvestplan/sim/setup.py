@@ -45,11 +45,14 @@ def robot_params(robot: Robot, platform_speed_mps: float = 0.0, profile: SpeedPr
     return np.array(base, dtype=np.float64)
 
 
-_ROBOT_ARRAYS: dict[tuple[int, float, SpeedProfile | None], tuple[Robot, tuple[np.ndarray, ...]]] = {}
+RobotArrays = tuple[np.ndarray, np.ndarray, np.ndarray, ks.RobotStart]
+"""``(rp, grp_off, arm_group, start)`` of :func:`robot_arrays`."""
+
+_ROBOT_ARRAYS: dict[tuple[int, float, SpeedProfile | None], tuple[Robot, RobotArrays]] = {}
 
 
 def robot_arrays(robot: Robot, v_mps: float,
-                 profile: SpeedProfile | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, ...]]:
+                 profile: SpeedProfile | None = None) -> RobotArrays:
     """``(rp, grp_off, arm_group, start)`` of ``robot`` (built once per robot and platform speed; kernels never write them).
 
     ``start`` is the robot's part of a run's start (:func:`harvestplan.sim.state.robot_start`),
@@ -58,7 +61,7 @@ def robot_arrays(robot: Robot, v_mps: float,
     key = (id(robot), v_mps, profile)
     hit = _ROBOT_ARRAYS.get(key)
     if hit is not None and hit[0] is robot:
-        return hit[1]  # type: ignore[return-value]
+        return hit[1]
     if len(_ROBOT_ARRAYS) >= 64:  # robots come and go in tests and sweeps: keep the cache small
         _ROBOT_ARRAYS.clear()
     start = ks.robot_start(np.array([a.home_x for a in robot.arms]), np.array([g.home_z for g in robot.groups]))

@@ -101,8 +101,11 @@ class Simulator:
         self.num_fruits = scene.num_fruits
         self.num_arms = robot.num_arms
         self.num_groups = robot.num_groups
-        profile = platform_speed_mps if isinstance(platform_speed_mps, SpeedProfile) else None
-        v = profile.max_speed_mps if profile is not None else float(platform_speed_mps)
+        profile: SpeedProfile | None
+        if isinstance(platform_speed_mps, SpeedProfile):
+            profile, v = platform_speed_mps, platform_speed_mps.max_speed_mps
+        else:
+            profile, v = None, float(platform_speed_mps)
         if not (0.0 <= v < robot.axis_x.v_max_mps):
             raise InvalidDecisionError(f"platform speed {v} m/s must be >= 0 and below the arms' x speed "
                                        f"{robot.axis_x.v_max_mps} m/s (the arms could not track the fruit)")
@@ -116,7 +119,7 @@ class Simulator:
         self.appear = ks.kernel_array(scene.appear_time_s, np.float64)
         reach = robot.reach_matrix(self.pos) if v == 0 else moving_reach(robot, self.pos)
         self.reach = ks.kernel_array(reach, np.bool_)
-        self.unreachable = ~self.reach.any(axis=1)
+        self.unreachable = np.logical_not(self.reach.any(axis=1))
         self.leave = leave_times_s(robot, self.pos, self.reach, v, profile) if v > 0 else None
         self._out = np.zeros(core.OUT_PUSH0 + core.PUSH_STRIDE * (self.num_arms + self.num_groups))
         self.reset()

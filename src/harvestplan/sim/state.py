@@ -126,15 +126,19 @@ def kernel_array(values: np.ndarray, dtype: type) -> np.ndarray:
     return np.array(values, dtype=dtype, order="C", copy=True)
 
 
+RobotStart = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""The robot's part of a run's start, ``(arm_f, grp_f, grp_i)`` (:func:`robot_start`)."""
+
+
 def initial_state(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
                   reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray, home_x: np.ndarray,
                   home_z: np.ndarray) -> KernelState:
     """The start of a run: arms at ``home_x [A]``, beams at ``home_z [G]``, unreachable fruits invalid."""
     return start_state(rp, pos, need, drop, appear, reach, grp_off, arm_group, robot_start(home_x, home_z),
-                       ~reach.any(axis=1))
+                       np.logical_not(reach.any(axis=1)))
 
 
-def robot_start(home_x: np.ndarray, home_z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def robot_start(home_x: np.ndarray, home_z: np.ndarray) -> RobotStart:
     """The robot's part of a start, ``(arm_f, grp_f, grp_i)``: arms at ``home_x [A]``, beams at ``home_z [G]``.
 
     The same for every run of a robot: build it once and hand it to :func:`start_state` (which copies it).
@@ -152,7 +156,7 @@ def robot_start(home_x: np.ndarray, home_z: np.ndarray) -> tuple[np.ndarray, np.
 
 def start_state(rp: np.ndarray, pos: np.ndarray, need: np.ndarray, drop: np.ndarray, appear: np.ndarray,
                 reach: np.ndarray, grp_off: np.ndarray, arm_group: np.ndarray,
-                start: tuple[np.ndarray, np.ndarray, np.ndarray], unreachable: np.ndarray) -> KernelState:
+                start: RobotStart, unreachable: np.ndarray) -> KernelState:
     """:func:`initial_state` from the robot's :func:`robot_start` and the fruits no arm reaches (``unreachable [n]``)."""
     fruit_i = np.zeros((len(pos), 3), dtype=np.int64)
     fruit_i[unreachable, FI_STATUS] = invalid_status(reach.shape[1])
