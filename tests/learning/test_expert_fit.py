@@ -8,7 +8,7 @@ import torch as th
 
 from harvestplan.errors import ConfigError
 from harvestplan.learning.expert_config import ExpertConfig
-from harvestplan.learning.expert_fit import candidate_targets, fit
+from harvestplan.learning.expert_fit import candidate_targets, evaluate, fit
 
 
 def _data() -> dict[str, np.ndarray]:
@@ -34,7 +34,7 @@ def test_label_target_is_one_hot_and_spread_weights_clip_at_one():
 
 
 def test_fit_moves_probability_to_the_shorter_candidate_and_keeps_the_best_held_out_epoch():
-    """A soft refit raises the shorter candidate's probability; with a held-out share it reports held-out metrics."""
+    """A soft refit raises the shorter candidate's probability; held-out states (a share, or given) are scored."""
     from harvestplan.learning.bc import _forward
     from harvestplan.learning.expert import student_view
     from harvestplan.learning.policy_files import module_from_file, shipped_policy_path
@@ -71,6 +71,10 @@ def test_fit_moves_probability_to_the_shorter_candidate_and_keeps_the_best_held_
     assert p_short() > before + 0.1
     stats = fit(policy, data, ExpertConfig(target="soft", epochs=2, holdout_share=0.25), seed=0)
     assert 1 <= stats["epoch"] <= 2 and {"holdout_loss", "holdout_regret_s", "holdout_accuracy"} <= set(stats)
+    held = {k: v[:3] for k, v in data.items()}
+    stats = fit(policy, {k: v[3:] for k, v in data.items()}, ExpertConfig(epochs=2), seed=0, holdout=held)
+    again = evaluate(policy, held, ExpertConfig())
+    assert stats["holdout_loss"] == pytest.approx(again["loss"]) and stats["holdout_regret_s"] == again["regret_s"]
 
 
 def test_chunks_without_candidates_load_with_the_label_as_the_only_one(tmp_path):

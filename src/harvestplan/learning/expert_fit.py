@@ -82,6 +82,11 @@ def _metrics(policy: MaskableActorCriticPolicy, d: dict[str, th.Tensor]) -> dict
             "in_candidates": float(inside.float().mean())}
 
 
+def evaluate(policy: MaskableActorCriticPolicy, data: dict[str, np.ndarray], ecfg: ExpertConfig) -> dict[str, float]:
+    """Loss, accuracy, label accuracy and regret (s, with its standard error) of the policy on labelled states."""
+    return _metrics(policy, _tensors(data, ecfg))
+
+
 def _split(n: int, share: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Train and held-out state indices (a seeded permutation; no held-out states when ``share`` is 0)."""
     perm = np.random.default_rng([seed, 7]).permutation(n)
@@ -89,26 +94,38 @@ def _split(n: int, share: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return np.sort(perm[k:]), np.sort(perm[:k])
 
 
+def _tensors(data: dict[str, np.ndarray], ecfg: ExpertConfig) -> dict[str, th.Tensor]:
+    """The states' tensors of the refit: inputs, candidate targets, weights, labels and makespans."""
+    cands_np, q_np, w_np = candidate_targets(data, ecfg)
+    vals = np.nan_to_num(data["vals"]).astype(np.float32)
+    return {k: th.as_tensor(a) for k, a in (("obs", data["obs"]), ("masks", data["masks"]), ("cands", cands_np),
+                                            ("q", q_np), ("w", w_np), ("labels", data["labels"]), ("vals", vals))}
+
+
 def fit(policy: MaskableActorCriticPolicy, data: dict[str, np.ndarray], ecfg: ExpertConfig, *, seed: int,
-        reference: MaskableActorCriticPolicy | None = None) -> dict[str, float]:
+        reference: MaskableActorCriticPolicy | None = None,
+        holdout: dict[str, np.ndarray] | None = None) -> dict[str, float]:
     """Refit the policy's masked logits on the candidate targets (its own Adam); the metrics of the kept epoch.
 
     With ``reference`` and ``ecfg.kl_coef > 0`` the loss adds ``kl_coef * KL(reference || policy)``
     on the same states: an anchor to the starting policy where the labels are few or noisy.
+    ``holdout``: states held out as given (arrays as ``data``'s), scored and early-stopped on as
+    ``holdout_share``'s would be; every state of ``data`` is then trained on.
     """
     from harvestplan.learning.bc import _forward
 
-    cands_np, q_np, w_np = candidate_targets(data, ecfg)
-    tr, ho = _split(len(q_np), ecfg.holdout_share, seed)
-    vals = np.nan_to_num(data["vals"]).astype(np.float32)
-    t = {k: th.as_tensor(a) for k, a in (("obs", data["obs"]), ("masks", data["masks"]), ("cands", cands_np),
-                                          ("q", q_np), ("w", w_np), ("labels", data["labels"]), ("vals", vals))}
-    held = {k: v[th.as_tensor(ho)] for k, v in t.items()}
-    train = {k: v[th.as_tensor(tr)] for k, v in t.items()}
+    t = _tensors(data, ecfg)
+    if holdout is None:
+        tr, ho = _split(len(data["labels"]), ecfg.holdout_share, seed)
+        held = {k: v[th.as_tensor(ho)] for k, v in t.items()}
+        train = {k: v[th.as_tensor(tr)] for k, v in t.items()}
+    else:
+        train, held = t, _tensors(holdout, ecfg)
+    ho_count = len(held["labels"])
     ref_logp = _reference_logp(reference, train, ecfg)
     gen = th.Generator().manual_seed(seed)
     opt = th.optim.Adam(policy.parameters(), lr=ecfg.learning_rate)
-    n, stats = len(tr), {}
+    n, stats = len(train["labels"]), {}
     kept: tuple[float, tuple[dict[str, Any], dict[str, float]] | None] = (float("inf"), None)
     for epoch in range(ecfg.epochs):
         policy.set_training_mode(True)
@@ -125,12 +142,12 @@ def fit(policy: MaskableActorCriticPolicy, data: dict[str, np.ndarray], ecfg: Ex
             opt.step()
         policy.set_training_mode(False)
         stats = {"epoch": epoch + 1, **_metrics(policy, train)}
-        if len(ho):
+        if ho_count:
             stats.update({f"holdout_{k}": v for k, v in _metrics(policy, held).items()})
             if stats["holdout_loss"] < kept[0]:
                 kept = (stats["holdout_loss"], (copy.deepcopy(policy.state_dict()), dict(stats)))
         log.info("expert fit epoch %d: %s (%d states, %d held out)", epoch + 1,
-                 ", ".join(f"{k} {v:.3f}" for k, v in stats.items() if k != "epoch"), n, len(ho))
+                 ", ".join(f"{k} {v:.3f}" for k, v in stats.items() if k != "epoch"), n, ho_count)
     if kept[1] is not None:
         policy.load_state_dict(kept[1][0])
         stats = kept[1][1]
