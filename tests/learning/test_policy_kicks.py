@@ -18,6 +18,20 @@ def _state(paper, n: int, seed: int) -> PlanningState:  # noqa: ANN001
     return PlanningState.from_scene(paper, make_scene(paper, n, np.random.default_rng(seed), "clumps"))
 
 
+def _policy_completion(paper, batch: int, temps: list[float], seed: int, steps_seen: list | None = None):  # noqa: ANN001, ANN202
+    """A kick's ``complete(sim, pos, steps)``: ``batch`` ppo-search rollouts at ``temps`` (0: greedy), seeded."""
+    planner = get_planner("ppo-search", batch=batch)
+    runner = planner._runner_for(paper)
+    rng = np.random.default_rng(seed)
+
+    def complete(sim, pos, steps):  # noqa: ANN001, ANN202
+        if steps_seen is not None:
+            steps_seen.append(steps)
+        return planner._rollouts(runner, sim, pos, np.array(temps), rng, False, steps)
+
+    return complete, rng
+
+
 def test_replaying_a_whole_plan_gives_its_makespan(paper) -> None:
     """replay_prefix over every decision ends the run at the plan's simulated makespan."""
     state = _state(paper, 12, 1)
@@ -41,13 +55,7 @@ def test_a_kick_completes_the_plan_over_every_fruit(paper) -> None:
     """A kick's plan covers every open fruit once, and its makespan is the simulator's."""
     state = _state(paper, 12, 3)
     q = greedy_plan(state)[:3]
-    planner = get_planner("ppo-search", batch=3)
-    runner = planner._runner_for(paper)
-    rng = np.random.default_rng(0)
-
-    def complete(sim, pos, steps):  # noqa: ANN001, ANN202
-        return planner._rollouts(runner, sim, pos, np.array([0.0, 1.0, 1.0]), rng, False, steps)
-
+    complete, rng = _policy_completion(paper, 3, [0.0, 1.0, 1.0], 0)
     ms, (qf, qa, ql) = kick(simulator_at(state), q, complete, state.pos, rng, 0.8, state.makespan)
     picked = sorted(int(f) for g in range(len(ql)) for f in qf[g, : ql[g]])
     assert picked == sorted(int(f) for f in state.open_fruits())
@@ -82,15 +90,8 @@ def test_a_window_kick_keeps_the_plans_order_after_the_window(paper) -> None:
     """A kick with a window of 3 takes the policy's 3 decisions after the cut, then the plan's own queues, over every fruit."""
     state = _state(paper, 14, 4)
     q = greedy_plan(state)[:3]
-    planner = get_planner("ppo-search", batch=2)
-    runner = planner._runner_for(paper)
-    rng = np.random.default_rng(1)
-    steps_seen = []
-
-    def complete(sim, pos, steps):  # noqa: ANN001, ANN202
-        steps_seen.append(steps)
-        return planner._rollouts(runner, sim, pos, np.array([1.0, 1.0]), rng, False, steps)
-
+    steps_seen: list[int] = []
+    complete, rng = _policy_completion(paper, 2, [1.0, 1.0], 1, steps_seen)
     ms, (qf, qa, ql) = kick(simulator_at(state), q, complete, state.pos, rng, 0.5, state.makespan, window=3)
     assert steps_seen == [3]
     assert sorted(int(f) for g in range(len(ql)) for f in qf[g, : ql[g]]) == sorted(int(f) for f in state.open_fruits())

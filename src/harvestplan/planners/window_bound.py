@@ -32,6 +32,7 @@ import numpy as np
 
 from harvestplan.planners.assignment import min_cost_assignment
 from harvestplan.planners.cpsat_model import Relaxation
+from harvestplan.robot.kinematics import axis_time
 
 BIG_S = 1e9  # a forbidden pair in the assignment
 
@@ -47,9 +48,9 @@ def travel_from_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.nda
 
 
 def rest_to_rest_s(dist_m: np.ndarray, v_max: float, a_max: float) -> np.ndarray:
-    """:func:`harvestplan.robot.kinematics.axis_time` of each distance (a move from rest to rest), vectorised."""
+    """:func:`harvestplan.robot.kinematics.axis_time` of each distance (negative ones count as 0)."""
     d = np.maximum(np.asarray(dist_m, dtype=np.float64), 0.0)
-    return np.where(d <= v_max * v_max / a_max, 2.0 * np.sqrt(d / a_max), v_max / a_max + d / v_max)
+    return np.vectorize(axis_time, otypes=[np.float64])(d, v_max, a_max)
 
 
 def window_gap_cases(rel: Relaxation, win: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
