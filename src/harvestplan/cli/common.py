@@ -117,7 +117,7 @@ def get_scene(scene: Path | None, robot: Robot, num_fruits: int | None, seed: in
 
 LARGE_SCENE_FRUITS = 2000
 """Above this many fruits ``plan`` warns: one plan's time grows about as the square of the count
-(greedy on uniform scenes, 2026-12-24: 2.5 / 6.0 / 21.3 CPU-s at 400 / 800 / 1600 fruits)."""
+(docs/benchmarks.md, "Session 11 (integrator)")."""
 
 
 def warn_if_large(num_fruits: int) -> None:
