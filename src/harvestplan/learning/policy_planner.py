@@ -48,6 +48,7 @@ if TYPE_CHECKING:  # torch loads only when a learned planner is made (keeps the 
 
     from harvestplan.learning.extractors import FruitAttentionNet
     from harvestplan.learning.policy_io import PolicyFile
+    from harvestplan.learning.value_net import ValueNet
 
 log = logging.getLogger(__name__)
 
@@ -250,6 +251,9 @@ class PPOPlanner(OnlinePlanner):
         runner: An already built :class:`PolicyRunner` (training evaluations pass one).
         max_tokens: Fruits the network sees at most per decision (the most urgent ones); None:
             the policy's training capacity ``n_max``; 0: all.
+        lookahead: 0 or 1: the policy's argmax. ``k >= 2``: the best of its top ``k`` by the
+            simulator's successor time plus a learned value (:mod:`harvestplan.learning.value_lookahead`).
+        value: Value file for ``lookahead`` (needed when ``lookahead >= 2``), loaded when first needed.
     """
 
     name = "ppo"
@@ -266,9 +270,13 @@ class PPOPlanner(OnlinePlanner):
         return policy_provenance(None if self._loaded is None else self._loaded[1])
 
     def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
-                 max_tokens: int | None = None) -> None:
+                 max_tokens: int | None = None, lookahead: int = 0, value: str | Path | None = None) -> None:
+        if int(lookahead) < 0:
+            raise ValueError(f"lookahead must be >= 0 (0: the policy's argmax), got {lookahead}")
         self.policy_path, self._given = policy, runner
-        self.max_tokens = max_tokens
+        self.max_tokens, self.lookahead, self.value_path = max_tokens, int(lookahead), value
+        self._value: ValueNet | None = None
+        self._value_robot: Robot | None = None
         self._runner: PolicyRunner | None = runner
         self._loaded: tuple[MaskableActorCriticPolicy, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
@@ -282,12 +290,24 @@ class PPOPlanner(OnlinePlanner):
         if self._error is not None:
             raise self._error
         self._runner_for(robot)
+        self._value_for(robot)
+
+    def _value_for(self, robot: Robot) -> None:
+        """Load the value file the first time ``lookahead`` needs it (checked for ``robot`` each time it changes)."""
+        if self.lookahead > 1 and (self._value is None or self._value_robot is not robot):
+            from harvestplan.learning.value_net import load_value
+
+            self._value, self._value_robot = load_value(self.value_path, robot)[0], robot
 
     def prepare(self, robot: Robot) -> None:
         """Build the runner and its compiled network at the session's start (the first decision took 3 ms
         instead of 1 with them built inside it); a policy that failed to load is reported by :meth:`begin`."""
         if self._error is None:
             self._runner_for(robot)._compiled_net()
+            try:
+                self._value_for(robot)
+            except PolicyFileError:  # begin() reports it
+                self._value = None
 
     def _runner_for(self, robot: Robot) -> PolicyRunner:
         import torch as th
@@ -307,7 +327,13 @@ class PPOPlanner(OnlinePlanner):
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         assert self._runner is not None, "begin() was not called"
-        return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
+        if self._value is None:
+            return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
+        from harvestplan.learning.value_lookahead import lookahead_action
+
+        lg = self._runner.logits([sim], public_scene.observed_m)[0]
+        return divmod(lookahead_action(self._runner, self._value, sim, public_scene.observed_m, lg, self.lookahead),
+                      self._runner.M)
 
 
 class PPOBestOfKPlanner(PPOPlanner):
