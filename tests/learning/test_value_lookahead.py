@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch as th
 
-from harvestplan.errors import PolicyFileError
+from harvestplan.errors import ConfigError, PolicyFileError
 from harvestplan.learning.policy_files import load_policy, shipped_policy_path
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner
 from harvestplan.learning.value_fit import ValueData, fit_value, lookahead_regret, predict, value_episode
@@ -102,7 +102,7 @@ def test_value_file_errors(tmp_path, paper, scene25) -> None:
     js.write_text(json.dumps(meta))
     with pytest.raises(PolicyFileError, match="checksum"):
         load_value(stem, paper)
-    with pytest.raises(ValueError, match="lookahead must be >= 0"):
+    with pytest.raises(ConfigError, match="lookahead must be >= 0"):
         PPOPlanner(lookahead=-1)
 
 
@@ -129,3 +129,14 @@ def test_value_episode_targets_are_exact_and_the_fit_is_seeded(paper) -> None:
         assert np.isfinite(stats[0]["huber"]) and np.isfinite(stats[0]["pair"])
         preds.append(predict(model, data, np.arange(len(data.rows))))
     assert np.array_equal(preds[0], preds[1])
+
+
+def test_cli_lookahead_errors_exit_2(tmp_path, capsys) -> None:
+    """plan with lookahead and no value file, or a negative lookahead, is a one-line error and exit 2."""
+    from harvestplan.cli.main import main
+
+    for opts in (["-o", "lookahead=2"], ["-o", "lookahead=-1"]):
+        assert main(["plan", "--planner", "ppo", *opts, "--out", str(tmp_path / "p.json")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "lookahead" in err[0]
+    assert not (tmp_path / "p.json").exists()

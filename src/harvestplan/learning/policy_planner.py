@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from harvestplan.errors import PolicyFileError
+from harvestplan.errors import ConfigError, PolicyFileError
 from harvestplan.learning.fast_net import CompiledFruitNet, compiled_available
 from harvestplan.learning.features import FeatureLayout, ObservationEncoder
 from harvestplan.learning.policy_files import (
@@ -272,7 +272,7 @@ class PPOPlanner(OnlinePlanner):
     def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
                  max_tokens: int | None = None, lookahead: int = 0, value: str | Path | None = None) -> None:
         if int(lookahead) < 0:
-            raise ValueError(f"lookahead must be >= 0 (0: the policy's argmax), got {lookahead}")
+            raise ConfigError(f"ppo option lookahead must be >= 0 (0: the policy's argmax), got {lookahead}")
         self.policy_path, self._given = policy, runner
         self.max_tokens, self.lookahead, self.value_path = max_tokens, int(lookahead), value
         self._value: ValueNet | None = None
