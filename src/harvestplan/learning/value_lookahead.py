@@ -14,17 +14,26 @@ with one candidate) is the policy's argmax without any successor being built.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import torch as th
 
-from harvestplan.learning.features import TIME_SCALE_S
+from harvestplan.learning.features import TIME_SCALE_S, FeatureLayout, ObservationEncoder
 from harvestplan.learning.value_net import ValueNet, pad_tokens
 
 if TYPE_CHECKING:
-    from harvestplan.learning.policy_planner import PolicyRunner
     from harvestplan.sim.simulator import Simulator
+
+
+class PolicyRunner(Protocol):
+    """What the lookahead needs of :class:`harvestplan.learning.policy_planner.PolicyRunner` (which imports this module)."""
+
+    M: int
+    _layout: FeatureLayout
+
+    def encoder(self, num_fruits: int) -> ObservationEncoder:
+        """The observation encoder for a scene of ``num_fruits``."""
 
 
 def candidates(logits: np.ndarray, k: int) -> list[int]:
