@@ -76,6 +76,19 @@ def test_lookahead_plans_with_a_value_file(tmp_path, paper, scene25) -> None:
     assert res.remaining == 0 and res.makespan_s > 0
 
 
+def test_lookahead_in_a_dynamic_scene_rolls_on_the_public_scene(tmp_path, paper, dyn_scene25) -> None:
+    """In a dynamic scene the successors are the public scene's (one attempt each) and every fruit is still picked."""
+    from harvestplan.learning.value_lookahead import public_state
+
+    stem, _ = _value_file(tmp_path)
+    res = run_online(PPOPlanner(lookahead=2, value=stem), paper, dyn_scene25, seed=0).result
+    assert res.remaining == 0
+    sim = Simulator(paper, dyn_scene25, record_trace=True)
+    pub = public_state(sim, Simulator(paper, dyn_scene25.public(), record_trace=False))
+    assert pub.trace is None and sim.trace is not None and pub.now_s == sim.now_s
+    assert int(pub.state.need.max()) == 1 < int(sim.state.need.max())  # the hidden second attempts stay hidden
+
+
 def test_value_file_round_trip(tmp_path, paper) -> None:
     """A saved value file loads back to the same predictions, with its student and head recorded."""
     stem, model = _value_file(tmp_path)

@@ -277,6 +277,7 @@ class PPOPlanner(OnlinePlanner):
         self.max_tokens, self.lookahead, self.value_path = max_tokens, int(lookahead), value
         self._value: ValueNet | None = None
         self._value_robot: Robot | None = None
+        self._public_sim: Simulator | None = None
         self._runner: PolicyRunner | None = runner
         self._loaded: tuple[MaskableActorCriticPolicy, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
@@ -291,6 +292,8 @@ class PPOPlanner(OnlinePlanner):
             raise self._error
         self._runner_for(robot)
         self._value_for(robot)
+        if self._value is not None:
+            self._public_sim = Simulator(robot, public_scene, record_trace=False)
 
     def _value_for(self, robot: Robot) -> None:
         """Load the value file the first time ``lookahead`` needs it (checked for ``robot`` each time it changes)."""
@@ -329,10 +332,12 @@ class PPOPlanner(OnlinePlanner):
         assert self._runner is not None, "begin() was not called"
         if self._value is None:
             return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
-        from harvestplan.learning.value_lookahead import lookahead_action
+        from harvestplan.learning.value_lookahead import lookahead_action, public_state
 
+        assert self._public_sim is not None, "begin() makes the public simulator with the value"
         lg = self._runner.logits([sim], public_scene.observed_m)[0]
-        return divmod(lookahead_action(self._runner, self._value, sim, public_scene.observed_m, lg, self.lookahead),
+        pub = public_state(sim, self._public_sim)
+        return divmod(lookahead_action(self._runner, self._value, pub, public_scene.observed_m, lg, self.lookahead),
                       self._runner.M)
 
 

@@ -9,7 +9,9 @@ batched forward, and the candidate with the least predicted makespan::
     Q(s, a) = t(s') + V(s')           (t(s') = the successor's decision time; a finished successor: its makespan)
 
 is executed. Ties go to the policy's own choice (the first candidate); ``k = 1`` (or a state
-with one candidate) is the policy's argmax without any successor being built.
+with one candidate) is the policy's argmax without any successor being built. The successors are
+rolled on a simulator of the **public** scene put in the real state (:func:`public_state`), so a
+dynamic scene's hidden attempts stay hidden, as in ``ppo-best-of-k``.
 """
 
 from __future__ import annotations
@@ -65,9 +67,20 @@ def predicted_makespans(runner: PolicyRunner, value: ValueNet, sims: list[Simula
     return out
 
 
+def public_state(sim: Simulator, public_sim: Simulator) -> Simulator:
+    """``public_sim`` (a simulator of the public scene) put in ``sim``'s state, without a trace; returned."""
+    trace, sim.trace = sim.trace, None  # the snapshot would copy the real run's whole trace
+    try:
+        snap = sim.snapshot()
+    finally:
+        sim.trace = trace
+    public_sim.restore(snap)
+    return public_sim
+
+
 def lookahead_action(runner: PolicyRunner, value: ValueNet, sim: Simulator, observed_m: np.ndarray | None,
                      logits: np.ndarray, k: int) -> int:
-    """The flat action (``fruit * M + arm``) of the module docstring's rule for state ``sim``."""
+    """The flat action (``fruit * M + arm``) of the module docstring's rule for state ``sim`` (of the public scene)."""
     cands = candidates(logits, k)
     if len(cands) <= 1:
         return int(np.argmax(logits))
