@@ -20,6 +20,7 @@ dropping them changes nothing).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -48,7 +49,7 @@ if TYPE_CHECKING:  # torch loads only when a learned planner is made (keeps the 
 
     from harvestplan.learning.extractors import FruitAttentionNet
     from harvestplan.learning.policy_io import PolicyFile
-    from harvestplan.learning.value_net import ValueNet
+    from harvestplan.learning.value_lookahead import Lookahead
 
 log = logging.getLogger(__name__)
 
@@ -275,9 +276,11 @@ class PPOPlanner(OnlinePlanner):
             raise ConfigError(f"ppo option lookahead must be >= 0 (0: the policy's argmax), got {lookahead}")
         self.policy_path, self._given = policy, runner
         self.max_tokens, self.lookahead, self.value_path = max_tokens, int(lookahead), value
-        self._value: ValueNet | None = None
-        self._value_robot: Robot | None = None
-        self._public_sim: Simulator | None = None
+        self._look: Lookahead | None = None
+        if self.lookahead > 1:
+            from harvestplan.learning.value_lookahead import Lookahead
+
+            self._look = Lookahead(self.lookahead, value)
         self._runner: PolicyRunner | None = runner
         self._loaded: tuple[MaskableActorCriticPolicy, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
@@ -291,26 +294,17 @@ class PPOPlanner(OnlinePlanner):
         if self._error is not None:
             raise self._error
         self._runner_for(robot)
-        self._value_for(robot)
-        if self._value is not None:
-            self._public_sim = Simulator(robot, public_scene, record_trace=False)
-
-    def _value_for(self, robot: Robot) -> None:
-        """Load the value file the first time ``lookahead`` needs it (checked for ``robot`` each time it changes)."""
-        if self.lookahead > 1 and (self._value is None or self._value_robot is not robot):
-            from harvestplan.learning.value_net import load_value
-
-            self._value, self._value_robot = load_value(self.value_path, robot)[0], robot
+        if self._look is not None:
+            self._look.begin(robot, public_scene)
 
     def prepare(self, robot: Robot) -> None:
         """Build the runner and its compiled network at the session's start (the first decision took 3 ms
         instead of 1 with them built inside it); a policy that failed to load is reported by :meth:`begin`."""
         if self._error is None:
             self._runner_for(robot)._compiled_net()
-            try:
-                self._value_for(robot)
-            except PolicyFileError:  # begin() reports it
-                self._value = None
+            if self._look is not None:
+                with contextlib.suppress(PolicyFileError):  # begin() reports it
+                    self._look.load(robot)
 
     def _runner_for(self, robot: Robot) -> PolicyRunner:
         import torch as th
@@ -330,15 +324,10 @@ class PPOPlanner(OnlinePlanner):
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         assert self._runner is not None, "begin() was not called"
-        if self._value is None:
+        if self._look is None:
             return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
-        from harvestplan.learning.value_lookahead import lookahead_action, public_state
-
-        assert self._public_sim is not None, "begin() makes the public simulator with the value"
-        lg = self._runner.logits([sim], public_scene.observed_m)[0]
-        pub = public_state(sim, self._public_sim)
-        return divmod(lookahead_action(self._runner, self._value, pub, public_scene.observed_m, lg, self.lookahead),
-                      self._runner.M)
+        return self._look.action(self._runner, sim, public_scene.observed_m,
+                                 self._runner.logits([sim], public_scene.observed_m)[0])
 
 
 class PPOBestOfKPlanner(PPOPlanner):

@@ -22,10 +22,14 @@ import numpy as np
 import torch as th
 
 from harvestplan.learning.features import TIME_SCALE_S, FeatureLayout, ObservationEncoder
-from harvestplan.learning.value_net import ValueNet, pad_tokens
+from harvestplan.learning.value_net import ValueNet, load_value, pad_tokens
+from harvestplan.sim.simulator import Simulator
 
 if TYPE_CHECKING:
-    from harvestplan.sim.simulator import Simulator
+    from pathlib import Path
+
+    from harvestplan.robot.description import Robot
+    from harvestplan.scene.scene import Scene
 
 
 class PolicyRunner(Protocol):
@@ -91,3 +95,35 @@ def lookahead_action(runner: PolicyRunner, value: ValueNet, sim: Simulator, obse
         after.append(s)
     scores = predicted_makespans(runner, value, after, observed_m)
     return cands[int(np.argmin(scores))]  # argmin takes the first of equal scores: the policy's own choice
+
+
+class Lookahead:
+    """``ppo``'s ``lookahead`` option for one planner: the value file, loaded for a robot, and the public simulator.
+
+    Args:
+        k: Candidates per decision (>= 2).
+        value_path: The value file (None: :func:`load_value` says how to make one).
+    """
+
+    def __init__(self, k: int, value_path: str | Path | None) -> None:
+        self.k, self.value_path = int(k), value_path
+        self._value: tuple[Robot, ValueNet] | None = None
+        self._public: Simulator | None = None
+
+    def load(self, robot: Robot) -> ValueNet:
+        """The value network for ``robot`` (loaded the first time, and again when the robot changes)."""
+        if self._value is None or self._value[0] is not robot:
+            self._value = (robot, load_value(self.value_path, robot)[0])
+        return self._value[1]
+
+    def begin(self, robot: Robot, public_scene: Scene) -> None:
+        """Load the value for ``robot`` and make the simulator of this run's public scene."""
+        self.load(robot)
+        self._public = Simulator(robot, public_scene, record_trace=False)
+
+    def action(self, runner: PolicyRunner, sim: Simulator, observed_m: np.ndarray | None,
+               logits: np.ndarray) -> tuple[int, int]:
+        """``(fruit, arm)`` of the module docstring's rule at the real state ``sim``."""
+        assert self._value is not None and self._public is not None, "begin() was not called"
+        pub = public_state(sim, self._public)
+        return divmod(lookahead_action(runner, self._value[1], pub, observed_m, logits, self.k), runner.M)
