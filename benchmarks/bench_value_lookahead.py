@@ -6,6 +6,7 @@
     python benchmarks/bench_value_lookahead.py offline OUT/val   --value OUT/value
     python benchmarks/bench_value_lookahead.py ceiling --sizes 25,50,100,200 --scenes 2
     python benchmarks/bench_value_lookahead.py plan    --value OUT/value --sizes 25,50,100,200 --scenes 1 --k 0,2,3,4
+    python benchmarks/bench_value_lookahead.py plan    --value OUT/value --sizes 100 --scenes 3 --k 0,2,3,4 --dynamic
 
 * ``data``: student episodes on the training families (paper robot, static), ``--scenes`` per
   family and size; ``--split val`` takes the validation scenes (``seeds.validation_rng(i, n)``,
@@ -25,7 +26,8 @@
   token window of 40 instead of 50 (an almost identical policy); and the correlation of the
   centred sibling makespans. A value of the state cannot beat the better of the two by much.
 * ``plan``: ``ppo`` with ``lookahead = k`` on the validation scenes (``--scenes`` per family), mean
-  ``/ greedy`` and ``/ ppo``, its standard error, and CPU per plan (one thread).
+  ``/ greedy`` and ``/ ppo``, its standard error, fruits left, and CPU per plan (one thread);
+  ``--dynamic``: the same scenes with the paper's retries (each fruit 2 attempts with p = 0.2, seeded).
 Deterministic (seeded scenes, no wall-clock budget); only the CPU times depend on the load.
 """
 
@@ -51,7 +53,7 @@ from harvestplan.learning.value_net import ValueNet, load_value, pad_tokens, sav
 from harvestplan.planners.base import run_online  # noqa: E402
 from harvestplan.planners.greedy import GreedyPlanner  # noqa: E402
 from harvestplan.robot.io import load_robot  # noqa: E402
-from harvestplan.scene.generators import make_scene  # noqa: E402
+from harvestplan.scene.generators import make_scene, with_retries  # noqa: E402
 from harvestplan.sim.simulator import Simulator  # noqa: E402
 
 REWARD_PER_S = 0.05 * 0.1  # the shipped policy's reward scale times the time reward per second
@@ -193,11 +195,13 @@ def cmd_ceiling(a: argparse.Namespace) -> None:
 
 
 def cmd_plan(a: argparse.Namespace) -> None:
-    """``ppo`` with each lookahead k on the validation scenes."""
+    """``ppo`` with each lookahead k on the validation scenes (``--dynamic``: with the paper's retries, p = 0.2)."""
     th.set_num_threads(1)
     robot = load_robot("paper")
     for n in (int(x) for x in a.sizes.split(",")):
         scenes = [make_scene(robot, n, seeds.validation_rng(i, n), f) for f in TRAIN_FAMILIES for i in range(a.scenes)]
+        if a.dynamic:
+            scenes = [with_retries(s, np.random.default_rng([7, n, j])) for j, s in enumerate(scenes)]
         greedy = np.array([run_online(GreedyPlanner(), robot, s, seed=0).result.makespan_s for s in scenes])
         ppo = np.array([run_online(PPOPlanner(), robot, s, seed=0).result.makespan_s for s in scenes])
         print(f"{n} fruits, {len(scenes)} scenes: ppo / greedy {np.mean(ppo / greedy):.4f}", flush=True)
@@ -205,11 +209,13 @@ def cmd_plan(a: argparse.Namespace) -> None:
             p = PPOPlanner(lookahead=k, value=a.value)
             run_online(p, robot, scenes[0], seed=0)  # loads and compiles outside the clock
             c0 = time.process_time()
-            ms = np.array([run_online(p, robot, s, seed=0).result.makespan_s for s in scenes])
+            res = [run_online(p, robot, s, seed=0).result for s in scenes]
             cpu = (time.process_time() - c0) / len(scenes)
+            ms = np.array([r.makespan_s for r in res])
             r = ms / greedy
             print(f"{n} fruits, lookahead {k}: / greedy {r.mean():.4f} (se {r.std() / np.sqrt(len(r)):.4f}), "
-                  f"/ ppo {np.mean(ms / ppo):.4f}, {cpu:.3f} CPU-s per plan", flush=True)
+                  f"/ ppo {np.mean(ms / ppo):.4f}, fruits left {sum(x.remaining for x in res)}, "
+                  f"{cpu:.3f} CPU-s per plan", flush=True)
 
 
 def main() -> None:
@@ -229,6 +235,7 @@ def main() -> None:
     ap.add_argument("--lr", type=float, default=3e-4)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--k", default="0,2,3,4", help="plan: lookahead values, comma-separated")
+    ap.add_argument("--dynamic", action="store_true", help="plan: the paper's retries (2 attempts with p = 0.2)")
     a = ap.parse_args()
     {"data": cmd_data, "train": cmd_train, "offline": cmd_offline, "ceiling": cmd_ceiling, "plan": cmd_plan}[a.command](a)
 
