@@ -5,6 +5,7 @@
     python benchmarks/bench_value_lookahead.py train   OUT/value --data OUT/train --val OUT/val --epochs 8
     python benchmarks/bench_value_lookahead.py offline OUT/val   --value OUT/value
     python benchmarks/bench_value_lookahead.py ceiling --sizes 25,50,100,200 --scenes 2
+    python benchmarks/bench_value_lookahead.py horizon --value OUT/value --sizes 100,200 --scenes 2 --k 0,5,10,20,40
     python benchmarks/bench_value_lookahead.py plan    --value OUT/value --sizes 25,50,100,200 --scenes 1 --k 0,2,3,4
     python benchmarks/bench_value_lookahead.py plan    --value OUT/value --sizes 100 --scenes 3 --k 0,2,3,4 --dynamic
 
@@ -25,6 +26,9 @@
   another exact completion of the same candidates: the greedy rule's plan, and the student with a
   token window of 40 instead of 50 (an almost identical policy); and the correlation of the
   centred sibling makespans. A value of the state cannot beat the better of the two by much.
+* ``horizon``: the candidates of the same kind of labelled states judged by ``H`` student steps and then the value,
+  ``t(s_H) + V(s_H)``, for each ``H`` of ``--k`` (H = 0 is the lookahead's rule; H to the end is the teacher's):
+  the regret against the exact completions, how much rollout the value saves.
 * ``plan``: ``ppo`` with ``lookahead = k`` on the validation scenes (``--scenes`` per family), mean
   ``/ greedy`` and ``/ ppo``, its standard error, fruits left, and CPU per plan (one thread);
   ``--dynamic``: the same scenes with the paper's retries (each fruit 2 attempts with p = 0.2, seeded).
@@ -49,11 +53,13 @@ from harvestplan.learning.policy_files import load_policy  # noqa: E402
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner  # noqa: E402
 from harvestplan.learning.presets import TRAIN_FAMILIES  # noqa: E402
 from harvestplan.learning.value_fit import ValueData, fit_value, lookahead_regret, predict, value_episode  # noqa: E402
+from harvestplan.learning.value_lookahead import predicted_makespans  # noqa: E402
 from harvestplan.learning.value_net import ValueNet, load_value, pad_tokens, save_value, value_meta  # noqa: E402
 from harvestplan.planners.base import run_online  # noqa: E402
 from harvestplan.planners.greedy import GreedyPlanner  # noqa: E402
 from harvestplan.robot.io import load_robot  # noqa: E402
 from harvestplan.scene.generators import make_scene, with_retries  # noqa: E402
+from harvestplan.scene.scene import Scene  # noqa: E402
 from harvestplan.sim.simulator import Simulator  # noqa: E402
 
 REWARD_PER_S = 0.05 * 0.1  # the shipped policy's reward scale times the time reward per second
@@ -194,6 +200,52 @@ def cmd_ceiling(a: argparse.Namespace) -> None:
               f"{np.corrcoef(c[:, 0], c[:, 2])[0, 1]:.2f}", flush=True)
 
 
+def _rolled(run: PolicyRunner, sims: list[Simulator], pub: Scene, steps: int) -> None:
+    """Advance each sim by ``steps`` student decisions (argmax; fewer where it finishes)."""
+    for _ in range(steps):
+        live = [s for s in sims if not s.done]
+        if not live:
+            return
+        for s, (f, arm) in zip(live, run.choose(live, pub.observed_m, np.zeros(len(live), bool), None)):
+            s.decide(f, arm)
+
+
+def cmd_horizon(a: argparse.Namespace) -> None:
+    """Regret of H student steps then the value, ``t(s_H) + V(s_H)``, for each H of ``--k`` (H = 0: the lookahead)."""
+    th.set_num_threads(1)
+    robot = load_robot("paper")
+    module, meta = load_policy(None)
+    run, greedy = PolicyRunner(module, meta, robot, max_tokens=50), GreedyPlanner()
+    value, _ = load_value(a.value, robot)
+    horizons = [int(x) for x in a.k.split(",")]
+    print("fruits | groups | student argmax | " + " | ".join(f"H = {h}" for h in horizons))
+    for n in (int(x) for x in a.sizes.split(",")):
+        reg = []
+        for fi, fam in enumerate(TRAIN_FAMILIES):
+            for i in range(a.scenes):
+                scene = make_scene(robot, n, seeds.validation_rng(i, n), fam)
+                sim, pub, rng = Simulator(robot, scene, record_trace=False), scene.public(), np.random.default_rng([n, fi, i])
+                while not sim.done:
+                    lg = run.logits([sim], pub.observed_m)[0]
+                    if rng.random() < min(1.0, 20 / n):
+                        order = [int(x) for x in np.argsort(-lg, kind="stable")[:3] if np.isfinite(lg[x])]
+                        gf, ga = greedy.decide(sim, pub, rng)
+                        if np.isfinite(lg[gf * run.M + ga]) and gf * run.M + ga not in order:
+                            order.append(int(gf) * run.M + int(ga))
+                        if len(order) > 1:
+                            cands = [divmod(x, run.M) for x in order]
+                            q = _student_values(run, _after(sim, cands), pub)
+                            row = [q[0] - q.min()]
+                            for h in horizons:
+                                after = _after(sim, cands)
+                                _rolled(run, after, pub, h)
+                                row.append(q[int(np.argmin(predicted_makespans(run, value, after, pub.observed_m)))] - q.min())
+                            reg.append(row)
+                    sim.decide(*divmod(int(np.argmax(lg)), run.M))
+        r = np.mean(reg, axis=0)
+        print(f"{n} | {len(reg)} | {r[0]:.2f} | " + " | ".join(f"{x:.2f}" for x in r[1:]), flush=True)
+
+
 def cmd_plan(a: argparse.Namespace) -> None:
     """``ppo`` with each lookahead k on the validation scenes (``--dynamic``: with the paper's retries, p = 0.2)."""
     th.set_num_threads(1)
@@ -221,7 +273,7 @@ def cmd_plan(a: argparse.Namespace) -> None:
 def main() -> None:
     """Command-line entry."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("command", choices=("data", "train", "offline", "ceiling", "plan"))
+    ap.add_argument("command", choices=("data", "train", "offline", "ceiling", "horizon", "plan"))
     ap.add_argument("out", nargs="?", default="", help="data folder (data, offline) or value file stem (train)")
     ap.add_argument("--split", choices=("train", "val"), default="train")
     ap.add_argument("--sizes", default="100,200", help="fruit counts, comma-separated")
@@ -237,7 +289,7 @@ def main() -> None:
     ap.add_argument("--k", default="0,2,3,4", help="plan: lookahead values, comma-separated")
     ap.add_argument("--dynamic", action="store_true", help="plan: the paper's retries (2 attempts with p = 0.2)")
     a = ap.parse_args()
-    {"data": cmd_data, "train": cmd_train, "offline": cmd_offline, "ceiling": cmd_ceiling, "plan": cmd_plan}[a.command](a)
+    {"data": cmd_data, "train": cmd_train, "offline": cmd_offline, "ceiling": cmd_ceiling, "horizon": cmd_horizon, "plan": cmd_plan}[a.command](a)
 
 
 if __name__ == "__main__":
