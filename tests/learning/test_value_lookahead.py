@@ -145,11 +145,13 @@ def test_value_episode_targets_are_exact_and_the_fit_is_seeded(paper) -> None:
 
 
 def test_cli_lookahead_errors_exit_2(tmp_path, capsys) -> None:
-    """plan with lookahead and no value file, or a negative lookahead, is a one-line error and exit 2."""
+    """plan with lookahead and no value file, a negative lookahead or max_tokens, or best-of-k k=0: one line, exit 2."""
     from harvestplan.cli.main import main
 
-    for opts in (["-o", "lookahead=2"], ["-o", "lookahead=-1"]):
-        assert main(["plan", "--planner", "ppo", *opts, "--out", str(tmp_path / "p.json")]) == 2
+    cases = [("ppo", "lookahead=2", "lookahead"), ("ppo", "lookahead=-1", "lookahead"),
+             ("ppo", "max_tokens=-1", "max_tokens"), ("ppo-best-of-k", "k=0", "k must be")]
+    for planner, opt, word in cases:
+        assert main(["plan", "--planner", planner, "-o", opt, "--out", str(tmp_path / "p.json")]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "lookahead" in err[0]
+        assert len(err) == 1 and word in err[0]
     assert not (tmp_path / "p.json").exists()

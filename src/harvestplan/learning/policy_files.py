@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from harvestplan.errors import PolicyFileError
+from harvestplan.errors import ConfigError, PolicyFileError
 from harvestplan.learning.features import FeatureLayout, transfer_problem
 from harvestplan.robot.description import Robot
 
@@ -86,7 +86,7 @@ def token_limit(meta: dict[str, Any], max_tokens: int | None) -> int | None:
     if max_tokens is None:
         return int(meta["layout"]["n_max"])
     if int(max_tokens) < 0:
-        raise ValueError(f"max_tokens must be >= 0, got {max_tokens}")
+        raise ConfigError(f"ppo option max_tokens must be >= 0 (0: every fruit), got {max_tokens}")
     return int(max_tokens) or None
 
 

@@ -339,7 +339,7 @@ class PPOBestOfKPlanner(PPOPlanner):
                  max_tokens: int | None = None) -> None:
         super().__init__(policy, runner, max_tokens)
         if int(k) < 1:
-            raise ValueError(f"k must be >= 1, got {k}")
+            raise ConfigError(f"ppo-best-of-k option k must be >= 1, got {k}")
         self.k = int(k)
         self._plan: list[tuple[int, int, float, np.ndarray, tuple[int, int]]] = []
         self._ptr = 0
