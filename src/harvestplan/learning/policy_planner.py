@@ -20,13 +20,14 @@ dropping them changes nothing).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from harvestplan.errors import PolicyFileError
+from harvestplan.errors import ConfigError, PolicyFileError
 from harvestplan.learning.fast_net import CompiledFruitNet, compiled_available
 from harvestplan.learning.features import FeatureLayout, ObservationEncoder
 from harvestplan.learning.policy_files import (
@@ -48,6 +49,7 @@ if TYPE_CHECKING:  # torch loads only when a learned planner is made (keeps the 
 
     from harvestplan.learning.extractors import FruitAttentionNet
     from harvestplan.learning.policy_io import PolicyFile
+    from harvestplan.learning.value_lookahead import Lookahead
 
 log = logging.getLogger(__name__)
 
@@ -250,6 +252,9 @@ class PPOPlanner(OnlinePlanner):
         runner: An already built :class:`PolicyRunner` (training evaluations pass one).
         max_tokens: Fruits the network sees at most per decision (the most urgent ones); None:
             the policy's training capacity ``n_max``; 0: all.
+        lookahead: 0 or 1: the policy's argmax. ``k >= 2``: the best of its top ``k`` by the
+            simulator's successor time plus a learned value (:mod:`harvestplan.learning.value_lookahead`).
+        value: Value file for ``lookahead`` (needed when ``lookahead >= 2``), loaded when first needed.
     """
 
     name = "ppo"
@@ -266,9 +271,16 @@ class PPOPlanner(OnlinePlanner):
         return policy_provenance(None if self._loaded is None else self._loaded[1])
 
     def __init__(self, policy: str | Path | None = None, runner: PolicyRunner | None = None,
-                 max_tokens: int | None = None) -> None:
+                 max_tokens: int | None = None, lookahead: int = 0, value: str | Path | None = None) -> None:
+        if int(lookahead) < 0:
+            raise ConfigError(f"ppo option lookahead must be >= 0 (0: the policy's argmax), got {lookahead}")
         self.policy_path, self._given = policy, runner
-        self.max_tokens = max_tokens
+        self.max_tokens, self.lookahead, self.value_path = max_tokens, int(lookahead), value
+        self._look: Lookahead | None = None
+        if self.lookahead > 1:
+            from harvestplan.learning.value_lookahead import Lookahead
+
+            self._look = Lookahead(self.lookahead, value)
         self._runner: PolicyRunner | None = runner
         self._loaded: tuple[MaskableActorCriticPolicy, dict[str, Any]] | None = None
         self._error: PolicyFileError | None = None
@@ -282,12 +294,17 @@ class PPOPlanner(OnlinePlanner):
         if self._error is not None:
             raise self._error
         self._runner_for(robot)
+        if self._look is not None:
+            self._look.begin(robot, public_scene)
 
     def prepare(self, robot: Robot) -> None:
         """Build the runner and its compiled network at the session's start (the first decision took 3 ms
         instead of 1 with them built inside it); a policy that failed to load is reported by :meth:`begin`."""
         if self._error is None:
             self._runner_for(robot)._compiled_net()
+            if self._look is not None:
+                with contextlib.suppress(PolicyFileError):  # begin() reports it
+                    self._look.load(robot)
 
     def _runner_for(self, robot: Robot) -> PolicyRunner:
         import torch as th
@@ -307,7 +324,10 @@ class PPOPlanner(OnlinePlanner):
 
     def decide(self, sim: Simulator, public_scene: Scene, rng: np.random.Generator) -> tuple[int, int]:
         assert self._runner is not None, "begin() was not called"
-        return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
+        if self._look is None:
+            return self._runner.choose([sim], public_scene.observed_m, np.zeros(1, bool), rng)[0]
+        return self._look.action(self._runner, sim, public_scene.observed_m,
+                                 self._runner.logits([sim], public_scene.observed_m)[0])
 
 
 class PPOBestOfKPlanner(PPOPlanner):
@@ -319,7 +339,7 @@ class PPOBestOfKPlanner(PPOPlanner):
                  max_tokens: int | None = None) -> None:
         super().__init__(policy, runner, max_tokens)
         if int(k) < 1:
-            raise ValueError(f"k must be >= 1, got {k}")
+            raise ConfigError(f"ppo-best-of-k option k must be >= 1, got {k}")
         self.k = int(k)
         self._plan: list[tuple[int, int, float, np.ndarray, tuple[int, int]]] = []
         self._ptr = 0
