@@ -49,7 +49,7 @@ import torch as th  # noqa: E402
 
 from harvestplan import seeds  # noqa: E402
 from harvestplan.learning.bc import _forward  # noqa: E402
-from harvestplan.learning.expert import completion_values, pilot_episode  # noqa: E402
+from harvestplan.learning.expert import candidate_actions, completion_values, pilot_episode  # noqa: E402
 from harvestplan.learning.expert_config import ExpertConfig  # noqa: E402
 from harvestplan.learning.features import ObservationEncoder  # noqa: E402
 from harvestplan.learning.policy_files import load_policy  # noqa: E402
@@ -158,9 +158,7 @@ class _Lookahead(PPOPlanner):
 
     def _teacher(self, sim: Simulator, pub: Scene, lg: np.ndarray, top: int, g: int) -> int:
         """Expert iteration's label: the student's top 3 and greedy's choice, completed by the student."""
-        order = [int(a) for a in np.argsort(-lg, kind="stable")[:3] if np.isfinite(lg[a])]
-        if np.isfinite(lg[g]) and g not in order:
-            order.append(g)
+        order = candidate_actions(lg, 3, g)
         vals = completion_values(self._runner, sim, pub, [divmod(a, self._runner.M) for a in order], "student")
         b = int(np.argmin(vals))
         return order[b] if vals[b] < vals[0] - TIE_S else top

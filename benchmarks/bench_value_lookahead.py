@@ -40,6 +40,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -48,7 +49,7 @@ import numpy as np  # noqa: E402
 import torch as th  # noqa: E402
 
 from harvestplan import seeds  # noqa: E402
-from harvestplan.learning.expert import _after, _greedy_values, _student_values  # noqa: E402
+from harvestplan.learning.expert import _after, _greedy_values, _student_values, candidate_actions  # noqa: E402
 from harvestplan.learning.policy_files import load_policy  # noqa: E402
 from harvestplan.learning.policy_planner import PolicyRunner, PPOPlanner  # noqa: E402
 from harvestplan.learning.presets import TRAIN_FAMILIES  # noqa: E402
@@ -57,6 +58,7 @@ from harvestplan.learning.value_lookahead import predicted_makespans  # noqa: E4
 from harvestplan.learning.value_net import ValueNet, load_value, pad_tokens, save_value, value_meta  # noqa: E402
 from harvestplan.planners.base import run_online  # noqa: E402
 from harvestplan.planners.greedy import GreedyPlanner  # noqa: E402
+from harvestplan.robot.description import Robot  # noqa: E402
 from harvestplan.robot.io import load_robot  # noqa: E402
 from harvestplan.scene.generators import make_scene, with_retries  # noqa: E402
 from harvestplan.scene.scene import Scene  # noqa: E402
@@ -166,35 +168,40 @@ def cmd_train(a: argparse.Namespace) -> None:
     print(f"wrote {a.out} ({time.process_time() - c0:.0f} CPU-s)")
 
 
+def _sibling_groups(run: PolicyRunner, robot: Robot, n: int, scenes: int
+                    ) -> Iterator[tuple[Simulator, Scene, list[tuple[int, int]]]]:
+    """The student drives the validation scenes of ``n`` fruits; at about 20 states per episode, the state with its
+    candidates (the student's top 3 and greedy's choice, as expert iteration labels them)."""
+    greedy = GreedyPlanner()
+    for fi, fam in enumerate(TRAIN_FAMILIES):
+        for i in range(scenes):
+            scene = make_scene(robot, n, seeds.validation_rng(i, n), fam)
+            sim, pub, rng = Simulator(robot, scene, record_trace=False), scene.public(), np.random.default_rng([n, fi, i])
+            while not sim.done:
+                lg = run.logits([sim], pub.observed_m)[0]
+                if rng.random() < min(1.0, 20 / n):
+                    gf, ga = greedy.decide(sim, pub, rng)
+                    order = candidate_actions(lg, 3, int(gf) * run.M + int(ga))
+                    if len(order) > 1:
+                        yield sim, pub, [divmod(x, run.M) for x in order]
+                sim.decide(*divmod(int(np.argmax(lg)), run.M))
+
+
 def cmd_ceiling(a: argparse.Namespace) -> None:
     """Regret of choosing the candidates by other exact completions (module docstring)."""
     th.set_num_threads(1)
     robot = load_robot("paper")
     module, meta = load_policy(None)
     run, run40 = (PolicyRunner(module, meta, robot, max_tokens=k) for k in (50, 40))
-    greedy = GreedyPlanner()
     print("fruits | groups | student argmax | by greedy completion | by window-40 student | corr greedy | corr window-40")
     for n in (int(x) for x in a.sizes.split(",")):
         reg, cent = [], []
-        for fi, fam in enumerate(TRAIN_FAMILIES):
-            for i in range(a.scenes):
-                scene = make_scene(robot, n, seeds.validation_rng(i, n), fam)
-                sim, pub, rng = Simulator(robot, scene, record_trace=False), scene.public(), np.random.default_rng([n, fi, i])
-                while not sim.done:
-                    lg = run.logits([sim], pub.observed_m)[0]
-                    if rng.random() < min(1.0, 20 / n):
-                        order = [int(x) for x in np.argsort(-lg, kind="stable")[:3] if np.isfinite(lg[x])]
-                        gf, ga = greedy.decide(sim, pub, rng)
-                        if np.isfinite(lg[gf * run.M + ga]) and gf * run.M + ga not in order:
-                            order.append(int(gf) * run.M + int(ga))
-                        if len(order) > 1:
-                            cands = [divmod(x, run.M) for x in order]
-                            q = _student_values(run, _after(sim, cands), pub)
-                            qg = _greedy_values(_after(sim, cands), pub)
-                            q40 = _student_values(run40, _after(sim, cands), pub)
-                            reg.append([q[0] - q.min(), q[np.argmin(qg)] - q.min(), q[np.argmin(q40)] - q.min()])
-                            cent += [(x, y, z) for x, y, z in zip(q - q.mean(), qg - qg.mean(), q40 - q40.mean())]
-                    sim.decide(*divmod(int(np.argmax(lg)), run.M))
+        for sim, pub, cands in _sibling_groups(run, robot, n, a.scenes):
+            q = _student_values(run, _after(sim, cands), pub)
+            qg = _greedy_values(_after(sim, cands), pub)
+            q40 = _student_values(run40, _after(sim, cands), pub)
+            reg.append([q[0] - q.min(), q[np.argmin(qg)] - q.min(), q[np.argmin(q40)] - q.min()])
+            cent += [(x, y, z) for x, y, z in zip(q - q.mean(), qg - qg.mean(), q40 - q40.mean())]
         r, c = np.mean(reg, axis=0), np.array(cent)
         print(f"{n} | {len(reg)} | {r[0]:.2f} | {r[1]:.2f} | {r[2]:.2f} | {np.corrcoef(c[:, 0], c[:, 1])[0, 1]:.2f} | "
               f"{np.corrcoef(c[:, 0], c[:, 2])[0, 1]:.2f}", flush=True)
@@ -215,33 +222,20 @@ def cmd_horizon(a: argparse.Namespace) -> None:
     th.set_num_threads(1)
     robot = load_robot("paper")
     module, meta = load_policy(None)
-    run, greedy = PolicyRunner(module, meta, robot, max_tokens=50), GreedyPlanner()
+    run = PolicyRunner(module, meta, robot, max_tokens=50)
     value, _ = load_value(a.value, robot)
     horizons = [int(x) for x in a.k.split(",")]
     print("fruits | groups | student argmax | " + " | ".join(f"H = {h}" for h in horizons))
     for n in (int(x) for x in a.sizes.split(",")):
         reg = []
-        for fi, fam in enumerate(TRAIN_FAMILIES):
-            for i in range(a.scenes):
-                scene = make_scene(robot, n, seeds.validation_rng(i, n), fam)
-                sim, pub, rng = Simulator(robot, scene, record_trace=False), scene.public(), np.random.default_rng([n, fi, i])
-                while not sim.done:
-                    lg = run.logits([sim], pub.observed_m)[0]
-                    if rng.random() < min(1.0, 20 / n):
-                        order = [int(x) for x in np.argsort(-lg, kind="stable")[:3] if np.isfinite(lg[x])]
-                        gf, ga = greedy.decide(sim, pub, rng)
-                        if np.isfinite(lg[gf * run.M + ga]) and gf * run.M + ga not in order:
-                            order.append(int(gf) * run.M + int(ga))
-                        if len(order) > 1:
-                            cands = [divmod(x, run.M) for x in order]
-                            q = _student_values(run, _after(sim, cands), pub)
-                            row = [q[0] - q.min()]
-                            for h in horizons:
-                                after = _after(sim, cands)
-                                _rolled(run, after, pub, h)
-                                row.append(q[int(np.argmin(predicted_makespans(run, value, after, pub.observed_m)))] - q.min())
-                            reg.append(row)
-                    sim.decide(*divmod(int(np.argmax(lg)), run.M))
+        for sim, pub, cands in _sibling_groups(run, robot, n, a.scenes):
+            q = _student_values(run, _after(sim, cands), pub)
+            row = [q[0] - q.min()]
+            for h in horizons:
+                after = _after(sim, cands)
+                _rolled(run, after, pub, h)
+                row.append(q[int(np.argmin(predicted_makespans(run, value, after, pub.observed_m)))] - q.min())
+            reg.append(row)
         r = np.mean(reg, axis=0)
         print(f"{n} | {len(reg)} | {r[0]:.2f} | " + " | ".join(f"{x:.2f}" for x in r[1:]), flush=True)
 

@@ -107,6 +107,15 @@ def student_view(runner: PolicyRunner, sim: Simulator,
     return np.concatenate([flat.ravel(), glob.astype(np.float32)]), mask.ravel(), rows
 
 
+def candidate_actions(logits: np.ndarray, top_k: int, greedy_action: int) -> list[int]:
+    """A labelled state's candidates (flat actions): the student's ``top_k`` visible ones, best first, then greedy's
+    choice when the network sees it and it is not among them."""
+    order = [int(a) for a in np.argsort(-logits, kind="stable")[:top_k] if np.isfinite(logits[a])]
+    if np.isfinite(logits[greedy_action]) and greedy_action not in order:
+        order.append(greedy_action)
+    return order
+
+
 def completion_values(runner: PolicyRunner, sim: Simulator, public: Scene, cands: list[tuple[int, int]],
                       completion: str = "both", samples: int = 0, sample_temp: float = 1.0,
                       rng: np.random.Generator | None = None) -> np.ndarray:
@@ -200,11 +209,8 @@ def pilot_episode(runner: PolicyRunner, robot: Robot, scene: Scene, ecfg: Expert
         lg = runner.logits([sim], public.observed_m)[0]
         top = act = int(np.argmax(lg))
         if rng.random() < p_label:
-            order = [int(a) for a in np.argsort(-lg, kind="stable")[: ecfg.top_k] if np.isfinite(lg[a])]
             gf, ga = greedy.decide(sim, public, rng)
-            g_act = int(gf) * M + int(ga)
-            if np.isfinite(lg[g_act]) and g_act not in order:
-                order.append(g_act)
+            order = candidate_actions(lg, ecfg.top_k, int(gf) * M + int(ga))
             vals = completion_values(runner, sim, public, [divmod(a, M) for a in order], ecfg.completion,
                                      ecfg.samples, ecfg.sample_temp, sample_rng)
             best = int(np.argmin(vals))

@@ -26,7 +26,7 @@ import numpy as np
 import torch as th
 from torch import nn
 
-from harvestplan.learning.expert import _after, _student_values
+from harvestplan.learning.expert import _after, _student_values, candidate_actions
 from harvestplan.learning.features import TIME_SCALE_S
 from harvestplan.learning.value_lookahead import successor_tokens
 from harvestplan.learning.value_net import ValueNet, pad_tokens
@@ -97,10 +97,8 @@ def value_episode(runner: PolicyRunner, robot: Any, scene: Scene, rng: np.random
         if rng.random() < p_on:
             on.append((*successor_tokens(runner, sim, pub.observed_m), sim.now_s))
         if rng.random() < p_label:
-            order = [int(a) for a in np.argsort(-lg, kind="stable")[:3] if np.isfinite(lg[a])]
             gf, ga = greedy.decide(sim, pub, rng)
-            if np.isfinite(lg[int(gf) * M + int(ga)]) and int(gf) * M + int(ga) not in order:
-                order.append(int(gf) * M + int(ga))
+            order = candidate_actions(lg, 3, int(gf) * M + int(ga))
             after = _after(sim, [divmod(a, M) for a in order])
             kept = [(r, *successor_tokens(runner, s, pub.observed_m), s.now_s) for r, s in enumerate(after) if not s.done]
             q = _student_values(runner, after, pub)
